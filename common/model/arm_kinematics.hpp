@@ -1,0 +1,46 @@
+#pragma once
+// Forward kinematics, geometric Jacobian and gravity torques of the 7-DOF arm, in the arm-base frame.
+// Built once from a RobotModel (the URDF); evaluations allocate nothing.
+#include "model/robot_model.hpp"
+
+namespace cocarry {
+
+/// Everything one pass over the chain gives, in the arm-base frame.
+struct ArmState {
+  std::array<Eigen::Vector3d, kNumArmJoints> joint_pos;   // joint origins [m]
+  std::array<Eigen::Vector3d, kNumArmJoints> joint_axis;  // unit axes
+  std::array<Eigen::Isometry3d, kNumArmJoints> link_pose; // child link frames
+  Eigen::Isometry3d flange = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d tool = Eigen::Isometry3d::Identity();
+};
+
+struct GravityOptions {
+  bool include_tool = true;   // sensor + gripper bodies from the URDF
+  double payload_kg = 0.0;    // point mass at the tool frame [kg]
+  double g = 9.81;            // [m/s^2], acting along -z of the arm base (upright mount)
+};
+
+class ArmKinematics {
+ public:
+  explicit ArmKinematics(const RobotModel& model);
+
+  void forward(const Vector7d& q, ArmState& s) const;
+  Eigen::Isometry3d flangePose(const Vector7d& q) const;
+  /// Geometric Jacobian of the flange (rows: linear then angular velocity, arm-base frame).
+  Matrix6x7d flangeJacobian(const ArmState& s) const;
+  /// Geometric Jacobian of a point given in the arm-base frame.
+  Matrix6x7d pointJacobian(const ArmState& s, const Eigen::Vector3d& point) const;
+  /// Joint torques the motors must supply to hold the arm still against gravity [N m].
+  Vector7d gravityTorques(const ArmState& s, const GravityOptions& opt) const;
+  Vector7d gravityTorques(const Vector7d& q, const GravityOptions& opt) const;
+
+  const RobotModel& model() const { return model_; }
+
+ private:
+  RobotModel model_;
+  std::array<Eigen::Matrix3d, kNumArmJoints> origin_rot_;
+  std::array<Eigen::Vector3d, kNumArmJoints> origin_pos_;
+  PointMass tool_lumped_;  // tool bodies lumped in the last link's frame
+};
+
+}  // namespace cocarry

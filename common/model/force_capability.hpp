@@ -1,0 +1,43 @@
+#pragma once
+// The paper's force-capability costs (eqs. 4-6), functions of the arm joints q_m:
+//   sigma1 = [u^T J_v W_tau W_tau J_v^T u]^-1        (force transmission ratio along u, torque-limit scaled)
+//   sigma2 = f_g^T f_g / alpha,  f_g = (J_v^T)^+ tau_g   (end-effector force equivalent of the arm's own gravity)
+//   sigma  = w1 sigma1 - w2 sigma2,  and its gradient d sigma / d q_m.
+// J_v is the 3x7 linear flange Jacobian; u is a unit direction in the arm-base frame (the paper: vertical).
+// The gradient is by central differences (step h); tests check it against a Richardson-extrapolated reference.
+#include "model/arm_kinematics.hpp"
+
+namespace cocarry {
+
+struct CapabilityParams {
+  Eigen::Vector3d u = Eigen::Vector3d::UnitZ();
+  Vector7d w_tau = (Vector7d() << 1, 1, 1, 1, 2.5, 2.5, 2.5).finished();  // W_tau diagonal
+  double alpha = 600.0;
+  double w1 = 0.6;
+  double w2 = 0.4;
+  GravityOptions gravity{false, 0.0, 9.81};  // the arm's own gravity (tool excluded by default, as eq. 5)
+  double fd_step = 1e-6;                     // [rad]
+};
+
+struct CapabilityValue {
+  double sigma1 = 0, sigma2 = 0, sigma = 0;
+};
+
+class ForceCapability {
+ public:
+  ForceCapability(const ArmKinematics& arm, const CapabilityParams& p);
+  CapabilityValue evaluate(const Vector7d& q) const;
+  CapabilityValue evaluate(const ArmState& s) const;
+  /// d sigma / d q by central differences; also returns the value at q.
+  Vector7d gradient(const Vector7d& q, CapabilityValue* value = nullptr) const;
+  const CapabilityParams& params() const { return p_; }
+
+ private:
+  const ArmKinematics& arm_;
+  CapabilityParams p_;
+};
+
+/// Weighted joint-torque norm of a load's torques: sqrt(sum W_i tau_i^2 / sum W_i)  (the paper's ||tau_mw||).
+double weightedTorqueNorm(const Vector7d& tau, const Vector7d& w);
+
+}  // namespace cocarry
