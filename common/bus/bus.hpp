@@ -1,0 +1,62 @@
+#pragma once
+// LCM bus set-up with loud failures, channel names, and clocks.
+#include <lcm/lcm-cpp.hpp>
+
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+namespace cocarry::bus {
+
+class BusError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// The default URL keeps traffic on this host (ttl=0).
+constexpr const char* kDefaultUrl = "udpm://239.255.76.67:7667?ttl=0";
+
+struct BusOptions {
+  std::string url;             // empty: $LCM_DEFAULT_URL, else kDefaultUrl
+  bool allow_network = false;  // a ttl > 0 URL needs this explicit opt-in
+  std::string channel_prefix;  // e.g. "WMM1_": lets two robots share a network without crosstalk
+};
+
+/// Channel names (UPPER_CASE, one type per channel), with the robot prefix applied.
+struct Channels {
+  explicit Channels(const std::string& prefix = "");
+  std::string state, command, wrench_estimate, ft_sensor, demo_handle_ft, ground_truth, gmm_model, task_status,
+      fault, health, controller_mode, sim_control;
+};
+
+/// Owns the lcm::LCM instance; throws BusError with a remedy when LCM cannot start (e.g. no multicast route).
+class Bus {
+ public:
+  explicit Bus(const BusOptions& opt);
+  lcm::LCM& lcm() { return *lcm_; }
+  const Channels& channels() const { return channels_; }
+  const std::string& url() const { return url_; }
+  /// Handles at most one message, waiting up to timeout_ms. Returns true if one was handled.
+  bool handleOnce(int timeout_ms);
+  template <class T>
+  void publish(const std::string& channel, const T& msg) {
+    if (lcm_->publish(channel, &msg) != 0) ++publish_failures_;
+  }
+  long publishFailures() const { return publish_failures_; }
+
+ private:
+  std::unique_ptr<lcm::LCM> lcm_;
+  Channels channels_;
+  std::string url_;
+  long publish_failures_ = 0;
+};
+
+/// Wall clock in microseconds (CLOCK_REALTIME, as LCM's log timestamps).
+int64_t wallTimeUs();
+/// Monotonic clock in microseconds, for timeouts.
+int64_t monotonicUs();
+
+/// Resolves the URL from options and environment and enforces the ttl rule. Exposed for tests.
+std::string resolveUrl(const BusOptions& opt, std::string* warning);
+
+}  // namespace cocarry::bus

@@ -1,0 +1,116 @@
+#pragma once
+// THE guarded subscription path every process uses: raw bytes -> structural wire check -> decode inside try ->
+// semantic validation -> (optional) sequence check -> accepted. Every rejection is counted per channel and reason
+// (published by ProcessMonitor on HEALTH). Command/state channels keep only the latest message
+// (queue capacity 1); bulk channels (models) get a deep queue and a callback per message.
+#include <lcm/lcm-cpp.hpp>
+
+#include <functional>
+#include <optional>
+#include <string>
+
+#include "bus/bus.hpp"
+#include "bus/health.hpp"
+#include "bus/validate.hpp"
+#include "bus/wire_check.hpp"
+
+namespace cocarry::bus {
+
+struct InboxOptions {
+  int queue_capacity = 1;             // 1 = latest only (command / state convention)
+  bool require_increasing_seq = false;  // reject messages whose seq does not increase (replays, stale)
+  int64_t seq_reset_silence_us = 500000;  // a lower seq is accepted as a restarted sender after this silence
+};
+
+/// Decodes one raw buffer through the guarded path, without a bus. Returns the reason on failure.
+template <class T>
+bool guardedDecode(const void* data, size_t size, T& out, std::string& why, bool& decode_error) {
+  decode_error = true;
+  if (!wireCheck<T>(static_cast<const uint8_t*>(data), size, why)) return false;
+  try {
+    if (out.decode(data, 0, static_cast<int>(size)) != static_cast<int>(size)) {
+      why = "decode failed";
+      return false;
+    }
+  } catch (const std::exception& e) {
+    why = std::string("decode threw: ") + e.what();
+    return false;
+  }
+  decode_error = false;
+  return validate<T>(out, why);
+}
+
+template <class T>
+class Inbox {
+ public:
+  using Callback = std::function<void(const T&)>;
+  Inbox(Bus& bus, ProcessMonitor& monitor, const std::string& channel, InboxOptions opt = {}, Callback cb = {})
+      : stats_(monitor.channel(channel)), opt_(opt), cb_(std::move(cb)) {
+    sub_ = bus.lcm().subscribe(channel, &Inbox::onRaw, this);
+    sub_->setQueueCapacity(opt.queue_capacity);
+    lcm_ = &bus.lcm();
+  }
+  ~Inbox() {
+    if (lcm_ && sub_) lcm_->unsubscribe(sub_);
+  }
+  Inbox(const Inbox&) = delete;
+  Inbox& operator=(const Inbox&) = delete;
+
+  bool has() const { return received_; }
+  const T& latest() const { return latest_; }
+  /// Monotonic receipt time of the latest accepted message [us].
+  int64_t receiptUs() const { return receipt_us_; }
+  /// Number of accepted messages since the last call (and resets it).
+  int64_t takeNewCount() {
+    const int64_t n = new_count_;
+    new_count_ = 0;
+    return n;
+  }
+  const ChannelStats& stats() const { return stats_; }
+
+ private:
+  void onRaw(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+    T msg;
+    std::string why;
+    bool decode_error = false;
+    if (!guardedDecode<T>(rbuf->data, rbuf->data_size, msg, why, decode_error)) {
+      (decode_error ? stats_.rejected_decode : stats_.rejected_invalid)++;
+      stats_.last_reject_reason = why;
+      return;
+    }
+    if constexpr (hasSeq<T>(0)) {
+      if (opt_.require_increasing_seq && received_ && msg.seq <= latest_.seq &&
+          monotonicUs() - receipt_us_ < opt_.seq_reset_silence_us) {
+        stats_.rejected_invalid++;
+        stats_.last_reject_reason = "old sequence number " + std::to_string(msg.seq);
+        return;
+      }
+    }
+    latest_ = msg;
+    received_ = true;
+    receipt_us_ = monotonicUs();
+    ++new_count_;
+    ++stats_.accepted;
+    if (cb_) cb_(latest_);
+  }
+  template <class U>
+  static constexpr auto hasSeq(int) -> decltype(std::declval<U>().seq, bool()) {
+    return true;
+  }
+  template <class U>
+  static constexpr bool hasSeq(...) {
+    return false;
+  }
+
+  ChannelStats& stats_;
+  InboxOptions opt_;
+  Callback cb_;
+  lcm::LCM* lcm_ = nullptr;
+  lcm::Subscription* sub_ = nullptr;
+  T latest_{};
+  bool received_ = false;
+  int64_t receipt_us_ = 0;
+  int64_t new_count_ = 0;
+};
+
+}  // namespace cocarry::bus

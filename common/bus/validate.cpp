@@ -1,0 +1,160 @@
+#include "bus/validate.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <cmath>
+#include <cocarry/controller_mode_t.hpp>
+#include <cocarry/fault_t.hpp>
+#include <cocarry/ft_sensor_t.hpp>
+#include <cocarry/gmm_model_t.hpp>
+#include <cocarry/ground_truth_t.hpp>
+#include <cocarry/health_t.hpp>
+#include <cocarry/robot_command_t.hpp>
+#include <cocarry/robot_state_t.hpp>
+#include <cocarry/sim_control_t.hpp>
+#include <cocarry/task_status_t.hpp>
+#include <cocarry/wrench_estimate_t.hpp>
+
+namespace cocarry::bus {
+namespace {
+template <size_t N>
+bool finite(const double (&a)[N], const char* name, std::string& why) {
+  for (size_t i = 0; i < N; ++i)
+    if (!std::isfinite(a[i])) {
+      why = std::string("non-finite ") + name + "[" + std::to_string(i) + "]";
+      return false;
+    }
+  return true;
+}
+bool finite(double v, const char* name, std::string& why) {
+  if (std::isfinite(v)) return true;
+  why = std::string("non-finite ") + name;
+  return false;
+}
+bool nonNegativeTime(int64_t utime, std::string& why) {
+  if (utime >= 0) return true;
+  why = "negative utime";
+  return false;
+}
+}  // namespace
+
+template <>
+bool validate<robot_state_t>(const robot_state_t& m, std::string& why) {
+  if (!nonNegativeTime(m.utime, why)) return false;
+  if (m.seq < 0) return (why = "negative seq", false);
+  if (!finite(m.q, "q", why) || !finite(m.qd, "qd", why) || !finite(m.platform_pose, "platform_pose", why) ||
+      !finite(m.platform_twist, "platform_twist", why) || !finite(m.tau_measured, "tau_measured", why) ||
+      !finite(m.tau_limit, "tau_limit", why) || !finite(m.ee_pose_task, "ee_pose_task", why))
+    return false;
+  for (double l : m.tau_limit)
+    if (!(l > 0)) return (why = "tau_limit must be positive", false);
+  return true;
+}
+
+template <>
+bool validate<robot_command_t>(const robot_command_t& m, std::string& why) {
+  if (!nonNegativeTime(m.utime, why)) return false;
+  if (!finite(m.v_ref, "v_ref", why)) return false;
+  if (m.mode < robot_command_t::MODE_IDLE || m.mode > robot_command_t::MODE_SAFE_STOP)
+    return (why = "unknown mode " + std::to_string(m.mode), false);
+  return true;
+}
+
+template <>
+bool validate<wrench_estimate_t>(const wrench_estimate_t& m, std::string& why) {
+  return nonNegativeTime(m.utime, why) && finite(m.force, "force", why) && finite(m.torque, "torque", why) &&
+         finite(m.residual_norm, "residual_norm", why);
+}
+
+template <>
+bool validate<ft_sensor_t>(const ft_sensor_t& m, std::string& why) {
+  return nonNegativeTime(m.utime, why) && finite(m.force, "force", why) && finite(m.torque, "torque", why);
+}
+
+template <>
+bool validate<ground_truth_t>(const ground_truth_t& m, std::string& why) {
+  return nonNegativeTime(m.utime, why) && finite(m.ext_force, "ext_force", why) &&
+         finite(m.ext_torque, "ext_torque", why) && finite(m.demo_force, "demo_force", why) &&
+         finite(m.user_force, "user_force", why) && finite(m.object_pose, "object_pose", why) &&
+         finite(m.payload_kg, "payload_kg", why);
+}
+
+template <>
+bool validate<task_status_t>(const task_status_t& m, std::string& why) {
+  return nonNegativeTime(m.utime, why) && finite(m.ee_position, "ee_position", why) &&
+         finite(m.ee_velocity, "ee_velocity", why);
+}
+
+template <>
+bool validate<controller_mode_t>(const controller_mode_t& m, std::string& why) {
+  if (!nonNegativeTime(m.utime, why) || !finite(m.x_target, "x_target", why) || !finite(m.max_speed, "max_speed", why))
+    return false;
+  if (m.mode < robot_command_t::MODE_IDLE || m.mode > robot_command_t::MODE_SAFE_STOP)
+    return (why = "unknown mode " + std::to_string(m.mode), false);
+  if (m.max_speed < 0) return (why = "negative max_speed", false);
+  return true;
+}
+
+template <>
+bool validate<sim_control_t>(const sim_control_t& m, std::string& why) {
+  if (!nonNegativeTime(m.utime, why) || !finite(m.payload_kg, "payload_kg", why)) return false;
+  if (m.payload_kg < 0 || m.payload_kg > 8) return (why = "payload_kg outside 0..8", false);
+  if (m.action < sim_control_t::ACTION_ATTACH_PAYLOAD || m.action > sim_control_t::ACTION_STOP_SCRIPT)
+    return (why = "unknown action", false);
+  return true;
+}
+
+template <>
+bool validate<fault_t>(const fault_t& m, std::string& why) {
+  return nonNegativeTime(m.utime, why);
+}
+
+template <>
+bool validate<health_t>(const health_t& m, std::string& why) {
+  return nonNegativeTime(m.utime, why) && finite(m.uptime_s, "uptime_s", why);
+}
+
+template <>
+bool validate<gmm_model_t>(const gmm_model_t& m, std::string& why) {
+  if (!nonNegativeTime(m.utime, why)) return false;
+  if (m.stage < gmm_model_t::STAGE_LIFT || m.stage > gmm_model_t::STAGE_LOWER) return (why = "unknown stage", false);
+  if (m.dim < 1 || m.num_components < 1) return (why = "empty model", false);
+  if (m.cov_size != m.dim * m.dim) return (why = "cov_size != dim*dim", false);
+  if (m.version < 0) return (why = "negative version", false);
+  double psum = 0;
+  for (double p : m.priors) {
+    if (!std::isfinite(p) || p < 0) return (why = "prior not finite or negative", false);
+    psum += p;
+  }
+  if (std::abs(psum - 1.0) > 1e-6) return (why = "priors sum to " + std::to_string(psum), false);
+  for (const auto& mu : m.means)
+    for (double v : mu)
+      if (!std::isfinite(v)) return (why = "non-finite mean", false);
+  for (int k = 0; k < m.num_components; ++k) {
+    Eigen::MatrixXd c(m.dim, m.dim);
+    for (int i = 0; i < m.dim * m.dim; ++i) {
+      const double v = m.covariances[k][i];
+      if (!std::isfinite(v)) return (why = "non-finite covariance", false);
+      c(i / m.dim, i % m.dim) = v;
+    }
+    if ((c - c.transpose()).cwiseAbs().maxCoeff() > 1e-9 * std::max(1.0, c.cwiseAbs().maxCoeff()))
+      return (why = "covariance " + std::to_string(k) + " not symmetric", false);
+    if (Eigen::LLT<Eigen::MatrixXd>(c).info() != Eigen::Success)
+      return (why = "covariance " + std::to_string(k) + " not positive definite", false);
+  }
+  for (double s : m.stiffness)
+    if (!std::isfinite(s)) return (why = "non-finite stiffness", false);
+  for (int i : m.inputs)
+    if (i < 0 || i >= m.dim) return (why = "input index out of range", false);
+  for (int i : m.outputs)
+    if (i < 0 || i >= m.dim) return (why = "output index out of range", false);
+  for (int i = 0; i < m.dim; ++i)
+    if (!std::isfinite(m.norm_offset[i]) || !(m.norm_scale[i] > 0) || !std::isfinite(m.norm_scale[i]))
+      return (why = "bad normalisation", false);
+  if (!finite(m.target, "target", why) || !finite(m.start, "start", why) || !finite(m.duration_s, "duration_s", why))
+    return false;
+  if (!(m.duration_s > 0)) return (why = "duration_s must be positive", false);
+  return true;
+}
+
+}  // namespace cocarry::bus

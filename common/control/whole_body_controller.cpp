@@ -1,0 +1,291 @@
+#include "control/whole_body_controller.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "util/parse.hpp"
+
+namespace cocarry {
+
+const char* toString(StopReason r) {
+  switch (r) {
+    case StopReason::None: return "none";
+    case StopReason::StaleState: return "stale_state";
+    case StopReason::StaleWrench: return "stale_wrench";
+    case StopReason::TorqueSaturation: return "torque_saturation";
+    case StopReason::JointLimit: return "joint_limit";
+    case StopReason::NonFinite: return "nonfinite_input";
+    case StopReason::NoPolicy: return "no_policy";
+  }
+  return "unknown";
+}
+
+const char* toString(ControlMode m) {
+  switch (m) {
+    case ControlMode::Idle: return "idle";
+    case ControlMode::Admittance: return "admittance";
+    case ControlMode::Track: return "track";
+    case ControlMode::Reconfigure: return "reconfigure";
+    case ControlMode::Reproduce: return "reproduce";
+    case ControlMode::SafeStop: return "safe_stop";
+  }
+  return "unknown";
+}
+
+namespace {
+void requirePositive(double v, const char* name) {
+  if (!(v > 0) || !std::isfinite(v)) throw InputError(std::string("controller ") + name + " must be positive, got " + std::to_string(v));
+}
+void requireNonNegative(double v, const char* name) {
+  if (!(v >= 0) || !std::isfinite(v)) throw InputError(std::string("controller ") + name + " must be >= 0, got " + std::to_string(v));
+}
+}  // namespace
+
+void ControllerParams::validate() const {
+  requirePositive(dt, "dt");
+  admittance.validate();
+  requireNonNegative(k_x, "k_x");
+  requireNonNegative(k_o, "k_o");
+  for (int i = 0; i < kNumInputs; ++i) requirePositive(w[i], "w (pseudoinverse weight)");
+  requireNonNegative(k_n, "k_n");
+  requirePositive(velocity_fraction, "velocity_fraction");
+  if (velocity_fraction > 1) throw InputError("controller velocity_fraction must be <= 1");
+  requireNonNegative(joint_limit_margin, "joint_limit_margin");
+  requirePositive(joint_limit_gain, "joint_limit_gain");
+  requirePositive(max_arm_accel, "max_arm_accel");
+  requirePositive(max_wheel_accel, "max_wheel_accel");
+  requirePositive(max_ee_speed, "max_ee_speed");
+  requirePositive(max_tracking_error, "max_tracking_error");
+  requirePositive(stale_state_s, "stale_state_s");
+  requirePositive(stale_wrench_s, "stale_wrench_s");
+  requirePositive(saturation_ratio, "saturation_ratio");
+  requirePositive(capability.alpha, "capability alpha");
+  requirePositive(pinv.epsilon, "pinv epsilon");
+  requireNonNegative(pinv.lambda_max, "pinv lambda_max");
+}
+
+WholeBodyController::WholeBodyController(const WmmKinematics& kin, const ControllerParams& p)
+    : kin_(kin), p_(p), capability_(kin.arm(), p.capability), admittance_(p.admittance) {
+  p_.validate();
+  const RobotModel& m = kin_.model();
+  for (int i = 0; i < kNumWheels; ++i) vmax_[i] = m.wheels.velocity_limit * p_.velocity_fraction;
+  for (int i = 0; i < kNumArmJoints; ++i) vmax_[kNumWheels + i] = m.joints[i].velocity_limit * p_.velocity_fraction;
+}
+
+void WholeBodyController::setMode(ControlMode m) {
+  if (mode_ == ControlMode::SafeStop && m != ControlMode::SafeStop) return;  // leave only through resetSafeStop
+  if (m == ControlMode::SafeStop && mode_ != ControlMode::SafeStop) latched_reason_ = StopReason::None;
+  if (m != mode_) need_seed_ = true;
+  mode_ = m;
+}
+
+void WholeBodyController::resetSafeStop(ControlMode m) {
+  mode_ = m;
+  latched_reason_ = StopReason::None;
+  latched_joint_ = -1;
+  need_seed_ = true;
+}
+
+void WholeBodyController::setTrackTarget(const Eigen::Vector3d& x, double speed) {
+  track_target_ = x;
+  track_speed_ = speed;
+}
+
+void WholeBodyController::seed(const RobotStateData& s) {
+  kin_.compute(s.pose, s.qArm(), ws_);
+  x_ref_ = ws_.flange_world.translation();
+  r_ref_ = ws_.flange_world.linear();
+  admittance_.reset();
+  policy_t_ = 0;
+  need_seed_ = false;
+}
+
+void WholeBodyController::zero(StopReason r, int joint) {
+  out_.v.setZero();
+  v_prev_.setZero();
+  out_.reason = r;
+  out_.reason_joint = joint;
+}
+
+void WholeBodyController::inputBounds(const RobotStateData& s, Vector11d& lo, Vector11d& hi) const {
+  lo = -vmax_;
+  hi = vmax_;
+  const RobotModel& m = kin_.model();
+  for (int i = 0; i < kNumArmJoints; ++i) {
+    const ArmJoint& j = m.joints[i];
+    if (j.continuous) continue;
+    const double q = s.q[kNumWheels + i];
+    const double up = p_.joint_limit_gain * (j.upper - p_.joint_limit_margin - q);
+    const double dn = p_.joint_limit_gain * (j.lower + p_.joint_limit_margin - q);
+    hi[kNumWheels + i] = std::min(hi[kNumWheels + i], std::max(0.0, up));
+    lo[kNumWheels + i] = std::max(lo[kNumWheels + i], std::min(0.0, dn));
+  }
+}
+
+double WholeBodyController::maxScale(const Vector11d& base, const Vector11d& dir, const Vector11d& lo,
+                                     const Vector11d& hi) {
+  double s = 1.0;
+  for (int i = 0; i < kNumInputs; ++i) {
+    if (dir[i] > 1e-12) s = std::min(s, (hi[i] - base[i]) / dir[i]);
+    else if (dir[i] < -1e-12) s = std::min(s, (lo[i] - base[i]) / dir[i]);
+  }
+  return std::clamp(s, 0.0, 1.0);
+}
+
+const ControllerOutput& WholeBodyController::tick(const ControllerInput& in) {
+  const RobotStateData& s = in.state;
+  out_.mode = mode_;
+  out_.reason = StopReason::None;
+  out_.reason_joint = -1;
+
+  if (!s.q.allFinite() || !s.qd.allFinite() || !s.tau_measured.allFinite() || !std::isfinite(s.pose.x) ||
+      !std::isfinite(s.pose.y) || !std::isfinite(s.pose.yaw)) {
+    zero(StopReason::NonFinite);
+    return out_;
+  }
+  kin_.compute(s.pose, s.qArm(), ws_);
+  out_.x = ws_.flange_world.translation();
+  out_.xdot = ws_.jacobian.topRows<3>() * s.qd;
+
+  // Latched conditions first: torque saturation and joint limits end in a safe stop.
+  if (mode_ != ControlMode::Idle && mode_ != ControlMode::SafeStop) {
+    for (int i = 0; i < kNumArmJoints; ++i) {
+      const bool sat = s.saturated[i] || std::abs(s.tau_measured[i]) >= p_.saturation_ratio * s.tau_limit[i];
+      if (sat && p_.stop_on_saturation) {
+        mode_ = ControlMode::SafeStop;
+        latched_reason_ = StopReason::TorqueSaturation;
+        latched_joint_ = i;
+        zero(StopReason::TorqueSaturation, i);
+        out_.mode = mode_;
+        return out_;
+      }
+      const ArmJoint& j = kin_.model().joints[i];
+      const double q = s.q[kNumWheels + i];
+      if (!j.continuous && (q > j.upper || q < j.lower)) {
+        mode_ = ControlMode::SafeStop;
+        latched_reason_ = StopReason::JointLimit;
+        latched_joint_ = i;
+        zero(StopReason::JointLimit, i);
+        out_.mode = mode_;
+        return out_;
+      }
+    }
+  }
+  if (mode_ == ControlMode::SafeStop) {
+    zero(latched_reason_, latched_joint_);
+    return out_;
+  }
+  if (mode_ == ControlMode::Idle) {
+    zero(StopReason::None);
+    need_seed_ = true;
+    return out_;
+  }
+  // Stale inputs: zero now, and re-seed from the measured state when they are fresh again.
+  const bool wrench_needed = mode_ == ControlMode::Admittance || mode_ == ControlMode::Reproduce;
+  if (in.state_age_s > p_.stale_state_s) {
+    zero(StopReason::StaleState);
+    stale_ = true;
+    return out_;
+  }
+  const double wrench_lag_s = (s.utime - in.wrench_utime) * 1e-6;
+  if (wrench_needed && (!in.wrench_valid || !in.wrench.allFinite() || in.wrench_age_s > p_.stale_wrench_s ||
+                        wrench_lag_s > p_.stale_wrench_s)) {
+    zero(StopReason::StaleWrench);
+    stale_ = true;
+    return out_;
+  }
+  if (stale_) {
+    stale_ = false;
+    need_seed_ = true;
+  }
+  if (need_seed_) {
+    seed(s);
+    if (mode_ == ControlMode::Reproduce && policy_) {
+      policy_->start(PolicyInput{0.0, out_.x, out_.xdot, in.wrench.head<3>()});
+    }
+  }
+
+  // Reference for this tick.
+  Eigen::Vector3d xdot_d = Eigen::Vector3d::Zero();
+  const Eigen::Vector3d f_meas = in.wrench.head<3>();
+  switch (mode_) {
+    case ControlMode::Admittance: {
+      xdot_d = admittance_.step(f_meas);
+      break;
+    }
+    case ControlMode::Track: {
+      const Eigen::Vector3d d = track_target_ - x_ref_;
+      const double step = track_speed_ * p_.dt;
+      if (d.norm() > std::max(step, p_.track_tolerance)) xdot_d = d.normalized() * track_speed_;
+      else x_ref_ = track_target_;
+      break;
+    }
+    case ControlMode::Reconfigure: break;
+    case ControlMode::Reproduce: {
+      if (!policy_) {
+        zero(StopReason::NoPolicy);
+        return out_;
+      }
+      out_.policy = policy_->update(PolicyInput{policy_t_, out_.x, out_.xdot, f_meas});
+      policy_t_ += p_.dt;
+      Eigen::Vector3d f = Eigen::Vector3d::Zero();
+      for (int a = 0; a < 3; ++a)
+        if (out_.policy.compliant[a]) f[a] = f_meas[a] + out_.policy.force_offset[a];
+      const Eigen::Vector3d v_adm = admittance_.step(f);
+      for (int a = 0; a < 3; ++a) {
+        if (!out_.policy.compliant[a]) admittance_.resetAxis(a);
+        xdot_d[a] = (out_.policy.compliant[a] ? v_adm[a] : 0.0) + out_.policy.xdot_ff[a];
+      }
+      break;
+    }
+    default: break;
+  }
+  // Reference speed limit, then integrate the reference; it never leads the flange by more than the bound.
+  if (xdot_d.norm() > p_.max_ee_speed) xdot_d *= p_.max_ee_speed / xdot_d.norm();
+  x_ref_ += xdot_d * p_.dt;
+  const Eigen::Vector3d lead = x_ref_ - out_.x;
+  if (lead.norm() > p_.max_tracking_error) x_ref_ = out_.x + lead * (p_.max_tracking_error / lead.norm());
+  out_.x_ref = x_ref_;
+
+  // Task-space velocity: eq. (3) for position, P on the orientation error.
+  Vector6d xr;
+  xr.head<3>() = xdot_d + p_.k_x * (x_ref_ - out_.x);
+  const Eigen::AngleAxisd err(r_ref_ * ws_.flange_world.linear().transpose());
+  xr.tail<3>() = p_.k_o * err.angle() * err.axis();
+
+  Eigen::Matrix<double, 11, 6> jp;
+  const PinvResult pr = weightedPinv<6, 11>(ws_.jacobian, p_.w, p_.pinv, jp);
+  out_.sigma_min = pr.sigma_min;
+  const Vector11d v_task = jp * xr;
+  Vector11d v_null = Vector11d::Zero();
+  if (p_.nullspace && p_.k_n > 0) {
+    Vector11d vn = Vector11d::Zero();
+    vn.tail<kNumArmJoints>() = p_.k_n * capability_.gradient(s.qArm(), &out_.capability);
+    v_null = vn - jp * (ws_.jacobian * vn);  // (I - J# J) v_N without forming the projector
+  } else {
+    out_.capability = capability_.evaluate(ws_.arm);
+  }
+
+  // Limits: scale the null-space part first; the task part only if it alone is out of bounds.
+  Vector11d lo, hi;
+  inputBounds(s, lo, hi);
+  double ts = 1.0;
+  if ((v_task.array() > hi.array()).any() || (v_task.array() < lo.array()).any())
+    ts = maxScale(Vector11d::Zero(), v_task, lo, hi);
+  const Vector11d base = ts * v_task;
+  const double ns = ts < 1.0 ? 0.0 : maxScale(base, v_null, lo, hi);
+  out_.task_scale = ts;
+  out_.null_scale = ns;
+  Vector11d v = base + ns * v_null;
+
+  // Command rate limit: no step in commanded velocity (also when resuming).
+  for (int i = 0; i < kNumInputs; ++i) {
+    const double a = (i < kNumWheels ? p_.max_wheel_accel : p_.max_arm_accel) * p_.dt;
+    v[i] = std::clamp(v[i], v_prev_[i] - a, v_prev_[i] + a);
+  }
+  v_prev_ = v;
+  out_.v = v;
+  return out_;
+}
+
+}  // namespace cocarry

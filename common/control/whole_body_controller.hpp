@@ -1,0 +1,152 @@
+#pragma once
+// Whole-body velocity controller of the WMM (no LCM):
+//   x_dot_r = x_dot_d + K_x (x_d - x)            position, eq. (3); orientation held by omega_r = K_o e_o
+//   v_r     = J# x_dot_r + (I - J# J) v_N          J: 6x11 task-frame pose Jacobian, J# weighted damped pinv
+//   v_N     = k_N [0_4; grad sigma(q_m)]           eqs. (4)-(6), force capability along u
+// The reference x_d comes from the mode: admittance (eq. 2, driven by the wrench estimate), tracking,
+// reconfiguration (held), or a TaskPolicy (learned reproduction). Limits are enforced by scaling the null-space
+// part first and the task part only if it alone violates a bound, so the task direction is never distorted.
+// Safety: non-finite input, stale state or wrench -> zero velocity and a named reason; torque saturation or a
+// joint past its limit -> latched safe stop (zero velocity: the plant's motors hold the arm and the object).
+#include <array>
+#include <memory>
+#include <string>
+
+#include "control/admittance.hpp"
+#include "model/force_capability.hpp"
+#include "model/pseudoinverse.hpp"
+#include "model/robot_state.hpp"
+
+namespace cocarry {
+
+enum class ControlMode { Idle = 0, Admittance = 1, Track = 2, Reconfigure = 3, Reproduce = 4, SafeStop = 5 };
+
+enum class StopReason {
+  None = 0,
+  StaleState,
+  StaleWrench,
+  TorqueSaturation,
+  JointLimit,
+  NonFinite,
+  NoPolicy,
+};
+const char* toString(StopReason r);
+const char* toString(ControlMode m);
+
+struct ControllerParams {
+  double dt = 1e-3;                 // loop period [s]
+  AdmittanceParams admittance;      // eq. (2)
+  double k_x = 50.0;                // position gain K_x [1/s]
+  double k_o = 50.0;                // orientation gain K_o [1/s]
+  Vector11d w = Vector11d::Ones();  // pseudoinverse weights W (wheels 0..3, arm 4..10)
+  PinvOptions pinv;
+  bool nullspace = true;            // force-capability optimisation on
+  double k_n = 0.07;                // null-space gain k_N
+  CapabilityParams capability;      // u, W_tau, alpha, w1, w2
+  double velocity_fraction = 1.0;   // fraction of the URDF velocity limits used (0..1]
+  double joint_limit_margin = 0.05; // keep this far from position limits [rad]
+  double joint_limit_gain = 5.0;    // allowed speed towards a limit = gain * distance [1/s]
+  double max_arm_accel = 5.0;       // command rate limit, arm [rad/s^2]
+  double max_wheel_accel = 40.0;    // command rate limit, wheels [rad/s^2]
+  double max_ee_speed = 0.5;        // Cartesian reference speed limit [m/s] (Kinova twist limit)
+  double max_tracking_error = 0.05; // reference never leads the flange by more [m]
+  double stale_state_s = 0.02;      // state older than this by receipt -> zero command [s]
+  double stale_wrench_s = 0.02;     // wrench estimate older than this (receipt or state clock) -> zero [s]
+  double saturation_ratio = 0.999;  // |tau| >= ratio * limit counts as saturated
+  bool stop_on_saturation = true;
+  double track_tolerance = 1e-3;    // TRACK: target reached [m]
+  void validate() const;            // throws InputError naming the bad value
+};
+
+/// What a task policy (e.g. learned reproduction) asks of the controller each tick.
+struct PolicyOutput {
+  Eigen::Vector3d xdot_ff = Eigen::Vector3d::Zero();      // feed-forward reference velocity [m/s]
+  Eigen::Vector3d force_offset = Eigen::Vector3d::Zero(); // added to the measured force on compliant axes [N]
+  std::array<bool, 3> compliant{{false, false, false}};   // axes driven by the admittance
+  bool done = false;
+};
+
+struct PolicyInput {
+  double t = 0;                    // time since the policy started [s]
+  Eigen::Vector3d x = Eigen::Vector3d::Zero();     // flange position [m]
+  Eigen::Vector3d xdot = Eigen::Vector3d::Zero();  // flange velocity (J qd) [m/s]
+  Eigen::Vector3d force = Eigen::Vector3d::Zero(); // measured external force [N]
+};
+
+class TaskPolicy {
+ public:
+  virtual ~TaskPolicy() = default;
+  virtual void start(const PolicyInput& in) = 0;
+  virtual PolicyOutput update(const PolicyInput& in) = 0;
+};
+
+struct ControllerInput {
+  RobotStateData state;
+  Vector6d wrench = Vector6d::Zero();  // external flange wrench estimate, task frame [N, N m]
+  bool wrench_valid = false;
+  int64_t wrench_utime = 0;  // state clock of the state the estimate came from [us]
+  double state_age_s = 0;    // since receipt [s] (wall clock)
+  double wrench_age_s = 0;   // since receipt [s] (wall clock)
+};
+
+struct ControllerOutput {
+  Vector11d v = Vector11d::Zero();  // command [rad/s]
+  ControlMode mode = ControlMode::Idle;
+  StopReason reason = StopReason::None;  // why the command is zero (None if running)
+  int reason_joint = -1;                 // joint index for saturation / limit reasons
+  Eigen::Vector3d x = Eigen::Vector3d::Zero(), xdot = Eigen::Vector3d::Zero(), x_ref = Eigen::Vector3d::Zero();
+  CapabilityValue capability;
+  double task_scale = 1, null_scale = 1;
+  double sigma_min = 0;
+  PolicyOutput policy;
+};
+
+class WholeBodyController {
+ public:
+  WholeBodyController(const WmmKinematics& kin, const ControllerParams& p);
+
+  /// Mode request; the references are re-seeded from the measured state at the next tick.
+  void setMode(ControlMode m);
+  void setNullspace(bool on) { p_.nullspace = on; }
+  void setTrackTarget(const Eigen::Vector3d& x, double speed);
+  void setPolicy(std::shared_ptr<TaskPolicy> policy) { policy_ = std::move(policy); }
+  /// Leaves a latched safe stop (operator action) into `m`.
+  void resetSafeStop(ControlMode m);
+
+  const ControllerOutput& tick(const ControllerInput& in);
+
+  ControlMode mode() const { return mode_; }
+  const ControllerParams& params() const { return p_; }
+  const WmmState& kinematics() const { return ws_; }
+
+  /// Bounds of each input for the current state: exposed for tests.
+  void inputBounds(const RobotStateData& s, Vector11d& lo, Vector11d& hi) const;
+  /// The largest s in [0,1] with lo <= base + s*dir <= hi (base must itself be within bounds).
+  static double maxScale(const Vector11d& base, const Vector11d& dir, const Vector11d& lo, const Vector11d& hi);
+
+ private:
+  void seed(const RobotStateData& s);
+  void zero(StopReason r, int joint = -1);
+
+  const WmmKinematics& kin_;
+  ControllerParams p_;
+  ForceCapability capability_;
+  AdmittanceFilter admittance_;
+  std::shared_ptr<TaskPolicy> policy_;
+  ControlMode mode_ = ControlMode::Idle;
+  StopReason latched_reason_ = StopReason::None;
+  int latched_joint_ = -1;
+  bool need_seed_ = true;
+  bool stale_ = false;
+  Eigen::Vector3d x_ref_ = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d r_ref_ = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d track_target_ = Eigen::Vector3d::Zero();
+  double track_speed_ = 0.05;
+  double policy_t_ = 0;
+  Vector11d v_prev_ = Vector11d::Zero();
+  Vector11d vmax_;
+  WmmState ws_;
+  ControllerOutput out_;
+};
+
+}  // namespace cocarry

@@ -1,0 +1,237 @@
+#include <gtest/gtest.h>
+
+#include "control/whole_body_controller.hpp"
+#include "test_util.hpp"
+
+using namespace cocarry;
+
+namespace {
+RobotStateData stateAt(const Vector7d& q_arm, PlatformPose pose = {}) {
+  RobotStateData s;
+  s.utime = 1000000;
+  s.seq = 1;
+  s.q.tail<7>() = q_arm;
+  s.pose = pose;
+  s.tau_limit = test::model().effortLimits();
+  return s;
+}
+ControllerInput input(const RobotStateData& s) {
+  ControllerInput in;
+  in.state = s;
+  in.wrench_valid = true;
+  in.wrench_utime = s.utime;
+  return in;
+}
+ControllerParams fastParams() {
+  ControllerParams p;
+  p.max_arm_accel = 1e9;  // no rate limit: check the instantaneous maths
+  p.max_wheel_accel = 1e9;
+  return p;
+}
+// Kinematic integration of a command (the plant's motion without dynamics).
+void integrate(const WmmKinematics& k, RobotStateData& s, const Vector11d& v, double dt) {
+  s.pose = k.integratePlatform(s.pose, v.head<4>(), dt);
+  s.q += v * dt;
+  s.qd = v;
+  s.utime += static_cast<int64_t>(dt * 1e6);
+  ++s.seq;
+}
+}  // namespace
+
+TEST(WholeBodyController, AchievesTheTaskVelocityWhenUnconstrained) {
+  const WmmKinematics kin(test::model());
+  ControllerParams p = fastParams();
+  p.nullspace = false;
+  WholeBodyController c(kin, p);
+  const RobotStateData s = stateAt(test::q0Arm());
+  c.setMode(ControlMode::Track);
+  const Eigen::Vector3d x0 = kin.flangeWorld(s.pose, s.qArm()).translation();
+  const Eigen::Vector3d dir = Eigen::Vector3d(1, -1.5, 0.3).normalized();
+  c.setTrackTarget(x0 + dir, 0.05);
+  const ControllerOutput& out = c.tick(input(s));
+  ASSERT_EQ(out.reason, StopReason::None);
+  EXPECT_DOUBLE_EQ(out.task_scale, 1.0);
+  const Vector6d xdot = c.kinematics().jacobian * out.v;
+  const Eigen::Vector3d expected = dir * 0.05 * (1 + p.k_x * p.dt);
+  EXPECT_LT((xdot.head<3>() - expected).norm(), 1e-9);
+  EXPECT_LT(xdot.tail<3>().norm(), 1e-9);
+  // No wheel fighting in the command.
+  EXPECT_NEAR(out.v.head<4>().dot(Eigen::Vector4d(1, 1, -1, -1)), 0.0, 1e-9);
+}
+
+TEST(WholeBodyController, NullSpaceMotionIsInTheJacobianNullSpace) {
+  const WmmKinematics kin(test::model());
+  ControllerParams p = fastParams();
+  p.k_n = 0.7;
+  p.k_x = 0;  // no position correction: the command is the null-space motion alone
+  p.k_o = 0;
+  WholeBodyController c(kin, p);
+  RobotStateData s = stateAt(test::q0Arm());
+  c.setMode(ControlMode::Reconfigure);
+  for (int k = 0; k < 500; ++k) {
+    const ControllerOutput& out = c.tick(input(s));
+    ASSERT_GT(out.v.norm(), 1e-4);
+    ASSERT_LT((c.kinematics().jacobian * out.v).norm(), 1e-12 + 1e-9 * out.v.norm());
+    integrate(kin, s, out.v, p.dt);
+  }
+}
+
+TEST(WholeBodyController, NullSpaceMotionLeavesTheEndEffectorStill) {
+  const WmmKinematics kin(test::model());
+  ControllerParams p;
+  p.k_n = 0.7;
+  WholeBodyController c(kin, p);
+  RobotStateData s = stateAt(test::q0Arm());
+  c.setMode(ControlMode::Reconfigure);
+  const Eigen::Isometry3d t0 = kin.flangeWorld(s.pose, s.qArm());
+  const ControllerOutput& first = c.tick(input(s));
+  ASSERT_EQ(first.reason, StopReason::None);
+  const double sigma0 = first.capability.sigma;
+  for (int k = 0; k < 3000; ++k) {
+    const ControllerOutput& out = c.tick(input(s));
+    EXPECT_NEAR(out.v.head<4>().dot(Eigen::Vector4d(1, 1, -1, -1)), 0.0, 1e-9);
+    integrate(kin, s, out.v, p.dt);
+  }
+  const Eigen::Isometry3d t1 = kin.flangeWorld(s.pose, s.qArm());
+  // Second-order drift over 3 s is corrected by K_x: it stays in the micrometre range.
+  EXPECT_LT((t1.translation() - t0.translation()).norm(), 1e-4);
+  EXPECT_GT(c.tick(input(s)).capability.sigma, sigma0);
+}
+
+TEST(WholeBodyController, ScalesToRespectJointLimitsWithoutBreakingTheTaskDirection) {
+  const WmmKinematics kin(test::model());
+  ControllerParams p = fastParams();
+  p.nullspace = false;
+  p.w.head<4>().setConstant(1e6);  // wheels (almost) locked: the arm must do the task
+  WholeBodyController c(kin, p);
+  Vector7d q = test::q0Arm();
+  q[3] = test::model().joints[3].upper - p.joint_limit_margin - 0.001;  // elbow next to its limit
+  RobotStateData s = stateAt(q);
+  c.setMode(ControlMode::Track);
+  const Eigen::Vector3d x0 = kin.flangeWorld(s.pose, s.qArm()).translation();
+  // Pick the direction that drives joint 4 into its limit.
+  const Eigen::Vector3d dir = kin.flangeWorld(s.pose, s.qArm()).linear().col(2);  // approach (+x)
+  c.setTrackTarget(x0 + 0.3 * dir, 0.1);
+  Vector11d lo, hi;
+  for (int k = 0; k < 500; ++k) {
+    const ControllerOutput& out = c.tick(input(s));
+    c.inputBounds(s, lo, hi);
+    ASSERT_TRUE(((out.v.array() <= hi.array() + 1e-12) && (out.v.array() >= lo.array() - 1e-12)).all());
+    const Vector6d xd = c.kinematics().jacobian * out.v;
+    if (xd.norm() > 1e-9 && out.task_scale < 1.0) {
+      // The commanded task twist is the unscaled one times a scalar: same direction.
+      const Vector6d xr_dir = xd.normalized();
+      ASSERT_GT(xr_dir.head<3>().normalized().dot((out.x_ref - out.x + dir * 0.1 / p.k_x).normalized()), 0.99);
+    }
+    integrate(kin, s, out.v, p.dt);
+  }
+  EXPECT_LE(s.q[4 + 3], test::model().joints[3].upper);
+}
+
+TEST(WholeBodyController, VelocityLimitsAreRespected) {
+  const WmmKinematics kin(test::model());
+  ControllerParams p = fastParams();
+  p.max_ee_speed = 10;
+  p.max_tracking_error = 10;
+  WholeBodyController c(kin, p);
+  RobotStateData s = stateAt(test::q0Arm());
+  c.setMode(ControlMode::Track);
+  c.setTrackTarget(kin.flangeWorld(s.pose, s.qArm()).translation() + Eigen::Vector3d(5, 0, 0), 5.0);
+  for (int k = 0; k < 50; ++k) {
+    const ControllerOutput& out = c.tick(input(s));
+    for (int i = 0; i < 7; ++i) ASSERT_LE(std::abs(out.v[4 + i]), test::model().joints[i].velocity_limit + 1e-12);
+    integrate(kin, s, out.v, p.dt);
+  }
+}
+
+TEST(WholeBodyController, StaleStateGivesZeroAndResumesWithoutAStep) {
+  const WmmKinematics kin(test::model());
+  ControllerParams p;
+  WholeBodyController c(kin, p);
+  RobotStateData s = stateAt(test::q0Arm());
+  c.setMode(ControlMode::Track);
+  c.setTrackTarget(kin.flangeWorld(s.pose, s.qArm()).translation() + Eigen::Vector3d(0.2, 0, 0), 0.1);
+  for (int k = 0; k < 300; ++k) integrate(kin, s, c.tick(input(s)).v, p.dt);
+  ControllerInput in = input(s);
+  in.state_age_s = 0.021;
+  const ControllerOutput& stale = c.tick(in);
+  EXPECT_EQ(stale.reason, StopReason::StaleState);
+  EXPECT_EQ(stale.v.norm(), 0.0);
+  // Fresh again: the command ramps from zero at the acceleration limit.
+  const ControllerOutput& resumed = c.tick(input(s));
+  EXPECT_EQ(resumed.reason, StopReason::None);
+  EXPECT_LE(resumed.v.tail<7>().cwiseAbs().maxCoeff(), p.max_arm_accel * p.dt + 1e-12);
+}
+
+TEST(WholeBodyController, StaleOrInvalidWrenchStopsAdmittance) {
+  const WmmKinematics kin(test::model());
+  WholeBodyController c(kin, ControllerParams{});
+  const RobotStateData s = stateAt(test::q0Arm());
+  c.setMode(ControlMode::Admittance);
+  ControllerInput in = input(s);
+  in.wrench_age_s = 0.025;
+  EXPECT_EQ(c.tick(in).reason, StopReason::StaleWrench);
+  in = input(s);
+  in.wrench_utime = s.utime - 30000;  // estimate from a state 30 ms older
+  EXPECT_EQ(c.tick(in).reason, StopReason::StaleWrench);
+  in = input(s);
+  in.wrench[2] = std::nan("");
+  EXPECT_EQ(c.tick(in).reason, StopReason::StaleWrench);
+  EXPECT_EQ(c.tick(input(s)).reason, StopReason::None);
+}
+
+TEST(WholeBodyController, TorqueSaturationLatchesASafeStop) {
+  const WmmKinematics kin(test::model());
+  WholeBodyController c(kin, ControllerParams{});
+  RobotStateData s = stateAt(test::q0Arm());
+  c.setMode(ControlMode::Admittance);
+  EXPECT_EQ(c.tick(input(s)).reason, StopReason::None);
+  s.saturated[1] = true;
+  const ControllerOutput& out = c.tick(input(s));
+  EXPECT_EQ(out.reason, StopReason::TorqueSaturation);
+  EXPECT_EQ(out.reason_joint, 1);
+  EXPECT_EQ(out.mode, ControlMode::SafeStop);
+  s.saturated[1] = false;
+  c.setMode(ControlMode::Admittance);  // a plain mode request does not clear it
+  EXPECT_EQ(c.tick(input(s)).reason, StopReason::TorqueSaturation);
+  c.resetSafeStop(ControlMode::Admittance);
+  EXPECT_EQ(c.tick(input(s)).reason, StopReason::None);
+  // Measured torque at the limit also counts.
+  s.tau_measured[3] = -40.0;
+  EXPECT_EQ(c.tick(input(s)).reason, StopReason::TorqueSaturation);
+}
+
+TEST(WholeBodyController, JointPastItsLimitAndNonFiniteStateStop) {
+  const WmmKinematics kin(test::model());
+  WholeBodyController c(kin, ControllerParams{});
+  RobotStateData s = stateAt(test::q0Arm());
+  c.setMode(ControlMode::Reconfigure);
+  s.q[4 + 5] = test::model().joints[5].lower - 0.01;
+  EXPECT_EQ(c.tick(input(s)).reason, StopReason::JointLimit);
+  WholeBodyController c2(kin, ControllerParams{});
+  RobotStateData s2 = stateAt(test::q0Arm());
+  c2.setMode(ControlMode::Reconfigure);
+  s2.q[6] = std::numeric_limits<double>::infinity();
+  const ControllerOutput& out = c2.tick(input(s2));
+  EXPECT_EQ(out.reason, StopReason::NonFinite);
+  EXPECT_TRUE(out.v.allFinite());
+  EXPECT_EQ(out.v.norm(), 0.0);
+}
+
+TEST(WholeBodyController, AdmittanceMovesWithTheForce) {
+  const WmmKinematics kin(test::model());
+  ControllerParams p;
+  WholeBodyController c(kin, p);
+  RobotStateData s = stateAt(test::q0Arm());
+  c.setMode(ControlMode::Admittance);
+  ControllerInput in = input(s);
+  const Eigen::Vector3d x0 = kin.flangeWorld(s.pose, s.qArm()).translation();
+  for (int k = 0; k < 3000; ++k) {
+    in = input(s);
+    in.wrench[2] = 10.3;  // 10 N above the 0.3 N dead-band, upwards
+    integrate(kin, s, c.tick(in).v, p.dt);
+  }
+  // Steady velocity f/Psi_z = 10/400 = 0.025 m/s after ~5 tau (tau = 0.5 s); displacement ~ f/Psi (t - tau)
+  const double dz = kin.flangeWorld(s.pose, s.qArm()).translation().z() - x0.z();
+  EXPECT_NEAR(dz, 10.0 / 400.0 * (3.0 - 0.5), 3e-3);
+}
