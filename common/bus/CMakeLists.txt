@@ -6,7 +6,7 @@ add_library(cocarry_bus STATIC
   validate.cpp
   health.cpp
   convert.cpp)
-target_link_libraries(cocarry_bus PUBLIC Threads::Threads)
+target_link_libraries(cocarry_bus PUBLIC Threads::Threads CLI11::CLI11)
 target_include_directories(cocarry_bus PUBLIC ${CMAKE_SOURCE_DIR}/common)
 target_link_libraries(cocarry_bus PUBLIC cocarry_lcmtypes cocarry_model cocarry_util PkgConfig::LCM PRIVATE cocarry_warnings)
 if(TARGET cocarry_learning)
@@ -14,3 +14,4 @@ if(TARGET cocarry_learning)
   target_link_libraries(cocarry_bus PUBLIC cocarry_learning)
   target_compile_definitions(cocarry_bus PUBLIC COCARRY_HAVE_LEARNING=1)
 endif()
+add_dependencies(cocarry_bus cocarry_lcmtypes_cpp)

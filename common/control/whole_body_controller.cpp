@@ -224,6 +224,7 @@ const ControllerOutput& WholeBodyController::tick(const ControllerInput& in) {
     case ControlMode::Reproduce: {
       if (!policy_) {
         zero(StopReason::NoPolicy);
+        need_seed_ = true;  // start the policy from the measured state once it arrives
         return out_;
       }
       out_.policy = policy_->update(PolicyInput{policy_t_, out_.x, out_.xdot, f_meas});

@@ -64,6 +64,11 @@ struct PolicyOutput {
   Eigen::Vector3d force_offset = Eigen::Vector3d::Zero(); // added to the measured force on compliant axes [N]
   std::array<bool, 3> compliant{{false, false, false}};   // axes driven by the admittance
   bool done = false;
+  // Status, for TASK_STATUS and reports.
+  int stage = 0;                                          // policy-defined stage code (0: none)
+  double stage_time = 0, stage_max = 0;                   // [s]
+  Eigen::Vector3d target = Eigen::Vector3d::Zero();       // current stage target [m]
+  bool fallback = false;                                  // a learned model was queried far from its data
 };
 
 struct PolicyInput {
@@ -109,7 +114,11 @@ class WholeBodyController {
   void setMode(ControlMode m);
   void setNullspace(bool on) { p_.nullspace = on; }
   void setTrackTarget(const Eigen::Vector3d& x, double speed);
-  void setPolicy(std::shared_ptr<TaskPolicy> policy) { policy_ = std::move(policy); }
+  void setPolicy(std::shared_ptr<TaskPolicy> policy) {
+    policy_ = std::move(policy);
+    need_seed_ = true;
+  }
+  bool hasPolicy() const { return policy_ != nullptr; }
   /// Leaves a latched safe stop (operator action) into `m`.
   void resetSafeStop(ControlMode m);
 

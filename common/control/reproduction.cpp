@@ -1,0 +1,117 @@
+#include "control/reproduction.hpp"
+
+#include <cmath>
+
+namespace cocarry {
+
+const char* reproStageName(int stage) {
+  switch (stage) {
+    case kReproLift: return "lift";
+    case kReproCarry: return "carry";
+    case kReproLower: return "lower";
+    case kReproDone: return "done";
+    default: return "none";
+  }
+}
+
+void ReproductionParams::validate() const {
+  if (!(tolerance_z > 0) || !(tolerance_xy > 0)) throw InputError("reproduction tolerances must be positive");
+  if (!(timeout_factor > 0) || !std::isfinite(timeout_factor)) throw InputError("reproduction timeout_factor must be positive");
+}
+
+namespace {
+void requireShape(const learning::GmmModel& m, size_t inputs, size_t outputs, bool stiffness, const char* stage) {
+  m.validate();
+  if (m.inputs.size() != inputs || m.outputs.size() != outputs)
+    throw learning::ModelError(std::string(stage) + " model: expected " + std::to_string(inputs) + " inputs and " +
+                               std::to_string(outputs) + " outputs");
+  if (stiffness && m.stiffness.size() != m.numComponents())
+    throw learning::ModelError(std::string(stage) + " model: no stiffness vector");
+  if (!(m.duration_s > 0)) throw learning::ModelError(std::string(stage) + " model: duration_s must be positive");
+}
+}  // namespace
+
+ReproductionPolicy::ReproductionPolicy(const StageModels& models, const ReproductionParams& p)
+    : models_(models), p_(p), in1_(1), out1_(1), in2_(2), out2_(2), cov2_(2, 2) {
+  p_.validate();
+  if (models_.lift) {
+    requireShape(*models_.lift, 1, 1, true, "lift");
+    lift_force_.emplace(*models_.lift);
+  }
+  if (models_.carry) {
+    requireShape(*models_.carry, 2, 2, false, "carry");
+    carry_gmr_.emplace(*models_.carry, models_.carry->inputs, models_.carry->outputs);
+  }
+  if (models_.lower) {
+    requireShape(*models_.lower, 1, 1, true, "lower");
+    lower_force_.emplace(*models_.lower);
+  }
+}
+
+void ReproductionPolicy::enter(int stage, const PolicyInput& in) {
+  stage_ = stage;
+  stage_start_t_ = in.t;
+}
+
+void ReproductionPolicy::start(const PolicyInput& in) {
+  enter(lift_force_ ? kReproLift : carry_gmr_ ? kReproCarry : lower_force_ ? kReproLower : kReproDone, in);
+}
+
+PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
+  PolicyOutput out;
+  const double t = in.t - stage_start_t_;
+  // Advance through stages whose end condition holds (at most one switch per tick).
+  switch (stage_) {
+    case kReproLift: {
+      const auto& m = *models_.lift;
+      if (in.x.z() >= m.target.z() - p_.tolerance_z || t >= p_.timeout_factor * m.duration_s)
+        enter(carry_gmr_ ? kReproCarry : lower_force_ ? kReproLower : kReproDone, in);
+      break;
+    }
+    case kReproCarry: {
+      const auto& m = *models_.carry;
+      if ((in.x.head<2>() - m.target.head<2>()).norm() <= p_.tolerance_xy || t >= p_.timeout_factor * m.duration_s)
+        enter(lower_force_ ? kReproLower : kReproDone, in);
+      break;
+    }
+    case kReproLower: {
+      const auto& m = *models_.lower;
+      if (in.x.z() <= m.target.z() + p_.tolerance_z || t >= p_.timeout_factor * m.duration_s) enter(kReproDone, in);
+      break;
+    }
+    default: break;
+  }
+  out.stage = stage_;
+  out.stage_time = in.t - stage_start_t_;
+  switch (stage_) {
+    case kReproLift:
+    case kReproLower: {
+      const bool lift = stage_ == kReproLift;
+      auto& model = lift ? *lift_force_ : *lower_force_;
+      const auto& m = lift ? *models_.lift : *models_.lower;
+      in1_[0] = in.x.z();
+      const learning::QueryInfo qi = model.force(in1_, out1_);
+      out.compliant = {false, false, true};
+      out.force_offset.z() = out1_[0];
+      out.fallback = qi.fallback;
+      out.stage_max = p_.timeout_factor * m.duration_s;
+      out.target = m.target;
+      break;
+    }
+    case kReproCarry: {
+      const auto& m = *models_.carry;
+      in2_ = in.x.head<2>();
+      const learning::QueryInfo qi = carry_gmr_->queryMean(in2_, out2_);
+      out.xdot_ff.head<2>() = out2_;
+      out.compliant = {p_.carry_compliant, p_.carry_compliant, false};
+      out.fallback = qi.fallback;
+      out.stage_max = p_.timeout_factor * m.duration_s;
+      out.target = m.target;
+      break;
+    }
+    default: out.done = true; break;
+  }
+  return out;
+}
+
+}  // namespace cocarry

@@ -1,0 +1,54 @@
+#pragma once
+// Reproduction of the demonstrated co-carrying task from learned models (the paper's section III-C):
+//  - lifting and lowering: admittance in the vertical axis only, driven by the measured force plus the learned
+//    demonstrator force f_s(z) = sum_k w_k(z) K_k (mu_k^z - z), eq. (9); horizontal position held;
+//  - carrying: GMR from horizontal position to horizontal velocity (feed-forward), the horizontal axes also
+//    compliant to the user's pull (option), vertical position held;
+//  - stage switching when the flange reaches the stage's target (mean end point of the demonstrations), or when
+//    the stage has run as long as the longest demonstration of it (times `timeout_factor`).
+#include <optional>
+
+#include "control/whole_body_controller.hpp"
+#include "learning/gmr.hpp"
+#include "learning/stiffness.hpp"
+
+namespace cocarry {
+
+enum ReproStage : int { kReproNone = 0, kReproLift = 1, kReproCarry = 2, kReproLower = 3, kReproDone = 4 };
+const char* reproStageName(int stage);
+
+struct ReproductionParams {
+  double tolerance_z = 0.003;     // lift/lower target reached when within this [m]
+  double tolerance_xy = 0.01;     // carry target reached when within this [m]
+  double timeout_factor = 1.0;    // stage time-out = factor * longest demonstration of the stage
+  bool carry_compliant = true;    // horizontal admittance to the user's pull while carrying
+  void validate() const;
+};
+
+/// The learned models of the three stages (any may be missing; the policy then refuses to start that stage).
+struct StageModels {
+  std::optional<learning::GmmModel> lift, carry, lower;
+  bool complete() const { return lift && carry && lower; }
+};
+
+class ReproductionPolicy : public TaskPolicy {
+ public:
+  /// Throws learning::ModelError if a model lacks what its stage needs (stiffness, index sets).
+  ReproductionPolicy(const StageModels& models, const ReproductionParams& p);
+  void start(const PolicyInput& in) override;
+  PolicyOutput update(const PolicyInput& in) override;
+  int stage() const { return stage_; }
+
+ private:
+  void enter(int stage, const PolicyInput& in);
+  StageModels models_;
+  ReproductionParams p_;
+  std::optional<learning::ImpedanceModel> lift_force_, lower_force_;
+  std::optional<learning::Gmr> carry_gmr_;
+  int stage_ = kReproNone;
+  double stage_start_t_ = 0;
+  Eigen::VectorXd in1_, out1_, in2_, out2_;
+  Eigen::MatrixXd cov2_;
+};
+
+}  // namespace cocarry

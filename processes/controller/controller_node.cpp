@@ -1,0 +1,165 @@
+#include "controller_node.hpp"
+
+#include <iostream>
+
+#include "bus/convert.hpp"
+#include "bus/gmm_convert.hpp"
+
+namespace cocarry {
+
+// Learned models per stage. A model replaces the one in use only if its version is newer; a model that fails
+// validation (in the Inbox, in conversion, or in building the policy) is rejected and the old one kept.
+class ModelStore {
+ public:
+  StageModels models;
+  std::array<int64_t, 3> versions{{-1, -1, -1}};
+  bool policy_dirty = false;
+};
+
+namespace {
+int32_t faultCode(StopReason r) {
+  switch (r) {
+    case StopReason::StaleState: return fault_t::REASON_STALE_STATE;
+    case StopReason::StaleWrench: return fault_t::REASON_STALE_WRENCH;
+    case StopReason::TorqueSaturation: return fault_t::REASON_TORQUE_SATURATION;
+    case StopReason::JointLimit: return fault_t::REASON_JOINT_LIMIT;
+    case StopReason::NonFinite: return fault_t::REASON_NONFINITE;
+    case StopReason::NoPolicy: return fault_t::REASON_MODEL_REJECTED;
+    default: return 0;
+  }
+}
+}  // namespace
+
+ControllerNode::ControllerNode(bus::Bus& bus, bus::ProcessMonitor& monitor, const WmmKinematics& kin,
+                               const ControllerParams& p, ControlMode initial, const ControllerNodeOptions& opt,
+                               const ReproductionParams& repro)
+    : bus_(bus),
+      monitor_(monitor),
+      kin_(kin),
+      controller_(kin, p),
+      opt_(opt),
+      wrench_(bus, monitor, bus.channels().wrench_estimate, bus::InboxOptions{1, false}),
+      state_(bus, monitor, bus.channels().state, bus::InboxOptions{1, true},
+             [this](const robot_state_t& m) { onState(m); }),
+      mode_(bus, monitor, bus.channels().controller_mode, bus::InboxOptions{8, true},
+            [this](const controller_mode_t& m) { onMode(m); }),
+      models_(bus, monitor, bus.channels().gmm_model, bus::InboxOptions{64, false},
+              [this](const gmm_model_t& m) { onModel(m); }),
+      store_(std::make_unique<ModelStore>()),
+      repro_(repro) {
+  controller_.setMode(initial);
+}
+
+ControllerNode::~ControllerNode() = default;
+
+void ControllerNode::onMode(const controller_mode_t& m) {
+  const auto mode = static_cast<ControlMode>(m.mode);
+  controller_.setNullspace(m.nullspace);
+  if (mode == ControlMode::Track) controller_.setTrackTarget(Eigen::Vector3d(m.x_target[0], m.x_target[1], m.x_target[2]), m.max_speed);
+  if (controller_.mode() == ControlMode::SafeStop && mode != ControlMode::SafeStop) {
+    controller_.resetSafeStop(mode);
+  } else {
+    controller_.setMode(mode);
+  }
+  std::cerr << "cocarry-controller: mode " << toString(mode) << (m.nullspace ? " (null space on)" : "") << std::endl;
+}
+
+void ControllerNode::onModel(const gmm_model_t& msg) {
+  const int idx = msg.stage - 1;
+  if (msg.version <= store_->versions[idx]) return;  // re-publication of what we have, or an older model
+  try {
+    learning::GmmModel m = bus::fromMessage(msg);
+    StageModels candidate = store_->models;
+    (idx == 0 ? candidate.lift : idx == 1 ? candidate.carry : candidate.lower) = m;
+    if (candidate.complete()) {
+      auto policy = std::make_shared<ReproductionPolicy>(candidate, repro_);  // validates what the stages need
+      if (controller_.mode() != ControlMode::Reproduce || !controller_.hasPolicy()) controller_.setPolicy(policy);
+      else pending_policy_ = policy;  // never swap models under a running reproduction
+    }
+    store_->models = candidate;
+    store_->versions[idx] = msg.version;
+    monitor_.clear(fault_t::REASON_MODEL_REJECTED);
+    std::cerr << "cocarry-controller: accepted " << reproStageName(msg.stage) << " model v" << msg.version << " (K "
+              << msg.num_components << ")" << std::endl;
+  } catch (const std::exception& e) {
+    auto& st = monitor_.channel(bus_.channels().gmm_model);
+    st.rejected_invalid++;
+    st.last_reject_reason = e.what();
+    monitor_.raise(fault_t::REASON_MODEL_REJECTED, "model_rejected",
+                   std::string(reproStageName(msg.stage)) + " model v" + std::to_string(msg.version) + ": " + e.what());
+  }
+}
+
+void ControllerNode::onState(const robot_state_t& m) {
+  if (opt_.wait_for_models && controller_.mode() == ControlMode::Reproduce && !controller_.hasPolicy() &&
+      !pending_policy_)
+    return;  // a lockstep plant waits, without moving, until the models are in
+  ControllerInput in;
+  in.state = bus::fromMessage(m);
+  in.state_age_s = 0.0;  // handled on receipt
+  if (wrench_.has()) {
+    const wrench_estimate_t& w = wrench_.latest();
+    in.wrench = bus::wrenchFromMessage(w);
+    in.wrench_valid = w.valid;
+    in.wrench_utime = w.utime;
+    in.wrench_age_s = (bus::monotonicUs() - wrench_.receiptUs()) * 1e-6;
+  }
+  if (pending_policy_ && controller_.mode() != ControlMode::Reproduce) {
+    controller_.setPolicy(pending_policy_);
+    pending_policy_.reset();
+  }
+  const ControllerOutput& out = controller_.tick(in);
+  robot_command_t cmd{};
+  cmd.utime = m.utime;
+  cmd.seq = ++cmd_seq_;
+  cmd.state_seq = m.seq;
+  bus::copyTo(cmd.v_ref, out.v);
+  cmd.mode = static_cast<int8_t>(out.mode);
+  bus_.publish(bus_.channels().command, cmd);
+  reportReason(out);
+
+  if (++states_seen_ % opt_.status_every == 0) {
+    task_status_t st{};
+    st.utime = m.utime;
+    st.mode = static_cast<int8_t>(out.mode);
+    st.stage = static_cast<int8_t>(out.mode == ControlMode::Reproduce ? out.policy.stage : 0);
+    st.stage_time_s = out.policy.stage_time;
+    st.stage_max_s = out.policy.stage_max;
+    bus::copyTo(st.ee_position, out.x);
+    bus::copyTo(st.ee_velocity, out.xdot);
+    bus::copyTo(st.stage_target, out.x_ref);
+    st.sigma = out.capability.sigma;
+    st.sigma1 = out.capability.sigma1;
+    st.sigma2 = out.capability.sigma2;
+    st.support_force = out.policy.force_offset.z();
+    for (int i = 0; i < 3; ++i) st.model_versions[i] = store_->versions[i];
+    st.faulted = out.mode == ControlMode::SafeStop;
+    bus_.publish(bus_.channels().task_status, st);
+  }
+}
+
+void ControllerNode::reportReason(const ControllerOutput& out) {
+  if (out.reason == last_reason_) return;
+  if (last_reason_ != StopReason::None && last_reason_ != StopReason::TorqueSaturation &&
+      last_reason_ != StopReason::JointLimit)
+    monitor_.clear(faultCode(last_reason_));
+  if (out.reason != StopReason::None) {
+    std::string detail = std::string("controller output zero: ") + toString(out.reason);
+    if (out.reason_joint >= 0) detail += " at joint " + std::to_string(out.reason_joint + 1);
+    monitor_.raise(faultCode(out.reason), toString(out.reason), detail);
+  }
+  if (last_reason_ == StopReason::TorqueSaturation || last_reason_ == StopReason::JointLimit)
+    monitor_.clear(faultCode(last_reason_));
+  last_reason_ = out.reason;
+}
+
+void ControllerNode::poll() {
+  const bool stale = state_.has() && bus::monotonicUs() - state_.receiptUs() > opt_.stale_state_fault_s * 1e6;
+  if (stale)
+    monitor_.raise(fault_t::REASON_STALE_STATE, "stale_state",
+                   "no valid STATE for " + std::to_string(opt_.stale_state_fault_s) + " s (plant lost?)");
+  else if (state_.has() && monitor_.active(fault_t::REASON_STALE_STATE) && last_reason_ != StopReason::StaleState)
+    monitor_.clear(fault_t::REASON_STALE_STATE);
+}
+
+}  // namespace cocarry

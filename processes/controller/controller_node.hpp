@@ -1,0 +1,61 @@
+#pragma once
+// The controller process's bus side: turns messages into ControllerInput, the output into COMMAND,
+// TASK_STATUS and FAULT. All control maths is in common/control.
+#include <cocarry/controller_mode_t.hpp>
+#include <cocarry/gmm_model_t.hpp>
+#include <cocarry/robot_command_t.hpp>
+#include <cocarry/robot_state_t.hpp>
+#include <cocarry/task_status_t.hpp>
+#include <cocarry/wrench_estimate_t.hpp>
+#include <memory>
+
+#include "bus/health.hpp"
+#include "bus/inbox.hpp"
+#include "control/reproduction.hpp"
+#include "control/whole_body_controller.hpp"
+
+namespace cocarry {
+
+struct ControllerNodeOptions {
+  int status_every = 20;              // publish TASK_STATUS every N states (50 Hz at 1 kHz)
+  double stale_state_fault_s = 0.1;   // no state at all for this long -> fault (nothing to command)
+  bool wait_for_models = false;       // reproduce mode: answer no state before the learned models are in
+};
+
+class ModelStore;  // learned models (reproduction), defined with the reproduction policy
+
+class ControllerNode {
+ public:
+  ControllerNode(bus::Bus& bus, bus::ProcessMonitor& monitor, const WmmKinematics& kin, const ControllerParams& p,
+                 ControlMode initial, const ControllerNodeOptions& opt, const ReproductionParams& repro);
+  ~ControllerNode();
+  /// Polls watchdogs (no state at all); call from the main loop.
+  void poll();
+  WholeBodyController& controller() { return controller_; }
+
+ private:
+  void onState(const robot_state_t& m);
+  void onMode(const controller_mode_t& m);
+  void onModel(const gmm_model_t& m);
+  void reportReason(const ControllerOutput& out);
+
+  bus::Bus& bus_;
+  bus::ProcessMonitor& monitor_;
+  const WmmKinematics& kin_;
+  WholeBodyController controller_;
+  ControllerNodeOptions opt_;
+  bus::Inbox<wrench_estimate_t> wrench_;
+  bus::Inbox<robot_state_t> state_;
+  bus::Inbox<controller_mode_t> mode_;
+  bus::Inbox<gmm_model_t> models_;
+  std::unique_ptr<ModelStore> store_;
+  ReproductionParams repro_;
+  std::shared_ptr<ReproductionPolicy> pending_policy_;
+  int64_t cmd_seq_ = 0;
+  int64_t states_seen_ = 0;
+  int64_t last_state_seq_ = -1;
+  int64_t last_mode_seq_ = -1;
+  StopReason last_reason_ = StopReason::None;
+};
+
+}  // namespace cocarry

@@ -1,0 +1,98 @@
+// cocarry-controller: whole-body admittance / tracking / reconfiguration / reproduction controller.
+// Answers every STATE with one COMMAND; reads WRENCH_ESTIMATE, CONTROLLER_MODE and GMM_MODEL.
+#include <iostream>
+#include <map>
+
+#include "bus/cli.hpp"
+#include "controller_node.hpp"
+#include "util/parse.hpp"
+
+using namespace cocarry;
+
+namespace {
+std::map<std::string, ControlMode> modeNames() {
+  return {{"idle", ControlMode::Idle},
+          {"admittance", ControlMode::Admittance},
+          {"track", ControlMode::Track},
+          {"reconfigure", ControlMode::Reconfigure},
+          {"reproduce", ControlMode::Reproduce}};
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"cocarry-controller: whole-body admittance control with force-capability optimisation"};
+  bus::BusOptions bus_opt;
+  ControllerParams p;
+  ControllerNodeOptions node_opt;
+  ReproductionParams repro;
+  std::string urdf = defaultUrdfPath();
+  std::string mode_name = "idle";
+  std::vector<double> lambda{100, 100, 200}, psi{200, 200, 400}, gamma{0, 0, 0}, w, w_tau{1, 1, 1, 1, 2.5, 2.5, 2.5},
+      u{0, 0, 1};
+  bool no_nullspace = false;
+  bus::addBusOptions(app, bus_opt);
+  bus::addConfigOption(app);
+  app.add_option("--urdf", urdf, "robot model")->check(CLI::ExistingFile);
+  app.add_option("--mode", mode_name, "initial mode")->check(CLI::IsMember({"idle", "admittance", "track", "reconfigure", "reproduce"}));
+  app.add_option("--dt", p.dt, "loop period [s]");
+  app.add_option("--lambda", lambda, "admittance Lambda, 3 values [N s^2/m]")->expected(3);
+  app.add_option("--psi", psi, "admittance Psi, 3 values [N s/m]")->expected(3);
+  app.add_option("--gamma", gamma, "admittance Gamma, 3 values [N/m]")->expected(3);
+  app.add_option("--deadband", p.admittance.deadband, "force dead-band [N]");
+  app.add_option("--kx", p.k_x, "position gain K_x [1/s]");
+  app.add_option("--ko", p.k_o, "orientation gain K_o [1/s]");
+  app.add_option("--weights", w, "pseudoinverse weights W, 11 values (wheels FL FR RL RR, joints 1-7)")->expected(11);
+  app.add_option("--kn", p.k_n, "null-space gain k_N");
+  app.add_flag("--no-nullspace", no_nullspace, "disable the force-capability optimisation");
+  app.add_option("--w-tau", w_tau, "torque-limit scaling W_tau, 7 values")->expected(7);
+  app.add_option("--u", u, "force direction u, 3 values")->expected(3);
+  app.add_option("--alpha", p.capability.alpha, "sigma2 normalisation alpha");
+  app.add_option("--w1", p.capability.w1, "weight of sigma1");
+  app.add_option("--w2", p.capability.w2, "weight of sigma2");
+  app.add_option("--velocity-fraction", p.velocity_fraction, "fraction of the URDF velocity limits used");
+  app.add_option("--joint-limit-margin", p.joint_limit_margin, "distance kept from position limits [rad]");
+  app.add_option("--max-arm-accel", p.max_arm_accel, "command rate limit, arm [rad/s^2]");
+  app.add_option("--max-wheel-accel", p.max_wheel_accel, "command rate limit, wheels [rad/s^2]");
+  app.add_option("--max-ee-speed", p.max_ee_speed, "reference speed limit [m/s]");
+  app.add_option("--stale-state-s", p.stale_state_s, "state age limit [s]");
+  app.add_option("--stale-wrench-s", p.stale_wrench_s, "wrench estimate age limit [s]");
+  app.add_option("--saturation-ratio", p.saturation_ratio, "|tau| >= ratio*limit is saturation");
+  app.add_option("--status-every", node_opt.status_every, "TASK_STATUS every N states")->check(CLI::PositiveNumber);
+  app.add_option("--repro-tolerance-z", repro.tolerance_z, "lift/lower target reached within [m]");
+  app.add_option("--repro-tolerance-xy", repro.tolerance_xy, "carry target reached within [m]");
+  app.add_option("--repro-timeout-factor", repro.timeout_factor, "stage time-out / longest demonstration");
+  app.add_flag("!--repro-carry-stiff", repro.carry_compliant, "carry without horizontal compliance");
+  app.add_flag("--wait-for-models", node_opt.wait_for_models, "reproduce: answer no state before the models are in");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    p.admittance.lambda = Eigen::Vector3d(lambda[0], lambda[1], lambda[2]);
+    p.admittance.psi = Eigen::Vector3d(psi[0], psi[1], psi[2]);
+    p.admittance.gamma = Eigen::Vector3d(gamma[0], gamma[1], gamma[2]);
+    p.admittance.dt = p.dt;
+    if (!w.empty()) p.w = Eigen::Map<const Vector11d>(w.data());
+    p.capability.w_tau = Eigen::Map<const Vector7d>(w_tau.data());
+    p.capability.u = Eigen::Vector3d(u[0], u[1], u[2]);
+    if (!(p.capability.u.norm() > 0)) throw InputError("--u must be a non-zero direction");
+    p.nullspace = !no_nullspace;
+    p.validate();
+    repro.validate();
+    const RobotModel model = RobotModel::load(urdf);
+    const WmmKinematics kin(model);
+    bus::Bus bus(bus_opt);
+    bus::ProcessMonitor monitor(bus, "cocarry-controller");
+    ControllerNode node(bus, monitor, kin, p, modeNames().at(mode_name), node_opt, repro);
+    bus::installStopSignals();
+    monitor.publishHealth();
+    std::cerr << "cocarry-controller: mode " << mode_name << ", null space " << (p.nullspace ? "on" : "off")
+              << ", on " << bus.url() << std::endl;
+    while (!bus::stopFlag()) {
+      bus.handleOnce(10);
+      node.poll();
+      monitor.tick();
+    }
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << "cocarry-controller: " << e.what() << std::endl;
+    return 1;
+  }
+}

@@ -1,0 +1,216 @@
+#include "plant_node.hpp"
+
+#include <cocarry/ft_sensor_t.hpp>
+#include <cocarry/ground_truth_t.hpp>
+#include <cocarry/robot_state_t.hpp>
+#include <ctime>
+#include <iostream>
+
+#include "bus/cli.hpp"
+#include "bus/convert.hpp"
+
+namespace cocarry {
+
+PlantNode::PlantNode(bus::Bus& bus, bus::ProcessMonitor& monitor, sim::Plant& plant, const PlantNodeOptions& opt)
+    : bus_(bus),
+      monitor_(monitor),
+      plant_(plant),
+      opt_(opt),
+      commands_(bus, monitor, bus.channels().command, bus::InboxOptions{1, true}),
+      controls_(bus, monitor, bus.channels().sim_control, bus::InboxOptions{32, true},
+                [this](const sim_control_t& m) { onSimControl(m); }) {
+  if (opt_.payload_kg > 0) {
+    const bool with_user = opt_.people == sim::People::User || opt_.people == sim::People::UserAndDemonstrator;
+    plant_.attachObject(opt_.payload_kg, with_user);
+  }
+}
+
+void PlantNode::onSimControl(const sim_control_t& m) {
+  try {
+    switch (m.action) {
+      case sim_control_t::ACTION_ATTACH_PAYLOAD: plant_.attachObject(m.payload_kg, false); break;
+      case sim_control_t::ACTION_RELEASE_PAYLOAD: plant_.releaseObject(); break;
+      case sim_control_t::ACTION_START_SCRIPT: {
+        const sim::People p = m.people == sim_control_t::PEOPLE_USER ? sim::People::User
+                              : m.people == sim_control_t::PEOPLE_USER_AND_DEMONSTRATOR
+                                  ? sim::People::UserAndDemonstrator
+                                  : sim::People::None;
+        if (m.payload_kg > 0 && !plant_.sample().truth.attached) plant_.attachObject(m.payload_kg, p != sim::People::None);
+        plant_.startScript(p, static_cast<uint64_t>(m.seed));
+        script_started_ = true;
+        break;
+      }
+      case sim_control_t::ACTION_STOP_SCRIPT: plant_.stopScript(); break;
+      default: break;
+    }
+    std::cerr << "cocarry-plant: sim control action " << int(m.action) << " payload " << m.payload_kg << " kg"
+              << std::endl;
+  } catch (const std::exception& e) {
+    monitor_.raise(fault_t::REASON_BAD_INPUT, "bad_sim_control", e.what());
+  }
+}
+
+void PlantNode::publishState() {
+  const sim::PlantSample& s = plant_.sample();
+  const int64_t utime = static_cast<int64_t>(std::llround(s.time * 1e6));
+  RobotStateData d;
+  d.utime = utime;
+  d.seq = ++seq_;
+  d.q = s.q;
+  d.qd = s.qd;
+  d.pose = s.pose;
+  d.twist = s.twist;
+  d.tau_measured = s.tau_measured;
+  d.tau_limit = s.tau_limit;
+  d.saturated = s.saturated;
+  d.holding = s.hold_active;
+  const int8_t mode = opt_.clock == ClockMode::Lockstep ? robot_state_t::PLANT_LOCKSTEP : robot_state_t::PLANT_REALTIME;
+  bus_.publish(bus_.channels().state, bus::toMessage(d, s.flange_world, mode, applied_cmd_seq_));
+
+  ft_sensor_t ft{};
+  ft.utime = utime;
+  ft.seq = seq_;
+  ft.sensor_id = ft_sensor_t::SENSOR_WRIST;
+  for (int i = 0; i < 3; ++i) {
+    ft.force[i] = s.ft_wrist[i];
+    ft.torque[i] = s.ft_wrist[3 + i];
+  }
+  ft.force_noise_std = plant_.config().ft_force_noise;
+  bus_.publish(bus_.channels().ft_sensor, ft);
+  if (s.truth.demonstrator_active) {
+    ft_sensor_t h{};
+    h.utime = utime;
+    h.seq = seq_;
+    h.sensor_id = ft_sensor_t::SENSOR_DEMO_HANDLE;
+    for (int i = 0; i < 3; ++i) h.force[i] = s.demo_handle_force[i];
+    h.force_noise_std = plant_.config().handle_force_noise;
+    bus_.publish(bus_.channels().demo_handle_ft, h);
+  }
+  ground_truth_t g{};
+  g.utime = utime;
+  g.state_seq = seq_;
+  for (int i = 0; i < 3; ++i) {
+    g.ext_force[i] = s.truth.wrench_flange[i];
+    g.ext_torque[i] = s.truth.wrench_flange[3 + i];
+    g.demo_force[i] = s.truth.demonstrator_force[i];
+    g.user_force[i] = s.truth.user_force[i];
+    g.user_target[i] = s.truth.user_target[i];
+  }
+  const Eigen::Quaterniond oq(s.truth.object_pose.linear());
+  const Eigen::Vector3d op = s.truth.object_pose.translation();
+  const double pose[7] = {op.x(), op.y(), op.z(), oq.w(), oq.x(), oq.y(), oq.z()};
+  for (int i = 0; i < 7; ++i) g.object_pose[i] = pose[i];
+  g.payload_kg = s.truth.payload_kg;
+  g.object_attached = s.truth.attached;
+  g.script_stage = static_cast<int8_t>(s.truth.stage);
+  bus_.publish(bus_.channels().ground_truth, g);
+}
+
+bool PlantNode::commandFresh() const {
+  if (!have_cmd_) return false;
+  if (opt_.clock == ClockMode::Lockstep && !monitor_.active(fault_t::REASON_LOCKSTEP_TIMEOUT))
+    return plant_.sample().time - cmd_receipt_sim_ <= opt_.watchdog_s + 1e-9;
+  return bus::monotonicUs() - cmd_receipt_wall_ <= static_cast<int64_t>(opt_.watchdog_s * 1e6);
+}
+
+void PlantNode::stepOnce() {
+  // Take a newly arrived command (start guard: it must answer a state we published).
+  if (commands_.takeNewCount() > 0) {
+    const robot_command_t& c = commands_.latest();
+    if (c.state_seq < 0 || c.state_seq > seq_) {
+      monitor_.channel(bus_.channels().command).rejected_invalid++;
+      monitor_.channel(bus_.channels().command).last_reject_reason = "answers a state not yet published";
+    } else {
+      cmd_ = c;
+      have_cmd_ = true;
+      cmd_receipt_sim_ = plant_.sample().time;
+      cmd_receipt_wall_ = commands_.receiptUs();
+    }
+  }
+  sim::PlantInput in;
+  if (commandFresh()) {
+    for (int i = 0; i < kNumInputs; ++i) in.v_ref[i] = cmd_.v_ref[i];
+    applied_cmd_seq_ = cmd_.seq;
+    monitor_.clear(fault_t::REASON_COMMAND_TIMEOUT);
+  } else {
+    in.hold = true;
+    if (have_cmd_ || seq_ > 1000)
+      monitor_.raise(fault_t::REASON_COMMAND_TIMEOUT, "command_timeout",
+                     "no valid COMMAND for " + std::to_string(opt_.watchdog_s) + " s: wheels stopped, arm holding");
+  }
+  plant_.step(in);
+  const sim::PlantSample& s = plant_.sample();
+  if (!script_started_ && opt_.script_start_s >= 0 && s.time >= opt_.script_start_s) {
+    plant_.startScript(opt_.people, opt_.script_seed);
+    script_started_ = true;
+  }
+  if (script_started_ && s.truth.stage == 4 && script_done_at_ < 0) script_done_at_ = s.time;
+}
+
+int PlantNode::run() {
+  const double dt = plant_.config().dt;
+  publishState();
+  monitor_.publishHealth();
+  timespec next{};
+  clock_gettime(CLOCK_MONOTONIC, &next);
+  const auto advance = [&](timespec& t) {
+    t.tv_nsec += static_cast<long>(dt * 1e9 / opt_.realtime_factor);
+    while (t.tv_nsec >= 1000000000L) {
+      t.tv_nsec -= 1000000000L;
+      ++t.tv_sec;
+    }
+  };
+  while (!bus::stopFlag()) {
+    if (opt_.clock == ClockMode::Lockstep && !monitor_.active(fault_t::REASON_LOCKSTEP_TIMEOUT)) {
+      // Wait for the command answering the state just published.
+      const int64_t deadline = bus::monotonicUs() + static_cast<int64_t>(opt_.lockstep_timeout_s * 1e6);
+      bool answered = false;
+      while (!bus::stopFlag()) {
+        const int64_t left_ms = (deadline - bus::monotonicUs()) / 1000;
+        if (left_ms < 0) break;
+        bus_.handleOnce(static_cast<int>(std::max<int64_t>(1, left_ms)));
+        if (commands_.has() && commands_.latest().state_seq == seq_) {
+          answered = true;
+          break;
+        }
+      }
+      if (!answered && !bus::stopFlag()) {
+        if (seq_ > 0 || have_cmd_)
+          monitor_.raise(fault_t::REASON_LOCKSTEP_TIMEOUT, "lockstep_timeout",
+                         "no answer to state " + std::to_string(seq_) + " within " +
+                             std::to_string(opt_.lockstep_timeout_s) + " s: free-running at real time, holding");
+        else {  // nobody there yet: keep offering the first state, without moving
+          publishState();
+          monitor_.tick();
+          continue;
+        }
+        clock_gettime(CLOCK_MONOTONIC, &next);
+      }
+    } else {
+      // Real time (or lockstep fallback): take what has arrived, then pace to the wall clock.
+      while (bus_.handleOnce(0)) {
+      }
+      if (opt_.clock == ClockMode::Lockstep && commands_.has() && commands_.latest().state_seq == seq_) {
+        monitor_.clear(fault_t::REASON_LOCKSTEP_TIMEOUT);  // the loop is closed again
+      }
+      advance(next);
+      clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
+    }
+    stepOnce();
+    publishState();
+    monitor_.tick();
+    const double t = plant_.sample().time;
+    if (opt_.duration_s > 0 && t >= opt_.duration_s) {
+      std::cerr << "cocarry-plant: duration " << opt_.duration_s << " s reached" << std::endl;
+      break;
+    }
+    if (opt_.exit_after_script_s >= 0 && script_done_at_ >= 0 && t >= script_done_at_ + opt_.exit_after_script_s) {
+      std::cerr << "cocarry-plant: script done at " << script_done_at_ << " s" << std::endl;
+      break;
+    }
+  }
+  monitor_.publishHealth();
+  return 0;
+}
+
+}  // namespace cocarry

@@ -1,0 +1,65 @@
+#pragma once
+// The simulated plant on the bus. This is the plant contract (docs/plant-contract.md), which a hardware bridge
+// must honour too:
+// - publishes STATE (robot_state_t) every control period (1 kHz), FT_SENSOR, and (simulation only)
+//   DEMO_HANDLE_FT while a demonstrator acts and GROUND_TRUTH;
+// - applies the latest valid COMMAND; a command is valid if it decodes, is finite, and answers a state this plant
+//   published (start guard: nothing moves before the first STATE, and a command naming a future state is refused);
+// - watchdog timed from receipt: no valid command for `watchdog_s` (50 ms) -> wheels stop, the arm holds its
+//   position, fault `command_timeout` published once; a fresh command resumes and clears it;
+// - lockstep clock: state n is published, the plant steps when the command answering n arrives; if none arrives
+//   within `lockstep_timeout_s` of wall time it reports `lockstep_timeout` and free-runs at real time under the
+//   watchdog (the robot holds) until commands come back: a fault, never a hang.
+#include <cocarry/robot_command_t.hpp>
+#include <cocarry/sim_control_t.hpp>
+
+#include "bus/health.hpp"
+#include "bus/inbox.hpp"
+#include "sim/src/plant.hpp"
+
+namespace cocarry {
+
+enum class ClockMode { RealTime, Lockstep };
+
+struct PlantNodeOptions {
+  ClockMode clock = ClockMode::Lockstep;
+  double watchdog_s = 0.05;           // command expiry, from receipt [s]
+  double lockstep_timeout_s = 0.1;    // wall time to wait for the answer to a state [s]
+  double duration_s = 0;              // stop after this sim time (0: run until stopped) [s]
+  double script_start_s = -1;         // start the people's script at this sim time (< 0: on SIM_CONTROL only)
+  sim::People people = sim::People::None;
+  uint64_t script_seed = 1;
+  double payload_kg = 0;              // attached at start (with the user if people includes the user)
+  double exit_after_script_s = -1;    // exit this long after the script is done (< 0: never)
+  double realtime_factor = 1.0;       // real-time mode pacing (1 = wall clock)
+};
+
+class PlantNode {
+ public:
+  PlantNode(bus::Bus& bus, bus::ProcessMonitor& monitor, sim::Plant& plant, const PlantNodeOptions& opt);
+  /// Runs until stopped or the duration is reached; returns the process exit status.
+  int run();
+
+ private:
+  void publishState();
+  void onSimControl(const sim_control_t& m);
+  bool commandFresh() const;
+  void stepOnce();
+
+  bus::Bus& bus_;
+  bus::ProcessMonitor& monitor_;
+  sim::Plant& plant_;
+  PlantNodeOptions opt_;
+  bus::Inbox<robot_command_t> commands_;
+  bus::Inbox<sim_control_t> controls_;
+  int64_t seq_ = -1;              // last published state
+  int64_t applied_cmd_seq_ = -1;
+  robot_command_t cmd_{};         // last valid command
+  bool have_cmd_ = false;
+  double cmd_receipt_sim_ = -1;   // sim time of receipt (lockstep) [s]
+  int64_t cmd_receipt_wall_ = 0;  // monotonic receipt (real time) [us]
+  double script_done_at_ = -1;
+  bool script_started_ = false;
+};
+
+}  // namespace cocarry
