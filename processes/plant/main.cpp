@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   app.add_option("--lockstep-timeout-s", opt.lockstep_timeout_s, "wall time to wait for a command in lockstep [s]");
   app.add_option("--duration-s", opt.duration_s, "stop after this sim time [s] (0: run until stopped)");
   app.add_option("--payload", opt.payload_kg, "object mass attached at start [kg]");
+  app.add_option("--payload-at-s", opt.payload_at_s, "attach --payload (compact, no user) at this sim time [s]");
   app.add_option("--people", people, "none, user, demo (user and demonstrator)")->check(CLI::IsMember({"none", "user", "demo"}));
   app.add_option("--script-start-s", opt.script_start_s, "start the people's script at this sim time [s]");
   app.add_option("--script-seed", script_seed, "seed of this demonstration's variation");

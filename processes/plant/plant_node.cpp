@@ -19,7 +19,7 @@ PlantNode::PlantNode(bus::Bus& bus, bus::ProcessMonitor& monitor, sim::Plant& pl
       commands_(bus, monitor, bus.channels().command, bus::InboxOptions{1, true}),
       controls_(bus, monitor, bus.channels().sim_control, bus::InboxOptions{32, true},
                 [this](const sim_control_t& m) { onSimControl(m); }) {
-  if (opt_.payload_kg > 0) {
+  if (opt_.payload_kg > 0 && opt_.payload_at_s < 0) {
     const bool with_user = opt_.people == sim::People::User || opt_.people == sim::People::UserAndDemonstrator;
     plant_.attachObject(opt_.payload_kg, with_user);
   }
@@ -145,6 +145,10 @@ void PlantNode::stepOnce() {
     script_started_ = true;
   }
   if (script_started_ && s.truth.stage == 4 && script_done_at_ < 0) script_done_at_ = s.time;
+  if (!payload_attached_ && opt_.payload_at_s >= 0 && s.time >= opt_.payload_at_s) {
+    if (opt_.payload_kg > 0) plant_.attachObject(opt_.payload_kg, false);
+    payload_attached_ = true;
+  }
 }
 
 int PlantNode::run() {

@@ -30,6 +30,7 @@ struct PlantNodeOptions {
   sim::People people = sim::People::None;
   uint64_t script_seed = 1;
   double payload_kg = 0;              // attached at start (with the user if people includes the user)
+  double payload_at_s = -1;           // >= 0: attach `payload_kg` (compact, no user) at this sim time instead
   double exit_after_script_s = -1;    // exit this long after the script is done (< 0: never)
   double realtime_factor = 1.0;       // real-time mode pacing (1 = wall clock)
 };
@@ -60,6 +61,7 @@ class PlantNode {
   int64_t cmd_receipt_wall_ = 0;  // monotonic receipt (real time) [us]
   double script_done_at_ = -1;
   bool script_started_ = false;
+  bool payload_attached_ = false;
 };
 
 }  // namespace cocarry

@@ -1,0 +1,165 @@
+#include "sim/src/people.hpp"
+
+#include <cmath>
+#include <string>
+
+#include "util/parse.hpp"
+
+namespace cocarry::sim {
+namespace {
+
+void requireFinite(double v, const std::string& name) {
+  if (!std::isfinite(v)) throw InputError(name + ": " + std::to_string(v) + " is not a finite number");
+}
+void requirePositive(double v, const std::string& name) {
+  requireFinite(v, name);
+  if (!(v > 0)) throw InputError(name + ": " + std::to_string(v) + " must be > 0");
+}
+void requireNonNegative(double v, const std::string& name) {
+  requireFinite(v, name);
+  if (!(v >= 0)) throw InputError(name + ": " + std::to_string(v) + " must be >= 0");
+}
+void requireRange(double v, double lo, double hi, const std::string& name) {
+  requireFinite(v, name);
+  if (v < lo || v > hi)
+    throw InputError(name + ": " + std::to_string(v) + " must be in [" + std::to_string(lo) + ", " +
+                     std::to_string(hi) + "]");
+}
+
+}  // namespace
+
+const char* peopleName(People p) {
+  switch (p) {
+    case People::None: return "none";
+    case People::User: return "user";
+    case People::Demonstrator: return "demonstrator";
+    case People::UserAndDemonstrator: return "user+demonstrator";
+  }
+  return "?";
+}
+
+void ScriptConfig::validate() const {
+  requireNonNegative(start_delay, "script.start_delay");
+  requireRange(lift_height, 0.0, 1.0, "script.lift_height");
+  requireRange(carry_dx, -10.0, 10.0, "script.carry_dx");
+  requireRange(carry_dy, -10.0, 10.0, "script.carry_dy");
+  requirePositive(lift_duration, "script.lift_duration");
+  requirePositive(carry_duration, "script.carry_duration");
+  requirePositive(lower_duration, "script.lower_duration");
+  requireNonNegative(pause, "script.pause");
+}
+
+void PeopleConfig::validate() const {
+  requireRange(user_stiffness, 0.0, 1e5, "people.user_stiffness");
+  requireRange(user_damping, 0.0, 1e4, "people.user_damping");
+  requireRange(user_weight_share, 0.0, 1.0, "people.user_weight_share");
+  requireRange(demonstrator_stiffness, 0.0, 1e5, "people.demonstrator_stiffness");
+  requireRange(demonstrator_damping, 0.0, 1e4, "people.demonstrator_damping");
+  requireRange(timing_variation, 0.0, 0.5, "people.timing_variation");
+  requireRange(path_variation, 0.0, 0.2, "people.path_variation");
+  requireRange(gain_variation, 0.0, 0.5, "people.gain_variation");
+}
+
+Rng::Rng(std::uint64_t seed) : engine_(seed) {}
+
+double Rng::uniform() {
+  // 53 random bits -> [0, 1): exact and portable.
+  return static_cast<double>(engine_() >> 11) * (1.0 / 9007199254740992.0);
+}
+
+double Rng::uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
+
+double Rng::gaussian() {
+  if (has_spare_) {
+    has_spare_ = false;
+    return spare_;
+  }
+  double u1 = uniform();
+  while (u1 <= 0.0) u1 = uniform();
+  const double u2 = uniform();
+  const double r = std::sqrt(-2.0 * std::log(u1));
+  spare_ = r * std::sin(2.0 * M_PI * u2);
+  has_spare_ = true;
+  return r * std::cos(2.0 * M_PI * u2);
+}
+
+ScriptVariation ScriptVariation::draw(const PeopleConfig& cfg, std::uint64_t seed) {
+  Rng rng(seed);
+  ScriptVariation v;
+  // Always draw the same count, so one amplitude set to 0 does not shift the others.
+  v.time_scale = 1.0 + cfg.timing_variation * rng.uniform(-1, 1);
+  for (int i = 0; i < 3; ++i) v.path_bump[i] = cfg.path_variation * rng.uniform(-1, 1);
+  v.user_gain_scale = 1.0 + cfg.gain_variation * rng.uniform(-1, 1);
+  v.demonstrator_gain_scale = 1.0 + cfg.gain_variation * rng.uniform(-1, 1);
+  return v;
+}
+
+double minimumJerk(double tau) {
+  if (tau <= 0) return 0;
+  if (tau >= 1) return 1;
+  return tau * tau * tau * (10 - 15 * tau + 6 * tau * tau);
+}
+
+double minimumJerkRate(double tau) {
+  if (tau <= 0 || tau >= 1) return 0;
+  return 30 * tau * tau * (1 - tau) * (1 - tau);
+}
+
+CarryScript::CarryScript(const ScriptConfig& cfg, const ScriptVariation& var) : cfg_(cfg), var_(var) {
+  cfg_.validate();
+}
+
+double CarryScript::stageStart(int stage) const {
+  const double k = var_.time_scale;
+  const double lift = cfg_.start_delay * k;
+  const double carry = lift + (cfg_.lift_duration + cfg_.pause) * k;
+  const double lower = carry + (cfg_.carry_duration + cfg_.pause) * k;
+  const double done = lower + cfg_.lower_duration * k;
+  switch (stage) {
+    case 1: return lift;
+    case 2: return carry;
+    case 3: return lower;
+    case 4: return done;
+    default: return 0.0;
+  }
+}
+
+double CarryScript::duration() const { return stageStart(4); }
+
+ScriptTarget CarryScript::at(double t) const {
+  const double k = var_.time_scale;
+  const double h = cfg_.lift_height;
+  const Eigen::Vector3d carry(cfg_.carry_dx, cfg_.carry_dy, 0.0);
+  ScriptTarget out;
+  if (t < stageStart(1)) {
+    out.stage = 0;
+    return out;
+  }
+  if (t < stageStart(2)) {
+    const double T = cfg_.lift_duration * k;
+    const double tau = (t - stageStart(1)) / T;
+    out.stage = 1;
+    out.offset.z() = h * minimumJerk(tau);
+    out.velocity.z() = h * minimumJerkRate(tau) / T;
+    return out;
+  }
+  if (t < stageStart(3)) {
+    const double T = cfg_.carry_duration * k;
+    const double tau = (t - stageStart(2)) / T;
+    const double s = minimumJerk(tau), sd = minimumJerkRate(tau) / T;
+    out.stage = 2;
+    out.offset = carry * s + var_.path_bump * std::sin(M_PI * s);
+    out.offset.z() += h;
+    out.velocity = carry * sd + var_.path_bump * (M_PI * std::cos(M_PI * s) * sd);
+    return out;
+  }
+  const double T = cfg_.lower_duration * k;
+  const double tau = (t - stageStart(3)) / T;
+  out.stage = t < stageStart(4) ? 3 : 4;
+  out.offset = carry;
+  out.offset.z() = h * (1.0 - minimumJerk(tau));
+  out.velocity.z() = -h * minimumJerkRate(tau) / T;
+  return out;
+}
+
+}  // namespace cocarry::sim

@@ -1,0 +1,113 @@
+#pragma once
+// The simulated people of a co-carrying run: the USER (holds the object's far end) and the DEMONSTRATOR
+// (guides the robot's tool during demonstrations), and the scripted lift / carry / lower they follow.
+//
+// Both people are modelled as the compliance of a human arm around an intended hand trajectory:
+//   F = K (p_target - p) + D (v_target - v) + F_ff,   F_ff = (0, 0, share * m * g)
+// Defaults K = 300 N/m, D = 40 N s/m: measured human hand stiffness is of the order 100-1000 N/m
+// (Mussa-Ivaldi, Hogan & Bizzi 1985, J. Neurosci. 5(10); Burdet et al. 2001, Nature 414) and hand viscosity
+// of the order 5-50 N s/m (Tsuji et al. 1995, Biol. Cybern. 72). These are order-of-magnitude figures, not fits.
+//
+// Script (all profiles minimum-jerk, s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5, peak speed 1.875 D / T):
+//   stage 0 idle (start_delay) -> 1 lift by lift_height (lift_duration) + pause -> 2 carry by (carry_dx, carry_dy)
+//   (carry_duration) + pause -> 3 lower by lift_height (lower_duration) -> 4 done (targets stay at the end point).
+// A stage lasts from the start of its motion to the start of the next motion (the pause after a motion belongs to
+// the stage of that motion). Defaults: lift/lower 0.16 m in 4 s (peak 0.075 m/s), carry |(0.9, -1.35)| = 1.622 m
+// in 25 s (peak 0.122 m/s), pauses 1.5 s; total 1 + 4 + 1.5 + 25 + 1.5 + 4 = 37 s.
+#include <Eigen/Core>
+#include <cstdint>
+#include <random>
+
+namespace cocarry::sim {
+
+enum class People {
+  None,                   // nobody acts (the object, if any, hangs on the robot's grasp)
+  User,                   // the user holds the far end and follows the script
+  Demonstrator,           // only the demonstrator guides the tool
+  UserAndDemonstrator,    // a demonstration: both follow the script
+};
+const char* peopleName(People p);
+
+struct ScriptConfig {
+  double start_delay = 1.0;     // [s] idle before the lift starts
+  double lift_height = 0.16;    // [m]
+  double carry_dx = 0.9;        // [m] task frame
+  double carry_dy = -1.35;      // [m]
+  double lift_duration = 4.0;   // [s]
+  double carry_duration = 25.0; // [s]
+  double lower_duration = 4.0;  // [s]
+  double pause = 1.5;           // [s] after the lift and after the carry
+  void validate() const;        // throws InputError naming the field
+};
+
+struct PeopleConfig {
+  double user_stiffness = 300.0;        // K_u [N/m]
+  double user_damping = 40.0;           // D_u [N s/m]
+  double user_weight_share = 0.5;       // share of the object's weight the user carries (feed-forward)
+  double demonstrator_stiffness = 300.0;// K_d [N/m]
+  double demonstrator_damping = 40.0;   // D_d [N s/m]
+  // Variation between demonstrations, drawn from the script seed (uniform in +-):
+  double timing_variation = 0.10;       // relative, all durations scaled by one factor
+  double path_variation = 0.02;         // [m] per axis, a sin(pi s) bump on the carry path (end points kept)
+  double gain_variation = 0.10;         // relative, each person's K and D scaled by one factor
+  void validate() const;
+};
+
+/// One demonstration's draw of the variation (identity when all variation amplitudes are 0).
+struct ScriptVariation {
+  double time_scale = 1.0;
+  Eigen::Vector3d path_bump = Eigen::Vector3d::Zero();
+  double user_gain_scale = 1.0;
+  double demonstrator_gain_scale = 1.0;
+  static ScriptVariation draw(const PeopleConfig& cfg, std::uint64_t seed);
+};
+
+struct ScriptTarget {
+  int stage = 0;                                       // 0 idle, 1 lift, 2 carry, 3 lower, 4 done
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();    // displacement from the start position [m]
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // [m/s]
+};
+
+/// The lift / carry / lower displacement profile as a function of time since the script started.
+class CarryScript {
+ public:
+  CarryScript() = default;
+  CarryScript(const ScriptConfig& cfg, const ScriptVariation& var);
+  ScriptTarget at(double t) const;
+  double duration() const;          // time at which stage 4 (done) begins [s]
+  double stageStart(int stage) const;  // start of stage 1..4 [s]
+  const ScriptConfig& config() const { return cfg_; }
+  const ScriptVariation& variation() const { return var_; }
+
+ private:
+  ScriptConfig cfg_;
+  ScriptVariation var_;
+};
+
+/// Minimum-jerk profile: s(tau) and ds/dtau for tau in [0, 1] (clamped outside).
+double minimumJerk(double tau);
+double minimumJerkRate(double tau);
+
+/// The spring-damper law of a person's hand (see the header comment).
+inline Eigen::Vector3d personForce(double stiffness, double damping, const Eigen::Vector3d& target_pos,
+                                   const Eigen::Vector3d& target_vel, const Eigen::Vector3d& pos,
+                                   const Eigen::Vector3d& vel, double feedforward_up) {
+  return stiffness * (target_pos - pos) + damping * (target_vel - vel) + Eigen::Vector3d(0, 0, feedforward_up);
+}
+
+/// Deterministic random numbers (same sequence on every platform: mt19937_64's output is fixed by the standard;
+/// the uniform and Gaussian transforms are our own, not the library's implementation-defined distributions).
+class Rng {
+ public:
+  explicit Rng(std::uint64_t seed);
+  double uniform();                  // [0, 1)
+  double uniform(double lo, double hi);
+  double gaussian();                 // standard normal (Box-Muller, pairs cached)
+
+ private:
+  std::mt19937_64 engine_;
+  bool has_spare_ = false;
+  double spare_ = 0.0;
+};
+
+}  // namespace cocarry::sim
