@@ -24,15 +24,17 @@ object:
   width: 0.1                # [m]
   height: 0.05              # [m]
   payload_size: 0.05        # [m] edge of the compact payload (force-capability runs), centred at the tool frame
+  grasp: pivot              # pivot: the box hangs on a ball joint at the tool point (forces only); rigid: fixed grasp
 
 script:                     # minimum-jerk profiles; the user and the demonstrator follow the same timing
   start_delay: 1.0          # [s]
-  lift_height: 0.16         # [m]  peak speed 1.875*0.16/4 = 0.075 m/s
-  carry_dx: 0.9             # [m]  carry |(0.9, -1.35)| = 1.622 m in 25 s: peak 0.122 m/s
+  lift_height: 0.16         # [m]  peak speed 1.875*0.16/6 = 0.05 m/s (needs Psi_z*v = 20 N from the demonstrator)
+  carry_dx: 0.9             # [m]  carry |(0.9, -1.35)| = 1.622 m in 50 s: peak 0.061 m/s (paper: ~0.047 m/s)
   carry_dy: -1.35           # [m]
-  lift_duration: 4.0        # [s]
-  carry_duration: 25.0      # [s]
-  lower_duration: 4.0       # [s]
+  lift_duration: 6.0        # [s]  with the paper's Psi_z = 400 N s/m a 4 s lift needs ~30 N of push at the tool,
+                            #      which saturates wrist joint 6 (16 N m) through the tool's lever arm
+  carry_duration: 50.0      # [s]
+  lower_duration: 6.0       # [s]
   pause: 1.5                # [s] after the lift and after the carry
 
 people:                     # F = K (p_target - p) + D (v_target - v) + share m g (up)

@@ -52,7 +52,7 @@ Bus::Bus(const BusOptions& opt) : channels_(opt.channel_prefix) {
   if (!lcm_->good()) {
     throw BusError("LCM could not start on '" + url_ +
                    "'. For udpm:// a multicast route is required, even on one host. Run inside a private network "
-                   "namespace with one (tools/cocarry-netns), or: ip route add 224.0.0.0/4 dev lo");
+                   "namespace with one (tools/netns/cocarry-netns), or: ip route add 224.0.0.0/4 dev lo");
   }
 }
 

@@ -254,36 +254,67 @@ const ControllerOutput& WholeBodyController::tick(const ControllerInput& in) {
   const Eigen::AngleAxisd err(r_ref_ * ws_.flange_world.linear().transpose());
   xr.tail<3>() = p_.k_o * err.angle() * err.axis();
 
-  Eigen::Matrix<double, 11, 6> jp;
-  const PinvResult pr = weightedPinv<6, 11>(ws_.jacobian, p_.w, p_.pinv, jp);
-  out_.sigma_min = pr.sigma_min;
-  const Vector11d v_task = jp * xr;
-  Vector11d v_null = Vector11d::Zero();
+  // Null-space direction (gradient ascent of sigma, arm joints only: the wheels get no null-space command).
+  Vector11d vn = Vector11d::Zero();
   if (p_.nullspace && p_.k_n > 0) {
-    Vector11d vn = Vector11d::Zero();
     vn.tail<kNumArmJoints>() = p_.k_n * capability_.gradient(s.qArm(), &out_.capability);
-    v_null = vn - jp * (ws_.jacobian * vn);  // (I - J# J) v_N without forming the projector
   } else {
     out_.capability = capability_.evaluate(ws_.arm);
   }
 
-  // Limits: scale the null-space part first; the task part only if it alone is out of bounds.
+  // Limits by saturation in the null space: solve; if an input leaves its bounds, pin it at the bound, take its
+  // column out of J and solve again for the rest (so the task is still met exactly when it can be). Only when that
+  // fails is the task scaled, as a whole, which keeps its direction; the null-space part is scaled first.
   Vector11d lo, hi;
   inputBounds(s, lo, hi);
+  Matrix6x11d j = ws_.jacobian;
+  Vector11d pinned = Vector11d::Zero();
+  std::array<bool, kNumInputs> is_pinned{};
+  Vector11d v_task, v_null;
+  Eigen::Matrix<double, 11, 6> jp;
+  for (int iter = 0; iter <= kNumInputs; ++iter) {
+    const PinvResult pr = weightedPinv<6, 11>(j, p_.w, p_.pinv, jp);
+    if (iter == 0) out_.sigma_min = pr.sigma_min;
+    v_task = pinned + jp * (xr - ws_.jacobian * pinned);
+    Vector11d vn_free = vn;
+    for (int i = 0; i < kNumInputs; ++i)
+      if (is_pinned[i]) vn_free[i] = 0;
+    v_null = vn_free - jp * (j * vn_free);  // (I - J# J) v_N without forming the projector
+    const Vector11d v_try = v_task + v_null;
+    int worst = -1;
+    double worst_excess = 1e-12;
+    for (int i = 0; i < kNumInputs; ++i) {
+      if (is_pinned[i]) continue;
+      const double excess = std::max(v_try[i] - hi[i], lo[i] - v_try[i]);
+      if (excess > worst_excess) {
+        worst_excess = excess;
+        worst = i;
+      }
+    }
+    if (worst < 0 || iter == kNumInputs) break;
+    is_pinned[worst] = true;
+    pinned[worst] = std::clamp(v_try[worst], lo[worst], hi[worst]);
+    j.col(worst).setZero();
+  }
   double ts = 1.0;
-  if ((v_task.array() > hi.array()).any() || (v_task.array() < lo.array()).any())
+  if ((v_task.array() > hi.array() + 1e-12).any() || (v_task.array() < lo.array() - 1e-12).any())
     ts = maxScale(Vector11d::Zero(), v_task, lo, hi);
   const Vector11d base = ts * v_task;
   const double ns = ts < 1.0 ? 0.0 : maxScale(base, v_null, lo, hi);
   out_.task_scale = ts;
   out_.null_scale = ns;
+  out_.pinned = static_cast<int>(std::count(is_pinned.begin(), is_pinned.end(), true));
   Vector11d v = base + ns * v_null;
 
-  // Command rate limit: no step in commanded velocity (also when resuming).
+  // Command rate limit: no step in commanded velocity (also when resuming). The change is scaled as a whole, so
+  // the command keeps the structure of the solution (no wheel-fighting component is created).
+  double rate_scale = 1.0;
   for (int i = 0; i < kNumInputs; ++i) {
     const double a = (i < kNumWheels ? p_.max_wheel_accel : p_.max_arm_accel) * p_.dt;
-    v[i] = std::clamp(v[i], v_prev_[i] - a, v_prev_[i] + a);
+    const double dv = std::abs(v[i] - v_prev_[i]);
+    if (dv > a) rate_scale = std::min(rate_scale, a / dv);
   }
+  v = v_prev_ + rate_scale * (v - v_prev_);
   v_prev_ = v;
   out_.v = v;
   return out_;

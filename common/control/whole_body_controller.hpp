@@ -38,7 +38,11 @@ struct ControllerParams {
   AdmittanceParams admittance;      // eq. (2)
   double k_x = 50.0;                // position gain K_x [1/s]
   double k_o = 50.0;                // orientation gain K_o [1/s]
-  Vector11d w = Vector11d::Ones();  // pseudoinverse weights W (wheels 0..3, arm 4..10)
+  // Pseudoinverse weights W (cost v^T W v; wheels 0..3 in (rad/s)^-2, arm 4..10). The paper does not give W.
+  // A wheel rate of 1 rad/s moves the platform only r = 0.076 m/s, so W_wheel = 1 makes platform motion ~170x dearer
+  // than arm motion and the arm stretches to singularity on a long carry. W_wheel = 5e-4 ~ 0.1 r^2 prices 1 m/s of
+  // platform motion like 0.3 rad/s of one joint: the platform carries large displacements, the arm stays folded.
+  Vector11d w = (Vector11d() << 5e-4, 5e-4, 5e-4, 5e-4, 1, 1, 1, 1, 1, 1, 1).finished();
   PinvOptions pinv;
   bool nullspace = true;            // force-capability optimisation on
   double k_n = 0.07;                // null-space gain k_N
@@ -102,6 +106,7 @@ struct ControllerOutput {
   Eigen::Vector3d x = Eigen::Vector3d::Zero(), xdot = Eigen::Vector3d::Zero(), x_ref = Eigen::Vector3d::Zero();
   CapabilityValue capability;
   double task_scale = 1, null_scale = 1;
+  int pinned = 0;  // inputs held at a bound by the limit handling this tick
   double sigma_min = 0;
   PolicyOutput policy;
 };

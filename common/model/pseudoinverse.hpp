@@ -11,7 +11,7 @@
 namespace cocarry {
 
 struct PinvOptions {
-  double epsilon = 0.04;     // singular-value threshold where damping starts [same units as J W^-1/2]
+  double epsilon = 0.02;     // singular-value threshold where damping starts [same units as J W^-1/2]
   double lambda_max = 0.04;  // maximal damping
 };
 

@@ -36,6 +36,7 @@
 #include <BulletDynamics/Featherstone/btMultiBodyFixedConstraint.h>
 #include <BulletDynamics/Featherstone/btMultiBodyJointLimitConstraint.h>
 #include <BulletDynamics/Featherstone/btMultiBodyJointMotor.h>
+#include <BulletDynamics/Featherstone/btMultiBodyPoint2Point.h>
 #include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
 #include <BulletDynamics/Featherstone/btMultiBodyMLCPConstraintSolver.h>
 #include <BulletDynamics/MLCPSolvers/btDantzigSolver.h>
@@ -215,7 +216,8 @@ struct Plant::Impl {
 
   std::unique_ptr<btCollisionShape> object_shape;
   std::unique_ptr<btRigidBody> object;
-  std::unique_ptr<btMultiBodyFixedConstraint> grasp;
+  std::unique_ptr<btMultiBodyConstraint> grasp;
+  btMultiBodyFixedConstraint* grasp_fixed = nullptr;  // the grasp, when rigid (angular rows too)
   double object_mass = 0.0;
   bool object_is_box = false;
   Eigen::Matrix3d grasp_axes_pre = Eigen::Matrix3d::Identity();  // angular row axes used in the last solve
@@ -490,6 +492,7 @@ struct Plant::Impl {
     if (grasp) {
       world->removeMultiBodyConstraint(grasp.get());
       grasp.reset();
+      grasp_fixed = nullptr;
     }
     if (object) {
       world->removeRigidBody(object.get());
@@ -542,8 +545,15 @@ struct Plant::Impl {
     const Eigen::Isometry3d com = comWorld(kLastLink);
     const Eigen::Vector3d pivot_a = com.inverse() * tool.translation();
     const Eigen::Matrix3d frame_a = com.linear().transpose() * body.linear();  // grasp frame = object frame
-    grasp = std::make_unique<btMultiBodyFixedConstraint>(mb.get(), kLastLink, object.get(), bt(pivot_a), pivot_b,
-                                                         bt(frame_a), btMatrix3x3::getIdentity());
+    if (with_user && cfg.object.pivot_grasp) {
+      grasp = std::make_unique<btMultiBodyPoint2Point>(mb.get(), kLastLink, object.get(), bt(pivot_a), pivot_b);
+      grasp_fixed = nullptr;
+    } else {
+      auto fixed = std::make_unique<btMultiBodyFixedConstraint>(mb.get(), kLastLink, object.get(), bt(pivot_a), pivot_b,
+                                                                bt(frame_a), btMatrix3x3::getIdentity());
+      grasp_fixed = fixed.get();
+      grasp = std::move(fixed);
+    }
     grasp->setMaxAppliedImpulse(btScalar(cfg.platform_motor_force * cfg.dt));
     world->addMultiBodyConstraint(grasp.get());
     object_mass = mass;
@@ -560,6 +570,7 @@ struct Plant::Impl {
     if (!grasp) return;
     world->removeMultiBodyConstraint(grasp.get());
     grasp.reset();
+    grasp_fixed = nullptr;
   }
 
   void start(People mode, std::uint64_t seed) {
@@ -622,7 +633,7 @@ struct Plant::Impl {
       motors[l]->setVelocityTarget(btScalar(v[kNumWheels + i]));
       if (joint_damping[l] != 0) mb->addJointTorque(l, btScalar(-joint_damping[l] * mb->getJointVel(l)));
     }
-    if (grasp) grasp_axes_pre = comWorld(kLastLink).linear() * eig(grasp->getFrameInA());
+    if (grasp_fixed) grasp_axes_pre = comWorld(kLastLink).linear() * eig(grasp_fixed->getFrameInA());
 
     world->stepSimulation(btScalar(cfg.dt), 0, btScalar(cfg.dt));
 
@@ -736,8 +747,9 @@ struct Plant::Impl {
     Vector6d obj = Vector6d::Zero();
     if (grasp && s.steps > 0) {
       for (int r = 0; r < 3; ++r) {
-        obj[r] = grasp->getAppliedImpulse(r) / cfg.dt;
-        obj.tail<3>() += grasp_axes_pre.col(r) * (grasp->getAppliedImpulse(3 + r) / cfg.dt);
+        // btMultiBodyPoint2Point's rows act on the robot along -row (the fixed constraint's along +row).
+        obj[r] = (grasp_fixed ? 1.0 : -1.0) * grasp->getAppliedImpulse(r) / cfg.dt;
+        if (grasp_fixed) obj.tail<3>() += grasp_axes_pre.col(r) * (grasp->getAppliedImpulse(3 + r) / cfg.dt);
       }
     }
     t.object_wrench_tool = obj;

@@ -34,6 +34,10 @@ struct ObjectConfig {
   double width = 0.10;   // [m]
   double height = 0.05;  // [m]
   double payload_size = 0.05;  // [m] edge of the compact payload cube (centred at the tool frame)
+  // The carried box is held at a pivot (ball joint at the tool point: forces only, no moments), as by a handle; a
+  // rigid grasp passes the user's lever (0.6 m x their lifting force) to the 16 N m wrist. The compact payload is
+  // always held rigidly (centred at the tool point, it exerts no moment anyway).
+  bool pivot_grasp = true;
   void validate() const;
 };
 

@@ -121,6 +121,16 @@ Scenario parseNode(const YAML::Node& root, const std::string& base_dir) {
       {"width", num(p.object.width)},
       {"height", num(p.object.height)},
       {"payload_size", num(p.object.payload_size)},
+      {"grasp",
+       [&](const YAML::Node& n, const std::string& k) {
+         const std::string v = trim(scalar(n, k));
+         if (v == "pivot")
+           p.object.pivot_grasp = true;
+         else if (v == "rigid")
+           p.object.pivot_grasp = false;
+         else
+           throw InputError(k + ": '" + v + "' is not a grasp (pivot or rigid)");
+       }},
   };
   ScriptConfig& sc = p.script;
   const std::map<std::string, Setter> script_keys = {
@@ -234,6 +244,7 @@ std::string dumpScenario(const Scenario& s) {
   e << YAML::Key << "width" << YAML::Value << p.object.width;
   e << YAML::Key << "height" << YAML::Value << p.object.height;
   e << YAML::Key << "payload_size" << YAML::Value << p.object.payload_size;
+  e << YAML::Key << "grasp" << YAML::Value << (p.object.pivot_grasp ? "pivot" : "rigid");
   e << YAML::EndMap;
   const ScriptConfig& sc = p.script;
   e << YAML::Key << "script" << YAML::Value << YAML::BeginMap;

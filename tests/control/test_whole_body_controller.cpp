@@ -98,34 +98,53 @@ TEST(WholeBodyController, NullSpaceMotionLeavesTheEndEffectorStill) {
   EXPECT_GT(c.tick(input(s)).capability.sigma, sigma0);
 }
 
-TEST(WholeBodyController, ScalesToRespectJointLimitsWithoutBreakingTheTaskDirection) {
+TEST(WholeBodyController, JointAtItsLimitIsPinnedAndTheOthersStillDoTheTask) {
   const WmmKinematics kin(test::model());
   ControllerParams p = fastParams();
   p.nullspace = false;
-  p.w.head<4>().setConstant(1e6);  // wheels (almost) locked: the arm must do the task
+  p.pinv.epsilon = 1e-3;  // no damping here: this checks the limit handling, not the damped pinv
+  p.w.setOnes();  // wheels dear (1 rad/s of a wheel costs like 1 rad/s of a joint): the arm does most of the task
   WholeBodyController c(kin, p);
   Vector7d q = test::q0Arm();
   q[3] = test::model().joints[3].upper - p.joint_limit_margin - 0.001;  // elbow next to its limit
   RobotStateData s = stateAt(q);
   c.setMode(ControlMode::Track);
   const Eigen::Vector3d x0 = kin.flangeWorld(s.pose, s.qArm()).translation();
-  // Pick the direction that drives joint 4 into its limit.
-  const Eigen::Vector3d dir = kin.flangeWorld(s.pose, s.qArm()).linear().col(2);  // approach (+x)
-  c.setTrackTarget(x0 + 0.3 * dir, 0.1);
+  // Back along the approach axis, towards the shoulder: the unconstrained solution folds the elbow into its limit.
+  const Eigen::Vector3d dir = -kin.flangeWorld(s.pose, s.qArm()).linear().col(2);
+  c.setTrackTarget(x0 + 0.05 * dir, 0.02);
   Vector11d lo, hi;
-  for (int k = 0; k < 500; ++k) {
+  int pinned_ticks = 0;
+  for (int k = 0; k < 3500; ++k) {
     const ControllerOutput& out = c.tick(input(s));
     c.inputBounds(s, lo, hi);
-    ASSERT_TRUE(((out.v.array() <= hi.array() + 1e-12) && (out.v.array() >= lo.array() - 1e-12)).all());
-    const Vector6d xd = c.kinematics().jacobian * out.v;
-    if (xd.norm() > 1e-9 && out.task_scale < 1.0) {
-      // The commanded task twist is the unscaled one times a scalar: same direction.
-      const Vector6d xr_dir = xd.normalized();
-      ASSERT_GT(xr_dir.head<3>().normalized().dot((out.x_ref - out.x + dir * 0.1 / p.k_x).normalized()), 0.99);
+    ASSERT_TRUE(((out.v.array() <= hi.array() + 1e-12) && (out.v.array() >= lo.array() - 1e-12)).all()) << k;
+    if (out.pinned > 0) {
+      ++pinned_ticks;
+      // The remaining six joints still achieve the commanded task twist exactly.
+      EXPECT_EQ(out.task_scale, 1.0);
+      const Vector6d xd = c.kinematics().jacobian * out.v;
+      const bool moving = (out.x_ref - (x0 + 0.05 * dir)).norm() > 1e-9;
+      const Eigen::Vector3d expected = (out.x_ref - out.x) * p.k_x + (moving ? Eigen::Vector3d(dir * 0.02) : Eigen::Vector3d::Zero());
+      ASSERT_LT((xd.head<3>() - expected).norm(), 1e-6 * std::max(1.0, expected.norm())) << k << " pinned " << out.pinned << " v " << out.v.transpose();
     }
     integrate(kin, s, out.v, p.dt);
   }
-  EXPECT_LE(s.q[4 + 3], test::model().joints[3].upper);
+  EXPECT_GT(pinned_ticks, 0);
+  EXPECT_LE(s.q[4 + 3], test::model().joints[3].upper - p.joint_limit_margin + 1e-6);
+  EXPECT_LT((kin.flangeWorld(s.pose, s.qArm()).translation() - (x0 + 0.05 * dir)).norm(), 2e-3);
+}
+
+TEST(WholeBodyController, ScaleKeepsTheDirectionWhenNoSolutionFitsTheBounds) {
+  Vector11d lo = -Vector11d::Ones(), hi = Vector11d::Ones();
+  Vector11d dir = Vector11d::Zero();
+  dir[4] = 4.0;
+  dir[5] = -1.0;
+  EXPECT_DOUBLE_EQ(WholeBodyController::maxScale(Vector11d::Zero(), dir, lo, hi), 0.25);
+  hi[5] = 0.5;
+  Vector11d base = Vector11d::Zero();
+  base[4] = 0.5;
+  EXPECT_DOUBLE_EQ(WholeBodyController::maxScale(base, dir, lo, hi), 0.125);
 }
 
 TEST(WholeBodyController, VelocityLimitsAreRespected) {

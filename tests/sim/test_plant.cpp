@@ -302,8 +302,10 @@ TEST(Plant, WristSensorReadsThePayloadWeight) {
   EXPECT_DOUBLE_EQ(s.truth.payload_kg, m);
 }
 
-TEST(Plant, BoxHeldAtItsEndLoadsTheToolWithItsWeightAndMoment) {
-  Plant p(quietConfig());
+TEST(Plant, BoxHeldRigidlyAtItsEndLoadsTheToolWithItsWeightAndMoment) {
+  PlantConfig cfg = quietConfig();
+  cfg.object.pivot_grasp = false;  // rigid grasp: the box's moment reaches the wrist
+  Plant p(cfg);
   const double m = 0.8;
   p.attachObject(m, true);
   p.stopScript();  // nobody holds the far end
@@ -462,7 +464,7 @@ TEST(Plant, ConfigValidationNamesTheField) {
 }
 
 TEST(Plant, UserHoldingTheFarEndTakesHalfTheWeight) {
-  Plant p(quietConfig());
+  Plant p(quietConfig());  // default: the box hangs on a pivot at the tool point
   const double m = 4.0;
   p.attachObject(m, true);  // the user holds still at the far end, carrying m g / 2
   run(p, 1000);

@@ -1,0 +1,42 @@
+#pragma once
+// Export of one channel of an LCM log to CSV, every event through the guarded decode path (bus::guardedDecode).
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "log_reader.hpp"
+
+namespace cocarry::logger {
+
+struct ExportOptions {
+  std::string log_path;
+  std::string channel;
+  std::string csv_path;
+  std::string type;  // empty: from the channel's suffix, else from the first event's type hash
+  LogReaderLimits limits;
+};
+
+struct ExportResult {
+  std::string type;                          // message type used
+  int64_t rows = 0;                          // events decoded, validated and written
+  int64_t rejected = 0;                      // events on the channel that failed the guarded path
+  std::map<std::string, int64_t> reasons;    // rejection reason -> count
+  int64_t corrupt_records = 0;               // log records skipped as corrupt
+  std::map<std::string, int64_t> channels;   // every channel in the log -> events
+};
+
+/// Names of the types export understands (the fixed-layout cocarry messages).
+std::vector<std::string> exportableTypes();
+/// The type for a channel name by its suffix (STATE -> robot_state_t, ...); empty if none matches.
+std::string typeForChannel(const std::string& channel);
+/// The type whose LCM hash starts this buffer; empty if none.
+std::string typeForHash(const uint8_t* data, size_t size);
+/// CSV header: log_utime_us, then the type's fields (arrays as name_0..name_n). Throws InputError for unknown types.
+std::string csvHeader(const std::string& type);
+
+/// Throws cocarry::InputError for a missing log, an unknown type, a channel absent from the log (listing those
+/// present), or an unwritable CSV. Bad events are counted in the result, never fatal.
+ExportResult exportCsv(const ExportOptions& opt);
+
+}  // namespace cocarry::logger

@@ -1,0 +1,142 @@
+// cocarry-logger: record LCM channels to a log file (lcm-logger's format) and export a channel to CSV through
+// the guarded decode path. Exit codes: 0 ok, 1 internal/bus error, 2 bad input (options, files, channel).
+#include <CLI/CLI.hpp>
+#include <csignal>
+#include <iomanip>
+#include <iostream>
+
+#include "bus/bus.hpp"
+#include "bus/health.hpp"
+#include "csv_export.hpp"
+#include "recorder.hpp"
+#include "util/parse.hpp"
+
+namespace {
+
+using namespace cocarry;
+using namespace cocarry::logger;
+
+volatile std::sig_atomic_t g_stop = 0;
+void onSignal(int) { g_stop = 1; }
+
+struct RecordArgs {
+  std::string out, url, prefix;
+  RecorderOptions rec;
+  double duration_s = 0;
+  int64_t recv_buf_bytes = 4 << 20;  // Debian's default net.core.rmem_max; more needs that sysctl raised
+  double flush_s = 1.0;
+  double drain_s = 0.2;
+  double max_drain_s = 5.0;
+  int poll_ms = 50;
+  bool force = false, allow_network = false;
+};
+
+int runRecord(const RecordArgs& a) {
+  const std::string path = resolveOutPath(a.out, a.force);
+  bus::BusOptions bo;
+  bo.url = withRecvBuffer(bus::resolveUrl(bus::BusOptions{a.url, a.allow_network, a.prefix}, nullptr), a.recv_buf_bytes);
+  bo.allow_network = a.allow_network;
+  bo.channel_prefix = a.prefix;
+  bus::Bus bus(bo);
+  bus::ProcessMonitor monitor(bus, "cocarry-logger");
+  Recorder rec(bus, monitor, path, a.rec);
+
+  struct sigaction sa {};
+  sa.sa_handler = onSignal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+
+  std::cout << path << std::endl;  // the log's path, for scripts
+  std::cerr << "cocarry-logger: recording channels /" << a.rec.channels << "/ on " << bus.url() << " to " << path
+            << std::endl;
+  monitor.publishHealth();
+  const int64_t t0 = bus::monotonicUs();
+  int64_t last_flush = t0;
+  while (!g_stop && (a.duration_s <= 0 || bus::monotonicUs() - t0 < static_cast<int64_t>(a.duration_s * 1e6))) {
+    bus.handleOnce(a.poll_ms);
+    monitor.tick();
+    if (bus::monotonicUs() - last_flush > static_cast<int64_t>(a.flush_s * 1e6)) {
+      rec.flush();
+      last_flush = bus::monotonicUs();
+    }
+  }
+  // Drain what is already queued: stop after drain_s without a message (or max_drain_s in all).
+  const int64_t drain_end = bus::monotonicUs() + static_cast<int64_t>(a.max_drain_s * 1e6);
+  while (bus::monotonicUs() < drain_end && bus.handleOnce(static_cast<int>(a.drain_s * 1000))) {
+  }
+  rec.flush();
+  const double secs = (bus::monotonicUs() - t0) * 1e-6;
+  const int64_t udp_drops = ownUdpDrops();
+  std::cerr << "cocarry-logger: " << rec.totalEvents() << " events, " << rec.totalBytes() << " bytes in "
+            << std::fixed << std::setprecision(2) << secs << " s to " << path << std::endl;
+  for (const auto& [ch, c] : rec.counts())
+    std::cerr << "  " << std::left << std::setw(24) << ch << " " << c.events << " events, " << c.bytes << " bytes"
+              << std::endl;
+  if (udp_drops >= 0)
+    std::cerr << "  datagrams dropped by the kernel on this logger's sockets (receive buffer full): " << udp_drops
+              << std::endl;
+  if (rec.writeErrors() > 0) {
+    std::cerr << "cocarry-logger: " << rec.writeErrors() << " events could not be written (disk full?)" << std::endl;
+    return 1;
+  }
+  return 0;
+}
+
+int runExport(const ExportOptions& o) {
+  const ExportResult r = exportCsv(o);
+  std::cerr << "cocarry-logger: " << o.channel << " (" << r.type << "): " << r.rows << " rows to " << o.csv_path
+            << ", " << r.rejected << " events rejected";
+  if (r.corrupt_records) std::cerr << ", " << r.corrupt_records << " corrupt log records skipped";
+  std::cerr << std::endl;
+  for (const auto& [why, n] : r.reasons) std::cerr << "  rejected " << n << "x: " << why << std::endl;
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"cocarry-logger: record LCM channels to a log (lcm-logger format) / export a channel to CSV"};
+  app.require_subcommand(1);
+
+  RecordArgs ra;
+  auto* rec = app.add_subcommand("record", "Record channels to a new LCM log file");
+  rec->add_option("--out", ra.out, "Directory (a new timestamped file per run) or file path")->required();
+  rec->add_option("--channels", ra.rec.channels, "POSIX regex of channels to record (whole name)")
+      ->capture_default_str();
+  rec->add_option("--duration", ra.duration_s, "Stop after this many seconds (0: until SIGINT/SIGTERM)")
+      ->capture_default_str();
+  rec->add_option("--queue", ra.rec.queue_capacity, "LCM subscription queue capacity [messages]")
+      ->capture_default_str();
+  rec->add_option("--recv-buf", ra.recv_buf_bytes, "UDP receive buffer [bytes] (added to a udpm:// URL)")
+      ->capture_default_str();
+  rec->add_option("--flush-period", ra.flush_s, "Flush the file at this period [s]")->capture_default_str();
+  rec->add_option("--drain", ra.drain_s, "On stop, keep recording until this long without a message [s]")
+      ->capture_default_str();
+  rec->add_option("--max-drain", ra.max_drain_s, "On stop, drain for at most this long [s]")->capture_default_str();
+  rec->add_option("--url", ra.url, "LCM URL (default $LCM_DEFAULT_URL, else udpm ttl=0)");
+  rec->add_option("--prefix", ra.prefix, "Channel prefix (for this process's HEALTH)");
+  rec->add_flag("--allow-network", ra.allow_network, "Allow an LCM URL with ttl > 0");
+  rec->add_flag("--force", ra.force, "Overwrite --out if it is an existing file");
+
+  ExportOptions eo;
+  auto* exp = app.add_subcommand("export", "Decode one channel of a log to CSV (guarded decode; bad events counted)");
+  exp->add_option("--log", eo.log_path, "LCM log file")->required();
+  exp->add_option("--channel", eo.channel, "Channel to export")->required();
+  exp->add_option("--csv", eo.csv_path, "Output CSV")->required();
+  exp->add_option("--type", eo.type, "Message type (default: from the channel suffix, else the type hash)");
+  exp->add_option("--max-event-bytes", eo.limits.max_event_bytes, "Larger log records are treated as corrupt")
+      ->capture_default_str();
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (rec->parsed()) return runRecord(ra);
+    return runExport(eo);
+  } catch (const InputError& e) {
+    std::cerr << "cocarry-logger: " << e.what() << std::endl;
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "cocarry-logger: " << e.what() << std::endl;
+    return 1;
+  }
+}

@@ -1,0 +1,68 @@
+#pragma once
+// Records raw LCM events of the chosen channels to a log file in lcm-logger's format (lcm::LogFile, mode "w"),
+// timestamped with the receive time [us]. Per-channel counts go to the ProcessMonitor (HEALTH).
+#include <lcm/lcm-cpp.hpp>
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "bus/bus.hpp"
+#include "bus/health.hpp"
+
+namespace cocarry::logger {
+
+struct RecorderOptions {
+  std::string channels = ".*";      // POSIX regex, matched against the whole channel name (LCM's rule)
+  int queue_capacity = 1000000;     // LCM subscription queue [messages]; drops happen when it fills
+  int max_stat_channels = 200;      // channels tracked one by one on HEALTH; the rest are summed as "(other)"
+};
+
+struct ChannelCount {
+  int64_t events = 0;
+  int64_t bytes = 0;
+};
+
+/// Resolves --out: an existing directory (or a path ending in '/', created) gets a new file
+/// DIR/cocarry-YYYYmmdd-HHMMSS[-N].lcmlog; a file path is used as is and must not exist unless `force`.
+/// Throws cocarry::InputError.
+std::string resolveOutPath(const std::string& out, bool force);
+
+/// Adds ?recv_buf_size=BYTES (or &...) to a udpm:// URL that has none; other URLs are returned unchanged.
+std::string withRecvBuffer(const std::string& url, int64_t bytes);
+
+/// Datagrams the kernel dropped on this process's own UDP sockets (full receive buffer), from the `drops` column
+/// of /proc/net/udp; -1 if unknown. LCM's own queue drops are not visible to the kernel: see Recorder counts.
+int64_t ownUdpDrops();
+
+class Recorder {
+ public:
+  /// Throws cocarry::InputError if the file cannot be created.
+  Recorder(bus::Bus& bus, bus::ProcessMonitor& monitor, const std::string& path, const RecorderOptions& opt);
+  ~Recorder();
+  Recorder(const Recorder&) = delete;
+  Recorder& operator=(const Recorder&) = delete;
+  /// Flushes buffered events to the file (call periodically and before exit).
+  void flush();
+  const std::map<std::string, ChannelCount>& counts() const { return counts_; }
+  int64_t totalEvents() const { return total_.events; }
+  int64_t totalBytes() const { return total_.bytes; }
+  int64_t writeErrors() const { return write_errors_; }
+  const std::string& path() const { return path_; }
+
+ private:
+  void onRaw(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  bus::Bus& bus_;
+  bus::ProcessMonitor& monitor_;
+  RecorderOptions opt_;
+  std::string path_;
+  std::unique_ptr<lcm::LogFile> log_;
+  lcm::Subscription* sub_ = nullptr;
+  std::map<std::string, ChannelCount> counts_;
+  std::map<std::string, bus::ChannelStats*> stats_;
+  ChannelCount total_;
+  int64_t write_errors_ = 0;
+};
+
+}  // namespace cocarry::logger

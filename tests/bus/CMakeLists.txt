@@ -1,0 +1,16 @@
+# Unit tests of the bus library; no network (memq:// and guardedDecode only). The binary sets a 1 GB
+# address-space limit on itself (test_main.cpp) and fails if its peak RSS grows past a small bound.
+add_executable(test_bus test_main.cpp test_guarded_decode.cpp test_bus_setup.cpp test_bus_no_route.cpp)
+target_link_libraries(test_bus PRIVATE cocarry_bus GTest::gtest cocarry_warnings)
+include(GoogleTest)
+gtest_discover_tests(test_bus TEST_PREFIX "bus." PROPERTIES TIMEOUT 30)
+
+# The Bus constructor in a namespace without the multicast route: deterministic BusError.
+find_program(UNSHARE_EXECUTABLE unshare)
+if(UNSHARE_EXECUTABLE)
+  add_test(NAME bus.no_route
+           COMMAND ${UNSHARE_EXECUTABLE} --net -- $<TARGET_FILE:test_bus> --gtest_filter=BusNoRoute.*)
+  set_tests_properties(bus.no_route PROPERTIES
+    ENVIRONMENT "COCARRY_EXPECT_NO_ROUTE=1" TIMEOUT 30 LABELS "netns"
+    FAIL_REGULAR_EXPRESSION "SKIPPED|FAILED")
+endif()

@@ -1,0 +1,147 @@
+// Bus set-up without a network: URL resolution (the ttl rule), channel names, and the Inbox's guarded path over
+// memq:// (in-process, no multicast route needed).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <optional>
+
+#include "bus/bus.hpp"
+#include "bus/health.hpp"
+#include "bus/inbox.hpp"
+#include "samples.hpp"
+
+namespace cocarry::test {
+namespace {
+
+// Restores LCM_DEFAULT_URL after a test changes it.
+class EnvGuard {
+ public:
+  EnvGuard() {
+    if (const char* v = std::getenv("LCM_DEFAULT_URL")) old_ = v;
+    unsetenv("LCM_DEFAULT_URL");
+  }
+  ~EnvGuard() {
+    if (old_)
+      setenv("LCM_DEFAULT_URL", old_->c_str(), 1);
+    else
+      unsetenv("LCM_DEFAULT_URL");
+  }
+
+ private:
+  std::optional<std::string> old_;
+};
+
+TEST(ResolveUrl, DefaultIsLocalOnlyTtl0) {
+  EnvGuard env;
+  std::string warning;
+  const std::string url = bus::resolveUrl(bus::BusOptions{}, &warning);
+  EXPECT_EQ(url, bus::kDefaultUrl);
+  EXPECT_NE(url.find("ttl=0"), std::string::npos);
+  EXPECT_TRUE(warning.empty());
+}
+
+TEST(ResolveUrl, TtlAboveZeroWithoutAllowNetworkThrows) {
+  EnvGuard env;
+  bus::BusOptions o;
+  o.url = "udpm://239.255.76.67:7667?ttl=1";
+  try {
+    bus::resolveUrl(o, nullptr);
+    FAIL() << "ttl=1 accepted without allow_network";
+  } catch (const bus::BusError& e) {
+    EXPECT_NE(std::string(e.what()).find("--allow-network"), std::string::npos) << e.what();
+  }
+  o.url = "udpm://239.255.76.67:7667?recv_buf_size=100&ttl=32";
+  EXPECT_THROW(bus::resolveUrl(o, nullptr), bus::BusError);
+}
+
+TEST(ResolveUrl, TtlFromEnvironmentAlsoNeedsAllowNetwork) {
+  EnvGuard env;
+  setenv("LCM_DEFAULT_URL", "udpm://239.255.76.67:7667?ttl=2", 1);
+  EXPECT_THROW(bus::resolveUrl(bus::BusOptions{}, nullptr), bus::BusError);
+}
+
+TEST(ResolveUrl, AllowNetworkPassesWithAWarning) {
+  EnvGuard env;
+  bus::BusOptions o;
+  o.url = "udpm://239.255.76.67:7667?ttl=1";
+  o.allow_network = true;
+  std::string warning;
+  EXPECT_EQ(bus::resolveUrl(o, &warning), o.url);
+  EXPECT_NE(warning.find("leaves this host"), std::string::npos) << warning;
+}
+
+TEST(ResolveUrl, EnvironmentHonouredAndNonUdpmUntouched) {
+  EnvGuard env;
+  setenv("LCM_DEFAULT_URL", "memq://", 1);
+  EXPECT_EQ(bus::resolveUrl(bus::BusOptions{}, nullptr), "memq://");
+  bus::BusOptions o;
+  o.url = "file:///tmp/x.lcmlog?speed=0";
+  EXPECT_EQ(bus::resolveUrl(o, nullptr), o.url);
+}
+
+TEST(Channels, PrefixApplied) {
+  const bus::Channels c("WMM1_");
+  EXPECT_EQ(c.state, "WMM1_STATE");
+  EXPECT_EQ(c.demo_handle_ft, "WMM1_DEMO_HANDLE_FT");
+  EXPECT_EQ(bus::Channels().health, "HEALTH");
+}
+
+bus::BusOptions memq() {
+  bus::BusOptions o;
+  o.url = "memq://";
+  return o;
+}
+
+TEST(Inbox, CountsAcceptedAndRejectedPerChannel) {
+  bus::Bus b(memq());
+  bus::ProcessMonitor mon(b, "test");
+  bus::InboxOptions io;
+  io.queue_capacity = 100;
+  int calls = 0;
+  bus::Inbox<robot_state_t> in(b, mon, "STATE", io, [&calls](const robot_state_t&) { ++calls; });
+
+  const auto good = encode(sample<robot_state_t>());
+  auto nan_state = sample<robot_state_t>();
+  nan_state.q[0] = std::nan("");
+  const auto nan_bytes = encode(nan_state);
+  const std::vector<uint8_t> junk(50, 0xab);
+  b.lcm().publish("STATE", good.data(), static_cast<unsigned>(good.size()));
+  b.lcm().publish("STATE", junk.data(), static_cast<unsigned>(junk.size()));
+  b.lcm().publish("STATE", nan_bytes.data(), static_cast<unsigned>(nan_bytes.size()));
+  b.lcm().publish("STATE", good.data(), static_cast<unsigned>(good.size() - 1));
+  while (b.handleOnce(10)) {
+  }
+  EXPECT_EQ(in.stats().accepted, 1);
+  EXPECT_EQ(in.stats().rejected_decode, 2);
+  EXPECT_EQ(in.stats().rejected_invalid, 0 + 1);
+  EXPECT_EQ(calls, 1);
+  EXPECT_TRUE(in.has());
+  EXPECT_EQ(in.latest().seq, sample<robot_state_t>().seq);
+  EXPECT_FALSE(in.stats().last_reject_reason.empty());
+}
+
+TEST(Inbox, IncreasingSeqRejectsReplays) {
+  bus::Bus b(memq());
+  bus::ProcessMonitor mon(b, "test");
+  bus::InboxOptions io;
+  io.queue_capacity = 100;
+  io.require_increasing_seq = true;
+  io.seq_reset_silence_us = 60'000'000;
+  bus::Inbox<robot_command_t> in(b, mon, "COMMAND", io);
+  for (int64_t seq : {1, 2, 2, 1, 3}) {
+    auto c = sample<robot_command_t>();
+    c.seq = seq;
+    b.publish("COMMAND", c);
+  }
+  while (b.handleOnce(10)) {
+  }
+  EXPECT_EQ(in.stats().accepted, 3);
+  EXPECT_EQ(in.stats().rejected_invalid, 2);
+  EXPECT_EQ(in.latest().seq, 3);
+  EXPECT_NE(in.stats().last_reject_reason.find("old sequence"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace cocarry::test

@@ -1,0 +1,40 @@
+# cocarry_add_netns_test(<name> COMMAND <cmd> [args...]
+#                        [TIMEOUT <s>] [WORKING_DIRECTORY <dir>] [LABELS <l>...] [ENVIRONMENT <VAR=value>...])
+# (or NAME <name> ... as with add_test). Registers a ctest test whose command runs inside its own, fresh private
+# network namespace (tools/netns/cocarry-netns --fresh): loopback with a multicast route and nothing else, so the
+# LCM bus never touches a real interface and tests running in parallel (ctest -j) cannot hear each other.
+# The build's bin dir is first on PATH; COCARRY_BIN names it. Exit status 77 (no namespace possible: not root,
+# no unshare) reports the test as skipped. Generator expressions ($<TARGET_FILE:...>) work in COMMAND.
+#
+# Other test folders: include(${CMAKE_SOURCE_DIR}/tests/multiproc/CocarryNetnsTest.cmake)
+include_guard(GLOBAL)
+
+set(COCARRY_NETNS_SCRIPT "${CMAKE_SOURCE_DIR}/tools/netns/cocarry-netns" CACHE INTERNAL "cocarry-netns script")
+set(COCARRY_NETNS_TEST_DEFAULT_TIMEOUT 30 CACHE STRING "Default TIMEOUT [s] of cocarry_add_netns_test tests")
+
+function(cocarry_add_netns_test)
+  cmake_parse_arguments(PARSE_ARGV 0 T "" "NAME;TIMEOUT;WORKING_DIRECTORY" "COMMAND;LABELS;ENVIRONMENT")
+  if(NOT T_NAME)
+    list(POP_FRONT T_UNPARSED_ARGUMENTS T_NAME)
+  endif()
+  if(NOT T_NAME OR NOT T_COMMAND)
+    message(FATAL_ERROR "cocarry_add_netns_test: need a name and COMMAND ...")
+  endif()
+  if(T_UNPARSED_ARGUMENTS)
+    message(FATAL_ERROR "cocarry_add_netns_test(${T_NAME}): unexpected arguments: ${T_UNPARSED_ARGUMENTS}")
+  endif()
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT ${COCARRY_NETNS_TEST_DEFAULT_TIMEOUT})
+  endif()
+  if(NOT T_WORKING_DIRECTORY)
+    set(T_WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  endif()
+  add_test(NAME ${T_NAME}
+           COMMAND ${COCARRY_NETNS_SCRIPT} --fresh -- ${T_COMMAND}
+           WORKING_DIRECTORY ${T_WORKING_DIRECTORY})
+  set_tests_properties(${T_NAME} PROPERTIES
+    TIMEOUT ${T_TIMEOUT}
+    SKIP_RETURN_CODE 77
+    LABELS "netns;${T_LABELS}"
+    ENVIRONMENT "PATH=${CMAKE_BINARY_DIR}/bin:$ENV{PATH};COCARRY_BIN=${CMAKE_BINARY_DIR}/bin;${T_ENVIRONMENT}")
+endfunction()

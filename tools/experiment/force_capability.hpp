@@ -1,0 +1,28 @@
+#pragma once
+// The paper's experiment IV-B in simulation: null-space reconfiguration from q0 until sigma converges, then the
+// known payloads at the initial and at the final configuration, all as separate processes on the bus.
+#include <string>
+#include <vector>
+
+namespace cocarry::experiment {
+
+struct ForceCapabilityOptions {
+  std::string out_dir;
+  std::string scenario;               // plant scenario file ("" = default)
+  double k_n = 0.7;                   // null-space gain used (the paper's 0.07 converges 10x slower; see report)
+  std::vector<double> weights = {0.1, 0.1, 0.1, 0.1, 1, 1, 1, 1, 1, 1, 1};  // W: wheels cheap (planar motion)
+  double max_reconfig_s = 120.0;      // sim time bound of the reconfiguration [s]
+  double converge_window_s = 5.0;     // sigma converged when it rises less than
+  double converge_rel = 1e-3;         //   converge_rel * sigma over converge_window_s
+  std::vector<double> payloads = {1.0, 3.0};  // [kg]
+  double payload_at_s = 0.5;          // payload attached at this sim time [s]
+  double hold_s = 3.0;                // each payload run lasts this long [s]
+  double wall_timeout_s = 300;        // per run
+  bool plots = true;
+};
+
+/// Runs everything, writes report.json / report.md / CSVs / PNGs to out_dir; returns 0 if the targets are met,
+/// 3 if the run worked but a target was missed, throws on failure.
+int runForceCapability(const ForceCapabilityOptions& opt);
+
+}  // namespace cocarry::experiment

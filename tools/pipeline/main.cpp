@@ -1,0 +1,44 @@
+// cocarry-run: the main job. Demonstrations (lcm-logger records each), offline training, reproduction, report.
+#include <ctime>
+#include <iostream>
+
+#include "bus/cli.hpp"
+#include "pipeline/pipeline.hpp"
+#include "session/session.hpp"
+
+using namespace cocarry;
+
+int main(int argc, char** argv) {
+  CLI::App app{"cocarry-run: demonstrate, learn, reproduce (the paper's experiment IV-C), as separate processes"};
+  pipeline::PipelineOptions o;
+  app.add_option("--out", o.out_dir, "run folder (default runs/<time>)");
+  app.add_option("--scenario", o.scenario, "scenario YAML (default config/scenario_default.yaml)");
+  app.add_option("--payloads", o.payloads, "payloads [kg], e.g. 1,3,5 (default: the scenario's)")->delimiter(',');
+  app.add_option("--demos", o.demonstrations, "demonstrations per payload (default: the scenario's)");
+  app.add_option("--seed", o.seed, "demonstration seed base (default: the scenario's)");
+  app.add_option("--k-lift", o.k_lift, "GMM components, lifting");
+  app.add_option("--k-carry", o.k_carry, "GMM components, carrying");
+  app.add_option("--k-lower", o.k_lower, "GMM components, lowering");
+  app.add_flag("--bic", o.bic, "choose component counts by BIC");
+  app.add_option("--clock", o.clock, "plant clock")->check(CLI::IsMember({"lockstep", "realtime"}));
+  app.add_option("--stage-timeout-s", o.stage_wall_timeout_s, "wall-clock bound of any one run [s]");
+  app.add_flag("!--no-plots", o.plots, "skip the figures");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    session::ensureNetns(argc, argv);
+    bus::installStopSignals();
+    if (o.out_dir.empty()) {
+      const std::time_t t = std::time(nullptr);
+      char buf[32];
+      std::strftime(buf, sizeof buf, "%Y%m%d-%H%M%S", std::localtime(&t));
+      o.out_dir = std::string("runs/") + buf;
+    }
+    const int rc = pipeline::runPipeline(o);
+    std::cout << "cocarry-run: " << (rc == 0 ? "all targets met" : "finished; some targets missed (see report)")
+              << ". Run folder: " << o.out_dir << std::endl;
+    return rc;
+  } catch (const std::exception& e) {
+    std::cerr << "cocarry-run: FAILED: " << e.what() << std::endl;
+    return 1;
+  }
+}

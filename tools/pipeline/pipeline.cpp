@@ -1,0 +1,229 @@
+#include "pipeline/pipeline.hpp"
+
+#include <cocarry/ground_truth_t.hpp>
+#include <cocarry/task_status_t.hpp>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "model/arm_kinematics.hpp"
+#include "session/session.hpp"
+#include "sim/src/scenario.hpp"
+
+namespace cocarry::pipeline {
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string fmt(double v, int p = 3) {
+  std::ostringstream o;
+  o << std::setprecision(p) << v;
+  return o.str();
+}
+
+double wallSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+const char* stageName(int s) {
+  static const char* names[] = {"idle", "lift", "carry", "lower", "done"};
+  return s >= 0 && s <= 4 ? names[s] : "?";
+}
+
+/// Refuses scenarios the robot cannot do, before anything moves.
+void checkFeasible(const sim::Scenario& sc, const std::vector<double>& payloads) {
+  const RobotModel model = RobotModel::load(sc.plant.urdf.empty() ? defaultUrdfPath() : sc.plant.urdf);
+  const ArmKinematics arm(model);
+  const Vector7d q = sc.plant.q_init.tail<7>();
+  const double share = 1.0 - sc.plant.people.user_weight_share;
+  for (double m : payloads) {
+    if (!(m > 0) || m > 8) throw std::runtime_error("payload " + fmt(m) + " kg: the plant takes 0 < m <= 8 kg");
+    // The robot's motors carry its share of the object at the tool point while the learned force drives it.
+    const Vector7d tau = arm.gravityTorques(q, GravityOptions{true, share * m, sc.plant.gravity});
+    for (int i = 0; i < 7; ++i)
+      if (std::abs(tau[i]) >= model.joints[i].effort_limit)
+        throw std::runtime_error("payload " + fmt(m) + " kg is beyond the robot's capability: holding its share (" +
+                                 fmt(share * m) + " kg) at the start configuration needs " + fmt(std::abs(tau[i])) +
+                                 " N m at joint " + std::to_string(i + 1) + ", limit " +
+                                 fmt(model.joints[i].effort_limit) + " N m");
+  }
+  // Lift height: the flange must stay within the arm's reach from the shoulder (joint 2).
+  ArmState s;
+  arm.forward(q, s);
+  double reach = 0;
+  for (int i = 2; i < 7; ++i) reach += (s.joint_pos[i] - s.joint_pos[i - 1]).norm();
+  reach += (s.flange.translation() - s.joint_pos[6]).norm();
+  const Eigen::Vector3d top = s.flange.translation() + Eigen::Vector3d(0, 0, sc.plant.script.lift_height);
+  if ((top - s.joint_pos[1]).norm() > 0.95 * reach)
+    throw std::runtime_error("lift height " + fmt(sc.plant.script.lift_height) + " m is out of the arm's reach (" +
+                             fmt(reach) + " m from the shoulder)");
+}
+
+struct RunDirs {
+  std::string logs, models, csv;
+};
+
+void exportCsv(const std::string& log, const std::string& dir, const std::string& stem,
+               const std::vector<std::string>& channels) {
+  for (const auto& ch : channels) {
+    const std::string out = dir + "/" + stem + "_" + ch + ".csv";
+    const std::string cmd = "'" + session::binDir() + "/cocarry-logger' export --log '" + log + "' --channel " + ch +
+                            " --csv '" + out + "' > /dev/null 2>&1";
+    if (std::system(cmd.c_str()) != 0) throw std::runtime_error("exporting " + ch + " from " + log + " failed");
+  }
+}
+
+}  // namespace
+
+int runPipeline(const PipelineOptions& opt) {
+  const auto t_start = std::chrono::steady_clock::now();
+  sim::Scenario sc = sim::loadScenario(opt.scenario.empty() ? sim::defaultScenarioPath() : opt.scenario);
+  std::vector<double> payloads = opt.payloads.empty() ? sc.experiment.payloads_kg : opt.payloads;
+  const int demos = opt.demonstrations > 0 ? opt.demonstrations : sc.experiment.demonstrations;
+  const int64_t seed0 = opt.seed >= 0 ? opt.seed : static_cast<int64_t>(sc.experiment.demonstration_seed);
+  checkFeasible(sc, payloads);
+  fs::create_directories(opt.out_dir);
+  {
+    std::ofstream(opt.out_dir + "/scenario.yaml") << sim::dumpScenario(sc);
+  }
+  const std::string scenario_file = fs::absolute(opt.out_dir + "/scenario.yaml").string();
+  std::cout << "cocarry-run: " << payloads.size() << " payload(s), " << demos << " demonstration(s) each, clock "
+            << opt.clock << ", run folder " << opt.out_dir << std::endl;
+
+  bus::Bus bus(bus::BusOptions{});
+  bus::ProcessMonitor mon(bus, "cocarry-run");
+  nlohmann::json summary = nlohmann::json::array();
+  for (double m : payloads) {
+    std::ostringstream tag;
+    tag << m << "kg";
+    RunDirs d{opt.out_dir + "/logs/" + tag.str(), opt.out_dir + "/models/" + tag.str(), opt.out_dir + "/csv/" + tag.str()};
+    fs::create_directories(d.logs);
+    fs::create_directories(d.models);
+    fs::create_directories(d.csv);
+    // ---------------- demonstrations ----------------
+    for (int i = 1; i <= demos; ++i) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const std::string log = d.logs + "/demo_" + std::to_string(i) + ".lcmlog";
+      session::Session s(bus, mon);
+      s.add({"lcm-logger", {"lcm-logger", "--quiet", "-f", log}, false});
+      s.add({"cocarry-controller", {"cocarry-controller", "--mode", "admittance"}});
+      s.add({"cocarry-observer", {"cocarry-observer"}});
+      s.add({"cocarry-plant",
+             {"cocarry-plant", "--scenario", scenario_file, "--clock", opt.clock, "--people", "demo", "--payload",
+              fmt(m, 6), "--script-start-s", "0", "--script-seed", std::to_string(seed0 + i), "--exit-after-script-s",
+              "1"},
+             true, true});
+      int stage = -1;
+      double sim_t = 0;
+      bus::Inbox<ground_truth_t> gt(bus, mon, bus.channels().ground_truth, bus::InboxOptions{1, false},
+                                    [&](const ground_truth_t& g) {
+                                      sim_t = g.utime * 1e-6;
+                                      if (g.script_stage != stage) {
+                                        stage = g.script_stage;
+                                        std::cout << "  [" << tag.str() << "] demonstration " << i << "/" << demos
+                                                  << ": " << stageName(stage) << " at " << fmt(sim_t, 4) << " s"
+                                                  << std::endl;
+                                      }
+                                    });
+      s.start();
+      if (!s.runUntil([] { return false; }, opt.stage_wall_timeout_s, "cocarry-plant"))
+        throw std::runtime_error("demonstration " + std::to_string(i) + " (" + tag.str() + ") did not finish in " +
+                                 fmt(opt.stage_wall_timeout_s) + " s");
+      s.stop();
+      for (const auto& f : s.faults()) std::cout << "    fault: " << f << std::endl;
+      std::cout << "  [" << tag.str() << "] demonstration " << i << "/" << demos << " done: " << fmt(sim_t, 4)
+                << " s simulated in " << fmt(wallSince(t0), 3) << " s -> " << log << std::endl;
+      exportCsv(log, d.csv, "demo_" + std::to_string(i), {"STATE", "DEMO_HANDLE_FT", "GROUND_TRUTH"});
+    }
+    // ---------------- learning ----------------
+    {
+      const auto t0 = std::chrono::steady_clock::now();
+      std::cout << "  [" << tag.str() << "] training from " << demos << " logs" << std::endl;
+      std::vector<std::string> argv = {session::binDir() + "/cocarry-learner", "--logs", d.logs, "--out", d.models,
+                                       "--seed", std::to_string(seed0)};
+      if (opt.bic) argv.push_back("--bic");
+      else {
+        for (const auto& kv : {std::pair<std::string, int>{"--k-lift", opt.k_lift}, {"--k-carry", opt.k_carry},
+                               {"--k-lower", opt.k_lower}}) {
+          argv.push_back(kv.first);
+          argv.push_back(std::to_string(kv.second));
+        }
+      }
+      launch::ProcessGroup g;
+      g.add("cocarry-learner", argv);
+      g.start(0);
+      launch::ExitStatus st;
+      for (;;) {
+        bool ended = false;
+        for (const auto& e : g.poll()) {
+          st = e.status;
+          ended = true;
+        }
+        if (ended) break;
+        if (bus::stopFlag()) throw std::runtime_error("interrupted");
+        usleep(20000);
+      }
+      if (!st.success()) throw std::runtime_error("training (" + tag.str() + ") failed: cocarry-learner " + st.describe());
+      std::cout << "  [" << tag.str() << "] trained in " << fmt(wallSince(t0), 3) << " s -> " << d.models << std::endl;
+    }
+    // ---------------- reproduction ----------------
+    {
+      const auto t0 = std::chrono::steady_clock::now();
+      const std::string log = d.logs + "/reproduction.lcmlog.repro";
+      session::Session s(bus, mon);
+      s.add({"lcm-logger", {"lcm-logger", "--quiet", "-f", log}, false});
+      s.add({"cocarry-controller", {"cocarry-controller", "--mode", "reproduce", "--wait-for-models"}});
+      s.add({"cocarry-learner", {"cocarry-learner", "--models", d.models, "--publish", "--republish-s", "0.5"}});
+      s.add({"cocarry-observer", {"cocarry-observer"}});
+      s.add({"cocarry-plant",
+             {"cocarry-plant", "--scenario", scenario_file, "--clock", opt.clock, "--people", "user", "--payload",
+              fmt(m, 6), "--script-start-s", "0", "--script-seed", std::to_string(seed0), "--exit-after-script-s",
+              "20"},
+             true, true});
+      int stage = -1;
+      double sim_t = 0, done_at = -1;
+      bool faulted = false;
+      bus::Inbox<task_status_t> ts(bus, mon, bus.channels().task_status, bus::InboxOptions{1, false},
+                                   [&](const task_status_t& t) {
+                                     sim_t = t.utime * 1e-6;
+                                     faulted = faulted || t.faulted;
+                                     if (t.stage != stage) {
+                                       stage = t.stage;
+                                       std::cout << "  [" << tag.str() << "] reproduction: " << stageName(stage)
+                                                 << " at " << fmt(sim_t, 4) << " s" << std::endl;
+                                       if (stage == 4) done_at = sim_t;
+                                     }
+                                   });
+      s.start();
+      // Done 2 s (sim) after the policy finished, on a safe stop, or when the plant ends (the user's script + margin).
+      const bool ok = s.runUntil([&] { return (done_at >= 0 && sim_t > done_at + 2.0) || faulted; },
+                                 opt.stage_wall_timeout_s, "cocarry-plant");
+      s.stop();
+      if (!ok) throw std::runtime_error("reproduction (" + tag.str() + ") did not finish in time");
+      for (const auto& f : s.faults()) std::cout << "    fault: " << f << std::endl;
+      std::cout << "  [" << tag.str() << "] reproduction " << (done_at >= 0 ? "completed" : "ended before completion")
+                << (faulted ? " (safe stop)" : "") << " in " << fmt(wallSince(t0), 3) << " s wall" << std::endl;
+      // Rename so that the learner's --logs folder never mistakes it for a demonstration.
+      fs::rename(log, d.logs + "/../reproduction_" + tag.str() + ".lcmlog");
+      exportCsv(d.logs + "/../reproduction_" + tag.str() + ".lcmlog", d.csv, "reproduction",
+                {"STATE", "TASK_STATUS", "WRENCH_ESTIMATE", "GROUND_TRUTH"});
+      summary.push_back({{"payload_kg", m}, {"completed", done_at >= 0}, {"safe_stop", faulted}, {"faults", s.faults()}});
+    }
+  }
+  std::ofstream(opt.out_dir + "/run_status.json") << summary.dump(2) << "\n";
+  std::cout << "cocarry-run: all stages ran in " << fmt(wallSince(t_start), 4) << " s; writing the report" << std::endl;
+  const std::string cmd = std::string("/usr/bin/python3 ") + COCARRY_SOURCE_DIR + "/tools/plots/report.py '" +
+                          opt.out_dir + "'" + (opt.plots ? "" : " --no-plots");
+  const int rc = std::system(cmd.c_str());
+  if (rc == -1 || !WIFEXITED(rc)) throw std::runtime_error("report generation failed: " + cmd);
+  return WEXITSTATUS(rc);
+}
+
+}  // namespace cocarry::pipeline

@@ -1,0 +1,26 @@
+#pragma once
+// The project's main job: demonstrate, learn, reproduce (the paper's experiment IV-C), every step as separate
+// processes on the bus, everything of a run in one folder.
+#include <string>
+#include <vector>
+
+namespace cocarry::pipeline {
+
+struct PipelineOptions {
+  std::string out_dir;                 // run folder
+  std::string scenario;                // scenario YAML (payloads, demonstrations, seeds, script, people)
+  std::vector<double> payloads;        // overrides the scenario's
+  int demonstrations = -1;             // overrides the scenario's (-1: scenario)
+  int64_t seed = -1;                   // demonstration seed base (-1: scenario)
+  int k_lift = 10, k_carry = 12, k_lower = 10;
+  bool bic = false;
+  std::string clock = "lockstep";      // or realtime
+  double stage_wall_timeout_s = 600;   // any one run
+  bool plots = true;
+};
+
+/// Returns 0 when every stage ran and every target was met, 3 when it ran but a target was missed; throws with
+/// the reason when a stage failed.
+int runPipeline(const PipelineOptions& opt);
+
+}  // namespace cocarry::pipeline

@@ -1,0 +1,61 @@
+#pragma once
+// A session: processes started in order (each awaited on HEALTH), observed on the bus, stopped in reverse order.
+// A process that dies while the session runs ends it with an error naming the process and how it ended.
+#include <cocarry/fault_t.hpp>
+#include <cocarry/health_t.hpp>
+#include <functional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "bus/health.hpp"
+#include "bus/inbox.hpp"
+#include "launch/process_group.hpp"
+
+namespace cocarry::session {
+
+class SessionError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Directory of the running executable (where the sibling cocarry binaries are).
+std::string binDir();
+/// Re-executes this program inside a private network namespace (cocarry-netns) unless already in one.
+/// Returns only when already inside; otherwise execs (or throws SessionError).
+void ensureNetns(int argc, char** argv);
+
+struct ProcSpec {
+  std::string name;               // process name as it appears in HEALTH (cocarry-xxx), or a label
+  std::vector<std::string> argv;  // argv[0] without '/' is resolved in binDir() first, then PATH
+  bool wait_health = true;        // wait for HEALTH from `name` before starting the next
+  bool may_exit = false;          // exiting (status 0) ends nothing by itself
+};
+
+class Session {
+ public:
+  Session(bus::Bus& bus, bus::ProcessMonitor& monitor, double health_timeout_s = 10.0);
+  ~Session();
+  void add(const ProcSpec& spec);
+  /// Starts every process in order. Throws SessionError if one fails to start or to report health in time.
+  void start();
+  /// Handles the bus and watches the processes until `done()` is true (returns true), the timeout (wall) passes
+  /// (returns false), or a process exits (returns true if it is `until` and exited 0, else throws).
+  bool runUntil(const std::function<bool()>& done, double timeout_s, const std::string& until = "");
+  void stop();
+  /// Faults seen on the bus (active raises), as "source: reason (detail)".
+  const std::vector<std::string>& faults() const { return faults_; }
+  launch::ProcessGroup& group() { return group_; }
+
+ private:
+  bus::Bus& bus_;
+  double health_timeout_s_;
+  launch::ProcessGroup group_;
+  std::vector<ProcSpec> specs_;
+  std::set<std::string> healthy_;
+  std::vector<std::string> faults_;
+  bus::Inbox<health_t> health_;
+  bus::Inbox<fault_t> fault_;
+};
+
+}  // namespace cocarry::session
