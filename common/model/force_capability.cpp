@@ -28,18 +28,18 @@ CapabilityValue ForceCapability::evaluate(const Vector7d& q) const {
 }
 
 Vector7d ForceCapability::gradient(const Vector7d& q, CapabilityValue* value) const {
+  // Forward differences: 8 evaluations instead of central differences' 14. With h = 1e-7 rad the truncation error is
+  // ~h |d2 sigma/dq2| / 2 (1e-7 relative) and rounding ~1e-16 / h (1e-9): far below what gradient ascent needs.
   Vector7d g;
   Vector7d qq = q;
   const double h = p_.fd_step;
+  const CapabilityValue v0 = evaluate(q);
   for (int i = 0; i < kNumArmJoints; ++i) {
     qq[i] = q[i] + h;
-    const double fp = evaluate(qq).sigma;
-    qq[i] = q[i] - h;
-    const double fm = evaluate(qq).sigma;
+    g[i] = (evaluate(qq).sigma - v0.sigma) / h;
     qq[i] = q[i];
-    g[i] = (fp - fm) / (2 * h);
   }
-  if (value) *value = evaluate(q);
+  if (value) *value = v0;
   return g;
 }
 

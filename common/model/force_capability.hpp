@@ -4,7 +4,7 @@
 //   sigma2 = f_g^T f_g / alpha,  f_g = (J_v^T)^+ tau_g   (end-effector force equivalent of the arm's own gravity)
 //   sigma  = w1 sigma1 - w2 sigma2,  and its gradient d sigma / d q_m.
 // J_v is the 3x7 linear flange Jacobian; u is a unit direction in the arm-base frame (the paper: vertical).
-// The gradient is by central differences (step h); tests check it against a Richardson-extrapolated reference.
+// The gradient is by forward differences (step h); tests check it against a Richardson-extrapolated reference.
 #include "model/arm_kinematics.hpp"
 
 namespace cocarry {
@@ -16,7 +16,7 @@ struct CapabilityParams {
   double w1 = 0.6;
   double w2 = 0.4;
   GravityOptions gravity{false, 0.0, 9.81};  // the arm's own gravity (tool excluded by default, as eq. 5)
-  double fd_step = 1e-6;                     // [rad]
+  double fd_step = 1e-7;                     // forward-difference step [rad]
 };
 
 struct CapabilityValue {
@@ -28,7 +28,7 @@ class ForceCapability {
   ForceCapability(const ArmKinematics& arm, const CapabilityParams& p);
   CapabilityValue evaluate(const Vector7d& q) const;
   CapabilityValue evaluate(const ArmState& s) const;
-  /// d sigma / d q by central differences; also returns the value at q.
+  /// d sigma / d q by forward differences; also returns the value at q.
   Vector7d gradient(const Vector7d& q, CapabilityValue* value = nullptr) const;
   const CapabilityParams& params() const { return p_; }
 
