@@ -13,6 +13,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "bus/cli.hpp"
 #include "model/arm_kinematics.hpp"
 #include "session/session.hpp"
 #include "sim/src/scenario.hpp"

@@ -1,0 +1,2 @@
+add_executable(bench_learning bench_learning.cpp)
+target_link_libraries(bench_learning PRIVATE cocarry_learning benchmark::benchmark cocarry_warnings)

@@ -1,0 +1,58 @@
+#pragma once
+// Reads demonstration logs (the files lcm-logger / lcm::LogFile write) as fast as it can, decodes STATE,
+// DEMO_HANDLE_FT and WRENCH_ESTIMATE through the guarded decode path, and assembles one lfd::Demonstration per file.
+//
+// Damaged files: before every lcm::LogFile::readNextEvent() the event header at the file position is checked via
+// getFilePtr() (sync word, channel length < 1000, the event fits in the file), so a damaged file never reaches LCM's
+// own checks with a bad header. A header cut off by the end of the file ends the reading ("truncated"); a bad header
+// in the middle ("corrupted") is reported with its byte offset and the reader resynchronises on the next valid event
+// header (sync word + plausible lengths + followed by another sync word or the end of the file). Every intact event
+// is used. Note: LCM 1.3.1's readNextEvent also refuses an intact event whose successor header is bad; that event is
+// counted as lost.
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "lfd/demonstration.hpp"
+
+namespace cocarry::learner {
+
+struct LoadOptions {
+  std::string channel_prefix;     ///< robot prefix of the channel names
+  lfd::AssembleOptions assemble;  ///< velocity source etc.
+};
+
+struct LogLoadResult {
+  std::string path;
+  std::string source;  ///< basename of the file
+  lfd::Demonstration demo;
+  lfd::AssembleStats assemble;
+  std::int64_t events = 0;                             ///< intact events read
+  std::int64_t file_size = 0;                          ///< [bytes]
+  std::map<std::string, std::int64_t> used_channels;   ///< STATE / DEMO_HANDLE_FT / WRENCH_ESTIMATE counts
+  std::map<std::string, std::int64_t> other_channels;  ///< every other channel (counted, not an error)
+  std::int64_t rejected = 0;                           ///< messages refused by the guarded decode
+  std::string last_reject;                             ///< "<channel>: <reason>"
+  std::int64_t wrench_invalid = 0;                     ///< wrench estimates with valid = false (not used)
+  std::vector<std::string> damage;                     ///< one message per truncation / corruption
+  double read_time_s = 0.0;                            ///< wall time of reading + decoding [s]
+};
+
+class LogLoader {
+ public:
+  LogLoader(const RobotModel& model, LoadOptions options);
+  /// Throws InputError naming the file: cannot open, empty, not an LCM log (no intact event), no demonstration in
+  /// it (no DEMO_HANDLE_FT), no STATE.
+  LogLoadResult load(const std::string& path);
+
+ private:
+  lfd::FlangeKinematics kin_;
+  LoadOptions opt_;
+};
+
+/// Expands files and folders (every *.lcmlog inside a folder, sorted by name; not recursive) into file paths.
+/// Throws InputError for a path that does not exist or a folder without logs.
+std::vector<std::string> expandLogPaths(const std::vector<std::string>& paths);
+
+}  // namespace cocarry::learner

@@ -1,0 +1,53 @@
+// Built together with the learning sources and EIGEN_RUNTIME_NO_MALLOC: Eigen asserts on any heap
+// allocation while malloc is disallowed, so these tests prove the queries are allocation-free.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "learning/gmm.hpp"
+#include "learning/gmr.hpp"
+#include "learning/stiffness.hpp"
+
+namespace cocarry::learning {
+namespace {
+
+GmmModel model12() {
+  std::mt19937_64 rng(1);
+  std::normal_distribution<double> g;
+  Eigen::MatrixXd x(1200, 4);
+  for (int i = 0; i < x.size(); ++i) x(i) = g(rng);
+  x.col(2) += 0.5 * x.col(0);
+  GmmFitOptions o;
+  o.num_components = 12;
+  o.restarts = 1;
+  return fitGmm(x, o).model;
+}
+
+TEST(NoMalloc, GmrQueryAndImpedanceForceDoNotAllocate) {
+  GmmModel m = model12();
+  Gmr gmr(m, {0, 1}, {2, 3});
+  m.stiffness = Eigen::VectorXd::Constant(12, 100.0);
+  ImpedanceModel imp(m, {0, 1}, m.stiffness);
+  Eigen::VectorXd in(2), mean(2), f(2);
+  Eigen::MatrixXd cov(2, 2);
+  in << 0.3, -0.2;
+  Eigen::internal::set_is_malloc_allowed(false);
+  double acc = 0.0;
+  for (int i = 0; i < 100; ++i) {
+    in(0) = 0.01 * i;
+    gmr.query(in, mean, cov);
+    acc += mean(0) + cov(1, 1);
+    gmr.queryMean(in, mean);
+    imp.force(in, f);
+    acc += f(1);
+  }
+  in << 1e6, 1e6;
+  const bool fb = gmr.query(in, mean, cov).fallback;
+  Eigen::internal::set_is_malloc_allowed(true);
+  EXPECT_TRUE(std::isfinite(acc));
+  EXPECT_TRUE(fb);
+}
+
+}  // namespace
+}  // namespace cocarry::learning

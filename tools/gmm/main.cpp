@@ -1,0 +1,233 @@
+// cocarry-gmm: fit, score, regress and select (BIC) Gaussian mixture models from CSV files.
+// Exit codes: 0 ok, 2 bad input (file, CSV, options, model), 1 internal error.
+#include <CLI/CLI.hpp>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "learning/csv.hpp"
+#include "learning/gmm.hpp"
+#include "learning/gmr.hpp"
+#include "learning/model_io.hpp"
+#include "util/parse.hpp"
+
+namespace {
+
+using namespace cocarry;
+using namespace cocarry::learning;
+
+std::vector<std::string> splitNames(const std::string& s, const std::string& what) {
+  std::vector<std::string> out;
+  for (const auto& f : splitString(s, ',')) {
+    const std::string t = trim(f);
+    if (t.empty()) throw InputError(what + ": empty name in '" + s + "'");
+    out.push_back(t);
+  }
+  if (out.empty()) throw InputError(what + ": no names given");
+  return out;
+}
+
+std::vector<int> modelDims(const GmmModel& m, const std::vector<std::string>& names, const std::string& model_path) {
+  std::vector<int> out;
+  for (const auto& n : names) {
+    try {
+      out.push_back(m.dimIndex(n));
+    } catch (const ModelError& e) {
+      throw InputError(model_path + ": " + e.what());
+    }
+  }
+  return out;
+}
+
+struct FitArgs {
+  std::string in, out, columns, units, inputs, outputs;
+  int k = 0;
+  std::uint64_t seed = 0;
+  int restarts = 3;
+  int max_iter = 300;
+  double tol = 1e-3;
+  double reg = 1e-6;
+  int stage = 0;
+  long long version = 0;
+};
+
+int runFit(const FitArgs& a) {
+  const CsvTable t = readCsv(a.in);
+  const std::vector<std::string> names = a.columns.empty() ? t.header : splitNames(a.columns, "--columns");
+  const Eigen::MatrixXd data = t.select(t.columns(names));
+  std::vector<std::string> units;
+  if (!a.units.empty()) {
+    units = splitString(a.units, ',');
+    for (auto& u : units) u = trim(u);
+    if (units.size() != names.size())
+      throw InputError("--units: " + std::to_string(units.size()) + " units for " + std::to_string(names.size()) +
+                       " columns");
+  }
+  if (a.k > data.rows())
+    throw InputError(a.in + ": --k " + std::to_string(a.k) + " is larger than the data supports (" +
+                     std::to_string(data.rows()) + " rows)");
+  GmmFitOptions o;
+  o.num_components = a.k;
+  o.seed = a.seed;
+  o.restarts = a.restarts;
+  o.max_iterations = a.max_iter;
+  o.tol = a.tol;
+  o.reg_rel = a.reg;
+  GmmFitResult fit = fitGmm(data, o, names, units);
+  GmmModel& m = fit.model;
+  m.stage = a.stage;
+  m.version = a.version;
+  if (!a.inputs.empty()) m.inputs = modelDims(m, splitNames(a.inputs, "--inputs"), a.in);
+  if (!a.outputs.empty()) m.outputs = modelDims(m, splitNames(a.outputs, "--outputs"), a.in);
+  saveModel(m, a.out);
+  std::cerr << std::setprecision(6) << "cocarry-gmm fit: K=" << a.k << " N=" << data.rows() << " D=" << data.cols()
+            << " mean log-likelihood " << fit.status.mean_log_likelihood << " nats/sample, "
+            << (fit.status.converged ? "converged" : "NOT converged") << " after " << fit.status.iterations
+            << " iterations (best of " << fit.status.restarts << " restarts) -> " << a.out << "\n";
+  return 0;
+}
+
+int runScore(const std::string& model_path, const std::string& in) {
+  const GmmModel m = loadModel(model_path);
+  const CsvTable t = readCsv(in);
+  const Eigen::MatrixXd data = t.select(t.columns(m.dim_names));
+  std::cout << std::setprecision(std::numeric_limits<double>::max_digits10) << meanLogLikelihood(m, data) << "\n";
+  return 0;
+}
+
+int runRegress(const std::string& model_path, const std::string& in, const std::string& inputs,
+               const std::string& outputs, const std::string& out_path, bool with_cov) {
+  const GmmModel m = loadModel(model_path);
+  const std::vector<std::string> in_names = splitNames(inputs, "--inputs");
+  const std::vector<std::string> out_names = splitNames(outputs, "--outputs");
+  Gmr gmr(m, modelDims(m, in_names, model_path), modelDims(m, out_names, model_path));
+  const CsvTable t = readCsv(in);
+  const Eigen::MatrixXd q = t.select(t.columns(in_names));
+  const auto no = static_cast<Eigen::Index>(out_names.size());
+  std::vector<std::string> header = out_names;
+  if (with_cov)
+    for (Eigen::Index a = 0; a < no; ++a)
+      for (Eigen::Index b = a; b < no; ++b)
+        header.push_back("cov_" + out_names[static_cast<size_t>(a)] + "_" + out_names[static_cast<size_t>(b)]);
+  Eigen::MatrixXd res(q.rows(), static_cast<Eigen::Index>(header.size()));
+  Eigen::VectorXd x(q.cols()), mean(no);
+  Eigen::MatrixXd cov(no, no);
+  long fallbacks = 0;
+  for (Eigen::Index r = 0; r < q.rows(); ++r) {
+    x = q.row(r).transpose();
+    if (gmr.query(x, mean, cov).fallback) ++fallbacks;
+    res.row(r).head(no) = mean.transpose();
+    Eigen::Index c = no;
+    if (with_cov)
+      for (Eigen::Index a = 0; a < no; ++a)
+        for (Eigen::Index b = a; b < no; ++b) res(r, c++) = cov(a, b);
+  }
+  if (out_path.empty()) {
+    writeCsv(std::cout, header, res);
+  } else {
+    std::ofstream out(out_path);
+    if (!out) throw InputError(out_path + ": cannot open for writing");
+    writeCsv(out, header, res);
+  }
+  if (fallbacks > 0)
+    std::cerr << "cocarry-gmm regress: " << fallbacks << " queries far from every component (nearest-component "
+              << "fallback used)\n";
+  return 0;
+}
+
+int runBic(const std::string& in, const std::string& columns, const std::string& range, std::uint64_t seed,
+           int restarts) {
+  const auto parts = splitString(range, ':');
+  if (parts.size() != 2) throw InputError("--k-range: expected MIN:MAX, got '" + range + "'");
+  const long long kmin = parseInt(parts[0], "--k-range min");
+  const long long kmax = parseInt(parts[1], "--k-range max");
+  if (kmin < 1 || kmax < kmin) throw InputError("--k-range: need 1 <= MIN <= MAX, got '" + range + "'");
+  const CsvTable t = readCsv(in);
+  const std::vector<std::string> names = columns.empty() ? t.header : splitNames(columns, "--columns");
+  const Eigen::MatrixXd data = t.select(t.columns(names));
+  if (kmin > data.rows())
+    throw InputError(in + ": --k-range min " + std::to_string(kmin) + " is larger than the data supports (" +
+                     std::to_string(data.rows()) + " rows)");
+  GmmFitOptions o;
+  o.seed = seed;
+  o.restarts = restarts;
+  const BicResult r = bicSweep(data, static_cast<int>(kmin), static_cast<int>(kmax), o);
+  std::cout << "k,bic,mean_log_likelihood,converged\n" << std::setprecision(10);
+  for (const auto& e : r.entries)
+    std::cout << e.k << "," << e.bic << "," << e.mean_log_likelihood << "," << (e.converged ? 1 : 0) << "\n";
+  std::cout << "# best k = " << r.best_k << "\n";
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"cocarry-gmm: Gaussian mixture models for cocarry (fit, score, regress, bic)"};
+  app.require_subcommand(1);
+
+  FitArgs fa;
+  CLI::App* fit = app.add_subcommand("fit", "Fit a GMM by EM to CSV data (header row) and write a model file");
+  fit->add_option("--in", fa.in, "input CSV with a header row")->required();
+  fit->add_option("--k", fa.k, "number of components")->required()->check(CLI::PositiveNumber);
+  fit->add_option("--seed", fa.seed, "random seed (std::mt19937_64)");
+  fit->add_option("--columns", fa.columns, "comma-separated columns to use (default: all)");
+  fit->add_option("--units", fa.units, "comma-separated units of the columns (stored in the model)");
+  fit->add_option("--inputs", fa.inputs, "comma-separated input (position) dims stored in the model");
+  fit->add_option("--outputs", fa.outputs, "comma-separated output (force/velocity) dims stored in the model");
+  fit->add_option("--restarts", fa.restarts, "number of k-means++/EM restarts")->check(CLI::PositiveNumber);
+  fit->add_option("--max-iter", fa.max_iter, "EM iteration bound")->check(CLI::PositiveNumber);
+  fit->add_option("--tol", fa.tol, "convergence tolerance on the mean log-likelihood [nats/sample]");
+  fit->add_option("--reg", fa.reg, "covariance regularisation relative to each dim's variance");
+  fit->add_option("--stage", fa.stage, "stage code (0 none, 1 lift, 2 carry, 3 lower)")->check(CLI::Range(0, 3));
+  fit->add_option("--version", fa.version, "model set version");
+  fit->add_option("--out", fa.out, "output model file (JSON)")->required();
+
+  std::string model_path, in, inputs, outputs, out_path, columns, range = "2:15";
+  bool with_cov = false;
+  std::uint64_t seed = 0;
+  int restarts = 3;
+  CLI::App* score = app.add_subcommand("score", "Print the mean log-likelihood per sample [nats] of CSV data");
+  score->add_option("--model", model_path, "model file")->required();
+  score->add_option("--in", in, "CSV with the model's dimension names as columns")->required();
+
+  CLI::App* regress = app.add_subcommand("regress", "GMR: conditional mean of outputs given inputs");
+  regress->add_option("--model", model_path, "model file")->required();
+  regress->add_option("--in", in, "query CSV (must contain the input columns)")->required();
+  regress->add_option("--inputs", inputs, "comma-separated input dims")->required();
+  regress->add_option("--outputs", outputs, "comma-separated output dims")->required();
+  regress->add_option("--out", out_path, "output CSV (default stdout)");
+  regress->add_flag("--cov", with_cov, "also write the conditional covariance (upper triangle)");
+
+  CLI::App* bicc = app.add_subcommand("bic", "BIC over a range of component counts");
+  bicc->add_option("--in", in, "input CSV with a header row")->required();
+  bicc->add_option("--k-range", range, "MIN:MAX component counts (default 2:15)");
+  bicc->add_option("--columns", columns, "comma-separated columns to use (default: all)");
+  bicc->add_option("--seed", seed, "random seed");
+  bicc->add_option("--restarts", restarts, "restarts per fit")->check(CLI::PositiveNumber);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  }
+  try {
+    if (fit->parsed()) return runFit(fa);
+    if (score->parsed()) return runScore(model_path, in);
+    if (regress->parsed()) return runRegress(model_path, in, inputs, outputs, out_path, with_cov);
+    if (bicc->parsed()) return runBic(in, columns, range, seed, restarts);
+  } catch (const InputError& e) {
+    std::cerr << "cocarry-gmm: error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "cocarry-gmm: error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "cocarry-gmm: internal error: " << e.what() << "\n";
+    return 1;
+  }
+  return 2;
+}
