@@ -1,5 +1,6 @@
 #include "bus/bus.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <iostream>
@@ -27,10 +28,19 @@ std::string resolveUrl(const BusOptions& opt, std::string* warning) {
     const char* env = std::getenv("LCM_DEFAULT_URL");
     url = (env && *env) ? env : kDefaultUrl;
   }
-  if (url.rfind("udpm://", 0) == 0) {
-    std::smatch m;
+  // Providers that can leave the host: udpm:// and mpudpm:// (multicast, by their ttl) and tcpq:// (a TCP server,
+  // unless on the loopback). LCM splits URL arguments on '&' and ',' and the last ttl= wins, so EVERY ttl= counts
+  // and a value that is not a plain number is refused: "?ttl=0&ttl=1", "?recv_buf_size=1,ttl=1" and "mpudpm://" once
+  // passed as host-only (tests/faults ttl_refused.sh).
+  if (url.rfind("udpm://", 0) == 0 || url.rfind("mpudpm://", 0) == 0) {
     int ttl = 0;  // LCM's default ttl for udpm is 0
-    if (std::regex_search(url, m, std::regex("[?&]ttl=([0-9]+)"))) ttl = std::stoi(m[1]);
+    static const std::regex ttl_re("[?&,]ttl=([^&,]*)");
+    for (auto it = std::sregex_iterator(url.begin(), url.end(), ttl_re); it != std::sregex_iterator(); ++it) {
+      const std::string v = (*it)[1];
+      if (v.empty() || v.size() > 3 || v.find_first_not_of("0123456789") != std::string::npos)
+        throw BusError("LCM URL '" + url + "': ttl '" + v + "' is not a number in 0..255");
+      ttl = std::max(ttl, std::stoi(v));
+    }
     if (ttl > 0) {
       if (!opt.allow_network)
         throw BusError("LCM URL '" + url + "' has ttl=" + std::to_string(ttl) +
@@ -39,6 +49,18 @@ std::string resolveUrl(const BusOptions& opt, std::string* warning) {
       if (warning)
         *warning = "WARNING: LCM traffic leaves this host (ttl=" + std::to_string(ttl) +
                    "); anyone on the network can read and send robot commands.";
+    }
+  } else if (url.rfind("tcpq://", 0) == 0) {
+    const std::string host = url.substr(7, url.find_first_of(":/?", 7) - 7);
+    const bool loopback = host.empty() || host == "localhost" || host.rfind("127.", 0) == 0;
+    if (!loopback) {
+      if (!opt.allow_network)
+        throw BusError("LCM URL '" + url + "' sends to a TCP server on '" + host +
+                       "': traffic would leave this host. LCM has no authentication; pass --allow-network to do this "
+                       "on purpose (see README, 'Bus security').");
+      if (warning)
+        *warning = "WARNING: LCM traffic leaves this host (tcpq to " + host +
+                   "); anyone who reaches that server can read and send robot commands.";
     }
   }
   return url;

@@ -40,6 +40,7 @@ gmm_model_t toMessage(const learning::GmmModel& m, int64_t utime) {
   g.duration_s = m.duration_s;
   g.num_demonstrations = m.num_demonstrations;
   g.mean_log_likelihood = m.mean_log_likelihood;
+  g.impedance_form = static_cast<int8_t>(m.impedance_form);
   return g;
 }
 
@@ -68,6 +69,7 @@ learning::GmmModel fromMessage(const gmm_model_t& g) {
   m.duration_s = g.duration_s;
   m.num_demonstrations = g.num_demonstrations;
   m.mean_log_likelihood = g.mean_log_likelihood;
+  m.impedance_form = g.impedance_form;
   m.validate();
   return m;
 }

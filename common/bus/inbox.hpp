@@ -18,7 +18,7 @@ namespace cocarry::bus {
 
 struct InboxOptions {
   int queue_capacity = 1;             // 1 = latest only (command / state convention)
-  bool require_increasing_seq = false;  // reject messages whose seq does not increase (replays, stale)
+  bool require_increasing_seq = false;  // reject messages whose seq (else state_seq) does not increase (replays)
   int64_t seq_reset_silence_us = 500000;  // a lower seq is accepted as a restarted sender after this silence
 };
 
@@ -78,11 +78,11 @@ class Inbox {
       stats_.last_reject_reason = why;
       return;
     }
-    if constexpr (hasSeq<T>(0)) {
-      if (opt_.require_increasing_seq && received_ && msg.seq <= latest_.seq &&
+    if constexpr (hasSeq<T>(0) || hasStateSeq<T>(0)) {
+      if (opt_.require_increasing_seq && received_ && orderKey(msg) <= orderKey(latest_) &&
           monotonicUs() - receipt_us_ < opt_.seq_reset_silence_us) {
         stats_.rejected_invalid++;
-        stats_.last_reject_reason = "old sequence number " + std::to_string(msg.seq);
+        stats_.last_reject_reason = "old sequence number " + std::to_string(orderKey(msg));
         return;
       }
     }
@@ -100,6 +100,21 @@ class Inbox {
   template <class U>
   static constexpr bool hasSeq(...) {
     return false;
+  }
+  // Messages computed from a state (wrench_estimate_t, ground_truth_t) carry no seq of their own: their order is the
+  // seq of that state, so a replayed old estimate is refused like a replayed old state (tests/faults, faults.junk:
+  // replayed WRENCH_ESTIMATEs used to be accepted and zeroed the admittance controller as "stale").
+  template <class U>
+  static constexpr auto hasStateSeq(int) -> decltype(std::declval<U>().state_seq, bool()) {
+    return true;
+  }
+  template <class U>
+  static constexpr bool hasStateSeq(...) {
+    return false;
+  }
+  static int64_t orderKey(const T& m) {
+    if constexpr (hasSeq<T>(0)) return m.seq;
+    else return m.state_seq;
   }
 
   ChannelStats& stats_;

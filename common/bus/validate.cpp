@@ -154,6 +154,8 @@ bool validate<gmm_model_t>(const gmm_model_t& m, std::string& why) {
   if (!finite(m.target, "target", why) || !finite(m.start, "start", why) || !finite(m.duration_s, "duration_s", why))
     return false;
   if (!(m.duration_s > 0)) return (why = "duration_s must be positive", false);
+  if (m.impedance_form != gmm_model_t::IMPEDANCE_PAPER && m.impedance_form != gmm_model_t::IMPEDANCE_BIASED)
+    return (why = "unknown impedance_form", false);
   return true;
 }
 

@@ -504,6 +504,10 @@ int GmmModel::dimIndex(const std::string& name) const {
 }
 
 void GmmModel::validate() const {
+  if (impedance_form != kImpedancePaper && impedance_form != kImpedanceBiased)
+    throw ModelError("field 'impedance_form': " + std::to_string(impedance_form) + " is not 0 (paper) or 1 (biased)");
+  if (impedance_form == kImpedanceBiased && inputs.size() != outputs.size())
+    throw ModelError("field 'impedance_form': the biased form needs as many output (force) dims as input dims");
   const int d = dim();
   const int k = numComponents();
   if (d < 1) fail("norm_offset", "model has no dimensions");

@@ -22,6 +22,7 @@ class ModelError : public cocarry::InputError {
 
 /// Stage codes, as in the LCM gmm_model_t message (0 = not specified).
 enum Stage : int { kStageUnspecified = 0, kStageLift = 1, kStageCarry = 2, kStageLower = 3 };
+enum ImpedanceForm : int { kImpedancePaper = 0, kImpedanceBiased = 1 };
 
 /// A trained Gaussian mixture for one task stage, in ORIGINAL units (means in dim_units, covariances in
 /// dim_units^2). norm_offset/norm_scale document the per-dimension standardisation used during fitting
@@ -38,6 +39,10 @@ struct GmmModel {
   std::vector<int> inputs;                   ///< GMR input dims / position dims of the impedance model
   std::vector<int> outputs;                  ///< GMR output dims / force dims of the impedance model
   int stage = kStageUnspecified;             ///< Stage code
+  /// Impedance model form (lifting/lowering): kImpedancePaper f = sum_k w_k K_k (mu_k^x - x), eq. (9);
+  /// kImpedanceBiased f = sum_k w_k (mu_k^f + K_k (mu_k^x - x)), the component's mean force as a feed-forward
+  /// (needed to reproduce a one-signed force such as weight support; see stiffness.hpp).
+  int impedance_form = 0;
   std::int64_t version = 0;                  ///< model set version [-]
   // Bookkeeping carried by the LCM message (optional in files, default zero).
   Eigen::Vector3d target = Eigen::Vector3d::Zero();  ///< stage end point in the task frame [m]

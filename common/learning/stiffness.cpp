@@ -104,6 +104,18 @@ StiffnessResult estimateStiffness(const GmmModel& model, const std::vector<int>&
   const auto p = positions.cols();
   for (Eigen::Index i = 0; i < positions.rows(); ++i)
     for (Eigen::Index j = 0; j < p; ++j) f(i * p + j) = forces(i, j);
+  if (options.biased) {
+    if (options.force_dims.size() != static_cast<size_t>(p))
+      throw InputError("stiffness: the biased form needs one force dim per position dim");
+    // Remove the feed-forward sum_k w_k mu_k^f; K then fits the position-dependent rest.
+    const Eigen::MatrixXd w = responsibilities(model, positions, position_dims);
+    for (Eigen::Index i = 0; i < positions.rows(); ++i)
+      for (Eigen::Index j = 0; j < p; ++j) {
+        double ff = 0;
+        for (Eigen::Index c = 0; c < w.cols(); ++c) ff += w(i, c) * model.means[c](options.force_dims[j]);
+        f(i * p + j) -= ff;
+      }
+  }
 
   StiffnessResult res;
   // Reduce the tall system to K x K: Phi = Q R, ||Phi K - f||^2 = ||R K - Q^T f||^2 + const.
@@ -137,7 +149,16 @@ StiffnessResult estimateStiffness(const GmmModel& model, const std::vector<int>&
 }
 
 ImpedanceModel::ImpedanceModel(const GmmModel& model, const WeightOptions& options)
-    : ImpedanceModel(model, model.inputs, model.stiffness, options) {}
+    : ImpedanceModel(model, model.inputs, model.stiffness, options) {
+  if (model.impedance_form == kImpedanceBiased) {
+    if (model.outputs.size() != model.inputs.size())
+      throw ModelError("field 'outputs': the biased impedance form needs one force dim per position dim");
+    force_means_.resize(static_cast<Eigen::Index>(model.outputs.size()), model.numComponents());
+    for (int c = 0; c < model.numComponents(); ++c)
+      for (size_t j = 0; j < model.outputs.size(); ++j)
+        force_means_(static_cast<Eigen::Index>(j), c) = model.means[c](model.outputs[j]);
+  }
+}
 
 ImpedanceModel::ImpedanceModel(const GmmModel& model, const std::vector<int>& position_dims,
                                const Eigen::VectorXd& stiffness, const WeightOptions& options)
@@ -154,6 +175,8 @@ QueryInfo ImpedanceModel::force(const Eigen::Ref<const Eigen::VectorXd>& x, Eige
   for (Eigen::Index c = 0; c < mu.cols(); ++c) {
     const double g = w_(c) * stiffness_(c);
     for (Eigen::Index j = 0; j < mu.rows(); ++j) f(j) += g * (mu(j, c) - x(j));
+    if (force_means_.size())
+      for (Eigen::Index j = 0; j < mu.rows(); ++j) f(j) += w_(c) * force_means_(j, c);
   }
   return info;
 }

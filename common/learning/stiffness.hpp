@@ -12,6 +12,12 @@
 namespace cocarry::learning {
 
 struct StiffnessOptions {
+  /// Fit the biased form f = sum_k w_k (mu_k^f + K_k (mu_k^x - x)): K is fitted to f - sum_k w_k mu_k^f, where
+  /// mu_k^f are the components' means over `force_dims` (required then). The paper's form (false) cannot produce a
+  /// force of one sign over the data: each attractor term changes sign at its mean (measured: 77 % MAE on a lift
+  /// whose demonstrator force is weight support plus lead; see tests/lfd).
+  bool biased = false;
+  std::vector<int> force_dims;
   bool non_negative = true;  ///< constrain K >= 0 (Lawson-Hanson NNLS), else unconstrained least squares
   /// Singular values below rank_tol * sigma_max are treated as zero (unconstrained solve, rank report).
   double rank_tol = 1e-12;
@@ -44,6 +50,7 @@ Eigen::VectorXd nnls(const Eigen::MatrixXd& a, const Eigen::VectorXd& b, int max
 class ImpedanceModel {
  public:
   /// Uses model.inputs as position dims and model.stiffness (size K) unless given explicitly.
+  /// model.impedance_form selects the biased form (force means over model.outputs).
   explicit ImpedanceModel(const GmmModel& model, const WeightOptions& options = {});
   ImpedanceModel(const GmmModel& model, const std::vector<int>& position_dims, const Eigen::VectorXd& stiffness,
                  const WeightOptions& options = {});
@@ -57,6 +64,7 @@ class ImpedanceModel {
   MixtureWeights weights_;
   Eigen::VectorXd stiffness_;
   Eigen::VectorXd w_;
+  Eigen::MatrixXd force_means_;  // p x K (biased form), empty for the paper's form
 };
 
 }  // namespace cocarry::learning

@@ -179,6 +179,9 @@ TrainResult trainStages(const std::vector<Demonstration>& demos, const std::vect
       const Eigen::MatrixXd pos = data.col(0), force = data.col(2);
       learning::StiffnessOptions so;
       so.non_negative = options.stiffness_non_negative;
+      so.biased = options.impedance_form == learning::kImpedanceBiased;
+      so.force_dims = {2};
+      m.impedance_form = options.impedance_form;
       const learning::StiffnessResult sr = learning::estimateStiffness(m, {0}, pos, force, so);
       m.stiffness = sr.stiffness;
       rep.stiffness_condition_number = sr.condition_number;

@@ -26,6 +26,9 @@ struct TrainOptions {
   int min_samples_per_component = 5;   ///< a stage needs >= this * K training samples
   learning::GmmFitOptions base;        ///< EM options (num_components and seed are overridden)
   bool stiffness_non_negative = true;  ///< NNLS (K_k >= 0) or unconstrained least squares
+  /// Impedance form of lifting/lowering: learning::kImpedanceBiased (default: the components' mean force as a
+  /// feed-forward, so the learned force can support the load) or learning::kImpedancePaper (eq. 9 as printed).
+  int impedance_form = 1;
   void validate() const;               ///< throws InputError naming the field
 };
 

@@ -41,6 +41,12 @@ int main(int argc, char** argv) {
   app.add_option("--min-samples-per-component", o.train.min_samples_per_component,
                  "a stage needs at least this many samples per component")
       ->capture_default_str();
+  static std::string impedance = "biased";
+  app.add_option("--impedance", impedance,
+                 "impedance form of lifting/lowering: biased (components' mean force as feed-forward; default) or "
+                 "paper (eq. 9 as printed: cannot hold a one-signed support force)")
+      ->check(CLI::IsMember({"biased", "paper"}))
+      ->each([&o](const std::string& v) { o.train.impedance_form = v == "paper" ? 0 : 1; });
   app.add_flag("!--stiffness-unconstrained", o.train.stiffness_non_negative,
                "allow negative stiffnesses (default: non-negative least squares)");
   app.add_option("--version", version, "model set version (default: wall time [us], newer run = newer version)");

@@ -3,7 +3,8 @@
 add_executable(test_bus test_main.cpp test_guarded_decode.cpp test_bus_setup.cpp test_bus_no_route.cpp)
 target_link_libraries(test_bus PRIVATE cocarry_bus GTest::gtest cocarry_warnings)
 include(GoogleTest)
-gtest_discover_tests(test_bus TEST_PREFIX "bus." PROPERTIES TIMEOUT 30)
+# BusNoRoute.* only means something without a multicast route: it runs as bus.no_route below, not here.
+gtest_discover_tests(test_bus TEST_PREFIX "bus." TEST_FILTER "-BusNoRoute.*" PROPERTIES TIMEOUT 30)
 
 # The Bus constructor in a namespace without the multicast route: deterministic BusError.
 find_program(UNSHARE_EXECUTABLE unshare)

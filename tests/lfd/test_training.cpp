@@ -116,15 +116,15 @@ TEST(Training, ModelsHaveTheShapesAndBookkeepingTheReproductionNeeds) {
   EXPECT_NEAR(r.carry.target.y() - r.carry.start.y(), -1.35, 0.005);
 }
 
-// The learned lift force f_s(z) = sum_k w_k(z) K_k (mu_k - z) (eq. (9)) against the demonstrator's f_z on the
-// training data. The demonstrator's force is the weight share m g / 2 = 4.9 N plus a lead of up to ~3.8 N, i.e.
-// always positive (up). Eq. (9) is a sum of attractors to the component means: at each mean the dominant term
-// vanishes and on either side of it the term changes sign, so it cannot produce a force of one sign over the
-// whole range of the data (with K_k >= 0 or without). Least squares therefore leaves f_s close to zero and the
-// MAE close to mean |f_z|, ~75 % of max |f_z| here, not the 10 % one would like. We assert what the model does
-// reach: no worse than predicting zero (the least-squares optimum is at least that good up to the L1/L2 gap) and
-// below 85 %; the figure is printed and goes into the training report.
-TEST(Training, LiftForceReproductionErrorIsWhatEq9CanReach) {
+// The learned lift/lower force against the demonstrator's f_z on the training data. The demonstrator's force is the
+// weight share m g / 2 = 4.9 N plus a lead of up to ~3.8 N: always up. Eq. (9) as printed,
+// f_s(z) = sum_k w_k(z) K_k (mu_k - z), is a sum of attractors to the component means: at each mean the dominant term
+// vanishes and it changes sign on either side, so it cannot produce a one-signed force over the data and least
+// squares leaves it near zero (MAE ~75 % of max |f_z|). The default biased form adds each component's mean force,
+// f_s = sum_k w_k (mu_k^f + K_k (mu_k - z)); K then fits the position-dependent rest. Noise on f_z is 0.05 N
+// and the GMM's 10 components cannot follow the lead's shape exactly: we require under 10 % of max (the paper's
+// worst case in reproduction is 8.35 %), and that the paper's form does no better than predicting zero.
+TEST(Training, BiasedImpedanceReproducesTheDemonstratorForce) {
   const TrainResult& r = trained();
   const Set& s = trainedSet();
   for (int st : {0, 2}) {
@@ -136,10 +136,23 @@ TEST(Training, LiftForceReproductionErrorIsWhatEq9CanReach) {
         "rank %d, %d clamped\n",
         rep.stage.c_str(), rep.force_mae, rep.force_mae_percent, rep.force_max_abs, mean_abs,
         rep.stiffness_condition_number, rep.stiffness_rank, rep.stiffness_clamped);
-    EXPECT_LE(rep.force_mae, 1.05 * mean_abs);
-    EXPECT_LT(rep.force_mae_percent, 85.0);
+    EXPECT_LT(rep.force_mae_percent, 10.0);
     EXPECT_GT(rep.force_max_abs, 4.9);
   }
+}
+
+TEST(Training, PaperImpedanceFormCannotHoldAOneSignedForce) {
+  const Set& s = trainedSet();
+  TrainOptions o;
+  o.impedance_form = learning::kImpedancePaper;
+  const TrainResult r = trainStages(s.demos, s.segments, o);
+  const StageReport& rep = r.report.stages[0];
+  const Eigen::MatrixXd d = stageData(s.demos, s.segments, 1, 100.0);
+  const double mean_abs = d.col(2).cwiseAbs().mean();
+  std::printf("[ training ] lift, paper's eq. (9): force MAE %.3f N = %.1f %% of max (predicting 0: %.3f N)\n",
+              rep.force_mae, rep.force_mae_percent, mean_abs);
+  EXPECT_GT(rep.force_mae_percent, 50.0);
+  EXPECT_LE(rep.force_mae, 1.05 * mean_abs);
 }
 
 TEST(Training, CarryGmrVelocityErrorIsSmall) {
