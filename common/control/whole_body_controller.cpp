@@ -54,6 +54,7 @@ void ControllerParams::validate() const {
   requirePositive(joint_limit_gain, "joint_limit_gain");
   requirePositive(max_arm_accel, "max_arm_accel");
   requirePositive(max_wheel_accel, "max_wheel_accel");
+  requirePositive(stop_accel_factor, "stop_accel_factor");
   requirePositive(max_ee_speed, "max_ee_speed");
   requirePositive(max_tracking_error, "max_tracking_error");
   requirePositive(stale_state_s, "stale_state_s");
@@ -75,12 +76,18 @@ WholeBodyController::WholeBodyController(const WmmKinematics& kin, const Control
 void WholeBodyController::setMode(ControlMode m) {
   if (mode_ == ControlMode::SafeStop && m != ControlMode::SafeStop) return;  // leave only through resetSafeStop
   if (m == ControlMode::SafeStop && mode_ != ControlMode::SafeStop) latched_reason_ = StopReason::None;
-  if (m != mode_) need_seed_ = true;
+  if (m != mode_) {
+    need_seed_ = true;
+    policy_started_ = false;
+    policy_t_ = 0;
+  }
   mode_ = m;
 }
 
 void WholeBodyController::resetSafeStop(ControlMode m) {
   mode_ = m;
+  policy_started_ = false;
+  policy_t_ = 0;
   latched_reason_ = StopReason::None;
   latched_joint_ = -1;
   need_seed_ = true;
@@ -96,13 +103,25 @@ void WholeBodyController::seed(const RobotStateData& s) {
   x_ref_ = ws_.flange_world.translation();
   r_ref_ = ws_.flange_world.linear();
   admittance_.reset();
-  policy_t_ = 0;
   need_seed_ = false;
 }
 
+Vector11d WholeBodyController::rateLimited(const Vector11d& target, double accel_factor) const {
+  // The change is scaled as a whole, so the command keeps the structure of the solution (no wheel fighting).
+  double scale = 1.0;
+  for (int i = 0; i < kNumInputs; ++i) {
+    const double a = accel_factor * (i < kNumWheels ? p_.max_wheel_accel : p_.max_arm_accel) * p_.dt;
+    const double dv = std::abs(target[i] - v_prev_[i]);
+    if (dv > a) scale = std::min(scale, a / dv);
+  }
+  return v_prev_ + scale * (target - v_prev_);
+}
+
 void WholeBodyController::zero(StopReason r, int joint) {
-  out_.v.setZero();
-  v_prev_.setZero();
+  // Stop at stop_accel_factor times the normal rate limit: a velocity step would be an unbounded deceleration of the
+  // platform and the object (inertial torques at the joints: in simulation a step stop saturated joint 2).
+  out_.v = rateLimited(Vector11d::Zero(), p_.stop_accel_factor);
+  v_prev_ = out_.v;
   out_.reason = r;
   out_.reason_joint = joint;
 }
@@ -200,8 +219,11 @@ const ControllerOutput& WholeBodyController::tick(const ControllerInput& in) {
   }
   if (need_seed_) {
     seed(s);
-    if (mode_ == ControlMode::Reproduce && policy_) {
-      policy_->start(PolicyInput{0.0, out_.x, out_.xdot, in.wrench.head<3>()});
+    // The policy starts once per entry into the mode (or per new policy); a re-seed after stale inputs only
+    // re-latches the references, it does not restart the task.
+    if (mode_ == ControlMode::Reproduce && policy_ && !policy_started_) {
+      policy_->start(PolicyInput{policy_t_, out_.x, out_.xdot, in.wrench.head<3>()});
+      policy_started_ = true;
     }
   }
 
@@ -306,15 +328,8 @@ const ControllerOutput& WholeBodyController::tick(const ControllerInput& in) {
   out_.pinned = static_cast<int>(std::count(is_pinned.begin(), is_pinned.end(), true));
   Vector11d v = base + ns * v_null;
 
-  // Command rate limit: no step in commanded velocity (also when resuming). The change is scaled as a whole, so
-  // the command keeps the structure of the solution (no wheel-fighting component is created).
-  double rate_scale = 1.0;
-  for (int i = 0; i < kNumInputs; ++i) {
-    const double a = (i < kNumWheels ? p_.max_wheel_accel : p_.max_arm_accel) * p_.dt;
-    const double dv = std::abs(v[i] - v_prev_[i]);
-    if (dv > a) rate_scale = std::min(rate_scale, a / dv);
-  }
-  v = v_prev_ + rate_scale * (v - v_prev_);
+  // Command rate limit: no step in commanded velocity (also when resuming).
+  v = rateLimited(v, 1.0);
   v_prev_ = v;
   out_.v = v;
   return out_;

@@ -52,6 +52,7 @@ struct ControllerParams {
   double joint_limit_gain = 5.0;    // allowed speed towards a limit = gain * distance [1/s]
   double max_arm_accel = 5.0;       // command rate limit, arm [rad/s^2]
   double max_wheel_accel = 40.0;    // command rate limit, wheels [rad/s^2]
+  double stop_accel_factor = 3.0;   // stops (faults, safe stop) ramp down this many times faster
   double max_ee_speed = 0.5;        // Cartesian reference speed limit [m/s] (Kinova twist limit)
   double max_tracking_error = 0.05; // reference never leads the flange by more [m]
   double stale_state_s = 0.02;      // state older than this by receipt -> zero command [s]
@@ -122,6 +123,8 @@ class WholeBodyController {
   void setPolicy(std::shared_ptr<TaskPolicy> policy) {
     policy_ = std::move(policy);
     need_seed_ = true;
+    policy_started_ = false;
+    policy_t_ = 0;
   }
   bool hasPolicy() const { return policy_ != nullptr; }
   /// Leaves a latched safe stop (operator action) into `m`.
@@ -141,6 +144,7 @@ class WholeBodyController {
  private:
   void seed(const RobotStateData& s);
   void zero(StopReason r, int joint = -1);
+  Vector11d rateLimited(const Vector11d& target, double accel_factor) const;
 
   const WmmKinematics& kin_;
   ControllerParams p_;
@@ -151,6 +155,7 @@ class WholeBodyController {
   StopReason latched_reason_ = StopReason::None;
   int latched_joint_ = -1;
   bool need_seed_ = true;
+  bool policy_started_ = false;
   bool stale_ = false;
   Eigen::Vector3d x_ref_ = Eigen::Vector3d::Zero();
   Eigen::Matrix3d r_ref_ = Eigen::Matrix3d::Identity();

@@ -1,6 +1,7 @@
 #include "controller_node.hpp"
 
 #include <iostream>
+#include <limits>
 
 #include "bus/convert.hpp"
 #include "bus/gmm_convert.hpp"
@@ -38,7 +39,9 @@ ControllerNode::ControllerNode(bus::Bus& bus, bus::ProcessMonitor& monitor, cons
       kin_(kin),
       controller_(kin, p),
       opt_(opt),
-      wrench_(bus, monitor, bus.channels().wrench_estimate, bus::InboxOptions{1, false}),
+      // Increasing state_seq: a replayed (old) estimate must not replace the current one (it made the admittance
+      // controller stop as if the observer were stale; found by tests/faults junk.sh).
+      wrench_(bus, monitor, bus.channels().wrench_estimate, bus::InboxOptions{1, true}),
       state_(bus, monitor, bus.channels().state, bus::InboxOptions{1, true},
              [this](const robot_state_t& m) { onState(m); }),
       mode_(bus, monitor, bus.channels().controller_mode, bus::InboxOptions{8, true},
@@ -94,15 +97,54 @@ void ControllerNode::onState(const robot_state_t& m) {
   if (opt_.wait_for_models && controller_.mode() == ControlMode::Reproduce && !controller_.hasPolicy() &&
       !pending_policy_)
     return;  // a lockstep plant waits, without moving, until the models are in
+  const double timeout =
+      m.plant_mode == robot_state_t::PLANT_LOCKSTEP ? opt_.lockstep_wrench_sync_timeout_s : opt_.wrench_sync_timeout_s;
+  const bool observer_alive =
+      wrench_.has() && bus::monotonicUs() - wrench_.receiptUs() < static_cast<int64_t>(std::max(timeout, 0.1) * 1e6);
+  if (timeout > 0 && observer_alive && wrench_.latest().state_seq < m.seq - 1) {
+    pending_ = true;
+    pending_state_ = m;
+    pending_since_us_ = bus::monotonicUs();
+    pending_timeout_s_ = timeout;
+    ++wrench_sync_waits_;
+    return;
+  }
+  answer(m);
+}
+
+void ControllerNode::onWrench(const wrench_estimate_t& w) {
+  if (pending_ && w.state_seq >= pending_state_.seq - 1) {
+    pending_ = false;
+    answer(pending_state_);
+  }
+}
+
+void ControllerNode::answer(const robot_state_t& m) {
+  pending_ = false;
   ControllerInput in;
   in.state = bus::fromMessage(m);
   in.state_age_s = 0.0;  // handled on receipt
+  // Resume from rest, never with a step, when the plant is not doing what our last command asked:
+  //  - the state turns from moving to holding (its watchdog fired: we stalled, or it stalled), or
+  //  - the plant restarted (its clock went back: a new plant starts again at utime 0, at rest).
+  // Such a tick counts as stale: zero command, the rate limiter restarts from zero and the references are re-seeded
+  // from the measured state on the next tick. (A plant that merely answered late is still executing our last command:
+  // continuing from it is right, so a gap alone does not count.) Found by tests/faults: after SIGSTOP/SIGCONT of the
+  // controller its first command stepped from zero to the velocity of before the stall and saturated joint 1; after a
+  // plant restart the controller drove the new plant from the old plant's references and the flange reached 0.49 m/s.
+  const bool restarted = have_last_utime_ && m.utime < last_utime_;
+  if ((m.holding && last_state_moving_) || restarted) in.state_age_s = std::numeric_limits<double>::infinity();
+  last_state_moving_ = !m.holding;
+  last_utime_ = m.utime;
+  have_last_utime_ = true;
   if (wrench_.has()) {
     const wrench_estimate_t& w = wrench_.latest();
     in.wrench = bus::wrenchFromMessage(w);
     in.wrench_valid = w.valid;
     in.wrench_utime = w.utime;
-    in.wrench_age_s = (bus::monotonicUs() - wrench_.receiptUs()) * 1e-6;
+    // Lockstep: sim time stands still while processes wait, so wall-clock age says nothing; the controller's
+    // sim-time lag check (state utime - wrench utime) applies. Real time: age since receipt.
+    in.wrench_age_s = m.plant_mode == robot_state_t::PLANT_LOCKSTEP ? 0.0 : (bus::monotonicUs() - wrench_.receiptUs()) * 1e-6;
   }
   if (pending_policy_ && controller_.mode() != ControlMode::Reproduce) {
     controller_.setPolicy(pending_policy_);
@@ -154,6 +196,10 @@ void ControllerNode::reportReason(const ControllerOutput& out) {
 }
 
 void ControllerNode::poll() {
+  if (pending_ && bus::monotonicUs() - pending_since_us_ > static_cast<int64_t>(pending_timeout_s_ * 1e6)) {
+    ++wrench_sync_timeouts_;
+    answer(pending_state_);  // the observer is late or gone: the staleness checks take it from here
+  }
   const bool stale = state_.has() && bus::monotonicUs() - state_.receiptUs() > opt_.stale_state_fault_s * 1e6;
   if (stale)
     monitor_.raise(fault_t::REASON_STALE_STATE, "stale_state",

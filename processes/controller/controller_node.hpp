@@ -20,6 +20,13 @@ struct ControllerNodeOptions {
   int status_every = 20;              // publish TASK_STATUS every N states (50 Hz at 1 kHz)
   double stale_state_fault_s = 0.1;   // no state at all for this long -> fault (nothing to command)
   bool wait_for_models = false;       // reproduce mode: answer no state before the learned models are in
+  // Answer state n only once the wrench estimate of state n-1 is in (or this wall time has passed): the observer's
+  // lag then never depends on scheduling, so lockstep runs are deterministic and faster than real time without
+  // spurious stale-wrench stops. 0 disables.
+  // In lockstep nothing moves while we wait (sim time stands still), so the wait may be long; staleness of the
+  // wrench is then judged in sim time only. With a real-time plant the wait is short and wall-clock age counts.
+  double wrench_sync_timeout_s = 0.002;           // real-time plant [s]
+  double lockstep_wrench_sync_timeout_s = 0.08;   // lockstep plant (below the plant's 0.1 s lockstep timeout) [s]
 };
 
 class ModelStore;  // learned models (reproduction), defined with the reproduction policy
@@ -35,6 +42,8 @@ class ControllerNode {
 
  private:
   void onState(const robot_state_t& m);
+  void onWrench(const wrench_estimate_t& w);
+  void answer(const robot_state_t& m);
   void onMode(const controller_mode_t& m);
   void onModel(const gmm_model_t& m);
   void reportReason(const ControllerOutput& out);
@@ -54,8 +63,16 @@ class ControllerNode {
   int64_t cmd_seq_ = 0;
   int64_t states_seen_ = 0;
   int64_t last_state_seq_ = -1;
+  bool last_state_moving_ = false;  // the last state answered was not holding (see onState)
+  int64_t last_utime_ = 0;          // plant clock of the last state answered
+  bool have_last_utime_ = false;
   int64_t last_mode_seq_ = -1;
   StopReason last_reason_ = StopReason::None;
+  bool pending_ = false;
+  robot_state_t pending_state_{};
+  int64_t pending_since_us_ = 0;
+  double pending_timeout_s_ = 0;
+  int64_t wrench_sync_waits_ = 0, wrench_sync_timeouts_ = 0;
 };
 
 }  // namespace cocarry

@@ -62,6 +62,10 @@ int main(int argc, char** argv) {
   app.add_option("--repro-tolerance-xy", repro.tolerance_xy, "carry target reached within [m]");
   app.add_option("--repro-timeout-factor", repro.timeout_factor, "stage time-out / longest demonstration");
   app.add_flag("!--repro-carry-stiff", repro.carry_compliant, "carry without horizontal compliance");
+  app.add_option("--wrench-sync-timeout-s", node_opt.wrench_sync_timeout_s,
+                 "real-time plant: wait this long for the wrench of the previous state before answering (0: never) [s]");
+  app.add_option("--lockstep-wrench-sync-timeout-s", node_opt.lockstep_wrench_sync_timeout_s,
+                 "lockstep plant: the same wait (sim time stands still meanwhile) [s]");
   app.add_flag("--wait-for-models", node_opt.wait_for_models, "reproduce: answer no state before the models are in");
   CLI11_PARSE(app, argc, argv);
   try {
@@ -86,7 +90,7 @@ int main(int argc, char** argv) {
     std::cerr << "cocarry-controller: mode " << mode_name << ", null space " << (p.nullspace ? "on" : "off")
               << ", on " << bus.url() << std::endl;
     while (!bus::stopFlag()) {
-      bus.handleOnce(10);
+      bus.handleOnce(1);
       node.poll();
       monitor.tick();
     }

@@ -181,6 +181,7 @@ void PlantConfig::validate() const {
   requireRange(pose_init.y, -1e3, 1e3, "plant.pose_init.y");
   requireRange(pose_init.yaw, -100.0, 100.0, "plant.pose_init.yaw");
   requirePositive(hold_kp, 1000.0, "plant.hold_kp");
+  requirePositive(max_wheel_accel, 1e4, "plant.max_wheel_accel");
   requireRange(ft_force_noise, 0.0, 100.0, "plant.ft_force_noise");
   requireRange(ft_torque_noise, 0.0, 10.0, "plant.ft_torque_noise");
   requireRange(handle_force_noise, 0.0, 100.0, "plant.handle_force_noise");
@@ -217,7 +218,8 @@ struct Plant::Impl {
   std::unique_ptr<btCollisionShape> object_shape;
   std::unique_ptr<btRigidBody> object;
   std::unique_ptr<btMultiBodyConstraint> grasp;
-  btMultiBodyFixedConstraint* grasp_fixed = nullptr;  // the grasp, when rigid (angular rows too)
+  btMultiBodyFixedConstraint* grasp_fixed = nullptr;
+  Eigen::Vector4d last_wheel_rates = Eigen::Vector4d::Zero();  // the grasp, when rigid (angular rows too)
   double object_mass = 0.0;
   bool object_is_box = false;
   Eigen::Matrix3d grasp_axes_pre = Eigen::Matrix3d::Identity();  // angular row axes used in the last solve
@@ -619,6 +621,15 @@ struct Plant::Impl {
       }
     }
     if (clamped && !hold) ++s.clamped_inputs;
+    // The base's drives have finite torque: wheel rates change by at most max_wheel_accel * dt per step (scaled as a
+    // whole, so a command without wheel fighting stays without). A hold therefore brakes the platform instead of
+    // stopping it within one step, which would be an unbounded deceleration of the arm and the object.
+    {
+      const Eigen::Vector4d dw = v.head<kNumWheels>() - last_wheel_rates;
+      const double a = cfg.max_wheel_accel * cfg.dt, m = dw.cwiseAbs().maxCoeff();
+      if (m > a) v.head<kNumWheels>() = last_wheel_rates + dw * (a / m);
+      last_wheel_rates = v.head<kNumWheels>();
+    }
 
     // People act on the state at the start of the step.
     applyPeople();

@@ -59,6 +59,7 @@ struct PlantConfig {
   Vector11d q_init = paperQ0();     // [rad] wheels FL, FR, RL, RR then arm q1..q7
   PlatformPose pose_init;           // [m, m, rad] task frame
   double hold_kp = 20.0;            // [1/s] hold mode: v = hold_kp (q_hold - q)
+  double max_wheel_accel = 60.0;    // [rad/s^2] wheel-rate change limit of the base drives (4.6 m/s^2 at r = 0.076 m)
   // Axia80 noise (std per axis). Order of the sensor's published resolution (~0.1 N, ~0.005 N m class);
   // not a datasheet value.
   double ft_force_noise = 0.05;     // [N]

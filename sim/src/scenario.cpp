@@ -109,6 +109,7 @@ Scenario parseNode(const YAML::Node& root, const std::string& base_dir) {
          p.pose_init.yaw = yaw_deg * kDeg;
        }},
       {"hold_kp", num(p.hold_kp)},
+      {"max_wheel_accel", num(p.max_wheel_accel)},
       {"ft_force_noise", num(p.ft_force_noise)},
       {"ft_torque_noise", num(p.ft_torque_noise)},
       {"handle_force_noise", num(p.handle_force_noise)},
@@ -232,6 +233,7 @@ std::string dumpScenario(const Scenario& s) {
     << p.pose_init.x << YAML::Key << "y" << YAML::Value << p.pose_init.y << YAML::Key << "yaw_deg" << YAML::Value
     << p.pose_init.yaw / kDeg << YAML::EndMap;
   e << YAML::Key << "hold_kp" << YAML::Value << p.hold_kp;
+  e << YAML::Key << "max_wheel_accel" << YAML::Value << p.max_wheel_accel;
   e << YAML::Key << "ft_force_noise" << YAML::Value << p.ft_force_noise;
   e << YAML::Key << "ft_torque_noise" << YAML::Value << p.ft_torque_noise;
   e << YAML::Key << "handle_force_noise" << YAML::Value << p.handle_force_noise;

@@ -173,9 +173,15 @@ TEST(WholeBodyController, StaleStateGivesZeroAndResumesWithoutAStep) {
   for (int k = 0; k < 300; ++k) integrate(kin, s, c.tick(input(s)).v, p.dt);
   ControllerInput in = input(s);
   in.state_age_s = 0.021;
+  const Vector11d before = c.tick(input(s)).v;
+  ASSERT_GT(before.norm(), 0.01);
   const ControllerOutput& stale = c.tick(in);
   EXPECT_EQ(stale.reason, StopReason::StaleState);
-  EXPECT_EQ(stale.v.norm(), 0.0);
+  // The stop ramps down at stop_accel_factor x the rate limit (no velocity step), then stays at zero.
+  EXPECT_LT(stale.v.norm(), before.norm());
+  EXPECT_LE((stale.v - before).tail<7>().cwiseAbs().maxCoeff(), p.stop_accel_factor * p.max_arm_accel * p.dt + 1e-12);
+  for (int k = 0; k < 1000; ++k) c.tick(in);
+  EXPECT_EQ(c.tick(in).v.norm(), 0.0);
   // Fresh again: the command ramps from zero at the acceleration limit.
   const ControllerOutput& resumed = c.tick(input(s));
   EXPECT_EQ(resumed.reason, StopReason::None);

@@ -177,6 +177,7 @@ TEST(Plant, VelocityCommandsAreClampedToTheUrdfLimits) {
 TEST(Plant, PlatformFollowsIntegratePlatformOfTheWheelRates) {
   PlantConfig cfg = quietConfig();
   cfg.pose_init = PlatformPose{0.1, -0.2, 0.3};
+  cfg.max_wheel_accel = 1e4;  // a step of 6 rad/s within one step: the kinematics alone
   Plant p(cfg);
   p.attachObject(1.0, false);
   PlantInput in;
@@ -198,6 +199,31 @@ TEST(Plant, PlatformFollowsIntegratePlatformOfTheWheelRates) {
   // The twist is G(yaw) w (within the secant's O(dt) rotation).
   const Eigen::Vector3d tw = p.kinematics().mecanum().G(s.pose.yaw) * in.v_ref.head<4>();
   EXPECT_LT((s.twist - tw).norm(), 1e-3);
+}
+
+TEST(Plant, WheelRatesChangeAtMostAtTheDriveAccelerationAndAHoldBrakes) {
+  PlantConfig cfg = quietConfig();
+  Plant p(cfg);
+  PlantInput in;
+  in.v_ref.head<4>() << 2.0, 2.0, 2.0, 2.0;  // forward at 2 rad/s (0.15 m/s)
+  const double a = cfg.max_wheel_accel * cfg.dt;
+  double prev = 0;
+  for (int i = 0; i < 100; ++i) {
+    p.step(in);
+    const double w = p.sample().qd[0];
+    ASSERT_LE(w - prev, a + 1e-12);
+    prev = w;
+  }
+  EXPECT_NEAR(p.sample().qd[0], 2.0, 1e-12);  // reached after 2 / 60 s = 34 steps
+  PlantInput hold;
+  hold.hold = true;
+  int steps_to_stop = 0;
+  while (p.sample().qd[0] > 0 && steps_to_stop < 1000) {
+    p.step(hold);
+    ++steps_to_stop;
+  }
+  // Brakes from 2 rad/s at 60 rad/s^2: ceil(2 / 0.06) = 34 steps (34 ms), well within the 60 ms the watchdog allows.
+  EXPECT_EQ(steps_to_stop, static_cast<int>(std::ceil(2.0 / a - 1e-9)));
 }
 
 TEST(Plant, HoldKeepsTheFlangeWithin2mmFor2sWith3kg) {
@@ -244,7 +270,11 @@ TEST(Plant, HoldDuringMotionBrakesAndReturnsToTheLatchedPose) {
   }
   std::printf("[hold] braking from 0.2 rad/s on all joints with 3 kg: overshoot %.3g mm\n", overshoot * 1e3);
   EXPECT_LT((p.sample().q.tail<7>() - q_latched).cwiseAbs().maxCoeff(), 1e-4);
-  EXPECT_EQ(p.sample().pose.x, pose.x);  // the wheels stopped at once (kinematic base)
+  // The wheels brake from 3 rad/s at max_wheel_accel: the platform rolls on by v^2 / (2 a r-scaled) and stops.
+  const double a = cfg.max_wheel_accel, w0 = 3.0, r = p.kinematics().model().wheels.radius;
+  const double roll = r * w0 * w0 / (2 * a);  // forward motion with all four wheels equal: v = r w
+  EXPECT_NEAR(p.sample().pose.x - pose.x, roll, r * w0 * cfg.dt + 1e-9);
+  EXPECT_EQ(p.sample().qd[0], 0.0);
   // Leaving hold resumes velocity control.
   run(p, 10, moving);
   EXPECT_FALSE(p.sample().hold_active);
