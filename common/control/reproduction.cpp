@@ -70,7 +70,12 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
     }
     case kReproCarry: {
       const auto& m = *models_.carry;
-      if ((in.x.head<2>() - m.target.head<2>()).norm() <= p_.tolerance_xy || t >= p_.timeout_factor * m.duration_s)
+      // Reached: within the tolerance of the target, or past it along the demonstrated start -> target direction
+      // (GMR beyond the data keeps the last components' small velocity; the target would be passed by otherwise).
+      const Eigen::Vector2d d = m.target.head<2>() - m.start.head<2>();
+      const double progress = d.squaredNorm() > 0 ? (in.x.head<2>() - m.start.head<2>()).dot(d) / d.squaredNorm() : 1.0;
+      if ((in.x.head<2>() - m.target.head<2>()).norm() <= p_.tolerance_xy || progress >= 1.0 ||
+          t >= p_.timeout_factor * m.duration_s)
         enter(lower_force_ ? kReproLower : kReproDone, in);
       break;
     }

@@ -1,0 +1,90 @@
+#include <gtest/gtest.h>
+
+#include "control/reproduction.hpp"
+
+using namespace cocarry;
+
+namespace {
+learning::GmmModel impedanceModel(int stage, double z0, double z1, double f) {
+  // Two components along z with their mean forces: a biased impedance model of a vertical stage.
+  learning::GmmModel m;
+  m.dim_names = {"z", "dz", "f_z"};
+  m.dim_units = {"m", "m/s", "N"};
+  m.priors = Eigen::Vector2d(0.5, 0.5);
+  m.means = {Eigen::Vector3d(z0, 0.0, f), Eigen::Vector3d(z1, 0.0, f)};
+  m.covariances = {Eigen::Vector3d(1e-3, 1e-3, 1).asDiagonal(), Eigen::Vector3d(1e-3, 1e-3, 1).asDiagonal()};
+  m.norm_offset = Eigen::Vector3d::Zero();
+  m.norm_scale = Eigen::Vector3d::Ones();
+  m.stiffness = Eigen::Vector2d(100, 100);
+  m.inputs = {0};
+  m.outputs = {2};
+  m.stage = stage;
+  m.impedance_form = learning::kImpedanceBiased;
+  m.start = Eigen::Vector3d(0.6, 0, z0);
+  m.target = Eigen::Vector3d(0.6, 0, z1);
+  m.duration_s = 5.0;
+  return m;
+}
+learning::GmmModel carryModel() {
+  learning::GmmModel m;
+  m.dim_names = {"x", "y", "dx", "dy"};
+  m.dim_units = {"m", "m", "m/s", "m/s"};
+  m.priors = Eigen::Matrix<double, 1, 1>(1.0);
+  m.means = {Eigen::Vector4d(1.0, 0.0, 0.05, 0.0)};
+  m.covariances = {Eigen::Vector4d(0.1, 0.1, 1e-4, 1e-4).asDiagonal()};
+  m.norm_offset = Eigen::Vector4d::Zero();
+  m.norm_scale = Eigen::Vector4d::Ones();
+  m.inputs = {0, 1};
+  m.outputs = {2, 3};
+  m.stage = learning::kStageCarry;
+  m.start = Eigen::Vector3d(0.6, 0, 0.5);
+  m.target = Eigen::Vector3d(1.4, 0, 0.5);
+  m.duration_s = 30.0;
+  return m;
+}
+}  // namespace
+
+TEST(ReproductionPolicy, RunsLiftCarryLowerAndSwitchesOnTargets) {
+  StageModels models;
+  models.lift = impedanceModel(learning::kStageLift, 0.33, 0.49, 6.0);
+  models.carry = carryModel();
+  models.lower = impedanceModel(learning::kStageLower, 0.49, 0.33, 3.0);
+  ReproductionPolicy p(models, ReproductionParams{});
+  PolicyInput in;
+  in.x = Eigen::Vector3d(0.6, 0, 0.33);
+  p.start(in);
+  PolicyOutput out = p.update(in);
+  EXPECT_EQ(out.stage, kReproLift);
+  EXPECT_TRUE(out.compliant[2]);
+  EXPECT_FALSE(out.compliant[0]);
+  // At the first component's mean the biased form gives that component's mean force (support), not zero.
+  EXPECT_NEAR(out.force_offset.z(), 6.0, 0.01);
+  in.x.z() = 0.489;  // within tolerance_z (3 mm) of the lift target
+  in.t = 2.0;
+  out = p.update(in);
+  EXPECT_EQ(out.stage, kReproCarry);
+  EXPECT_NEAR(out.xdot_ff.x(), 0.05, 1e-6);  // GMR of the single component: its mean velocity
+  EXPECT_FALSE(out.compliant[2]);
+  in.x = Eigen::Vector3d(1.43, 0.05, 0.49);  // past the target along the demonstrated direction, 5 cm aside
+  in.t = 20.0;
+  out = p.update(in);
+  EXPECT_EQ(out.stage, kReproLower);
+  in.x.z() = 0.40;
+  in.t = 21.0;
+  EXPECT_EQ(p.update(in).stage, kReproLower);
+  in.t = 26.1;  // the lower stage times out after its longest demonstration (5 s)
+  out = p.update(in);
+  EXPECT_EQ(out.stage, kReproDone);
+  EXPECT_TRUE(out.done);
+}
+
+TEST(ReproductionPolicy, RefusesModelsItCannotUse) {
+  StageModels models;
+  models.lift = impedanceModel(learning::kStageLift, 0.33, 0.49, 6.0);
+  models.lift->stiffness.resize(0);
+  EXPECT_THROW(ReproductionPolicy(models, ReproductionParams{}), learning::ModelError);
+  StageModels m2;
+  m2.carry = carryModel();
+  m2.carry->outputs = {2};
+  EXPECT_THROW(ReproductionPolicy(m2, ReproductionParams{}), learning::ModelError);
+}
