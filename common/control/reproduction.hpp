@@ -2,8 +2,8 @@
 // Reproduction of the demonstrated co-carrying task from learned models (the paper's section III-C):
 //  - lifting and lowering: admittance in the vertical axis only, driven by the measured force plus the learned
 //    demonstrator force f_s(z) = sum_k w_k(z) K_k (mu_k^z - z), eq. (9); horizontal position held;
-//  - carrying: GMR from horizontal position to horizontal velocity (feed-forward), the horizontal axes also
-//    compliant to the user's pull (option), vertical position held;
+//  - carrying: GMR from horizontal position to horizontal velocity, as the paper (option: the horizontal axes also
+//    compliant to the user's pull), vertical position held;
 //  - stage switching when the flange reaches the stage's target (mean end point of the demonstrations; for carrying
 //    also when it has passed the target along the demonstrated direction), or when
 //    the stage has run as long as the longest demonstration of it (times `timeout_factor`).
@@ -22,7 +22,7 @@ struct ReproductionParams {
   double tolerance_z = 0.003;     // lift/lower target reached when within this [m]
   double tolerance_xy = 0.02;     // carry target reached when within this, or when past it [m]
   double timeout_factor = 1.0;    // stage time-out = factor * longest demonstration of the stage
-  bool carry_compliant = true;    // horizontal admittance to the user's pull while carrying
+  bool carry_compliant = true;    // GMR plus horizontal admittance to the user's pull (GMR alone starts from rest at ~0: measured 2 cm of 50)
   void validate() const;
 };
 

@@ -41,12 +41,17 @@ ControllerNode::ControllerNode(bus::Bus& bus, bus::ProcessMonitor& monitor, cons
       opt_(opt),
       // Increasing state_seq: a replayed (old) estimate must not replace the current one (it made the admittance
       // controller stop as if the observer were stale; found by tests/faults junk.sh).
-      wrench_(bus, monitor, bus.channels().wrench_estimate, bus::InboxOptions{1, true}),
+      // onWrench answers a state held back for its wrench estimate (without it, such a state waited out the whole
+      // sync timeout: lockstep ran at ~50 states/s; tests/faults stall_lockstep).
+      wrench_(bus, monitor, bus.channels().wrench_estimate, bus::InboxOptions{1, true},
+              [this](const wrench_estimate_t& w) { onWrench(w); }),
       state_(bus, monitor, bus.channels().state, bus::InboxOptions{1, true},
              [this](const robot_state_t& m) { onState(m); }),
       mode_(bus, monitor, bus.channels().controller_mode, bus::InboxOptions{8, true},
             [this](const controller_mode_t& m) { onMode(m); }),
-      models_(bus, monitor, bus.channels().gmm_model, bus::InboxOptions{64, false},
+      // Bulk channel: a deep queue, so a burst of models is taken in full (with 64, a burst of 200 lost 124 of them
+      // silently, among them the newest; tests/faults model_ingest.sh).
+      models_(bus, monitor, bus.channels().gmm_model, bus::InboxOptions{4096, false},
               [this](const gmm_model_t& m) { onModel(m); }),
       store_(std::make_unique<ModelStore>()),
       repro_(repro) {
@@ -127,13 +132,20 @@ void ControllerNode::answer(const robot_state_t& m) {
   // Resume from rest, never with a step, when the plant is not doing what our last command asked:
   //  - the state turns from moving to holding (its watchdog fired: we stalled, or it stalled), or
   //  - the plant restarted (its clock went back: a new plant starts again at utime 0, at rest).
-  // Such a tick counts as stale: zero command, the rate limiter restarts from zero and the references are re-seeded
-  // from the measured state on the next tick. (A plant that merely answered late is still executing our last command:
-  // continuing from it is right, so a gap alone does not count.) Found by tests/faults: after SIGSTOP/SIGCONT of the
-  // controller its first command stepped from zero to the velocity of before the stall and saturated joint 1; after a
-  // plant restart the controller drove the new plant from the old plant's references and the flange reached 0.49 m/s.
+  // Such a tick counts as stale (zero command; the references are re-seeded from the measured state on the next
+  // tick), and the rate limiter is brought to rest first: a stale tick only ramps the command down (at
+  // stop_accel_factor times the rate limit), while the holding plant already stands still, so the commands after it
+  // must ramp up from zero. The repeated stale ticks below publish nothing. (A plant that merely answered late is still
+  // executing our last command: continuing from it is right, so a gap alone does not count.) Found by tests/faults:
+  // after SIGSTOP/SIGCONT of the controller its first command stepped from zero to the velocity of before the stall
+  // and saturated joint 1; after a plant restart the controller drove the new plant from the old plant's references
+  // and the flange reached 0.49 m/s.
   const bool restarted = have_last_utime_ && m.utime < last_utime_;
-  if ((m.holding && last_state_moving_) || restarted) in.state_age_s = std::numeric_limits<double>::infinity();
+  if ((m.holding && last_state_moving_) || restarted) {
+    in.state_age_s = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < 100000 && !controller_.tick(in).v.isZero(); ++i) {
+    }
+  }
   last_state_moving_ = !m.holding;
   last_utime_ = m.utime;
   have_last_utime_ = true;

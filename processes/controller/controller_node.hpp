@@ -26,7 +26,7 @@ struct ControllerNodeOptions {
   // In lockstep nothing moves while we wait (sim time stands still), so the wait may be long; staleness of the
   // wrench is then judged in sim time only. With a real-time plant the wait is short and wall-clock age counts.
   double wrench_sync_timeout_s = 0.002;           // real-time plant [s]
-  double lockstep_wrench_sync_timeout_s = 0.08;   // lockstep plant (below the plant's 0.1 s lockstep timeout) [s]
+  double lockstep_wrench_sync_timeout_s = 0.3;    // lockstep plant (below the plant's 0.5 s lockstep timeout) [s]
 };
 
 class ModelStore;  // learned models (reproduction), defined with the reproduction policy

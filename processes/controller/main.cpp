@@ -1,5 +1,6 @@
 // cocarry-controller: whole-body admittance / tracking / reconfiguration / reproduction controller.
 // Answers every STATE with one COMMAND; reads WRENCH_ESTIMATE, CONTROLLER_MODE and GMM_MODEL.
+#include <cstdlib>
 #include <iostream>
 #include <map>
 
@@ -61,7 +62,7 @@ int main(int argc, char** argv) {
   app.add_option("--repro-tolerance-z", repro.tolerance_z, "lift/lower target reached within [m]");
   app.add_option("--repro-tolerance-xy", repro.tolerance_xy, "carry target reached within [m]");
   app.add_option("--repro-timeout-factor", repro.timeout_factor, "stage time-out / longest demonstration");
-  app.add_flag("!--repro-carry-stiff", repro.carry_compliant, "carry without horizontal compliance");
+  app.add_flag("!--repro-carry-gmr-only", repro.carry_compliant, "carry by GMR alone (no horizontal compliance)");
   app.add_option("--wrench-sync-timeout-s", node_opt.wrench_sync_timeout_s,
                  "real-time plant: wait this long for the wrench of the previous state before answering (0: never) [s]");
   app.add_option("--lockstep-wrench-sync-timeout-s", node_opt.lockstep_wrench_sync_timeout_s,
@@ -82,6 +83,15 @@ int main(int argc, char** argv) {
     repro.validate();
     const RobotModel model = RobotModel::load(urdf);
     const WmmKinematics kin(model);
+    // GMM_MODEL is a bulk channel: give the socket room for a burst of models next to the 1 kHz state traffic (with
+    // the kernel's default 208 KB, a burst of 200 models under lockstep traffic lost 36 of them, silently, in
+    // tests/faults model_ingest.sh). The kernel caps the request at net.core.rmem_max.
+    if (bus_opt.url.empty()) {
+      const char* env = std::getenv("LCM_DEFAULT_URL");
+      bus_opt.url = (env && *env) ? env : bus::kDefaultUrl;
+    }
+    if (bus_opt.url.rfind("udpm://", 0) == 0 && bus_opt.url.find("recv_buf_size=") == std::string::npos)
+      bus_opt.url += (bus_opt.url.find('?') == std::string::npos ? "?" : "&") + std::string("recv_buf_size=4194304");
     bus::Bus bus(bus_opt);
     bus::ProcessMonitor monitor(bus, "cocarry-controller");
     ControllerNode node(bus, monitor, kin, p, modeNames().at(mode_name), node_opt, repro);

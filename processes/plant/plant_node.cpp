@@ -3,6 +3,8 @@
 #include <cocarry/ft_sensor_t.hpp>
 #include <cocarry/ground_truth_t.hpp>
 #include <cocarry/robot_state_t.hpp>
+#include <algorithm>
+#include <cmath>
 #include <ctime>
 #include <iostream>
 
@@ -16,7 +18,10 @@ PlantNode::PlantNode(bus::Bus& bus, bus::ProcessMonitor& monitor, sim::Plant& pl
       monitor_(monitor),
       plant_(plant),
       opt_(opt),
-      commands_(bus, monitor, bus.channels().command, bus::InboxOptions{1, true}),
+      // A deep queue, not 1: LCM drops the *newest* arrivals while a subscription's queue is full, so with one slot a
+      // burst of commands (a client catching up after a stall, or junk before a valid answer) would leave the plant
+      // with an older command than the latest. Every arrival is taken through the guarded path; the latest wins.
+      commands_(bus, monitor, bus.channels().command, bus::InboxOptions{64, true}),
       controls_(bus, monitor, bus.channels().sim_control, bus::InboxOptions{32, true},
                 [this](const sim_control_t& m) { onSimControl(m); }) {
   if (opt_.payload_kg > 0 && opt_.payload_at_s < 0) {
@@ -117,9 +122,26 @@ void PlantNode::stepOnce() {
   // Take a newly arrived command (start guard: it must answer a state we published).
   if (commands_.takeNewCount() > 0) {
     const robot_command_t& c = commands_.latest();
+    // A command answering a state older than the watchdog period is stale by definition: a controller that resumes
+    // after a stall first answers the old state it had queued, with the velocity of before the stall, while this
+    // plant has been holding (tests/faults stall.sh: applying it stepped the arm and saturated joint 1).
+    const int64_t max_age = std::max<int64_t>(1, std::llround(opt_.watchdog_s / plant_.config().dt));
     if (c.state_seq < 0 || c.state_seq > seq_) {
       monitor_.channel(bus_.channels().command).rejected_invalid++;
       monitor_.channel(bus_.channels().command).last_reject_reason = "answers a state not yet published";
+    } else if (seq_ - c.state_seq > max_age) {
+      monitor_.channel(bus_.channels().command).rejected_invalid++;
+      monitor_.channel(bus_.channels().command).last_reject_reason =
+          "answers state " + std::to_string(c.state_seq) + ", " + std::to_string(seq_ - c.state_seq) +
+          " states old (more than the watchdog period)";
+    } else if (holding_ && c.state_seq < hold_since_seq_) {
+      // After a watchdog hold, resume only on a command that answers a state published during the hold: one that
+      // answers an earlier state was computed for a moving robot and still carries the velocity of before the hold
+      // (tests/faults kill_restart.sh: such late answers stepped the arm from rest).
+      monitor_.channel(bus_.channels().command).rejected_invalid++;
+      monitor_.channel(bus_.channels().command).last_reject_reason =
+          "answers state " + std::to_string(c.state_seq) + ", from before the hold that began at state " +
+          std::to_string(hold_since_seq_);
     } else {
       cmd_ = c;
       have_cmd_ = true;
@@ -131,9 +153,14 @@ void PlantNode::stepOnce() {
   if (commandFresh()) {
     for (int i = 0; i < kNumInputs; ++i) in.v_ref[i] = cmd_.v_ref[i];
     applied_cmd_seq_ = cmd_.seq;
+    holding_ = false;
     monitor_.clear(fault_t::REASON_COMMAND_TIMEOUT);
   } else {
     in.hold = true;
+    if (!holding_) {
+      holding_ = true;
+      hold_since_seq_ = seq_ + 1;  // the first state published holding
+    }
     if (have_cmd_ || seq_ > 1000)
       monitor_.raise(fault_t::REASON_COMMAND_TIMEOUT, "command_timeout",
                      "no valid COMMAND for " + std::to_string(opt_.watchdog_s) + " s: wheels stopped, arm holding");
@@ -179,7 +206,9 @@ int PlantNode::run() {
         }
       }
       if (!answered && !bus::stopFlag()) {
-        if (seq_ > 0 || have_cmd_)
+        // Start guard: until the first step (which needs the first answer) the plant keeps re-offering its
+        // initial state (new seq, same utime) and never times out: a client may start late.
+        if (plant_.sample().steps > 0 || have_cmd_)
           monitor_.raise(fault_t::REASON_LOCKSTEP_TIMEOUT, "lockstep_timeout",
                          "no answer to state " + std::to_string(seq_) + " within " +
                              std::to_string(opt_.lockstep_timeout_s) + " s: free-running at real time, holding");
@@ -191,14 +220,23 @@ int PlantNode::run() {
         clock_gettime(CLOCK_MONOTONIC, &next);
       }
     } else {
-      // Real time (or lockstep fallback): take what has arrived, then pace to the wall clock.
+      // Real time (or lockstep fallback): pace to the wall clock, then take what has arrived, so that the answer
+      // to the state just published (typically back within 0.1-0.2 ms) is applied in this step, not the next.
+      advance(next);
+      // Never catch up after a stall (SIGSTOP, CPU starvation) by stepping faster than real time: the controller
+      // cannot answer such a burst, and every step of it would apply the last command, for longer (in plant time)
+      // than the watchdog allows (tests/faults stall.sh: 177 ms of plant time on a command received before a 1 s
+      // stall). More than 10 periods behind: re-anchor the clock and let plant time fall behind wall time.
+      timespec now{};
+      clock_gettime(CLOCK_MONOTONIC, &now);
+      const int64_t behind_ns = (now.tv_sec - next.tv_sec) * 1000000000LL + (now.tv_nsec - next.tv_nsec);
+      if (behind_ns > static_cast<int64_t>(10 * dt * 1e9 / opt_.realtime_factor)) next = now;
+      clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
       while (bus_.handleOnce(0)) {
       }
       if (opt_.clock == ClockMode::Lockstep && commands_.has() && commands_.latest().state_seq == seq_) {
         monitor_.clear(fault_t::REASON_LOCKSTEP_TIMEOUT);  // the loop is closed again
       }
-      advance(next);
-      clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
     }
     stepOnce();
     publishState();

@@ -24,7 +24,8 @@ enum class ClockMode { RealTime, Lockstep };
 struct PlantNodeOptions {
   ClockMode clock = ClockMode::Lockstep;
   double watchdog_s = 0.05;           // command expiry, from receipt [s]
-  double lockstep_timeout_s = 0.1;    // wall time to wait for the answer to a state [s]
+  double lockstep_timeout_s = 0.5;    // wall time to wait for the answer to a state [s] (sim time stands still:
+                                      // a long wait is safe, and a loaded 2-core machine stalls processes ~0.1 s)
   double duration_s = 0;              // stop after this sim time (0: run until stopped) [s]
   double script_start_s = -1;         // start the people's script at this sim time (< 0: on SIM_CONTROL only)
   sim::People people = sim::People::None;
@@ -55,6 +56,8 @@ class PlantNode {
   bus::Inbox<sim_control_t> controls_;
   int64_t seq_ = -1;              // last published state
   int64_t applied_cmd_seq_ = -1;
+  bool holding_ = false;          // the watchdog holds the robot (see stepOnce)
+  int64_t hold_since_seq_ = 0;    // first state published while holding
   robot_command_t cmd_{};         // last valid command
   bool have_cmd_ = false;
   double cmd_receipt_sim_ = -1;   // sim time of receipt (lockstep) [s]

@@ -114,7 +114,9 @@ int runPipeline(const PipelineOptions& opt) {
       const std::string log = d.logs + "/demo_" + std::to_string(i) + ".lcmlog";
       session::Session s(bus, mon);
       s.add({"lcm-logger", {"lcm-logger", "--quiet", "-f", log}, false});
-      s.add({"cocarry-controller", {"cocarry-controller", "--mode", "admittance"}});
+      std::vector<std::string> ctl = {"cocarry-controller", "--mode", "admittance"};
+      ctl.insert(ctl.end(), opt.controller_args.begin(), opt.controller_args.end());
+      s.add({"cocarry-controller", ctl});
       s.add({"cocarry-observer", {"cocarry-observer"}});
       s.add({"cocarry-plant",
              {"cocarry-plant", "--scenario", scenario_file, "--clock", opt.clock, "--people", "demo", "--payload",
@@ -180,7 +182,9 @@ int runPipeline(const PipelineOptions& opt) {
       const std::string log = d.logs + "/reproduction.lcmlog.repro";
       session::Session s(bus, mon);
       s.add({"lcm-logger", {"lcm-logger", "--quiet", "-f", log}, false});
-      s.add({"cocarry-controller", {"cocarry-controller", "--mode", "reproduce", "--wait-for-models"}});
+      std::vector<std::string> ctl = {"cocarry-controller", "--mode", "reproduce", "--wait-for-models"};
+      ctl.insert(ctl.end(), opt.controller_args.begin(), opt.controller_args.end());
+      s.add({"cocarry-controller", ctl});
       s.add({"cocarry-learner", {"cocarry-learner", "--models", d.models, "--publish", "--republish-s", "0.5"}});
       s.add({"cocarry-observer", {"cocarry-observer"}});
       s.add({"cocarry-plant",

@@ -17,6 +17,7 @@ struct PipelineOptions {
   std::string clock = "lockstep";      // or realtime
   double stage_wall_timeout_s = 600;   // any one run
   bool plots = true;
+  std::vector<std::string> controller_args;  // extra arguments for every cocarry-controller of the run
 };
 
 /// Returns 0 when every stage ran and every target was met, 3 when it ran but a target was missed; throws with

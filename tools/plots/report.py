@@ -90,6 +90,13 @@ def at(t, y, when):
     return float(np.interp(when, t, y))
 
 
+def scenario_targets(run):
+    """Lift height and carry displacement of this run's scenario (the run folder keeps the effective scenario)."""
+    import yaml  # Debian's python3-yaml (a dependency of python3-matplotlib's stack)
+    sc = yaml.safe_load(open(os.path.join(run, "scenario.yaml")))["script"]
+    return float(sc["lift_height"]), float(sc["carry_dx"]), float(sc["carry_dy"])
+
+
 def payload_report(run, tag, mass):
     csv_dir = os.path.join(run, "csv", tag)
     segs = read_segments(os.path.join(run, "models", tag, "segments.csv"))
@@ -152,9 +159,11 @@ def payload_report(run, tag, mass):
     res["safe_stop"] = bool(np.any(rep["faulted"] > 0))
     # Targets.
     tg = {}
-    tg["lift_within_1cm"] = abs(res.get("lift_height_m", -1) - 0.16) <= TARGET["lift_tol_m"]
-    tg["x_within_5cm"] = abs(res.get("dx_m", 99) - 0.9) <= TARGET["xy_tol_m"]
-    tg["y_within_5cm"] = abs(res.get("dy_m", 99) + 1.35) <= TARGET["xy_tol_m"]
+    h, dx, dy = scenario_targets(run)
+    res["target_lift_m"], res["target_dx_m"], res["target_dy_m"] = h, dx, dy
+    tg["lift_within_1cm"] = abs(res.get("lift_height_m", -1) - h) <= TARGET["lift_tol_m"]
+    tg["x_within_5cm"] = abs(res.get("dx_m", 99) - dx) <= TARGET["xy_tol_m"]
+    tg["y_within_5cm"] = abs(res.get("dy_m", 99) - dy) <= TARGET["xy_tol_m"]
     fp = [res.get(n + "_force_mae_pct", 1e9) for n in ("lift", "lower")]
     tg["force_mae_le_8.35pct"] = max(fp) <= TARGET["force_pct"]
     tg["vel_mae_le_12.1pct"] = res.get("vel_mae_pct", 1e9) <= TARGET["vel_pct"]
@@ -277,7 +286,7 @@ def main():
             fmt(r["torque_margin_Nm"], 1), r["torque_margin_joint"],
             "all met" if all(r["targets"].values()) else "missed: " + ", ".join(k for k, v in r["targets"].items() if not v)))
     lines += ["", "Paper worst cases: force MAE 2.84 N (8.35 %), velocity MAE 0.57 cm/s (12.1 %).",
-              "Targets: lift within 1 cm of 16 cm; x and y within 5 cm of (0.9, -1.35) m; force MAE <= 8.35 %; velocity MAE <= 12.1 %.",
+              "Targets: lift within 1 cm of the scenario's height (paper: 16 cm); x and y within 5 cm of its carry displacement (paper: (0.9, -1.35) m); force MAE <= 8.35 %; velocity MAE <= 12.1 %.",
               "Force MAE: the learned demonstrator force applied in the reproduction against the demonstrations' mean, on normalised stage time, in % of the mean's maximum. "
               "Velocity MAE: horizontal velocity of the reproduction against the demonstrations' mean, normalised carry time, in % of the mean's maximum speed.", ""]
     for r in clean:
