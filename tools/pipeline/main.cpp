@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   app.add_option("--clock", o.clock, "plant clock")->check(CLI::IsMember({"lockstep", "realtime"}));
   app.add_option("--stage-timeout-s", o.stage_wall_timeout_s, "wall-clock bound of any one run [s]");
   app.add_flag("!--no-plots", o.plots, "skip the figures");
+  app.add_option("--kn", o.k_n, "null-space gain k_N of the controllers (paper: 0.07, which only rescales time)");
   app.add_option("--controller-arg", o.controller_args, "extra cocarry-controller argument (repeatable)")
       ->allow_extra_args(false);
   CLI11_PARSE(app, argc, argv);

@@ -114,7 +114,7 @@ int runPipeline(const PipelineOptions& opt) {
       const std::string log = d.logs + "/demo_" + std::to_string(i) + ".lcmlog";
       session::Session s(bus, mon);
       s.add({"lcm-logger", {"lcm-logger", "--quiet", "-f", log}, false});
-      std::vector<std::string> ctl = {"cocarry-controller", "--mode", "admittance"};
+      std::vector<std::string> ctl = {"cocarry-controller", "--mode", "admittance", "--kn", fmt(opt.k_n, 6)};
       ctl.insert(ctl.end(), opt.controller_args.begin(), opt.controller_args.end());
       s.add({"cocarry-controller", ctl});
       s.add({"cocarry-observer", {"cocarry-observer"}});
@@ -182,7 +182,8 @@ int runPipeline(const PipelineOptions& opt) {
       const std::string log = d.logs + "/reproduction.lcmlog.repro";
       session::Session s(bus, mon);
       s.add({"lcm-logger", {"lcm-logger", "--quiet", "-f", log}, false});
-      std::vector<std::string> ctl = {"cocarry-controller", "--mode", "reproduce", "--wait-for-models"};
+      std::vector<std::string> ctl = {"cocarry-controller", "--mode", "reproduce", "--wait-for-models", "--kn",
+                                      fmt(opt.k_n, 6)};
       ctl.insert(ctl.end(), opt.controller_args.begin(), opt.controller_args.end());
       s.add({"cocarry-controller", ctl});
       s.add({"cocarry-learner", {"cocarry-learner", "--models", d.models, "--publish", "--republish-s", "0.5"}});

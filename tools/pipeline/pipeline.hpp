@@ -17,6 +17,7 @@ struct PipelineOptions {
   std::string clock = "lockstep";      // or realtime
   double stage_wall_timeout_s = 600;   // any one run
   bool plots = true;
+  double k_n = 0.7;  // null-space gain of the run's controllers (the paper's 0.07 is 10x slower; see README)
   std::vector<std::string> controller_args;  // extra arguments for every cocarry-controller of the run
 };
 
