@@ -32,7 +32,7 @@ int main(int argc, char** argv) {
     bus::ProcessMonitor monitor(bus, "cocarry-observer");
     const auto& ch = bus.channels();
     int64_t last_seq = -1;
-    bus::Inbox<robot_state_t> states(bus, monitor, ch.state, bus::InboxOptions{1, true},
+    bus::Inbox<robot_state_t> states(bus, monitor, ch.state, bus::InboxOptions{64, true},
                                      [&](const robot_state_t& m) {
                                        const RobotStateData s = bus::fromMessage(m);
                                        if (s.seq < last_seq) observer.reset();  // plant restarted

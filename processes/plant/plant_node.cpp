@@ -193,8 +193,12 @@ int PlantNode::run() {
   };
   while (!bus::stopFlag()) {
     if (opt_.clock == ClockMode::Lockstep && !monitor_.active(fault_t::REASON_LOCKSTEP_TIMEOUT)) {
-      // Wait for the command answering the state just published.
-      const int64_t deadline = bus::monotonicUs() + static_cast<int64_t>(opt_.lockstep_timeout_s * 1e6);
+      // Wait for the command answering the state just published. Before the first step the initial state is
+      // re-offered every 20 ms (at most the lockstep timeout): often enough that no subscriber's stale-state check
+      // (0.1 s) fires while, e.g., a controller waits for its models.
+      const bool started = plant_.sample().steps > 0 || have_cmd_;
+      const double wait_s = started ? opt_.lockstep_timeout_s : std::min(opt_.lockstep_timeout_s, 0.02);
+      const int64_t deadline = bus::monotonicUs() + static_cast<int64_t>(wait_s * 1e6);
       bool answered = false;
       while (!bus::stopFlag()) {
         const int64_t left_ms = (deadline - bus::monotonicUs()) / 1000;
@@ -208,7 +212,7 @@ int PlantNode::run() {
       if (!answered && !bus::stopFlag()) {
         // Start guard: until the first step (which needs the first answer) the plant keeps re-offering its
         // initial state (new seq, same utime) and never times out: a client may start late.
-        if (plant_.sample().steps > 0 || have_cmd_)
+        if (started)
           monitor_.raise(fault_t::REASON_LOCKSTEP_TIMEOUT, "lockstep_timeout",
                          "no answer to state " + std::to_string(seq_) + " within " +
                              std::to_string(opt_.lockstep_timeout_s) + " s: free-running at real time, holding");

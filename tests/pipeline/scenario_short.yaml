@@ -1,4 +1,4 @@
-# Reduced scenario for the pipeline test: one payload (3 kg), two demonstrations, a short carry (0.5 m in 12 s).
+# Reduced scenario for the pipeline test: one payload (3 kg), two demonstrations, half the paper's carry (0.81 m in 25 s, the paper run's speed).
 # cocarry default scenario: the paper's co-carrying experiment (Xing et al., RA-L 2020, as far as it is known).
 # Loaded and validated by cocarry::sim::loadScenario (sim/src/scenario.hpp): every key below is known, an unknown
 # key, a NaN or an out-of-range value is an error naming the key and the value. Units: m, s, kg, N, deg where the
@@ -31,11 +31,11 @@ object:
 script:                     # minimum-jerk profiles; the user and the demonstrator follow the same timing
   start_delay: 1.0          # [s]
   lift_height: 0.16         # [m]  peak speed 1.875*0.16/6 = 0.05 m/s (needs Psi_z*v = 20 N from the demonstrator)
-  carry_dx: 0.3
-  carry_dy: -0.4           # [m]
+  carry_dx: 0.45
+  carry_dy: -0.675           # [m]
   lift_duration: 6.0        # [s]  with the paper's Psi_z = 400 N s/m a 4 s lift needs ~30 N of push at the tool,
                             #      which saturates wrist joint 6 (16 N m) through the tool's lever arm
-  carry_duration: 12.0
+  carry_duration: 25.0
   lower_duration: 6.0       # [s]
   pause: 1.0
 
