@@ -12,7 +12,7 @@ plant:
   q_init_deg: [0, 0, 0, 0, 0, 44, 0, 101, 0, -55, 0]
   pose_init: {x: 0, y: 0, yaw_deg: 0}   # platform pose in the task frame
   hold_kp: 20               # [1/s] watchdog hold: v = hold_kp (q_hold - q)
-  max_wheel_accel: 60       # [rad/s^2] base drives: wheel-rate change limit (a hold brakes, it does not jolt)
+  max_wheel_accel: 100      # [rad/s^2] base drives: wheel-rate change limit (a hold brakes, it does not jolt)
   ft_force_noise: 0.05      # [N] std per axis, Axia80 (order of its published resolution)
   ft_torque_noise: 0.002    # [N m] std per axis
   handle_force_noise: 0.05  # [N] std per axis, demonstrator handle sensor

@@ -19,10 +19,10 @@
 //     p99, max), and, exactly and on the plant's side, the share of ticks in which the plant applied the answer
 //     to the state just before (state n+1's last_command_seq is the seq of the command answering n).
 // The plant's own step cost is measured in-process (sim::Plant, same scenario) to split the lockstep tick.
+#include <unistd.h>
 #include <cocarry/fault_t.hpp>
 #include <cocarry/robot_command_t.hpp>
 #include <cocarry/robot_state_t.hpp>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -150,12 +150,14 @@ Stats stats(std::vector<double> v) {
   s.mean = std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
   return s;
 }
-json toJson(const Stats& s) { return {{"median_us", s.median}, {"p99_us", s.p99}, {"max_us", s.max}, {"mean_us", s.mean}, {"n", s.n}}; }
+json toJson(const Stats& s) {
+  return {{"median_us", s.median}, {"p99_us", s.p99}, {"max_us", s.max}, {"mean_us", s.mean}, {"n", s.n}};
+}
 
 struct Options {
-  double sim_s = 10;   // lockstep: plant time measured
-  double rt_s = 10;    // realtime: wall time measured
-  double warmup_s = 1; // skipped at the start
+  double sim_s = 10;    // lockstep: plant time measured
+  double rt_s = 10;     // realtime: wall time measured
+  double warmup_s = 1;  // skipped at the start
   std::string out = "bench_loop.json";
   int repeat = 1;
   int fifo = 0;
@@ -207,7 +209,8 @@ json runConfig(const Config& c, const Options& o, bus::Bus& bus, bus::ProcessMon
     s.add({"cocarry-bench-echo", cmd(c, "cocarry-bench-loop", {"--echo"})});
   const double plant_s = c.lockstep ? o.warmup_s + o.sim_s + 0.2 : o.warmup_s + o.rt_s + 0.2;
   s.add({"cocarry-plant",
-         cmd(c, "cocarry-plant", {"--clock", c.lockstep ? "lockstep" : "realtime", "--duration-s", std::to_string(plant_s)}),
+         cmd(c, "cocarry-plant",
+             {"--clock", c.lockstep ? "lockstep" : "realtime", "--duration-s", std::to_string(plant_s)}),
          true, true});
   s.start();
   const bool ok = s.runUntil([] { return false; }, c.lockstep ? 120.0 : plant_s + 10.0, "cocarry-plant");
@@ -323,7 +326,8 @@ json runNoListener(const Config& c, const Options& o) {
       g.start(g.add("cocarry-bench-echo", cmd(c, "cocarry-bench-loop", {"--echo"})));
     usleep(1000000);
     const double d = r == 0 ? 1.0 : 1.0 + o.sim_s;
-    const int p = g.add("cocarry-plant", cmd(c, "cocarry-plant", {"--clock", "lockstep", "--duration-s", std::to_string(d)}));
+    const int p =
+        g.add("cocarry-plant", cmd(c, "cocarry-plant", {"--clock", "lockstep", "--duration-s", std::to_string(d)}));
     const int64_t t0 = bus::monotonicUs();
     g.start(p);
     bool done = false;
@@ -377,8 +381,9 @@ int main(int argc, char** argv) {
   app.add_option("--out", o.out, "JSON results");
   app.add_option("--repeat", o.repeat, "runs per configuration (the table shows each run)")->check(CLI::PositiveNumber);
   app.add_flag("--no-lockstep", no_lockstep, "skip the lockstep configurations");
-  app.add_option("--fifo", o.fifo, "also run the listener configurations with every process under SCHED_FIFO "
-                                    "at this priority (chrt -f; needs root or CAP_SYS_NICE)");
+  app.add_option("--fifo", o.fifo,
+                 "also run the listener configurations with every process under SCHED_FIFO "
+                 "at this priority (chrt -f; needs root or CAP_SYS_NICE)");
   app.add_flag("--no-realtime", no_realtime, "skip the real-time configurations");
   CLI11_PARSE(app, argc, argv);
   if (echo) return runEcho(bo);
@@ -434,21 +439,21 @@ int main(int argc, char** argv) {
               << " us\n\n";
     std::cout << std::left << std::setw(42) << "configuration" << std::right << std::setw(10) << "ticks/s"
               << std::setw(8) << "RTF" << std::setw(12) << "s->c med" << std::setw(10) << "s->c p99" << std::setw(10)
-              << "s->c max" << std::setw(12) << "c->s med" << std::setw(10) << "tick p99" << std::setw(10)
-              << "jit p99" << std::setw(10) << "on-time" << "\n";
+              << "s->c max" << std::setw(12) << "c->s med" << std::setw(10) << "tick p99" << std::setw(10) << "jit p99"
+              << std::setw(10) << "on-time"
+              << "\n";
     for (const auto& r : out["runs"]) {
       std::cout << std::left << std::setw(42) << r["config"].get<std::string>() << std::right << std::setw(10)
                 << num(r, "ticks_per_s", 0) << std::setw(8) << num(r, "realtime_factor", 2) << std::setw(12)
                 << (sub(r, "state_to_command_us", "median_us") +
                     (r.contains("timestamps_consistent") && !r["timestamps_consistent"].get<bool>() ? "*" : ""))
-                << std::setw(10) << sub(r, "state_to_command_us", "p99_us")
-                << std::setw(10) << sub(r, "state_to_command_us", "max_us") << std::setw(12)
+                << std::setw(10) << sub(r, "state_to_command_us", "p99_us") << std::setw(10)
+                << sub(r, "state_to_command_us", "max_us") << std::setw(12)
                 << sub(r, "command_to_next_state_us", "median_us") << std::setw(10)
                 << sub(r, "tick_interval_us", "p99_us") << std::setw(10) << sub(r, "jitter_abs_us", "p99_us")
                 << std::setw(10)
-                << (r.contains("applied_previous_answer_fraction")
-                        ? num(r, "applied_previous_answer_fraction", 4)
-                        : std::string("-"))
+                << (r.contains("applied_previous_answer_fraction") ? num(r, "applied_previous_answer_fraction", 4)
+                                                                   : std::string("-"))
                 << "\n";
       std::cout << "    load average " << r["loadavg_before"].get<std::string>() << " -> "
                 << r["loadavg_after"].get<std::string>() << "\n";

@@ -181,7 +181,8 @@ KDL::Chain kdlChain() {
                                         KDL::RotationalInertia(pm.inertia(0, 0), pm.inertia(1, 1), pm.inertia(2, 2),
                                                                pm.inertia(0, 1), pm.inertia(0, 2), pm.inertia(1, 2)));
     const KDL::Vector axis(m.joints[i].axis.x(), m.joints[i].axis.y(), m.joints[i].axis.z());
-    chain.addSegment(KDL::Segment(m.joints[i].name, KDL::Joint(m.joints[i].name, KDL::Vector::Zero(), axis, KDL::Joint::RotAxis),
+    chain.addSegment(KDL::Segment(m.joints[i].name,
+                                  KDL::Joint(m.joints[i].name, KDL::Vector::Zero(), axis, KDL::Joint::RotAxis),
                                   toKdl(tip), toKdl(tip).Inverse() * in_link));
   }
   return chain;

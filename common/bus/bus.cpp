@@ -78,17 +78,17 @@ Bus::Bus(const BusOptions& opt) : channels_(opt.channel_prefix) {
   }
 }
 
-bool Bus::handleOnce(int timeout_ms) { return lcm_->handleTimeout(timeout_ms) > 0; }
+bool Bus::handleOnce(int timeout_ms) {
+  return lcm_->handleTimeout(timeout_ms) > 0;
+}
 
 int64_t wallTimeUs() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
+  return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch())
       .count();
 }
 
 int64_t monotonicUs() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
+  return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now().time_since_epoch())
       .count();
 }
 

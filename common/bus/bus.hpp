@@ -25,8 +25,8 @@ struct BusOptions {
 /// Channel names (UPPER_CASE, one type per channel), with the robot prefix applied.
 struct Channels {
   explicit Channels(const std::string& prefix = "");
-  std::string state, command, wrench_estimate, ft_sensor, demo_handle_ft, ground_truth, gmm_model, task_status,
-      fault, health, controller_mode, sim_control;
+  std::string state, command, wrench_estimate, ft_sensor, demo_handle_ft, ground_truth, gmm_model, task_status, fault,
+      health, controller_mode, sim_control;
 };
 
 /// Owns the lcm::LCM instance; throws BusError with a remedy when LCM cannot start (e.g. no multicast route).

@@ -72,7 +72,11 @@ void ProcessMonitor::clear(int32_t code) {
   std::cerr << name_ << ": cleared " << f.reason << std::endl;
 }
 
-bool ProcessMonitor::active(int32_t code) const { return active_.count(code) > 0; }
-int ProcessMonitor::activeCount() const { return static_cast<int>(active_.size()); }
+bool ProcessMonitor::active(int32_t code) const {
+  return active_.count(code) > 0;
+}
+int ProcessMonitor::activeCount() const {
+  return static_cast<int>(active_.size());
+}
 
 }  // namespace cocarry::bus

@@ -17,8 +17,8 @@
 namespace cocarry::bus {
 
 struct InboxOptions {
-  int queue_capacity = 1;             // 1 = latest only (command / state convention)
-  bool require_increasing_seq = false;  // reject messages whose seq (else state_seq) does not increase (replays)
+  int queue_capacity = 1;                 // 1 = latest only (command / state convention)
+  bool require_increasing_seq = false;    // reject messages whose seq (else state_seq) does not increase (replays)
   int64_t seq_reset_silence_us = 500000;  // a lower seq is accepted as a restarted sender after this silence
 };
 
@@ -113,8 +113,10 @@ class Inbox {
     return false;
   }
   static int64_t orderKey(const T& m) {
-    if constexpr (hasSeq<T>(0)) return m.seq;
-    else return m.state_seq;
+    if constexpr (hasSeq<T>(0))
+      return m.seq;
+    else
+      return m.state_seq;
   }
 
   ChannelStats& stats_;

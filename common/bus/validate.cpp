@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <cocarry/controller_mode_t.hpp>
 #include <cocarry/fault_t.hpp>
@@ -114,6 +115,9 @@ bool validate<health_t>(const health_t& m, std::string& why) {
   return nonNegativeTime(m.utime, why) && finite(m.uptime_s, "uptime_s", why);
 }
 
+// Model numbers: bounds of magnitude, smallest variance, smallest correlation eigenvalue ratio (see below).
+constexpr double kMaxAbs = 1e6, kMinVar = 1e-12, kMinRcond = 1e-12;
+
 template <>
 bool validate<gmm_model_t>(const gmm_model_t& m, std::string& why) {
   if (!nonNegativeTime(m.utime, why)) return false;
@@ -141,7 +145,37 @@ bool validate<gmm_model_t>(const gmm_model_t& m, std::string& why) {
       return (why = "covariance " + std::to_string(k) + " not symmetric", false);
     if (Eigen::LLT<Eigen::MatrixXd>(c).info() != Eigen::Success)
       return (why = "covariance " + std::to_string(k) + " not positive definite", false);
+    // Numerically usable: variances within [kMinVar, kMaxAbs] and a well-conditioned correlation matrix, so the
+    // GMR's inverses stay far from overflow (a model with variances 1e300 next to 5e-315 passed the checks above and
+    // made the reproduction policy output NaN, which then sticks in the controller's rate limiter; found by
+    // fuzz/fuzz_gmm_model).
+    const Eigen::VectorXd d = c.diagonal();
+    if (d.minCoeff() < kMinVar || d.maxCoeff() > kMaxAbs || c.cwiseAbs().maxCoeff() > kMaxAbs)
+      return (why = "covariance " + std::to_string(k) + " has a variance outside [1e-12, 1e6]", false);
+    const Eigen::VectorXd is = d.cwiseSqrt().cwiseInverse();
+    const Eigen::MatrixXd r = is.asDiagonal() * (0.5 * (c + c.transpose())) * is.asDiagonal();
+    const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(r, Eigen::EigenvaluesOnly).eigenvalues();
+    if (!(ev.minCoeff() >= kMinRcond * ev.maxCoeff()))
+      return (why = "covariance " + std::to_string(k) + " is ill-conditioned (correlation eigenvalues " +
+                    std::to_string(ev.minCoeff()) + " .. " + std::to_string(ev.maxCoeff()) + ")",
+              false);
   }
+  // Every other number within what a learned model in SI units can hold (m, m/s, N, N/m, s).
+  const auto bounded = [&](double v, const char* name) {
+    if (std::abs(v) <= kMaxAbs) return true;
+    why = std::string(name) + " outside +-1e6";
+    return false;
+  };
+  for (const auto& mu : m.means)
+    for (double v : mu)
+      if (!bounded(v, "mean")) return false;
+  for (double v : m.stiffness)
+    if (!bounded(v, "stiffness")) return false;
+  for (int i = 0; i < m.dim; ++i)
+    if (!bounded(m.norm_offset[i], "norm_offset") || !bounded(m.norm_scale[i], "norm_scale")) return false;
+  for (int i = 0; i < 3; ++i)
+    if (!bounded(m.target[i], "target") || !bounded(m.start[i], "start")) return false;
+  if (!bounded(m.duration_s, "duration_s")) return false;
   for (double s : m.stiffness)
     if (!std::isfinite(s)) return (why = "non-finite stiffness", false);
   for (int i : m.inputs)

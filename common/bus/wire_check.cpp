@@ -1,5 +1,7 @@
 #include "bus/wire_check.hpp"
 
+#include <cstring>
+
 #include <cocarry/controller_mode_t.hpp>
 #include <cocarry/fault_t.hpp>
 #include <cocarry/ft_sensor_t.hpp>
@@ -59,6 +61,10 @@ bool WireWalker::strings(int64_t count, size_t max_len) {
     if (!i32(&len)) return false;
     if (len < 1 || static_cast<size_t>(len) > max_len || !skip(static_cast<size_t>(len))) return false;
     if (d_[pos_ - 1] != 0) return false;  // LCM strings carry their terminating NUL
+    // ... and no other: LCM's C++ decoder keeps a NUL inside the string, but its encoder stops there (c_str), so
+    // the message would not survive re-encoding (a re-published or logged copy differs) and a name such as
+    // "cocarry-plant\0x" prints like one it is not (found by fuzz/fuzz_bus_decode: a fault_t reason "command_ti\0...").
+    if (std::memchr(d_ + pos_ - static_cast<size_t>(len), 0, static_cast<size_t>(len) - 1) != nullptr) return false;
   }
   return true;
 }
@@ -89,10 +95,10 @@ bool hashOk(WireWalker& w, int64_t hash, std::string& why) {
 }
 }  // namespace
 
-#define COCARRY_FIXED_WIRE_CHECK(T)                                                   \
-  template <>                                                                         \
-  bool wireCheck<T>(const uint8_t* data, size_t size, std::string& why) {            \
-    WireWalker w(data, size);                                                         \
+#define COCARRY_FIXED_WIRE_CHECK(T)                                                       \
+  template <>                                                                             \
+  bool wireCheck<T>(const uint8_t* data, size_t size, std::string& why) {                 \
+    WireWalker w(data, size);                                                             \
     return hashOk(w, static_cast<int64_t>(T::getHash()), why) && fixedSize<T>(size, why); \
   }
 COCARRY_FIXED_WIRE_CHECK(cocarry::robot_state_t)
@@ -127,8 +133,8 @@ template <>
 bool wireCheck<cocarry::fault_t>(const uint8_t* data, size_t size, std::string& why) {
   WireWalker w(data, size);
   if (!hashOk(w, static_cast<int64_t>(cocarry::fault_t::getHash()), why)) return false;
-  const bool ok = w.i64() && w.strings(1, 256) && w.i32() && w.strings(1, 256) && w.strings(1, 4096) && w.i8() &&
-                  w.atEnd();
+  const bool ok =
+      w.i64() && w.strings(1, 256) && w.i32() && w.strings(1, 256) && w.strings(1, 4096) && w.i8() && w.atEnd();
   if (!ok) why = "inconsistent string lengths";
   return ok;
 }

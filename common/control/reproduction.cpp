@@ -6,17 +6,23 @@ namespace cocarry {
 
 const char* reproStageName(int stage) {
   switch (stage) {
-    case kReproLift: return "lift";
-    case kReproCarry: return "carry";
-    case kReproLower: return "lower";
-    case kReproDone: return "done";
-    default: return "none";
+    case kReproLift:
+      return "lift";
+    case kReproCarry:
+      return "carry";
+    case kReproLower:
+      return "lower";
+    case kReproDone:
+      return "done";
+    default:
+      return "none";
   }
 }
 
 void ReproductionParams::validate() const {
   if (!(tolerance_z > 0) || !(tolerance_xy > 0)) throw InputError("reproduction tolerances must be positive");
-  if (!(timeout_factor > 0) || !std::isfinite(timeout_factor)) throw InputError("reproduction timeout_factor must be positive");
+  if (!(timeout_factor > 0) || !std::isfinite(timeout_factor))
+    throw InputError("reproduction timeout_factor must be positive");
 }
 
 namespace {
@@ -84,7 +90,8 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
       if (in.x.z() <= m.target.z() + p_.tolerance_z || t >= p_.timeout_factor * m.duration_s) enter(kReproDone, in);
       break;
     }
-    default: break;
+    default:
+      break;
   }
   out.stage = stage_;
   out.stage_time = in.t - stage_start_t_;
@@ -114,7 +121,9 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
       out.target = m.target;
       break;
     }
-    default: out.done = true; break;
+    default:
+      out.done = true;
+      break;
   }
   return out;
 }

@@ -19,10 +19,11 @@ enum ReproStage : int { kReproNone = 0, kReproLift = 1, kReproCarry = 2, kReproL
 const char* reproStageName(int stage);
 
 struct ReproductionParams {
-  double tolerance_z = 0.003;     // lift/lower target reached when within this [m]
-  double tolerance_xy = 0.02;     // carry target reached when within this, or when past it [m]
-  double timeout_factor = 1.0;    // stage time-out = factor * longest demonstration of the stage
-  bool carry_compliant = true;    // GMR plus horizontal admittance to the user's pull (GMR alone starts from rest at ~0: measured 2 cm of 50)
+  double tolerance_z = 0.003;   // lift/lower target reached when within this [m]
+  double tolerance_xy = 0.02;   // carry target reached when within this, or when past it [m]
+  double timeout_factor = 1.0;  // stage time-out = factor * longest demonstration of the stage
+  bool carry_compliant = true;  // GMR plus horizontal admittance to the user's pull (GMR alone starts from rest at ~0:
+                                // measured 2 cm of 50)
   void validate() const;
 };
 

@@ -9,35 +9,50 @@ namespace cocarry {
 
 const char* toString(StopReason r) {
   switch (r) {
-    case StopReason::None: return "none";
-    case StopReason::StaleState: return "stale_state";
-    case StopReason::StaleWrench: return "stale_wrench";
-    case StopReason::TorqueSaturation: return "torque_saturation";
-    case StopReason::JointLimit: return "joint_limit";
-    case StopReason::NonFinite: return "nonfinite_input";
-    case StopReason::NoPolicy: return "no_policy";
+    case StopReason::None:
+      return "none";
+    case StopReason::StaleState:
+      return "stale_state";
+    case StopReason::StaleWrench:
+      return "stale_wrench";
+    case StopReason::TorqueSaturation:
+      return "torque_saturation";
+    case StopReason::JointLimit:
+      return "joint_limit";
+    case StopReason::NonFinite:
+      return "nonfinite_input";
+    case StopReason::NoPolicy:
+      return "no_policy";
   }
   return "unknown";
 }
 
 const char* toString(ControlMode m) {
   switch (m) {
-    case ControlMode::Idle: return "idle";
-    case ControlMode::Admittance: return "admittance";
-    case ControlMode::Track: return "track";
-    case ControlMode::Reconfigure: return "reconfigure";
-    case ControlMode::Reproduce: return "reproduce";
-    case ControlMode::SafeStop: return "safe_stop";
+    case ControlMode::Idle:
+      return "idle";
+    case ControlMode::Admittance:
+      return "admittance";
+    case ControlMode::Track:
+      return "track";
+    case ControlMode::Reconfigure:
+      return "reconfigure";
+    case ControlMode::Reproduce:
+      return "reproduce";
+    case ControlMode::SafeStop:
+      return "safe_stop";
   }
   return "unknown";
 }
 
 namespace {
 void requirePositive(double v, const char* name) {
-  if (!(v > 0) || !std::isfinite(v)) throw InputError(std::string("controller ") + name + " must be positive, got " + std::to_string(v));
+  if (!(v > 0) || !std::isfinite(v))
+    throw InputError(std::string("controller ") + name + " must be positive, got " + std::to_string(v));
 }
 void requireNonNegative(double v, const char* name) {
-  if (!(v >= 0) || !std::isfinite(v)) throw InputError(std::string("controller ") + name + " must be >= 0, got " + std::to_string(v));
+  if (!(v >= 0) || !std::isfinite(v))
+    throw InputError(std::string("controller ") + name + " must be >= 0, got " + std::to_string(v));
 }
 }  // namespace
 
@@ -145,8 +160,10 @@ double WholeBodyController::maxScale(const Vector11d& base, const Vector11d& dir
                                      const Vector11d& hi) {
   double s = 1.0;
   for (int i = 0; i < kNumInputs; ++i) {
-    if (dir[i] > 1e-12) s = std::min(s, (hi[i] - base[i]) / dir[i]);
-    else if (dir[i] < -1e-12) s = std::min(s, (lo[i] - base[i]) / dir[i]);
+    if (dir[i] > 1e-12)
+      s = std::min(s, (hi[i] - base[i]) / dir[i]);
+    else if (dir[i] < -1e-12)
+      s = std::min(s, (lo[i] - base[i]) / dir[i]);
   }
   return std::clamp(s, 0.0, 1.0);
 }
@@ -238,11 +255,14 @@ const ControllerOutput& WholeBodyController::tick(const ControllerInput& in) {
     case ControlMode::Track: {
       const Eigen::Vector3d d = track_target_ - x_ref_;
       const double step = track_speed_ * p_.dt;
-      if (d.norm() > std::max(step, p_.track_tolerance)) xdot_d = d.normalized() * track_speed_;
-      else x_ref_ = track_target_;
+      if (d.norm() > std::max(step, p_.track_tolerance))
+        xdot_d = d.normalized() * track_speed_;
+      else
+        x_ref_ = track_target_;
       break;
     }
-    case ControlMode::Reconfigure: break;
+    case ControlMode::Reconfigure:
+      break;
     case ControlMode::Reproduce: {
       if (!policy_) {
         zero(StopReason::NoPolicy);
@@ -261,7 +281,8 @@ const ControllerOutput& WholeBodyController::tick(const ControllerInput& in) {
       }
       break;
     }
-    default: break;
+    default:
+      break;
   }
   // Reference speed limit, then integrate the reference; it never leads the flange by more than the bound.
   if (xdot_d.norm() > p_.max_ee_speed) xdot_d *= p_.max_ee_speed / xdot_d.norm();

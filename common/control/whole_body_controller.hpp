@@ -34,53 +34,53 @@ const char* toString(StopReason r);
 const char* toString(ControlMode m);
 
 struct ControllerParams {
-  double dt = 1e-3;                 // loop period [s]
-  AdmittanceParams admittance;      // eq. (2)
-  double k_x = 50.0;                // position gain K_x [1/s]
-  double k_o = 50.0;                // orientation gain K_o [1/s]
+  double dt = 1e-3;             // loop period [s]
+  AdmittanceParams admittance;  // eq. (2)
+  double k_x = 50.0;            // position gain K_x [1/s]
+  double k_o = 50.0;            // orientation gain K_o [1/s]
   // Pseudoinverse weights W (cost v^T W v; wheels 0..3 in (rad/s)^-2, arm 4..10). The paper does not give W.
   // A wheel rate of 1 rad/s moves the platform only r = 0.076 m/s, so W_wheel = 1 makes platform motion ~170x dearer
   // than arm motion and the arm stretches to singularity on a long carry. W_wheel = 5e-4 ~ 0.1 r^2 prices 1 m/s of
   // platform motion like 0.3 rad/s of one joint: the platform carries large displacements, the arm stays folded.
   Vector11d w = (Vector11d() << 5e-4, 5e-4, 5e-4, 5e-4, 1, 1, 1, 1, 1, 1, 1).finished();
   PinvOptions pinv;
-  bool nullspace = true;            // force-capability optimisation on
-  double k_n = 0.07;                // null-space gain k_N
-  CapabilityParams capability;      // u, W_tau, alpha, w1, w2
-  double velocity_fraction = 1.0;   // fraction of the URDF velocity limits used (0..1]
-  double joint_limit_margin = 0.05; // keep this far from position limits [rad]
-  double joint_limit_gain = 5.0;    // allowed speed towards a limit = gain * distance [1/s]
-  double max_arm_accel = 5.0;       // command rate limit, arm [rad/s^2]
-  double max_wheel_accel = 40.0;    // command rate limit, wheels [rad/s^2]
-  double stop_accel_factor = 3.0;   // stops (faults, safe stop) ramp down this many times faster
-  double max_ee_speed = 0.5;        // Cartesian reference speed limit [m/s] (Kinova twist limit)
-  double max_tracking_error = 0.05; // reference never leads the flange by more [m]
-  double stale_state_s = 0.02;      // state older than this by receipt -> zero command [s]
-  double stale_wrench_s = 0.02;     // wrench estimate older than this (receipt or state clock) -> zero [s]
-  double saturation_ratio = 0.999;  // |tau| >= ratio * limit counts as saturated
+  bool nullspace = true;             // force-capability optimisation on
+  double k_n = 0.07;                 // null-space gain k_N
+  CapabilityParams capability;       // u, W_tau, alpha, w1, w2
+  double velocity_fraction = 1.0;    // fraction of the URDF velocity limits used (0..1]
+  double joint_limit_margin = 0.05;  // keep this far from position limits [rad]
+  double joint_limit_gain = 5.0;     // allowed speed towards a limit = gain * distance [1/s]
+  double max_arm_accel = 5.0;        // command rate limit, arm [rad/s^2]
+  double max_wheel_accel = 40.0;     // command rate limit, wheels [rad/s^2]
+  double stop_accel_factor = 3.0;    // stops (faults, safe stop) ramp down this many times faster
+  double max_ee_speed = 0.5;         // Cartesian reference speed limit [m/s] (Kinova twist limit)
+  double max_tracking_error = 0.05;  // reference never leads the flange by more [m]
+  double stale_state_s = 0.02;       // state older than this by receipt -> zero command [s]
+  double stale_wrench_s = 0.02;      // wrench estimate older than this (receipt or state clock) -> zero [s]
+  double saturation_ratio = 0.999;   // |tau| >= ratio * limit counts as saturated
   bool stop_on_saturation = true;
-  double track_tolerance = 1e-3;    // TRACK: target reached [m]
-  void validate() const;            // throws InputError naming the bad value
+  double track_tolerance = 1e-3;  // TRACK: target reached [m]
+  void validate() const;          // throws InputError naming the bad value
 };
 
 /// What a task policy (e.g. learned reproduction) asks of the controller each tick.
 struct PolicyOutput {
-  Eigen::Vector3d xdot_ff = Eigen::Vector3d::Zero();      // feed-forward reference velocity [m/s]
-  Eigen::Vector3d force_offset = Eigen::Vector3d::Zero(); // added to the measured force on compliant axes [N]
-  std::array<bool, 3> compliant{{false, false, false}};   // axes driven by the admittance
+  Eigen::Vector3d xdot_ff = Eigen::Vector3d::Zero();       // feed-forward reference velocity [m/s]
+  Eigen::Vector3d force_offset = Eigen::Vector3d::Zero();  // added to the measured force on compliant axes [N]
+  std::array<bool, 3> compliant{{false, false, false}};    // axes driven by the admittance
   bool done = false;
   // Status, for TASK_STATUS and reports.
-  int stage = 0;                                          // policy-defined stage code (0: none)
-  double stage_time = 0, stage_max = 0;                   // [s]
-  Eigen::Vector3d target = Eigen::Vector3d::Zero();       // current stage target [m]
-  bool fallback = false;                                  // a learned model was queried far from its data
+  int stage = 0;                                     // policy-defined stage code (0: none)
+  double stage_time = 0, stage_max = 0;              // [s]
+  Eigen::Vector3d target = Eigen::Vector3d::Zero();  // current stage target [m]
+  bool fallback = false;                             // a learned model was queried far from its data
 };
 
 struct PolicyInput {
-  double t = 0;                    // time since the policy started [s]
-  Eigen::Vector3d x = Eigen::Vector3d::Zero();     // flange position [m]
-  Eigen::Vector3d xdot = Eigen::Vector3d::Zero();  // flange velocity (J qd) [m/s]
-  Eigen::Vector3d force = Eigen::Vector3d::Zero(); // measured external force [N]
+  double t = 0;                                     // time since the policy started [s]
+  Eigen::Vector3d x = Eigen::Vector3d::Zero();      // flange position [m]
+  Eigen::Vector3d xdot = Eigen::Vector3d::Zero();   // flange velocity (J qd) [m/s]
+  Eigen::Vector3d force = Eigen::Vector3d::Zero();  // measured external force [N]
 };
 
 class TaskPolicy {

@@ -43,7 +43,7 @@ struct GmmModel {
   /// kImpedanceBiased f = sum_k w_k (mu_k^f + K_k (mu_k^x - x)), the component's mean force as a feed-forward
   /// (needed to reproduce a one-signed force such as weight support; see stiffness.hpp).
   int impedance_form = 0;
-  std::int64_t version = 0;                  ///< model set version [-]
+  std::int64_t version = 0;  ///< model set version [-]
   // Bookkeeping carried by the LCM message (optional in files, default zero).
   Eigen::Vector3d target = Eigen::Vector3d::Zero();  ///< stage end point in the task frame [m]
   Eigen::Vector3d start = Eigen::Vector3d::Zero();   ///< stage start point in the task frame [m]

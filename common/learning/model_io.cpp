@@ -141,8 +141,7 @@ GmmModel modelFromJson(const json& j) {
   m.stiffness = vector(member(j, "stiffness"), "stiffness");
   m.inputs = ints(member(j, "inputs"), "inputs");
   m.outputs = ints(member(j, "outputs"), "outputs");
-  if (j.contains("impedance_form"))
-    m.impedance_form = static_cast<int>(integer(j["impedance_form"], "impedance_form"));
+  if (j.contains("impedance_form")) m.impedance_form = static_cast<int>(integer(j["impedance_form"], "impedance_form"));
   if (j.contains("target")) m.target = vector(j["target"], "target", 3);
   if (j.contains("start")) m.start = vector(j["start"], "start", 3);
   if (j.contains("duration_s")) m.duration_s = number(j["duration_s"], "duration_s");

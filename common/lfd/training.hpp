@@ -29,7 +29,7 @@ struct TrainOptions {
   /// Impedance form of lifting/lowering: learning::kImpedanceBiased (default: the components' mean force as a
   /// feed-forward, so the learned force can support the load) or learning::kImpedancePaper (eq. 9 as printed).
   int impedance_form = 1;
-  void validate() const;               ///< throws InputError naming the field
+  void validate() const;  ///< throws InputError naming the field
 };
 
 struct StageReport {

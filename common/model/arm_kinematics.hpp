@@ -7,17 +7,17 @@ namespace cocarry {
 
 /// Everything one pass over the chain gives, in the arm-base frame.
 struct ArmState {
-  std::array<Eigen::Vector3d, kNumArmJoints> joint_pos;   // joint origins [m]
-  std::array<Eigen::Vector3d, kNumArmJoints> joint_axis;  // unit axes
-  std::array<Eigen::Isometry3d, kNumArmJoints> link_pose; // child link frames
+  std::array<Eigen::Vector3d, kNumArmJoints> joint_pos;    // joint origins [m]
+  std::array<Eigen::Vector3d, kNumArmJoints> joint_axis;   // unit axes
+  std::array<Eigen::Isometry3d, kNumArmJoints> link_pose;  // child link frames
   Eigen::Isometry3d flange = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d tool = Eigen::Isometry3d::Identity();
 };
 
 struct GravityOptions {
-  bool include_tool = true;   // sensor + gripper bodies from the URDF
-  double payload_kg = 0.0;    // point mass at the tool frame [kg]
-  double g = 9.81;            // [m/s^2], acting along -z of the arm base (upright mount)
+  bool include_tool = true;  // sensor + gripper bodies from the URDF
+  double payload_kg = 0.0;   // point mass at the tool frame [kg]
+  double g = 9.81;           // [m/s^2], acting along -z of the arm base (upright mount)
 };
 
 class ArmKinematics {

@@ -24,5 +24,4 @@ template <int Rows, int Cols>
 PinvResult weightedPinv(const Eigen::Matrix<double, Rows, Cols>& j, const Eigen::Matrix<double, Cols, 1>& w_diag,
                         const PinvOptions& opt, Eigen::Matrix<double, Cols, Rows>& j_pinv);
 
-
 }  // namespace cocarry

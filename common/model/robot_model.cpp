@@ -122,8 +122,7 @@ RobotModel RobotModel::load(const std::string& urdf_path, const ModelFrames& fra
     for (; l && l->name != platform->name; l = l->getParent()) {
       const auto j = l->parent_joint;
       if (!j || j->type != urdf::Joint::FIXED)
-        fail(urdf_path, "'" + frames.arm_base_link + "' must hang from '" + frames.platform_link +
-                            "' by fixed joints");
+        fail(urdf_path, "'" + frames.arm_base_link + "' must hang from '" + frames.platform_link + "' by fixed joints");
       t = toIsometry(j->parent_to_joint_origin_transform) * t;
     }
     if (!l) fail(urdf_path, "'" + frames.arm_base_link + "' is not below '" + frames.platform_link + "'");
@@ -176,13 +175,13 @@ RobotModel RobotModel::load(const std::string& urdf_path, const ModelFrames& fra
     a_sum += std::abs(p.x);
     b_sum += std::abs(p.y);
     const auto wl = urdf->getLink(j->child_link_name);
-    if (!wl->collision || !wl->collision->geometry ||
-        wl->collision->geometry->type != urdf::Geometry::CYLINDER)
+    if (!wl->collision || !wl->collision->geometry || wl->collision->geometry->type != urdf::Geometry::CYLINDER)
       fail(urdf_path, "wheel link '" + wl->name + "' needs a cylinder collision (its radius is the wheel radius)");
     const double r = std::static_pointer_cast<urdf::Cylinder>(wl->collision->geometry)->radius;
     if (w == 0) m.wheels.radius = r;
     if (std::abs(r - m.wheels.radius) > 1e-9) fail(urdf_path, "wheels have different radii");
-    if (!j->limits || !(j->limits->velocity > 0)) fail(urdf_path, "wheel joint '" + j->name + "' needs a velocity limit");
+    if (!j->limits || !(j->limits->velocity > 0))
+      fail(urdf_path, "wheel joint '" + j->name + "' needs a velocity limit");
     m.wheels.velocity_limit = (w == 0) ? j->limits->velocity : std::min(m.wheels.velocity_limit, j->limits->velocity);
   }
   m.wheels.half_length = a_sum / kNumWheels;

@@ -30,9 +30,9 @@ class ModelError : public std::runtime_error {
 
 /// Mass and centre of mass of a rigid body, in some link frame.
 struct PointMass {
-  double mass = 0.0;                                   // [kg]
-  Eigen::Vector3d com = Eigen::Vector3d::Zero();       // [m]
-  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();   // about the COM, in the link frame [kg m^2]
+  double mass = 0.0;                                  // [kg]
+  Eigen::Vector3d com = Eigen::Vector3d::Zero();      // [m]
+  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();  // about the COM, in the link frame [kg m^2]
 };
 
 struct ArmJoint {
@@ -50,10 +50,10 @@ struct ArmJoint {
 
 struct WheelGeometry {
   std::array<std::string, kNumWheels> joint_names;  // FL, FR, RL, RR
-  double radius = 0.0;       // r [m]
-  double half_length = 0.0;  // a: half wheelbase along x [m]
-  double half_width = 0.0;   // b: half track along y [m]
-  double velocity_limit = 0.0;  // [rad/s]
+  double radius = 0.0;                              // r [m]
+  double half_length = 0.0;                         // a: half wheelbase along x [m]
+  double half_width = 0.0;                          // b: half track along y [m]
+  double velocity_limit = 0.0;                      // [rad/s]
 };
 
 /// Names of the frames the model is built around (defaults match common/urdf/cocarry_wmm.urdf).
@@ -64,7 +64,7 @@ struct ModelFrames {
   std::string tool_link = "tool_frame";
   std::string ft_sensor_link = "ft_sensor_link";
   std::array<std::string, kNumWheels> wheel_joints = {"wheel_fl_joint", "wheel_fr_joint", "wheel_rl_joint",
-                                                       "wheel_rr_joint"};
+                                                      "wheel_rr_joint"};
 };
 
 struct RobotModel {
@@ -72,7 +72,7 @@ struct RobotModel {
   std::string robot_name;
   ModelFrames frames;
   Eigen::Isometry3d platform_to_arm_base = Eigen::Isometry3d::Identity();
-  PointMass platform_body;                // platform link inertial (platform frame)
+  PointMass platform_body;  // platform link inertial (platform frame)
   std::array<ArmJoint, kNumArmJoints> joints;
   std::string last_arm_link;
   // Bodies rigidly attached to the last arm link (sensor, gripper), in the last arm link's frame, one per link.

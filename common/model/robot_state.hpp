@@ -9,9 +9,9 @@ namespace cocarry {
 struct RobotStateData {
   int64_t utime = 0;  // plant clock [us]
   int64_t seq = -1;
-  Vector11d q = Vector11d::Zero();   // wheels 0..3 [rad], arm 4..10 [rad]
-  Vector11d qd = Vector11d::Zero();  // [rad/s]
-  PlatformPose pose;                 // task frame
+  Vector11d q = Vector11d::Zero();                  // wheels 0..3 [rad], arm 4..10 [rad]
+  Vector11d qd = Vector11d::Zero();                 // [rad/s]
+  PlatformPose pose;                                // task frame
   Eigen::Vector3d twist = Eigen::Vector3d::Zero();  // [m/s, m/s, rad/s] task frame
   Vector7d tau_measured = Vector7d::Zero();         // [N m]
   Vector7d tau_limit = Vector7d::Zero();            // [N m]

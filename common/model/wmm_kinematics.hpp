@@ -11,12 +11,12 @@ struct PlatformPose {
 };
 
 struct WmmState {
-  ArmState arm;                       // arm-base frame quantities
-  Eigen::Isometry3d arm_base_world;   // arm base in the task frame
-  Eigen::Isometry3d flange_world;     // flange in the task frame
-  Eigen::Isometry3d tool_world;       // tool frame in the task frame
-  Matrix6x7d arm_jacobian_base;       // J_m in the arm-base frame (flange)
-  Matrix6x11d jacobian;               // whole-body pose Jacobian in the task frame (flange)
+  ArmState arm;                      // arm-base frame quantities
+  Eigen::Isometry3d arm_base_world;  // arm base in the task frame
+  Eigen::Isometry3d flange_world;    // flange in the task frame
+  Eigen::Isometry3d tool_world;      // tool frame in the task frame
+  Matrix6x7d arm_jacobian_base;      // J_m in the arm-base frame (flange)
+  Matrix6x11d jacobian;              // whole-body pose Jacobian in the task frame (flange)
 };
 
 class WmmKinematics {

@@ -15,12 +15,12 @@
 namespace cocarry {
 
 struct ObserverParams {
-  double cutoff_hz = 20.0;      // low-pass cut-off [Hz]
-  double dt = 1e-3;             // sample period [s]
+  double cutoff_hz = 20.0;           // low-pass cut-off [Hz]
+  double dt = 1e-3;                  // sample period [s]
   double damping = 0.02;             // lambda_max of the damped pseudoinverse (see model/pseudoinverse.hpp)
   double singular_threshold = 0.02;  // smallest singular value of J_m below which damping starts
-  bool include_tool = true;     // the tool (sensor, gripper) is part of the model, not an external load
-  double g = 9.81;              // [m/s^2]
+  bool include_tool = true;          // the tool (sensor, gripper) is part of the model, not an external load
+  double g = 9.81;                   // [m/s^2]
   void validate() const;
 };
 

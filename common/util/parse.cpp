@@ -20,8 +20,7 @@ double parseDouble(const std::string& text, const std::string& what) {
   errno = 0;
   char* end = nullptr;
   const double v = std::strtod(t.c_str(), &end);
-  if (end == t.c_str() || *end != '\0')
-    throw InputError(what + ": '" + t + "' is not a number");
+  if (end == t.c_str() || *end != '\0') throw InputError(what + ": '" + t + "' is not a number");
   if (errno == ERANGE || !std::isfinite(v)) throw InputError(what + ": '" + t + "' is not a finite number");
   return v;
 }
@@ -49,8 +48,7 @@ std::vector<std::string> splitString(const std::string& text, char sep) {
 std::vector<double> parseDoubleList(const std::string& text, const std::string& what, int expected, char sep) {
   const auto fields = splitString(text, sep);
   if (expected >= 0 && static_cast<int>(fields.size()) != expected) {
-    throw InputError(what + ": expected " + std::to_string(expected) + " values, got " +
-                     std::to_string(fields.size()));
+    throw InputError(what + ": expected " + std::to_string(expected) + " values, got " + std::to_string(fields.size()));
   }
   std::vector<double> out;
   out.reserve(fields.size());

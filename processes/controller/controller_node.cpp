@@ -20,13 +20,20 @@ class ModelStore {
 namespace {
 int32_t faultCode(StopReason r) {
   switch (r) {
-    case StopReason::StaleState: return fault_t::REASON_STALE_STATE;
-    case StopReason::StaleWrench: return fault_t::REASON_STALE_WRENCH;
-    case StopReason::TorqueSaturation: return fault_t::REASON_TORQUE_SATURATION;
-    case StopReason::JointLimit: return fault_t::REASON_JOINT_LIMIT;
-    case StopReason::NonFinite: return fault_t::REASON_NONFINITE;
-    case StopReason::NoPolicy: return fault_t::REASON_MODEL_REJECTED;
-    default: return 0;
+    case StopReason::StaleState:
+      return fault_t::REASON_STALE_STATE;
+    case StopReason::StaleWrench:
+      return fault_t::REASON_STALE_WRENCH;
+    case StopReason::TorqueSaturation:
+      return fault_t::REASON_TORQUE_SATURATION;
+    case StopReason::JointLimit:
+      return fault_t::REASON_JOINT_LIMIT;
+    case StopReason::NonFinite:
+      return fault_t::REASON_NONFINITE;
+    case StopReason::NoPolicy:
+      return fault_t::REASON_MODEL_REJECTED;
+    default:
+      return 0;
   }
 }
 }  // namespace
@@ -63,7 +70,8 @@ ControllerNode::~ControllerNode() = default;
 void ControllerNode::onMode(const controller_mode_t& m) {
   const auto mode = static_cast<ControlMode>(m.mode);
   controller_.setNullspace(m.nullspace);
-  if (mode == ControlMode::Track) controller_.setTrackTarget(Eigen::Vector3d(m.x_target[0], m.x_target[1], m.x_target[2]), m.max_speed);
+  if (mode == ControlMode::Track)
+    controller_.setTrackTarget(Eigen::Vector3d(m.x_target[0], m.x_target[1], m.x_target[2]), m.max_speed);
   if (controller_.mode() == ControlMode::SafeStop && mode != ControlMode::SafeStop) {
     controller_.resetSafeStop(mode);
   } else {
@@ -81,8 +89,10 @@ void ControllerNode::onModel(const gmm_model_t& msg) {
     (idx == 0 ? candidate.lift : idx == 1 ? candidate.carry : candidate.lower) = m;
     if (candidate.complete()) {
       auto policy = std::make_shared<ReproductionPolicy>(candidate, repro_);  // validates what the stages need
-      if (controller_.mode() != ControlMode::Reproduce || !controller_.hasPolicy()) controller_.setPolicy(policy);
-      else pending_policy_ = policy;  // never swap models under a running reproduction
+      if (controller_.mode() != ControlMode::Reproduce || !controller_.hasPolicy())
+        controller_.setPolicy(policy);
+      else
+        pending_policy_ = policy;  // never swap models under a running reproduction
     }
     store_->models = candidate;
     store_->versions[idx] = msg.version;
@@ -156,7 +166,8 @@ void ControllerNode::answer(const robot_state_t& m) {
     in.wrench_utime = w.utime;
     // Lockstep: sim time stands still while processes wait, so wall-clock age says nothing; the controller's
     // sim-time lag check (state utime - wrench utime) applies. Real time: age since receipt.
-    in.wrench_age_s = m.plant_mode == robot_state_t::PLANT_LOCKSTEP ? 0.0 : (bus::monotonicUs() - wrench_.receiptUs()) * 1e-6;
+    in.wrench_age_s =
+        m.plant_mode == robot_state_t::PLANT_LOCKSTEP ? 0.0 : (bus::monotonicUs() - wrench_.receiptUs()) * 1e-6;
   }
   if (pending_policy_ && controller_.mode() != ControlMode::Reproduce) {
     controller_.setPolicy(pending_policy_);

@@ -17,16 +17,16 @@
 namespace cocarry {
 
 struct ControllerNodeOptions {
-  int status_every = 20;              // publish TASK_STATUS every N states (50 Hz at 1 kHz)
-  double stale_state_fault_s = 0.1;   // no state at all for this long -> fault (nothing to command)
-  bool wait_for_models = false;       // reproduce mode: answer no state before the learned models are in
+  int status_every = 20;             // publish TASK_STATUS every N states (50 Hz at 1 kHz)
+  double stale_state_fault_s = 0.1;  // no state at all for this long -> fault (nothing to command)
+  bool wait_for_models = false;      // reproduce mode: answer no state before the learned models are in
   // Answer state n only once the wrench estimate of state n-1 is in (or this wall time has passed): the observer's
   // lag then never depends on scheduling, so lockstep runs are deterministic and faster than real time without
   // spurious stale-wrench stops. 0 disables.
   // In lockstep nothing moves while we wait (sim time stands still), so the wait may be long; staleness of the
   // wrench is then judged in sim time only. With a real-time plant the wait is short and wall-clock age counts.
-  double wrench_sync_timeout_s = 0.002;           // real-time plant [s]
-  double lockstep_wrench_sync_timeout_s = 0.3;    // lockstep plant (below the plant's 0.5 s lockstep timeout) [s]
+  double wrench_sync_timeout_s = 0.002;         // real-time plant [s]
+  double lockstep_wrench_sync_timeout_s = 0.3;  // lockstep plant (below the plant's 0.5 s lockstep timeout) [s]
 };
 
 class ModelStore;  // learned models (reproduction), defined with the reproduction policy

@@ -34,7 +34,8 @@ int main(int argc, char** argv) {
   bus::addBusOptions(app, bus_opt);
   bus::addConfigOption(app);
   app.add_option("--urdf", urdf, "robot model")->check(CLI::ExistingFile);
-  app.add_option("--mode", mode_name, "initial mode")->check(CLI::IsMember({"idle", "admittance", "track", "reconfigure", "reproduce"}));
+  app.add_option("--mode", mode_name, "initial mode")
+      ->check(CLI::IsMember({"idle", "admittance", "track", "reconfigure", "reproduce"}));
   app.add_option("--dt", p.dt, "loop period [s]");
   app.add_option("--lambda", lambda, "admittance Lambda, 3 values [N s^2/m]")->expected(3)->delimiter(',');
   app.add_option("--psi", psi, "admittance Psi, 3 values [N s/m]")->expected(3)->delimiter(',');
@@ -42,7 +43,9 @@ int main(int argc, char** argv) {
   app.add_option("--deadband", p.admittance.deadband, "force dead-band [N]");
   app.add_option("--kx", p.k_x, "position gain K_x [1/s]");
   app.add_option("--ko", p.k_o, "orientation gain K_o [1/s]");
-  app.add_option("--weights", w, "pseudoinverse weights W, 11 values (wheels FL FR RL RR, joints 1-7)")->expected(11)->delimiter(',');
+  app.add_option("--weights", w, "pseudoinverse weights W, 11 values (wheels FL FR RL RR, joints 1-7)")
+      ->expected(11)
+      ->delimiter(',');
   app.add_option("--kn", p.k_n, "null-space gain k_N");
   app.add_flag("--no-nullspace", no_nullspace, "disable the force-capability optimisation");
   app.add_option("--w-tau", w_tau, "torque-limit scaling W_tau, 7 values")->expected(7)->delimiter(',');
@@ -63,8 +66,9 @@ int main(int argc, char** argv) {
   app.add_option("--repro-tolerance-xy", repro.tolerance_xy, "carry target reached within [m]");
   app.add_option("--repro-timeout-factor", repro.timeout_factor, "stage time-out / longest demonstration");
   app.add_flag("!--repro-carry-gmr-only", repro.carry_compliant, "carry by GMR alone (no horizontal compliance)");
-  app.add_option("--wrench-sync-timeout-s", node_opt.wrench_sync_timeout_s,
-                 "real-time plant: wait this long for the wrench of the previous state before answering (0: never) [s]");
+  app.add_option(
+      "--wrench-sync-timeout-s", node_opt.wrench_sync_timeout_s,
+      "real-time plant: wait this long for the wrench of the previous state before answering (0: never) [s]");
   app.add_option("--lockstep-wrench-sync-timeout-s", node_opt.lockstep_wrench_sync_timeout_s,
                  "lockstep plant: the same wait (sim time stands still meanwhile) [s]");
   app.add_flag("--wait-for-models", node_opt.wait_for_models, "reproduce: answer no state before the models are in");
@@ -97,8 +101,8 @@ int main(int argc, char** argv) {
     ControllerNode node(bus, monitor, kin, p, modeNames().at(mode_name), node_opt, repro);
     bus::installStopSignals();
     monitor.publishHealth();
-    std::cerr << "cocarry-controller: mode " << mode_name << ", null space " << (p.nullspace ? "on" : "off")
-              << ", on " << bus.url() << std::endl;
+    std::cerr << "cocarry-controller: mode " << mode_name << ", null space " << (p.nullspace ? "on" : "off") << ", on "
+              << bus.url() << std::endl;
     while (!bus::stopFlag()) {
       bus.handleOnce(1);
       node.poll();

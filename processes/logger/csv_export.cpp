@@ -12,8 +12,12 @@ namespace cocarry::logger {
 
 namespace {
 
-void fmt(std::string& s, int64_t v) { s += std::to_string(v); }
-void fmt(std::string& s, int8_t v) { s += std::to_string(static_cast<int>(v)); }
+void fmt(std::string& s, int64_t v) {
+  s += std::to_string(v);
+}
+void fmt(std::string& s, int8_t v) {
+  s += std::to_string(static_cast<int>(v));
+}
 void fmt(std::string& s, double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.17g", v);
@@ -112,10 +116,14 @@ std::vector<std::string> exportableTypes() {
 std::string typeForChannel(const std::string& channel) {
   // Longest suffixes first: DEMO_HANDLE_FT before FT, CONTROLLER_MODE before anything shorter.
   static const std::vector<std::pair<std::string, std::string>> suffixes = {
-      {"DEMO_HANDLE_FT", "ft_sensor_t"},       {"WRENCH_ESTIMATE", "wrench_estimate_t"},
-      {"CONTROLLER_MODE", "controller_mode_t"}, {"GROUND_TRUTH", "ground_truth_t"},
-      {"TASK_STATUS", "task_status_t"},         {"SIM_CONTROL", "sim_control_t"},
-      {"FT_SENSOR", "ft_sensor_t"},             {"COMMAND", "robot_command_t"},
+      {"DEMO_HANDLE_FT", "ft_sensor_t"},
+      {"WRENCH_ESTIMATE", "wrench_estimate_t"},
+      {"CONTROLLER_MODE", "controller_mode_t"},
+      {"GROUND_TRUTH", "ground_truth_t"},
+      {"TASK_STATUS", "task_status_t"},
+      {"SIM_CONTROL", "sim_control_t"},
+      {"FT_SENSOR", "ft_sensor_t"},
+      {"COMMAND", "robot_command_t"},
       {"STATE", "robot_state_t"},
   };
   for (const auto& [suffix, type] : suffixes)
@@ -132,7 +140,9 @@ std::string typeForHash(const uint8_t* data, size_t size) {
   return {};
 }
 
-std::string csvHeader(const std::string& type) { return "log_utime_us" + opsFor(type).header(); }
+std::string csvHeader(const std::string& type) {
+  return "log_utime_us" + opsFor(type).header();
+}
 
 ExportResult exportCsv(const ExportOptions& opt) {
   ExportResult res;
@@ -173,7 +183,8 @@ ExportResult exportCsv(const ExportOptions& opt) {
   res.corrupt_records = reader.corruptRecords();
   if (on_channel == 0) {
     std::string present;
-    for (const auto& [ch, n] : res.channels) present += (present.empty() ? "" : ", ") + ch + " (" + std::to_string(n) + ")";
+    for (const auto& [ch, n] : res.channels)
+      present += (present.empty() ? "" : ", ") + ch + " (" + std::to_string(n) + ")";
     throw InputError("channel '" + opt.channel + "' has no events in '" + opt.log_path +
                      "'; channels present: " + (present.empty() ? "none" : present));
   }

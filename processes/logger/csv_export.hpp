@@ -18,12 +18,12 @@ struct ExportOptions {
 };
 
 struct ExportResult {
-  std::string type;                          // message type used
-  int64_t rows = 0;                          // events decoded, validated and written
-  int64_t rejected = 0;                      // events on the channel that failed the guarded path
-  std::map<std::string, int64_t> reasons;    // rejection reason -> count
-  int64_t corrupt_records = 0;               // log records skipped as corrupt
-  std::map<std::string, int64_t> channels;   // every channel in the log -> events
+  std::string type;                         // message type used
+  int64_t rows = 0;                         // events decoded, validated and written
+  int64_t rejected = 0;                     // events on the channel that failed the guarded path
+  std::map<std::string, int64_t> reasons;   // rejection reason -> count
+  int64_t corrupt_records = 0;              // log records skipped as corrupt
+  std::map<std::string, int64_t> channels;  // every channel in the log -> events
 };
 
 /// Names of the types export understands (the fixed-layout cocarry messages).

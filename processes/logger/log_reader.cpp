@@ -61,8 +61,7 @@ bool LogReader::next(RawEvent& ev) {
     ev.timestamp_us = static_cast<int64_t>(ts);
     ev.channel.assign(static_cast<size_t>(channel_len), '\0');
     ev.data.resize(static_cast<size_t>(data_len));
-    if (!in_.read(ev.channel.data(), channel_len) ||
-        !in_.read(reinterpret_cast<char*>(ev.data.data()), data_len)) {
+    if (!in_.read(ev.channel.data(), channel_len) || !in_.read(reinterpret_cast<char*>(ev.data.data()), data_len)) {
       ++corrupt_;
       return false;
     }

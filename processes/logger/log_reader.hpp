@@ -17,8 +17,8 @@ struct RawEvent {
 };
 
 struct LogReaderLimits {
-  int32_t max_channel_len = 1024;        // longer channel names are treated as corruption
-  int64_t max_event_bytes = 64 << 20;   // larger events are treated as corruption
+  int32_t max_channel_len = 1024;      // longer channel names are treated as corruption
+  int64_t max_event_bytes = 64 << 20;  // larger events are treated as corruption
 };
 
 class LogReader {

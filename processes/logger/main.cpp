@@ -17,7 +17,9 @@ using namespace cocarry;
 using namespace cocarry::logger;
 
 volatile std::sig_atomic_t g_stop = 0;
-void onSignal(int) { g_stop = 1; }
+void onSignal(int) {
+  g_stop = 1;
+}
 
 struct RecordArgs {
   std::string out, url, prefix;
@@ -34,7 +36,8 @@ struct RecordArgs {
 int runRecord(const RecordArgs& a) {
   const std::string path = resolveOutPath(a.out, a.force);
   bus::BusOptions bo;
-  bo.url = withRecvBuffer(bus::resolveUrl(bus::BusOptions{a.url, a.allow_network, a.prefix}, nullptr), a.recv_buf_bytes);
+  bo.url =
+      withRecvBuffer(bus::resolveUrl(bus::BusOptions{a.url, a.allow_network, a.prefix}, nullptr), a.recv_buf_bytes);
   bo.allow_network = a.allow_network;
   bo.channel_prefix = a.prefix;
   bus::Bus bus(bo);
@@ -68,8 +71,8 @@ int runRecord(const RecordArgs& a) {
   rec.flush();
   const double secs = (bus::monotonicUs() - t0) * 1e-6;
   const int64_t udp_drops = ownUdpDrops();
-  std::cerr << "cocarry-logger: " << rec.totalEvents() << " events, " << rec.totalBytes() << " bytes in "
-            << std::fixed << std::setprecision(2) << secs << " s to " << path << std::endl;
+  std::cerr << "cocarry-logger: " << rec.totalEvents() << " events, " << rec.totalBytes() << " bytes in " << std::fixed
+            << std::setprecision(2) << secs << " s to " << path << std::endl;
   for (const auto& [ch, c] : rec.counts())
     std::cerr << "  " << std::left << std::setw(24) << ch << " " << c.events << " events, " << c.bytes << " bytes"
               << std::endl;
@@ -85,8 +88,8 @@ int runRecord(const RecordArgs& a) {
 
 int runExport(const ExportOptions& o) {
   const ExportResult r = exportCsv(o);
-  std::cerr << "cocarry-logger: " << o.channel << " (" << r.type << "): " << r.rows << " rows to " << o.csv_path
-            << ", " << r.rejected << " events rejected";
+  std::cerr << "cocarry-logger: " << o.channel << " (" << r.type << "): " << r.rows << " rows to " << o.csv_path << ", "
+            << r.rejected << " events rejected";
   if (r.corrupt_records) std::cerr << ", " << r.corrupt_records << " corrupt log records skipped";
   std::cerr << std::endl;
   for (const auto& [why, n] : r.reasons) std::cerr << "  rejected " << n << "x: " << why << std::endl;

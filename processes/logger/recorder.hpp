@@ -14,9 +14,9 @@
 namespace cocarry::logger {
 
 struct RecorderOptions {
-  std::string channels = ".*";      // POSIX regex, matched against the whole channel name (LCM's rule)
-  int queue_capacity = 1000000;     // LCM subscription queue [messages]; drops happen when it fills
-  int max_stat_channels = 200;      // channels tracked one by one on HEALTH; the rest are summed as "(other)"
+  std::string channels = ".*";   // POSIX regex, matched against the whole channel name (LCM's rule)
+  int queue_capacity = 1000000;  // LCM subscription queue [messages]; drops happen when it fills
+  int max_stat_channels = 200;   // channels tracked one by one on HEALTH; the rest are summed as "(other)"
 };
 
 struct ChannelCount {

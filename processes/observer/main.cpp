@@ -32,23 +32,22 @@ int main(int argc, char** argv) {
     bus::ProcessMonitor monitor(bus, "cocarry-observer");
     const auto& ch = bus.channels();
     int64_t last_seq = -1;
-    bus::Inbox<robot_state_t> states(bus, monitor, ch.state, bus::InboxOptions{64, true},
-                                     [&](const robot_state_t& m) {
-                                       const RobotStateData s = bus::fromMessage(m);
-                                       if (s.seq < last_seq) observer.reset();  // plant restarted
-                                       last_seq = s.seq;
-                                       const WrenchEstimate& e = observer.update(s);
-                                       wrench_estimate_t out{};
-                                       out.utime = e.utime;
-                                       out.state_seq = e.state_seq;
-                                       for (int i = 0; i < 3; ++i) {
-                                         out.force[i] = e.wrench[i];
-                                         out.torque[i] = e.wrench[3 + i];
-                                       }
-                                       out.residual_norm = e.residual_norm;
-                                       out.valid = e.valid;
-                                       bus.publish(ch.wrench_estimate, out);
-                                     });
+    bus::Inbox<robot_state_t> states(bus, monitor, ch.state, bus::InboxOptions{64, true}, [&](const robot_state_t& m) {
+      const RobotStateData s = bus::fromMessage(m);
+      if (s.seq < last_seq) observer.reset();  // plant restarted
+      last_seq = s.seq;
+      const WrenchEstimate& e = observer.update(s);
+      wrench_estimate_t out{};
+      out.utime = e.utime;
+      out.state_seq = e.state_seq;
+      for (int i = 0; i < 3; ++i) {
+        out.force[i] = e.wrench[i];
+        out.torque[i] = e.wrench[3 + i];
+      }
+      out.residual_norm = e.residual_norm;
+      out.valid = e.valid;
+      bus.publish(ch.wrench_estimate, out);
+    });
     bus::installStopSignals();
     monitor.publishHealth();
     std::cerr << "cocarry-observer: running on " << bus.url() << std::endl;
@@ -57,7 +56,8 @@ int main(int argc, char** argv) {
       monitor.tick();
       const bool stale = !states.has() || bus::monotonicUs() - states.receiptUs() > stale_s * 1e6;
       if (stale && states.has())
-        monitor.raise(fault_t::REASON_STALE_STATE, "stale_state", "no valid STATE for " + std::to_string(stale_s) + " s");
+        monitor.raise(fault_t::REASON_STALE_STATE, "stale_state",
+                      "no valid STATE for " + std::to_string(stale_s) + " s");
       else if (!stale)
         monitor.clear(fault_t::REASON_STALE_STATE);
     }

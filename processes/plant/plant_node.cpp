@@ -1,10 +1,10 @@
 #include "plant_node.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <cocarry/ft_sensor_t.hpp>
 #include <cocarry/ground_truth_t.hpp>
 #include <cocarry/robot_state_t.hpp>
-#include <algorithm>
-#include <cmath>
 #include <ctime>
 #include <iostream>
 
@@ -33,20 +33,28 @@ PlantNode::PlantNode(bus::Bus& bus, bus::ProcessMonitor& monitor, sim::Plant& pl
 void PlantNode::onSimControl(const sim_control_t& m) {
   try {
     switch (m.action) {
-      case sim_control_t::ACTION_ATTACH_PAYLOAD: plant_.attachObject(m.payload_kg, false); break;
-      case sim_control_t::ACTION_RELEASE_PAYLOAD: plant_.releaseObject(); break;
+      case sim_control_t::ACTION_ATTACH_PAYLOAD:
+        plant_.attachObject(m.payload_kg, false);
+        break;
+      case sim_control_t::ACTION_RELEASE_PAYLOAD:
+        plant_.releaseObject();
+        break;
       case sim_control_t::ACTION_START_SCRIPT: {
         const sim::People p = m.people == sim_control_t::PEOPLE_USER ? sim::People::User
                               : m.people == sim_control_t::PEOPLE_USER_AND_DEMONSTRATOR
                                   ? sim::People::UserAndDemonstrator
                                   : sim::People::None;
-        if (m.payload_kg > 0 && !plant_.sample().truth.attached) plant_.attachObject(m.payload_kg, p != sim::People::None);
+        if (m.payload_kg > 0 && !plant_.sample().truth.attached)
+          plant_.attachObject(m.payload_kg, p != sim::People::None);
         plant_.startScript(p, static_cast<uint64_t>(m.seed));
         script_started_ = true;
         break;
       }
-      case sim_control_t::ACTION_STOP_SCRIPT: plant_.stopScript(); break;
-      default: break;
+      case sim_control_t::ACTION_STOP_SCRIPT:
+        plant_.stopScript();
+        break;
+      default:
+        break;
     }
     std::cerr << "cocarry-plant: sim control action " << int(m.action) << " payload " << m.payload_kg << " kg"
               << std::endl;
@@ -131,17 +139,17 @@ void PlantNode::stepOnce() {
       monitor_.channel(bus_.channels().command).last_reject_reason = "answers a state not yet published";
     } else if (seq_ - c.state_seq > max_age) {
       monitor_.channel(bus_.channels().command).rejected_invalid++;
-      monitor_.channel(bus_.channels().command).last_reject_reason =
-          "answers state " + std::to_string(c.state_seq) + ", " + std::to_string(seq_ - c.state_seq) +
-          " states old (more than the watchdog period)";
+      monitor_.channel(bus_.channels().command).last_reject_reason = "answers state " + std::to_string(c.state_seq) +
+                                                                     ", " + std::to_string(seq_ - c.state_seq) +
+                                                                     " states old (more than the watchdog period)";
     } else if (holding_ && c.state_seq < hold_since_seq_) {
       // After a watchdog hold, resume only on a command that answers a state published during the hold: one that
       // answers an earlier state was computed for a moving robot and still carries the velocity of before the hold
       // (tests/faults kill_restart.sh: such late answers stepped the arm from rest).
       monitor_.channel(bus_.channels().command).rejected_invalid++;
-      monitor_.channel(bus_.channels().command).last_reject_reason =
-          "answers state " + std::to_string(c.state_seq) + ", from before the hold that began at state " +
-          std::to_string(hold_since_seq_);
+      monitor_.channel(bus_.channels().command).last_reject_reason = "answers state " + std::to_string(c.state_seq) +
+                                                                     ", from before the hold that began at state " +
+                                                                     std::to_string(hold_since_seq_);
     } else {
       cmd_ = c;
       have_cmd_ = true;

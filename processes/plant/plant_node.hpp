@@ -23,17 +23,17 @@ enum class ClockMode { RealTime, Lockstep };
 
 struct PlantNodeOptions {
   ClockMode clock = ClockMode::Lockstep;
-  double watchdog_s = 0.05;           // command expiry, from receipt [s]
-  double lockstep_timeout_s = 0.5;    // wall time to wait for the answer to a state [s] (sim time stands still:
-                                      // a long wait is safe, and a loaded 2-core machine stalls processes ~0.1 s)
-  double duration_s = 0;              // stop after this sim time (0: run until stopped) [s]
-  double script_start_s = -1;         // start the people's script at this sim time (< 0: on SIM_CONTROL only)
+  double watchdog_s = 0.05;         // command expiry, from receipt [s]
+  double lockstep_timeout_s = 0.5;  // wall time to wait for the answer to a state [s] (sim time stands still:
+                                    // a long wait is safe, and a loaded 2-core machine stalls processes ~0.1 s)
+  double duration_s = 0;            // stop after this sim time (0: run until stopped) [s]
+  double script_start_s = -1;       // start the people's script at this sim time (< 0: on SIM_CONTROL only)
   sim::People people = sim::People::None;
   uint64_t script_seed = 1;
-  double payload_kg = 0;              // attached at start (with the user if people includes the user)
-  double payload_at_s = -1;           // >= 0: attach `payload_kg` (compact, no user) at this sim time instead
-  double exit_after_script_s = -1;    // exit this long after the script is done (< 0: never)
-  double realtime_factor = 1.0;       // real-time mode pacing (1 = wall clock)
+  double payload_kg = 0;            // attached at start (with the user if people includes the user)
+  double payload_at_s = -1;         // >= 0: attach `payload_kg` (compact, no user) at this sim time instead
+  double exit_after_script_s = -1;  // exit this long after the script is done (< 0: never)
+  double realtime_factor = 1.0;     // real-time mode pacing (1 = wall clock)
 };
 
 class PlantNode {
@@ -54,11 +54,11 @@ class PlantNode {
   PlantNodeOptions opt_;
   bus::Inbox<robot_command_t> commands_;
   bus::Inbox<sim_control_t> controls_;
-  int64_t seq_ = -1;              // last published state
+  int64_t seq_ = -1;  // last published state
   int64_t applied_cmd_seq_ = -1;
-  bool holding_ = false;          // the watchdog holds the robot (see stepOnce)
-  int64_t hold_since_seq_ = 0;    // first state published while holding
-  robot_command_t cmd_{};         // last valid command
+  bool holding_ = false;        // the watchdog holds the robot (see stepOnce)
+  int64_t hold_since_seq_ = 0;  // first state published while holding
+  robot_command_t cmd_{};       // last valid command
   bool have_cmd_ = false;
   double cmd_receipt_sim_ = -1;   // sim time of receipt (lockstep) [s]
   int64_t cmd_receipt_wall_ = 0;  // monotonic receipt (real time) [us]

@@ -40,8 +40,7 @@ PrincipalInertia principalAxes(const Eigen::Matrix3d& inertia, const std::string
   p.moments = eig.eigenvalues();
   p.axes = eig.eigenvectors();
   if (p.axes.determinant() < 0) p.axes.col(2) = -p.axes.col(2);  // keep a proper rotation
-  if (p.moments.minCoeff() < -1e-12 * scale)
-    throw ModelError(what + ": inertia tensor is not positive semi-definite");
+  if (p.moments.minCoeff() < -1e-12 * scale) throw ModelError(what + ": inertia tensor is not positive semi-definite");
   p.moments = p.moments.cwiseMax(0.0);
   return p;
 }

@@ -15,8 +15,8 @@ PointMass transformed(const PointMass& body, const Eigen::Isometry3d& a_from_b);
 PointMass combined(const PointMass& a, const PointMass& b);
 
 struct PrincipalInertia {
-  Eigen::Vector3d moments = Eigen::Vector3d::Zero();       // principal moments [kg m^2], ascending
-  Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();      // proper rotation; columns = principal axes
+  Eigen::Vector3d moments = Eigen::Vector3d::Zero();   // principal moments [kg m^2], ascending
+  Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();  // proper rotation; columns = principal axes
 };
 
 /// inertia = axes * diag(moments) * axes^T with det(axes) = +1. Throws ModelError for a non-symmetric,

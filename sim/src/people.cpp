@@ -30,10 +30,14 @@ void requireRange(double v, double lo, double hi, const std::string& name) {
 
 const char* peopleName(People p) {
   switch (p) {
-    case People::None: return "none";
-    case People::User: return "user";
-    case People::Demonstrator: return "demonstrator";
-    case People::UserAndDemonstrator: return "user+demonstrator";
+    case People::None:
+      return "none";
+    case People::User:
+      return "user";
+    case People::Demonstrator:
+      return "demonstrator";
+    case People::UserAndDemonstrator:
+      return "user+demonstrator";
   }
   return "?";
 }
@@ -67,7 +71,9 @@ double Rng::uniform() {
   return static_cast<double>(engine_() >> 11) * (1.0 / 9007199254740992.0);
 }
 
-double Rng::uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
+double Rng::uniform(double lo, double hi) {
+  return lo + (hi - lo) * uniform();
+}
 
 double Rng::gaussian() {
   if (has_spare_) {
@@ -116,15 +122,22 @@ double CarryScript::stageStart(int stage) const {
   const double lower = carry + (cfg_.carry_duration + cfg_.pause) * k;
   const double done = lower + cfg_.lower_duration * k;
   switch (stage) {
-    case 1: return lift;
-    case 2: return carry;
-    case 3: return lower;
-    case 4: return done;
-    default: return 0.0;
+    case 1:
+      return lift;
+    case 2:
+      return carry;
+    case 3:
+      return lower;
+    case 4:
+      return done;
+    default:
+      return 0.0;
   }
 }
 
-double CarryScript::duration() const { return stageStart(4); }
+double CarryScript::duration() const {
+  return stageStart(4);
+}
 
 ScriptTarget CarryScript::at(double t) const {
   const double k = var_.time_scale;

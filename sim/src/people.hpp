@@ -21,35 +21,35 @@
 namespace cocarry::sim {
 
 enum class People {
-  None,                   // nobody acts (the object, if any, hangs on the robot's grasp)
-  User,                   // the user holds the far end and follows the script
-  Demonstrator,           // only the demonstrator guides the tool
-  UserAndDemonstrator,    // a demonstration: both follow the script
+  None,                 // nobody acts (the object, if any, hangs on the robot's grasp)
+  User,                 // the user holds the far end and follows the script
+  Demonstrator,         // only the demonstrator guides the tool
+  UserAndDemonstrator,  // a demonstration: both follow the script
 };
 const char* peopleName(People p);
 
 struct ScriptConfig {
-  double start_delay = 1.0;     // [s] idle before the lift starts
-  double lift_height = 0.16;    // [m]
-  double carry_dx = 0.9;        // [m] task frame
-  double carry_dy = -1.35;      // [m]
-  double lift_duration = 4.0;   // [s]
-  double carry_duration = 25.0; // [s]
-  double lower_duration = 4.0;  // [s]
-  double pause = 1.5;           // [s] after the lift and after the carry
-  void validate() const;        // throws InputError naming the field
+  double start_delay = 1.0;      // [s] idle before the lift starts
+  double lift_height = 0.16;     // [m]
+  double carry_dx = 0.9;         // [m] task frame
+  double carry_dy = -1.35;       // [m]
+  double lift_duration = 4.0;    // [s]
+  double carry_duration = 25.0;  // [s]
+  double lower_duration = 4.0;   // [s]
+  double pause = 1.5;            // [s] after the lift and after the carry
+  void validate() const;         // throws InputError naming the field
 };
 
 struct PeopleConfig {
-  double user_stiffness = 300.0;        // K_u [N/m]
-  double user_damping = 40.0;           // D_u [N s/m]
-  double user_weight_share = 0.5;       // share of the object's weight the user carries (feed-forward)
-  double demonstrator_stiffness = 300.0;// K_d [N/m]
-  double demonstrator_damping = 40.0;   // D_d [N s/m]
+  double user_stiffness = 300.0;          // K_u [N/m]
+  double user_damping = 40.0;             // D_u [N s/m]
+  double user_weight_share = 0.5;         // share of the object's weight the user carries (feed-forward)
+  double demonstrator_stiffness = 300.0;  // K_d [N/m]
+  double demonstrator_damping = 40.0;     // D_d [N s/m]
   // Variation between demonstrations, drawn from the script seed (uniform in +-):
-  double timing_variation = 0.10;       // relative, all durations scaled by one factor
-  double path_variation = 0.02;         // [m] per axis, a sin(pi s) bump on the carry path (end points kept)
-  double gain_variation = 0.10;         // relative, each person's K and D scaled by one factor
+  double timing_variation = 0.10;  // relative, all durations scaled by one factor
+  double path_variation = 0.02;    // [m] per axis, a sin(pi s) bump on the carry path (end points kept)
+  double gain_variation = 0.10;    // relative, each person's K and D scaled by one factor
   void validate() const;
 };
 
@@ -74,7 +74,7 @@ class CarryScript {
   CarryScript() = default;
   CarryScript(const ScriptConfig& cfg, const ScriptVariation& var);
   ScriptTarget at(double t) const;
-  double duration() const;          // time at which stage 4 (done) begins [s]
+  double duration() const;             // time at which stage 4 (done) begins [s]
   double stageStart(int stage) const;  // start of stage 1..4 [s]
   const ScriptConfig& config() const { return cfg_; }
   const ScriptVariation& variation() const { return var_; }
@@ -100,9 +100,9 @@ inline Eigen::Vector3d personForce(double stiffness, double damping, const Eigen
 class Rng {
  public:
   explicit Rng(std::uint64_t seed);
-  double uniform();                  // [0, 1)
+  double uniform();  // [0, 1)
   double uniform(double lo, double hi);
-  double gaussian();                 // standard normal (Box-Muller, pairs cached)
+  double gaussian();  // standard normal (Box-Muller, pairs cached)
 
  private:
   std::mt19937_64 engine_;

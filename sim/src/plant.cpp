@@ -36,9 +36,9 @@
 #include <BulletDynamics/Featherstone/btMultiBodyFixedConstraint.h>
 #include <BulletDynamics/Featherstone/btMultiBodyJointLimitConstraint.h>
 #include <BulletDynamics/Featherstone/btMultiBodyJointMotor.h>
-#include <BulletDynamics/Featherstone/btMultiBodyPoint2Point.h>
 #include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
 #include <BulletDynamics/Featherstone/btMultiBodyMLCPConstraintSolver.h>
+#include <BulletDynamics/Featherstone/btMultiBodyPoint2Point.h>
 #include <BulletDynamics/MLCPSolvers/btDantzigSolver.h>
 #include <btBulletDynamicsCommon.h>
 #include <urdf_model/model.h>
@@ -73,8 +73,12 @@ btQuaternion btQuat(const Eigen::Matrix3d& r) {
   const Eigen::Quaterniond q = Eigen::Quaterniond(r).normalized();
   return btQuaternion(btScalar(q.x()), btScalar(q.y()), btScalar(q.z()), btScalar(q.w()));
 }
-btTransform bt(const Eigen::Isometry3d& t) { return btTransform(bt(Eigen::Matrix3d(t.linear())), bt(Eigen::Vector3d(t.translation()))); }
-Eigen::Vector3d eig(const btVector3& v) { return Eigen::Vector3d(v.x(), v.y(), v.z()); }
+btTransform bt(const Eigen::Isometry3d& t) {
+  return btTransform(bt(Eigen::Matrix3d(t.linear())), bt(Eigen::Vector3d(t.translation())));
+}
+Eigen::Vector3d eig(const btVector3& v) {
+  return Eigen::Vector3d(v.x(), v.y(), v.z());
+}
 Eigen::Matrix3d eig(const btMatrix3x3& m) {
   Eigen::Matrix3d r;
   for (int i = 0; i < 3; ++i)
@@ -89,7 +93,8 @@ Eigen::Isometry3d eig(const btTransform& t) {
 }
 Eigen::Isometry3d toIso(const urdf::Pose& p) {
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  t.linear() = Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z).normalized().toRotationMatrix();
+  t.linear() =
+      Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z).normalized().toRotationMatrix();
   t.translation() = Eigen::Vector3d(p.position.x, p.position.y, p.position.z);
   return t;
 }
@@ -150,8 +155,7 @@ void collectGroup(const urdf::ModelInterface& m, const urdf::LinkConstSharedPtr&
       if (j->name == stop) continue;
       const bool rigid = j->type == urdf::Joint::FIXED ||
                          std::find(rigid_movable.begin(), rigid_movable.end(), j->name) != rigid_movable.end();
-      if (!rigid)
-        throw ModelError("plant: unexpected movable joint '" + j->name + "' below link '" + l->name + "'");
+      if (!rigid) throw ModelError("plant: unexpected movable joint '" + j->name + "' below link '" + l->name + "'");
       stack.emplace_back(m.getLink(j->child_link_name), t * toIso(j->parent_to_joint_origin_transform));
     }
   }
@@ -176,7 +180,8 @@ void PlantConfig::validate() const {
   requirePositive(dt, 0.01, "plant.dt");
   if (solver_iterations < 1 || solver_iterations > 10000)
     throw InputError("plant.solver_iterations: " + std::to_string(solver_iterations) + " must be in [1, 10000]");
-  for (int i = 0; i < kNumInputs; ++i) requireRange(q_init[i], -100.0, 100.0, "plant.q_init[" + std::to_string(i) + "]");
+  for (int i = 0; i < kNumInputs; ++i)
+    requireRange(q_init[i], -100.0, 100.0, "plant.q_init[" + std::to_string(i) + "]");
   requireRange(pose_init.x, -1e3, 1e3, "plant.pose_init.x");
   requireRange(pose_init.y, -1e3, 1e3, "plant.pose_init.y");
   requireRange(pose_init.yaw, -100.0, 100.0, "plant.pose_init.yaw");
@@ -285,7 +290,8 @@ struct Plant::Impl {
     // Ground: lowest wheel contact point.
     double ground_z = 0.0;
     for (const auto& wj : model.wheels.joint_names)
-      ground_z = std::min(ground_z, urdf->getJoint(wj)->parent_to_joint_origin_transform.position.z - model.wheels.radius);
+      ground_z =
+          std::min(ground_z, urdf->getJoint(wj)->parent_to_joint_origin_transform.position.z - model.wheels.radius);
 
     // Principal frames and Bullet inertias.
     std::array<Eigen::Vector3d, kNumLinks> moments;
@@ -379,7 +385,8 @@ struct Plant::Impl {
         switch (sp.geometry->type) {
           case urdf::Geometry::BOX: {
             const auto& b = static_cast<const urdf::Box&>(*sp.geometry);
-            child = std::make_unique<btBoxShape>(btVector3(btScalar(b.dim.x / 2), btScalar(b.dim.y / 2), btScalar(b.dim.z / 2)));
+            child = std::make_unique<btBoxShape>(
+                btVector3(btScalar(b.dim.x / 2), btScalar(b.dim.y / 2), btScalar(b.dim.z / 2)));
             break;
           }
           case urdf::Geometry::CYLINDER: {
@@ -415,7 +422,8 @@ struct Plant::Impl {
 
     // Motors: strong ones on the virtual base joints, effort-limited ones on the arm.
     for (int i = 0; i < kNumLinks; ++i) {
-      const double max_force = i < kFirstArmLink ? cfg.platform_motor_force : model.joints[i - kFirstArmLink].effort_limit;
+      const double max_force =
+          i < kFirstArmLink ? cfg.platform_motor_force : model.joints[i - kFirstArmLink].effort_limit;
       motors[i] = std::make_unique<btMultiBodyJointMotor>(mb.get(), i, btScalar(0), btScalar(max_force * cfg.dt));
       world->addMultiBodyConstraint(motors[i].get());
     }
@@ -684,8 +692,8 @@ struct Plant::Impl {
         user_target_vel.setZero();
       }
       const double k = script_running ? var.user_gain_scale : 1.0;
-      user_force = personForce(cfg.people.user_stiffness * k, cfg.people.user_damping * k, user_target,
-                               user_target_vel, s.truth.user_hand, s.truth.user_hand_vel, user_share * object_mass * g);
+      user_force = personForce(cfg.people.user_stiffness * k, cfg.people.user_damping * k, user_target, user_target_vel,
+                               s.truth.user_hand, s.truth.user_hand_vel, user_share * object_mass * g);
       const btVector3 rel = object->getWorldTransform().getBasis() * btVector3(btScalar(cfg.object.length / 2), 0, 0);
       object->applyForce(bt(user_force), rel);
     }
@@ -785,18 +793,36 @@ struct Plant::Impl {
 
 Plant::Plant(const PlantConfig& cfg) : impl_(std::make_unique<Impl>(cfg)) {}
 Plant::~Plant() = default;
-void Plant::step(const PlantInput& in) { impl_->step(in); }
-const PlantSample& Plant::sample() const { return impl_->s; }
+void Plant::step(const PlantInput& in) {
+  impl_->step(in);
+}
+const PlantSample& Plant::sample() const {
+  return impl_->s;
+}
 void Plant::attachObject(double mass_kg, bool with_user) {
   impl_->attach(mass_kg, with_user);
   impl_->readState(impl_->s.twist);
 }
-void Plant::releaseObject() { impl_->release(); }
-void Plant::startScript(People mode, std::uint64_t seed) { impl_->start(mode, seed); }
-void Plant::stopScript() { impl_->stop(); }
-const PlantConfig& Plant::config() const { return impl_->cfg; }
-const WmmKinematics& Plant::kinematics() const { return impl_->kin; }
-int Plant::numBulletLinks() const { return kNumLinks; }
-double Plant::totalArmMass() const { return impl_->arm_mass; }
+void Plant::releaseObject() {
+  impl_->release();
+}
+void Plant::startScript(People mode, std::uint64_t seed) {
+  impl_->start(mode, seed);
+}
+void Plant::stopScript() {
+  impl_->stop();
+}
+const PlantConfig& Plant::config() const {
+  return impl_->cfg;
+}
+const WmmKinematics& Plant::kinematics() const {
+  return impl_->kin;
+}
+int Plant::numBulletLinks() const {
+  return kNumLinks;
+}
+double Plant::totalArmMass() const {
+  return impl_->arm_mass;
+}
 
 }  // namespace cocarry::sim

@@ -30,9 +30,9 @@ namespace cocarry::sim {
 using Vector3d = Eigen::Vector3d;
 
 struct ObjectConfig {
-  double length = 0.6;   // [m] along the platform's +x at grasp time; grasped at its near end
-  double width = 0.10;   // [m]
-  double height = 0.05;  // [m]
+  double length = 0.6;         // [m] along the platform's +x at grasp time; grasped at its near end
+  double width = 0.10;         // [m]
+  double height = 0.05;        // [m]
   double payload_size = 0.05;  // [m] edge of the compact payload cube (centred at the tool frame)
   // The carried box is held at a pivot (ball joint at the tool point: forces only, no moments), as by a handle; a
   // rigid grasp passes the user's lever (0.6 m x their lifting force) to the 16 N m wrist. The compact payload is
@@ -53,21 +53,22 @@ enum class SolverType { Dantzig, PGS };
 
 struct PlantConfig {
   std::string urdf = defaultUrdfPath();
-  double dt = 1e-3;                 // [s]
+  double dt = 1e-3;  // [s]
   SolverType solver = SolverType::Dantzig;
-  int solver_iterations = 50;       // PGS iterations (also the Dantzig solver's fallback)
-  Vector11d q_init = paperQ0();     // [rad] wheels FL, FR, RL, RR then arm q1..q7
-  PlatformPose pose_init;           // [m, m, rad] task frame
-  double hold_kp = 20.0;            // [1/s] hold mode: v = hold_kp (q_hold - q)
-  double max_wheel_accel = 60.0;    // [rad/s^2] wheel-rate change limit of the base drives (4.6 m/s^2 at r = 0.076 m)
+  int solver_iterations = 50;      // PGS iterations (also the Dantzig solver's fallback)
+  Vector11d q_init = paperQ0();    // [rad] wheels FL, FR, RL, RR then arm q1..q7
+  PlatformPose pose_init;          // [m, m, rad] task frame
+  double hold_kp = 20.0;           // [1/s] hold mode: v = hold_kp (q_hold - q)
+  double max_wheel_accel = 100.0;  // [rad/s^2] wheel-rate change limit of the base drives (7.6 m/s^2 at r = 0.076 m):
+                                   // from task speed (~1 rad/s) a watchdog hold stops the wheels within 50 + 10 ms
   // Axia80 noise (std per axis). Order of the sensor's published resolution (~0.1 N, ~0.005 N m class);
   // not a datasheet value.
-  double ft_force_noise = 0.05;     // [N]
-  double ft_torque_noise = 0.002;   // [N m]
-  double handle_force_noise = 0.05; // [N] demonstrator handle sensor
-  std::uint64_t seed = 1;           // sensor noise seed
-  double platform_motor_force = 1e5;// [N, N m] max force / torque of the virtual base motors ("strong")
-  double gravity = 9.81;            // [m/s^2] along -z
+  double ft_force_noise = 0.05;       // [N]
+  double ft_torque_noise = 0.002;     // [N m]
+  double handle_force_noise = 0.05;   // [N] demonstrator handle sensor
+  std::uint64_t seed = 1;             // sensor noise seed
+  double platform_motor_force = 1e5;  // [N, N m] max force / torque of the virtual base motors ("strong")
+  double gravity = 9.81;              // [m/s^2] along -z
   ObjectConfig object;
   ScriptConfig script;
   PeopleConfig people;
@@ -81,9 +82,9 @@ struct PlantInput {
 };
 
 struct GroundTruth {
-  Vector6d wrench_flange = Vector6d::Zero();  // external wrench on the robot (object + demonstrator) at the
-                                              // flange origin, task frame [N; N m]
-  Vector6d wrench_tool = Vector6d::Zero();    // the same wrench at the tool point
+  Vector6d wrench_flange = Vector6d::Zero();       // external wrench on the robot (object + demonstrator) at the
+                                                   // flange origin, task frame [N; N m]
+  Vector6d wrench_tool = Vector6d::Zero();         // the same wrench at the tool point
   Vector6d object_wrench_tool = Vector6d::Zero();  // the object's share only (grasp constraint), at the tool
   Vector3d demonstrator_force = Vector3d::Zero();  // force the demonstrator applies at the tool [N]
   Vector3d user_force = Vector3d::Zero();          // force the user applies at the object's far end [N]
@@ -92,33 +93,33 @@ struct GroundTruth {
   Vector3d demonstrator_target = Vector3d::Zero(), demonstrator_target_vel = Vector3d::Zero();
   Vector3d tool_pos = Vector3d::Zero(), tool_vel = Vector3d::Zero();  // tool point, task frame
   Eigen::Isometry3d object_pose = Eigen::Isometry3d::Identity();      // object COM frame (if present)
-  double payload_kg = 0.0;      // mass of the attached object (0 when none)
-  bool attached = false;        // grasp constraint active
-  bool object_present = false;  // an object body exists (held or released)
+  double payload_kg = 0.0;                                            // mass of the attached object (0 when none)
+  bool attached = false;                                              // grasp constraint active
+  bool object_present = false;                                        // an object body exists (held or released)
   bool user_active = false, demonstrator_active = false;
   People people = People::None;
-  int stage = 0;                // script stage 0 idle, 1 lift, 2 carry, 3 lower, 4 done
-  double script_time = 0.0;     // [s] since startScript
+  int stage = 0;             // script stage 0 idle, 1 lift, 2 carry, 3 lower, 4 done
+  double script_time = 0.0;  // [s] since startScript
 };
 
 struct PlantSample {
-  double time = 0.0;                    // [s]
-  Vector11d q = Vector11d::Zero();      // wheel angles (integrated commands) + arm joints [rad]
-  Vector11d qd = Vector11d::Zero();     // wheel rates (commanded) + arm joint rates [rad/s]
-  PlatformPose pose;                    // task frame
-  Vector3d twist = Vector3d::Zero();    // platform [xdot, ydot, yawdot] over the last step, task frame
-  Vector7d tau_measured = Vector7d::Zero();  // motor torque [N m]
-  Vector7d tau_limit = Vector7d::Zero();     // effort limits [N m]
-  std::array<bool, kNumArmJoints> saturated{};  // |tau| >= 0.999 limit
-  Vector6d ft_wrist = Vector6d::Zero();      // Axia80 reading at the sensor origin, task frame, noisy
+  double time = 0.0;                              // [s]
+  Vector11d q = Vector11d::Zero();                // wheel angles (integrated commands) + arm joints [rad]
+  Vector11d qd = Vector11d::Zero();               // wheel rates (commanded) + arm joint rates [rad/s]
+  PlatformPose pose;                              // task frame
+  Vector3d twist = Vector3d::Zero();              // platform [xdot, ydot, yawdot] over the last step, task frame
+  Vector7d tau_measured = Vector7d::Zero();       // motor torque [N m]
+  Vector7d tau_limit = Vector7d::Zero();          // effort limits [N m]
+  std::array<bool, kNumArmJoints> saturated{};    // |tau| >= 0.999 limit
+  Vector6d ft_wrist = Vector6d::Zero();           // Axia80 reading at the sensor origin, task frame, noisy
   Vector3d demo_handle_force = Vector3d::Zero();  // demonstrator handle sensor, task frame, noisy
   Eigen::Isometry3d flange_world = Eigen::Isometry3d::Identity();  // from the simulated bodies
   Eigen::Isometry3d tool_world = Eigen::Isometry3d::Identity();
   bool hold_active = false;
-  std::uint64_t nonfinite_inputs = 0;   // steps whose v_ref had NaN/inf (treated as hold)
-  std::uint64_t clamped_inputs = 0;     // steps where v_ref exceeded a velocity limit (clamped)
+  std::uint64_t nonfinite_inputs = 0;  // steps whose v_ref had NaN/inf (treated as hold)
+  std::uint64_t clamped_inputs = 0;    // steps where v_ref exceeded a velocity limit (clamped)
   std::uint64_t steps = 0;
-  int solver_fallbacks = 0;             // MLCP solves that fell back to PGS (Dantzig solver only)
+  int solver_fallbacks = 0;  // MLCP solves that fell back to PGS (Dantzig solver only)
   GroundTruth truth;
 };
 

@@ -27,12 +27,14 @@ std::string scalar(const YAML::Node& n, const std::string& key) {
   if (!n.IsScalar()) throw InputError(key + ": expected a single value, got '" + show(n) + "'");
   return n.Scalar();
 }
-double number(const YAML::Node& n, const std::string& key) { return parseDouble(scalar(n, key), key); }
+double number(const YAML::Node& n, const std::string& key) {
+  return parseDouble(scalar(n, key), key);
+}
 int integer(const YAML::Node& n, const std::string& key, long long lo, long long hi) {
   const long long v = parseInt(scalar(n, key), key);
   if (v < lo || v > hi)
-    throw InputError(key + ": " + std::to_string(v) + " must be in [" + std::to_string(lo) + ", " +
-                     std::to_string(hi) + "]");
+    throw InputError(key + ": " + std::to_string(v) + " must be in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                     "]");
   return static_cast<int>(v);
 }
 std::uint64_t seed(const YAML::Node& n, const std::string& key) {
@@ -71,7 +73,9 @@ void readMap(const YAML::Node& node, const std::string& prefix, const std::map<s
 Scenario parseNode(const YAML::Node& root, const std::string& base_dir) {
   Scenario s;
   PlantConfig& p = s.plant;
-  auto num = [](double& target) { return Setter([&target](const YAML::Node& n, const std::string& k) { target = number(n, k); }); };
+  auto num = [](double& target) {
+    return Setter([&target](const YAML::Node& n, const std::string& k) { target = number(n, k); });
+  };
 
   const std::map<std::string, Setter> plant_keys = {
       {"urdf",
@@ -96,7 +100,8 @@ Scenario parseNode(const YAML::Node& root, const std::string& base_dir) {
          else
            throw InputError(k + ": '" + v + "' is not a solver (dantzig or pgs)");
        }},
-      {"solver_iterations", [&](const YAML::Node& n, const std::string& k) { p.solver_iterations = integer(n, k, 1, 10000); }},
+      {"solver_iterations",
+       [&](const YAML::Node& n, const std::string& k) { p.solver_iterations = integer(n, k, 1, 10000); }},
       {"q_init_deg",
        [&](const YAML::Node& n, const std::string& k) {
          const auto v = numbers(n, k, kNumInputs);
@@ -135,10 +140,14 @@ Scenario parseNode(const YAML::Node& root, const std::string& base_dir) {
   };
   ScriptConfig& sc = p.script;
   const std::map<std::string, Setter> script_keys = {
-      {"start_delay", num(sc.start_delay)},       {"lift_height", num(sc.lift_height)},
-      {"carry_dx", num(sc.carry_dx)},             {"carry_dy", num(sc.carry_dy)},
-      {"lift_duration", num(sc.lift_duration)},   {"carry_duration", num(sc.carry_duration)},
-      {"lower_duration", num(sc.lower_duration)}, {"pause", num(sc.pause)},
+      {"start_delay", num(sc.start_delay)},
+      {"lift_height", num(sc.lift_height)},
+      {"carry_dx", num(sc.carry_dx)},
+      {"carry_dy", num(sc.carry_dy)},
+      {"lift_duration", num(sc.lift_duration)},
+      {"carry_duration", num(sc.carry_duration)},
+      {"lower_duration", num(sc.lower_duration)},
+      {"pause", num(sc.pause)},
   };
   PeopleConfig& pc = p.people;
   const std::map<std::string, Setter> people_keys = {
@@ -154,7 +163,8 @@ Scenario parseNode(const YAML::Node& root, const std::string& base_dir) {
   ExperimentConfig& ex = s.experiment;
   const std::map<std::string, Setter> experiment_keys = {
       {"payloads_kg", [&](const YAML::Node& n, const std::string& k) { ex.payloads_kg = numbers(n, k, -1); }},
-      {"demonstrations", [&](const YAML::Node& n, const std::string& k) { ex.demonstrations = integer(n, k, 1, 1000); }},
+      {"demonstrations",
+       [&](const YAML::Node& n, const std::string& k) { ex.demonstrations = integer(n, k, 1, 1000); }},
       {"demonstration_seed", [&](const YAML::Node& n, const std::string& k) { ex.demonstration_seed = seed(n, k); }},
   };
   const auto section = [](const std::map<std::string, Setter>& keys) {

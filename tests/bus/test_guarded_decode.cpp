@@ -95,7 +95,7 @@ TYPED_TEST(GuardedDecodeAll, RandomBytesNeverCrash) {
     std::vector<uint8_t> b(rng() % kMaxLen);
     for (auto& x : b) x = static_cast<uint8_t>(rng());
     const bool with_hash = (t % 2 == 0) && b.size() >= 8;
-    if (with_hash) std::memcpy(b.data(), good.data(), 8);  // valid hash, random body
+    if (with_hash) std::memcpy(b.data(), good.data(), 8);             // valid hash, random body
     if (t % 7 == 0 && b.size() > good.size()) b.resize(good.size());  // right size, random body, sometimes
     const auto r = decode<TypeParam>(b);
     if (!with_hash && r.ok) ++accepted_with_bad_hash;
@@ -108,8 +108,8 @@ TYPED_TEST(GuardedDecodeAll, RandomBytesNeverCrash) {
 
 TYPED_TEST(GuardedDecodeAll, WrongTypeIsRejectedByHash) {
   // A robot_command_t where a TypeParam is expected (and a fault_t for the command itself).
-  const auto other = std::is_same_v<TypeParam, robot_command_t> ? encode(sample<fault_t>())
-                                                                 : encode(sample<robot_command_t>());
+  const auto other =
+      std::is_same_v<TypeParam, robot_command_t> ? encode(sample<fault_t>()) : encode(sample<robot_command_t>());
   const auto r = decode<TypeParam>(other);
   EXPECT_FALSE(r.ok);
   EXPECT_TRUE(r.decode_error);
@@ -209,8 +209,8 @@ TEST_P(AbsurdCounts, FaultStringLengthsRejected) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Counts, AbsurdCounts,
-                         ::testing::Values(0x7fffffffu, 0xffffffffu /* -1 */, 0x80000000u /* INT_MIN */,
-                                           0x10000000u, 1000u));
+                         ::testing::Values(0x7fffffffu, 0xffffffffu /* -1 */, 0x80000000u /* INT_MIN */, 0x10000000u,
+                                           1000u));
 
 TEST(GuardedDecode, ZeroLengthStringRejected) {
   // LCM strings carry their NUL: a length of 0 is malformed.
@@ -265,9 +265,13 @@ TEST(Validate, RangesAndStructureRejected) {
   EXPECT_FALSE(rejectReason<robot_command_t>([](auto& m) { m.mode = 99; }).empty());
   EXPECT_FALSE(rejectReason<sim_control_t>([](auto& m) { m.payload_kg = 9; }).empty());
   EXPECT_NE(rejectReason<gmm_model_t>([](auto& m) { m.priors = {0.5, 0.6}; }).find("priors sum"), std::string::npos);
-  EXPECT_NE(rejectReason<gmm_model_t>([](auto& m) { m.covariances[1] = {1, 0, 0, -1}; }).find("positive definite"),
+  EXPECT_NE(rejectReason<gmm_model_t>([](auto& m) {
+              m.covariances[1] = {1, 0, 0, -1};
+            }).find("positive definite"),
             std::string::npos);
-  EXPECT_NE(rejectReason<gmm_model_t>([](auto& m) { m.covariances[0] = {1, 0.5, 0.1, 1}; }).find("symmetric"),
+  EXPECT_NE(rejectReason<gmm_model_t>([](auto& m) {
+              m.covariances[0] = {1, 0.5, 0.1, 1};
+            }).find("symmetric"),
             std::string::npos);
   EXPECT_FALSE(rejectReason<gmm_model_t>([](auto& m) { m.outputs = {5}; }).empty());
 }

@@ -28,7 +28,8 @@ TEST(Admittance, StepResponseMatchesTheAnalyticSolution) {
   EXPECT_NEAR(a.displacement()[0], f[0] / p.psi[0] * (t - tau * (1 - std::exp(-t / tau))), 1e-10);
 }
 
-// With stiffness: Lambda x'' + Psi x' + Gamma x = delta(t) I  ->  v(t) = I/Lambda * e^{-zeta wn t} (cos wd t - zeta wn/wd sin wd t)
+// With stiffness: Lambda x'' + Psi x' + Gamma x = delta(t) I  ->  v(t) = I/Lambda * e^{-zeta wn t} (cos wd t - zeta
+// wn/wd sin wd t)
 TEST(Admittance, ImpulseResponseWithStiffnessMatchesTheAnalyticSolution) {
   AdmittanceParams p;
   p.lambda = Eigen::Vector3d(10, 10, 10);
@@ -44,7 +45,8 @@ TEST(Admittance, ImpulseResponseWithStiffnessMatchesTheAnalyticSolution) {
     const double f = (k == 0) ? impulse / p.dt : 0.0;
     const Eigen::Vector3d v = a.step(Eigen::Vector3d::Constant(f));
     const double t = (k + 1) * p.dt;
-    const double ref = impulse / p.lambda[0] * std::exp(-zeta * wn * t) * (std::cos(wd * t) - zeta * wn / wd * std::sin(wd * t));
+    const double ref =
+        impulse / p.lambda[0] * std::exp(-zeta * wn * t) * (std::cos(wd * t) - zeta * wn / wd * std::sin(wd * t));
     if (k > 0) max_err = std::max(max_err, std::abs(v[0] - ref));
   }
   // A one-sample pulse of width dt differs from a Dirac impulse by O(dt) relative: |v| <= I/Lambda = 0.2 m/s.

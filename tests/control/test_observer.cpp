@@ -19,8 +19,8 @@ TEST(WrenchObserver, RecoversAFlangeWrenchFromJointTorques) {
   const Eigen::Matrix3d r = ws.arm_base_world.linear();
   Vector6d f_base;
   f_base << r.transpose() * f_true.head<3>(), r.transpose() * f_true.tail<3>();
-  s.tau_measured = kin.arm().gravityTorques(ws.arm, GravityOptions{true, 0, 9.81}) -
-                   ws.arm_jacobian_base.transpose() * f_base;
+  s.tau_measured =
+      kin.arm().gravityTorques(ws.arm, GravityOptions{true, 0, 9.81}) - ws.arm_jacobian_base.transpose() * f_base;
   double residual = 0;
   const Vector6d f = obs.instantaneous(s, &residual);
   // Away from singularities the pseudoinverse is undamped: exact up to rounding, and no residual.

@@ -125,8 +125,10 @@ TEST(WholeBodyController, JointAtItsLimitIsPinnedAndTheOthersStillDoTheTask) {
       EXPECT_EQ(out.task_scale, 1.0);
       const Vector6d xd = c.kinematics().jacobian * out.v;
       const bool moving = (out.x_ref - (x0 + 0.05 * dir)).norm() > 1e-9;
-      const Eigen::Vector3d expected = (out.x_ref - out.x) * p.k_x + (moving ? Eigen::Vector3d(dir * 0.02) : Eigen::Vector3d::Zero());
-      ASSERT_LT((xd.head<3>() - expected).norm(), 1e-6 * std::max(1.0, expected.norm())) << k << " pinned " << out.pinned << " v " << out.v.transpose();
+      const Eigen::Vector3d expected =
+          (out.x_ref - out.x) * p.k_x + (moving ? Eigen::Vector3d(dir * 0.02) : Eigen::Vector3d::Zero());
+      ASSERT_LT((xd.head<3>() - expected).norm(), 1e-6 * std::max(1.0, expected.norm()))
+          << k << " pinned " << out.pinned << " v " << out.v.transpose();
     }
     integrate(kin, s, out.v, p.dt);
   }

@@ -196,8 +196,8 @@ TEST(Supervisor, RestartedProcessThatRecoversKeepsRunning) {
   ASSERT_NE(mkdtemp(tmpl), nullptr);
   const std::string marker = std::string(tmpl) + "/once";
   std::ostringstream log;
-  auto r = spec("recovers", {"sh", "-c", "if [ -e " + marker + " ]; then sleep 0.3; exit 0; fi; touch " + marker +
-                                             "; exit 1"});
+  auto r = spec("recovers",
+                {"sh", "-c", "if [ -e " + marker + " ]; then sleep 0.3; exit 0; fi; touch " + marker + "; exit 1"});
   r.restart = Restart::OnFailure;
   auto opt = fast();
   opt.until = "recovers";

@@ -12,7 +12,9 @@ inline const RobotModel& model() {
 }
 
 constexpr double kDeg = M_PI / 180.0;
-inline Vector7d q0Arm() { return (Vector7d() << 0, 44, 0, 101, 0, -55, 0).finished() * kDeg; }
+inline Vector7d q0Arm() {
+  return (Vector7d() << 0, 44, 0, 101, 0, -55, 0).finished() * kDeg;
+}
 
 /// Random arm configuration within the joint limits (continuous joints in [-pi, pi]).
 inline Vector7d randomArm(std::mt19937_64& rng) {

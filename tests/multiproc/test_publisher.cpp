@@ -2,9 +2,9 @@
 // multi-process tests. Junk kinds, in turn: random bytes, a truncated state, a valid-hash state with NaN, a state
 // with a trailing extra byte, an empty message.
 #include <CLI/CLI.hpp>
-#include <cocarry/robot_state_t.hpp>
 #include <chrono>
 #include <cmath>
+#include <cocarry/robot_state_t.hpp>
 #include <iostream>
 #include <random>
 #include <thread>
@@ -95,8 +95,8 @@ int main(int argc, char** argv) {
     int sent_valid = 0, sent_junk = 0;
     for (int i = 0; i < total; ++i) {
       // Junk at evenly spread positions.
-      const bool is_junk = junk_count > 0 && sent_junk < junk_count &&
-                           (static_cast<int64_t>(i + 1) * junk_count) / total > sent_junk;
+      const bool is_junk =
+          junk_count > 0 && sent_junk < junk_count && (static_cast<int64_t>(i + 1) * junk_count) / total > sent_junk;
       const std::vector<uint8_t> b = is_junk ? junk(sent_junk, rng) : encode(makeState(sent_valid));
       bus.lcm().publish(channel, b.data(), static_cast<unsigned>(b.size()));
       (is_junk ? sent_junk : sent_valid)++;

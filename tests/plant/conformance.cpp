@@ -26,26 +26,26 @@ namespace {
 
 struct Options {
   std::string plant_cmd;
-  double period_s = 1e-3;        // contract: 1 kHz
-  double watchdog_s = 0.05;      // contract: 50 ms from receipt
-  double wheel_stop_s = 0.06;    // contract: wheels stopped within 60 ms of the last command
-  double drift_limit_m = 2e-3;   // contract: flange drift while holding
-  int joint = 1;                 // arm joint (1..7) moved by the velocity check
-  double velocity = 0.1;         // [rad/s]
-  double move_s = 0.5;           // [s]
-  double velocity_tol = 0.02;    // relative tolerance of the displacement (see docs/plant-contract.md)
-  double wheel_rate = 0.2;       // [rad/s] wheel rate before the watchdog check (1.5 cm/s; a base braking at
-                                 // bounded deceleration needs rate / decel on top of the watchdog, see the docs)
-  double task_wheel_rate = 1.3;  // [rad/s] ~0.1 m/s, the task's platform speed: stop time extrapolated (info)
-  double still_tol_rad = 1e-4;   // "does not move" [rad]
-  double wheel_still_tol = 1e-6; // "wheels stopped" [rad/s]
-  double utime_tol_us = -1;      // allowed deviation of utime steps from the period (-1: 0 for simulated plants,
-                                 // period/2 for PLANT_HARDWARE)
-  double startup_s = 15;         // wall time allowed for the first STATE
-  bool payload_check = false;    // simulation only: attach a payload via SIM_CONTROL and check tau_measured
+  double period_s = 1e-3;         // contract: 1 kHz
+  double watchdog_s = 0.05;       // contract: 50 ms from receipt
+  double wheel_stop_s = 0.06;     // contract: wheels stopped within 60 ms of the last command
+  double drift_limit_m = 2e-3;    // contract: flange drift while holding
+  int joint = 1;                  // arm joint (1..7) moved by the velocity check
+  double velocity = 0.1;          // [rad/s]
+  double move_s = 0.5;            // [s]
+  double velocity_tol = 0.02;     // relative tolerance of the displacement (see docs/plant-contract.md)
+  double wheel_rate = 0.2;        // [rad/s] wheel rate before the watchdog check (1.5 cm/s; a base braking at
+                                  // bounded deceleration needs rate / decel on top of the watchdog, see the docs)
+  double task_wheel_rate = 1.3;   // [rad/s] ~0.1 m/s, the task's platform speed: stop time extrapolated (info)
+  double still_tol_rad = 1e-4;    // "does not move" [rad]
+  double wheel_still_tol = 1e-6;  // "wheels stopped" [rad/s]
+  double utime_tol_us = -1;       // allowed deviation of utime steps from the period (-1: 0 for simulated plants,
+                                  // period/2 for PLANT_HARDWARE)
+  double startup_s = 15;          // wall time allowed for the first STATE
+  bool payload_check = false;     // simulation only: attach a payload via SIM_CONTROL and check tau_measured
   double payload_kg = 1.0;
-  double torque_tol = 0.02;      // relative, per joint, with an absolute floor of torque_floor
-  double torque_floor = 0.05;    // [N m]
+  double torque_tol = 0.02;    // relative, per joint, with an absolute floor of torque_floor
+  double torque_floor = 0.05;  // [N m]
   std::string urdf = defaultUrdfPath();
 };
 
@@ -56,7 +56,9 @@ double maxAbsDiff(const robot_state_t& a, const robot_state_t& b, bool arm_only 
   for (int i = arm_only ? kArm0 : 0; i < 11; ++i) m = std::max(m, std::abs(a.q[i] - b.q[i]));
   return m;
 }
-Eigen::Vector3d eePos(const robot_state_t& s) { return {s.ee_pose_task[0], s.ee_pose_task[1], s.ee_pose_task[2]}; }
+Eigen::Vector3d eePos(const robot_state_t& s) {
+  return {s.ee_pose_task[0], s.ee_pose_task[1], s.ee_pose_task[2]};
+}
 
 class Conformance {
  public:
@@ -97,7 +99,10 @@ class Conformance {
     hardware_ = mode == robot_state_t::PLANT_HARDWARE;
     C_.check("plant_mode_known",
              mode == robot_state_t::PLANT_LOCKSTEP || mode == robot_state_t::PLANT_REALTIME || hardware_,
-             fmt("plant_mode %d (%s)", mode, lockstep_ ? "lockstep" : hardware_ ? "hardware" : "real time"));
+             fmt("plant_mode %d (%s)", mode,
+                 lockstep_   ? "lockstep"
+                 : hardware_ ? "hardware"
+                             : "real time"));
     if (opt_.utime_tol_us < 0) opt_.utime_tol_us = hardware_ ? 0.5 * static_cast<double>(period_us_) : 0.0;
     // The plant's name: the process whose HEALTH lists the COMMAND channel.
     cl_.waitUntil([&] { return !plantName().empty(); }, 2.5);
@@ -264,10 +269,10 @@ class Conformance {
     const double nominal = opt_.velocity * opt_.move_s;
     const double by_count = opt_.velocity * opt_.period_s * n_applied;
     const double qd_mean = qd_n ? qd_sum / qd_n : 0;
-    C_.check("velocity_follow_displacement", std::abs(dq - nominal) <= opt_.velocity_tol * nominal,
-             fmt("joint %d at %.3f rad/s for %.3f s: dq %.6f rad vs v*T %.6f rad, error %.3f %% (limit %.1f %%)",
-                 opt_.joint, opt_.velocity, opt_.move_s, dq, nominal, 100 * (dq - nominal) / nominal,
-                 100 * opt_.velocity_tol));
+    C_.check(
+        "velocity_follow_displacement", std::abs(dq - nominal) <= opt_.velocity_tol * nominal,
+        fmt("joint %d at %.3f rad/s for %.3f s: dq %.6f rad vs v*T %.6f rad, error %.3f %% (limit %.1f %%)", opt_.joint,
+            opt_.velocity, opt_.move_s, dq, nominal, 100 * (dq - nominal) / nominal, 100 * opt_.velocity_tol));
     C_.check("velocity_follow_applied", std::abs(dq - by_count) <= 0.005 * nominal,
              fmt("%d steps report a velocity command (last_command_seq), %zu sent: v*dt*n %.6f rad, error %.4f %% "
                  "(limit 0.5 %%)",
@@ -281,7 +286,8 @@ class Conformance {
     const double sim = (s[i1].m.utime - s[from].m.utime) * 1e-6;
     if (lockstep_) {
       C_.info("lockstep_rate", fmt("%.3f s of plant time in %.3f s wall: %.1fx real time (this client answering "
-                                   "at once)", sim, wall, sim / wall));
+                                   "at once)",
+                                   sim, wall, sim / wall));
     } else {
       // Faster than the wall clock is a pacing bug; slower means the host starved the plant (it then lets plant
       // time lag rather than step a burst): tolerated down to 0.8 on a shared machine, and printed.
@@ -366,10 +372,10 @@ class Conformance {
       }
       C_.check("watchdog_hold_sustained", sustained,
                fmt("%zu states while holding, holding %s", s.size() - i_hold, sustained ? "throughout" : "DROPPED"));
-      C_.check("watchdog_flange_drift", drift < opt_.drift_limit_m,
-               fmt("flange (ee_pose_task) drift while holding %.4f mm over %.0f ms (limit %.1f mm); platform %.4f mm",
-                   drift * 1e3, (s.back().m.utime - s[i_hold].m.utime) * 1e-3, opt_.drift_limit_m * 1e3,
-                   pose_drift * 1e3));
+      C_.check(
+          "watchdog_flange_drift", drift < opt_.drift_limit_m,
+          fmt("flange (ee_pose_task) drift while holding %.4f mm over %.0f ms (limit %.1f mm); platform %.4f mm",
+              drift * 1e3, (s.back().m.utime - s[i_hold].m.utime) * 1e-3, opt_.drift_limit_m * 1e3, pose_drift * 1e3));
     }
     if (i_wheels < s.size()) {
       bool stay = true;
@@ -486,8 +492,7 @@ class Conformance {
     };
     cl_.waitUntil([&] { return plantHealthAfter(t_base) != nullptr; }, 2.5);
     const health_t* h0p = plantHealthAfter(t_base);
-    if (!C_.check("health_periodic", h0p != nullptr, h0p ? "plant HEALTH arrives" : "no plant HEALTH in 2.5 s"))
-      return;
+    if (!C_.check("health_periodic", h0p != nullptr, h0p ? "plant HEALTH arrives" : "no plant HEALTH in 2.5 s")) return;
     const ChannelCounts c0 = countsOf(*h0p, cl_.ch().command);
     std::mt19937 rng(42);
     robot_command_t good{};

@@ -70,7 +70,9 @@ std::vector<std::pair<T, std::vector<uint8_t>>> readAll(const std::string& path)
   return out;
 }
 
-bool sameBits(const double* a, const double* b, int n) { return std::memcmp(a, b, sizeof(double) * n) == 0; }
+bool sameBits(const double* a, const double* b, int n) {
+  return std::memcmp(a, b, sizeof(double) * n) == 0;
+}
 
 }  // namespace
 
@@ -168,9 +170,10 @@ int main(int argc, char** argv) {
     // equally valid history: then the estimates are reported, not judged.
     const size_t skipped_a = a.size() > wa.size() ? a.size() - wa.size() : 0;
     const size_t skipped_b = bb.size() > wb.size() ? bb.size() - wb.size() : 0;
-    const std::string wdetail = fmt("%zu / %zu estimates for %zu states (skipped %zu / %zu), %zu for the same state "
-                                    "in both runs, %zu differ",
-                                    wa.size(), wb.size(), a.size(), skipped_a, skipped_b, common, wdiff);
+    const std::string wdetail =
+        fmt("%zu / %zu estimates for %zu states (skipped %zu / %zu), %zu for the same state "
+            "in both runs, %zu differ",
+            wa.size(), wb.size(), a.size(), skipped_a, skipped_b, common, wdiff);
     if ((skipped_a == 0 && skipped_b == 0 && cl.wrenchSyncTimeouts() == 0) || o.strict_observer)
       C.check("observer_estimates_identical", common > 0 && wdiff == 0, wdetail);
     else

@@ -64,7 +64,9 @@ PlantClient::PlantClient(const bus::BusOptions& opt, const std::string& name, bo
       state_in_(bus_, monitor_, bus_.channels().state, bus::InboxOptions{100000, false},
                 [this](const robot_state_t& m) { onState(m); }),
       fault_in_(bus_, monitor_, bus_.channels().fault, bus::InboxOptions{1000, false},
-                [this](const fault_t& f) { faults_.push_back({f, bus::monotonicUs(), states_.size()}); }),
+                [this](const fault_t& f) {
+                  faults_.push_back({f, bus::monotonicUs(), states_.size()});
+                }),
       health_in_(bus_, monitor_, bus_.channels().health, bus::InboxOptions{1000, false}, [this](const health_t& h) {
         if (h.pid != static_cast<int32_t>(getpid())) health_.push_back({h, bus::monotonicUs()});
       }) {
@@ -79,7 +81,9 @@ PlantClient::PlantClient(const bus::BusOptions& opt, const std::string& name, bo
   }
 }
 
-PlantClient::~PlantClient() { group_.stopAll(); }
+PlantClient::~PlantClient() {
+  group_.stopAll();
+}
 
 int PlantClient::launch(const std::string& name, std::vector<std::string> argv) {
   if (!argv.empty() && argv[0].find('/') == std::string::npos) {
@@ -97,8 +101,9 @@ int PlantClient::launchShell(const std::string& name, const std::string& command
   // exit status is its own. A command that needs a real shell can be given as sh -c '...'.
   wordexp_t w{};
   const int rc = wordexp(command.c_str(), &w, WRDE_NOCMD | WRDE_SHOWERR);
-  if (rc != 0) throw std::runtime_error("cannot parse the command line '" + command + "' (wordexp error " +
-                                        std::to_string(rc) + ")");
+  if (rc != 0)
+    throw std::runtime_error("cannot parse the command line '" + command + "' (wordexp error " + std::to_string(rc) +
+                             ")");
   std::vector<std::string> argv(w.we_wordv, w.we_wordv + w.we_wordc);
   wordfree(&w);
   if (argv.empty()) throw std::runtime_error("empty command line");

@@ -3,6 +3,7 @@
 // processes, subscribes STATE / FAULT / HEALTH (and, for the simulation tests, WRENCH_ESTIMATE / GROUND_TRUTH)
 // through the guarded Inbox path, records every message with its monotonic receipt time, and answers states with
 // COMMANDs according to a policy. Knows nothing about which plant it talks to.
+#include <array>
 #include <cocarry/fault_t.hpp>
 #include <cocarry/ground_truth_t.hpp>
 #include <cocarry/health_t.hpp>
@@ -10,7 +11,6 @@
 #include <cocarry/robot_state_t.hpp>
 #include <cocarry/sim_control_t.hpp>
 #include <cocarry/wrench_estimate_t.hpp>
-#include <array>
 #include <functional>
 #include <map>
 #include <optional>

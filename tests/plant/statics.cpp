@@ -61,8 +61,8 @@ class Statics {
     for (double m : opt_.expect_saturation) all.push_back(m);
     if (opt_.motion) all = {opt_.motion_payload};
     const double first = all.empty() ? 0.0 : all[0];
-    std::vector<std::string> plant = {"cocarry-plant", "--lockstep-timeout-s", "2", "--deg", "--q-init",
-                                      joinDeg(opt_.pose_deg)};
+    std::vector<std::string> plant = {"cocarry-plant", "--lockstep-timeout-s", "2", "--deg",
+                                      "--q-init",      joinDeg(opt_.pose_deg)};
     if (first > 0) {
       plant.insert(plant.end(), {"--payload", fmt("%g", first), "--payload-at-s", fmt("%g", opt_.first_at_s)});
     }
@@ -84,8 +84,8 @@ class Statics {
           },
           5.0);
       if (!C_.check(fmt("payload_%gkg_attached", m), attached, "GROUND_TRUTH payload_kg")) break;
-      const bool saturating = std::find(opt_.expect_saturation.begin(), opt_.expect_saturation.end(), m) !=
-                              opt_.expect_saturation.end();
+      const bool saturating =
+          std::find(opt_.expect_saturation.begin(), opt_.expect_saturation.end(), m) != opt_.expect_saturation.end();
       if (opt_.motion)
         motion(m);
       else
@@ -181,16 +181,17 @@ class Statics {
                  per.c_str(), 100 * worst, 100 * opt_.torque_tol, opt_.torque_floor));
     const double weight = m * kG;
     const double ferr = f.z() + weight;
-    const bool fok = nf > 0 && (m == 0 ? std::abs(ferr) < opt_.zero_force_tol : std::abs(ferr) <= opt_.force_tol * weight);
-    C_.check(fmt("%s_%gkg_observer_fz", opt_.label.c_str(), m), fok,
-             fmt("observer Fz %.4f N vs -M g %.4f N: error %.4f N (%s), |F_xy| %.4f N, ground truth Fz %.4f N "
-                 "(%d estimates)",
-                 f.z(), -weight, ferr,
-                 m == 0 ? fmt("limit %.2f N", opt_.zero_force_tol).c_str()
-                        : fmt("%.3f %% of the weight, limit %.0f %%", 100 * std::abs(ferr) / weight,
-                              100 * opt_.force_tol)
-                              .c_str(),
-                 std::hypot(f.x(), f.y()), truth.z(), nf));
+    const bool fok =
+        nf > 0 && (m == 0 ? std::abs(ferr) < opt_.zero_force_tol : std::abs(ferr) <= opt_.force_tol * weight);
+    C_.check(
+        fmt("%s_%gkg_observer_fz", opt_.label.c_str(), m), fok,
+        fmt("observer Fz %.4f N vs -M g %.4f N: error %.4f N (%s), |F_xy| %.4f N, ground truth Fz %.4f N "
+            "(%d estimates)",
+            f.z(), -weight, ferr,
+            m == 0 ? fmt("limit %.2f N", opt_.zero_force_tol).c_str()
+                   : fmt("%.3f %% of the weight, limit %.0f %%", 100 * std::abs(ferr) / weight, 100 * opt_.force_tol)
+                         .c_str(),
+            std::hypot(f.x(), f.y()), truth.z(), nf));
   }
 
   void motion(double m) {

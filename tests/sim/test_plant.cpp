@@ -21,8 +21,12 @@ Vector11d withArm(const Vector7d& q_deg) {
   return q;
 }
 // A configuration that holds 3 kg without saturating (tau2 = -31.6 N m) and one that loads every joint.
-Vector11d qFolded() { return withArm((Vector7d() << 0, 15, 0, 130, 0, -40, 0).finished()); }
-Vector11d qGeneric() { return withArm((Vector7d() << 30, 10, 20, 110, 10, -60, 40).finished()); }
+Vector11d qFolded() {
+  return withArm((Vector7d() << 0, 15, 0, 130, 0, -40, 0).finished());
+}
+Vector11d qGeneric() {
+  return withArm((Vector7d() << 30, 10, 20, 110, 10, -60, 40).finished());
+}
 
 void run(Plant& p, int steps, const PlantInput& in = PlantInput()) {
   for (int i = 0; i < steps; ++i) p.step(in);
@@ -48,13 +52,12 @@ void expectStatics(const Plant& p, double payload, const char* label) {
   const Vector7d ref = gravityRef(p, payload);
   const Vector7d tol = staticsTolerance(ref);
   const Vector7d err = s.tau_measured - ref;
-  std::printf("[statics %s] tau_err [N m] = %s\n", label,
-              [&] {
-                static char buf[256];
-                std::snprintf(buf, sizeof buf, "%.2e %.2e %.2e %.2e %.2e %.2e %.2e (ref tau2 %.3f)", err[0], err[1],
-                              err[2], err[3], err[4], err[5], err[6], ref[1]);
-                return buf;
-              }());
+  std::printf("[statics %s] tau_err [N m] = %s\n", label, [&] {
+    static char buf[256];
+    std::snprintf(buf, sizeof buf, "%.2e %.2e %.2e %.2e %.2e %.2e %.2e (ref tau2 %.3f)", err[0], err[1], err[2], err[3],
+                  err[4], err[5], err[6], ref[1]);
+    return buf;
+  }());
   for (int i = 0; i < 7; ++i) {
     EXPECT_LE(std::abs(err[i]), tol[i]) << label << " joint " << i + 1 << ": measured " << s.tau_measured[i]
                                         << " reference " << ref[i];
@@ -135,7 +138,8 @@ TEST(Plant, PgsSolverStaticsAreWithinTolerance) {
 
 TEST(Plant, Joint2SaturatesWith3kgAtQ0AndTheArmSags) {
   Plant p(quietConfig());
-  const Vector7d ref = p.kinematics().arm().gravityTorques(Vector7d(paperQ0().tail<7>()), GravityOptions{true, 3.0, kG});
+  const Vector7d ref =
+      p.kinematics().arm().gravityTorques(Vector7d(paperQ0().tail<7>()), GravityOptions{true, 3.0, kG});
   ASSERT_LT(ref[1], -40.0);  // about -46.5 N m with the sensor and gripper
   const double z0 = p.sample().flange_world.translation().z();
   p.attachObject(3.0, false);
@@ -144,7 +148,7 @@ TEST(Plant, Joint2SaturatesWith3kgAtQ0AndTheArmSags) {
   EXPECT_TRUE(s.saturated[1]);
   EXPECT_NEAR(s.tau_measured[1], -40.0, 1e-3);  // the motor gives all it has, and no more
   for (int i = 2; i < 7; ++i) EXPECT_FALSE(s.saturated[i]) << "joint " << i + 1;
-  EXPECT_GT(s.q[5] - paperQ0()[5], 1e-3);      // joint 2 gives way
+  EXPECT_GT(s.q[5] - paperQ0()[5], 1e-3);  // joint 2 gives way
   EXPECT_LT(s.flange_world.translation().z(), z0 - 1e-3);
 }
 
@@ -191,7 +195,7 @@ TEST(Plant, PlatformFollowsIntegratePlatformOfTheWheelRates) {
   EXPECT_NEAR(s.pose.x, ref.x, 1e-6);
   EXPECT_NEAR(s.pose.y, ref.y, 1e-6);
   EXPECT_NEAR(s.pose.yaw, ref.yaw, 1e-6);
-  EXPECT_GT(std::hypot(s.pose.x - 0.1, s.pose.y + 0.2), 0.1);  // it really moved
+  EXPECT_GT(std::hypot(s.pose.x - 0.1, s.pose.y + 0.2), 0.1);                         // it really moved
   EXPECT_LT((s.q.head<4>() - in.v_ref.head<4>() * 1.0).cwiseAbs().maxCoeff(), 1e-9);  // wheel angles
   // The Bullet bodies moved with the pose: the flange is where the model puts it.
   const Eigen::Isometry3d f = p.kinematics().flangeWorld(s.pose, Vector7d(s.q.tail<7>()));
@@ -214,7 +218,7 @@ TEST(Plant, WheelRatesChangeAtMostAtTheDriveAccelerationAndAHoldBrakes) {
     ASSERT_LE(w - prev, a + 1e-12);
     prev = w;
   }
-  EXPECT_NEAR(p.sample().qd[0], 2.0, 1e-12);  // reached after 2 / 60 s = 34 steps
+  EXPECT_NEAR(p.sample().qd[0], 2.0, 1e-12);  // reached after 2 / a steps
   PlantInput hold;
   hold.hold = true;
   int steps_to_stop = 0;
@@ -222,7 +226,7 @@ TEST(Plant, WheelRatesChangeAtMostAtTheDriveAccelerationAndAHoldBrakes) {
     p.step(hold);
     ++steps_to_stop;
   }
-  // Brakes from 2 rad/s at 60 rad/s^2: ceil(2 / 0.06) = 34 steps (34 ms), well within the 60 ms the watchdog allows.
+  // Brakes from 2 rad/s at max_wheel_accel (100 rad/s^2: 20 steps, 20 ms), within the 60 ms the contract allows.
   EXPECT_EQ(steps_to_stop, static_cast<int>(std::ceil(2.0 / a - 1e-9)));
 }
 
@@ -318,14 +322,15 @@ TEST(Plant, WristSensorReadsThePayloadWeight) {
   EXPECT_NEAR(mean[1], 0.0, fs);
   EXPECT_NEAR(mean[2], -m * kG, fs);
   // Torque at the sensor origin: the weight acts at the tool point.
-  const Eigen::Vector3d sensor =
-      (s.flange_world * p.kinematics().model().last_link_to_flange.inverse() *
-       p.kinematics().model().last_link_to_ft_sensor).translation();
+  const Eigen::Vector3d sensor = (s.flange_world * p.kinematics().model().last_link_to_flange.inverse() *
+                                  p.kinematics().model().last_link_to_ft_sensor)
+                                     .translation();
   const Eigen::Vector3d moment = (s.tool_world.translation() - sensor).cross(Eigen::Vector3d(0, 0, -m * kG));
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(mean[3 + i], moment[i], ts) << "torque axis " << i;
   EXPECT_GT(moment.norm(), 1.0);  // 0.145 m lever: a real check
   // Ground truth at the flange: the weight and its moment arm, exactly.
-  const Eigen::Vector3d mf = (s.tool_world.translation() - s.flange_world.translation()).cross(Eigen::Vector3d(0, 0, -m * kG));
+  const Eigen::Vector3d mf =
+      (s.tool_world.translation() - s.flange_world.translation()).cross(Eigen::Vector3d(0, 0, -m * kG));
   EXPECT_LT((s.truth.wrench_flange.head<3>() - Eigen::Vector3d(0, 0, -m * kG)).norm(), 1e-3);
   EXPECT_LT((s.truth.wrench_flange.tail<3>() - mf).norm(), 1e-3);
   EXPECT_TRUE(s.truth.attached);

@@ -1,9 +1,9 @@
 #include "experiment/force_capability.hpp"
 
+#include <cmath>
 #include <cocarry/robot_state_t.hpp>
 #include <cocarry/task_status_t.hpp>
 #include <cocarry/wrench_estimate_t.hpp>
-#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -90,26 +90,25 @@ ReconfigResult reconfigure(bus::Bus& bus, bus::ProcessMonitor& mon, const ForceC
   robot_state_t last{};
   int64_t n = 0;
   double px = 0, py = 0;
-  bus::Inbox<robot_state_t> states(bus, mon, bus.channels().state, bus::InboxOptions{100000, false},
-                                   [&](const robot_state_t& st) {
-                                     const Eigen::Vector3d x(st.ee_pose_task[0], st.ee_pose_task[1], st.ee_pose_task[2]);
-                                     const Eigen::Quaterniond q(st.ee_pose_task[3], st.ee_pose_task[4],
-                                                                st.ee_pose_task[5], st.ee_pose_task[6]);
-                                     if (!have0) {
-                                       x0 = x;
-                                       r0 = q;
-                                       have0 = true;
-                                       px = st.platform_pose[0];
-                                       py = st.platform_pose[1];
-                                     }
-                                     r.max_drift = std::max(r.max_drift, (x - x0).norm());
-                                     r.max_orientation_drift = std::max(r.max_orientation_drift, r0.angularDistance(q));
-                                     r.platform_travel += std::hypot(st.platform_pose[0] - px, st.platform_pose[1] - py);
-                                     px = st.platform_pose[0];
-                                     py = st.platform_pose[1];
-                                     if (n++ % 20 == 0) writeStateCsvRow(states_csv, st);
-                                     last = st;
-                                   });
+  bus::Inbox<robot_state_t> states(
+      bus, mon, bus.channels().state, bus::InboxOptions{100000, false}, [&](const robot_state_t& st) {
+        const Eigen::Vector3d x(st.ee_pose_task[0], st.ee_pose_task[1], st.ee_pose_task[2]);
+        const Eigen::Quaterniond q(st.ee_pose_task[3], st.ee_pose_task[4], st.ee_pose_task[5], st.ee_pose_task[6]);
+        if (!have0) {
+          x0 = x;
+          r0 = q;
+          have0 = true;
+          px = st.platform_pose[0];
+          py = st.platform_pose[1];
+        }
+        r.max_drift = std::max(r.max_drift, (x - x0).norm());
+        r.max_orientation_drift = std::max(r.max_orientation_drift, r0.angularDistance(q));
+        r.platform_travel += std::hypot(st.platform_pose[0] - px, st.platform_pose[1] - py);
+        px = st.platform_pose[0];
+        py = st.platform_pose[1];
+        if (n++ % 20 == 0) writeStateCsvRow(states_csv, st);
+        last = st;
+      });
   std::vector<std::pair<double, double>> sigma;  // (t, sigma)
   bus::Inbox<task_status_t> status(bus, mon, bus.channels().task_status, bus::InboxOptions{10000, false},
                                    [&](const task_status_t& t) {
@@ -132,7 +131,8 @@ ReconfigResult reconfigure(bus::Bus& bus, bus::ProcessMonitor& mon, const ForceC
     return r.converged;
   };
   if (!s.runUntil(converged, opt.wall_timeout_s, "cocarry-plant"))
-    throw session::SessionError("reconfiguration did not finish within " + std::to_string(opt.wall_timeout_s) + " s wall");
+    throw session::SessionError("reconfiguration did not finish within " + std::to_string(opt.wall_timeout_s) +
+                                " s wall");
   s.stop();
   if (sigma.empty() || n == 0) throw session::SessionError("no state or task status recorded during reconfiguration");
   r.sigma0 = sigma.front().second;
@@ -149,8 +149,14 @@ PayloadResult payloadRun(bus::Bus& bus, bus::ProcessMonitor& mon, const ForceCap
   session::Session s(bus, mon);
   s.add({"cocarry-controller", {"cocarry-controller", "--mode", "reconfigure", "--no-nullspace"}});
   s.add({"cocarry-observer", {"cocarry-observer"}});
-  std::vector<std::string> plant = {"cocarry-plant",  "--duration-s", std::to_string(opt.hold_s), "--q-init",
-                                    joinValues(q),    "--payload",    std::to_string(payload),    "--payload-at-s",
+  std::vector<std::string> plant = {"cocarry-plant",
+                                    "--duration-s",
+                                    std::to_string(opt.hold_s),
+                                    "--q-init",
+                                    joinValues(q),
+                                    "--payload",
+                                    std::to_string(payload),
+                                    "--payload-at-s",
                                     std::to_string(opt.payload_at_s)};
   for (auto& a : baseArgs(opt)) plant.push_back(a);
   s.add({"cocarry-plant", plant, true, true});
@@ -225,7 +231,8 @@ int runForceCapability(const ForceCapabilityOptions& opt) {
       runs.push_back(payloadRun(bus, mon, opt, name, q, m));
       const auto& r = runs.back();
       std::cout << "      " << std::setw(7) << name << " " << m << " kg: max |tau| = [";
-      for (int i = 0; i < 7; ++i) std::cout << (i ? ", " : "") << std::fixed << std::setprecision(2) << r.max_abs_tau[i];
+      for (int i = 0; i < 7; ++i)
+        std::cout << (i ? ", " : "") << std::fixed << std::setprecision(2) << r.max_abs_tau[i];
       std::cout << "] N m" << std::defaultfloat;
       for (int i = 0; i < 7; ++i)
         if (r.saturated[i]) std::cout << "  joint " << i + 1 << " SATURATED";
@@ -290,13 +297,16 @@ int runForceCapability(const ForceCapabilityOptions& opt) {
   const double red_model = 100.0 * (1 - weighted_1kg_model["final"] / weighted_1kg_model["initial"]);
   const bool t_drift = rc.max_drift < 5e-3, t_red = red_meas >= 20.0;
   const bool t_sat = any_sat_3kg["initial"] && !any_sat_3kg["final"];
-  report["summary"] = {{"weighted_load_torque_1kg_initial_Nm", weighted_1kg_measured["initial"]},
-                       {"weighted_load_torque_1kg_final_Nm", weighted_1kg_measured["final"]},
-                       {"reduction_percent_measured", red_meas},
-                       {"reduction_percent_model", red_model},
-                       {"paper", {{"weighted_1kg_initial_Nm", 1.182}, {"weighted_1kg_final_Nm", 0.869}, {"reduction_percent", 26.5}}},
-                       {"targets", {{"drift_below_5mm", t_drift}, {"reduction_at_least_20_percent", t_red},
-                                    {"3kg_saturates_initial_not_final", t_sat}}}};
+  report["summary"] = {
+      {"weighted_load_torque_1kg_initial_Nm", weighted_1kg_measured["initial"]},
+      {"weighted_load_torque_1kg_final_Nm", weighted_1kg_measured["final"]},
+      {"reduction_percent_measured", red_meas},
+      {"reduction_percent_model", red_model},
+      {"paper", {{"weighted_1kg_initial_Nm", 1.182}, {"weighted_1kg_final_Nm", 0.869}, {"reduction_percent", 26.5}}},
+      {"targets",
+       {{"drift_below_5mm", t_drift},
+        {"reduction_at_least_20_percent", t_red},
+        {"3kg_saturates_initial_not_final", t_sat}}}};
   // Side view points of both configurations.
   {
     std::ofstream o(opt.out_dir + "/configurations.csv");
@@ -324,23 +334,26 @@ int runForceCapability(const ForceCapabilityOptions& opt) {
   md << std::fixed << std::setprecision(3);
   md << "# Force-capability experiment (paper IV-B), simulated\n\n";
   md << "Reconfiguration: k_N = " << opt.k_n << ", W = [" << joinValues(opt.weights, 3) << "], "
-     << (rc.converged ? "converged" : "time bound reached") << " after " << rc.sim_s << " s (sim). sigma "
-     << rc.sigma0 << " -> " << rc.sigma_final << ". Max flange drift " << rc.max_drift * 1e3
+     << (rc.converged ? "converged" : "time bound reached") << " after " << rc.sim_s << " s (sim). sigma " << rc.sigma0
+     << " -> " << rc.sigma_final << ". Max flange drift " << rc.max_drift * 1e3
      << " mm (target < 5 mm), orientation drift " << rc.max_orientation_drift / kDeg << " deg, platform travel "
      << rc.platform_travel << " m.\n\n";
   md << "Final arm configuration [deg]: " << joinValues(qf_deg, 4) << "\n\n";
-  md << "| configuration | payload [kg] | max abs tau per joint [N m] | saturated joints | weighted load torque measured / model [N m] |\n";
+  md << "| configuration | payload [kg] | max abs tau per joint [N m] | saturated joints | weighted load torque "
+        "measured / model [N m] |\n";
   md << "|---|---|---|---|---|\n";
   for (const auto& j : jruns) {
     std::ostringstream taus, sats;
     taus << std::fixed << std::setprecision(2);
     for (int i = 0; i < 7; ++i) taus << (i ? ", " : "") << j["max_abs_tau_Nm"][i].get<double>();
-    if (j["first_saturated_joint"].get<int>() > 0) sats << "J" << j["first_saturated_joint"].get<int>() << " first; all: ";
+    if (j["first_saturated_joint"].get<int>() > 0)
+      sats << "J" << j["first_saturated_joint"].get<int>() << " first; all: ";
     for (int i = 0; i < 7; ++i)
       if (j["saturated"][i].get<bool>()) sats << "J" << i + 1 << " ";
     md << "| " << j["config"].get<std::string>() << " | " << j["payload_kg"].get<double>() << " | " << taus.str()
-       << " | " << (sats.str().empty() ? "none" : sats.str()) << " | " << j["weighted_load_tau_measured_Nm"].get<double>()
-       << " / " << j["weighted_load_tau_model_Nm"].get<double>() << " |\n";
+       << " | " << (sats.str().empty() ? "none" : sats.str()) << " | "
+       << j["weighted_load_tau_measured_Nm"].get<double>() << " / " << j["weighted_load_tau_model_Nm"].get<double>()
+       << " |\n";
   }
   md << "\n| quantity | this simulation | paper |\n|---|---|---|\n";
   md << "| weighted load torque, 1 kg, initial [N m] | " << weighted_1kg_measured["initial"] << " | 1.182 |\n";
@@ -356,8 +369,8 @@ int runForceCapability(const ForceCapabilityOptions& opt) {
   std::ofstream(opt.out_dir + "/report.md") << md.str();
   std::cout << "\n" << md.str() << std::endl;
   if (opt.plots) {
-    const std::string cmd = "/usr/bin/python3 " + std::string(COCARRY_SOURCE_DIR) + "/tools/plots/force_capability.py '" +
-                            opt.out_dir + "'";
+    const std::string cmd = "/usr/bin/python3 " + std::string(COCARRY_SOURCE_DIR) +
+                            "/tools/plots/force_capability.py '" + opt.out_dir + "'";
     if (std::system(cmd.c_str()) != 0) std::cerr << "plotting failed (" << cmd << ")" << std::endl;
   }
   return (t_drift && t_red && t_sat) ? 0 : 3;

@@ -8,16 +8,16 @@ namespace cocarry::experiment {
 
 struct ForceCapabilityOptions {
   std::string out_dir;
-  std::string scenario;               // plant scenario file ("" = default)
-  double k_n = 0.7;                   // null-space gain used (the paper's 0.07 converges 10x slower; see report)
+  std::string scenario;  // plant scenario file ("" = default)
+  double k_n = 0.7;      // null-space gain used (the paper's 0.07 converges 10x slower; see report)
   std::vector<double> weights = {0.1, 0.1, 0.1, 0.1, 1, 1, 1, 1, 1, 1, 1};  // W: wheels cheap (planar motion)
-  double max_reconfig_s = 120.0;      // sim time bound of the reconfiguration [s]
-  double converge_window_s = 5.0;     // sigma converged when it rises less than
-  double converge_rel = 1e-3;         //   converge_rel * sigma over converge_window_s
+  double max_reconfig_s = 120.0;                                            // sim time bound of the reconfiguration [s]
+  double converge_window_s = 5.0;                                           // sigma converged when it rises less than
+  double converge_rel = 1e-3;                 //   converge_rel * sigma over converge_window_s
   std::vector<double> payloads = {1.0, 3.0};  // [kg]
-  double payload_at_s = 0.5;          // payload attached at this sim time [s]
-  double hold_s = 3.0;                // each payload run lasts this long [s]
-  double wall_timeout_s = 300;        // per run
+  double payload_at_s = 0.5;                  // payload attached at this sim time [s]
+  double hold_s = 3.0;                        // each payload run lasts this long [s]
+  double wall_timeout_s = 300;                // per run
   bool plots = true;
 };
 

@@ -14,7 +14,8 @@ int main(int argc, char** argv) {
   CLI::App app{"cocarry-experiment: the paper's experiments, simulated, as separate processes"};
   app.require_subcommand(1);
   experiment::ForceCapabilityOptions fc;
-  auto* cmd = app.add_subcommand("force-capability", "IV-B: null-space reconfiguration, then payloads at both configurations");
+  auto* cmd =
+      app.add_subcommand("force-capability", "IV-B: null-space reconfiguration, then payloads at both configurations");
   cmd->add_option("--out", fc.out_dir, "output folder (default runs/force-capability-<time>)");
   cmd->add_option("--scenario", fc.scenario, "plant scenario file");
   cmd->add_option("--kn", fc.k_n, "null-space gain k_N");
@@ -39,7 +40,8 @@ int main(int argc, char** argv) {
     if (!(fc.k_n > 0) || !(fc.max_reconfig_s > 0) || !(fc.hold_s > 1.0) || fc.payloads.size() != 2)
       throw std::runtime_error("bad option: --kn and --max-reconfig-s must be positive, --hold-s > 1 s");
     const int rc = experiment::runForceCapability(fc);
-    std::cout << "results in " << fc.out_dir << (rc == 0 ? " (all targets met)" : " (a target was missed)") << std::endl;
+    std::cout << "results in " << fc.out_dir << (rc == 0 ? " (all targets met)" : " (a target was missed)")
+              << std::endl;
     return rc;
   } catch (const std::exception& e) {
     std::cerr << "cocarry-experiment: " << e.what() << std::endl;

@@ -11,8 +11,8 @@ namespace cocarry::launch {
 
 namespace {
 
-const std::set<std::string> kKeys = {"name",     "cmd",          "wait_health", "timeout_s",
-                                     "restart",  "critical",     "max_restarts", "backoff_s"};
+const std::set<std::string> kKeys = {"name",    "cmd",      "wait_health",  "timeout_s",
+                                     "restart", "critical", "max_restarts", "backoff_s"};
 
 std::string where(const std::string& path, const YAML::Node& n) {
   return path + ":" + std::to_string(n.Mark().line + 1);

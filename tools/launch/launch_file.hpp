@@ -20,7 +20,7 @@ struct ProcSpec {
   bool wait_health = true;       // wait for a HEALTH message with process == name before starting the next
   double timeout_s = 10.0;
   Restart restart = Restart::Never;
-  bool critical = true;          // its death stops everything and makes the launcher fail
+  bool critical = true;  // its death stops everything and makes the launcher fail
   int max_restarts = 3;
   double backoff_s = 0.5;
 };

@@ -5,8 +5,8 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
-#include <climits>
 #include <cerrno>
+#include <climits>
 #include <csignal>
 #include <cstdlib>
 #include <cstring>
@@ -27,7 +27,9 @@ using namespace cocarry;
 using namespace cocarry::launch;
 
 volatile std::sig_atomic_t g_signal = 0;
-void onSignal(int sig) { g_signal = sig; }
+void onSignal(int sig) {
+  g_signal = sig;
+}
 
 std::string selfExe() {
   char buf[PATH_MAX];
@@ -67,8 +69,9 @@ struct HealthWatch {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"cocarry-launch: start processes in order (waiting for each one's HEALTH), supervise, stop in "
-               "reverse order"};
+  CLI::App app{
+      "cocarry-launch: start processes in order (waiting for each one's HEALTH), supervise, stop in "
+      "reverse order"};
   std::string file, until, url, prefix;
   std::vector<std::string> procs;
   bool netns = false, allow_network = false;

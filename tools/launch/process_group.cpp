@@ -58,9 +58,13 @@ void ProcessGroup::reap(std::vector<ExitEvent>* out) {
   }
 }
 
-bool ProcessGroup::groupAlive(pid_t pgid) const { return pgid > 0 && ::kill(-pgid, 0) == 0; }
+bool ProcessGroup::groupAlive(pid_t pgid) const {
+  return pgid > 0 && ::kill(-pgid, 0) == 0;
+}
 
-ProcessGroup::~ProcessGroup() { stopAll(); }
+ProcessGroup::~ProcessGroup() {
+  stopAll();
+}
 
 int ProcessGroup::add(const std::string& name, const std::vector<std::string>& argv) {
   if (argv.empty()) throw LaunchError("process '" + name + "': empty command");
@@ -131,9 +135,15 @@ std::vector<ExitEvent> ProcessGroup::poll() {
   return out;
 }
 
-bool ProcessGroup::running(int index) const { return procs_.at(static_cast<size_t>(index)).pid > 0; }
-pid_t ProcessGroup::pid(int index) const { return procs_.at(static_cast<size_t>(index)).pid; }
-const std::string& ProcessGroup::name(int index) const { return procs_.at(static_cast<size_t>(index)).name; }
+bool ProcessGroup::running(int index) const {
+  return procs_.at(static_cast<size_t>(index)).pid > 0;
+}
+pid_t ProcessGroup::pid(int index) const {
+  return procs_.at(static_cast<size_t>(index)).pid;
+}
+const std::string& ProcessGroup::name(int index) const {
+  return procs_.at(static_cast<size_t>(index)).name;
+}
 
 void ProcessGroup::signal(int index, int sig) {
   const Proc& p = procs_.at(static_cast<size_t>(index));

@@ -11,8 +11,7 @@
 namespace cocarry::launch {
 
 int64_t steadyUs() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
+  return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now().time_since_epoch())
       .count();
 }
 
@@ -45,8 +44,7 @@ Supervisor::Supervisor(std::vector<ProcSpec> specs, SupervisorOptions opt, Super
     for (const auto& s : specs_) found = found || s.name == opt_.until;
     if (!found) throw InputError("--until '" + opt_.until + "': no process of that name");
   }
-  if (!hooks_.pump)
-    hooks_.pump = [](double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); };
+  if (!hooks_.pump) hooks_.pump = [](double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); };
   if (!hooks_.stop_requested) hooks_.stop_requested = [] { return 0; };
   for (const auto& s : specs_) {
     if (s.wait_health && !hooks_.health_seen)
@@ -106,8 +104,8 @@ int Supervisor::onExit(const ExitEvent& ev) {
          << " restarts: giving up" << std::endl;
   }
   if (!opt_.until.empty() && s.name == opt_.until) {
-    log_ << "cocarry-launch: '" << s.name << "' ended (" << ev.status.describe()
-         << "); --until: stopping the rest" << std::endl;
+    log_ << "cocarry-launch: '" << s.name << "' ended (" << ev.status.describe() << "); --until: stopping the rest"
+         << std::endl;
     state_[i] = State::Done;
     return ev.status.shellCode();
   }

@@ -17,8 +17,8 @@ namespace cocarry::launch {
 enum ExitCode : int { kExitOk = 0, kExitFailure = 1, kExitBadInput = 2 };
 
 struct SupervisorOptions {
-  std::string until;      // if set: exit with this process's status when it ends
-  double poll_s = 0.02;   // loop period while nothing happens
+  std::string until;     // if set: exit with this process's status when it ends
+  double poll_s = 0.02;  // loop period while nothing happens
   StopPolicy stop;
 };
 

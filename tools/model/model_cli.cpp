@@ -11,7 +11,9 @@ namespace cocarry::tools {
 using nlohmann::json;
 
 namespace {
-json vec(const Eigen::Ref<const Eigen::VectorXd>& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+json vec(const Eigen::Ref<const Eigen::VectorXd>& v) {
+  return std::vector<double>(v.data(), v.data() + v.size());
+}
 json mat(const Eigen::Ref<const Eigen::MatrixXd>& m) {
   json rows = json::array();
   for (Eigen::Index r = 0; r < m.rows(); ++r) rows.push_back(vec(m.row(r).transpose()));
@@ -75,8 +77,8 @@ json capability(const RobotModel& m, const Vector11d& q, double payload_kg) {
   const Vector7d g = fc.gradient(q.tail<7>(), &v);
   ArmState s;
   arm.forward(q.tail<7>(), s);
-  const Vector7d tau_load = arm.pointJacobian(s, s.tool.translation()).topRows<3>().transpose() *
-                            Eigen::Vector3d(0, 0, payload_kg * 9.81);
+  const Vector7d tau_load =
+      arm.pointJacobian(s, s.tool.translation()).topRows<3>().transpose() * Eigen::Vector3d(0, 0, payload_kg * 9.81);
   return {{"sigma1", v.sigma1},
           {"sigma2", v.sigma2},
           {"sigma", v.sigma},

@@ -1,17 +1,17 @@
 #include "pipeline/pipeline.hpp"
 
-#include <cocarry/ground_truth_t.hpp>
-#include <cocarry/task_status_t.hpp>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <chrono>
 #include <cmath>
+#include <cocarry/ground_truth_t.hpp>
+#include <cocarry/task_status_t.hpp>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <sstream>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include "bus/cli.hpp"
 #include "model/arm_kinematics.hpp"
@@ -91,9 +91,7 @@ int runPipeline(const PipelineOptions& opt) {
   const int64_t seed0 = opt.seed >= 0 ? opt.seed : static_cast<int64_t>(sc.experiment.demonstration_seed);
   checkFeasible(sc, payloads);
   fs::create_directories(opt.out_dir);
-  {
-    std::ofstream(opt.out_dir + "/scenario.yaml") << sim::dumpScenario(sc);
-  }
+  { std::ofstream(opt.out_dir + "/scenario.yaml") << sim::dumpScenario(sc); }
   const std::string scenario_file = fs::absolute(opt.out_dir + "/scenario.yaml").string();
   std::cout << "cocarry-run: " << payloads.size() << " payload(s), " << demos << " demonstration(s) each, clock "
             << opt.clock << ", run folder " << opt.out_dir << std::endl;
@@ -104,7 +102,8 @@ int runPipeline(const PipelineOptions& opt) {
   for (double m : payloads) {
     std::ostringstream tag;
     tag << m << "kg";
-    RunDirs d{opt.out_dir + "/logs/" + tag.str(), opt.out_dir + "/models/" + tag.str(), opt.out_dir + "/csv/" + tag.str()};
+    RunDirs d{opt.out_dir + "/logs/" + tag.str(), opt.out_dir + "/models/" + tag.str(),
+              opt.out_dir + "/csv/" + tag.str()};
     fs::create_directories(d.logs);
     fs::create_directories(d.models);
     fs::create_directories(d.csv);
@@ -122,19 +121,19 @@ int runPipeline(const PipelineOptions& opt) {
              {"cocarry-plant", "--scenario", scenario_file, "--clock", opt.clock, "--people", "demo", "--payload",
               fmt(m, 6), "--script-start-s", "0", "--script-seed", std::to_string(seed0 + i), "--exit-after-script-s",
               "1"},
-             true, true});
+             true,
+             true});
       int stage = -1;
       double sim_t = 0;
-      bus::Inbox<ground_truth_t> gt(bus, mon, bus.channels().ground_truth, bus::InboxOptions{1, false},
-                                    [&](const ground_truth_t& g) {
-                                      sim_t = g.utime * 1e-6;
-                                      if (g.script_stage != stage) {
-                                        stage = g.script_stage;
-                                        std::cout << "  [" << tag.str() << "] demonstration " << i << "/" << demos
-                                                  << ": " << stageName(stage) << " at " << fmt(sim_t, 4) << " s"
-                                                  << std::endl;
-                                      }
-                                    });
+      bus::Inbox<ground_truth_t> gt(
+          bus, mon, bus.channels().ground_truth, bus::InboxOptions{1, false}, [&](const ground_truth_t& g) {
+            sim_t = g.utime * 1e-6;
+            if (g.script_stage != stage) {
+              stage = g.script_stage;
+              std::cout << "  [" << tag.str() << "] demonstration " << i << "/" << demos << ": " << stageName(stage)
+                        << " at " << fmt(sim_t, 4) << " s" << std::endl;
+            }
+          });
       s.start();
       if (!s.runUntil([] { return false; }, opt.stage_wall_timeout_s, "cocarry-plant"))
         throw std::runtime_error("demonstration " + std::to_string(i) + " (" + tag.str() + ") did not finish in " +
@@ -149,11 +148,13 @@ int runPipeline(const PipelineOptions& opt) {
     {
       const auto t0 = std::chrono::steady_clock::now();
       std::cout << "  [" << tag.str() << "] training from " << demos << " logs" << std::endl;
-      std::vector<std::string> argv = {session::binDir() + "/cocarry-learner", "--logs", d.logs, "--out", d.models,
-                                       "--seed", std::to_string(seed0)};
-      if (opt.bic) argv.push_back("--bic");
+      std::vector<std::string> argv = {
+          session::binDir() + "/cocarry-learner", "--logs", d.logs, "--out", d.models, "--seed", std::to_string(seed0)};
+      if (opt.bic)
+        argv.push_back("--bic");
       else {
-        for (const auto& kv : {std::pair<std::string, int>{"--k-lift", opt.k_lift}, {"--k-carry", opt.k_carry},
+        for (const auto& kv : {std::pair<std::string, int>{"--k-lift", opt.k_lift},
+                               {"--k-carry", opt.k_carry},
                                {"--k-lower", opt.k_lower}}) {
           argv.push_back(kv.first);
           argv.push_back(std::to_string(kv.second));
@@ -173,7 +174,8 @@ int runPipeline(const PipelineOptions& opt) {
         if (bus::stopFlag()) throw std::runtime_error("interrupted");
         usleep(20000);
       }
-      if (!st.success()) throw std::runtime_error("training (" + tag.str() + ") failed: cocarry-learner " + st.describe());
+      if (!st.success())
+        throw std::runtime_error("training (" + tag.str() + ") failed: cocarry-learner " + st.describe());
       std::cout << "  [" << tag.str() << "] trained in " << fmt(wallSince(t0), 3) << " s -> " << d.models << std::endl;
     }
     // ---------------- reproduction ----------------
@@ -182,17 +184,18 @@ int runPipeline(const PipelineOptions& opt) {
       const std::string log = d.logs + "/reproduction.lcmlog.repro";
       session::Session s(bus, mon);
       s.add({"lcm-logger", {"lcm-logger", "--quiet", "-f", log}, false});
-      std::vector<std::string> ctl = {"cocarry-controller", "--mode", "reproduce", "--wait-for-models", "--kn",
-                                      fmt(opt.k_n, 6)};
+      std::vector<std::string> ctl = {"cocarry-controller", "--mode", "reproduce",
+                                      "--wait-for-models",  "--kn",   fmt(opt.k_n, 6)};
       ctl.insert(ctl.end(), opt.controller_args.begin(), opt.controller_args.end());
       s.add({"cocarry-controller", ctl});
       s.add({"cocarry-learner", {"cocarry-learner", "--models", d.models, "--publish", "--republish-s", "0.5"}});
       s.add({"cocarry-observer", {"cocarry-observer"}});
-      s.add({"cocarry-plant",
-             {"cocarry-plant", "--scenario", scenario_file, "--clock", opt.clock, "--people", "user", "--payload",
-              fmt(m, 6), "--script-start-s", "0", "--script-seed", std::to_string(seed0), "--exit-after-script-s",
-              "20"},
-             true, true});
+      s.add(
+          {"cocarry-plant",
+           {"cocarry-plant", "--scenario", scenario_file, "--clock", opt.clock, "--people", "user", "--payload",
+            fmt(m, 6), "--script-start-s", "0", "--script-seed", std::to_string(seed0), "--exit-after-script-s", "20"},
+           true,
+           true});
       int stage = -1;
       double sim_t = 0, done_at = -1;
       bool faulted = false;
@@ -220,7 +223,8 @@ int runPipeline(const PipelineOptions& opt) {
       fs::rename(log, d.logs + "/../reproduction_" + tag.str() + ".lcmlog");
       exportCsv(d.logs + "/../reproduction_" + tag.str() + ".lcmlog", d.csv, "reproduction",
                 {"STATE", "TASK_STATUS", "WRENCH_ESTIMATE", "GROUND_TRUTH"});
-      summary.push_back({{"payload_kg", m}, {"completed", done_at >= 0}, {"safe_stop", faulted}, {"faults", s.faults()}});
+      summary.push_back(
+          {{"payload_kg", m}, {"completed", done_at >= 0}, {"safe_stop", faulted}, {"faults", s.faults()}});
     }
   }
   std::ofstream(opt.out_dir + "/run_status.json") << summary.dump(2) << "\n";

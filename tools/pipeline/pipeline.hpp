@@ -7,15 +7,15 @@
 namespace cocarry::pipeline {
 
 struct PipelineOptions {
-  std::string out_dir;                 // run folder
-  std::string scenario;                // scenario YAML (payloads, demonstrations, seeds, script, people)
-  std::vector<double> payloads;        // overrides the scenario's
-  int demonstrations = -1;             // overrides the scenario's (-1: scenario)
-  int64_t seed = -1;                   // demonstration seed base (-1: scenario)
+  std::string out_dir;           // run folder
+  std::string scenario;          // scenario YAML (payloads, demonstrations, seeds, script, people)
+  std::vector<double> payloads;  // overrides the scenario's
+  int demonstrations = -1;       // overrides the scenario's (-1: scenario)
+  int64_t seed = -1;             // demonstration seed base (-1: scenario)
   int k_lift = 10, k_carry = 12, k_lower = 10;
   bool bic = false;
-  std::string clock = "lockstep";      // or realtime
-  double stage_wall_timeout_s = 600;   // any one run
+  std::string clock = "lockstep";     // or realtime
+  double stage_wall_timeout_s = 600;  // any one run
   bool plots = true;
   double k_n = 0.7;  // null-space gain of the run's controllers (the paper's 0.07 is 10x slower; see README)
   std::vector<std::string> controller_args;  // extra arguments for every cocarry-controller of the run

@@ -7,8 +7,8 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "bus/cli.hpp"
 #include <iostream>
+#include "bus/cli.hpp"
 
 namespace cocarry::session {
 
@@ -45,7 +45,9 @@ Session::Session(bus::Bus& bus, bus::ProcessMonitor& monitor, double health_time
         if (f.active) faults_.push_back(f.source + ": " + f.reason + " (" + f.detail + ")");
       }) {}
 
-Session::~Session() { stop(); }
+Session::~Session() {
+  stop();
+}
 
 void Session::add(const ProcSpec& spec) {
   ProcSpec s = spec;
@@ -64,10 +66,10 @@ void Session::start() {
     const int64_t deadline = bus::monotonicUs() + static_cast<int64_t>(health_timeout_s_ * 1e6);
     while (!healthy_.count(specs_[i].name)) {
       bus_.handleOnce(10);
-      for (const auto& e : group_.poll())
-        throw SessionError(e.name + " ended while starting: " + e.status.describe());
+      for (const auto& e : group_.poll()) throw SessionError(e.name + " ended while starting: " + e.status.describe());
       if (bus::monotonicUs() > deadline)
-        throw SessionError(specs_[i].name + " did not report health within " + std::to_string(health_timeout_s_) + " s");
+        throw SessionError(specs_[i].name + " did not report health within " + std::to_string(health_timeout_s_) +
+                           " s");
     }
   }
 }
@@ -91,6 +93,8 @@ bool Session::runUntil(const std::function<bool()>& done, double timeout_s, cons
   return true;
 }
 
-void Session::stop() { group_.stopAll(); }
+void Session::stop() {
+  group_.stopAll();
+}
 
 }  // namespace cocarry::session
