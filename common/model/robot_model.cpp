@@ -109,7 +109,16 @@ RobotModel RobotModel::load(const std::string& urdf_path, const ModelFrames& fra
     if (!aj.continuous && !(aj.upper > aj.lower))
       fail(urdf_path, "joint '" + j->name + "' has lower limit >= upper limit");
     aj.damping = j->dynamics ? j->dynamics->damping : 0.0;
-    aj.link = toPointMass(urdf->getLink(j->child_link_name)->inertial);
+    const auto inertial = urdf->getLink(j->child_link_name)->inertial;
+    if (!inertial)
+      fail(urdf_path, "link '" + j->child_link_name +
+                          "' has no valid <inertial> mass (missing, or urdfdom rejected its mass or inertia)");
+    if (!std::isfinite(inertial->mass) || !(inertial->mass > 0))
+      fail(urdf_path, "link '" + j->child_link_name + "': mass must be positive and finite, got " +
+                          std::to_string(inertial->mass));
+    aj.link = toPointMass(inertial);
+    if (!aj.link.com.allFinite() || !aj.link.inertia.allFinite())
+      fail(urdf_path, "link '" + j->child_link_name + "': non-finite centre of mass or inertia");
   }
   // The arm chain must start at the arm base.
   if (chain.back()->parent_link_name != arm_base->name)

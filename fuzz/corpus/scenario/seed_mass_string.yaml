@@ -1,0 +1,2 @@
+object:
+  length: heavy

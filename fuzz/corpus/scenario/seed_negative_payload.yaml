@@ -1,0 +1,2 @@
+experiment:
+  payloads_kg: [-1]

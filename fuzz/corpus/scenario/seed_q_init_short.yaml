@@ -1,0 +1,2 @@
+plant:
+  q_init_deg: [0, 0, 0]

@@ -1,0 +1,2 @@
+plant:
+  solver: magic

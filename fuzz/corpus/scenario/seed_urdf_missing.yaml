@@ -1,0 +1,2 @@
+plant:
+  urdf: no_such.urdf
