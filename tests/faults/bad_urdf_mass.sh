@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # faults.bad_urdf_mass (found that common/model did not validate link inertials; fixed in robot_model.cpp):
 # a URDF whose link mass is negative, or NaN (urdfdom then drops the link's inertial with only a log line), must make
-# every process refuse to start naming the link. Today the plant refuses (sim checks the link groups' masses), but
-# cocarry-controller and cocarry-observer start with the wrong model (see RELIABILITY.md, "Bugs found").
+# every process refuse to start naming the link. Before the fix the plant refused (sim checks the link groups'
+# masses) but cocarry-controller and cocarry-observer started with the wrong model (see RELIABILITY.md).
 #
 #   bad_urdf_mass.sh BIN_DIR
 set -uo pipefail

@@ -14,9 +14,9 @@ BIN=${1:?usage: stall.sh BIN_DIR realtime|lockstep}
 CLOCK=${2:?usage: stall.sh BIN_DIR realtime|lockstep}
 source "$(dirname "$0")/lib.sh"
 
-# The task's targets switch every 3 s of plant time. A lockstep plant runs at whatever speed the loop allows (0.4x
-# to 5x real time on a loaded 2-core machine), so no target may fall due in the 11 s of TRACK: there, progress is
-# checked as plant time (2 s of states at least) and the step / drift / fault checks.
+# The task's targets switch every 3 s of plant time. A lockstep plant runs at whatever speed the loop allows (about
+# 5x real time here, far less on a loaded machine), so no target may fall due in the 11 s of TRACK: there, progress
+# is checked as plant time (2 s of states at least) and the step / drift / fault checks.
 if [[ $CLOCK == lockstep ]]; then
   plant_fault=cocarry-plant:lockstep_timeout
   arrivals=0
