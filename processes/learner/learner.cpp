@@ -189,15 +189,7 @@ std::vector<lfd::Demonstration> collectLive(const LearnerOptions& o, std::ostrea
   bus::InboxOptions deep;
   deep.queue_capacity = 4096;  // every sample is needed, not only the latest
   bus::Inbox<robot_state_t> state_in(bus, monitor, bus.channels().state, deep, [&](const robot_state_t& m) {
-    lfd::StateRecord s;
-    s.utime = m.utime;
-    s.seq = m.seq;
-    s.x = Eigen::Vector3d(m.ee_pose_task[0], m.ee_pose_task[1], m.ee_pose_task[2]);
-    if (want_jacobian) {
-      const RobotStateData d = bus::fromMessage(m);
-      s.xdot = kin.velocity(d.pose, d.q, d.qd);
-      s.has_xdot = true;
-    }
+    const lfd::StateRecord s = stateRecord(m, want_jacobian ? &kin : nullptr);
     if (active) {
       states.push_back(s);
     } else {

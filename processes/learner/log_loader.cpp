@@ -16,6 +16,20 @@
 #include "bus/inbox.hpp"
 
 namespace cocarry::learner {
+
+lfd::StateRecord stateRecord(const robot_state_t& m, lfd::FlangeKinematics* kin) {
+  lfd::StateRecord s;
+  s.utime = m.utime;
+  s.seq = m.seq;
+  s.x = Eigen::Vector3d(m.ee_pose_task[0], m.ee_pose_task[1], m.ee_pose_task[2]);
+  if (kin) {
+    const RobotStateData d = bus::fromMessage(m);
+    s.xdot = kin->velocity(d.pose, d.q, d.qd);
+    s.has_xdot = true;
+  }
+  return s;
+}
+
 namespace {
 
 constexpr std::uint32_t kSync = 0xEDA1DA01u;
@@ -170,16 +184,7 @@ LogLoadResult LogLoader::load(const std::string& path) {
         reject(c);
         continue;
       }
-      lfd::StateRecord s;
-      s.utime = sm.utime;
-      s.seq = sm.seq;
-      s.x = Eigen::Vector3d(sm.ee_pose_task[0], sm.ee_pose_task[1], sm.ee_pose_task[2]);
-      if (want_jacobian) {
-        const RobotStateData d = bus::fromMessage(sm);
-        s.xdot = kin_.velocity(d.pose, d.q, d.qd);
-        s.has_xdot = true;
-      }
-      states.push_back(s);
+      states.push_back(stateRecord(sm, want_jacobian ? &kin_ : nullptr));
     } else if (c == ch.demo_handle_ft) {
       ++r.used_channels[c];
       if (!bus::guardedDecode(ev->data, static_cast<size_t>(ev->datalen), fm, why, decode_error)) {

@@ -9,6 +9,7 @@
 // header (sync word + plausible lengths + followed by another sync word or the end of the file). Every intact event
 // is used. Note: LCM 1.3.1's readNextEvent also refuses an intact event whose successor header is bad; that event is
 // counted as lost.
+#include <cocarry/robot_state_t.hpp>
 #include <cstdint>
 #include <map>
 #include <string>
@@ -17,6 +18,10 @@
 #include "lfd/demonstration.hpp"
 
 namespace cocarry::learner {
+
+/// One state message as a demonstration record: flange position from ee_pose_task, and (if `kin` is given) the
+/// flange velocity J(q) qd. Shared by the offline log reader and live collection.
+lfd::StateRecord stateRecord(const robot_state_t& m, lfd::FlangeKinematics* kin);
 
 struct LoadOptions {
   std::string channel_prefix;     ///< robot prefix of the channel names
