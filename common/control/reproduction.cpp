@@ -23,6 +23,8 @@ void ReproductionParams::validate() const {
   if (!(tolerance_z > 0) || !(tolerance_xy > 0)) throw InputError("reproduction tolerances must be positive");
   if (!(timeout_factor > 0) || !std::isfinite(timeout_factor))
     throw InputError("reproduction timeout_factor must be positive");
+  if (!(carry_input_noise >= 0) || !std::isfinite(carry_input_noise))
+    throw InputError("reproduction carry_input_noise must be >= 0 [m]");
 }
 
 namespace {
@@ -46,7 +48,9 @@ ReproductionPolicy::ReproductionPolicy(const StageModels& models, const Reproduc
   }
   if (models_.carry) {
     requireShape(*models_.carry, 2, 2, false, "carry");
-    carry_gmr_.emplace(*models_.carry, models_.carry->inputs, models_.carry->outputs);
+    learning::WeightOptions wo;
+    wo.input_noise_std = p_.carry_input_noise;
+    carry_gmr_.emplace(*models_.carry, models_.carry->inputs, models_.carry->outputs, wo);
   }
   if (models_.lower) {
     requireShape(*models_.lower, 1, 1, true, "lower");
@@ -57,6 +61,9 @@ ReproductionPolicy::ReproductionPolicy(const StageModels& models, const Reproduc
 void ReproductionPolicy::enter(int stage, const PolicyInput& in) {
   stage_ = stage;
   stage_start_t_ = in.t;
+  z_shift_ = 0;
+  const learning::GmmModel* m = stage == kReproLift ? &*models_.lift : stage == kReproLower ? &*models_.lower : nullptr;
+  if (m && p_.vertical_stage_frame) z_shift_ = in.x.z() - m->start.z();
 }
 
 void ReproductionPolicy::start(const PolicyInput& in) {
@@ -70,7 +77,7 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
   switch (stage_) {
     case kReproLift: {
       const auto& m = *models_.lift;
-      if (in.x.z() >= m.target.z() - p_.tolerance_z || t >= p_.timeout_factor * m.duration_s)
+      if (in.x.z() - z_shift_ >= m.target.z() - p_.tolerance_z || t >= p_.timeout_factor * m.duration_s)
         enter(carry_gmr_ ? kReproCarry : lower_force_ ? kReproLower : kReproDone, in);
       break;
     }
@@ -87,7 +94,8 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
     }
     case kReproLower: {
       const auto& m = *models_.lower;
-      if (in.x.z() <= m.target.z() + p_.tolerance_z || t >= p_.timeout_factor * m.duration_s) enter(kReproDone, in);
+      if (in.x.z() - z_shift_ <= m.target.z() + p_.tolerance_z || t >= p_.timeout_factor * m.duration_s)
+        enter(kReproDone, in);
       break;
     }
     default:
@@ -101,13 +109,13 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
       const bool lift = stage_ == kReproLift;
       auto& model = lift ? *lift_force_ : *lower_force_;
       const auto& m = lift ? *models_.lift : *models_.lower;
-      in1_[0] = in.x.z();
+      in1_[0] = in.x.z() - z_shift_;
       const learning::QueryInfo qi = model.force(in1_, out1_);
       out.compliant = {false, false, true};
       out.force_offset.z() = out1_[0];
       out.fallback = qi.fallback;
       out.stage_max = p_.timeout_factor * m.duration_s;
-      out.target = m.target;
+      out.target = m.target + Eigen::Vector3d(0, 0, z_shift_);
       break;
     }
     case kReproCarry: {

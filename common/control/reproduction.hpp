@@ -1,7 +1,10 @@
 #pragma once
 // Reproduction of the demonstrated co-carrying task from learned models (the paper's section III-C):
 //  - lifting and lowering: admittance in the vertical axis only, driven by the measured force plus the learned
-//    demonstrator force f_s(z) = sum_k w_k(z) K_k (mu_k^z - z), eq. (9); horizontal position held;
+//    demonstrator force f_s(z) = sum_k w_k(z) K_k (mu_k^z - z), eq. (9); horizontal position held. z is taken in
+//    the stage's frame (option vertical_stage_frame): the height relative to where this stage began, plus the
+//    demonstrations' mean start height, so a lowering that begins a few mm off the demonstrated carry height
+//    (the lift stops within tolerance_z of its target) meets the demonstrated force profile, not its steep edge;
 //  - carrying: GMR from horizontal position to horizontal velocity, as the paper (option: the horizontal axes also
 //    compliant to the user's pull), vertical position held;
 //  - stage switching when the flange reaches the stage's target (mean end point of the demonstrations; for carrying
@@ -24,6 +27,14 @@ struct ReproductionParams {
   double timeout_factor = 1.0;  // stage time-out = factor * longest demonstration of the stage
   bool carry_compliant = true;  // GMR plus horizontal admittance to the user's pull (GMR alone starts from rest at ~0:
                                 // measured 2 cm of 50)
+  /// Carry GMR query-input noise [m] (learning::WeightOptions::input_noise_std): a few demonstrations of one path
+  /// give components ~1 mm thin across it, and plain GMR turned the flange's 1 cm sideways offset into twice the
+  /// demonstrated speed (measured: 0.141 vs 0.071 m/s mid-carry). Of the order of the demonstrations' spread.
+  double carry_input_noise = 0.02;
+  /// Lift/lower impedance queried at z - z_stage_start + model.start.z (and reached at model.target.z in that
+  /// frame). Measured: lowering force MAE 15.8 % -> see the issue note; the demonstrated lowering force falls by
+  /// 4.6 N per mm of the first mm, and the reproduction's carry ran 5.6 mm below the demonstrations'.
+  bool vertical_stage_frame = true;
   void validate() const;
 };
 
@@ -49,6 +60,7 @@ class ReproductionPolicy : public TaskPolicy {
   std::optional<learning::Gmr> carry_gmr_;
   int stage_ = kReproNone;
   double stage_start_t_ = 0;
+  double z_shift_ = 0;  // lift/lower: stage-frame height = z - z_shift_ [m]
   Eigen::VectorXd in1_, out1_, in2_, out2_;
   Eigen::MatrixXd cov2_;
 };

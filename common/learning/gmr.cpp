@@ -35,10 +35,26 @@ Eigen::VectorXd sub(const Eigen::VectorXd& v, const std::vector<int>& idx) {
   return out;
 }
 
+/// Sigma^II of one component, plus the query-input noise variance on its diagonal.
+Eigen::MatrixXd inputCovariance(const Eigen::MatrixXd& cov, const std::vector<int>& inputs,
+                                const WeightOptions& options) {
+  Eigen::MatrixXd s = sub(cov, inputs, inputs);
+  s.diagonal().array() += options.input_noise_std * options.input_noise_std;
+  return s;
+}
+
+void checkOptions(const WeightOptions& options) {
+  if (!(options.fallback_sigma > 0) || !std::isfinite(options.fallback_sigma))
+    throw ModelError("GMR: fallback_sigma must be positive and finite");
+  if (!(options.input_noise_std >= 0) || !std::isfinite(options.input_noise_std))
+    throw ModelError("GMR: input_noise_std must be >= 0 and finite");
+}
+
 }  // namespace
 
 MixtureWeights::MixtureWeights(const GmmModel& model, const std::vector<int>& inputs, const WeightOptions& options) {
   model.validate();
+  checkOptions(options);
   checkSet(inputs, model.dim(), "input");
   const int k = model.numComponents();
   const auto ni = static_cast<Eigen::Index>(inputs.size());
@@ -49,7 +65,7 @@ MixtureWeights::MixtureWeights(const GmmModel& model, const std::vector<int>& in
   for (int c = 0; c < k; ++c) {
     const auto cs = static_cast<size_t>(c);
     means_.col(c) = sub(model.means[cs], inputs);
-    const Eigen::LLT<Eigen::MatrixXd> llt(sub(model.covariances[cs], inputs, inputs));
+    const Eigen::LLT<Eigen::MatrixXd> llt(inputCovariance(model.covariances[cs], inputs, options));
     if (llt.info() != Eigen::Success)
       throw ModelError("GMR: input covariance of component " + std::to_string(c) + " not positive definite");
     chol_[cs] = llt.matrixL();
@@ -123,7 +139,7 @@ Gmr::Gmr(const GmmModel& model, const std::vector<int>& inputs, const std::vecto
   for (int c = 0; c < k; ++c) {
     const auto cs = static_cast<size_t>(c);
     const Eigen::MatrixXd& cov = model.covariances[cs];
-    const Eigen::LLT<Eigen::MatrixXd> llt(sub(cov, inputs, inputs));
+    const Eigen::LLT<Eigen::MatrixXd> llt(inputCovariance(cov, inputs, options));
     const Eigen::MatrixXd s_io = sub(cov, inputs, outputs);
     // A = Sigma_OI Sigma_II^-1  <=>  Sigma_II A^T = Sigma_IO (Sigma_II symmetric).
     a_[cs] = llt.solve(s_io).transpose();

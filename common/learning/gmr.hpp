@@ -18,6 +18,12 @@ struct WeightOptions {
   /// the query is "far from every component" and the weights are one-hot on the component nearest in
   /// Mahalanobis distance.
   double fallback_sigma = 20.0;
+  /// Query-input noise [input units, standard deviation per input]: the input covariances become
+  /// Sigma_k^II + input_noise_std^2 I in the weights and in the regression (the conditional of a GMM whose
+  /// query is known only to this accuracy; Tikhonov regularisation of A_k = Sigma_OI Sigma_II^-1).
+  /// Demonstrations that are almost one-dimensional curves give components so thin across the path that
+  /// A_k turns a centimetre of sideways offset into a large output; this bounds that gain. 0: plain GMR.
+  double input_noise_std = 0.0;
 };
 
 /// Information about one weight computation / GMR query.

@@ -65,6 +65,10 @@ int main(int argc, char** argv) {
   app.add_option("--repro-tolerance-z", repro.tolerance_z, "lift/lower target reached within [m]");
   app.add_option("--repro-tolerance-xy", repro.tolerance_xy, "carry target reached within [m]");
   app.add_option("--repro-timeout-factor", repro.timeout_factor, "stage time-out / longest demonstration");
+  app.add_option("--repro-carry-input-noise", repro.carry_input_noise,
+                 "carry GMR query-input noise [m] (bounds the sideways gain of thin components; 0: plain GMR)");
+  app.add_flag("!--repro-absolute-height", repro.vertical_stage_frame,
+               "query the lift/lower impedance at the absolute height (default: in the stage's frame)");
   app.add_flag("!--repro-carry-gmr-only", repro.carry_compliant, "carry by GMR alone (no horizontal compliance)");
   app.add_option(
       "--wrench-sync-timeout-s", node_opt.wrench_sync_timeout_s,

@@ -27,8 +27,10 @@ int main(int argc, char** argv) {
   app.add_option("--duration-s", opt.duration_s, "stop after this sim time [s] (0: run until stopped)");
   app.add_option("--payload", opt.payload_kg, "object mass attached at start [kg]");
   app.add_option("--payload-at-s", opt.payload_at_s, "attach --payload (compact, no user) at this sim time [s]");
-  app.add_option("--people", people, "none, user, demo (user and demonstrator)")
-      ->check(CLI::IsMember({"none", "user", "demo"}));
+  app.add_option("--people", people,
+                 "none, user (scripted), follow (the user follows the robot's lead: reproduction), demo (user and "
+                 "demonstrator, scripted)")
+      ->check(CLI::IsMember({"none", "user", "follow", "demo"}));
   app.add_option("--script-start-s", opt.script_start_s, "start the people's script at this sim time [s]");
   app.add_option("--script-seed", script_seed, "seed of this demonstration's variation");
   app.add_option("--exit-after-script-s", opt.exit_after_script_s, "exit this long after the script is done [s]");
@@ -52,9 +54,10 @@ int main(int argc, char** argv) {
     if (noise_seed >= 0) sc.plant.seed = static_cast<uint64_t>(noise_seed);
     sc.plant.validate();
     opt.clock = clock == "realtime" ? ClockMode::RealTime : ClockMode::Lockstep;
-    opt.people = people == "user"   ? sim::People::User
-                 : people == "demo" ? sim::People::UserAndDemonstrator
-                                    : sim::People::None;
+    opt.people = people == "user"     ? sim::People::User
+                 : people == "follow" ? sim::People::UserFollowing
+                 : people == "demo"   ? sim::People::UserAndDemonstrator
+                                      : sim::People::None;
     opt.script_seed = static_cast<uint64_t>(script_seed);
     if (!(opt.watchdog_s > 0)) throw InputError("--watchdog-s must be positive");
     if (!(opt.lockstep_timeout_s > 0)) throw InputError("--lockstep-timeout-s must be positive");

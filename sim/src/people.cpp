@@ -38,6 +38,8 @@ const char* peopleName(People p) {
       return "demonstrator";
     case People::UserAndDemonstrator:
       return "user+demonstrator";
+    case People::UserFollowing:
+      return "user (following)";
   }
   return "?";
 }
@@ -62,6 +64,7 @@ void PeopleConfig::validate() const {
   requireRange(timing_variation, 0.0, 0.5, "people.timing_variation");
   requireRange(path_variation, 0.0, 0.2, "people.path_variation");
   requireRange(gain_variation, 0.0, 0.5, "people.gain_variation");
+  requireRange(user_follow_delay, 0.0, 1.0, "people.user_follow_delay");
 }
 
 Rng::Rng(std::uint64_t seed) : engine_(seed) {}

@@ -25,6 +25,7 @@ enum class People {
   User,                 // the user holds the far end and follows the script
   Demonstrator,         // only the demonstrator guides the tool
   UserAndDemonstrator,  // a demonstration: both follow the script
+  UserFollowing,        // a reproduction: the user holds the far end and follows the robot's lead (see PeopleConfig)
 };
 const char* peopleName(People p);
 
@@ -50,6 +51,12 @@ struct PeopleConfig {
   double timing_variation = 0.10;  // relative, all durations scaled by one factor
   double path_variation = 0.02;    // [m] per axis, a sin(pi s) bump on the carry path (end points kept)
   double gain_variation = 0.10;    // relative, each person's K and D scaled by one factor
+  // People::UserFollowing: the user's hand aims at where the far end would be if the object kept the pose it had
+  // at the start relative to the robot's tool (level, same heading), seen `user_follow_delay` late and
+  // extrapolated over it: target = p_tool(t - d) + d v_tool(t - d) + offset, target velocity = v_tool(t - d). A
+  // person following a partner's lead through the object reacts to haptic cues in ~0.1-0.2 s and predicts the
+  // motion (ballpark of reaction times to force perturbations); the same K, D and weight share as the scripted user.
+  double user_follow_delay = 0.15;  // [s]
   void validate() const;
 };
 

@@ -247,6 +247,12 @@ struct Plant::Impl {
   double script_start = 0.0;
   CarryScript script;
   Vector3d user_start = Vector3d::Zero(), demo_start = Vector3d::Zero(), user_idle_target = Vector3d::Zero();
+  // People::UserFollowing: far end minus tool at the start, and the tool's recent motion (ring buffer, oldest at
+  // follow_head) the user reacts to.
+  bool user_follows = false;
+  Vector3d follow_offset = Vector3d::Zero();
+  std::vector<std::pair<Vector3d, Vector3d>> follow_history;
+  size_t follow_head = 0;
 
   explicit Impl(const PlantConfig& c)
       : cfg(c), model((c.validate(), RobotModel::load(c.urdf))), kin(model), noise(c.seed) {
@@ -571,6 +577,7 @@ struct Plant::Impl {
     if (with_user) {
       user_active = true;
       user_idle_target = objectFarEnd();
+      resetFollow();
       // Mid-script: the user's target continues from where the hand is now.
       if (script_running) user_start = user_idle_target - script.at(time - script_start).offset;
     }
@@ -585,7 +592,8 @@ struct Plant::Impl {
 
   void start(People mode, std::uint64_t seed) {
     people = mode;
-    const bool with_user = mode == People::User || mode == People::UserAndDemonstrator;
+    const bool with_user = mode == People::User || mode == People::UserAndDemonstrator || mode == People::UserFollowing;
+    user_follows = mode == People::UserFollowing;
     const bool with_demo = mode == People::Demonstrator || mode == People::UserAndDemonstrator;
     const ScriptVariation var = ScriptVariation::draw(cfg.people, seed);
     script = CarryScript(cfg.script, var);
@@ -595,10 +603,28 @@ struct Plant::Impl {
     user_active = with_user && object && object_is_box;
     if (user_active) user_start = objectFarEnd();
     demo_active = with_demo;
+    resetFollow();
+  }
+
+  void resetFollow() {
+    const size_t n = std::max<size_t>(1, static_cast<size_t>(std::lround(cfg.people.user_follow_delay / cfg.dt)));
+    follow_history.assign(n, {s.truth.tool_pos, s.truth.tool_vel});
+    follow_head = 0;
+    if (object && object_is_box) follow_offset = objectFarEnd() - s.truth.tool_pos;
+  }
+
+  /// The tool's position and velocity user_follow_delay ago (the start values until that much has passed).
+  std::pair<Vector3d, Vector3d> followSample() {
+    auto& slot = follow_history[follow_head];
+    const std::pair<Vector3d, Vector3d> oldest = slot;
+    slot = {s.truth.tool_pos, s.truth.tool_vel};
+    follow_head = (follow_head + 1) % follow_history.size();
+    return oldest;
   }
 
   void stop() {
     people = People::None;
+    user_follows = false;
     script_running = false;
     user_active = false;
     demo_active = false;
@@ -684,7 +710,11 @@ struct Plant::Impl {
     const double user_share = user_active && object ? cfg.people.user_weight_share : 0.0;
 
     if (user_active && object) {
-      if (script_running) {
+      if (script_running && user_follows) {
+        const auto [p_late, v_late] = followSample();
+        user_target = p_late + cfg.people.user_follow_delay * v_late + follow_offset;
+        user_target_vel = v_late;
+      } else if (script_running) {
         user_target = user_start + tgt.offset;
         user_target_vel = tgt.velocity;
       } else {

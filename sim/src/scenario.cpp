@@ -159,6 +159,7 @@ Scenario parseNode(const YAML::Node& root, const std::string& base_dir) {
       {"timing_variation", num(pc.timing_variation)},
       {"path_variation", num(pc.path_variation)},
       {"gain_variation", num(pc.gain_variation)},
+      {"user_follow_delay", num(pc.user_follow_delay)},
   };
   ExperimentConfig& ex = s.experiment;
   const std::map<std::string, Setter> experiment_keys = {
@@ -279,6 +280,7 @@ std::string dumpScenario(const Scenario& s) {
   e << YAML::Key << "timing_variation" << YAML::Value << pc.timing_variation;
   e << YAML::Key << "path_variation" << YAML::Value << pc.path_variation;
   e << YAML::Key << "gain_variation" << YAML::Value << pc.gain_variation;
+  e << YAML::Key << "user_follow_delay" << YAML::Value << pc.user_follow_delay;
   e << YAML::EndMap;
   e << YAML::Key << "experiment" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "payloads_kg" << YAML::Value << YAML::Flow << s.experiment.payloads_kg;

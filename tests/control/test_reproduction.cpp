@@ -78,6 +78,34 @@ TEST(ReproductionPolicy, RunsLiftCarryLowerAndSwitchesOnTargets) {
   EXPECT_TRUE(out.done);
 }
 
+// The lowering begins 6 mm below the demonstrations' start height: in the stage's frame the learned force and the
+// target are those of the demonstrations shifted by -6 mm; in absolute height the first query is 6 mm into the
+// profile.
+TEST(ReproductionPolicy, VerticalStagesAreQueriedInTheStagesFrame) {
+  StageModels models;
+  models.lower = impedanceModel(learning::kStageLower, 0.49, 0.33, 3.0);
+  models.lower->means[0][2] = 5.0;  // force 5 N at the top, 3 N at the bottom
+  for (const bool frame : {true, false}) {
+    ReproductionParams rp;
+    rp.vertical_stage_frame = frame;
+    ReproductionPolicy p(models, rp);
+    PolicyInput in;
+    in.x = Eigen::Vector3d(0.6, 0, 0.484);
+    p.start(in);
+    PolicyOutput out = p.update(in);
+    ASSERT_EQ(out.stage, kReproLower);
+    learning::ImpedanceModel ref(*models.lower);
+    Eigen::VectorXd z(1), f(1);
+    z[0] = frame ? 0.49 : 0.484;
+    ref.force(z, f);
+    EXPECT_NEAR(out.force_offset.z(), f[0], 1e-12) << frame;
+    EXPECT_NEAR(out.target.z(), frame ? 0.33 - 0.006 : 0.33, 1e-12);
+    in.x.z() = 0.332;  // within 3 mm of the absolute target, 8 mm above the shifted one
+    in.t = 1.0;
+    EXPECT_EQ(p.update(in).stage, frame ? kReproLower : kReproDone) << frame;
+  }
+}
+
 TEST(ReproductionPolicy, RefusesModelsItCannotUse) {
   StageModels models;
   models.lift = impedanceModel(learning::kStageLift, 0.33, 0.49, 6.0);

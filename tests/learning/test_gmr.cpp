@@ -112,6 +112,55 @@ TEST(Gmr, TwoComponentsEqualAnalyticMixtureConditional) {
   }
 }
 
+TEST(Gmr, InputNoiseIsTheConditionalOfTheModelWithInflatedInputCovariances) {
+  Eigen::VectorXd mu0(3), mu1(3);
+  mu0 << 0.0, 0.0, 1.0;
+  mu1 << 1.5, -0.5, -2.0;
+  const GmmModel m = makeModel({0.35, 0.65}, {mu0, mu1}, {spd(3, 2, 0.5), spd(3, 3, 0.8)});
+  const std::vector<int> in = {0, 1}, out = {2};
+  const double sigma = 0.3;
+  GmmModel inflated = m;
+  for (auto& c : inflated.covariances) c.topLeftCorner(2, 2).diagonal().array() += sigma * sigma;
+  WeightOptions opt;
+  opt.input_noise_std = sigma;
+  Gmr gmr(m, in, out, opt);
+  Eigen::VectorXd mean(1), ref_mean;
+  Eigen::MatrixXd cov(1, 1), ref_cov;
+  for (double t = -2.0; t <= 3.0; t += 0.5) {
+    const Eigen::Vector2d x(t, 0.3 - 0.4 * t);
+    gmr.query(x, mean, cov);
+    analytic(inflated, in, out, x, ref_mean, ref_cov);
+    EXPECT_NEAR(mean(0), ref_mean(0), 1e-9) << t;
+    EXPECT_NEAR(cov(0, 0), ref_cov(0, 0), 1e-9) << t;
+  }
+}
+
+// A component of a demonstrated path: long along s (input 0), 1 mm thin across it (input 1), with a chance
+// correlation of the across-path offset and the output (speed). Plain GMR turns 1 cm across into the full
+// regression gain sigma_nv / sigma_nn * 0.01 = 0.1 m/s; with query noise sigma the gain is sigma_nv / (sigma_nn +
+// sigma^2), here 0.02 m: 1e-5 / (1e-6 + 4e-4) = 0.0249 per m, 0.25 mm/s for 1 cm.
+TEST(Gmr, InputNoiseBoundsTheGainAcrossAThinComponent) {
+  Eigen::Vector3d mu(0.5, 0.0, 0.06);
+  Eigen::Matrix3d c;
+  c << 0.01, 0, 0,    //
+      0, 1e-6, 1e-5,  //
+      0, 1e-5, 1.01e-4;
+  const GmmModel m = makeModel({1.0}, {mu}, {c});
+  Eigen::VectorXd v(1);
+  Gmr plain(m, {0, 1}, {2});
+  plain.queryMean(Eigen::Vector2d(0.5, 0.01), v);
+  EXPECT_NEAR(v(0), 0.06 + 10.0 * 0.01, 1e-12);
+  WeightOptions opt;
+  opt.input_noise_std = 0.02;
+  Gmr noisy(m, {0, 1}, {2}, opt);
+  noisy.queryMean(Eigen::Vector2d(0.5, 0.01), v);
+  EXPECT_NEAR(v(0), 0.06 + 1e-5 / (1e-6 + 4e-4) * 0.01, 1e-12);
+  opt.input_noise_std = -0.01;
+  EXPECT_THROW(Gmr(m, {0, 1}, {2}, opt), ModelError);
+  opt.input_noise_std = std::nan("");
+  EXPECT_THROW(Gmr(m, {0, 1}, {2}, opt), ModelError);
+}
+
 TEST(Gmr, FarQueryUsesNearestComponentFallback) {
   std::vector<Eigen::VectorXd> means;
   std::vector<Eigen::MatrixXd> covs;

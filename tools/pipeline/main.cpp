@@ -26,6 +26,15 @@ int main(int argc, char** argv) {
   app.add_option("--kn", o.k_n, "null-space gain k_N of the controllers (paper: 0.07, which only rescales time)");
   app.add_option("--controller-arg", o.controller_args, "extra cocarry-controller argument (repeatable)")
       ->allow_extra_args(false);
+  app.add_option("--demo-settle-s", o.demo_settle_s,
+                 "record each demonstration this long after the script's lowering ends [s]")
+      ->check(CLI::Range(0.0, 60.0));
+  app.add_option("--reproduction-user", o.reproduction_user,
+                 "the reproduction's simulated user: follow (follows the robot's lead) or user (the script)")
+      ->check(CLI::IsMember({"follow", "user"}));
+  app.add_flag("--reuse-demos", o.reuse_demos,
+               "keep the demonstration logs of an earlier run in --out (same scenario, payloads and count): "
+               "retrain from them and reproduce");
   CLI11_PARSE(app, argc, argv);
   try {
     session::ensureNetns(argc, argv);

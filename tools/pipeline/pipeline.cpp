@@ -91,6 +91,14 @@ int runPipeline(const PipelineOptions& opt) {
   const int64_t seed0 = opt.seed >= 0 ? opt.seed : static_cast<int64_t>(sc.experiment.demonstration_seed);
   checkFeasible(sc, payloads);
   fs::create_directories(opt.out_dir);
+  if (opt.reuse_demos) {
+    // The demonstrations were recorded under the run folder's scenario: it must be the one asked for now.
+    const std::string kept = opt.out_dir + "/scenario.yaml";
+    if (!fs::exists(kept)) throw std::runtime_error("--reuse-demos: " + kept + " not found (no earlier run there)");
+    if (sim::dumpScenario(sim::loadScenario(kept)) != sim::dumpScenario(sc))
+      throw std::runtime_error("--reuse-demos: the scenario differs from the one the demonstrations in " + opt.out_dir +
+                               " were recorded with");
+  }
   { std::ofstream(opt.out_dir + "/scenario.yaml") << sim::dumpScenario(sc); }
   const std::string scenario_file = fs::absolute(opt.out_dir + "/scenario.yaml").string();
   std::cout << "cocarry-run: " << payloads.size() << " payload(s), " << demos << " demonstration(s) each, clock "
@@ -111,6 +119,11 @@ int runPipeline(const PipelineOptions& opt) {
     for (int i = 1; i <= demos; ++i) {
       const auto t0 = std::chrono::steady_clock::now();
       const std::string log = d.logs + "/demo_" + std::to_string(i) + ".lcmlog";
+      if (opt.reuse_demos) {
+        if (!fs::exists(log)) throw std::runtime_error("--reuse-demos: " + log + " not found");
+        std::cout << "  [" << tag.str() << "] demonstration " << i << "/" << demos << ": kept " << log << std::endl;
+        continue;
+      }
       session::Session s(bus, mon);
       s.add({"lcm-logger", {"lcm-logger", "--quiet", "-f", log}, false});
       std::vector<std::string> ctl = {"cocarry-controller", "--mode", "admittance", "--kn", fmt(opt.k_n, 6)};
@@ -120,7 +133,7 @@ int runPipeline(const PipelineOptions& opt) {
       s.add({"cocarry-plant",
              {"cocarry-plant", "--scenario", scenario_file, "--clock", opt.clock, "--people", "demo", "--payload",
               fmt(m, 6), "--script-start-s", "0", "--script-seed", std::to_string(seed0 + i), "--exit-after-script-s",
-              "1"},
+              fmt(opt.demo_settle_s, 6)},
              true,
              true});
       int stage = -1;
@@ -145,6 +158,13 @@ int runPipeline(const PipelineOptions& opt) {
       exportCsv(log, d.csv, "demo_" + std::to_string(i), {"STATE", "DEMO_HANDLE_FT", "GROUND_TRUTH"});
     }
     // ---------------- learning ----------------
+    if (opt.reuse_demos) {
+      int n = 0;
+      for (const auto& e : fs::directory_iterator(d.logs)) n += e.path().extension() == ".lcmlog";
+      if (n != demos)
+        throw std::runtime_error("--reuse-demos: " + d.logs + " holds " + std::to_string(n) + " logs, not " +
+                                 std::to_string(demos) + " (the learner trains on all of them)");
+    }
     {
       const auto t0 = std::chrono::steady_clock::now();
       std::cout << "  [" << tag.str() << "] training from " << demos << " logs" << std::endl;
@@ -190,12 +210,12 @@ int runPipeline(const PipelineOptions& opt) {
       s.add({"cocarry-controller", ctl});
       s.add({"cocarry-learner", {"cocarry-learner", "--models", d.models, "--publish", "--republish-s", "0.5"}});
       s.add({"cocarry-observer", {"cocarry-observer"}});
-      s.add(
-          {"cocarry-plant",
-           {"cocarry-plant", "--scenario", scenario_file, "--clock", opt.clock, "--people", "user", "--payload",
-            fmt(m, 6), "--script-start-s", "0", "--script-seed", std::to_string(seed0), "--exit-after-script-s", "20"},
-           true,
-           true});
+      s.add({"cocarry-plant",
+             {"cocarry-plant", "--scenario", scenario_file, "--clock", opt.clock, "--people", opt.reproduction_user,
+              "--payload", fmt(m, 6), "--script-start-s", "0", "--script-seed", std::to_string(seed0),
+              "--exit-after-script-s", "20"},
+             true,
+             true});
       int stage = -1;
       double sim_t = 0, done_at = -1;
       bool faulted = false;

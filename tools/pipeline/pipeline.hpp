@@ -19,6 +19,15 @@ struct PipelineOptions {
   bool plots = true;
   double k_n = 0.7;  // null-space gain of the run's controllers (the paper's 0.07 is 10x slower; see README)
   std::vector<std::string> controller_args;  // extra arguments for every cocarry-controller of the run
+  double demo_settle_s = 5.0;  // a demonstration is recorded this long after the script's lowering ends [s]: the
+                               // admittance (Psi_z / K = 400 / 300 N s/m / N/m = 1.3 s) lags the demonstrator by
+                               // ~1.4 cm when the script ends; 1 s (as before) cut the lowering short, and the
+                               // segmentation took the unsettled end as the lowering's rest level
+  bool reuse_demos = false;
+  // The user of the reproduction: "follow" (follows the robot's lead, people.user_follow_delay late) or "user" (the
+  // demonstrations' script, blind to what the robot does: the robot then fights a partner on another timetable).
+  std::string reproduction_user =
+      "follow";  // keep the demonstration logs already in the run folder: retrain and reproduce only
 };
 
 /// Returns 0 when every stage ran and every target was met, 3 when it ran but a target was missed; throws with
