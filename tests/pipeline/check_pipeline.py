@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Checks a reduced cocarry-run (tests/pipeline/scenario_short.yaml): every stage ran, the reproduction reached its
-targets (lift within 1 cm, carry within 5 cm), and the learned demonstrator force has the right sign and magnitude
+targets (lift within 1 cm, carry x and y each within 5 cm), and the learned demonstrator force has the right sign and magnitude
 (the robot side's share of the weight, m g (1 - user share) = m g / 2, as the stable support force, within 30 %:
 the demonstrator's lead and the observer's lag make it differ, the sign and order of magnitude must not).
 Usage: check_pipeline.py RUN_DIR"""
@@ -20,9 +20,9 @@ for p in rep["payloads"]:
         "all stages reached": p["stages_reached"] == ["carry", "lift", "lower"],
         "no safe stop": not p["safe_stop"],
         "lift within 1 cm": p["targets"]["lift_within_1cm"],
-        # The issue's 5 cm carry target is reported in report.md and currently missed (see the issue note);
-        # what this test holds the system to is that the carry ends near the target, not beside the start.
-        "carry ends within 0.25 m of the target": math.hypot(p["dx_m"] - p["target_dx_m"], p["dy_m"] - p["target_dy_m"]) <= 0.25,
+        # The issue's targets: x and y each within 5 cm of the scenario's carry displacement.
+        "carry x within 5 cm": p["targets"]["x_within_5cm"],
+        "carry y within 5 cm": p["targets"]["y_within_5cm"],
         "support force up, within 30 %% of m g / 2 = %.2f N" % expect: support > 0 and abs(support - expect) <= 0.3 * expect,
         "demonstrations lifted within 1 cm": abs(p["demo_lift_height_m"] - p["target_lift_m"]) <= 0.01,
     }

@@ -30,14 +30,6 @@ std::string joinValues(const std::vector<double>& v, int precision = 17) {
   return o.str();
 }
 
-struct ReconfigResult {
-  std::vector<double> q_final;  // 11
-  PlatformPose pose_final;
-  double sigma0 = 0, sigma_final = 0, sim_s = 0, max_drift = 0, max_orientation_drift = 0;
-  bool converged = false;
-  double platform_travel = 0;
-};
-
 struct PayloadResult {
   std::string config;
   double payload = 0;
@@ -68,6 +60,8 @@ std::vector<std::string> baseArgs(const ForceCapabilityOptions& opt) {
   if (!opt.scenario.empty()) a = {"--scenario", opt.scenario};
   return a;
 }
+
+}  // namespace
 
 ReconfigResult reconfigure(bus::Bus& bus, bus::ProcessMonitor& mon, const ForceCapabilityOptions& opt) {
   session::Session s(bus, mon);
@@ -143,6 +137,8 @@ ReconfigResult reconfigure(bus::Bus& bus, bus::ProcessMonitor& mon, const ForceC
   for (const auto& f : s.faults()) std::cerr << "  fault during reconfiguration: " << f << std::endl;
   return r;
 }
+
+namespace {
 
 PayloadResult payloadRun(bus::Bus& bus, bus::ProcessMonitor& mon, const ForceCapabilityOptions& opt,
                          const std::string& config, const std::vector<double>& q, double payload) {

@@ -4,6 +4,9 @@
 #include <string>
 #include <vector>
 
+#include "model/wmm_kinematics.hpp"
+#include "session/session.hpp"
+
 namespace cocarry::experiment {
 
 struct ForceCapabilityOptions {
@@ -20,6 +23,19 @@ struct ForceCapabilityOptions {
   double wall_timeout_s = 300;                // per run
   bool plots = true;
 };
+
+struct ReconfigResult {
+  std::vector<double> q_final;  // 11: wheel angles, arm joints [rad]
+  PlatformPose pose_final;
+  double sigma0 = 0, sigma_final = 0, sim_s = 0, max_drift = 0, max_orientation_drift = 0;
+  bool converged = false;
+  double platform_travel = 0;
+};
+
+/// The null-space reconfiguration alone (plant without payload, observer, controller in reconfigure mode) from the
+/// scenario's start until sigma converges or max_reconfig_s; writes reconfiguration.csv and
+/// reconfiguration_states.csv to opt.out_dir (which must exist). Throws session::SessionError on failure.
+ReconfigResult reconfigure(bus::Bus& bus, bus::ProcessMonitor& mon, const ForceCapabilityOptions& opt);
 
 /// Runs everything, writes report.json / report.md / CSVs / PNGs to out_dir; returns 0 if the targets are met,
 /// 3 if the run worked but a target was missed, throws on failure.

@@ -1,4 +1,4 @@
 add_executable(cocarry-run main.cpp pipeline.cpp)
-target_link_libraries(cocarry-run PRIVATE cocarry_session cocarry_sim nlohmann_json::nlohmann_json cocarry_warnings)
+target_link_libraries(cocarry-run PRIVATE cocarry_session cocarry_experiment cocarry_sim nlohmann_json::nlohmann_json cocarry_warnings)
 target_compile_definitions(cocarry-run PRIVATE COCARRY_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 set_target_properties(cocarry-run PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -32,6 +32,10 @@ int main(int argc, char** argv) {
   app.add_option("--reproduction-user", o.reproduction_user,
                  "the reproduction's simulated user: follow (follows the robot's lead) or user (the script)")
       ->check(CLI::IsMember({"follow", "user"}));
+  app.add_option("--prepare", o.prepare,
+                 "auto: a payload the start configuration cannot hold starts from the null-space optimum, "
+                 "reconfigured before grasping; always: every payload; never: refuse such a payload")
+      ->check(CLI::IsMember({"auto", "always", "never"}));
   app.add_flag("--reuse-demos", o.reuse_demos,
                "keep the demonstration logs of an earlier run in --out (same scenario, payloads and count): "
                "retrain from them and reproduce");

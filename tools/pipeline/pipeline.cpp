@@ -10,10 +10,13 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 
 #include "bus/cli.hpp"
+#include "experiment/force_capability.hpp"
 #include "model/arm_kinematics.hpp"
 #include "session/session.hpp"
 #include "sim/src/scenario.hpp"
@@ -38,23 +41,27 @@ const char* stageName(int s) {
   return s >= 0 && s <= 4 ? names[s] : "?";
 }
 
-/// Refuses scenarios the robot cannot do, before anything moves.
-void checkFeasible(const sim::Scenario& sc, const std::vector<double>& payloads) {
+/// Why the robot cannot hold payload m at the scenario's start configuration ("" if it can): its motors carry its
+/// share of the object at the tool point while the learned force drives it.
+std::string infeasibility(const sim::Scenario& sc, double m) {
+  if (!(m > 0) || m > 8) return "payload " + fmt(m) + " kg: the plant takes 0 < m <= 8 kg";
+  const RobotModel model = RobotModel::load(sc.plant.urdf.empty() ? defaultUrdfPath() : sc.plant.urdf);
+  const ArmKinematics arm(model);
+  const double share = 1.0 - sc.plant.people.user_weight_share;
+  const Vector7d tau = arm.gravityTorques(sc.plant.q_init.tail<7>(), GravityOptions{true, share * m, sc.plant.gravity});
+  for (int i = 0; i < 7; ++i)
+    if (std::abs(tau[i]) >= model.joints[i].effort_limit)
+      return "payload " + fmt(m) + " kg is beyond the robot's capability: holding its share (" + fmt(share * m) +
+             " kg) at the start configuration needs " + fmt(std::abs(tau[i])) + " N m at joint " +
+             std::to_string(i + 1) + ", limit " + fmt(model.joints[i].effort_limit) + " N m";
+  return "";
+}
+
+/// Refuses lift heights out of the arm's reach, before anything moves.
+void checkReach(const sim::Scenario& sc) {
   const RobotModel model = RobotModel::load(sc.plant.urdf.empty() ? defaultUrdfPath() : sc.plant.urdf);
   const ArmKinematics arm(model);
   const Vector7d q = sc.plant.q_init.tail<7>();
-  const double share = 1.0 - sc.plant.people.user_weight_share;
-  for (double m : payloads) {
-    if (!(m > 0) || m > 8) throw std::runtime_error("payload " + fmt(m) + " kg: the plant takes 0 < m <= 8 kg");
-    // The robot's motors carry its share of the object at the tool point while the learned force drives it.
-    const Vector7d tau = arm.gravityTorques(q, GravityOptions{true, share * m, sc.plant.gravity});
-    for (int i = 0; i < 7; ++i)
-      if (std::abs(tau[i]) >= model.joints[i].effort_limit)
-        throw std::runtime_error("payload " + fmt(m) + " kg is beyond the robot's capability: holding its share (" +
-                                 fmt(share * m) + " kg) at the start configuration needs " + fmt(std::abs(tau[i])) +
-                                 " N m at joint " + std::to_string(i + 1) + ", limit " +
-                                 fmt(model.joints[i].effort_limit) + " N m");
-  }
   // Lift height: the flange must stay within the arm's reach from the shoulder (joint 2).
   ArmState s;
   arm.forward(q, s);
@@ -89,7 +96,12 @@ int runPipeline(const PipelineOptions& opt) {
   std::vector<double> payloads = opt.payloads.empty() ? sc.experiment.payloads_kg : opt.payloads;
   const int demos = opt.demonstrations > 0 ? opt.demonstrations : sc.experiment.demonstrations;
   const int64_t seed0 = opt.seed >= 0 ? opt.seed : static_cast<int64_t>(sc.experiment.demonstration_seed);
-  checkFeasible(sc, payloads);
+  if (!(opt.prepare == "auto" || opt.prepare == "always" || opt.prepare == "never"))
+    throw std::runtime_error("prepare must be auto, always or never, not " + opt.prepare);
+  checkReach(sc);
+  for (double m : payloads)
+    if (const std::string why = infeasibility(sc, m); !why.empty() && (opt.prepare == "never" || !(m > 0) || m > 8))
+      throw std::runtime_error(why);
   fs::create_directories(opt.out_dir);
   if (opt.reuse_demos) {
     // The demonstrations were recorded under the run folder's scenario: it must be the one asked for now.
@@ -106,8 +118,45 @@ int runPipeline(const PipelineOptions& opt) {
 
   bus::Bus bus(bus::BusOptions{});
   bus::ProcessMonitor mon(bus, "cocarry-run");
+  // ---------------- preparation ----------------
+  // A payload the start configuration cannot hold (or every payload, --prepare always): the null-space optimisation
+  // (the paper's, which runs throughout the task) is run to convergence before the object is grasped, and that
+  // payload's trials start from the configuration it reached (same flange pose). Checked again there.
+  std::map<double, std::string> scenario_of;
+  std::optional<experiment::ReconfigResult> prepared;
+  for (double m : payloads) {
+    const std::string why = infeasibility(sc, m);
+    scenario_of[m] = scenario_file;
+    if (opt.prepare == "never" || (opt.prepare == "auto" && why.empty())) continue;
+    if (!prepared) {
+      const auto t0 = std::chrono::steady_clock::now();
+      std::cout << "  preparing: " << (why.empty() ? "--prepare always" : why)
+                << "; null-space reconfiguration before grasping" << std::endl;
+      experiment::ForceCapabilityOptions fo;
+      fo.out_dir = opt.out_dir + "/prepare";
+      fo.scenario = scenario_file;
+      fo.k_n = opt.k_n;
+      fo.wall_timeout_s = opt.stage_wall_timeout_s;
+      fs::create_directories(fo.out_dir);
+      prepared = experiment::reconfigure(bus, mon, fo);
+      sim::Scenario sp = sc;
+      for (int i = 0; i < 11; ++i) sp.plant.q_init[i] = prepared->q_final[static_cast<size_t>(i)];
+      sp.plant.pose_init = prepared->pose_final;
+      std::ofstream(opt.out_dir + "/scenario_prepared.yaml") << sim::dumpScenario(sp);
+      std::cout << "  prepared: " << (prepared->converged ? "converged" : "time bound reached") << " after "
+                << fmt(prepared->sim_s, 4) << " s sim (" << fmt(wallSince(t0), 3) << " s wall), sigma "
+                << fmt(prepared->sigma0) << " -> " << fmt(prepared->sigma_final) << ", flange drift "
+                << fmt(prepared->max_drift * 1e3, 2) << " mm, platform travel " << fmt(prepared->platform_travel)
+                << " m -> " << opt.out_dir << "/scenario_prepared.yaml" << std::endl;
+    }
+    const std::string prepared_file = fs::absolute(opt.out_dir + "/scenario_prepared.yaml").string();
+    if (const std::string still = infeasibility(sim::loadScenario(prepared_file), m); !still.empty())
+      throw std::runtime_error(still + " (also after the null-space reconfiguration)");
+    scenario_of[m] = prepared_file;
+  }
   nlohmann::json summary = nlohmann::json::array();
   for (double m : payloads) {
+    const std::string& payload_scenario = scenario_of[m];
     std::ostringstream tag;
     tag << m << "kg";
     RunDirs d{opt.out_dir + "/logs/" + tag.str(), opt.out_dir + "/models/" + tag.str(),
@@ -131,7 +180,7 @@ int runPipeline(const PipelineOptions& opt) {
       s.add({"cocarry-controller", ctl});
       s.add({"cocarry-observer", {"cocarry-observer"}});
       s.add({"cocarry-plant",
-             {"cocarry-plant", "--scenario", scenario_file, "--clock", opt.clock, "--people", "demo", "--payload",
+             {"cocarry-plant", "--scenario", payload_scenario, "--clock", opt.clock, "--people", "demo", "--payload",
               fmt(m, 6), "--script-start-s", "0", "--script-seed", std::to_string(seed0 + i), "--exit-after-script-s",
               fmt(opt.demo_settle_s, 6)},
              true,
@@ -211,7 +260,7 @@ int runPipeline(const PipelineOptions& opt) {
       s.add({"cocarry-learner", {"cocarry-learner", "--models", d.models, "--publish", "--republish-s", "0.5"}});
       s.add({"cocarry-observer", {"cocarry-observer"}});
       s.add({"cocarry-plant",
-             {"cocarry-plant", "--scenario", scenario_file, "--clock", opt.clock, "--people", opt.reproduction_user,
+             {"cocarry-plant", "--scenario", payload_scenario, "--clock", opt.clock, "--people", opt.reproduction_user,
               "--payload", fmt(m, 6), "--script-start-s", "0", "--script-seed", std::to_string(seed0),
               "--exit-after-script-s", "20"},
              true,
@@ -243,8 +292,11 @@ int runPipeline(const PipelineOptions& opt) {
       fs::rename(log, d.logs + "/../reproduction_" + tag.str() + ".lcmlog");
       exportCsv(d.logs + "/../reproduction_" + tag.str() + ".lcmlog", d.csv, "reproduction",
                 {"STATE", "TASK_STATUS", "WRENCH_ESTIMATE", "GROUND_TRUTH"});
-      summary.push_back(
-          {{"payload_kg", m}, {"completed", done_at >= 0}, {"safe_stop", faulted}, {"faults", s.faults()}});
+      summary.push_back({{"payload_kg", m},
+                         {"completed", done_at >= 0},
+                         {"safe_stop", faulted},
+                         {"faults", s.faults()},
+                         {"scenario", payload_scenario}});
     }
   }
   std::ofstream(opt.out_dir + "/run_status.json") << summary.dump(2) << "\n";

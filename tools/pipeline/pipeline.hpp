@@ -24,6 +24,9 @@ struct PipelineOptions {
                                // ~1.4 cm when the script ends; 1 s (as before) cut the lowering short, and the
                                // segmentation took the unsettled end as the lowering's rest level
   bool reuse_demos = false;
+  // auto: a payload the start configuration cannot hold starts from the null-space optimum (reconfigured before
+  // grasping); always: every payload does; never: such a payload is refused.
+  std::string prepare = "auto";
   // The user of the reproduction: "follow" (follows the robot's lead, people.user_follow_delay late) or "user" (the
   // demonstrations' script, blind to what the robot does: the robot then fights a partner on another timetable).
   std::string reproduction_user =
