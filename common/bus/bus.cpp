@@ -22,6 +22,11 @@ Channels::Channels(const std::string& p)
       controller_mode(p + "CONTROLLER_MODE"),
       sim_control(p + "SIM_CONTROL") {}
 
+std::string withRecvBuffer(const std::string& url, int64_t bytes) {
+  if (url.rfind("udpm://", 0) != 0 || url.find("recv_buf_size=") != std::string::npos || bytes <= 0) return url;
+  return url + (url.find('?') == std::string::npos ? "?" : "&") + "recv_buf_size=" + std::to_string(bytes);
+}
+
 std::string resolveUrl(const BusOptions& opt, std::string* warning) {
   std::string url = opt.url;
   if (url.empty()) {

@@ -59,4 +59,9 @@ int64_t monotonicUs();
 /// Resolves the URL from options and environment and enforces the ttl rule. Exposed for tests.
 std::string resolveUrl(const BusOptions& opt, std::string* warning);
 
+/// Adds ?recv_buf_size=BYTES (or &...) to a udpm:// URL that has none; other URLs are returned unchanged. For a
+/// subscriber that needs every message of a 1 kHz stream: the kernel's default socket buffer (208 KB) overflows in
+/// bursts and drops datagrams silently. The kernel caps the request at net.core.rmem_max.
+std::string withRecvBuffer(const std::string& url, int64_t bytes);
+
 }  // namespace cocarry::bus

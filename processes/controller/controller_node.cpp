@@ -208,7 +208,13 @@ void ControllerNode::reportReason(const ControllerOutput& out) {
   if (last_reason_ != StopReason::None && last_reason_ != StopReason::TorqueSaturation &&
       last_reason_ != StopReason::JointLimit)
     monitor_.clear(faultCode(last_reason_));
-  if (out.reason != StopReason::None) {
+  if (out.reason == StopReason::StaleWrench && !wrench_.has()) {
+    // Start-up: the observer has not answered the first states yet. The output is zero, as for a stale estimate,
+    // but nothing has failed, so no FAULT (every session began with one, and the run's fault list with a false
+    // alarm). An estimate that was fresh and then went stale is a fault.
+    if (!announced_wrench_wait_) std::cerr << "cocarry-controller: waiting for the first WRENCH_ESTIMATE" << std::endl;
+    announced_wrench_wait_ = true;
+  } else if (out.reason != StopReason::None) {
     std::string detail = std::string("controller output zero: ") + toString(out.reason);
     if (out.reason_joint >= 0) detail += " at joint " + std::to_string(out.reason_joint + 1);
     monitor_.raise(faultCode(out.reason), toString(out.reason), detail);

@@ -68,6 +68,7 @@ class ControllerNode {
   bool have_last_utime_ = false;
   int64_t last_mode_seq_ = -1;
   StopReason last_reason_ = StopReason::None;
+  bool announced_wrench_wait_ = false;  // start-up wait for the observer printed (not a fault)
   bool pending_ = false;
   robot_state_t pending_state_{};
   int64_t pending_since_us_ = 0;

@@ -98,8 +98,7 @@ int main(int argc, char** argv) {
       const char* env = std::getenv("LCM_DEFAULT_URL");
       bus_opt.url = (env && *env) ? env : bus::kDefaultUrl;
     }
-    if (bus_opt.url.rfind("udpm://", 0) == 0 && bus_opt.url.find("recv_buf_size=") == std::string::npos)
-      bus_opt.url += (bus_opt.url.find('?') == std::string::npos ? "?" : "&") + std::string("recv_buf_size=4194304");
+    bus_opt.url = bus::withRecvBuffer(bus_opt.url, 4194304);
     bus::Bus bus(bus_opt);
     bus::ProcessMonitor monitor(bus, "cocarry-controller");
     ControllerNode node(bus, monitor, kin, p, modeNames().at(mode_name), node_opt, repro);

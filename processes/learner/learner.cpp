@@ -177,7 +177,11 @@ int publishModels(const StageModelSet& models, const LearnerOptions& o, std::ost
 
 std::vector<lfd::Demonstration> collectLive(const LearnerOptions& o, std::ostream& log) {
   if (o.live_demos < 1) throw InputError("--live needs --live-demos N >= 1");
-  bus::Bus bus(o.bus);
+  // Every sample counts: a large socket buffer, and STATE's sequence numbers checked (the kernel drops datagrams
+  // silently when the buffer is full; a replay by lcm-logplayer -s 4 lost 2 % of the states with the default one).
+  bus::BusOptions bus_opt = o.bus;
+  bus_opt.url = bus::withRecvBuffer(bus::resolveUrl(o.bus, nullptr), o.live_recv_buf_bytes);
+  bus::Bus bus(bus_opt);
   bus::ProcessMonitor monitor(bus, "cocarry-learner");
   lfd::FlangeKinematics kin(RobotModel::load(o.urdf));
   const bool want_jacobian = o.load.assemble.velocity == lfd::VelocitySource::Jacobian;
@@ -186,10 +190,13 @@ std::vector<lfd::Demonstration> collectLive(const LearnerOptions& o, std::ostrea
   std::vector<lfd::ForceRecord> forces, wrenches;
   bool active = false;
   int64_t last_ft_us = 0;
+  int64_t last_state_seq = -1, missing_states = 0, total_missing = 0;
   bus::InboxOptions deep;
   deep.queue_capacity = 4096;  // every sample is needed, not only the latest
   bus::Inbox<robot_state_t> state_in(bus, monitor, bus.channels().state, deep, [&](const robot_state_t& m) {
     const lfd::StateRecord s = stateRecord(m, want_jacobian ? &kin : nullptr);
+    if (last_state_seq >= 0 && m.seq > last_state_seq + 1) missing_states += m.seq - last_state_seq - 1;
+    last_state_seq = m.seq;
     if (active) {
       states.push_back(s);
     } else {
@@ -200,6 +207,7 @@ std::vector<lfd::Demonstration> collectLive(const LearnerOptions& o, std::ostrea
   bus::Inbox<ft_sensor_t> ft_in(bus, monitor, bus.channels().demo_handle_ft, deep, [&](const ft_sensor_t& m) {
     if (!active) {
       active = true;
+      missing_states = 0;
       states.assign(preroll.begin(), preroll.end());
       preroll.clear();
       log << "cocarry-learner: demonstration started (" << bus.channels().demo_handle_ft << ")\n";
@@ -235,8 +243,13 @@ std::vector<lfd::Demonstration> collectLive(const LearnerOptions& o, std::ostrea
                                                           std::move(wrenches), o.load.assemble);
         lfd::segmentDemonstration(d, o.segment);  // a demonstration that cannot be segmented is not kept
         log << "cocarry-learner: " << source << ": " << d.samples.size() << " samples ("
-            << d.samples.back().t - d.samples.front().t << " s) — demonstration " << demos.size() + 1 << " of "
-            << o.live_demos << "\n";
+            << d.samples.back().t - d.samples.front().t << " s), " << missing_states
+            << " STATE messages missing (sequence gaps) — demonstration " << demos.size() + 1 << " of " << o.live_demos
+            << "\n";
+        if (missing_states > 0)
+          log << "cocarry-learner: warning: " << source << " lost " << missing_states
+              << " states on the way; training uses the rest (a log replayed offline loses none)\n";
+        total_missing += missing_states;
         demos.push_back(std::move(d));
       } catch (const InputError& e) {
         log << "cocarry-learner: warning: discarded " << e.what() << "\n";
@@ -246,6 +259,7 @@ std::vector<lfd::Demonstration> collectLive(const LearnerOptions& o, std::ostrea
       wrenches.clear();
     }
   }
+  log << "cocarry-learner: live collection done: " << total_missing << " STATE messages missing in total\n";
   return demos;
 }
 

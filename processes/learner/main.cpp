@@ -74,6 +74,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--live-timeout-s", o.live_timeout_s, "give up collecting after this long [s] (default: never)")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--live-recv-buf-bytes", o.live_recv_buf_bytes,
+                 "live mode: socket receive buffer to ask for (udpm; capped by net.core.rmem_max) [bytes]")
+      ->check(CLI::Range(int64_t{0}, int64_t{1} << 30));
   CLI11_PARSE(app, argc, argv);
   try {
     const int modes = (!o.logs.empty()) + o.live + (!o.models_dir.empty());

@@ -36,8 +36,8 @@ struct RecordArgs {
 int runRecord(const RecordArgs& a) {
   const std::string path = resolveOutPath(a.out, a.force);
   bus::BusOptions bo;
-  bo.url =
-      withRecvBuffer(bus::resolveUrl(bus::BusOptions{a.url, a.allow_network, a.prefix}, nullptr), a.recv_buf_bytes);
+  bo.url = bus::withRecvBuffer(bus::resolveUrl(bus::BusOptions{a.url, a.allow_network, a.prefix}, nullptr),
+                               a.recv_buf_bytes);
   bo.allow_network = a.allow_network;
   bo.channel_prefix = a.prefix;
   bus::Bus bus(bo);

@@ -60,11 +60,6 @@ std::string resolveOutPath(const std::string& out, bool force) {
   return out;
 }
 
-std::string withRecvBuffer(const std::string& url, int64_t bytes) {
-  if (url.rfind("udpm://", 0) != 0 || url.find("recv_buf_size=") != std::string::npos || bytes <= 0) return url;
-  return url + (url.find('?') == std::string::npos ? "?" : "&") + "recv_buf_size=" + std::to_string(bytes);
-}
-
 int64_t ownUdpDrops() {
   // Socket inodes of this process.
   std::set<std::string> inodes;

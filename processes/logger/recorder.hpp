@@ -29,9 +29,6 @@ struct ChannelCount {
 /// Throws cocarry::InputError.
 std::string resolveOutPath(const std::string& out, bool force);
 
-/// Adds ?recv_buf_size=BYTES (or &...) to a udpm:// URL that has none; other URLs are returned unchanged.
-std::string withRecvBuffer(const std::string& url, int64_t bytes);
-
 /// Datagrams the kernel dropped on this process's own UDP sockets (full receive buffer), from the `drops` column
 /// of /proc/net/udp; -1 if unknown. LCM's own queue drops are not visible to the kernel: see Recorder counts.
 int64_t ownUdpDrops();

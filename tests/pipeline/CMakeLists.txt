@@ -6,5 +6,14 @@ if(LCM_LOGGER)
   cocarry_add_netns_test(pipeline.reduced
     COMMAND sh -c "rm -rf run && $<TARGET_FILE:cocarry-run> --scenario ${CMAKE_CURRENT_SOURCE_DIR}/scenario_short.yaml --out run --no-plots --stage-timeout-s 300; rc=$?; test $rc -le 3 && /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_pipeline.py run"
     TIMEOUT 900 LABELS "pipeline")
-  set_tests_properties(pipeline.reduced PROPERTIES RUN_SERIAL TRUE)
+  set_tests_properties(pipeline.reduced PROPERTIES RUN_SERIAL TRUE FIXTURES_SETUP pipeline_run)
+  # The captured demonstration logs, trained again offline and replayed by lcm-logplayer to a live learner: the same
+  # models as cocarry-run's.
+  find_program(LCM_LOGPLAYER lcm-logplayer)
+  if(LCM_LOGPLAYER)
+    cocarry_add_netns_test(pipeline.replay_learner
+      COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/replay_learner.sh ${CMAKE_CURRENT_BINARY_DIR}/run 100
+      TIMEOUT 600 LABELS "pipeline")
+    set_tests_properties(pipeline.replay_learner PROPERTIES FIXTURES_REQUIRED pipeline_run RUN_SERIAL TRUE)
+  endif()
 endif()
