@@ -1,10 +1,12 @@
 # End to end at reduced size: one payload, two demonstrations recorded by lcm-logger, offline training,
-# reproduction, report; then the reproduction's targets and the learned force are checked.
+# reproduction, report, with lcm-spy's decoder on the bus throughout; then the reproduction's targets and the
+# learned force are checked.
 include(${CMAKE_SOURCE_DIR}/tests/multiproc/CocarryNetnsTest.cmake)
 find_program(LCM_LOGGER lcm-logger)
 if(LCM_LOGGER)
   cocarry_add_netns_test(pipeline.reduced
-    COMMAND sh -c "rm -rf run && $<TARGET_FILE:cocarry-run> --scenario ${CMAKE_CURRENT_SOURCE_DIR}/scenario_short.yaml --out run --no-plots --stage-timeout-s 300; rc=$?; test $rc -le 3 && /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_pipeline.py run"
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_reduced.sh ${CMAKE_CURRENT_SOURCE_DIR}/scenario_short.yaml
+            ${CMAKE_BINARY_DIR}/cocarry_types.jar
     TIMEOUT 900 LABELS "pipeline")
   set_tests_properties(pipeline.reduced PROPERTIES RUN_SERIAL TRUE FIXTURES_SETUP pipeline_run)
   # The captured demonstration logs, trained again offline and replayed by lcm-logplayer to a live learner: the same

@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# pipeline.reduced (inside a private network namespace, see CocarryNetnsTest.cmake): cocarry-run at reduced size
+# (tests/pipeline/scenario_short.yaml: one payload, two demonstrations, short carry), with lcm-spy's decoder
+# (SpyDecode.java: lcm.spy.LCMTypeDatabase and the types jar, as cocarry-spy) listening on the bus throughout; then
+# check_pipeline.py on the run folder. Leaves the run folder in ./run for pipeline.replay_learner.
+#   run_reduced.sh SCENARIO TYPES_JAR
+set -uo pipefail
+SCENARIO=${1:?usage: run_reduced.sh SCENARIO TYPES_JAR}
+JAR=${2:?usage: run_reduced.sh SCENARIO TYPES_JAR}
+HERE=$(cd "$(dirname "$0")" && pwd)
+fail() { echo "FAIL: $*" >&2; exit 1; }
+[[ "${COCARRY_NETNS:-}" == 1 ]] || fail "not inside a cocarry-netns namespace"
+rm -rf run spy.txt spy.err
+# Every channel a run uses (FAULT, CONTROLLER_MODE and SIM_CONTROL carry events that a clean run does not have;
+# tests/faults sends them).
+EXPECT=STATE,COMMAND,FT_SENSOR,DEMO_HANDLE_FT,GROUND_TRUTH,WRENCH_ESTIMATE,TASK_STATUS,HEALTH,GMM_MODEL
+spy=
+if command -v java >/dev/null && [[ -f $JAR && -f /usr/share/java/lcm.jar ]]; then
+  CLASSPATH="$JAR:/usr/share/java/lcm.jar:/usr/share/java/jchart2d.jar" \
+    java "$HERE/../multiproc/SpyDecode.java" --expect "$EXPECT" >spy.txt 2>spy.err &
+  spy=$!
+  for _ in $(seq 300); do grep -q "listening" spy.txt 2>/dev/null && break; sleep 0.1; done
+  grep -q "listening" spy.txt || fail "SpyDecode did not start: $(tail -5 spy.err)"
+else
+  echo "NOTE: java, lcm.jar or $JAR missing: the decode check is skipped (the run is checked all the same)"
+fi
+cocarry-run --scenario "$SCENARIO" --out run --no-plots --stage-timeout-s 300
+rc=$?
+if [[ -n $spy ]]; then
+  kill -TERM "$spy"
+  wait "$spy"
+  spy_rc=$?
+  echo "--- lcm-spy's decoder on the bus during the run:"
+  cat spy.txt
+  [[ $spy_rc -eq 0 ]] || fail "a message on the bus was not decodable the way lcm-spy decodes it"
+fi
+[[ $rc -le 3 ]] || fail "cocarry-run exited $rc"
+/usr/bin/python3 "$HERE/check_pipeline.py" run
