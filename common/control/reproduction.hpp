@@ -32,8 +32,8 @@ struct ReproductionParams {
   /// demonstrated speed (measured: 0.141 vs 0.071 m/s mid-carry). Of the order of the demonstrations' spread.
   double carry_input_noise = 0.02;
   /// Lift/lower impedance queried at z - z_stage_start + model.start.z (and reached at model.target.z in that
-  /// frame). Measured: lowering force MAE 15.8 % -> see the issue note; the demonstrated lowering force falls by
-  /// 4.6 N per mm of the first mm, and the reproduction's carry ran 5.6 mm below the demonstrations'.
+  /// frame). The demonstrated lowering force falls by 4.6 N in its first mm, and the reproduction's carry ran 5.6 mm
+  /// below the demonstrations' (the lift stops within tolerance_z): lowering force MAE 15.8 % -> 10.0 % at 1 kg.
   bool vertical_stage_frame = true;
   void validate() const;
 };

@@ -43,6 +43,7 @@ std::vector<LogLoadResult> loadLogs(const LearnerOptions& o, std::ostream& log) 
         for (const auto& [c, n] : r.other_channels) log << " " << c << " (" << n << ")";
       }
       if (r.rejected) log << "; " << r.rejected << " messages rejected (last: " << r.last_reject << ")";
+      log << "; " << r.states_missing << " STATE messages missing (sequence gaps)";
       if (r.assemble.dropped_stale_force)
         log << "; " << r.assemble.dropped_stale_force << " states without a fresh demonstrator force dropped";
       log << "\n";
@@ -190,13 +191,14 @@ std::vector<lfd::Demonstration> collectLive(const LearnerOptions& o, std::ostrea
   std::vector<lfd::ForceRecord> forces, wrenches;
   bool active = false;
   int64_t last_ft_us = 0;
-  int64_t last_state_seq = -1, missing_states = 0, total_missing = 0;
+  SeqGaps state_gaps;
+  int64_t total_missing = 0;
   bus::InboxOptions deep;
-  deep.queue_capacity = 4096;  // every sample is needed, not only the latest
+  deep.queue_capacity = 4096;          // every sample is needed, not only the latest
+  deep.require_increasing_seq = true;  // a replayed (older) message is not a sample; a new sender after 0.5 s is
   bus::Inbox<robot_state_t> state_in(bus, monitor, bus.channels().state, deep, [&](const robot_state_t& m) {
     const lfd::StateRecord s = stateRecord(m, want_jacobian ? &kin : nullptr);
-    if (last_state_seq >= 0 && m.seq > last_state_seq + 1) missing_states += m.seq - last_state_seq - 1;
-    last_state_seq = m.seq;
+    state_gaps.add(m.seq);
     if (active) {
       states.push_back(s);
     } else {
@@ -207,7 +209,7 @@ std::vector<lfd::Demonstration> collectLive(const LearnerOptions& o, std::ostrea
   bus::Inbox<ft_sensor_t> ft_in(bus, monitor, bus.channels().demo_handle_ft, deep, [&](const ft_sensor_t& m) {
     if (!active) {
       active = true;
-      missing_states = 0;
+      state_gaps.resetCount();
       states.assign(preroll.begin(), preroll.end());
       preroll.clear();
       log << "cocarry-learner: demonstration started (" << bus.channels().demo_handle_ft << ")\n";
@@ -238,6 +240,7 @@ std::vector<lfd::Demonstration> collectLive(const LearnerOptions& o, std::ostrea
     if (active && bus::monotonicUs() - last_ft_us > static_cast<int64_t>(o.live_gap_s * 1e6)) {
       active = false;
       const std::string source = "live-" + std::to_string(++attempt);
+      const int64_t missing_states = state_gaps.missing();
       try {
         lfd::Demonstration d = lfd::assembleDemonstration(source, std::move(states), std::move(forces),
                                                           std::move(wrenches), o.load.assemble);
@@ -248,7 +251,7 @@ std::vector<lfd::Demonstration> collectLive(const LearnerOptions& o, std::ostrea
             << "\n";
         if (missing_states > 0)
           log << "cocarry-learner: warning: " << source << " lost " << missing_states
-              << " states on the way; training uses the rest (a log replayed offline loses none)\n";
+              << " states (by their sequence numbers); training uses the rest\n";
         total_missing += missing_states;
         demos.push_back(std::move(d));
       } catch (const InputError& e) {

@@ -125,6 +125,7 @@ LogLoadResult LogLoader::load(const std::string& path) {
 
   const bus::Channels ch(opt_.channel_prefix);
   std::vector<lfd::StateRecord> states;
+  SeqGaps state_gaps;
   std::vector<lfd::ForceRecord> demo_f, wrench_f;
   states.reserve(static_cast<size_t>(r.file_size / 400));
   const bool want_jacobian = opt_.assemble.velocity == lfd::VelocitySource::Jacobian;
@@ -185,6 +186,7 @@ LogLoadResult LogLoader::load(const std::string& path) {
         continue;
       }
       states.push_back(stateRecord(sm, want_jacobian ? &kin_ : nullptr));
+      state_gaps.add(sm.seq);
     } else if (c == ch.demo_handle_ft) {
       ++r.used_channels[c];
       if (!bus::guardedDecode(ev->data, static_cast<size_t>(ev->datalen), fm, why, decode_error)) {
@@ -222,6 +224,7 @@ LogLoadResult LogLoader::load(const std::string& path) {
   if (states.empty())
     throw InputError(path + ": no demonstration in it: no robot state (" + ch.state + ") among its " +
                      std::to_string(r.events) + " events");
+  r.states_missing = state_gaps.missing();
   r.demo = lfd::assembleDemonstration(r.source, std::move(states), std::move(demo_f), std::move(wrench_f),
                                       opt_.assemble, &r.assemble);
   return r;

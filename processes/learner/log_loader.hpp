@@ -23,6 +23,21 @@ namespace cocarry::learner {
 /// flange velocity J(q) qd. Shared by the offline log reader and live collection.
 lfd::StateRecord stateRecord(const robot_state_t& m, lfd::FlangeKinematics* kin);
 
+/// Messages missing from a stream by its sequence numbers (each forward jump of seq by k counts k - 1). Shared by
+/// the offline log reader and live collection, so a live replay of a log reports the log's own gaps, no more.
+class SeqGaps {
+ public:
+  void add(std::int64_t seq) {
+    if (last_ >= 0 && seq > last_ + 1) missing_ += seq - last_ - 1;
+    last_ = seq;
+  }
+  std::int64_t missing() const { return missing_; }
+  void resetCount() { missing_ = 0; }
+
+ private:
+  std::int64_t last_ = -1, missing_ = 0;
+};
+
 struct LoadOptions {
   std::string channel_prefix;     ///< robot prefix of the channel names
   lfd::AssembleOptions assemble;  ///< velocity source etc.
@@ -40,6 +55,7 @@ struct LogLoadResult {
   std::int64_t rejected = 0;                           ///< messages refused by the guarded decode
   std::string last_reject;                             ///< "<channel>: <reason>"
   std::int64_t wrench_invalid = 0;                     ///< wrench estimates with valid = false (not used)
+  std::int64_t states_missing = 0;                     ///< STATE messages missing by their sequence numbers
   std::vector<std::string> damage;                     ///< one message per truncation / corruption
   double read_time_s = 0.0;                            ///< wall time of reading + decoding [s]
 };

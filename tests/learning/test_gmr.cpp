@@ -90,49 +90,45 @@ TEST(Gmr, SingleComponentEqualsAnalyticConditional) {
   }
 }
 
-TEST(Gmr, TwoComponentsEqualAnalyticMixtureConditional) {
+GmmModel twoComponentModel() {
   Eigen::VectorXd mu0(3), mu1(3);
   mu0 << 0.0, 0.0, 1.0;
   mu1 << 1.5, -0.5, -2.0;
-  const GmmModel m = makeModel({0.35, 0.65}, {mu0, mu1}, {spd(3, 2, 0.5), spd(3, 3, 0.8)});
+  return makeModel({0.35, 0.65}, {mu0, mu1}, {spd(3, 2, 0.5), spd(3, 3, 0.8)});
+}
+
+// gmr (inputs {0, 1}, output {2}) against the analytic conditional of `reference` along a line of queries.
+void expectAnalyticAlongLine(Gmr& gmr, const GmmModel& reference) {
   const std::vector<int> in = {0, 1}, out = {2};
-  Gmr gmr(m, in, out);
-  Eigen::VectorXd mean(1), ref_mean;
+  Eigen::VectorXd mean(1), ref_mean, mean_only(1);
   Eigen::MatrixXd cov(1, 1), ref_cov;
   for (double t = -2.0; t <= 3.0; t += 0.25) {
     const Eigen::Vector2d x(t, 0.3 - 0.4 * t);
     gmr.query(x, mean, cov);
-    analytic(m, in, out, x, ref_mean, ref_cov);
+    analytic(reference, in, out, x, ref_mean, ref_cov);
     EXPECT_NEAR(mean(0), ref_mean(0), 1e-9) << t;
     EXPECT_NEAR(cov(0, 0), ref_cov(0, 0), 1e-9) << t;
     EXPECT_NEAR(gmr.lastWeights().sum(), 1.0, 1e-12);
-    Eigen::VectorXd mean_only(1);
     gmr.queryMean(x, mean_only);
     EXPECT_EQ(mean_only(0), mean(0));
   }
 }
 
+TEST(Gmr, TwoComponentsEqualAnalyticMixtureConditional) {
+  const GmmModel m = twoComponentModel();
+  Gmr gmr(m, {0, 1}, {2});
+  expectAnalyticAlongLine(gmr, m);
+}
+
 TEST(Gmr, InputNoiseIsTheConditionalOfTheModelWithInflatedInputCovariances) {
-  Eigen::VectorXd mu0(3), mu1(3);
-  mu0 << 0.0, 0.0, 1.0;
-  mu1 << 1.5, -0.5, -2.0;
-  const GmmModel m = makeModel({0.35, 0.65}, {mu0, mu1}, {spd(3, 2, 0.5), spd(3, 3, 0.8)});
-  const std::vector<int> in = {0, 1}, out = {2};
+  const GmmModel m = twoComponentModel();
   const double sigma = 0.3;
   GmmModel inflated = m;
   for (auto& c : inflated.covariances) c.topLeftCorner(2, 2).diagonal().array() += sigma * sigma;
   WeightOptions opt;
   opt.input_noise_std = sigma;
-  Gmr gmr(m, in, out, opt);
-  Eigen::VectorXd mean(1), ref_mean;
-  Eigen::MatrixXd cov(1, 1), ref_cov;
-  for (double t = -2.0; t <= 3.0; t += 0.5) {
-    const Eigen::Vector2d x(t, 0.3 - 0.4 * t);
-    gmr.query(x, mean, cov);
-    analytic(inflated, in, out, x, ref_mean, ref_cov);
-    EXPECT_NEAR(mean(0), ref_mean(0), 1e-9) << t;
-    EXPECT_NEAR(cov(0, 0), ref_cov(0, 0), 1e-9) << t;
-  }
+  Gmr gmr(m, {0, 1}, {2}, opt);
+  expectAnalyticAlongLine(gmr, inflated);
 }
 
 // A component of a demonstrated path: long along s (input 0), 1 mm thin across it (input 1), with a chance

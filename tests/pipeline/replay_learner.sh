@@ -34,6 +34,10 @@ cocarry-launch --until cocarry-learner \
   --proc "cocarry-learner=cocarry-learner --live --live-demos $N --live-gap-s 1.5 --live-timeout-s 400 --out $WORK/live $ARGS" \
   --proc "player:nowait,optional=sh $WORK/player.sh" >"$WORK/live.txt" 2>&1 || { tail -40 "$WORK/live.txt"; fail "live learner failed"; }
 grep -E "^cocarry-learner: (live|warning)" "$WORK/live.txt" || true
-grep -q "live collection done: 0 STATE messages missing" "$WORK/live.txt" || fail "the live learner lost states"
+# Nothing lost on the way: the live learner misses exactly the states the logs themselves lack.
+in_logs=$(grep -o '[0-9]* STATE messages missing' "$WORK/offline.txt" | awk '{s += $1} END {print s + 0}')
+live=$(grep -o 'live collection done: [0-9]*' "$WORK/live.txt" | awk '{print $4}')
+echo "STATE messages missing: $in_logs in the logs, ${live:-?} in the live collection"
+[[ -n "$live" && "$live" -eq "$in_logs" ]] || fail "the live learner lost states on the way"
 /usr/bin/python3 "$HERE/compare_models.py" "$RUN/models/$TAG" "$WORK/live" || fail "the live learner on the replayed logs gave other models"
 echo "PASS"

@@ -17,15 +17,15 @@ EXPECT=STATE,COMMAND,FT_SENSOR,DEMO_HANDLE_FT,GROUND_TRUTH,WRENCH_ESTIMATE,TASK_
 spy=
 if command -v java >/dev/null && [[ -f $JAR && -f /usr/share/java/lcm.jar ]]; then
   CLASSPATH="$JAR:/usr/share/java/lcm.jar:/usr/share/java/jchart2d.jar" \
-    java "$HERE/../multiproc/SpyDecode.java" --expect "$EXPECT" >spy.txt 2>spy.err &
+    nice -n 19 java -XX:TieredStopAtLevel=1 -XX:CICompilerCount=1 "$HERE/../multiproc/SpyDecode.java" --expect "$EXPECT" >spy.txt 2>spy.err &
   spy=$!
   for _ in $(seq 300); do grep -q "listening" spy.txt 2>/dev/null && break; sleep 0.1; done
   grep -q "listening" spy.txt || fail "SpyDecode did not start: $(tail -5 spy.err)"
 else
   echo "NOTE: java, lcm.jar or $JAR missing: the decode check is skipped (the run is checked all the same)"
 fi
-cocarry-run --scenario "$SCENARIO" --out run --no-plots --stage-timeout-s 300
-rc=$?
+cocarry-run --scenario "$SCENARIO" --out run --no-plots --stage-timeout-s 300 2>&1 | tee run.txt
+rc=${PIPESTATUS[0]}
 if [[ -n $spy ]]; then
   kill -TERM "$spy"
   wait "$spy"
@@ -35,4 +35,13 @@ if [[ -n $spy ]]; then
   [[ $spy_rc -eq 0 ]] || fail "a message on the bus was not decodable the way lcm-spy decodes it"
 fi
 [[ $rc -le 3 ]] || fail "cocarry-run exited $rc"
+# What lcm-logger missed, by STATE's sequence numbers (the learner counts them per log). The stock logger keeps LCM's
+# default 30-message subscription queue and cannot be told otherwise, so a CPU-hungry neighbour costs it states: with
+# this decode check's JVM at normal priority and full JIT it lost 324-765 of ~41 500 (up to 1.9 %); at nice -10 with a
+# 4 MB socket buffer and the JVM at nice 19 with C1 only, 0-5 here (the main job, no JVM, without nice: 0-72).
+# Held to 0.5 %.
+grep -E "lcmlog: .* STATE messages missing" run.txt || fail "the learner did not report the logs' sequence gaps"
+sed -nE 's/.*lcmlog: [0-9]+ events, ([0-9]+) samples.* ([0-9]+) STATE messages missing.*/\1 \2/p' run.txt |
+  awk '{ f = $2 / ($1 + $2); printf "lcm-logger missed %d of %d states (%.3f %%)\n", $2, $1 + $2, 100 * f; if (f > 0.005) bad = 1 }
+       END { exit bad }' || fail "lcm-logger lost more than 0.5 % of the states of a demonstration"
 /usr/bin/python3 "$HERE/check_pipeline.py" run

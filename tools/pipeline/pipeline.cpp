@@ -74,6 +74,15 @@ void checkReach(const sim::Scenario& sc) {
                              fmt(reach) + " m from the shoulder)");
 }
 
+/// The stock lcm-logger, recording one file. Its subscription queue is LCM's default 30 messages, which it cannot
+/// change: descheduled for ~1 ms under a lockstep run's ~30 000 messages/s, it drops (measured: 337-765 of 41 492
+/// states of a demonstration while a JVM started beside it). So it runs at a higher priority (nice -10; as root,
+/// else GNU nice warns and runs it unchanged) and with a 4 MB socket buffer. The learner counts what is missing
+/// anyway. (Debian's lcm-logger 1.3.1 lists -l but refuses it: --lcm-url= works.)
+std::vector<std::string> loggerArgv(const std::string& url, const std::string& file) {
+  return {"nice", "-n", "-10", "lcm-logger", "--quiet", "--lcm-url=" + url, "-f", file};
+}
+
 struct RunDirs {
   std::string logs, models, csv;
 };
@@ -118,6 +127,7 @@ int runPipeline(const PipelineOptions& opt) {
 
   bus::Bus bus(bus::BusOptions{});
   bus::ProcessMonitor mon(bus, "cocarry-run");
+  const std::string logger_url = bus::withRecvBuffer(bus.url(), 4194304);
   // ---------------- preparation ----------------
   // A payload the start configuration cannot hold (or every payload, --prepare always): the null-space optimisation
   // (the paper's, which runs throughout the task) is run to convergence before the object is grasped, and that
@@ -174,7 +184,7 @@ int runPipeline(const PipelineOptions& opt) {
         continue;
       }
       session::Session s(bus, mon);
-      s.add({"lcm-logger", {"lcm-logger", "--quiet", "-f", log}, false});
+      s.add({"lcm-logger", loggerArgv(logger_url, log), false});
       std::vector<std::string> ctl = {"cocarry-controller", "--mode", "admittance", "--kn", fmt(opt.k_n, 6)};
       ctl.insert(ctl.end(), opt.controller_args.begin(), opt.controller_args.end());
       s.add({"cocarry-controller", ctl});
@@ -252,7 +262,7 @@ int runPipeline(const PipelineOptions& opt) {
       const auto t0 = std::chrono::steady_clock::now();
       const std::string log = d.logs + "/reproduction.lcmlog.repro";
       session::Session s(bus, mon);
-      s.add({"lcm-logger", {"lcm-logger", "--quiet", "-f", log}, false});
+      s.add({"lcm-logger", loggerArgv(logger_url, log), false});
       std::vector<std::string> ctl = {"cocarry-controller", "--mode", "reproduce",
                                       "--wait-for-models",  "--kn",   fmt(opt.k_n, 6)};
       ctl.insert(ctl.end(), opt.controller_args.begin(), opt.controller_args.end());
