@@ -21,6 +21,8 @@ const char* reproStageName(int stage) {
 
 void ReproductionParams::validate() const {
   if (!(tolerance_z > 0) || !(tolerance_xy > 0)) throw InputError("reproduction tolerances must be positive");
+  if (!(settle_speed >= 0) || !std::isfinite(settle_speed))
+    throw InputError("reproduction settle_speed must be >= 0 [m/s]");
   if (!(timeout_factor > 0) || !std::isfinite(timeout_factor))
     throw InputError("reproduction timeout_factor must be positive");
   if (!(carry_input_noise >= 0) || !std::isfinite(carry_input_noise))
@@ -73,11 +75,13 @@ void ReproductionPolicy::start(const PolicyInput& in) {
 PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
   PolicyOutput out;
   const double t = in.t - stage_start_t_;
+  const bool z_rest = p_.settle_speed == 0 || std::abs(in.xdot.z()) <= p_.settle_speed;
+  const bool xy_rest = p_.settle_speed == 0 || in.xdot.head<2>().norm() <= p_.settle_speed;
   // Advance through stages whose end condition holds (at most one switch per tick).
   switch (stage_) {
     case kReproLift: {
       const auto& m = *models_.lift;
-      if (in.x.z() - z_shift_ >= m.target.z() - p_.tolerance_z || t >= p_.timeout_factor * m.duration_s)
+      if ((in.x.z() - z_shift_ >= m.target.z() - p_.tolerance_z && z_rest) || t >= p_.timeout_factor * m.duration_s)
         enter(carry_gmr_ ? kReproCarry : lower_force_ ? kReproLower : kReproDone, in);
       break;
     }
@@ -87,14 +91,14 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
       // (GMR beyond the data keeps the last components' small velocity; the target would be passed by otherwise).
       const Eigen::Vector2d d = m.target.head<2>() - m.start.head<2>();
       const double progress = d.squaredNorm() > 0 ? (in.x.head<2>() - m.start.head<2>()).dot(d) / d.squaredNorm() : 1.0;
-      if ((in.x.head<2>() - m.target.head<2>()).norm() <= p_.tolerance_xy || progress >= 1.0 ||
+      if ((((in.x.head<2>() - m.target.head<2>()).norm() <= p_.tolerance_xy || progress >= 1.0) && xy_rest) ||
           t >= p_.timeout_factor * m.duration_s)
         enter(lower_force_ ? kReproLower : kReproDone, in);
       break;
     }
     case kReproLower: {
       const auto& m = *models_.lower;
-      if (in.x.z() - z_shift_ <= m.target.z() + p_.tolerance_z || t >= p_.timeout_factor * m.duration_s)
+      if ((in.x.z() - z_shift_ <= m.target.z() + p_.tolerance_z && z_rest) || t >= p_.timeout_factor * m.duration_s)
         enter(kReproDone, in);
       break;
     }

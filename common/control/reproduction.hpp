@@ -8,7 +8,8 @@
 //  - carrying: GMR from horizontal position to horizontal velocity, as the paper (option: the horizontal axes also
 //    compliant to the user's pull), vertical position held;
 //  - stage switching when the flange reaches the stage's target (mean end point of the demonstrations; for carrying
-//    also when it has passed the target along the demonstrated direction), or when
+//    also when it has passed the target along the demonstrated direction) and has come to rest there (as the
+//    demonstrations' segments end where their motion settles), or when
 //    the stage has run as long as the longest demonstration of it (times `timeout_factor`).
 #include <optional>
 
@@ -24,6 +25,7 @@ const char* reproStageName(int stage);
 struct ReproductionParams {
   double tolerance_z = 0.003;   // lift/lower target reached when within this [m]
   double tolerance_xy = 0.02;   // carry target reached when within this, or when past it [m]
+  double settle_speed = 0.005;  // ... and the stage's motion (|z'|, |(x', y')|) slower than this [m/s]; 0: no wait
   double timeout_factor = 1.0;  // stage time-out = factor * longest demonstration of the stage
   bool carry_compliant = true;  // GMR plus horizontal admittance to the user's pull (GMR alone starts from rest at ~0:
                                 // measured 2 cm of 50)

@@ -64,6 +64,8 @@ int main(int argc, char** argv) {
   app.add_option("--status-every", node_opt.status_every, "TASK_STATUS every N states")->check(CLI::PositiveNumber);
   app.add_option("--repro-tolerance-z", repro.tolerance_z, "lift/lower target reached within [m]");
   app.add_option("--repro-tolerance-xy", repro.tolerance_xy, "carry target reached within [m]");
+  app.add_option("--repro-settle-speed", repro.settle_speed,
+                 "a stage ends at its target once its motion is slower than this [m/s] (0: at once)");
   app.add_option("--repro-timeout-factor", repro.timeout_factor, "stage time-out / longest demonstration");
   app.add_option("--repro-carry-input-noise", repro.carry_input_noise,
                  "carry GMR query-input noise [m] (bounds the sideways gain of thin components; 0: plain GMR)");

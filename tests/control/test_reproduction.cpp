@@ -106,6 +106,33 @@ TEST(ReproductionPolicy, VerticalStagesAreQueriedInTheStagesFrame) {
   }
 }
 
+// A stage ends at its target only once its motion has settled there (settle_speed), as the demonstrations' segments
+// end where their motion settles; the time-out still ends it.
+TEST(ReproductionPolicy, StagesEndAtTheTargetOnceAtRest) {
+  StageModels models;
+  models.lift = impedanceModel(learning::kStageLift, 0.33, 0.49, 6.0);
+  ReproductionParams rp;
+  rp.settle_speed = 0.005;
+  ReproductionPolicy p(models, rp);
+  PolicyInput in;
+  in.x = Eigen::Vector3d(0.6, 0, 0.33);
+  p.start(in);
+  in.x.z() = 0.489;     // within tolerance_z of the target ...
+  in.xdot.z() = 0.006;  // ... still rising faster than settle_speed
+  in.t = 2.0;
+  EXPECT_EQ(p.update(in).stage, kReproLift);
+  in.xdot.z() = 0.004;
+  in.t = 2.5;
+  EXPECT_EQ(p.update(in).stage, kReproDone);  // no carry or lower model: done
+  ReproductionPolicy q(models, rp);
+  in = PolicyInput{};
+  in.x = Eigen::Vector3d(0.6, 0, 0.40);
+  q.start(in);
+  in.xdot.z() = 0.02;
+  in.t = 5.01;  // the longest demonstration (5 s) has passed: time-out, moving or not
+  EXPECT_EQ(q.update(in).stage, kReproDone);
+}
+
 TEST(ReproductionPolicy, RefusesModelsItCannotUse) {
   StageModels models;
   models.lift = impedanceModel(learning::kStageLift, 0.33, 0.49, 6.0);

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cocarry/ground_truth_t.hpp>
 #include <cocarry/task_status_t.hpp>
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -81,6 +82,16 @@ void checkReach(const sim::Scenario& sc) {
 /// anyway. (Debian's lcm-logger 1.3.1 lists -l but refuses it: --lcm-url= works.)
 std::vector<std::string> loggerArgv(const std::string& url, const std::string& file) {
   return {"nice", "-n", "-10", "lcm-logger", "--quiet", "--lcm-url=" + url, "-f", file};
+}
+
+/// lcm-logger writes its backlog after SIGINT: under load (a build beside the run) 3 s were not enough and the
+/// reproduction's log lost its last 6 s (measured). It gets 30 s, and a log whose writer did not end cleanly is an
+/// error, not a silently short file.
+const launch::StopPolicy kLoggerStop{30.0, 5.0};
+void checkLogger(const std::vector<launch::ExitEvent>& ended, const std::string& log) {
+  for (const auto& e : ended)
+    if (e.name == "lcm-logger" && !e.status.success() && !(e.status.signaled && e.status.signal == SIGINT))
+      throw std::runtime_error("lcm-logger did not finish writing " + log + ": " + e.status.describe());
 }
 
 struct RunDirs {
@@ -183,7 +194,7 @@ int runPipeline(const PipelineOptions& opt) {
         std::cout << "  [" << tag.str() << "] demonstration " << i << "/" << demos << ": kept " << log << std::endl;
         continue;
       }
-      session::Session s(bus, mon);
+      session::Session s(bus, mon, 10.0, kLoggerStop);
       s.add({"lcm-logger", loggerArgv(logger_url, log), false});
       std::vector<std::string> ctl = {"cocarry-controller", "--mode", "admittance", "--kn", fmt(opt.k_n, 6)};
       ctl.insert(ctl.end(), opt.controller_args.begin(), opt.controller_args.end());
@@ -210,7 +221,7 @@ int runPipeline(const PipelineOptions& opt) {
       if (!s.runUntil([] { return false; }, opt.stage_wall_timeout_s, "cocarry-plant"))
         throw std::runtime_error("demonstration " + std::to_string(i) + " (" + tag.str() + ") did not finish in " +
                                  fmt(opt.stage_wall_timeout_s) + " s");
-      s.stop();
+      checkLogger(s.stop(), log);
       for (const auto& f : s.faults()) std::cout << "    fault: " << f << std::endl;
       std::cout << "  [" << tag.str() << "] demonstration " << i << "/" << demos << " done: " << fmt(sim_t, 4)
                 << " s simulated in " << fmt(wallSince(t0), 3) << " s -> " << log << std::endl;
@@ -261,7 +272,7 @@ int runPipeline(const PipelineOptions& opt) {
     {
       const auto t0 = std::chrono::steady_clock::now();
       const std::string log = d.logs + "/reproduction.lcmlog.repro";
-      session::Session s(bus, mon);
+      session::Session s(bus, mon, 10.0, kLoggerStop);
       s.add({"lcm-logger", loggerArgv(logger_url, log), false});
       std::vector<std::string> ctl = {"cocarry-controller", "--mode", "reproduce",
                                       "--wait-for-models",  "--kn",   fmt(opt.k_n, 6)};
@@ -293,7 +304,7 @@ int runPipeline(const PipelineOptions& opt) {
       // Done 2 s (sim) after the policy finished, on a safe stop, or when the plant ends (the user's script + margin).
       const bool ok = s.runUntil([&] { return (done_at >= 0 && sim_t > done_at + 2.0) || faulted; },
                                  opt.stage_wall_timeout_s, "cocarry-plant");
-      s.stop();
+      checkLogger(s.stop(), log);
       if (!ok) throw std::runtime_error("reproduction (" + tag.str() + ") did not finish in time");
       for (const auto& f : s.faults()) std::cout << "    fault: " << f << std::endl;
       std::cout << "  [" << tag.str() << "] reproduction " << (done_at >= 0 ? "completed" : "ended before completion")

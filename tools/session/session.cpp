@@ -36,9 +36,10 @@ void ensureNetns(int argc, char** argv) {
   throw SessionError("cannot run '" + netns + "' to make a private network namespace: " + std::strerror(errno));
 }
 
-Session::Session(bus::Bus& bus, bus::ProcessMonitor& monitor, double health_timeout_s)
+Session::Session(bus::Bus& bus, bus::ProcessMonitor& monitor, double health_timeout_s, launch::StopPolicy stop_policy)
     : bus_(bus),
       health_timeout_s_(health_timeout_s),
+      group_(stop_policy),
       health_(bus, monitor, bus.channels().health, bus::InboxOptions{64, false},
               [this](const health_t& h) { healthy_.insert(h.process); }),
       fault_(bus, monitor, bus.channels().fault, bus::InboxOptions{64, false}, [this](const fault_t& f) {
@@ -93,8 +94,8 @@ bool Session::runUntil(const std::function<bool()>& done, double timeout_s, cons
   return true;
 }
 
-void Session::stop() {
-  group_.stopAll();
+std::vector<launch::ExitEvent> Session::stop() {
+  return group_.stopAll();
 }
 
 }  // namespace cocarry::session

@@ -34,7 +34,8 @@ struct ProcSpec {
 
 class Session {
  public:
-  Session(bus::Bus& bus, bus::ProcessMonitor& monitor, double health_timeout_s = 10.0);
+  Session(bus::Bus& bus, bus::ProcessMonitor& monitor, double health_timeout_s = 10.0,
+          launch::StopPolicy stop_policy = {});
   ~Session();
   void add(const ProcSpec& spec);
   /// Starts every process in order. Throws SessionError if one fails to start or to report health in time.
@@ -42,7 +43,8 @@ class Session {
   /// Handles the bus and watches the processes until `done()` is true (returns true), the timeout (wall) passes
   /// (returns false), or a process exits (returns true if it is `until` and exited 0, else throws).
   bool runUntil(const std::function<bool()>& done, double timeout_s, const std::string& until = "");
-  void stop();
+  /// Stops what still runs, in reverse start order; returns how each of those ended.
+  std::vector<launch::ExitEvent> stop();
   /// Faults seen on the bus (active raises), as "source: reason (detail)".
   const std::vector<std::string>& faults() const { return faults_; }
   launch::ProcessGroup& group() { return group_; }
