@@ -24,20 +24,34 @@ cocarry-learner --logs "$LOGS" --out "$WORK/offline" $ARGS >"$WORK/offline.txt" 
 /usr/bin/python3 "$HERE/compare_models.py" "$RUN/models/$TAG" "$WORK/offline" || fail "offline retraining gave other models"
 
 echo "--- 2. lcm-logplayer -> live cocarry-learner"
-# The learner's three channels only, at half the recording's pace. (The logs' timestamps are the wall clock of a
-# lockstep run, 3-5x faster than simulated time: all channels at -s 4 lost 9 of 41 490 states, the three at -s 2
-# lost 26, under a parallel ctest. The receive buffer is capped at net.core.rmem_max = 4 MB.)
-cat >"$WORK/player.sh" <<PLAY
-for f in $LOGS/*.lcmlog; do lcm-logplayer -s 0.5 -e '^(STATE|DEMO_HANDLE_FT|WRENCH_ESTIMATE)\$' "\$f"; sleep 3; done
+# The learner's three channels only, slower than recorded (the logs' timestamps are the wall clock of a lockstep run,
+# 3-5x faster than simulated time: all channels at -s 4 lost 9 of 41 490 states, the three at -s 2 lost 26, under a
+# parallel ctest; the receive buffer is capped at net.core.rmem_max = 4 MB). Whatever the live learner misses beyond
+# the logs' own gaps was lost on the way: it must say so; the models are compared bit for bit when nothing was.
+live_replay() {  # speed -> prints the live learner's total missing states
+  cat >"$WORK/player.sh" <<PLAY
+for f in $LOGS/*.lcmlog; do lcm-logplayer -s $1 -e '^(STATE|DEMO_HANDLE_FT|WRENCH_ESTIMATE)\$' "\$f"; sleep 3; done
 PLAY
-cocarry-launch --until cocarry-learner \
-  --proc "cocarry-learner=cocarry-learner --live --live-demos $N --live-gap-s 1.5 --live-timeout-s 400 --out $WORK/live $ARGS" \
-  --proc "player:nowait,optional=sh $WORK/player.sh" >"$WORK/live.txt" 2>&1 || { tail -40 "$WORK/live.txt"; fail "live learner failed"; }
-grep -E "^cocarry-learner: (live|warning)" "$WORK/live.txt" || true
-# Nothing lost on the way: the live learner misses exactly the states the logs themselves lack.
+  rm -rf "$WORK/live"
+  cocarry-launch --until cocarry-learner \
+    --proc "cocarry-learner=cocarry-learner --live --live-demos $N --live-gap-s 1.5 --live-timeout-s 400 --out $WORK/live $ARGS" \
+    --proc "player:nowait,optional=sh $WORK/player.sh" >"$WORK/live.txt" 2>&1 || { tail -40 "$WORK/live.txt" >&2; fail "live learner failed"; }
+  grep -E "^cocarry-learner: (live|warning)" "$WORK/live.txt" >&2 || true
+  grep -o 'live collection done: [0-9]*' "$WORK/live.txt" | awk '{print $4}'
+}
 in_logs=$(grep -o '[0-9]* STATE messages missing' "$WORK/offline.txt" | awk '{s += $1} END {print s + 0}')
-live=$(grep -o 'live collection done: [0-9]*' "$WORK/live.txt" | awk '{print $4}')
-echo "STATE messages missing: $in_logs in the logs, ${live:-?} in the live collection"
-[[ -n "$live" && "$live" -eq "$in_logs" ]] || fail "the live learner lost states on the way"
+for speed in 0.5 0.25; do
+  live=$(live_replay $speed)
+  [[ -n "$live" ]] || fail "the live learner reported no total"
+  echo "replay at -s $speed: STATE messages missing: $in_logs in the logs, $live in the live collection"
+  [[ "$live" -ge "$in_logs" ]] || fail "the live learner reports fewer gaps than the logs have"
+  [[ "$live" -eq "$in_logs" ]] && break
+done
+if [[ "$live" -gt "$in_logs" ]]; then
+  grep -q "warning: live-.* lost" "$WORK/live.txt" || fail "states were lost on the way and the learner did not warn"
+  echo "NOTE: $((live - in_logs)) states lost on the way at both speeds (machine load): the learner warned; models not compared"
+  echo "PASS"
+  exit 0
+fi
 /usr/bin/python3 "$HERE/compare_models.py" "$RUN/models/$TAG" "$WORK/live" || fail "the live learner on the replayed logs gave other models"
 echo "PASS"
