@@ -18,4 +18,8 @@ if(LCM_LOGGER)
       TIMEOUT 600 LABELS "pipeline")
     set_tests_properties(pipeline.replay_learner PROPERTIES FIXTURES_REQUIRED pipeline_run RUN_SERIAL TRUE)
   endif()
+  # Scenarios the robot cannot do: a clear message, exit 1, nothing recorded.
+  cocarry_add_netns_test(pipeline.refusals
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/refusals.sh ${CMAKE_SOURCE_DIR}
+    TIMEOUT 300 LABELS "pipeline")
 endif()

@@ -36,6 +36,9 @@ int main(int argc, char** argv) {
                  "auto: a payload the start configuration cannot hold starts from the null-space optimum, "
                  "reconfigured before grasping; always: every payload; never: refuse such a payload")
       ->check(CLI::IsMember({"auto", "always", "never"}));
+  app.add_option("--prepare-max-drift-m", o.prepare_max_drift_m,
+                 "the preparing reconfiguration fails if the flange moves more than this [m]")
+      ->check(CLI::PositiveNumber);
   app.add_flag("--reuse-demos", o.reuse_demos,
                "keep the demonstration logs of an earlier run in --out (same scenario, payloads and count): "
                "retrain from them and reproduce");

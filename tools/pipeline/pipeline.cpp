@@ -160,6 +160,12 @@ int runPipeline(const PipelineOptions& opt) {
       fo.wall_timeout_s = opt.stage_wall_timeout_s;
       fs::create_directories(fo.out_dir);
       prepared = experiment::reconfigure(bus, mon, fo);
+      // A reconfiguration the arm could not follow (e.g. its own weight beyond a joint's limit: at 20 m/s^2 the
+      // flange fell 870 mm and sigma did not move) is a failure, not a start configuration.
+      if (!(prepared->max_drift <= opt.prepare_max_drift_m))
+        throw std::runtime_error("the null-space reconfiguration failed: the flange drifted " +
+                                 fmt(prepared->max_drift * 1e3) + " mm (limit " + fmt(opt.prepare_max_drift_m * 1e3) +
+                                 " mm); see " + fo.out_dir);
       sim::Scenario sp = sc;
       for (int i = 0; i < 11; ++i) sp.plant.q_init[i] = prepared->q_final[static_cast<size_t>(i)];
       sp.plant.pose_init = prepared->pose_final;

@@ -27,6 +27,7 @@ struct PipelineOptions {
   // auto: a payload the start configuration cannot hold starts from the null-space optimum (reconfigured before
   // grasping); always: every payload does; never: such a payload is refused.
   std::string prepare = "auto";
+  double prepare_max_drift_m = 0.005;  // the reconfiguration failed if the flange moved more than this (IV-B's 5 mm)
   // The user of the reproduction: "follow" (follows the robot's lead, people.user_follow_delay late) or "user" (the
   // demonstrations' script, blind to what the robot does: the robot then fights a partner on another timetable).
   std::string reproduction_user =
