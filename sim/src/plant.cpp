@@ -60,7 +60,6 @@ constexpr int kNumLinks = kFirstArmLink + kNumArmJoints;
 constexpr int kLastLink = kNumLinks - 1;
 constexpr int kGroupRobot = 1 << 6, kGroupObject = 1 << 7, kGroupGround = 1 << 8;
 constexpr double kVirtualMass = 1.0, kVirtualInertia = 0.01;
-constexpr double kMaxObjectMass = 8.0;
 
 btVector3 bt(const Eigen::Vector3d& v) {
   return btVector3(btScalar(v.x()), btScalar(v.y()), btScalar(v.z()));

@@ -51,6 +51,9 @@ Vector11d paperQ0();
 /// about 1e-3 rad/s).
 enum class SolverType { Dantzig, PGS };
 
+/// Heaviest object the plant attaches [kg] (the box and grasp model are validated up to this).
+constexpr double kMaxObjectMass = 8.0;
+
 struct PlantConfig {
   std::string urdf = defaultUrdfPath();
   double dt = 1e-3;  // [s]

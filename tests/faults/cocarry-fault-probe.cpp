@@ -215,6 +215,10 @@ class Probe {
     if (!have_prev_ || m.seq <= prev_.seq) {
       p_first_ = p;
       ++plant_instances;  // first state, or a restarted plant
+      // The new plant numbers its states from 0 again: entries of the old one must not answer for them (a command
+      // whose state the probe had not seen yet matched the old plant's holding state of the same seq and was
+      // reported as a velocity step, ratio 8.4, in one CI run).
+      holding_by_seq_.fill({-1, false});
       closeHold();
       first_applied_seq_ = -2;
       dumped_ = 0;

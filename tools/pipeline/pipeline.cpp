@@ -45,7 +45,8 @@ const char* stageName(int s) {
 /// Why the robot cannot hold payload m at the scenario's start configuration ("" if it can): its motors carry its
 /// share of the object at the tool point while the learned force drives it.
 std::string infeasibility(const sim::Scenario& sc, double m) {
-  if (!(m > 0) || m > 8) return "payload " + fmt(m) + " kg: the plant takes 0 < m <= 8 kg";
+  if (!(m > 0) || m > sim::kMaxObjectMass)
+    return "payload " + fmt(m) + " kg: the plant takes 0 < m <= " + fmt(sim::kMaxObjectMass) + " kg";
   const RobotModel model = RobotModel::load(sc.plant.urdf.empty() ? defaultUrdfPath() : sc.plant.urdf);
   const ArmKinematics arm(model);
   const double share = 1.0 - sc.plant.people.user_weight_share;
@@ -120,7 +121,8 @@ int runPipeline(const PipelineOptions& opt) {
     throw std::runtime_error("prepare must be auto, always or never, not " + opt.prepare);
   checkReach(sc);
   for (double m : payloads)
-    if (const std::string why = infeasibility(sc, m); !why.empty() && (opt.prepare == "never" || !(m > 0) || m > 8))
+    if (const std::string why = infeasibility(sc, m);
+        !why.empty() && (opt.prepare == "never" || !(m > 0) || m > sim::kMaxObjectMass))
       throw std::runtime_error(why);
   fs::create_directories(opt.out_dir);
   if (opt.reuse_demos) {
