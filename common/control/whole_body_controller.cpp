@@ -99,6 +99,16 @@ void WholeBodyController::setMode(ControlMode m) {
   mode_ = m;
 }
 
+bool WholeBodyController::requestMode(ControlMode m) {
+  if (mode_ == ControlMode::SafeStop && m != ControlMode::SafeStop) {
+    if (m != ControlMode::Idle) return false;
+    resetSafeStop(ControlMode::Idle);
+    return true;
+  }
+  setMode(m);
+  return true;
+}
+
 void WholeBodyController::resetSafeStop(ControlMode m) {
   mode_ = m;
   policy_started_ = false;

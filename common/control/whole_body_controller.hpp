@@ -129,6 +129,10 @@ class WholeBodyController {
   bool hasPolicy() const { return policy_ != nullptr; }
   /// Leaves a latched safe stop (operator action) into `m`.
   void resetSafeStop(ControlMode m);
+  /// An operator's mode request, the way the bus delivers them: while a safe stop is latched only IDLE is taken
+  /// (it acknowledges the stop and clears it; motion needs a second, separate request), anything else is refused
+  /// and false returned. Otherwise as setMode.
+  bool requestMode(ControlMode m);
 
   const ControllerOutput& tick(const ControllerInput& in);
 

@@ -72,11 +72,18 @@ void ControllerNode::onMode(const controller_mode_t& m) {
   controller_.setNullspace(m.nullspace);
   if (mode == ControlMode::Track)
     controller_.setTrackTarget(Eigen::Vector3d(m.x_target[0], m.x_target[1], m.x_target[2]), m.max_speed);
-  if (controller_.mode() == ControlMode::SafeStop && mode != ControlMode::SafeStop) {
-    controller_.resetSafeStop(mode);
-  } else {
-    controller_.setMode(mode);
+  // A latched safe stop (torque saturation, joint limit) is acknowledged by IDLE only: a tool that keeps sending its
+  // mode (as an experiment runner does) must not re-arm the robot by itself. Printed once per latched stop.
+  const bool was_stopped = controller_.mode() == ControlMode::SafeStop;
+  if (!controller_.requestMode(mode)) {
+    if (!announced_refusal_)
+      std::cerr << "cocarry-controller: mode " << toString(mode)
+                << " refused: safe stop latched; send IDLE to acknowledge it, then the mode" << std::endl;
+    announced_refusal_ = true;
+    return;
   }
+  announced_refusal_ = false;
+  if (was_stopped) std::cerr << "cocarry-controller: safe stop acknowledged (IDLE)" << std::endl;
   std::cerr << "cocarry-controller: mode " << toString(mode) << (m.nullspace ? " (null space on)" : "") << std::endl;
 }
 

@@ -69,6 +69,7 @@ class ControllerNode {
   int64_t last_mode_seq_ = -1;
   StopReason last_reason_ = StopReason::None;
   bool announced_wrench_wait_ = false;  // start-up wait for the observer printed (not a fault)
+  bool announced_refusal_ = false;      // a mode refused under a latched safe stop printed
   bool pending_ = false;
   robot_state_t pending_state_{};
   int64_t pending_since_us_ = 0;

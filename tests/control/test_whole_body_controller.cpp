@@ -221,8 +221,15 @@ TEST(WholeBodyController, TorqueSaturationLatchesASafeStop) {
   s.saturated[1] = false;
   c.setMode(ControlMode::Admittance);  // a plain mode request does not clear it
   EXPECT_EQ(c.tick(input(s)).reason, StopReason::TorqueSaturation);
-  c.resetSafeStop(ControlMode::Admittance);
+  // From the bus: only IDLE acknowledges the latched stop; motion needs a separate request after it.
+  EXPECT_FALSE(c.requestMode(ControlMode::Admittance));
+  EXPECT_FALSE(c.requestMode(ControlMode::Track));
+  EXPECT_EQ(c.tick(input(s)).mode, ControlMode::SafeStop);
+  EXPECT_TRUE(c.requestMode(ControlMode::Idle));
+  EXPECT_EQ(c.tick(input(s)).mode, ControlMode::Idle);
+  EXPECT_TRUE(c.requestMode(ControlMode::Admittance));
   EXPECT_EQ(c.tick(input(s)).reason, StopReason::None);
+  EXPECT_EQ(c.tick(input(s)).mode, ControlMode::Admittance);
   // Measured torque at the limit also counts.
   s.tau_measured[3] = -40.0;
   EXPECT_EQ(c.tick(input(s)).reason, StopReason::TorqueSaturation);

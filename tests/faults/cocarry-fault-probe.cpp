@@ -156,11 +156,20 @@ class Probe {
     } else {
       cm.mode = robot_command_t::MODE_IDLE;
     }
+    // As an operator: a latched safe stop is acknowledged with IDLE (the controller refuses any other mode until
+    // then), reported, and the task resumed by the next request.
+    if (status_last_.faulted && !acknowledged_stop_) {
+      cm.mode = robot_command_t::MODE_IDLE;
+      ++safe_stops_acknowledged;
+      std::cout << std::fixed << std::setprecision(3) << "probe: t=" << t
+                << " safe stop latched by the controller: acknowledged with IDLE" << std::endl;
+    }
+    acknowledged_stop_ = status_last_.faulted;
     bus_.publish(bus_.channels().controller_mode, cm);
   }
 
   // ---- results ----
-  int arrivals = 0, misses = 0;
+  int arrivals = 0, misses = 0, safe_stops_acknowledged = 0;
   int64_t states = 0, state_pairs = 0, plant_instances = 0, commands = 0, cmd_instances = 0;
   double max_speed = 0, max_speed_t = 0, max_displacement = 0, last_displacement = 0;
   double max_cmd_ratio_arm = 0, max_cmd_ratio_wheel = 0, max_applied_ratio_arm = 0, max_applied_ratio_wheel = 0;
@@ -170,6 +179,7 @@ class Probe {
   std::map<std::string, ProcInfo> procs;
   bool truth_seen = false, attached_last = false, ever_detached_after_attach = false, ever_attached = false;
   task_status_t status_last_{};
+  bool acknowledged_stop_ = false;
   bool have_status() const { return status_.has(); }
   const robot_state_t* lastState() const { return state_.has() ? &state_.latest() : nullptr; }
   const robot_command_t* lastCommand() const { return cmd_.has() ? &cmd_.latest() : nullptr; }
@@ -594,6 +604,7 @@ int main(int argc, char** argv) {
                 << " faulted=" << int(probe.status_last_.faulted)
                 << " model_versions=" << probe.status_last_.model_versions[0] << ","
                 << probe.status_last_.model_versions[1] << "," << probe.status_last_.model_versions[2] << "\n";
+    std::cout << "probe: safe stops acknowledged (IDLE) by the driver: " << probe.safe_stops_acknowledged << "\n";
     if (have_cmd)
       std::cout << "probe: last_command seq=" << last_cmd.seq << " mode=" << int(last_cmd.mode)
                 << " all_zero=" << allZero(last_cmd.v_ref) << "\n";
