@@ -66,6 +66,8 @@ void ReproductionPolicy::enter(int stage, const PolicyInput& in) {
   z_shift_ = 0;
   const learning::GmmModel* m = stage == kReproLift ? &*models_.lift : stage == kReproLower ? &*models_.lower : nullptr;
   if (m && p_.vertical_stage_frame) z_shift_ = in.x.z() - m->start.z();
+  xy_shift_.setZero();
+  if (stage == kReproCarry && p_.carry_stage_frame) xy_shift_ = in.x.head<2>() - models_.carry->start.head<2>();
 }
 
 void ReproductionPolicy::start(const PolicyInput& in) {
@@ -90,8 +92,9 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
       // Reached: within the tolerance of the target, or past it along the demonstrated start -> target direction
       // (GMR beyond the data keeps the last components' small velocity; the target would be passed by otherwise).
       const Eigen::Vector2d d = m.target.head<2>() - m.start.head<2>();
-      const double progress = d.squaredNorm() > 0 ? (in.x.head<2>() - m.start.head<2>()).dot(d) / d.squaredNorm() : 1.0;
-      if ((((in.x.head<2>() - m.target.head<2>()).norm() <= p_.tolerance_xy || progress >= 1.0) && xy_rest) ||
+      const Eigen::Vector2d xy = in.x.head<2>() - xy_shift_;
+      const double progress = d.squaredNorm() > 0 ? (xy - m.start.head<2>()).dot(d) / d.squaredNorm() : 1.0;
+      if ((((xy - m.target.head<2>()).norm() <= p_.tolerance_xy || progress >= 1.0) && xy_rest) ||
           t >= p_.timeout_factor * m.duration_s)
         enter(lower_force_ ? kReproLower : kReproDone, in);
       break;
@@ -124,13 +127,13 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
     }
     case kReproCarry: {
       const auto& m = *models_.carry;
-      in2_ = in.x.head<2>();
+      in2_ = in.x.head<2>() - xy_shift_;
       const learning::QueryInfo qi = carry_gmr_->queryMean(in2_, out2_);
       out.xdot_ff.head<2>() = out2_;
       out.compliant = {p_.carry_compliant, p_.carry_compliant, false};
       out.fallback = qi.fallback;
       out.stage_max = p_.timeout_factor * m.duration_s;
-      out.target = m.target;
+      out.target = m.target + Eigen::Vector3d(xy_shift_.x(), xy_shift_.y(), 0);
       break;
     }
     default:

@@ -37,6 +37,10 @@ struct ReproductionParams {
   /// frame). The demonstrated lowering force falls by 4.6 N in its first mm, and the reproduction's carry ran 5.6 mm
   /// below the demonstrations' (the lift stops within tolerance_z): lowering force MAE 15.8 % -> 10.0 % at 1 kg.
   bool vertical_stage_frame = true;
+  /// Carry GMR queried at (x, y) - (x, y)_stage_start + model.start (and its target shifted alike). At 5 kg the
+  /// demonstrators' lift dragged the compliant flange 15 mm along the path before the carry began, the reproduction's
+  /// (horizontally held) lift did not, and position->velocity GMR crept from behind the demonstrated start.
+  bool carry_stage_frame = true;
   void validate() const;
 };
 
@@ -62,7 +66,8 @@ class ReproductionPolicy : public TaskPolicy {
   std::optional<learning::Gmr> carry_gmr_;
   int stage_ = kReproNone;
   double stage_start_t_ = 0;
-  double z_shift_ = 0;  // lift/lower: stage-frame height = z - z_shift_ [m]
+  double z_shift_ = 0;                                  // lift/lower: stage-frame height = z - z_shift_ [m]
+  Eigen::Vector2d xy_shift_ = Eigen::Vector2d::Zero();  // carry: stage-frame position = (x, y) - xy_shift_ [m]
   Eigen::VectorXd in1_, out1_, in2_, out2_;
   Eigen::MatrixXd cov2_;
 };

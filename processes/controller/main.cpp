@@ -71,6 +71,8 @@ int main(int argc, char** argv) {
                  "carry GMR query-input noise [m] (bounds the sideways gain of thin components; 0: plain GMR)");
   app.add_flag("!--repro-absolute-height", repro.vertical_stage_frame,
                "query the lift/lower impedance at the absolute height (default: in the stage's frame)");
+  app.add_flag("!--repro-carry-absolute", repro.carry_stage_frame,
+               "query the carry GMR at the absolute position (default: in the carry's frame)");
   app.add_flag("!--repro-carry-gmr-only", repro.carry_compliant, "carry by GMR alone (no horizontal compliance)");
   app.add_option(
       "--wrench-sync-timeout-s", node_opt.wrench_sync_timeout_s,

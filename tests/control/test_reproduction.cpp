@@ -133,6 +133,28 @@ TEST(ReproductionPolicy, StagesEndAtTheTargetOnceAtRest) {
   EXPECT_EQ(q.update(in).stage, kReproDone);
 }
 
+// The carry begins 15 mm behind the demonstrated start along the path: in the carry's frame the GMR sees the
+// demonstrated start (its velocity there) and the target moves with it; in absolute position it sees the offset.
+TEST(ReproductionPolicy, CarryIsQueriedInTheCarrysFrame) {
+  StageModels models;
+  models.carry = carryModel();
+  models.carry->covariances[0](0, 2) = models.carry->covariances[0](2, 0) = 1e-3;  // speed rises along x
+  for (const bool frame : {true, false}) {
+    ReproductionParams rp;
+    rp.carry_stage_frame = frame;
+    ReproductionPolicy p(models, rp);
+    PolicyInput in;
+    in.x = Eigen::Vector3d(0.585, 0, 0.5);
+    p.start(in);
+    const PolicyOutput out = p.update(in);
+    ASSERT_EQ(out.stage, kReproCarry);
+    // Single component, query noise sigma: v_x = 0.05 + 1e-3 / (0.1 + sigma^2) (x - 1.0).
+    const double gain = 1e-3 / (0.1 + rp.carry_input_noise * rp.carry_input_noise);
+    EXPECT_NEAR(out.xdot_ff.x(), 0.05 + gain * ((frame ? 0.6 : 0.585) - 1.0), 1e-12) << frame;
+    EXPECT_NEAR(out.target.x(), frame ? 1.4 - 0.015 : 1.4, 1e-12) << frame;
+  }
+}
+
 TEST(ReproductionPolicy, RefusesModelsItCannotUse) {
   StageModels models;
   models.lift = impedanceModel(learning::kStageLift, 0.33, 0.49, 6.0);
