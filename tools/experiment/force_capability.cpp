@@ -14,6 +14,7 @@
 #include "model/force_capability.hpp"
 #include "model/wmm_kinematics.hpp"
 #include "session/session.hpp"
+#include "sim/src/scenario.hpp"
 
 namespace cocarry::experiment {
 namespace fs = std::filesystem;
@@ -217,9 +218,9 @@ int runForceCapability(const ForceCapabilityOptions& opt) {
             << " s sim: sigma " << rc.sigma0 << " -> " << rc.sigma_final << ", max flange drift " << rc.max_drift * 1e3
             << " mm" << std::endl;
 
-  std::vector<double> q0(11, 0.0);
-  const double q0deg[7] = {0, 44, 0, 101, 0, -55, 0};
-  for (int i = 0; i < 7; ++i) q0[4 + i] = q0deg[i] * kDeg;
+  // The initial configuration is the scenario's (the one the plant started the reconfiguration from), not a copy.
+  const sim::Scenario sc = sim::loadScenario(opt.scenario.empty() ? sim::defaultScenarioPath() : opt.scenario);
+  const std::vector<double> q0(sc.plant.q_init.data(), sc.plant.q_init.data() + sc.plant.q_init.size());
   std::cout << "[2/2] payloads at the initial and the final configuration" << std::endl;
   std::vector<PayloadResult> runs;
   for (const auto& [name, q] : {std::pair<std::string, std::vector<double>>{"initial", q0}, {"final", rc.q_final}}) {

@@ -42,12 +42,17 @@ const char* stageName(int s) {
   return s >= 0 && s <= 4 ? names[s] : "?";
 }
 
+/// The robot model a scenario's plant uses (the project URDF unless the scenario names another).
+RobotModel scenarioModel(const sim::Scenario& sc) {
+  return RobotModel::load(sc.plant.urdf.empty() ? defaultUrdfPath() : sc.plant.urdf);
+}
+
 /// Why the robot cannot hold payload m at the scenario's start configuration ("" if it can): its motors carry its
 /// share of the object at the tool point while the learned force drives it.
 std::string infeasibility(const sim::Scenario& sc, double m) {
   if (!(m > 0) || m > sim::kMaxObjectMass)
     return "payload " + fmt(m) + " kg: the plant takes 0 < m <= " + fmt(sim::kMaxObjectMass) + " kg";
-  const RobotModel model = RobotModel::load(sc.plant.urdf.empty() ? defaultUrdfPath() : sc.plant.urdf);
+  const RobotModel model = scenarioModel(sc);
   const ArmKinematics arm(model);
   const double share = 1.0 - sc.plant.people.user_weight_share;
   const Vector7d tau = arm.gravityTorques(sc.plant.q_init.tail<7>(), GravityOptions{true, share * m, sc.plant.gravity});
@@ -61,7 +66,7 @@ std::string infeasibility(const sim::Scenario& sc, double m) {
 
 /// Refuses lift heights out of the arm's reach, before anything moves.
 void checkReach(const sim::Scenario& sc) {
-  const RobotModel model = RobotModel::load(sc.plant.urdf.empty() ? defaultUrdfPath() : sc.plant.urdf);
+  const RobotModel model = scenarioModel(sc);
   const ArmKinematics arm(model);
   const Vector7d q = sc.plant.q_init.tail<7>();
   // Lift height: the flange must stay within the arm's reach from the shoulder (joint 2).
