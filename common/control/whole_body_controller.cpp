@@ -23,6 +23,8 @@ const char* toString(StopReason r) {
       return "nonfinite_input";
     case StopReason::NoPolicy:
       return "no_policy";
+    case StopReason::PlantHolding:
+      return "plant_holding";
   }
   return "unknown";
 }
@@ -224,6 +226,19 @@ const ControllerOutput& WholeBodyController::tick(const ControllerInput& in) {
   if (mode_ == ControlMode::Idle) {
     zero(StopReason::None);
     need_seed_ = true;
+    return out_;
+  }
+  // A holding plant stands still under its own position hold, whatever we last commanded: the command that ends the
+  // hold must start from rest, so the rate limiter is set to zero (not ramped: the robot is not moving at our last
+  // command) and the references are re-seeded once the plant moves again. Ticking normally here instead let each
+  // holding state ramp the command up by one rate-limit step while the measured flange stood still and the
+  // reference ran ahead: after a 1 s controller stall in real time, the backlog of holding states it answered wound
+  // the command up and the flange reached 0.64 m/s when the plant took it (tests/faults stall.sh, clean-clone CI).
+  if (s.holding) {
+    v_prev_.setZero();
+    out_.v.setZero();
+    out_.reason = StopReason::PlantHolding;
+    stale_ = true;
     return out_;
   }
   // Stale inputs: zero now, and re-seed from the measured state when they are fresh again.

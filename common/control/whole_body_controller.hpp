@@ -8,6 +8,8 @@
 // part first and the task part only if it alone violates a bound, so the task direction is never distorted.
 // Safety: non-finite input, stale state or wrench -> zero velocity and a named reason; torque saturation or a
 // joint past its limit -> latched safe stop (zero velocity: the plant's motors hold the arm and the object).
+// A state that says the plant is holding (its command watchdog fired) is answered from rest: zero command, rate
+// limiter at zero, references re-seeded, however many such states come (a backlog after a stall included).
 #include <array>
 #include <memory>
 #include <string>
@@ -29,6 +31,7 @@ enum class StopReason {
   JointLimit,
   NonFinite,
   NoPolicy,
+  PlantHolding,  // the plant's watchdog holds the robot (or it just started): we answer from rest; not a fault
 };
 const char* toString(StopReason r);
 const char* toString(ControlMode m);

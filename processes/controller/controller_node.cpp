@@ -124,9 +124,12 @@ void ControllerNode::onState(const robot_state_t& m) {
   const bool observer_alive =
       wrench_.has() && bus::monotonicUs() - wrench_.receiptUs() < static_cast<int64_t>(std::max(timeout, 0.1) * 1e6);
   if (timeout > 0 && observer_alive && wrench_.latest().state_seq < m.seq - 1) {
+    // A newer state replaces the one waiting, but not the time the wait began: with the observer stalled, restarting
+    // the wait on every state (1 kHz) answered nothing until the observer counted as dead, 100 ms later, so the plant's
+    // watchdog fired first (tests/faults stall.sh, observer stall) instead of the controller's stale_wrench stop.
+    if (!pending_) pending_since_us_ = bus::monotonicUs();
     pending_ = true;
     pending_state_ = m;
-    pending_since_us_ = bus::monotonicUs();
     pending_timeout_s_ = timeout;
     ++wrench_sync_waits_;
     return;
@@ -146,24 +149,17 @@ void ControllerNode::answer(const robot_state_t& m) {
   ControllerInput in;
   in.state = bus::fromMessage(m);
   in.state_age_s = 0.0;  // handled on receipt
-  // Resume from rest, never with a step, when the plant is not doing what our last command asked:
-  //  - the state turns from moving to holding (its watchdog fired: we stalled, or it stalled), or
-  //  - the plant restarted (its clock went back: a new plant starts again at utime 0, at rest).
-  // Such a tick counts as stale (zero command; the references are re-seeded from the measured state on the next
-  // tick), and the rate limiter is brought to rest first: a stale tick only ramps the command down (at
-  // stop_accel_factor times the rate limit), while the holding plant already stands still, so the commands after it
-  // must ramp up from zero. The repeated stale ticks below publish nothing. (A plant that merely answered late is still
-  // executing our last command: continuing from it is right, so a gap alone does not count.) Found by tests/faults:
-  // after SIGSTOP/SIGCONT of the controller its first command stepped from zero to the velocity of before the stall
-  // and saturated joint 1; after a plant restart the controller drove the new plant from the old plant's references
-  // and the flange reached 0.49 m/s.
+  // Resume from rest, never with a step, when the plant is not doing what our last command asked: while a state says
+  // the plant is holding (its watchdog fired: we stalled, or it stalled, or it has just started) the controller answers
+  // from rest (WholeBodyController: zero, rate limiter at zero, references re-seeded). A restarted plant (its clock
+  // went back: a new plant starts again at utime 0, at rest) is answered the same way. (A plant that merely answered
+  // late is still executing our last command: continuing from it is right, so a gap alone does not count.) Found by
+  // tests/faults: after SIGSTOP/SIGCONT of the controller its first command stepped from zero to the velocity of
+  // before the stall and saturated joint 1; after a plant restart the controller drove the new plant from the old
+  // plant's references and the flange reached 0.49 m/s; and answering the backlog of holding states queued during a
+  // stall wound the command up (0.64 m/s).
   const bool restarted = have_last_utime_ && m.utime < last_utime_;
-  if ((m.holding && last_state_moving_) || restarted) {
-    in.state_age_s = std::numeric_limits<double>::infinity();
-    for (int i = 0; i < 100000 && !controller_.tick(in).v.isZero(); ++i) {
-    }
-  }
-  last_state_moving_ = !m.holding;
+  if (restarted) in.state.holding = true;
   last_utime_ = m.utime;
   have_last_utime_ = true;
   if (wrench_.has()) {
@@ -211,24 +207,27 @@ void ControllerNode::answer(const robot_state_t& m) {
 }
 
 void ControllerNode::reportReason(const ControllerOutput& out) {
-  if (out.reason == last_reason_) return;
+  // Answering a holding plant from rest is normal operation (start-up, the end of a watchdog hold), not a fault: the
+  // plant reports its own hold (command_timeout).
+  const StopReason reason = out.reason == StopReason::PlantHolding ? StopReason::None : out.reason;
+  if (reason == last_reason_) return;
   if (last_reason_ != StopReason::None && last_reason_ != StopReason::TorqueSaturation &&
       last_reason_ != StopReason::JointLimit)
     monitor_.clear(faultCode(last_reason_));
-  if (out.reason == StopReason::StaleWrench && !wrench_.has()) {
+  if (reason == StopReason::StaleWrench && !wrench_.has()) {
     // Start-up: the observer has not answered the first states yet. The output is zero, as for a stale estimate,
     // but nothing has failed, so no FAULT (every session began with one, and the run's fault list with a false
     // alarm). An estimate that was fresh and then went stale is a fault.
     if (!announced_wrench_wait_) std::cerr << "cocarry-controller: waiting for the first WRENCH_ESTIMATE" << std::endl;
     announced_wrench_wait_ = true;
-  } else if (out.reason != StopReason::None) {
-    std::string detail = std::string("controller output zero: ") + toString(out.reason);
+  } else if (reason != StopReason::None) {
+    std::string detail = std::string("controller output zero: ") + toString(reason);
     if (out.reason_joint >= 0) detail += " at joint " + std::to_string(out.reason_joint + 1);
-    monitor_.raise(faultCode(out.reason), toString(out.reason), detail);
+    monitor_.raise(faultCode(reason), toString(reason), detail);
   }
   if (last_reason_ == StopReason::TorqueSaturation || last_reason_ == StopReason::JointLimit)
     monitor_.clear(faultCode(last_reason_));
-  last_reason_ = out.reason;
+  last_reason_ = reason;
 }
 
 void ControllerNode::poll() {

@@ -190,6 +190,57 @@ TEST(WholeBodyController, StaleStateGivesZeroAndResumesWithoutAStep) {
   EXPECT_LE(resumed.v.tail<7>().cwiseAbs().maxCoeff(), p.max_arm_accel * p.dt + 1e-12);
 }
 
+// After a controller stall the plant's watchdog holds the robot; the controller then meets a backlog of states that
+// all say "holding" with the flange standing still. However many it answers, the command that ends the hold starts
+// from rest: before, each holding state ramped the command up one rate-limit step while the reference ran ahead of
+// the still flange (the clamp lets it lead by max_tracking_error, i.e. k_x * 0.05 = 2.5 m/s of feedback), and the
+// flange reached 0.64 m/s when the plant took the wound-up command (faults.stall_realtime in clean-clone CI).
+TEST(WholeBodyController, HoldingPlantIsAnsweredFromRestHoweverLongTheBacklog) {
+  const WmmKinematics kin(test::model());
+  ControllerParams p;
+  WholeBodyController c(kin, p);
+  RobotStateData s = stateAt(test::q0Arm());
+  c.setMode(ControlMode::Track);
+  const Eigen::Vector3d x0 = kin.flangeWorld(s.pose, s.qArm()).translation();
+  c.setTrackTarget(x0 + Eigen::Vector3d(0, 0.1, 0), 0.1);
+  for (int k = 0; k < 300; ++k) integrate(kin, s, c.tick(input(s)).v, p.dt);
+  ASSERT_GT(c.tick(input(s)).v.norm(), 0.01);
+  // 1000 holding states (1 s of backlog): the plant stands still.
+  RobotStateData held = s;
+  held.qd.setZero();
+  held.holding = true;
+  for (int k = 0; k < 1000; ++k) {
+    const ControllerOutput& out = c.tick(input(held));
+    ASSERT_EQ(out.reason, StopReason::PlantHolding);
+    ASSERT_EQ(out.v.norm(), 0.0);
+    held.utime += 1000;
+    ++held.seq;
+  }
+  // The plant moves again: the first command is one rate-limit step from zero, the reference starts at the flange.
+  RobotStateData moving = held;
+  moving.holding = false;
+  const ControllerOutput& first = c.tick(input(moving));
+  EXPECT_EQ(first.reason, StopReason::None);
+  EXPECT_LE(first.v.head<4>().cwiseAbs().maxCoeff(), p.max_wheel_accel * p.dt + 1e-12);
+  EXPECT_LE(first.v.tail<7>().cwiseAbs().maxCoeff(), p.max_arm_accel * p.dt + 1e-12);
+  EXPECT_LE((first.x_ref - first.x).norm(), p.dt * 0.1 + 1e-12);  // one tick of the 0.1 m/s track reference
+  // And the stall leaves no trace: from here the controller commands exactly what a controller started afresh at the
+  // held state commands (same reference, same ramp from rest), tick for tick.
+  WholeBodyController fresh(kin, p);
+  fresh.setMode(ControlMode::Track);
+  fresh.setTrackTarget(x0 + Eigen::Vector3d(0, 0.1, 0), 0.1);
+  RobotStateData f = held;
+  f.holding = false;
+  fresh.tick(input(f));  // the fresh controller's first tick answers the same state
+  for (int k = 0; k < 500; ++k) {
+    const Vector11d v = c.tick(input(moving)).v;
+    const Vector11d v_fresh = fresh.tick(input(f)).v;
+    ASSERT_LE((v - v_fresh).cwiseAbs().maxCoeff(), 1e-12) << "tick " << k;
+    integrate(kin, moving, v, p.dt);
+    integrate(kin, f, v_fresh, p.dt);
+  }
+}
+
 TEST(WholeBodyController, StaleOrInvalidWrenchStopsAdmittance) {
   const WmmKinematics kin(test::model());
   WholeBodyController c(kin, ControllerParams{});
