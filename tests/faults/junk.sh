@@ -32,7 +32,7 @@ start probe "$BIN/cocarry-fault-probe" --duration-s "$TOTAL_S" --pid-dir "$WORK/
   --forbid-fault '*:stale_wrench' --forbid-fault '*:torque_saturation' --forbid-fault '*:joint_limit' \
   --forbid-fault '*:nonfinite' --forbid-fault '*:bad_sim_control' --forbid-fault '*:model_rejected' \
   --forbid-fault '*:bad_input' \
-  --max-speed 0.55 --check-steps --min-arrivals $(((TOTAL_S - 2) / 3 - 1))
+  --max-speed "$TRACK_MAX_SPEED" --check-steps --min-arrivals $(((TOTAL_S - 2) / 3 - 1))
 sleep "$BASE_S"
 pids=$(bgpid plant)" "$(bgpid observer)" "$(bgpid controller)
 alive $pids || fail "a process died before the junk started"

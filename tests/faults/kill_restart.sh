@@ -37,7 +37,7 @@ start probe "$BIN/cocarry-fault-probe" --duration-s 24 --pid-dir "$WORK/pids" \
   --expect-cleared cocarry-plant:command_timeout \
   --expect-cleared cocarry-controller:stale_state --expect-cleared cocarry-observer:stale_state \
   --expect-cleared cocarry-controller:stale_wrench \
-  --min-holds 1 --max-hold-latency-ms 60 --max-hold-drift-m 0.01 --check-steps --max-speed 0.55 --min-arrivals 3
+  --min-holds 1 --max-hold-latency-ms 60 --max-hold-drift-m 0.01 --check-steps --max-speed "$TRACK_MAX_SPEED" --min-arrivals 3
 mark_t0
 start launch "$BIN/cocarry-launch" --restart-backoff 0.5 --max-restarts 2 "$WORK/launch.yaml"
 

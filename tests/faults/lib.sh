@@ -15,6 +15,14 @@ WORK=$(mktemp -d /tmp/cocarry-faults.XXXXXX)
 mkdir -p "$WORK/pids"
 STARTED=()
 
+# Flange speed bound of the TRACK tests (targets 10 cm away at 0.1 m/s): a start from rest peaks at 0.16 m/s (the
+# command ramps up at its rate limit while the reference runs at 0.1 m/s; the position feedback, k_x = 50/s, then
+# catches up the lag: 0.1599 m/s measured in every TRACK test, kinematically the same in the WholeBodyController unit
+# test). Every resume (after a stall, a restart, junk) must look like such a start; 0.2 m/s = twice the task speed
+# leaves the dynamics 25 % over the kinematic peak. A command wound up over a backlog of holding states reached
+# 0.64 m/s, an earlier resume without re-seeding 0.49 m/s.
+TRACK_MAX_SPEED=0.2
+
 # start NAME CMD...: runs CMD in the background, output in $WORK/NAME.log; its pid in $WORK/NAME.bgpid.
 start() {
   local name=$1

@@ -33,7 +33,7 @@ start probe "$BIN/cocarry-fault-probe" --duration-s 19 --pid-dir "$WORK/pids" \
   --expect-cleared "$plant_fault" \
   --expect-cleared cocarry-controller:stale_state --expect-cleared cocarry-observer:stale_state \
   --expect-cleared cocarry-controller:stale_wrench \
-  --min-holds 1 --max-hold-latency-ms 60 --max-hold-drift-m 0.01 --check-steps --max-speed 0.55 --min-arrivals $arrivals --min-states 2000 --log-speed-above 0.2
+  --min-holds 1 --max-hold-latency-ms 60 --max-hold-drift-m 0.01 --check-steps --max-speed "$TRACK_MAX_SPEED" --min-arrivals $arrivals --min-states 2000 --log-speed-above "$TRACK_MAX_SPEED"
 mark_t0
 pid_from_health cocarry-controller "" 10 >/dev/null || fail "the controller never published HEALTH"
 stall() {  # stall NAME SECONDS
