@@ -63,7 +63,7 @@ class ControllerNode {
   int64_t cmd_seq_ = 0;
   int64_t states_seen_ = 0;
   int64_t last_state_seq_ = -1;
-  int64_t last_utime_ = 0;          // plant clock of the last state answered
+  int64_t last_utime_ = 0;  // plant clock of the last state answered
   bool have_last_utime_ = false;
   int64_t last_mode_seq_ = -1;
   StopReason last_reason_ = StopReason::None;
