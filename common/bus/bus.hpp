@@ -2,11 +2,21 @@
 // LCM bus set-up with loud failures, channel names, and clocks.
 #include <lcm/lcm-cpp.hpp>
 
+#include <cstdint>
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace cocarry::bus {
+
+/// The LCM wire encoding of a message (what publish sends, what a log event holds).
+template <class T>
+std::vector<uint8_t> encode(const T& m) {
+  std::vector<uint8_t> b(static_cast<size_t>(m.getEncodedSize()));
+  m.encode(b.data(), 0, static_cast<int>(b.size()));
+  return b;
+}
 
 class BusError : public std::runtime_error {
  public:

@@ -14,14 +14,11 @@
 #include <cstdint>
 #include <vector>
 
+#include "bus/bus.hpp"
+
 namespace cocarry::test {
 
-template <class T>
-std::vector<uint8_t> encode(const T& m) {
-  std::vector<uint8_t> b(static_cast<size_t>(m.getEncodedSize()));
-  m.encode(b.data(), 0, static_cast<int>(b.size()));
-  return b;
-}
+using bus::encode;
 
 template <class T>
 T sample();

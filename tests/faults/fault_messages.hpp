@@ -23,12 +23,7 @@
 
 namespace cocarry::faults {
 
-template <class T>
-std::vector<uint8_t> encode(const T& m) {
-  std::vector<uint8_t> b(static_cast<size_t>(m.getEncodedSize()));
-  m.encode(b.data(), 0, static_cast<int>(b.size()));
-  return b;
-}
+using bus::encode;
 
 /// The message types, in a fixed order (the fuzz targets and the junk injector index them).
 enum class Type {

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "bus/bus.hpp"
 #include "learner.hpp"
 #include "learning/model_io.hpp"
 #include "lfd/segmentation.hpp"
@@ -53,8 +54,7 @@ Written writeLog(const std::string& name, std::uint64_t seed, const std::string&
   lcm::LogFile log(w.path, "w");
   EXPECT_TRUE(log.good());
   const auto put = [&](const std::string& channel, const auto& msg, int64_t ts) {
-    std::vector<uint8_t> buf(static_cast<size_t>(msg.getEncodedSize()));
-    msg.encode(buf.data(), 0, static_cast<int>(buf.size()));
+    std::vector<uint8_t> buf = bus::encode(msg);  // LogEvent::data is void*
     lcm::LogEvent e;
     e.eventnum = 0;
     e.timestamp = ts;

@@ -35,9 +35,7 @@ robot_state_t makeState(int64_t seq) {
 }
 
 std::vector<uint8_t> encode(const robot_state_t& s) {
-  std::vector<uint8_t> b(static_cast<size_t>(s.getEncodedSize()));
-  s.encode(b.data(), 0, static_cast<int>(b.size()));
-  return b;
+  return bus::encode(s);
 }
 
 std::vector<uint8_t> junk(int kind, std::mt19937& rng) {

@@ -15,6 +15,7 @@
 #include <random>
 #include <set>
 
+#include "bus/bus.hpp"
 #include "bus/cli.hpp"
 #include "model/arm_kinematics.hpp"
 #include "plant_client.hpp"
@@ -497,8 +498,7 @@ class Conformance {
     std::mt19937 rng(42);
     robot_command_t good{};
     good.state_seq = 0;
-    std::vector<uint8_t> enc(static_cast<size_t>(good.getEncodedSize()));
-    good.encode(enc.data(), 0, static_cast<int>(enc.size()));
+    const std::vector<uint8_t> enc = bus::encode(good);
     std::set<int64_t> bad_seqs;
     int n_decode = 0, n_invalid = 0;
     cl_.setPolicy(nullptr);

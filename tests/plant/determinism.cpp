@@ -9,6 +9,7 @@
 #include <fstream>
 #include <iostream>
 
+#include "bus/bus.hpp"
 #include "bus/cli.hpp"
 #include "plant_client.hpp"
 
@@ -45,8 +46,7 @@ template <class T>
 void writeAll(const std::string& path, const std::vector<T>& msgs) {
   std::ofstream f(path, std::ios::binary);
   for (const T& m : msgs) {
-    std::vector<uint8_t> b(static_cast<size_t>(m.getEncodedSize()));
-    m.encode(b.data(), 0, static_cast<int>(b.size()));
+    const std::vector<uint8_t> b = bus::encode(m);
     const uint32_t n = static_cast<uint32_t>(b.size());
     f.write(reinterpret_cast<const char*>(&n), sizeof(n));
     f.write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
