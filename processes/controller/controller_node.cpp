@@ -1,7 +1,6 @@
 #include "controller_node.hpp"
 
 #include <iostream>
-#include <limits>
 
 #include "bus/convert.hpp"
 #include "bus/gmm_convert.hpp"
