@@ -405,9 +405,7 @@ int main(int argc, char** argv) {
           out["runs"].push_back(runNoListener(c, o));
         }
     bus::BusOptions lo = bo;
-    lo.url = bus::resolveUrl(bo, nullptr);
-    if (lo.url.rfind("udpm://", 0) == 0 && lo.url.find("recv_buf_size") == std::string::npos)
-      lo.url += std::string(lo.url.find('?') == std::string::npos ? "?" : "&") + "recv_buf_size=8388608";
+    lo.url = bus::withRecvBuffer(bus::resolveUrl(bo, nullptr), 8 << 20);
     bus::Bus bus(lo);
     bus::ProcessMonitor monitor(bus, "cocarry-bench-loop");
     Listener L(bus);

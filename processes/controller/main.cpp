@@ -32,6 +32,11 @@ int main(int argc, char** argv) {
       u{0, 0, 1};
   bool no_nullspace = false;
   bus::addBusOptions(app, bus_opt);
+  int64_t recv_buf_bytes = 4 << 20;
+  app.add_option("--recv-buf-bytes", recv_buf_bytes,
+                 "socket receive buffer to ask for (udpm; capped by net.core.rmem_max; 0: the kernel's) [bytes]")
+      ->check(CLI::Range(int64_t{0}, int64_t{1} << 30))
+      ->capture_default_str();
   bus::addConfigOption(app);
   app.add_option("--urdf", urdf, "robot model")->check(CLI::ExistingFile);
   app.add_option("--mode", mode_name, "initial mode")
@@ -102,7 +107,7 @@ int main(int argc, char** argv) {
       const char* env = std::getenv("LCM_DEFAULT_URL");
       bus_opt.url = (env && *env) ? env : bus::kDefaultUrl;
     }
-    bus_opt.url = bus::withRecvBuffer(bus_opt.url, 4194304);
+    bus_opt.url = bus::withRecvBuffer(bus_opt.url, recv_buf_bytes);
     bus::Bus bus(bus_opt);
     bus::ProcessMonitor monitor(bus, "cocarry-controller");
     ControllerNode node(bus, monitor, kin, p, modeNames().at(mode_name), node_opt, repro);

@@ -25,9 +25,7 @@ PlantNode::PlantNode(bus::Bus& bus, bus::ProcessMonitor& monitor, sim::Plant& pl
       controls_(bus, monitor, bus.channels().sim_control, bus::InboxOptions{32, true},
                 [this](const sim_control_t& m) { onSimControl(m); }) {
   if (opt_.payload_kg > 0 && opt_.payload_at_s < 0) {
-    const bool with_user = opt_.people == sim::People::User || opt_.people == sim::People::UserAndDemonstrator ||
-                           opt_.people == sim::People::UserFollowing;
-    plant_.attachObject(opt_.payload_kg, with_user);
+    plant_.attachObject(opt_.payload_kg, sim::hasUser(opt_.people));
   }
 }
 

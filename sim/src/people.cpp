@@ -67,6 +67,13 @@ void PeopleConfig::validate() const {
   requireRange(user_follow_delay, 0.0, 1.0, "people.user_follow_delay");
 }
 
+bool hasUser(People p) {
+  return p == People::User || p == People::UserAndDemonstrator || p == People::UserFollowing;
+}
+bool hasDemonstrator(People p) {
+  return p == People::Demonstrator || p == People::UserAndDemonstrator;
+}
+
 Rng::Rng(std::uint64_t seed) : engine_(seed) {}
 
 double Rng::uniform() {

@@ -28,6 +28,9 @@ enum class People {
   UserFollowing,        // a reproduction: the user holds the far end and follows the robot's lead (see PeopleConfig)
 };
 const char* peopleName(People p);
+/// Whether the user holds the object's far end / the demonstrator guides the tool in this mode.
+bool hasUser(People p);
+bool hasDemonstrator(People p);
 
 struct ScriptConfig {
   double start_delay = 1.0;      // [s] idle before the lift starts

@@ -248,7 +248,6 @@ struct Plant::Impl {
   Vector3d user_start = Vector3d::Zero(), demo_start = Vector3d::Zero(), user_idle_target = Vector3d::Zero();
   // People::UserFollowing: far end minus tool at the start, and the tool's recent motion (ring buffer, oldest at
   // follow_head) the user reacts to.
-  bool user_follows = false;
   Vector3d follow_offset = Vector3d::Zero();
   std::vector<std::pair<Vector3d, Vector3d>> follow_history;
   size_t follow_head = 0;
@@ -591,9 +590,8 @@ struct Plant::Impl {
 
   void start(People mode, std::uint64_t seed) {
     people = mode;
-    const bool with_user = mode == People::User || mode == People::UserAndDemonstrator || mode == People::UserFollowing;
-    user_follows = mode == People::UserFollowing;
-    const bool with_demo = mode == People::Demonstrator || mode == People::UserAndDemonstrator;
+    const bool with_user = hasUser(mode);
+    const bool with_demo = hasDemonstrator(mode);
     const ScriptVariation var = ScriptVariation::draw(cfg.people, seed);
     script = CarryScript(cfg.script, var);
     script_running = mode != People::None;
@@ -623,7 +621,6 @@ struct Plant::Impl {
 
   void stop() {
     people = People::None;
-    user_follows = false;
     script_running = false;
     user_active = false;
     demo_active = false;
@@ -709,7 +706,7 @@ struct Plant::Impl {
     const double user_share = user_active && object ? cfg.people.user_weight_share : 0.0;
 
     if (user_active && object) {
-      if (script_running && user_follows) {
+      if (script_running && people == People::UserFollowing) {
         const auto [p_late, v_late] = followSample();
         user_target = p_late + cfg.people.user_follow_delay * v_late + follow_offset;
         user_target_vel = v_late;

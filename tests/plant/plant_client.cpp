@@ -35,12 +35,9 @@ ChannelCounts countsOf(const health_t& h, const std::string& channel) {
 }
 
 std::string testUrl(const bus::BusOptions& opt) {
-  std::string url = bus::resolveUrl(opt, nullptr);
   // A large receive buffer (a local socket option: the plant's own URL need not have it) so that no state is lost
   // while this client is descheduled.
-  if (url.rfind("udpm://", 0) == 0 && url.find("recv_buf_size") == std::string::npos)
-    url += (url.find('?') == std::string::npos ? "?" : "&") + std::string("recv_buf_size=4194304");
-  return url;
+  return bus::withRecvBuffer(bus::resolveUrl(opt, nullptr), 4 << 20);
 }
 
 namespace {

@@ -145,7 +145,7 @@ int runPipeline(const PipelineOptions& opt) {
 
   bus::Bus bus(bus::BusOptions{});
   bus::ProcessMonitor mon(bus, "cocarry-run");
-  const std::string logger_url = bus::withRecvBuffer(bus.url(), 4194304);
+  const std::string logger_url = bus::withRecvBuffer(bus.url(), opt.logger_recv_buf_bytes);
   // ---------------- preparation ----------------
   // A payload the start configuration cannot hold (or every payload, --prepare always): the null-space optimisation
   // (the paper's, which runs throughout the task) is run to convergence before the object is grasped, and that

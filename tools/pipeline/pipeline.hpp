@@ -23,15 +23,15 @@ struct PipelineOptions {
                                // admittance (Psi_z / K = 400 / 300 N s/m / N/m = 1.3 s) lags the demonstrator by
                                // ~1.4 cm when the script ends; 1 s (as before) cut the lowering short, and the
                                // segmentation took the unsettled end as the lowering's rest level
-  bool reuse_demos = false;
+  bool reuse_demos = false;    // keep the demonstration logs already in the run folder: retrain and reproduce only
+  int64_t logger_recv_buf_bytes = 4 << 20;  // lcm-logger's socket receive buffer (see loggerArgv) [bytes]
   // auto: a payload the start configuration cannot hold starts from the null-space optimum (reconfigured before
   // grasping); always: every payload does; never: such a payload is refused.
   std::string prepare = "auto";
   double prepare_max_drift_m = 0.005;  // the reconfiguration failed if the flange moved more than this (IV-B's 5 mm)
   // The user of the reproduction: "follow" (follows the robot's lead, people.user_follow_delay late) or "user" (the
   // demonstrations' script, blind to what the robot does: the robot then fights a partner on another timetable).
-  std::string reproduction_user =
-      "follow";  // keep the demonstration logs already in the run folder: retrain and reproduce only
+  std::string reproduction_user = "follow";
 };
 
 /// Returns 0 when every stage ran and every target was met, 3 when it ran but a target was missed; throws with
