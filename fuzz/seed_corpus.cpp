@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "fault_messages.hpp"
+#include "util/paths.hpp"
 #ifdef COCARRY_HAVE_LEARNING
 #include "bus/gmm_convert.hpp"
 #include "learning/model_io.hpp"
@@ -164,7 +165,7 @@ void jsonSeeds() {
 }
 
 void scenarioSeeds() {
-  const std::string path = std::string(COCARRY_CONFIG_DIR) + "/scenario_default.yaml";
+  const std::string path = builtConfigDir() + "/scenario_default.yaml";
   std::ifstream in(path);
   std::stringstream ss;
   ss << in.rdbuf();

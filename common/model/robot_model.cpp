@@ -6,6 +6,8 @@
 #include <cmath>
 #include <fstream>
 
+#include "util/paths.hpp"
+
 namespace cocarry {
 namespace {
 
@@ -35,13 +37,7 @@ PointMass toPointMass(const urdf::InertialSharedPtr& in) {
 
 }  // namespace
 
-std::string defaultUrdfPath() {
-#ifdef COCARRY_DEFAULT_URDF
-  return COCARRY_DEFAULT_URDF;
-#else
-  return "common/urdf/cocarry_wmm.urdf";
-#endif
-}
+std::string defaultUrdfPath() { return builtUrdfPath(); }
 
 RobotModel RobotModel::load(const std::string& urdf_path, const ModelFrames& frames) {
   {

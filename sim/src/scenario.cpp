@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "util/parse.hpp"
+#include "util/paths.hpp"
 
 namespace cocarry::sim {
 namespace {
@@ -201,13 +202,7 @@ void Scenario::validate() const {
   experiment.validate();
 }
 
-std::string defaultScenarioPath() {
-#ifdef COCARRY_CONFIG_DIR
-  return std::string(COCARRY_CONFIG_DIR) + "/scenario_default.yaml";
-#else
-  return "config/scenario_default.yaml";
-#endif
-}
+std::string defaultScenarioPath() { return builtConfigDir() + "/scenario_default.yaml"; }
 
 Scenario parseScenario(const std::string& yaml_text, const std::string& source, const std::string& base_dir) {
   try {
