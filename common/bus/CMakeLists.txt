@@ -2,6 +2,8 @@
 # and conversions between messages and the library types.
 add_library(cocarry_bus STATIC
   bus.cpp
+  clock.cpp
+  run_loop.cpp
   wire_check.cpp
   validate.cpp
   health.cpp

@@ -71,7 +71,7 @@ std::string resolveUrl(const BusOptions& opt, std::string* warning) {
   return url;
 }
 
-Bus::Bus(const BusOptions& opt) : channels_(opt.channel_prefix) {
+Bus::Bus(const BusOptions& opt, Clock& clock) : clock_(clock), channels_(opt.channel_prefix) {
   std::string warning;
   url_ = resolveUrl(opt, &warning);
   if (!warning.empty()) std::cerr << warning << std::endl;
@@ -88,13 +88,11 @@ bool Bus::handleOnce(int timeout_ms) {
 }
 
 int64_t wallTimeUs() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
+  return systemClock().wallUs();
 }
 
 int64_t monotonicUs() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
+  return systemClock().monotonicUs();
 }
 
 }  // namespace cocarry::bus

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "bus/clock.hpp"
+
 namespace cocarry::bus {
 
 /// The LCM wire encoding of a message (what publish sends, what a log event holds).
@@ -40,10 +42,13 @@ struct Channels {
 };
 
 /// Owns the lcm::LCM instance; throws BusError with a remedy when LCM cannot start (e.g. no multicast route).
+/// Carries the clock of everything on it (receipt times, health): the system clock, or a ManualClock in tests
+/// (with `memq://`, an in-process bus, the whole node runs deterministically).
 class Bus {
  public:
-  explicit Bus(const BusOptions& opt);
+  explicit Bus(const BusOptions& opt, Clock& clock = systemClock());
   lcm::LCM& lcm() { return *lcm_; }
+  Clock& clock() const { return clock_; }
   const Channels& channels() const { return channels_; }
   const std::string& url() const { return url_; }
   /// Handles at most one message, waiting up to timeout_ms. Returns true if one was handled.
@@ -56,14 +61,16 @@ class Bus {
 
  private:
   std::unique_ptr<lcm::LCM> lcm_;
+  Clock& clock_;
   Channels channels_;
   std::string url_;
   long publish_failures_ = 0;
 };
 
-/// Wall clock in microseconds (CLOCK_REALTIME, as LCM's log timestamps).
+/// The system clock's wall time in microseconds (CLOCK_REALTIME, as LCM's log timestamps), for tools; a node takes
+/// its time from the run loop instead.
 int64_t wallTimeUs();
-/// Monotonic clock in microseconds, for timeouts.
+/// The system clock's monotonic time in microseconds, for tools' timeouts.
 int64_t monotonicUs();
 
 /// Resolves the URL from options and environment and enforces the ttl rule. Exposed for tests.

@@ -7,7 +7,7 @@
 namespace cocarry::bus {
 
 ProcessMonitor::ProcessMonitor(Bus& bus, std::string process_name)
-    : bus_(bus), name_(std::move(process_name)), start_us_(monotonicUs()) {}
+    : bus_(bus), name_(std::move(process_name)), start_us_(bus.clock().monotonicUs()) {}
 
 ChannelStats& ProcessMonitor::channel(const std::string& name) {
   for (auto& s : stats_)
@@ -18,8 +18,8 @@ ChannelStats& ProcessMonitor::channel(const std::string& name) {
 }
 
 void ProcessMonitor::tick() {
-  const int64_t now = monotonicUs();
-  if (now - last_health_us_ >= 1000000) {
+  const int64_t now = bus_.clock().monotonicUs();
+  if (now - last_health_us_ >= kHealthPeriodUs) {
     last_health_us_ = now;
     publishHealth();
   }
@@ -27,10 +27,10 @@ void ProcessMonitor::tick() {
 
 void ProcessMonitor::publishHealth() {
   health_t h;
-  h.utime = wallTimeUs();
+  h.utime = bus_.clock().wallUs();
   h.process = name_;
   h.pid = static_cast<int32_t>(getpid());
-  h.uptime_s = (monotonicUs() - start_us_) * 1e-6;
+  h.uptime_s = (bus_.clock().monotonicUs() - start_us_) * 1e-6;
   h.num_channels = static_cast<int32_t>(stats_.size());
   for (const auto& s : stats_) {
     h.channels.push_back(s->channel);
@@ -47,7 +47,7 @@ void ProcessMonitor::raise(int32_t code, const std::string& reason, const std::s
   if (active_.count(code)) return;
   active_[code] = reason;
   fault_t f;
-  f.utime = wallTimeUs();
+  f.utime = bus_.clock().wallUs();
   f.source = name_;
   f.code = code;
   f.reason = reason;
@@ -61,7 +61,7 @@ void ProcessMonitor::clear(int32_t code) {
   const auto it = active_.find(code);
   if (it == active_.end()) return;
   fault_t f;
-  f.utime = wallTimeUs();
+  f.utime = bus_.clock().wallUs();
   f.source = name_;
   f.code = code;
   f.reason = it->second;

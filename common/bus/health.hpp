@@ -27,6 +27,9 @@ class ProcessMonitor {
   ChannelStats& channel(const std::string& name);
   /// Call often; publishes health when a second has passed.
   void tick();
+  /// When tick() next publishes [us, bus clock]: a node's deadline includes it.
+  int64_t nextHealthUs() const { return last_health_us_ + kHealthPeriodUs; }
+  static constexpr int64_t kHealthPeriodUs = 1000000;
   void publishHealth();
   /// Raises a fault once (repeated raises with the same code while active are not re-published).
   void raise(int32_t code, const std::string& reason, const std::string& detail);

@@ -45,7 +45,7 @@ class Inbox {
  public:
   using Callback = std::function<void(const T&)>;
   Inbox(Bus& bus, ProcessMonitor& monitor, const std::string& channel, InboxOptions opt = {}, Callback cb = {})
-      : stats_(monitor.channel(channel)), opt_(opt), cb_(std::move(cb)) {
+      : stats_(monitor.channel(channel)), opt_(opt), cb_(std::move(cb)), clock_(bus.clock()) {
     sub_ = bus.lcm().subscribe(channel, &Inbox::onRaw, this);
     sub_->setQueueCapacity(opt.queue_capacity);
     lcm_ = &bus.lcm();
@@ -58,7 +58,7 @@ class Inbox {
 
   bool has() const { return received_; }
   const T& latest() const { return latest_; }
-  /// Monotonic receipt time of the latest accepted message [us].
+  /// Monotonic receipt time of the latest accepted message [us], on the bus's clock.
   int64_t receiptUs() const { return receipt_us_; }
   /// Number of accepted messages since the last call (and resets it).
   int64_t takeNewCount() {
@@ -80,7 +80,7 @@ class Inbox {
     }
     if constexpr (hasSeq<T>(0) || hasStateSeq<T>(0)) {
       if (opt_.require_increasing_seq && received_ && orderKey(msg) <= orderKey(latest_) &&
-          monotonicUs() - receipt_us_ < opt_.seq_reset_silence_us) {
+          clock_.monotonicUs() - receipt_us_ < opt_.seq_reset_silence_us) {
         stats_.rejected_invalid++;
         stats_.last_reject_reason = "old sequence number " + std::to_string(orderKey(msg));
         return;
@@ -88,7 +88,7 @@ class Inbox {
     }
     latest_ = msg;
     received_ = true;
-    receipt_us_ = monotonicUs();
+    receipt_us_ = clock_.monotonicUs();
     ++new_count_;
     ++stats_.accepted;
     if (cb_) cb_(latest_);
@@ -122,6 +122,7 @@ class Inbox {
   ChannelStats& stats_;
   InboxOptions opt_;
   Callback cb_;
+  const Clock& clock_;
   lcm::LCM* lcm_ = nullptr;
   lcm::Subscription* sub_ = nullptr;
   T latest_{};

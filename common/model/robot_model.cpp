@@ -37,7 +37,9 @@ PointMass toPointMass(const urdf::InertialSharedPtr& in) {
 
 }  // namespace
 
-std::string defaultUrdfPath() { return builtUrdfPath(); }
+std::string defaultUrdfPath() {
+  return builtUrdfPath();
+}
 
 RobotModel RobotModel::load(const std::string& urdf_path, const ModelFrames& frames) {
   {

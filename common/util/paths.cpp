@@ -2,7 +2,11 @@
 
 namespace cocarry {
 
-std::string builtUrdfPath() { return COCARRY_DEFAULT_URDF; }
-std::string builtConfigDir() { return COCARRY_CONFIG_DIR; }
+std::string builtUrdfPath() {
+  return COCARRY_DEFAULT_URDF;
+}
+std::string builtConfigDir() {
+  return COCARRY_CONFIG_DIR;
+}
 
 }  // namespace cocarry

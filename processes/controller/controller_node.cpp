@@ -1,5 +1,6 @@
 #include "controller_node.hpp"
 
+#include <algorithm>
 #include <iostream>
 
 #include "bus/convert.hpp"
@@ -120,30 +121,31 @@ void ControllerNode::onState(const robot_state_t& m) {
     return;  // a lockstep plant waits, without moving, until the models are in
   const double timeout =
       m.plant_mode == robot_state_t::PLANT_LOCKSTEP ? opt_.lockstep_wrench_sync_timeout_s : opt_.wrench_sync_timeout_s;
+  const int64_t now = state_.receiptUs();  // this state's receipt: the time of this event
   const bool observer_alive =
-      wrench_.has() && bus::monotonicUs() - wrench_.receiptUs() < static_cast<int64_t>(std::max(timeout, 0.1) * 1e6);
+      wrench_.has() && now - wrench_.receiptUs() < static_cast<int64_t>(std::max(timeout, 0.1) * 1e6);
   if (timeout > 0 && observer_alive && wrench_.latest().state_seq < m.seq - 1) {
     // A newer state replaces the one waiting, but not the time the wait began: with the observer stalled, restarting
     // the wait on every state (1 kHz) answered nothing until the observer counted as dead, 100 ms later, so the plant's
     // watchdog fired first (tests/faults stall.sh, observer stall) instead of the controller's stale_wrench stop.
-    if (!pending_) pending_since_us_ = bus::monotonicUs();
+    if (!pending_) pending_since_us_ = now;
     pending_ = true;
     pending_state_ = m;
     pending_timeout_s_ = timeout;
     ++wrench_sync_waits_;
     return;
   }
-  answer(m);
+  answer(m, now);
 }
 
 void ControllerNode::onWrench(const wrench_estimate_t& w) {
   if (pending_ && w.state_seq >= pending_state_.seq - 1) {
     pending_ = false;
-    answer(pending_state_);
+    answer(pending_state_, wrench_.receiptUs());
   }
 }
 
-void ControllerNode::answer(const robot_state_t& m) {
+void ControllerNode::answer(const robot_state_t& m, int64_t now_us) {
   pending_ = false;
   ControllerInput in;
   in.state = bus::fromMessage(m);
@@ -168,8 +170,7 @@ void ControllerNode::answer(const robot_state_t& m) {
     in.wrench_utime = w.utime;
     // Lockstep: sim time stands still while processes wait, so wall-clock age says nothing; the controller's
     // sim-time lag check (state utime - wrench utime) applies. Real time: age since receipt.
-    in.wrench_age_s =
-        m.plant_mode == robot_state_t::PLANT_LOCKSTEP ? 0.0 : (bus::monotonicUs() - wrench_.receiptUs()) * 1e-6;
+    in.wrench_age_s = m.plant_mode == robot_state_t::PLANT_LOCKSTEP ? 0.0 : (now_us - wrench_.receiptUs()) * 1e-6;
   }
   if (pending_policy_ && controller_.mode() != ControlMode::Reproduce) {
     controller_.setPolicy(pending_policy_);
@@ -229,17 +230,26 @@ void ControllerNode::reportReason(const ControllerOutput& out) {
   last_reason_ = reason;
 }
 
-void ControllerNode::poll() {
-  if (pending_ && bus::monotonicUs() - pending_since_us_ > static_cast<int64_t>(pending_timeout_s_ * 1e6)) {
+void ControllerNode::onTime(int64_t now_us) {
+  if (pending_ && now_us - pending_since_us_ > static_cast<int64_t>(pending_timeout_s_ * 1e6)) {
     ++wrench_sync_timeouts_;
-    answer(pending_state_);  // the observer is late or gone: the staleness checks take it from here
+    answer(pending_state_, now_us);  // the observer is late or gone: the staleness checks take it from here
   }
-  const bool stale = state_.has() && bus::monotonicUs() - state_.receiptUs() > opt_.stale_state_fault_s * 1e6;
+  const bool stale = state_.has() && now_us - state_.receiptUs() > opt_.stale_state_fault_s * 1e6;
   if (stale)
     monitor_.raise(fault_t::REASON_STALE_STATE, "stale_state",
                    "no valid STATE for " + std::to_string(opt_.stale_state_fault_s) + " s (plant lost?)");
   else if (state_.has() && monitor_.active(fault_t::REASON_STALE_STATE) && last_reason_ != StopReason::StaleState)
     monitor_.clear(fault_t::REASON_STALE_STATE);
+  monitor_.tick();
+}
+
+int64_t ControllerNode::deadlineUs() const {
+  int64_t due = monitor_.nextHealthUs();
+  if (pending_) due = std::min(due, pending_since_us_ + static_cast<int64_t>(pending_timeout_s_ * 1e6) + 1);
+  if (state_.has() && !monitor_.active(fault_t::REASON_STALE_STATE))
+    due = std::min(due, state_.receiptUs() + static_cast<int64_t>(opt_.stale_state_fault_s * 1e6) + 1);
+  return due;
 }
 
 }  // namespace cocarry

@@ -11,6 +11,7 @@
 
 #include "bus/health.hpp"
 #include "bus/inbox.hpp"
+#include "bus/node.hpp"
 #include "control/reproduction.hpp"
 #include "control/whole_body_controller.hpp"
 
@@ -31,19 +32,28 @@ struct ControllerNodeOptions {
 
 class ModelStore;  // learned models (reproduction), defined with the reproduction policy
 
-class ControllerNode {
+/// The controller as a clocked state machine (bus::Node): states, wrench estimates, modes and models arrive through
+/// its Inboxes; time only through onTime. Answers every state with one COMMAND (after the wrench-sync wait), raises
+/// stale-state / stale-wrench / saturation faults, swaps models only to newer valid ones, and keeps a latched safe
+/// stop until IDLE acknowledges it.
+class ControllerNode final : public bus::Node {
  public:
   ControllerNode(bus::Bus& bus, bus::ProcessMonitor& monitor, const WmmKinematics& kin, const ControllerParams& p,
                  ControlMode initial, const ControllerNodeOptions& opt, const ReproductionParams& repro);
-  ~ControllerNode();
-  /// Polls watchdogs (no state at all); call from the main loop.
-  void poll();
+  ~ControllerNode() override;
+  /// Fires the wrench-sync timeout and the stale-state check, and publishes health when due.
+  void onTime(int64_t now_us) override;
+  int64_t deadlineUs() const override;
   WholeBodyController& controller() { return controller_; }
+  const WholeBodyController& controller() const { return controller_; }
+  /// States held back for their wrench estimate, and how many of those waits timed out.
+  int64_t wrenchSyncWaits() const { return wrench_sync_waits_; }
+  int64_t wrenchSyncTimeouts() const { return wrench_sync_timeouts_; }
 
  private:
   void onState(const robot_state_t& m);
   void onWrench(const wrench_estimate_t& w);
-  void answer(const robot_state_t& m);
+  void answer(const robot_state_t& m, int64_t now_us);
   void onMode(const controller_mode_t& m);
   void onModel(const gmm_model_t& m);
   void reportReason(const ControllerOutput& out);

@@ -5,6 +5,7 @@
 #include <map>
 
 #include "bus/cli.hpp"
+#include "bus/run_loop.hpp"
 #include "controller_node.hpp"
 #include "util/parse.hpp"
 
@@ -115,12 +116,7 @@ int main(int argc, char** argv) {
     monitor.publishHealth();
     std::cerr << "cocarry-controller: mode " << mode_name << ", null space " << (p.nullspace ? "on" : "off") << ", on "
               << bus.url() << std::endl;
-    while (!bus::stopFlag()) {
-      bus.handleOnce(1);
-      node.poll();
-      monitor.tick();
-    }
-    return 0;
+    return bus::RunLoop(bus, node).run([] { return bus::stopFlag().load(); });
   } catch (const std::exception& e) {
     std::cerr << "cocarry-controller: " << e.what() << std::endl;
     return 1;

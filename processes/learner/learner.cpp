@@ -15,6 +15,7 @@
 #include "bus/gmm_convert.hpp"
 #include "bus/health.hpp"
 #include "bus/inbox.hpp"
+#include "bus/run_loop.hpp"
 #include "learning/model_io.hpp"
 #include "lfd/report.hpp"
 
@@ -142,128 +143,173 @@ void saveOutputs(const std::string& out_dir, const lfd::TrainResult& r, const st
   lfd::writeSegmentsCsv(p("segments.csv"), rows);
 }
 
+ModelPublisherNode::ModelPublisherNode(bus::Bus& bus, bus::ProcessMonitor& monitor, const StageModelSet& models,
+                                       double republish_s, double publish_for_s)
+    : bus_(bus),
+      monitor_(monitor),
+      models_(models),
+      period_us_(static_cast<int64_t>(republish_s * 1e6)),
+      for_us_(static_cast<int64_t>(publish_for_s * 1e6)) {}
+
+void ModelPublisherNode::start(int64_t now_us) {
+  start_us_ = next_us_ = now_us;
+  monitor_.publishHealth();
+}
+
+void ModelPublisherNode::onTime(int64_t now_us) {
+  if (finished_) return;
+  if (for_us_ > 0 && now_us - start_us_ >= for_us_) {
+    finished_ = true;
+    return;
+  }
+  if (now_us >= next_us_) {
+    const int64_t ut = bus_.clock().wallUs();
+    const std::string& channel = bus_.channels().gmm_model;
+    bus_.publish(channel, bus::toMessage(models_.lift, ut));
+    bus_.publish(channel, bus::toMessage(models_.carry, ut));
+    bus_.publish(channel, bus::toMessage(models_.lower, ut));
+    ++rounds_;
+    next_us_ += period_us_;
+    if (next_us_ < now_us) next_us_ = now_us + period_us_;
+  }
+  monitor_.tick();
+}
+
+int64_t ModelPublisherNode::deadlineUs() const {
+  int64_t due = std::min(next_us_, monitor_.nextHealthUs());
+  if (for_us_ > 0) due = std::min(due, start_us_ + for_us_);
+  return due;
+}
+
 int publishModels(const StageModelSet& models, const LearnerOptions& o, std::ostream& log) {
   bus::Bus bus(o.bus);
   bus::ProcessMonitor monitor(bus, "cocarry-learner");
-  monitor.publishHealth();
-  const std::string& channel = bus.channels().gmm_model;
-  log << "cocarry-learner: publishing models version " << models.lift.version << " on " << channel << " (" << bus.url()
-      << ") every " << o.republish_s << " s" << (o.publish_for_s > 0 ? " for " : " until SIGINT/SIGTERM");
+  log << "cocarry-learner: publishing models version " << models.lift.version << " on " << bus.channels().gmm_model
+      << " (" << bus.url() << ") every " << o.republish_s << " s"
+      << (o.publish_for_s > 0 ? " for " : " until SIGINT/SIGTERM");
   if (o.publish_for_s > 0) log << o.publish_for_s << " s";
   log << "\n";
-  const int64_t start = bus::monotonicUs();
-  const auto period_us = static_cast<int64_t>(o.republish_s * 1e6);
-  int64_t next = start;
-  int rounds = 0;
-  while (!bus::stopFlag()) {
-    const int64_t now = bus::monotonicUs();
-    if (o.publish_for_s > 0 && now - start >= static_cast<int64_t>(o.publish_for_s * 1e6)) break;
-    if (now >= next) {
-      const int64_t ut = bus::wallTimeUs();
-      bus.publish(channel, bus::toMessage(models.lift, ut));
-      bus.publish(channel, bus::toMessage(models.carry, ut));
-      bus.publish(channel, bus::toMessage(models.lower, ut));
-      ++rounds;
-      next += period_us;
-      if (next < now) next = now + period_us;
-    }
-    bus.handleOnce(10);
-    monitor.tick();
-  }
+  ModelPublisherNode node(bus, monitor, models, o.republish_s, o.publish_for_s);
+  bus::RunLoop(bus, node).run([] { return bus::stopFlag().load(); });
   if (bus.publishFailures() > 0)
     throw InputError("GMM_MODEL publication failed " + std::to_string(bus.publishFailures()) + " times");
-  log << "cocarry-learner: published " << rounds << " rounds of 3 models\n";
-  return rounds;
+  log << "cocarry-learner: published " << node.rounds() << " rounds of 3 models\n";
+  return node.rounds();
+}
+
+namespace {
+bus::InboxOptions everySample() {
+  bus::InboxOptions deep;
+  deep.queue_capacity = 4096;          // every sample is needed, not only the latest
+  deep.require_increasing_seq = true;  // a replayed (older) message is not a sample; a new sender after 0.5 s is
+  return deep;
+}
+}  // namespace
+
+LiveCollectorNode::LiveCollectorNode(bus::Bus& bus, bus::ProcessMonitor& monitor, const LearnerOptions& o,
+                                     std::ostream& log)
+    : o_(o),
+      log_(log),
+      kin_(RobotModel::load(o.urdf)),
+      want_jacobian_(o.load.assemble.velocity == lfd::VelocitySource::Jacobian),
+      handle_channel_(bus.channels().demo_handle_ft),
+      state_in_(bus, monitor, bus.channels().state, everySample(), [this](const robot_state_t& m) { onState(m); }),
+      ft_in_(bus, monitor, bus.channels().demo_handle_ft, everySample(),
+             [this](const ft_sensor_t& m) { onHandleForce(m); }),
+      wrench_in_(bus, monitor, bus.channels().wrench_estimate, everySample(),
+                 [this](const wrench_estimate_t& m) { onWrench(m); }) {
+  if (o.live_demos < 1) throw InputError("--live needs --live-demos N >= 1");
+}
+
+void LiveCollectorNode::onState(const robot_state_t& m) {
+  const lfd::StateRecord s = stateRecord(m, want_jacobian_ ? &kin_ : nullptr);
+  state_gaps_.add(m.seq);
+  if (active_) {
+    states_.push_back(s);
+  } else {
+    preroll_.push_back(s);
+    while (!preroll_.empty() && s.utime - preroll_.front().utime > 1000000) preroll_.pop_front();
+  }
+}
+
+void LiveCollectorNode::onHandleForce(const ft_sensor_t& m) {
+  if (!active_) {
+    active_ = true;
+    state_gaps_.resetCount();
+    states_.assign(preroll_.begin(), preroll_.end());
+    preroll_.clear();
+    log_ << "cocarry-learner: demonstration started (" << handle_channel_ << ")\n";
+  }
+  forces_.push_back({m.utime, m.seq, Eigen::Vector3d(m.force[0], m.force[1], m.force[2])});
+}
+
+void LiveCollectorNode::onWrench(const wrench_estimate_t& m) {
+  if (active_ && m.valid)
+    wrenches_.push_back({m.utime, m.state_seq, Eigen::Vector3d(m.force[0], m.force[1], m.force[2])});
+}
+
+void LiveCollectorNode::start(int64_t now_us) {
+  start_us_ = now_us;
+}
+
+void LiveCollectorNode::onTime(int64_t now_us) {
+  if (finished()) return;
+  if (o_.live_timeout_s > 0 && now_us - start_us_ > static_cast<int64_t>(o_.live_timeout_s * 1e6))
+    throw InputError("live: only " + std::to_string(demos_.size()) + " of " + std::to_string(o_.live_demos) +
+                     " demonstrations within --live-timeout-s " + std::to_string(o_.live_timeout_s));
+  if (active_ && now_us - ft_in_.receiptUs() > static_cast<int64_t>(o_.live_gap_s * 1e6)) endDemonstration();
+}
+
+int64_t LiveCollectorNode::deadlineUs() const {
+  int64_t due = kNever;
+  if (o_.live_timeout_s > 0) due = start_us_ + static_cast<int64_t>(o_.live_timeout_s * 1e6) + 1;
+  if (active_) due = std::min(due, ft_in_.receiptUs() + static_cast<int64_t>(o_.live_gap_s * 1e6) + 1);
+  return due;
+}
+
+void LiveCollectorNode::endDemonstration() {
+  active_ = false;
+  const std::string source = "live-" + std::to_string(++attempt_);
+  const int64_t missing_states = state_gaps_.missing();
+  try {
+    lfd::Demonstration d = lfd::assembleDemonstration(source, std::move(states_), std::move(forces_),
+                                                      std::move(wrenches_), o_.load.assemble);
+    lfd::segmentDemonstration(d, o_.segment);  // a demonstration that cannot be segmented is not kept
+    log_ << "cocarry-learner: " << source << ": " << d.samples.size() << " samples ("
+         << d.samples.back().t - d.samples.front().t << " s), " << missing_states
+         << " STATE messages missing (sequence gaps) — demonstration " << demos_.size() + 1 << " of " << o_.live_demos
+         << "\n";
+    if (missing_states > 0)
+      log_ << "cocarry-learner: warning: " << source << " lost " << missing_states
+           << " states (by their sequence numbers); training uses the rest\n";
+    total_missing_ += missing_states;
+    demos_.push_back(std::move(d));
+  } catch (const InputError& e) {
+    log_ << "cocarry-learner: warning: discarded " << e.what() << "\n";
+  }
+  states_.clear();
+  forces_.clear();
+  wrenches_.clear();
 }
 
 std::vector<lfd::Demonstration> collectLive(const LearnerOptions& o, std::ostream& log) {
   if (o.live_demos < 1) throw InputError("--live needs --live-demos N >= 1");
   // Every sample counts: a large socket buffer, and STATE's sequence numbers checked (the kernel drops datagrams
-  // silently when the buffer is full; a replay by lcm-logplayer -s 4 lost 2 % of the states with the default one).
+  // silently when the buffer is full).
   bus::BusOptions bus_opt = o.bus;
   bus_opt.url = bus::withRecvBuffer(bus::resolveUrl(o.bus, nullptr), o.live_recv_buf_bytes);
   bus::Bus bus(bus_opt);
   bus::ProcessMonitor monitor(bus, "cocarry-learner");
-  lfd::FlangeKinematics kin(RobotModel::load(o.urdf));
-  const bool want_jacobian = o.load.assemble.velocity == lfd::VelocitySource::Jacobian;
-  std::deque<lfd::StateRecord> preroll;  // the last second of states before a demonstration starts
-  std::vector<lfd::StateRecord> states;
-  std::vector<lfd::ForceRecord> forces, wrenches;
-  bool active = false;
-  int64_t last_ft_us = 0;
-  SeqGaps state_gaps;
-  int64_t total_missing = 0;
-  bus::InboxOptions deep;
-  deep.queue_capacity = 4096;          // every sample is needed, not only the latest
-  deep.require_increasing_seq = true;  // a replayed (older) message is not a sample; a new sender after 0.5 s is
-  bus::Inbox<robot_state_t> state_in(bus, monitor, bus.channels().state, deep, [&](const robot_state_t& m) {
-    const lfd::StateRecord s = stateRecord(m, want_jacobian ? &kin : nullptr);
-    state_gaps.add(m.seq);
-    if (active) {
-      states.push_back(s);
-    } else {
-      preroll.push_back(s);
-      while (!preroll.empty() && s.utime - preroll.front().utime > 1000000) preroll.pop_front();
-    }
-  });
-  bus::Inbox<ft_sensor_t> ft_in(bus, monitor, bus.channels().demo_handle_ft, deep, [&](const ft_sensor_t& m) {
-    if (!active) {
-      active = true;
-      state_gaps.resetCount();
-      states.assign(preroll.begin(), preroll.end());
-      preroll.clear();
-      log << "cocarry-learner: demonstration started (" << bus.channels().demo_handle_ft << ")\n";
-    }
-    forces.push_back({m.utime, m.seq, Eigen::Vector3d(m.force[0], m.force[1], m.force[2])});
-    last_ft_us = bus::monotonicUs();
-  });
-  bus::Inbox<wrench_estimate_t> wrench_in(
-      bus, monitor, bus.channels().wrench_estimate, deep, [&](const wrench_estimate_t& m) {
-        if (active && m.valid)
-          wrenches.push_back({m.utime, m.state_seq, Eigen::Vector3d(m.force[0], m.force[1], m.force[2])});
-      });
+  LiveCollectorNode node(bus, monitor, o, log);
   monitor.publishHealth();
   log << "cocarry-learner: waiting for " << o.live_demos << " demonstrations on " << bus.channels().demo_handle_ft
       << " (" << bus.url() << ")\n";
-  std::vector<lfd::Demonstration> demos;
-  const int64_t start = bus::monotonicUs();
-  int attempt = 0;
-  while (static_cast<int>(demos.size()) < o.live_demos) {
-    if (bus::stopFlag())
-      throw InputError("stopped while collecting demonstrations (" + std::to_string(demos.size()) + " of " +
-                       std::to_string(o.live_demos) + ")");
-    if (o.live_timeout_s > 0 && bus::monotonicUs() - start > static_cast<int64_t>(o.live_timeout_s * 1e6))
-      throw InputError("live: only " + std::to_string(demos.size()) + " of " + std::to_string(o.live_demos) +
-                       " demonstrations within --live-timeout-s " + std::to_string(o.live_timeout_s));
-    bus.handleOnce(10);
-    monitor.tick();
-    if (active && bus::monotonicUs() - last_ft_us > static_cast<int64_t>(o.live_gap_s * 1e6)) {
-      active = false;
-      const std::string source = "live-" + std::to_string(++attempt);
-      const int64_t missing_states = state_gaps.missing();
-      try {
-        lfd::Demonstration d = lfd::assembleDemonstration(source, std::move(states), std::move(forces),
-                                                          std::move(wrenches), o.load.assemble);
-        lfd::segmentDemonstration(d, o.segment);  // a demonstration that cannot be segmented is not kept
-        log << "cocarry-learner: " << source << ": " << d.samples.size() << " samples ("
-            << d.samples.back().t - d.samples.front().t << " s), " << missing_states
-            << " STATE messages missing (sequence gaps) — demonstration " << demos.size() + 1 << " of " << o.live_demos
-            << "\n";
-        if (missing_states > 0)
-          log << "cocarry-learner: warning: " << source << " lost " << missing_states
-              << " states (by their sequence numbers); training uses the rest\n";
-        total_missing += missing_states;
-        demos.push_back(std::move(d));
-      } catch (const InputError& e) {
-        log << "cocarry-learner: warning: discarded " << e.what() << "\n";
-      }
-      states.clear();
-      forces.clear();
-      wrenches.clear();
-    }
-  }
-  log << "cocarry-learner: live collection done: " << total_missing << " STATE messages missing in total\n";
-  return demos;
+  bus::RunLoop(bus, node).run([] { return bus::stopFlag().load(); });
+  if (!node.finished())
+    throw InputError("stopped while collecting demonstrations (" + std::to_string(node.demonstrations().size()) +
+                     " of " + std::to_string(o.live_demos) + ")");
+  log << "cocarry-learner: live collection done: " << node.totalMissingStates() << " STATE messages missing in total\n";
+  return std::move(node.demonstrations());
 }
 
 int runLearner(const LearnerOptions& o, std::ostream& log) {

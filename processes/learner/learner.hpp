@@ -7,7 +7,15 @@
 #include <string>
 #include <vector>
 
+#include <cocarry/ft_sensor_t.hpp>
+#include <cocarry/robot_state_t.hpp>
+#include <cocarry/wrench_estimate_t.hpp>
+#include <deque>
+
 #include "bus/bus.hpp"
+#include "bus/health.hpp"
+#include "bus/inbox.hpp"
+#include "bus/node.hpp"
 #include "learning/gmm.hpp"
 #include "lfd/segmentation.hpp"
 #include "lfd/training.hpp"
@@ -38,6 +46,66 @@ struct LearnerOptions {
 
 struct StageModelSet {
   learning::GmmModel lift, carry, lower;
+};
+
+/// Ships the three models on GMM_MODEL now and every `republish_s` (a controller keeps the newest version, so
+/// re-publication only helps a late or restarted controller), until `publish_for_s` has passed (0: never).
+class ModelPublisherNode final : public bus::Node {
+ public:
+  ModelPublisherNode(bus::Bus& bus, bus::ProcessMonitor& monitor, const StageModelSet& models, double republish_s,
+                     double publish_for_s);
+  void start(int64_t now_us) override;
+  void onTime(int64_t now_us) override;
+  int64_t deadlineUs() const override;
+  bool finished() const override { return finished_; }
+  int rounds() const { return rounds_; }
+
+ private:
+  bus::Bus& bus_;
+  bus::ProcessMonitor& monitor_;
+  const StageModelSet& models_;
+  int64_t period_us_, for_us_;
+  int64_t start_us_ = 0, next_us_ = 0;
+  int rounds_ = 0;
+  bool finished_ = false;
+};
+
+/// Live collection of demonstrations: every STATE, DEMO_HANDLE_FT and WRENCH_ESTIMATE through guarded deep Inboxes
+/// (sequence gaps counted); a demonstration starts with the first DEMO_HANDLE_FT (with the second of states before
+/// it) and ends when DEMO_HANDLE_FT has been silent for `live_gap_s`; it is kept if it can be segmented.
+class LiveCollectorNode final : public bus::Node {
+ public:
+  LiveCollectorNode(bus::Bus& bus, bus::ProcessMonitor& monitor, const LearnerOptions& o, std::ostream& log);
+  void start(int64_t now_us) override;
+  /// Ends a demonstration after the gap; throws InputError at the collection timeout.
+  void onTime(int64_t now_us) override;
+  int64_t deadlineUs() const override;
+  bool finished() const override { return static_cast<int>(demos_.size()) >= o_.live_demos; }
+  std::vector<lfd::Demonstration>& demonstrations() { return demos_; }
+  int64_t totalMissingStates() const { return total_missing_; }
+
+ private:
+  void onState(const robot_state_t& m);
+  void onHandleForce(const ft_sensor_t& m);
+  void onWrench(const wrench_estimate_t& m);
+  void endDemonstration();
+
+  const LearnerOptions& o_;
+  std::ostream& log_;
+  lfd::FlangeKinematics kin_;
+  bool want_jacobian_;                    // velocities from the Jacobian (else from the plant's twist)
+  std::deque<lfd::StateRecord> preroll_;  // the last second of states before a demonstration starts
+  std::vector<lfd::StateRecord> states_;
+  std::vector<lfd::ForceRecord> forces_, wrenches_;
+  bool active_ = false;
+  SeqGaps state_gaps_;
+  int64_t total_missing_ = 0, start_us_ = 0;
+  int attempt_ = 0;
+  std::vector<lfd::Demonstration> demos_;
+  std::string handle_channel_;
+  bus::Inbox<robot_state_t> state_in_;
+  bus::Inbox<ft_sensor_t> ft_in_;
+  bus::Inbox<wrench_estimate_t> wrench_in_;
 };
 
 /// Loads every log (expandLogPaths); a bad log throws unless skip_bad (then a warning on `log` and skipped).

@@ -7,7 +7,9 @@
 
 #include "bus/bus.hpp"
 #include "bus/health.hpp"
+#include "bus/run_loop.hpp"
 #include "csv_export.hpp"
+#include "record_node.hpp"
 #include "recorder.hpp"
 #include "util/parse.hpp"
 
@@ -24,12 +26,8 @@ void onSignal(int) {
 struct RecordArgs {
   std::string out, url, prefix;
   RecorderOptions rec;
-  double duration_s = 0;
+  RecordTiming timing;
   int64_t recv_buf_bytes = 4 << 20;  // Debian's default net.core.rmem_max; more needs that sysctl raised
-  double flush_s = 1.0;
-  double drain_s = 0.2;
-  double max_drain_s = 5.0;
-  int poll_ms = 50;
   bool force = false, allow_network = false;
 };
 
@@ -53,23 +51,13 @@ int runRecord(const RecordArgs& a) {
   std::cout << path << std::endl;  // the log's path, for scripts
   std::cerr << "cocarry-logger: recording channels /" << a.rec.channels << "/ on " << bus.url() << " to " << path
             << std::endl;
-  monitor.publishHealth();
-  const int64_t t0 = bus::monotonicUs();
-  int64_t last_flush = t0;
-  while (!g_stop && (a.duration_s <= 0 || bus::monotonicUs() - t0 < static_cast<int64_t>(a.duration_s * 1e6))) {
-    bus.handleOnce(a.poll_ms);
-    monitor.tick();
-    if (bus::monotonicUs() - last_flush > static_cast<int64_t>(a.flush_s * 1e6)) {
-      rec.flush();
-      last_flush = bus::monotonicUs();
-    }
+  RecordNode node(monitor, rec, a.timing);
+  bus::RunLoop loop(bus, node);
+  while (!node.finished()) {
+    if (g_stop) node.requestStop();
+    loop.iterate();
   }
-  // Drain what is already queued: stop after drain_s without a message (or max_drain_s in all).
-  const int64_t drain_end = bus::monotonicUs() + static_cast<int64_t>(a.max_drain_s * 1e6);
-  while (bus::monotonicUs() < drain_end && bus.handleOnce(static_cast<int>(a.drain_s * 1000))) {
-  }
-  rec.flush();
-  const double secs = (bus::monotonicUs() - t0) * 1e-6;
+  const double secs = node.elapsedUs() * 1e-6;
   const int64_t udp_drops = ownUdpDrops();
   std::cerr << "cocarry-logger: " << rec.totalEvents() << " events, " << rec.totalBytes() << " bytes in " << std::fixed
             << std::setprecision(2) << secs << " s to " << path << std::endl;
@@ -107,16 +95,17 @@ int main(int argc, char** argv) {
   rec->add_option("--out", ra.out, "Directory (a new timestamped file per run) or file path")->required();
   rec->add_option("--channels", ra.rec.channels, "POSIX regex of channels to record (whole name)")
       ->capture_default_str();
-  rec->add_option("--duration", ra.duration_s, "Stop after this many seconds (0: until SIGINT/SIGTERM)")
+  rec->add_option("--duration", ra.timing.duration_s, "Stop after this many seconds (0: until SIGINT/SIGTERM)")
       ->capture_default_str();
   rec->add_option("--queue", ra.rec.queue_capacity, "LCM subscription queue capacity [messages]")
       ->capture_default_str();
   rec->add_option("--recv-buf", ra.recv_buf_bytes, "UDP receive buffer [bytes] (added to a udpm:// URL)")
       ->capture_default_str();
-  rec->add_option("--flush-period", ra.flush_s, "Flush the file at this period [s]")->capture_default_str();
-  rec->add_option("--drain", ra.drain_s, "On stop, keep recording until this long without a message [s]")
+  rec->add_option("--flush-period", ra.timing.flush_s, "Flush the file at this period [s]")->capture_default_str();
+  rec->add_option("--drain", ra.timing.drain_s, "On stop, keep recording until this long without a message [s]")
       ->capture_default_str();
-  rec->add_option("--max-drain", ra.max_drain_s, "On stop, drain for at most this long [s]")->capture_default_str();
+  rec->add_option("--max-drain", ra.timing.max_drain_s, "On stop, drain for at most this long [s]")
+      ->capture_default_str();
   rec->add_option("--url", ra.url, "LCM URL (default $LCM_DEFAULT_URL, else udpm ttl=0)");
   rec->add_option("--prefix", ra.prefix, "Channel prefix (for this process's HEALTH)");
   rec->add_flag("--allow-network", ra.allow_network, "Allow an LCM URL with ttl > 0");

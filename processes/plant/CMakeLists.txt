@@ -1,3 +1,8 @@
-add_executable(cocarry-plant main.cpp plant_node.cpp)
-target_link_libraries(cocarry-plant PRIVATE cocarry_sim cocarry_bus cocarry_warnings)
+# The plant node (a library, unit-tested without processes) and its thin main.
+add_library(cocarry_plant_node STATIC plant_node.cpp)
+target_include_directories(cocarry_plant_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(cocarry_plant_node PUBLIC cocarry_sim cocarry_bus PRIVATE cocarry_warnings)
+
+add_executable(cocarry-plant main.cpp)
+target_link_libraries(cocarry-plant PRIVATE cocarry_plant_node cocarry_warnings)
 set_target_properties(cocarry-plant PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -2,6 +2,7 @@
 #include <iostream>
 
 #include "bus/cli.hpp"
+#include "bus/run_loop.hpp"
 #include "plant_node.hpp"
 #include "sim/src/scenario.hpp"
 #include "util/parse.hpp"
@@ -70,7 +71,9 @@ int main(int argc, char** argv) {
     bus::installStopSignals();
     std::cerr << "cocarry-plant: " << clock << " clock, dt " << sc.plant.dt << " s, people " << people << ", payload "
               << opt.payload_kg << " kg, on " << bus.url() << std::endl;
-    return node.run();
+    const int rc = bus::RunLoop(bus, node).run([] { return bus::stopFlag().load(); });
+    monitor.publishHealth();
+    return rc;
   } catch (const std::exception& e) {
     std::cerr << "cocarry-plant: " << e.what() << std::endl;
     return 1;

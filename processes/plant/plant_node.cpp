@@ -5,7 +5,6 @@
 #include <cocarry/ft_sensor_t.hpp>
 #include <cocarry/ground_truth_t.hpp>
 #include <cocarry/robot_state_t.hpp>
-#include <ctime>
 #include <iostream>
 
 #include "bus/cli.hpp"
@@ -23,7 +22,8 @@ PlantNode::PlantNode(bus::Bus& bus, bus::ProcessMonitor& monitor, sim::Plant& pl
       // with an older command than the latest. Every arrival is taken through the guarded path; the latest wins.
       commands_(bus, monitor, bus.channels().command, bus::InboxOptions{64, true}),
       controls_(bus, monitor, bus.channels().sim_control, bus::InboxOptions{32, true},
-                [this](const sim_control_t& m) { onSimControl(m); }) {
+                [this](const sim_control_t& m) { onSimControl(m); }),
+      period_ns_(std::llround(plant.config().dt * 1e9 / opt.realtime_factor)) {
   if (opt_.payload_kg > 0 && opt_.payload_at_s < 0) {
     plant_.attachObject(opt_.payload_kg, sim::hasUser(opt_.people));
   }
@@ -118,14 +118,14 @@ void PlantNode::publishState() {
   bus_.publish(bus_.channels().ground_truth, g);
 }
 
-bool PlantNode::commandFresh() const {
+bool PlantNode::commandFresh(int64_t now_us) const {
   if (!have_cmd_) return false;
   if (opt_.clock == ClockMode::Lockstep && !monitor_.active(fault_t::REASON_LOCKSTEP_TIMEOUT))
     return plant_.sample().time - cmd_receipt_sim_ <= opt_.watchdog_s + 1e-9;
-  return bus::monotonicUs() - cmd_receipt_wall_ <= static_cast<int64_t>(opt_.watchdog_s * 1e6);
+  return now_us - cmd_receipt_wall_ <= static_cast<int64_t>(opt_.watchdog_s * 1e6);
 }
 
-void PlantNode::stepOnce() {
+void PlantNode::takeCommand() {
   // Take a newly arrived command (start guard: it must answer a state we published).
   if (commands_.takeNewCount() > 0) {
     const robot_command_t& c = commands_.latest();
@@ -156,8 +156,12 @@ void PlantNode::stepOnce() {
       cmd_receipt_wall_ = commands_.receiptUs();
     }
   }
+}
+
+void PlantNode::stepOnce(int64_t now_us) {
+  takeCommand();
   sim::PlantInput in;
-  if (commandFresh()) {
+  if (commandFresh(now_us)) {
     for (int i = 0; i < kNumInputs; ++i) in.v_ref[i] = cmd_.v_ref[i];
     applied_cmd_seq_ = cmd_.seq;
     holding_ = false;
@@ -185,85 +189,82 @@ void PlantNode::stepOnce() {
   }
 }
 
-int PlantNode::run() {
-  const double dt = plant_.config().dt;
+bool PlantNode::lockstepActive() const {
+  return opt_.clock == ClockMode::Lockstep && !monitor_.active(fault_t::REASON_LOCKSTEP_TIMEOUT);
+}
+
+bool PlantNode::answered() const {
+  return commands_.has() && commands_.latest().state_seq == seq_;
+}
+
+int64_t PlantNode::lockstepWaitUs() const {
+  // Before the first step the initial state is re-offered every 20 ms (at most the lockstep timeout): often enough
+  // that no subscriber's stale-state check (0.1 s) fires while, e.g., a controller waits for its models.
+  const bool started = plant_.sample().steps > 0 || have_cmd_;
+  return static_cast<int64_t>((started ? opt_.lockstep_timeout_s : std::min(opt_.lockstep_timeout_s, 0.02)) * 1e6);
+}
+
+void PlantNode::start(int64_t now_us) {
   publishState();
   monitor_.publishHealth();
-  timespec next{};
-  clock_gettime(CLOCK_MONOTONIC, &next);
-  const auto advance = [&](timespec& t) {
-    t.tv_nsec += static_cast<long>(dt * 1e9 / opt_.realtime_factor);
-    while (t.tv_nsec >= 1000000000L) {
-      t.tv_nsec -= 1000000000L;
-      ++t.tv_sec;
-    }
-  };
-  while (!bus::stopFlag()) {
-    if (opt_.clock == ClockMode::Lockstep && !monitor_.active(fault_t::REASON_LOCKSTEP_TIMEOUT)) {
-      // Wait for the command answering the state just published. Before the first step the initial state is
-      // re-offered every 20 ms (at most the lockstep timeout): often enough that no subscriber's stale-state check
-      // (0.1 s) fires while, e.g., a controller waits for its models.
-      const bool started = plant_.sample().steps > 0 || have_cmd_;
-      const double wait_s = started ? opt_.lockstep_timeout_s : std::min(opt_.lockstep_timeout_s, 0.02);
-      const int64_t deadline = bus::monotonicUs() + static_cast<int64_t>(wait_s * 1e6);
-      bool answered = false;
-      while (!bus::stopFlag()) {
-        const int64_t left_ms = (deadline - bus::monotonicUs()) / 1000;
-        if (left_ms < 0) break;
-        bus_.handleOnce(static_cast<int>(std::max<int64_t>(1, left_ms)));
-        if (commands_.has() && commands_.latest().state_seq == seq_) {
-          answered = true;
-          break;
-        }
-      }
-      if (!answered && !bus::stopFlag()) {
-        // Start guard: until the first step (which needs the first answer) the plant keeps re-offering its
-        // initial state (new seq, same utime) and never times out: a client may start late.
-        if (started)
-          monitor_.raise(fault_t::REASON_LOCKSTEP_TIMEOUT, "lockstep_timeout",
-                         "no answer to state " + std::to_string(seq_) + " within " +
-                             std::to_string(opt_.lockstep_timeout_s) + " s: free-running at real time, holding");
-        else {  // nobody there yet: keep offering the first state, without moving
-          publishState();
-          monitor_.tick();
-          continue;
-        }
-        clock_gettime(CLOCK_MONOTONIC, &next);
-      }
-    } else {
-      // Real time (or lockstep fallback): pace to the wall clock, then take what has arrived, so that the answer
-      // to the state just published (typically back within 0.1-0.2 ms) is applied in this step, not the next.
-      advance(next);
-      // Never catch up after a stall (SIGSTOP, CPU starvation) by stepping faster than real time: the controller
-      // cannot answer such a burst, and every step of it would apply the last command, for longer (in plant time)
-      // than the watchdog allows (tests/faults stall.sh: 177 ms of plant time on a command received before a 1 s
-      // stall). More than 10 periods behind: re-anchor the clock and let plant time fall behind wall time.
-      timespec now{};
-      clock_gettime(CLOCK_MONOTONIC, &now);
-      const int64_t behind_ns = (now.tv_sec - next.tv_sec) * 1000000000LL + (now.tv_nsec - next.tv_nsec);
-      if (behind_ns > static_cast<int64_t>(10 * dt * 1e9 / opt_.realtime_factor)) next = now;
-      clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
-      while (bus_.handleOnce(0)) {
-      }
-      if (opt_.clock == ClockMode::Lockstep && commands_.has() && commands_.latest().state_seq == seq_) {
-        monitor_.clear(fault_t::REASON_LOCKSTEP_TIMEOUT);  // the loop is closed again
-      }
-    }
-    stepOnce();
-    publishState();
-    monitor_.tick();
-    const double t = plant_.sample().time;
-    if (opt_.duration_s > 0 && t >= opt_.duration_s) {
-      std::cerr << "cocarry-plant: duration " << opt_.duration_s << " s reached" << std::endl;
-      break;
-    }
-    if (opt_.exit_after_script_s >= 0 && script_done_at_ >= 0 && t >= script_done_at_ + opt_.exit_after_script_s) {
-      std::cerr << "cocarry-plant: script done at " << script_done_at_ << " s" << std::endl;
-      break;
-    }
+  wait_deadline_us_ = now_us + lockstepWaitUs();
+  next_tick_ns_ = now_us * 1000 + period_ns_;
+}
+
+void PlantNode::stepAndPublish(int64_t now_us) {
+  stepOnce(now_us);
+  publishState();
+  const double t = plant_.sample().time;
+  if (opt_.duration_s > 0 && t >= opt_.duration_s) {
+    std::cerr << "cocarry-plant: duration " << opt_.duration_s << " s reached" << std::endl;
+    finished_ = true;
+  } else if (opt_.exit_after_script_s >= 0 && script_done_at_ >= 0 && t >= script_done_at_ + opt_.exit_after_script_s) {
+    std::cerr << "cocarry-plant: script done at " << script_done_at_ << " s" << std::endl;
+    finished_ = true;
   }
-  monitor_.publishHealth();
-  return 0;
+  if (lockstepActive()) wait_deadline_us_ = now_us + lockstepWaitUs();
+}
+
+void PlantNode::onTime(int64_t now_us) {
+  if (finished_) return;
+  if (lockstepActive()) {
+    // Step when the command answering the state just published is in; otherwise wait until the deadline.
+    if (answered()) {
+      stepAndPublish(now_us);
+    } else if (now_us >= wait_deadline_us_) {
+      const bool started = plant_.sample().steps > 0 || have_cmd_;
+      if (started) {
+        // No answer: a fault, never a hang. Free-run at real time under the watchdog (the robot holds).
+        monitor_.raise(fault_t::REASON_LOCKSTEP_TIMEOUT, "lockstep_timeout",
+                       "no answer to state " + std::to_string(seq_) + " within " +
+                           std::to_string(opt_.lockstep_timeout_s) + " s: free-running at real time, holding");
+        next_tick_ns_ = now_us * 1000 + period_ns_;
+        stepAndPublish(now_us);
+      } else {
+        // Start guard: until the first step (which needs the first answer) the plant keeps re-offering its initial
+        // state (new seq, same utime) and never times out: a client may start late.
+        publishState();
+        wait_deadline_us_ = now_us + lockstepWaitUs();
+      }
+    }
+  } else if (now_us * 1000 >= next_tick_ns_) {
+    // Real time (or lockstep fallback): step at every period; what arrived before the tick is applied in it.
+    if (opt_.clock == ClockMode::Lockstep && answered())
+      monitor_.clear(fault_t::REASON_LOCKSTEP_TIMEOUT);  // the loop is closed again
+    stepAndPublish(now_us);
+    next_tick_ns_ += period_ns_;
+    // Never catch up after a stall (SIGSTOP, CPU starvation) by stepping faster than real time: every step of such
+    // a burst would apply the last command for longer (in plant time) than the watchdog allows. More than 10
+    // periods behind: re-anchor, and plant time falls behind wall time.
+    if (now_us * 1000 - next_tick_ns_ > 10 * period_ns_) next_tick_ns_ = now_us * 1000;
+  }
+  monitor_.tick();
+}
+
+int64_t PlantNode::deadlineUs() const {
+  if (finished_) return kNever;
+  const int64_t due = lockstepActive() ? (answered() ? 0 : wait_deadline_us_) : (next_tick_ns_ + 999) / 1000;
+  return std::min(due, monitor_.nextHealthUs());
 }
 
 }  // namespace cocarry

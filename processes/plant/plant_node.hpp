@@ -15,6 +15,7 @@
 
 #include "bus/health.hpp"
 #include "bus/inbox.hpp"
+#include "bus/node.hpp"
 #include "sim/src/plant.hpp"
 
 namespace cocarry {
@@ -36,17 +37,33 @@ struct PlantNodeOptions {
   double realtime_factor = 1.0;     // real-time mode pacing (1 = wall clock)
 };
 
-class PlantNode {
+/// The plant as a clocked state machine (bus::Node): commands and SIM_CONTROL arrive through its Inboxes, time only
+/// through onTime. Lockstep: steps as soon as the command answering its last state is in, or at the lockstep timeout
+/// (then paced at real time, holding, until the loop closes again). Real time: steps at every period of the clock.
+class PlantNode final : public bus::Node {
  public:
   PlantNode(bus::Bus& bus, bus::ProcessMonitor& monitor, sim::Plant& plant, const PlantNodeOptions& opt);
-  /// Runs until stopped or the duration is reached; returns the process exit status.
-  int run();
+  /// Publishes the initial state.
+  void start(int64_t now_us) override;
+  void onTime(int64_t now_us) override;
+  int64_t deadlineUs() const override;
+  /// The duration was reached, or the script is done and its exit delay passed.
+  bool finished() const override { return finished_; }
+  /// Seq of the last STATE published.
+  int64_t lastStateSeq() const { return seq_; }
+  /// True while the watchdog holds the robot.
+  bool holding() const { return holding_; }
 
  private:
   void publishState();
   void onSimControl(const sim_control_t& m);
-  bool commandFresh() const;
-  void stepOnce();
+  bool commandFresh(int64_t now_us) const;
+  void takeCommand();
+  void stepOnce(int64_t now_us);
+  void stepAndPublish(int64_t now_us);
+  bool lockstepActive() const;
+  bool answered() const;
+  int64_t lockstepWaitUs() const;
 
   bus::Bus& bus_;
   bus::ProcessMonitor& monitor_;
@@ -65,6 +82,10 @@ class PlantNode {
   double script_done_at_ = -1;
   bool script_started_ = false;
   bool payload_attached_ = false;
+  bool finished_ = false;
+  int64_t period_ns_ = 1000000;   // real-time pacing period [ns]
+  int64_t next_tick_ns_ = 0;      // paced mode: monotonic time of the next step [ns]
+  int64_t wait_deadline_us_ = 0;  // lockstep: when the wait for the answer to state seq_ ends [us]
 };
 
 }  // namespace cocarry

@@ -1,0 +1,56 @@
+#include "record_node.hpp"
+
+#include <algorithm>
+
+namespace cocarry::logger {
+namespace {
+int64_t us(double s) {
+  return static_cast<int64_t>(s * 1e6);
+}
+}  // namespace
+
+RecordNode::RecordNode(bus::ProcessMonitor& monitor, Recorder& recorder, const RecordTiming& timing)
+    : monitor_(monitor), rec_(recorder), timing_(timing) {}
+
+void RecordNode::start(int64_t now_us) {
+  t0_us_ = last_flush_us_ = last_event_us_ = now_us;
+  monitor_.publishHealth();
+}
+
+void RecordNode::onTime(int64_t now_us) {
+  if (finished_) return;
+  if (rec_.totalEvents() != events_seen_) {
+    events_seen_ = rec_.totalEvents();
+    last_event_us_ = now_us;
+  }
+  if (!draining_) {
+    if (stop_requested_ || (timing_.duration_s > 0 && now_us - t0_us_ >= us(timing_.duration_s))) {
+      draining_ = true;
+      drain_start_us_ = last_event_us_ = now_us;
+    } else {
+      monitor_.tick();
+      if (now_us - last_flush_us_ > us(timing_.flush_s)) {
+        rec_.flush();
+        last_flush_us_ = now_us;
+      }
+      return;
+    }
+  }
+  // Draining: what is already queued is still recorded; stop after drain_s without an event, max_drain_s in all.
+  if (now_us - last_event_us_ >= us(timing_.drain_s) || now_us - drain_start_us_ >= us(timing_.max_drain_s)) {
+    rec_.flush();
+    end_us_ = now_us;
+    finished_ = true;
+  }
+}
+
+int64_t RecordNode::deadlineUs() const {
+  if (finished_) return kNever;
+  if (draining_) return std::min(last_event_us_ + us(timing_.drain_s), drain_start_us_ + us(timing_.max_drain_s));
+  if (stop_requested_) return 0;
+  int64_t due = std::min(monitor_.nextHealthUs(), last_flush_us_ + us(timing_.flush_s) + 1);
+  if (timing_.duration_s > 0) due = std::min(due, t0_us_ + us(timing_.duration_s));
+  return due;
+}
+
+}  // namespace cocarry::logger

@@ -1,0 +1,39 @@
+#pragma once
+// The recording logger as a clocked state machine (bus::Node): the Recorder takes every event of the chosen
+// channels; the node flushes periodically, ends at its duration or on a stop request, then drains what is still
+// queued (until drain_s without an event, max_drain_s in all) and finishes.
+#include "bus/node.hpp"
+#include "recorder.hpp"
+
+namespace cocarry::logger {
+
+struct RecordTiming {
+  double duration_s = 0;     // stop recording after this long (0: until requestStop) [s]
+  double flush_s = 1.0;      // flush the file at this period [s]
+  double drain_s = 0.2;      // on stop, keep recording until this long without an event [s]
+  double max_drain_s = 5.0;  // on stop, drain for at most this long [s]
+};
+
+class RecordNode final : public bus::Node {
+ public:
+  RecordNode(bus::ProcessMonitor& monitor, Recorder& recorder, const RecordTiming& timing);
+  void start(int64_t now_us) override;
+  void onTime(int64_t now_us) override;
+  int64_t deadlineUs() const override;
+  bool finished() const override { return finished_; }
+  /// Ends the recording phase at the next onTime (SIGINT/SIGTERM); the drain follows.
+  void requestStop() { stop_requested_ = true; }
+  bool draining() const { return draining_; }
+  /// Time from start to the end of the drain [us].
+  int64_t elapsedUs() const { return end_us_ - t0_us_; }
+
+ private:
+  bus::ProcessMonitor& monitor_;
+  Recorder& rec_;
+  RecordTiming timing_;
+  int64_t t0_us_ = 0, last_flush_us_ = 0, drain_start_us_ = 0, last_event_us_ = 0, end_us_ = 0;
+  int64_t events_seen_ = 0;
+  bool stop_requested_ = false, draining_ = false, finished_ = false;
+};
+
+}  // namespace cocarry::logger

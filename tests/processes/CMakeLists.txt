@@ -1,0 +1,9 @@
+# Unit tests of the process nodes (processes/*): each node on an in-process bus (memq://) with a ManualClock, so
+# every timing rule is asserted deterministically, in milliseconds, without a network or a second process.
+add_executable(test_processes test_controller_node.cpp test_plant_node.cpp test_observer_node.cpp
+                              test_logger_node.cpp test_learner_nodes.cpp test_run_loop.cpp)
+target_include_directories(test_processes PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/tests/model)
+target_link_libraries(test_processes PRIVATE cocarry_controller_node cocarry_plant_node cocarry_observer_node
+                      cocarry_logger cocarry_learner_core GTest::gtest_main cocarry_warnings)
+include(GoogleTest)
+gtest_discover_tests(test_processes TEST_PREFIX "processes." PROPERTIES TIMEOUT 120)

@@ -1,0 +1,290 @@
+// ControllerNode's timing and safety rules, driven by a ManualClock on an in-process bus: the wrench-sync wait, stale
+// wrench and stale state, holding states answered from rest, model hot-swap, the safe-stop latch.
+#include <gtest/gtest.h>
+#include <cocarry/controller_mode_t.hpp>
+#include <cocarry/gmm_model_t.hpp>
+#include <cocarry/robot_command_t.hpp>
+#include <cocarry/task_status_t.hpp>
+
+#include "bus/convert.hpp"
+#include "bus/gmm_convert.hpp"
+#include "bus/run_loop.hpp"
+#include "controller_node.hpp"
+#include "node_harness.hpp"
+#include "sample_models.hpp"
+#include "test_util.hpp"
+
+using namespace cocarry;
+
+namespace {
+
+constexpr int64_t kPeriodUs = 1000;  // the plant's 1 kHz
+
+struct ControllerFixture : ::testing::Test {
+  test::InProcessBus io{"cocarry-controller"};
+  WmmKinematics kin{test::model()};
+  ControllerParams params;
+  ControllerNodeOptions opt;
+  ReproductionParams repro;
+  std::unique_ptr<ControllerNode> node;
+  std::unique_ptr<test::Capture<robot_command_t>> commands;
+  std::unique_ptr<test::Capture<task_status_t>> status;
+  int64_t seq = 0, utime = 1000000, mode_seq = 0;
+
+  void make(ControlMode initial) {
+    commands = std::make_unique<test::Capture<robot_command_t>>(io.bus, io.bus.channels().command);
+    status = std::make_unique<test::Capture<task_status_t>>(io.bus, io.bus.channels().task_status);
+    node = std::make_unique<ControllerNode>(io.bus, io.monitor, kin, params, initial, opt, repro);
+  }
+  RobotStateData stateData() const {
+    RobotStateData s;
+    s.utime = utime;
+    s.seq = seq;
+    s.q.tail<7>() = test::q0Arm();
+    s.tau_limit = test::model().effortLimits();
+    return s;
+  }
+  robot_state_t stateMsg(const RobotStateData& s, int8_t plant_mode) const {
+    return bus::toMessage(s, kin.flangeWorld(s.pose, s.qArm()), plant_mode, 0);
+  }
+  /// Publishes the next state (1 ms of plant time later) and delivers it.
+  void sendState(int8_t plant_mode = robot_state_t::PLANT_REALTIME, bool holding = false) {
+    ++seq;
+    utime += kPeriodUs;
+    RobotStateData s = stateData();
+    s.holding = holding;
+    io.publish(io.bus.channels().state, stateMsg(s, plant_mode));
+    io.pump(*node);
+  }
+  void sendWrench(int64_t state_seq, const Eigen::Vector3d& f = Eigen::Vector3d::Zero()) {
+    wrench_estimate_t w{};
+    w.utime = utime;
+    w.state_seq = state_seq;
+    for (int i = 0; i < 3; ++i) w.force[i] = f[i];
+    w.valid = true;
+    io.publish(io.bus.channels().wrench_estimate, w);
+    io.pump(*node);
+  }
+  void sendMode(ControlMode m, const Eigen::Vector3d& target = Eigen::Vector3d::Zero(), double speed = 0.05) {
+    controller_mode_t c{};
+    c.utime = utime;
+    c.seq = ++mode_seq;
+    c.mode = static_cast<int8_t>(m);
+    for (int i = 0; i < 3; ++i) c.x_target[i] = target[i];
+    c.max_speed = speed;
+    io.publish(io.bus.channels().controller_mode, c);
+    io.pump(*node);
+  }
+  Eigen::Vector3d flange() const {
+    const RobotStateData s = stateData();
+    return kin.flangeWorld(s.pose, s.qArm()).translation();
+  }
+  static double norm(const robot_command_t& c) {
+    double n = 0;
+    for (double v : c.v_ref) n += v * v;
+    return std::sqrt(n);
+  }
+};
+
+TEST_F(ControllerFixture, RealTimeStateWaitsForTheWrenchOfThePreviousStateThenTheSyncTimeout) {
+  opt.wrench_sync_timeout_s = 0.002;
+  make(ControlMode::Idle);
+  sendState();  // no estimate yet: the observer is not alive, nothing to wait for
+  ASSERT_EQ(commands->size(), 1u);
+  sendWrench(1);
+  sendState();  // seq 2: the estimate of state 1 is in
+  ASSERT_EQ(commands->size(), 2u);
+  EXPECT_EQ(commands->last().state_seq, 2);
+
+  sendState();  // seq 3, the estimate of state 2 missing: held back
+  EXPECT_EQ(commands->size(), 2u);
+  io.advance(*node, 1000);
+  EXPECT_EQ(commands->size(), 2u);
+  sendWrench(2);  // the estimate arrives: state 3 answered at once
+  ASSERT_EQ(commands->size(), 3u);
+  EXPECT_EQ(commands->last().state_seq, 3);
+  EXPECT_EQ(node->wrenchSyncTimeouts(), 0);
+
+  sendState();  // seq 4, the estimate of state 3 never comes: answered once 2 ms have passed, not before
+  io.advance(*node, 2000);
+  EXPECT_EQ(commands->size(), 3u);
+  io.advance(*node, 1);
+  ASSERT_EQ(commands->size(), 4u);
+  EXPECT_EQ(commands->last().state_seq, 4);
+  EXPECT_EQ(node->wrenchSyncTimeouts(), 1);
+}
+
+TEST_F(ControllerFixture, LockstepSyncTimeoutIsReachedByTheRunLoopWithoutAnyMessage) {
+  opt.lockstep_wrench_sync_timeout_s = 0.3;
+  make(ControlMode::Idle);
+  const int8_t lock = robot_state_t::PLANT_LOCKSTEP;
+  sendState(lock);
+  sendWrench(1);
+  sendState(lock);
+  sendState(lock);  // seq 3 waits for the estimate of state 2
+  ASSERT_EQ(commands->size(), 2u);
+  bus::RunLoop loop(io.bus, *node);
+  const int64_t t0 = io.clock.monotonicUs();
+  loop.runUntil(t0 + 300000);
+  EXPECT_EQ(commands->size(), 2u);
+  loop.runUntil(t0 + 300002);  // the node's deadline (t0 + 0.3 s + 1 us) wakes it
+  while (io.bus.handleOnce(0)) {
+  }
+  ASSERT_EQ(commands->size(), 3u);
+  EXPECT_EQ(commands->last().state_seq, 3);
+}
+
+// Admittance with a 10 N push, then no new estimate while states keep coming, the clock advancing clock_step_us per
+// 1 ms state: returns the estimate's receipt age and plant-time lag [us] at the state that first raised stale_wrench,
+// after checking that the command then ramps down to rest (never a step) and resumes on a fresh estimate.
+struct StaleOnset {
+  int64_t age_us = -1, lag_us = -1;
+};
+
+TEST_F(ControllerFixture, StaleWrenchByPlantTimeLagAboveTwentyMilliseconds) {
+  opt.wrench_sync_timeout_s = 0;  // answer every state at once: the staleness rules alone decide
+  make(ControlMode::Admittance);
+  const Eigen::Vector3d push(10, 0, 0);
+  sendState();
+  sendWrench(seq, push);
+  const int64_t wrench_utime = utime, wrench_at = io.clock.monotonicUs();
+  sendState();
+  ASSERT_GT(norm(commands->last()), 0.0) << "a 10 N push moves the admittance controller";
+  StaleOnset onset;
+  double before_stop = 0;
+  for (int k = 0; k < 40 && onset.lag_us < 0; ++k) {
+    before_stop = norm(commands->last());
+    io.clock.advanceUs(kPeriodUs);  // a real-time plant keeping time: receipt age = lag - 1 ms
+    sendState();
+    if (io.faultRaised("stale_wrench")) onset = {io.clock.monotonicUs() - wrench_at, utime - wrench_utime};
+  }
+  EXPECT_EQ(onset.lag_us, 21000) << "the estimate of a state more than 20 ms (plant time) older than the state";
+  EXPECT_EQ(onset.age_us, 20000);
+  EXPECT_LT(norm(commands->last()), before_stop);
+  for (int k = 0; k < 200 && norm(commands->last()) > 0; ++k) {
+    const double prev = norm(commands->last());
+    io.clock.advanceUs(kPeriodUs);
+    sendState();
+    ASSERT_LT(norm(commands->last()), prev) << "monotone ramp to rest";
+  }
+  EXPECT_EQ(norm(commands->last()), 0.0);
+  sendWrench(seq, push);
+  sendState();
+  EXPECT_GT(norm(commands->last()), 0.0);
+  EXPECT_TRUE(io.faultCleared("stale_wrench"));
+}
+
+TEST_F(ControllerFixture, StaleWrenchByReceiptAgeAboveTwentyMilliseconds) {
+  opt.wrench_sync_timeout_s = 0;
+  make(ControlMode::Admittance);
+  const Eigen::Vector3d push(10, 0, 0);
+  sendState();
+  sendWrench(seq, push);
+  const int64_t wrench_utime = utime, wrench_at = io.clock.monotonicUs();
+  sendState();
+  ASSERT_GT(norm(commands->last()), 0.0);
+  StaleOnset onset;
+  for (int k = 0; k < 40 && onset.age_us < 0; ++k) {
+    io.clock.advanceUs(3 * kPeriodUs);  // states arrive every 3 ms of our clock: receipt age grows 3x as fast
+    sendState();
+    if (io.faultRaised("stale_wrench")) onset = {io.clock.monotonicUs() - wrench_at, utime - wrench_utime};
+  }
+  EXPECT_EQ(onset.age_us, 21000) << "first state whose estimate was received more than 20 ms earlier";
+  EXPECT_EQ(onset.lag_us, 8000);
+}
+
+TEST_F(ControllerFixture, StaleStateFaultFiresAtItsDeadlineAndClearsOnTheNextState) {
+  opt.stale_state_fault_s = 0.1;
+  make(ControlMode::Idle);
+  sendState();
+  bus::RunLoop loop(io.bus, *node);
+  const int64_t t0 = io.clock.monotonicUs();
+  loop.runUntil(t0 + 100000);
+  while (io.bus.handleOnce(0)) {
+  }
+  EXPECT_FALSE(io.faultRaised("stale_state"));
+  loop.runUntil(t0 + 100002);
+  while (io.bus.handleOnce(0)) {
+  }
+  EXPECT_TRUE(io.faultRaised("stale_state"));
+  sendState();
+  EXPECT_TRUE(io.faultCleared("stale_state"));
+}
+
+TEST_F(ControllerFixture, HoldingStatesAreAnsweredFromRestHoweverLongTheBacklog) {
+  opt.wrench_sync_timeout_s = 0;
+  make(ControlMode::Idle);
+  sendState();
+  sendMode(ControlMode::Track, flange() + Eigen::Vector3d(0.2, 0, 0), 0.1);
+  for (int k = 0; k < 300; ++k) sendState();
+  ASSERT_GT(norm(commands->last()), 1e-3) << "TRACK moves before the hold";
+  for (int k = 0; k < 1000; ++k) {
+    sendState(robot_state_t::PLANT_REALTIME, /*holding=*/true);
+    ASSERT_EQ(norm(commands->last()), 0.0) << "holding state " << k;
+  }
+  sendState();  // the plant moves again: the first command is one rate-limit step from rest at most
+  const robot_command_t& c = commands->last();
+  for (int i = 0; i < kNumWheels; ++i) EXPECT_LE(std::abs(c.v_ref[i]), params.max_wheel_accel * params.dt + 1e-12);
+  for (int i = kNumWheels; i < kNumInputs; ++i)
+    EXPECT_LE(std::abs(c.v_ref[i]), params.max_arm_accel * params.dt + 1e-12);
+}
+
+TEST_F(ControllerFixture, SafeStopIsAcknowledgedByIdleOnly) {
+  opt.wrench_sync_timeout_s = 0;
+  make(ControlMode::Idle);
+  sendState();
+  sendMode(ControlMode::Track, flange() + Eigen::Vector3d(0.2, 0, 0), 0.1);
+  // A state at the torque limit of joint 2: safe stop, latched.
+  ++seq;
+  utime += kPeriodUs;
+  RobotStateData s = stateData();
+  s.tau_measured[1] = s.tau_limit[1];
+  io.publish(io.bus.channels().state, stateMsg(s, robot_state_t::PLANT_REALTIME));
+  io.pump(*node);
+  ASSERT_EQ(node->controller().mode(), ControlMode::SafeStop);
+  EXPECT_TRUE(io.faultRaised("torque_saturation"));
+  sendMode(ControlMode::Track, flange() + Eigen::Vector3d(0.2, 0, 0), 0.1);  // refused
+  sendState();
+  EXPECT_EQ(node->controller().mode(), ControlMode::SafeStop);
+  EXPECT_EQ(norm(commands->last()), 0.0);
+  sendMode(ControlMode::Idle);  // the acknowledgement
+  EXPECT_EQ(node->controller().mode(), ControlMode::Idle);
+  sendMode(ControlMode::Track, flange() + Eigen::Vector3d(0.2, 0, 0), 0.1);
+  EXPECT_EQ(node->controller().mode(), ControlMode::Track);
+}
+
+TEST_F(ControllerFixture, ModelHotSwapTakesNewerValidModelsOnlyAndKeepsTheModelInUse) {
+  opt.status_every = 1;
+  opt.wrench_sync_timeout_s = 0;
+  make(ControlMode::Idle);
+  const auto versions = [&] {
+    sendState();
+    const auto& v = status->last().model_versions;
+    return std::array<int64_t, 3>{v[0], v[1], v[2]};
+  };
+  const auto publish = [&](const learning::GmmModel& m) {
+    io.publish(io.bus.channels().gmm_model, bus::toMessage(m, utime));
+    io.pump(*node);
+  };
+  publish(test::impedanceModel(learning::kStageLift, 0.33, 0.49, 6.0, 5));
+  publish(test::carryModel(5));
+  publish(test::impedanceModel(learning::kStageLower, 0.49, 0.33, 3.0, 5));
+  EXPECT_EQ(versions(), (std::array<int64_t, 3>{5, 5, 5}));
+  EXPECT_TRUE(node->controller().hasPolicy());
+
+  publish(test::impedanceModel(learning::kStageLift, 0.33, 0.60, 6.0, 4));  // older: ignored
+  EXPECT_EQ(versions(), (std::array<int64_t, 3>{5, 5, 5}));
+
+  // Newer but unusable (a lift model without the stiffness its impedance needs): refused, v5 kept, FAULT.
+  learning::GmmModel bad = test::impedanceModel(learning::kStageLift, 0.33, 0.60, 6.0, 7);
+  bad.stiffness.resize(0);
+  publish(bad);
+  EXPECT_EQ(versions(), (std::array<int64_t, 3>{5, 5, 5}));
+  EXPECT_TRUE(io.faultRaised("model_rejected"));
+
+  publish(test::impedanceModel(learning::kStageLift, 0.33, 0.60, 6.0, 8));  // newer and valid: replaces, fault cleared
+  EXPECT_EQ(versions(), (std::array<int64_t, 3>{8, 5, 5}));
+  EXPECT_TRUE(io.faultCleared("model_rejected"));
+}
+
+}  // namespace
