@@ -8,260 +8,20 @@
 #include <random>
 #include <set>
 #include <string>
-#include <thread>
 
+#include "learning/gmm_kernels.hpp"
 #include "learning/kmeans.hpp"
+#include "learning/parallel_for.hpp"
 
 namespace cocarry::learning {
 namespace {
 
-constexpr double kLog2Pi = 1.8378770664093454835606594728112;
-
-// Lower Cholesky factor of a covariance; if the factorisation fails (numerically indefinite), adds a
-// growing diagonal jitter relative to the mean diagonal. Throws ModelError if that does not help.
-Eigen::MatrixXd choleskyLower(const Eigen::MatrixXd& cov, const std::string& what) {
-  Eigen::LLT<Eigen::MatrixXd> llt(cov);
-  auto ok = [&]() {
-    return llt.info() == Eigen::Success && llt.matrixLLT().diagonal().allFinite() &&
-           (llt.matrixLLT().diagonal().array() > 0.0).all();
-  };
-  if (ok()) return llt.matrixL();
-  const double base = std::max(cov.diagonal().cwiseAbs().mean(), std::numeric_limits<double>::min());
-  for (int i = 0; i < 12; ++i) {
-    Eigen::MatrixXd jittered = cov;
-    jittered.diagonal().array() += base * 1e-12 * std::pow(10.0, i);
-    llt.compute(jittered);
-    if (ok()) return llt.matrixL();
-  }
-  throw ModelError(what + ": covariance is not positive definite");
-}
-
-// Components prepared for batch evaluation in some working coordinates.
-struct Prepared {
-  Eigen::MatrixXd means;              // D x K
-  std::vector<Eigen::MatrixXd> chol;  // lower factors
-  Eigen::VectorXd log_norm;           // log pi_k - 0.5 (D log 2pi + log det Sigma_k)
-};
-
-Prepared prepare(const Eigen::VectorXd& priors, const Eigen::MatrixXd& means,
-                 const std::vector<Eigen::MatrixXd>& covs) {
-  Prepared p;
-  const auto k = priors.size();
-  const auto d = means.rows();
-  p.means = means;
-  p.chol.resize(static_cast<size_t>(k));
-  p.log_norm.resize(k);
-  for (Eigen::Index c = 0; c < k; ++c) {
-    const auto cs = static_cast<size_t>(c);
-    p.chol[cs] = choleskyLower(covs[cs], "component " + std::to_string(c));
-    const double log_det = 2.0 * p.chol[cs].diagonal().array().log().sum();
-    const double lp = priors(c) > 0.0 ? std::log(priors(c)) : -std::numeric_limits<double>::infinity();
-    p.log_norm(c) = lp - 0.5 * (static_cast<double>(d) * kLog2Pi + log_det);
-  }
-  return p;
-}
-
-// Sufficient statistics of an E-step in working coordinates (standardised data: zero mean, unit variance):
-// nk = sum_n r_nk, s1 = sum_n r_nk x_n (D x K), s2 = sum_n r_nk f(x_n) (P x K) with f the P = D(D+1)/2
-// products x_i x_j (i >= j). Covariances are then s2/nk - mu mu^T: because the working data are centred
-// and unit-scaled, the cancellation error is ~1e-16 |mu|^2 / sigma^2, far below the reg_rel floor.
-struct Stats {
-  Eigen::VectorXd nk;
-  Eigen::MatrixXd s1;
-  Eigen::MatrixXd s2;
-  void reset(Eigen::Index k, Eigen::Index d) {
-    nk.setZero(k);
-    s1.setZero(d, k);
-    s2.setZero(d * (d + 1) / 2, k);
-  }
-  void add(const Stats& o) {
-    nk += o.nk;
-    s1 += o.s1;
-    s2 += o.s2;
-  }
-};
-
-// Products x_i x_j (i >= j, packed column-major lower order) of every row: N x D(D+1)/2.
-Eigen::MatrixXd productFeatures(const Eigen::MatrixXd& X) {
-  const Eigen::Index d = X.cols();
-  Eigen::MatrixXd f(X.rows(), d * (d + 1) / 2);
-  Eigen::Index p = 0;
-  for (Eigen::Index j = 0; j < d; ++j)
-    for (Eigen::Index i = j; i < d; ++i) f.col(p++) = X.col(i).cwiseProduct(X.col(j));
-  return f;
-}
-
-// Rows per chunk: the unit of (deterministic, thread-count independent) parallel reduction.
-constexpr Eigen::Index kChunkRows = 4096;
-// Rows per cache block inside a chunk (block workspaces stay in L1).
-constexpr Eigen::Index kBlockRows = 256;
-
-struct Workspace {
-  Eigen::MatrixXd logp;          // block x K
-  Eigen::MatrixXd y;             // block x D (generic path)
-  Eigen::ArrayXd maha, mx, sum;  // block
-  Eigen::MatrixXd resp;          // chunk x K (when the caller does not keep responsibilities)
-  Workspace(Eigen::Index chunk, Eigen::Index k, Eigen::Index d)
-      : logp(std::min(chunk, kBlockRows), k),
-        y(std::min(chunk, kBlockRows), d),
-        maha(std::min(chunk, kBlockRows)),
-        mx(std::min(chunk, kBlockRows)),
-        sum(std::min(chunk, kBlockRows)),
-        resp(chunk, k) {}
-};
-
-// log(pi_k N(x_n | mu_k, L_k L_k^T)) for rows [r0, r0 + len): fixed-dimension path, the forward substitution
-// is unrolled per row and the row loop vectorised by the compiler.
-template <int D>
-void logDensityFixed(const Eigen::MatrixXd& X, Eigen::Index r0, Eigen::Index len, const Eigen::MatrixXd& l,
-                     const double* mu, double log_norm, double* __restrict out) {
-  const double* __restrict x = X.data() + r0;
-  const Eigen::Index ld = X.rows();
-  double lc[D][D] = {};
-  double inv[D];
-  for (int i = 0; i < D; ++i) {
-    for (int j = 0; j < i; ++j) lc[i][j] = l(i, j);
-    inv[i] = 1.0 / l(i, i);
-  }
-#pragma omp simd
-  for (Eigen::Index n = 0; n < len; ++n) {
-    double y[D];
-    double m2 = 0.0;
-    for (int i = 0; i < D; ++i) {
-      double s = x[i * ld + n] - mu[i];
-      for (int j = 0; j < i; ++j) s -= lc[i][j] * y[j];
-      y[i] = s * inv[i];
-      m2 += y[i] * y[i];
-    }
-    out[n] = log_norm - 0.5 * m2;
-  }
-}
-
-// Generic-dimension path: column-wise forward substitution over the block.
-void logDensityGeneric(const Eigen::MatrixXd& X, Eigen::Index r0, Eigen::Index len, const Eigen::MatrixXd& l,
-                       const double* mu, double log_norm, Workspace& ws, double* out) {
-  auto maha = ws.maha.head(len);
-  maha.setZero();
-  for (Eigen::Index i = 0; i < X.cols(); ++i) {
-    auto yi = ws.y.col(i).head(len).array();
-    yi = X.col(i).segment(r0, len).array() - mu[i];
-    for (Eigen::Index j = 0; j < i; ++j) yi -= l(i, j) * ws.y.col(j).head(len).array();
-    yi *= 1.0 / l(i, i);
-    maha += yi.square();
-  }
-  Eigen::Map<Eigen::ArrayXd>(out, len) = log_norm - 0.5 * maha;
-}
-
-void logDensity(const Eigen::MatrixXd& X, Eigen::Index r0, Eigen::Index len, const Eigen::MatrixXd& l, const double* mu,
-                double log_norm, Workspace& ws, double* out) {
-  switch (X.cols()) {
-    case 1:
-      return logDensityFixed<1>(X, r0, len, l, mu, log_norm, out);
-    case 2:
-      return logDensityFixed<2>(X, r0, len, l, mu, log_norm, out);
-    case 3:
-      return logDensityFixed<3>(X, r0, len, l, mu, log_norm, out);
-    case 4:
-      return logDensityFixed<4>(X, r0, len, l, mu, log_norm, out);
-    case 5:
-      return logDensityFixed<5>(X, r0, len, l, mu, log_norm, out);
-    case 6:
-      return logDensityFixed<6>(X, r0, len, l, mu, log_norm, out);
-    case 7:
-      return logDensityFixed<7>(X, r0, len, l, mu, log_norm, out);
-    case 8:
-      return logDensityFixed<8>(X, r0, len, l, mu, log_norm, out);
-    default:
-      return logDensityGeneric(X, r0, len, l, mu, log_norm, ws, out);
-  }
-}
-
-// E-step on rows [r0, r0 + len) (len <= kBlockRows): log-sum-exp over components, ll, responsibilities
-// written to resp rows [resp_r0, resp_r0 + len).
-void processBlock(const Eigen::MatrixXd& X, Eigen::Index r0, Eigen::Index len, const Prepared& p, Workspace& ws,
-                  Eigen::VectorXd& ll, Eigen::MatrixXd& resp, Eigen::Index resp_r0) {
-  const Eigen::Index k = p.log_norm.size();
-  for (Eigen::Index c = 0; c < k; ++c)
-    logDensity(X, r0, len, p.chol[static_cast<size_t>(c)], p.means.col(c).data(), p.log_norm(c), ws,
-               ws.logp.col(c).data());
-  // Log-sum-exp per row. Terms more than 40 nats below the row maximum (relative weight < 4.3e-18, below
-  // double resolution of the sum) are set to exactly zero without evaluating exp.
-  auto mx = ws.mx.head(len);
-  mx = ws.logp.col(0).head(len).array();
-  for (Eigen::Index c = 1; c < k; ++c) mx = mx.max(ws.logp.col(c).head(len).array());
-  const Eigen::Index lds = ws.logp.rows();
-  double* lp = ws.logp.data();
-  for (Eigen::Index n = 0; n < len; ++n) {
-    const double m = mx(n);
-    double sum = 0.0;
-    for (Eigen::Index c = 0; c < k; ++c) {
-      const double v = lp[c * lds + n] - m;
-      const double e = v > -40.0 ? std::exp(v) : 0.0;
-      lp[c * lds + n] = e;
-      sum += e;
-    }
-    ll(r0 + n) = m + std::log(sum);
-    const double inv = 1.0 / sum;
-    for (Eigen::Index c = 0; c < k; ++c) resp(resp_r0 + n, c) = lp[c * lds + n] * inv;
-  }
-}
-
-// One chunk: blocks of E-step, then the chunk's statistics by three small matrix products.
-void processChunk(const Eigen::MatrixXd& X, const Eigen::MatrixXd* feats, Eigen::Index r0, Eigen::Index len,
-                  const Prepared& p, Workspace& ws, Eigen::VectorXd& ll, Eigen::MatrixXd* resp_out, Stats* stats) {
-  Eigen::MatrixXd& resp = resp_out ? *resp_out : ws.resp;
-  const Eigen::Index base = resp_out ? r0 : 0;
-  for (Eigen::Index b = 0; b < len; b += kBlockRows)
-    processBlock(X, r0 + b, std::min(kBlockRows, len - b), p, ws, ll, resp, base + b);
-  if (!stats) return;
-  const auto r = resp.middleRows(base, len);
-  stats->nk = r.colwise().sum().transpose();
-  stats->s1.noalias() = X.middleRows(r0, len).transpose() * r;
-  stats->s2.noalias() = feats->middleRows(r0, len).transpose() * r;
-}
-
-// E-step over all rows in chunks on up to `threads` threads. Statistics are reduced in chunk order, so the
-// result does not depend on the number of threads. feats (productFeatures(X)) is needed only with stats.
-void pass(const Eigen::MatrixXd& X, const Eigen::MatrixXd* feats, const Prepared& p, int threads, Eigen::VectorXd& ll,
-          Eigen::MatrixXd* resp_out, Stats* stats) {
-  const Eigen::Index n = X.rows();
-  const Eigen::Index d = X.cols();
-  const Eigen::Index k = p.log_norm.size();
-  const Eigen::Index chunks = (n + kChunkRows - 1) / kChunkRows;
-  ll.resize(n);
-  if (resp_out) resp_out->resize(n, k);
-  std::vector<Stats> chunk_stats(static_cast<size_t>(stats ? chunks : 0));
-  const Eigen::Index nt = std::max<Eigen::Index>(1, std::min<Eigen::Index>(threads, chunks));
-  auto worker = [&](Eigen::Index t) {
-    Workspace ws(resp_out ? std::min(kBlockRows, n) : std::min(kChunkRows, n), k, d);
-    for (Eigen::Index ch = t; ch < chunks; ch += nt) {
-      const Eigen::Index r0 = ch * kChunkRows;
-      Stats* st = nullptr;
-      if (stats) {
-        st = &chunk_stats[static_cast<size_t>(ch)];
-        st->reset(k, d);
-      }
-      processChunk(X, feats, r0, std::min(kChunkRows, n - r0), p, ws, ll, resp_out, st);
-    }
-  };
-  if (nt == 1) {
-    worker(0);
-  } else {
-    std::vector<std::thread> pool;
-    for (Eigen::Index t = 1; t < nt; ++t) pool.emplace_back(worker, t);
-    worker(0);
-    for (auto& th : pool) th.join();
-  }
-  if (stats) {
-    stats->reset(k, d);
-    for (const Stats& cs : chunk_stats) stats->add(cs);
-  }
-}
-
-int threadCount(int requested) {
-  if (requested > 0) return requested;
-  return std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-}
+using detail::eStep;
+using detail::prepare;
+using detail::Prepared;
+using detail::productFeatures;
+using detail::Stats;
+using detail::threadCount;
 
 struct Params {
   Eigen::VectorXd priors;
@@ -375,7 +135,7 @@ RestartResult runEm(const Eigen::MatrixXd& X, const Eigen::MatrixXd& feats, cons
   int reseeds_done = 0;
   bool reseeded_last = false;
   for (int it = 0;; ++it) {
-    pass(X, &feats, prepare(r.params.priors, r.params.means, r.params.covs), threads, ll, nullptr, &st);
+    eStep(X, &feats, prepare(r.params.priors, r.params.means, r.params.covs), threads, ll, nullptr, &st);
     r.history.push_back(ll.mean());
     if (it > 0 && !reseeded_last &&
         std::abs(r.history[static_cast<size_t>(it)] - r.history[static_cast<size_t>(it - 1)]) < opt.tol) {
@@ -640,7 +400,7 @@ GmmFitResult fitGmm(const Eigen::MatrixXd& data, const GmmFitOptions& options, c
 Eigen::VectorXd logLikelihoods(const GmmModel& model, const Eigen::MatrixXd& data) {
   const Working w = working(model, data, {});
   Eigen::VectorXd ll;
-  pass(w.X, nullptr, w.prepared, threadCount(0), ll, nullptr, nullptr);
+  eStep(w.X, nullptr, w.prepared, threadCount(0), ll, nullptr, nullptr);
   return ll.array() - w.log_scale_sum;
 }
 
@@ -652,7 +412,7 @@ Eigen::MatrixXd responsibilities(const GmmModel& model, const Eigen::MatrixXd& d
   const Working w = working(model, data, dims);
   Eigen::VectorXd ll;
   Eigen::MatrixXd resp;
-  pass(w.X, nullptr, w.prepared, threadCount(0), ll, &resp, nullptr);
+  eStep(w.X, nullptr, w.prepared, threadCount(0), ll, &resp, nullptr);
   return resp;
 }
 

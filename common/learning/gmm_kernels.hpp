@@ -1,0 +1,51 @@
+#pragma once
+// E-step kernels of the GMM (internal to cocarry_learning): component factors, the blocked log-density and
+// log-sum-exp over rows (vectorised with `#pragma omp simd`), and the per-chunk sufficient statistics, reduced in a
+// fixed chunk order so that results do not depend on the number of threads.
+#include <Eigen/Dense>
+#include <vector>
+
+namespace cocarry::learning::detail {
+
+// Components prepared for batch evaluation in some working coordinates.
+struct Prepared {
+  Eigen::MatrixXd means;              // D x K
+  std::vector<Eigen::MatrixXd> chol;  // lower factors
+  Eigen::VectorXd log_norm;           // log pi_k - 0.5 (D log 2pi + log det Sigma_k)
+};
+
+/// Factors every component (Cholesky; a numerically indefinite covariance gets a growing diagonal jitter relative
+/// to its mean diagonal). Throws ModelError naming the component if that does not help.
+Prepared prepare(const Eigen::VectorXd& priors, const Eigen::MatrixXd& means, const std::vector<Eigen::MatrixXd>& covs);
+
+// Sufficient statistics of an E-step in working coordinates (standardised data: zero mean, unit variance):
+// nk = sum_n r_nk, s1 = sum_n r_nk x_n (D x K), s2 = sum_n r_nk f(x_n) (P x K) with f the P = D(D+1)/2
+// products x_i x_j (i >= j). Covariances are then s2/nk - mu mu^T: because the working data are centred
+// and unit-scaled, the cancellation error is ~1e-16 |mu|^2 / sigma^2, far below the reg_rel floor.
+struct Stats {
+  Eigen::VectorXd nk;
+  Eigen::MatrixXd s1;
+  Eigen::MatrixXd s2;
+  void reset(Eigen::Index k, Eigen::Index d) {
+    nk.setZero(k);
+    s1.setZero(d, k);
+    s2.setZero(d * (d + 1) / 2, k);
+  }
+  void add(const Stats& o) {
+    nk += o.nk;
+    s1 += o.s1;
+    s2 += o.s2;
+  }
+};
+
+/// Products x_i x_j (i >= j, packed column-major lower order) of every row: N x D(D+1)/2.
+Eigen::MatrixXd productFeatures(const Eigen::MatrixXd& X);
+
+/// E-step over all rows of X (working coordinates, N x D) in chunks on up to `threads` threads: the per-row mixture
+/// log-likelihood `ll` (N) and, when asked, the responsibilities (N x K) and the statistics. Statistics are reduced
+/// in chunk order, so the result does not depend on the number of threads. feats (productFeatures(X)) is needed
+/// only with stats.
+void eStep(const Eigen::MatrixXd& X, const Eigen::MatrixXd* feats, const Prepared& p, int threads, Eigen::VectorXd& ll,
+           Eigen::MatrixXd* resp_out, Stats* stats);
+
+}  // namespace cocarry::learning::detail
