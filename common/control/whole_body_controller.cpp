@@ -181,52 +181,41 @@ double WholeBodyController::maxScale(const Vector11d& base, const Vector11d& dir
 }
 
 const ControllerOutput& WholeBodyController::tick(const ControllerInput& in) {
-  const RobotStateData& s = in.state;
   out_.mode = mode_;
   out_.reason = StopReason::None;
   out_.reason_joint = -1;
+  if (!safeToMove(in)) return out_;
+  Eigen::Vector3d xdot_d;
+  if (!referenceVelocity(in, xdot_d)) return out_;
+  const Vector6d xr = taskVelocity(xdot_d);
+  const Vector11d vn = nullSpaceVelocity(in.state);
+  const Vector11d v = solveWithLimits(in.state, xr, vn);
+  // Command rate limit: no step in commanded velocity (also when resuming).
+  v_prev_ = rateLimited(v, 1.0);
+  out_.v = v_prev_;
+  return out_;
+}
 
+bool WholeBodyController::safeToMove(const ControllerInput& in) {
+  const RobotStateData& s = in.state;
   if (!s.q.allFinite() || !s.qd.allFinite() || !s.tau_measured.allFinite() || !std::isfinite(s.pose.x) ||
       !std::isfinite(s.pose.y) || !std::isfinite(s.pose.yaw)) {
     zero(StopReason::NonFinite);
-    return out_;
+    return false;
   }
   kin_.compute(s.pose, s.qArm(), ws_);
   out_.x = ws_.flange_world.translation();
   out_.xdot = ws_.jacobian.topRows<3>() * s.qd;
 
-  // Latched conditions first: torque saturation and joint limits end in a safe stop.
-  if (mode_ != ControlMode::Idle && mode_ != ControlMode::SafeStop) {
-    for (int i = 0; i < kNumArmJoints; ++i) {
-      const bool sat = s.saturated[i] || std::abs(s.tau_measured[i]) >= p_.saturation_ratio * s.tau_limit[i];
-      if (sat && p_.stop_on_saturation) {
-        mode_ = ControlMode::SafeStop;
-        latched_reason_ = StopReason::TorqueSaturation;
-        latched_joint_ = i;
-        zero(StopReason::TorqueSaturation, i);
-        out_.mode = mode_;
-        return out_;
-      }
-      const ArmJoint& j = kin_.model().joints[i];
-      const double q = s.q[kNumWheels + i];
-      if (!j.continuous && (q > j.upper || q < j.lower)) {
-        mode_ = ControlMode::SafeStop;
-        latched_reason_ = StopReason::JointLimit;
-        latched_joint_ = i;
-        zero(StopReason::JointLimit, i);
-        out_.mode = mode_;
-        return out_;
-      }
-    }
-  }
+  if (latchSafeStop(s)) return false;
   if (mode_ == ControlMode::SafeStop) {
     zero(latched_reason_, latched_joint_);
-    return out_;
+    return false;
   }
   if (mode_ == ControlMode::Idle) {
     zero(StopReason::None);
     need_seed_ = true;
-    return out_;
+    return false;
   }
   // A holding plant stands still under its own position hold, whatever we last commanded: the command that ends the
   // hold must start from rest, so the rate limiter is set to zero (not ramped: the robot is not moving at our last
@@ -239,28 +228,60 @@ const ControllerOutput& WholeBodyController::tick(const ControllerInput& in) {
     out_.v.setZero();
     out_.reason = StopReason::PlantHolding;
     stale_ = true;
-    return out_;
+    return false;
   }
+  return inputsFresh(in);
+}
+
+bool WholeBodyController::latchSafeStop(const RobotStateData& s) {
+  // Latched conditions first: torque saturation and joint limits end in a safe stop.
+  if (mode_ == ControlMode::Idle || mode_ == ControlMode::SafeStop) return false;
+  for (int i = 0; i < kNumArmJoints; ++i) {
+    const bool sat = s.saturated[i] || std::abs(s.tau_measured[i]) >= p_.saturation_ratio * s.tau_limit[i];
+    const ArmJoint& j = kin_.model().joints[i];
+    const double q = s.q[kNumWheels + i];
+    StopReason r = StopReason::None;
+    if (sat && p_.stop_on_saturation)
+      r = StopReason::TorqueSaturation;
+    else if (!j.continuous && (q > j.upper || q < j.lower))
+      r = StopReason::JointLimit;
+    if (r == StopReason::None) continue;
+    mode_ = ControlMode::SafeStop;
+    latched_reason_ = r;
+    latched_joint_ = i;
+    zero(r, i);
+    out_.mode = mode_;
+    return true;
+  }
+  return false;
+}
+
+bool WholeBodyController::inputsFresh(const ControllerInput& in) {
   // Stale inputs: zero now, and re-seed from the measured state when they are fresh again.
+  const RobotStateData& s = in.state;
   const bool wrench_needed = mode_ == ControlMode::Admittance || mode_ == ControlMode::Reproduce;
   if (in.state_age_s > p_.stale_state_s) {
     zero(StopReason::StaleState);
     stale_ = true;
-    return out_;
+    return false;
   }
   const double wrench_lag_s = (s.utime - in.wrench_utime) * 1e-6;
   if (wrench_needed && (!in.wrench_valid || !in.wrench.allFinite() || in.wrench_age_s > p_.stale_wrench_s ||
                         wrench_lag_s > p_.stale_wrench_s)) {
     zero(StopReason::StaleWrench);
     stale_ = true;
-    return out_;
+    return false;
   }
   if (stale_) {
     stale_ = false;
     need_seed_ = true;
   }
+  return true;
+}
+
+bool WholeBodyController::referenceVelocity(const ControllerInput& in, Eigen::Vector3d& xdot_d) {
   if (need_seed_) {
-    seed(s);
+    seed(in.state);
     // The policy starts once per entry into the mode (or per new policy); a re-seed after stale inputs only
     // re-latches the references, it does not restart the task.
     if (mode_ == ControlMode::Reproduce && policy_ && !policy_started_) {
@@ -268,9 +289,7 @@ const ControllerOutput& WholeBodyController::tick(const ControllerInput& in) {
       policy_started_ = true;
     }
   }
-
-  // Reference for this tick.
-  Eigen::Vector3d xdot_d = Eigen::Vector3d::Zero();
+  xdot_d.setZero();
   const Eigen::Vector3d f_meas = in.wrench.head<3>();
   switch (mode_) {
     case ControlMode::Admittance: {
@@ -292,7 +311,7 @@ const ControllerOutput& WholeBodyController::tick(const ControllerInput& in) {
       if (!policy_) {
         zero(StopReason::NoPolicy);
         need_seed_ = true;  // start the policy from the measured state once it arrives
-        return out_;
+        return false;
       }
       out_.policy = policy_->update(PolicyInput{policy_t_, out_.x, out_.xdot, f_meas});
       policy_t_ += p_.dt;
@@ -309,6 +328,10 @@ const ControllerOutput& WholeBodyController::tick(const ControllerInput& in) {
     default:
       break;
   }
+  return true;
+}
+
+Vector6d WholeBodyController::taskVelocity(Eigen::Vector3d xdot_d) {
   // Reference speed limit, then integrate the reference; it never leads the flange by more than the bound.
   if (xdot_d.norm() > p_.max_ee_speed) xdot_d *= p_.max_ee_speed / xdot_d.norm();
   x_ref_ += xdot_d * p_.dt;
@@ -316,20 +339,26 @@ const ControllerOutput& WholeBodyController::tick(const ControllerInput& in) {
   if (lead.norm() > p_.max_tracking_error) x_ref_ = out_.x + lead * (p_.max_tracking_error / lead.norm());
   out_.x_ref = x_ref_;
 
-  // Task-space velocity: eq. (3) for position, P on the orientation error.
+  // Eq. (3) for position, P on the orientation error.
   Vector6d xr;
   xr.head<3>() = xdot_d + p_.k_x * (x_ref_ - out_.x);
   const Eigen::AngleAxisd err(r_ref_ * ws_.flange_world.linear().transpose());
   xr.tail<3>() = p_.k_o * err.angle() * err.axis();
+  return xr;
+}
 
-  // Null-space direction (gradient ascent of sigma, arm joints only: the wheels get no null-space command).
+Vector11d WholeBodyController::nullSpaceVelocity(const RobotStateData& s) {
+  // Gradient ascent of sigma, arm joints only: the wheels get no null-space command.
   Vector11d vn = Vector11d::Zero();
   if (p_.nullspace && p_.k_n > 0) {
     vn.tail<kNumArmJoints>() = p_.k_n * capability_.gradient(s.qArm(), &out_.capability);
   } else {
     out_.capability = capability_.evaluate(ws_.arm);
   }
+  return vn;
+}
 
+Vector11d WholeBodyController::solveWithLimits(const RobotStateData& s, const Vector6d& xr, const Vector11d& vn) {
   // Limits by saturation in the null space: solve; if an input leaves its bounds, pin it at the bound, take its
   // column out of J and solve again for the rest (so the task is still met exactly when it can be). Only when that
   // fails is the task scaled, as a whole, which keeps its direction; the null-space part is scaled first.
@@ -372,13 +401,7 @@ const ControllerOutput& WholeBodyController::tick(const ControllerInput& in) {
   out_.task_scale = ts;
   out_.null_scale = ns;
   out_.pinned = static_cast<int>(std::count(is_pinned.begin(), is_pinned.end(), true));
-  Vector11d v = base + ns * v_null;
-
-  // Command rate limit: no step in commanded velocity (also when resuming).
-  v = rateLimited(v, 1.0);
-  v_prev_ = v;
-  out_.v = v;
-  return out_;
+  return base + ns * v_null;
 }
 
 }  // namespace cocarry

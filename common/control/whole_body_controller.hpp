@@ -149,6 +149,23 @@ class WholeBodyController {
   static double maxScale(const Vector11d& base, const Vector11d& dir, const Vector11d& lo, const Vector11d& hi);
 
  private:
+  // The steps of tick, in order. The first three return false when the tick's output is already decided (a zero
+  // command and its reason).
+  /// Safety: finite input (then the kinematics of the state), latched stops, idle, a holding plant, stale inputs.
+  bool safeToMove(const ControllerInput& in);
+  /// Torque saturation or a joint past its limit, while moving: latches the safe stop (returns true).
+  bool latchSafeStop(const RobotStateData& s);
+  /// Stale state or wrench: zero now, re-seed once they are fresh again.
+  bool inputsFresh(const ControllerInput& in);
+  /// References: re-seeds (and starts the policy) if needed, then the mode's reference velocity x_dot_d.
+  bool referenceVelocity(const ControllerInput& in, Eigen::Vector3d& xdot_d);
+  /// Limits and integrates the reference x_d; returns the task twist x_dot_r (eq. 3, orientation held).
+  Vector6d taskVelocity(Eigen::Vector3d xdot_d);
+  /// Null space: v_N = k_N [0_4; grad sigma] (and the capability value of the state).
+  Vector11d nullSpaceVelocity(const RobotStateData& s);
+  /// Task solve with limits: J# x_dot_r + (I - J# J) v_N within the input bounds, pinning then scaling.
+  Vector11d solveWithLimits(const RobotStateData& s, const Vector6d& xr, const Vector11d& vn);
+
   void seed(const RobotStateData& s);
   void zero(StopReason r, int joint = -1);
   Vector11d rateLimited(const Vector11d& target, double accel_factor) const;
