@@ -1,0 +1,369 @@
+#include "pipeline/stages.hpp"
+
+#include <cmath>
+#include <cocarry/ground_truth_t.hpp>
+#include <cocarry/task_status_t.hpp>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <optional>
+#include <sstream>
+
+#include "bus/cli.hpp"
+#include "experiment/force_capability.hpp"
+#include "logger/csv_export.hpp"
+#include "model/arm_kinematics.hpp"
+#include "pipeline/process_runner.hpp"
+#include "session/session.hpp"
+
+namespace cocarry::pipeline {
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string fmt(double v, int p = 3) {
+  std::ostringstream o;
+  o << std::setprecision(p) << v;
+  return o.str();
+}
+
+double wallSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+const char* stageName(int s) {
+  static const char* names[] = {"idle", "lift", "carry", "lower", "done"};
+  return s >= 0 && s <= 4 ? names[s] : "?";
+}
+
+/// The robot model a scenario's plant uses (the project URDF unless the scenario names another).
+RobotModel scenarioModel(const sim::Scenario& sc) {
+  return RobotModel::load(sc.plant.urdf.empty() ? defaultUrdfPath() : sc.plant.urdf);
+}
+
+/// Why the robot cannot hold payload m at the scenario's start configuration ("" if it can): its motors carry its
+/// share of the object at the tool point while the learned force drives it.
+std::string infeasibility(const sim::Scenario& sc, double m) {
+  if (!(m > 0) || m > sim::kMaxObjectMass)
+    return "payload " + fmt(m) + " kg: the plant takes 0 < m <= " + fmt(sim::kMaxObjectMass) + " kg";
+  const RobotModel model = scenarioModel(sc);
+  const ArmKinematics arm(model);
+  const double share = 1.0 - sc.plant.people.user_weight_share;
+  const Vector7d tau = arm.gravityTorques(sc.plant.q_init.tail<7>(), GravityOptions{true, share * m, sc.plant.gravity});
+  for (int i = 0; i < 7; ++i)
+    if (std::abs(tau[i]) >= model.joints[i].effort_limit)
+      return "payload " + fmt(m) + " kg is beyond the robot's capability: holding its share (" + fmt(share * m) +
+             " kg) at the start configuration needs " + fmt(std::abs(tau[i])) + " N m at joint " +
+             std::to_string(i + 1) + ", limit " + fmt(model.joints[i].effort_limit) + " N m";
+  return "";
+}
+
+/// Refuses lift heights out of the arm's reach, before anything moves.
+void checkReach(const sim::Scenario& sc) {
+  const RobotModel model = scenarioModel(sc);
+  const ArmKinematics arm(model);
+  const Vector7d q = sc.plant.q_init.tail<7>();
+  // Lift height: the flange must stay within the arm's reach from the shoulder (joint 2).
+  ArmState s;
+  arm.forward(q, s);
+  double reach = 0;
+  for (int i = 2; i < 7; ++i) reach += (s.joint_pos[i] - s.joint_pos[i - 1]).norm();
+  reach += (s.flange.translation() - s.joint_pos[6]).norm();
+  const Eigen::Vector3d top = s.flange.translation() + Eigen::Vector3d(0, 0, sc.plant.script.lift_height);
+  if ((top - s.joint_pos[1]).norm() > 0.95 * reach)
+    throw std::runtime_error("lift height " + fmt(sc.plant.script.lift_height) + " m is out of the arm's reach (" +
+                             fmt(reach) + " m from the shoulder)");
+}
+
+/// The stock lcm-logger, recording one file. Its subscription queue is LCM's default 30 messages, which it cannot
+/// change: descheduled for ~1 ms under a lockstep run's ~30 000 messages/s, it drops (measured: 337-765 of 41 492
+/// states of a demonstration while a JVM started beside it). So it runs at a higher priority (nice -10; as root,
+/// else GNU nice warns and runs it unchanged) and with a 4 MB socket buffer. The learner counts what is missing
+/// anyway. (Debian's lcm-logger 1.3.1 lists -l but refuses it: --lcm-url= works.)
+std::vector<std::string> loggerArgv(const std::string& url, const std::string& file) {
+  return {"nice", "-n", "-10", "lcm-logger", "--quiet", "--lcm-url=" + url, "-f", file};
+}
+
+/// lcm-logger writes its backlog after SIGINT: under load (a build beside the run) 3 s were not enough and the
+/// reproduction's log lost its last 6 s (measured). It gets 30 s, and a log whose writer did not end cleanly is an
+/// error, not a silently short file.
+const launch::StopPolicy kLoggerStop{30.0, 5.0};
+void checkLogger(const std::vector<launch::ExitEvent>& ended, const std::string& log) {
+  for (const auto& e : ended)
+    if (e.name == "lcm-logger" && !e.status.success() && !(e.status.signaled && e.status.signal == SIGINT))
+      throw std::runtime_error("lcm-logger did not finish writing " + log + ": " + e.status.describe());
+}
+
+/// Each channel of `log` to <dir>/<stem>_<channel>.csv, through the logger library's guarded decode path.
+void exportChannels(const std::string& log, const std::string& dir, const std::string& stem,
+                    const std::vector<std::string>& channels) {
+  for (const auto& ch : channels) {
+    logger::ExportOptions o;
+    o.log_path = log;
+    o.channel = ch;
+    o.csv_path = dir + "/" + stem + "_" + ch + ".csv";
+    try {
+      logger::exportCsv(o);
+    } catch (const std::exception& e) {
+      throw std::runtime_error("exporting " + ch + " from " + log + " failed: " + e.what());
+    }
+  }
+}
+
+/// The run's cocarry-controller: `mode_args`, then the run's k_N and its extra controller arguments.
+std::vector<std::string> controllerArgv(const PipelineOptions& opt, const std::vector<std::string>& mode_args) {
+  std::vector<std::string> ctl = {"cocarry-controller"};
+  ctl.insert(ctl.end(), mode_args.begin(), mode_args.end());
+  ctl.push_back("--kn");
+  ctl.push_back(fmt(opt.k_n, 6));
+  ctl.insert(ctl.end(), opt.controller_args.begin(), opt.controller_args.end());
+  return ctl;
+}
+
+/// The run's cocarry-plant for one trial of `run`: the script from t = 0 with `seed`, `people` mode, ending
+/// `exit_after_s` after the script.
+std::vector<std::string> plantArgv(const PipelineOptions& opt, const PayloadRun& run, const std::string& people,
+                                   int64_t seed, double exit_after_s) {
+  return {"cocarry-plant",
+          "--scenario",
+          run.scenario,
+          "--clock",
+          opt.clock,
+          "--people",
+          people,
+          "--payload",
+          fmt(run.m, 6),
+          "--script-start-s",
+          "0",
+          "--script-seed",
+          std::to_string(seed),
+          "--exit-after-script-s",
+          fmt(exit_after_s, 6)};
+}
+
+/// One demonstration (number i of plan.demos), recorded to `log`.
+void recordDemonstration(const StageContext& ctx, const RunPlan& plan, const PayloadRun& run, int i,
+                         const std::string& log) {
+  const PipelineOptions& opt = ctx.opt;
+  const auto t0 = std::chrono::steady_clock::now();
+  session::Session s(ctx.bus, ctx.mon, 10.0, kLoggerStop);
+  s.add({"lcm-logger", loggerArgv(ctx.logger_url, log), false});
+  s.add({"cocarry-controller", controllerArgv(opt, {"--mode", "admittance"})});
+  s.add({"cocarry-observer", {"cocarry-observer"}});
+  s.add({"cocarry-plant", plantArgv(opt, run, "demo", plan.seed0 + i, opt.demo_settle_s), true, true});
+  int stage = -1;
+  double sim_t = 0;
+  bus::Inbox<ground_truth_t> gt(
+      ctx.bus, ctx.mon, ctx.bus.channels().ground_truth, bus::InboxOptions{1, false}, [&](const ground_truth_t& g) {
+        sim_t = g.utime * 1e-6;
+        if (g.script_stage != stage) {
+          stage = g.script_stage;
+          std::cout << "  [" << run.tag << "] demonstration " << i << "/" << plan.demos << ": " << stageName(stage)
+                    << " at " << fmt(sim_t, 4) << " s" << std::endl;
+        }
+      });
+  s.start();
+  if (!s.runUntil([] { return false; }, opt.stage_wall_timeout_s, "cocarry-plant"))
+    throw std::runtime_error("demonstration " + std::to_string(i) + " (" + run.tag + ") did not finish in " +
+                             fmt(opt.stage_wall_timeout_s) + " s");
+  checkLogger(s.stop(), log);
+  for (const auto& f : s.faults()) std::cout << "    fault: " << f << std::endl;
+  std::cout << "  [" << run.tag << "] demonstration " << i << "/" << plan.demos << " done: " << fmt(sim_t, 4)
+            << " s simulated in " << fmt(wallSince(t0), 3) << " s -> " << log << std::endl;
+}
+
+}  // namespace
+
+RunPlan planRun(const PipelineOptions& opt) {
+  RunPlan plan;
+  plan.scenario = sim::loadScenario(opt.scenario.empty() ? sim::defaultScenarioPath() : opt.scenario);
+  const sim::Scenario& sc = plan.scenario;
+  plan.payloads = opt.payloads.empty() ? sc.experiment.payloads_kg : opt.payloads;
+  plan.demos = opt.demonstrations > 0 ? opt.demonstrations : sc.experiment.demonstrations;
+  plan.seed0 = opt.seed >= 0 ? opt.seed : static_cast<int64_t>(sc.experiment.demonstration_seed);
+  if (!(opt.prepare == "auto" || opt.prepare == "always" || opt.prepare == "never"))
+    throw std::runtime_error("prepare must be auto, always or never, not " + opt.prepare);
+  checkReach(sc);
+  for (double m : plan.payloads)
+    if (const std::string why = infeasibility(sc, m);
+        !why.empty() && (opt.prepare == "never" || !(m > 0) || m > sim::kMaxObjectMass))
+      throw std::runtime_error(why);
+  fs::create_directories(opt.out_dir);
+  if (opt.reuse_demos) {
+    // The demonstrations were recorded under the run folder's scenario: it must be the one asked for now.
+    const std::string kept = opt.out_dir + "/scenario.yaml";
+    if (!fs::exists(kept)) throw std::runtime_error("--reuse-demos: " + kept + " not found (no earlier run there)");
+    if (sim::dumpScenario(sim::loadScenario(kept)) != sim::dumpScenario(sc))
+      throw std::runtime_error("--reuse-demos: the scenario differs from the one the demonstrations in " + opt.out_dir +
+                               " were recorded with");
+  }
+  { std::ofstream(opt.out_dir + "/scenario.yaml") << sim::dumpScenario(sc); }
+  plan.scenario_file = fs::absolute(opt.out_dir + "/scenario.yaml").string();
+  return plan;
+}
+
+std::map<double, std::string> prepare(const StageContext& ctx, const RunPlan& plan) {
+  // The null-space optimisation (the paper's, which runs throughout the task) is run to convergence before the
+  // object is grasped, and the payload's trials start from the configuration it reached (same flange pose).
+  // Checked again there.
+  const PipelineOptions& opt = ctx.opt;
+  const sim::Scenario& sc = plan.scenario;
+  std::map<double, std::string> scenario_of;
+  std::optional<experiment::ReconfigResult> prepared;
+  for (double m : plan.payloads) {
+    const std::string why = infeasibility(sc, m);
+    scenario_of[m] = plan.scenario_file;
+    if (opt.prepare == "never" || (opt.prepare == "auto" && why.empty())) continue;
+    if (!prepared) {
+      const auto t0 = std::chrono::steady_clock::now();
+      std::cout << "  preparing: " << (why.empty() ? "--prepare always" : why)
+                << "; null-space reconfiguration before grasping" << std::endl;
+      experiment::ForceCapabilityOptions fo;
+      fo.out_dir = opt.out_dir + "/prepare";
+      fo.scenario = plan.scenario_file;
+      fo.k_n = opt.k_n;
+      fo.wall_timeout_s = opt.stage_wall_timeout_s;
+      fs::create_directories(fo.out_dir);
+      prepared = experiment::reconfigure(ctx.bus, ctx.mon, fo);
+      // A reconfiguration the arm could not follow (e.g. its own weight beyond a joint's limit: at 20 m/s^2 the
+      // flange fell 870 mm and sigma did not move) is a failure, not a start configuration.
+      if (!(prepared->max_drift <= opt.prepare_max_drift_m))
+        throw std::runtime_error("the null-space reconfiguration failed: the flange drifted " +
+                                 fmt(prepared->max_drift * 1e3) + " mm (limit " + fmt(opt.prepare_max_drift_m * 1e3) +
+                                 " mm); see " + fo.out_dir);
+      sim::Scenario sp = sc;
+      for (int i = 0; i < 11; ++i) sp.plant.q_init[i] = prepared->q_final[static_cast<size_t>(i)];
+      sp.plant.pose_init = prepared->pose_final;
+      std::ofstream(opt.out_dir + "/scenario_prepared.yaml") << sim::dumpScenario(sp);
+      std::cout << "  prepared: " << (prepared->converged ? "converged" : "time bound reached") << " after "
+                << fmt(prepared->sim_s, 4) << " s sim (" << fmt(wallSince(t0), 3) << " s wall), sigma "
+                << fmt(prepared->sigma0) << " -> " << fmt(prepared->sigma_final) << ", flange drift "
+                << fmt(prepared->max_drift * 1e3, 2) << " mm, platform travel " << fmt(prepared->platform_travel)
+                << " m -> " << opt.out_dir << "/scenario_prepared.yaml" << std::endl;
+    }
+    const std::string prepared_file = fs::absolute(opt.out_dir + "/scenario_prepared.yaml").string();
+    if (const std::string still = infeasibility(sim::loadScenario(prepared_file), m); !still.empty())
+      throw std::runtime_error(still + " (also after the null-space reconfiguration)");
+    scenario_of[m] = prepared_file;
+  }
+  return scenario_of;
+}
+
+PayloadRun payloadRun(const PipelineOptions& opt, double m, const std::string& scenario) {
+  std::ostringstream tag;
+  tag << m << "kg";
+  PayloadRun run{m,
+                 tag.str(),
+                 scenario,
+                 opt.out_dir + "/logs/" + tag.str(),
+                 opt.out_dir + "/models/" + tag.str(),
+                 opt.out_dir + "/csv/" + tag.str()};
+  fs::create_directories(run.logs);
+  fs::create_directories(run.models);
+  fs::create_directories(run.csv);
+  return run;
+}
+
+void demonstrate(const StageContext& ctx, const RunPlan& plan, const PayloadRun& run) {
+  for (int i = 1; i <= plan.demos; ++i) {
+    const std::string log = run.logs + "/demo_" + std::to_string(i) + ".lcmlog";
+    if (ctx.opt.reuse_demos) {
+      if (!fs::exists(log)) throw std::runtime_error("--reuse-demos: " + log + " not found");
+      std::cout << "  [" << run.tag << "] demonstration " << i << "/" << plan.demos << ": kept " << log << std::endl;
+      continue;
+    }
+    recordDemonstration(ctx, plan, run, i, log);
+    exportChannels(log, run.csv, "demo_" + std::to_string(i), {"STATE", "DEMO_HANDLE_FT", "GROUND_TRUTH"});
+  }
+}
+
+void train(const PipelineOptions& opt, const RunPlan& plan, const PayloadRun& run) {
+  if (opt.reuse_demos) {
+    int n = 0;
+    for (const auto& e : fs::directory_iterator(run.logs)) n += e.path().extension() == ".lcmlog";
+    if (n != plan.demos)
+      throw std::runtime_error("--reuse-demos: " + run.logs + " holds " + std::to_string(n) + " logs, not " +
+                               std::to_string(plan.demos) + " (the learner trains on all of them)");
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  std::cout << "  [" << run.tag << "] training from " << plan.demos << " logs" << std::endl;
+  std::vector<std::string> argv = {session::binDir() + "/cocarry-learner",
+                                   "--logs",
+                                   run.logs,
+                                   "--out",
+                                   run.models,
+                                   "--seed",
+                                   std::to_string(plan.seed0)};
+  if (opt.bic) {
+    argv.push_back("--bic");
+  } else {
+    for (const auto& [flag, k] : {std::pair<std::string, int>{"--k-lift", opt.k_lift},
+                                  {"--k-carry", opt.k_carry},
+                                  {"--k-lower", opt.k_lower}}) {
+      argv.push_back(flag);
+      argv.push_back(std::to_string(k));
+    }
+  }
+  const launch::ExitStatus st = runToEnd("cocarry-learner", argv, [] { return bus::stopFlag().load(); });
+  if (!st.success()) throw std::runtime_error("training (" + run.tag + ") failed: cocarry-learner " + st.describe());
+  std::cout << "  [" << run.tag << "] trained in " << fmt(wallSince(t0), 3) << " s -> " << run.models << std::endl;
+}
+
+nlohmann::json reproduce(const StageContext& ctx, const RunPlan& plan, const PayloadRun& run) {
+  const PipelineOptions& opt = ctx.opt;
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string log = run.logs + "/reproduction.lcmlog.repro";
+  session::Session s(ctx.bus, ctx.mon, 10.0, kLoggerStop);
+  s.add({"lcm-logger", loggerArgv(ctx.logger_url, log), false});
+  s.add({"cocarry-controller", controllerArgv(opt, {"--mode", "reproduce", "--wait-for-models"})});
+  s.add({"cocarry-learner", {"cocarry-learner", "--models", run.models, "--publish", "--republish-s", "0.5"}});
+  s.add({"cocarry-observer", {"cocarry-observer"}});
+  s.add({"cocarry-plant", plantArgv(opt, run, opt.reproduction_user, plan.seed0, 20), true, true});
+  int stage = -1;
+  double sim_t = 0, done_at = -1;
+  bool faulted = false;
+  bus::Inbox<task_status_t> ts(ctx.bus, ctx.mon, ctx.bus.channels().task_status, bus::InboxOptions{1, false},
+                               [&](const task_status_t& t) {
+                                 sim_t = t.utime * 1e-6;
+                                 faulted = faulted || t.faulted;
+                                 if (t.stage != stage) {
+                                   stage = t.stage;
+                                   std::cout << "  [" << run.tag << "] reproduction: " << stageName(stage) << " at "
+                                             << fmt(sim_t, 4) << " s" << std::endl;
+                                   if (stage == 4) done_at = sim_t;
+                                 }
+                               });
+  s.start();
+  // Done 2 s (sim) after the policy finished, on a safe stop, or when the plant ends (the user's script + margin).
+  const bool ok = s.runUntil([&] { return (done_at >= 0 && sim_t > done_at + 2.0) || faulted; },
+                             opt.stage_wall_timeout_s, "cocarry-plant");
+  checkLogger(s.stop(), log);
+  if (!ok) throw std::runtime_error("reproduction (" + run.tag + ") did not finish in time");
+  for (const auto& f : s.faults()) std::cout << "    fault: " << f << std::endl;
+  std::cout << "  [" << run.tag << "] reproduction " << (done_at >= 0 ? "completed" : "ended before completion")
+            << (faulted ? " (safe stop)" : "") << " in " << fmt(wallSince(t0), 3) << " s wall" << std::endl;
+  // Renamed so that the learner's --logs folder never mistakes it for a demonstration.
+  const std::string kept = run.logs + "/../reproduction_" + run.tag + ".lcmlog";
+  fs::rename(log, kept);
+  exportChannels(kept, run.csv, "reproduction", {"STATE", "TASK_STATUS", "WRENCH_ESTIMATE", "GROUND_TRUTH"});
+  return {{"payload_kg", run.m},
+          {"completed", done_at >= 0},
+          {"safe_stop", faulted},
+          {"faults", s.faults()},
+          {"scenario", run.scenario}};
+}
+
+int report(const PipelineOptions& opt, const nlohmann::json& summary, std::chrono::steady_clock::time_point t_start) {
+  std::ofstream(opt.out_dir + "/run_status.json") << summary.dump(2) << "\n";
+  std::cout << "cocarry-run: all stages ran in " << fmt(wallSince(t_start), 4) << " s; writing the report" << std::endl;
+  std::vector<std::string> argv = {"/usr/bin/python3", std::string(COCARRY_SOURCE_DIR) + "/tools/plots/report.py",
+                                   opt.out_dir};
+  if (!opt.plots) argv.push_back("--no-plots");
+  const launch::ExitStatus st = runToEnd("report.py", argv, [] { return bus::stopFlag().load(); });
+  if (st.signaled) throw std::runtime_error("report generation failed: " + describeArgv(argv));
+  return st.code;
+}
+
+}  // namespace cocarry::pipeline

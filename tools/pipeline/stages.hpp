@@ -1,0 +1,71 @@
+#pragma once
+// The stages of cocarry-run, each with its inputs and outputs explicit: plan (validation), prepare,
+// demonstrate, train, reproduce, report. runPipeline (pipeline.cpp) chains them; each throws with the reason when
+// it fails.
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "bus/bus.hpp"
+#include "bus/health.hpp"
+#include "pipeline/pipeline.hpp"
+#include "sim/src/scenario.hpp"
+
+namespace cocarry::pipeline {
+
+/// A run's options resolved against its scenario and checked, before anything moves.
+struct RunPlan {
+  sim::Scenario scenario;
+  std::vector<double> payloads;
+  int demos = 0;
+  int64_t seed0 = 0;          // demonstration seed base
+  std::string scenario_file;  // absolute path of the run folder's scenario.yaml
+};
+
+/// Validation: the options against the scenario (--prepare, lift height within reach, each payload within the
+/// plant's range and, unless it may be prepared, within the robot's capability; --reuse-demos: the same scenario
+/// as the kept demonstrations). Creates the run folder and writes scenario.yaml there.
+RunPlan planRun(const PipelineOptions& opt);
+
+/// What the stages that start processes on the bus share.
+struct StageContext {
+  const PipelineOptions& opt;
+  bus::Bus& bus;
+  bus::ProcessMonitor& mon;
+  std::string logger_url;  // the bus URL with lcm-logger's receive buffer
+};
+
+/// Preparation: the scenario file each payload's trials start from. A payload the start configuration cannot hold
+/// (or every payload, --prepare always) starts from the configuration the null-space reconfiguration reached
+/// (scenario_prepared.yaml, computed once); every other payload from the plan's scenario file.
+std::map<double, std::string> prepare(const StageContext& ctx, const RunPlan& plan);
+
+/// One payload's trials and where they write (logs/<m>kg, models/<m>kg, csv/<m>kg under the run folder).
+struct PayloadRun {
+  double m = 0;          // payload [kg]
+  std::string tag;       // "<m>kg"
+  std::string scenario;  // scenario file its trials start from
+  std::string logs, models, csv;
+};
+/// The payload's folders, created.
+PayloadRun payloadRun(const PipelineOptions& opt, double m, const std::string& scenario);
+
+/// Demonstrations: `plan.demos` runs of the admittance controller with the scripted demonstrator, each recorded by
+/// lcm-logger to run.logs/demo_<i>.lcmlog and exported to CSV (--reuse-demos: the kept logs are checked instead).
+void demonstrate(const StageContext& ctx, const RunPlan& plan, const PayloadRun& run);
+
+/// Training: cocarry-learner on every log in run.logs, models to run.models.
+void train(const PipelineOptions& opt, const RunPlan& plan, const PayloadRun& run);
+
+/// Reproduction: the learned models driving the controller with the reproduction's user; the log goes to
+/// logs/reproduction_<m>kg.lcmlog and CSV. Returns the payload's entry of run_status.json.
+nlohmann::json reproduce(const StageContext& ctx, const RunPlan& plan, const PayloadRun& run);
+
+/// Report: writes run_status.json and runs tools/plots/report.py on the run folder. Returns its exit code (0 every
+/// target met, 3 a target missed); throws if it could not run or was killed.
+int report(const PipelineOptions& opt, const nlohmann::json& summary, std::chrono::steady_clock::time_point t_start);
+
+}  // namespace cocarry::pipeline
