@@ -5,13 +5,12 @@ add_library(cocarry_bus STATIC
   wire_check.cpp
   validate.cpp
   health.cpp
-  convert.cpp)
+  convert.cpp
+  gmm_convert.cpp)
 target_link_libraries(cocarry_bus PUBLIC Threads::Threads CLI11::CLI11)
 target_include_directories(cocarry_bus PUBLIC ${CMAKE_SOURCE_DIR}/common)
-target_link_libraries(cocarry_bus PUBLIC cocarry_lcmtypes cocarry_model cocarry_util PkgConfig::LCM PRIVATE cocarry_warnings)
-if(TARGET cocarry_learning)
-  target_sources(cocarry_bus PRIVATE gmm_convert.cpp)
-  target_link_libraries(cocarry_bus PUBLIC cocarry_learning)
-  target_compile_definitions(cocarry_bus PUBLIC COCARRY_HAVE_LEARNING=1)
-endif()
+target_link_libraries(cocarry_bus
+  PUBLIC cocarry_lcmtypes cocarry_model cocarry_util cocarry_learning PkgConfig::LCM PRIVATE cocarry_warnings)
+# Always defined: the GMM conversions are always part of the bus (fuzz/seed_corpus.cpp still tests for it).
+target_compile_definitions(cocarry_bus PUBLIC COCARRY_HAVE_LEARNING=1)
 add_dependencies(cocarry_bus cocarry_lcmtypes_cpp)
