@@ -1,9 +1,11 @@
 #include "learning/gmm_kernels.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
 
 #include "learning/gmm.hpp"
 #include "learning/parallel_for.hpp"
@@ -93,28 +95,21 @@ void logDensityGeneric(const Eigen::MatrixXd& X, Eigen::Index r0, Eigen::Index l
   Eigen::Map<Eigen::ArrayXd>(out, len) = log_norm - 0.5 * maha;
 }
 
+// The fixed-dimension kernels for D = 1..kMaxFixedDim, by D - 1.
+constexpr int kMaxFixedDim = 8;
+using FixedKernel = void (*)(const Eigen::MatrixXd&, Eigen::Index, Eigen::Index, const Eigen::MatrixXd&, const double*,
+                             double, double*);
+template <std::size_t... I>
+constexpr std::array<FixedKernel, sizeof...(I)> fixedKernels(std::index_sequence<I...>) {
+  return {&logDensityFixed<static_cast<int>(I) + 1>...};
+}
+constexpr std::array<FixedKernel, kMaxFixedDim> kFixedKernels = fixedKernels(std::make_index_sequence<kMaxFixedDim>{});
+
 void logDensity(const Eigen::MatrixXd& X, Eigen::Index r0, Eigen::Index len, const Eigen::MatrixXd& l, const double* mu,
                 double log_norm, Workspace& ws, double* out) {
-  switch (X.cols()) {
-    case 1:
-      return logDensityFixed<1>(X, r0, len, l, mu, log_norm, out);
-    case 2:
-      return logDensityFixed<2>(X, r0, len, l, mu, log_norm, out);
-    case 3:
-      return logDensityFixed<3>(X, r0, len, l, mu, log_norm, out);
-    case 4:
-      return logDensityFixed<4>(X, r0, len, l, mu, log_norm, out);
-    case 5:
-      return logDensityFixed<5>(X, r0, len, l, mu, log_norm, out);
-    case 6:
-      return logDensityFixed<6>(X, r0, len, l, mu, log_norm, out);
-    case 7:
-      return logDensityFixed<7>(X, r0, len, l, mu, log_norm, out);
-    case 8:
-      return logDensityFixed<8>(X, r0, len, l, mu, log_norm, out);
-    default:
-      return logDensityGeneric(X, r0, len, l, mu, log_norm, ws, out);
-  }
+  if (X.cols() >= 1 && X.cols() <= kMaxFixedDim)
+    return kFixedKernels[static_cast<std::size_t>(X.cols() - 1)](X, r0, len, l, mu, log_norm, out);
+  logDensityGeneric(X, r0, len, l, mu, log_norm, ws, out);
 }
 
 // E-step on rows [r0, r0 + len) (len <= kBlockRows): log-sum-exp over components, ll, responsibilities
