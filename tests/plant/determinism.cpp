@@ -25,7 +25,9 @@ struct Options {
   std::string out_dir = ".";
   std::string observer_cmd = "cocarry-observer";
   int runs = 2;
-  bool strict_observer = false;
+  // Wall time the client waits for the estimate of state n-1 before answering state n. Below the plant's lockstep
+  // timeout (5 s), so a late observer can never make the plant free-run; a wait that long is a failure, not noise.
+  double wrench_sync_s = 4.0;
 };
 
 constexpr int kArm0 = 4;
@@ -86,7 +88,8 @@ int main(int argc, char** argv) {
   app.add_option("--noise-seed", o.noise_seed, "sensor noise seed");
   app.add_option("--out-dir", o.out_dir, "where the recordings go");
   app.add_option("--observer-cmd", o.observer_cmd, "observer command line");
-  app.add_flag("--strict-observer", o.strict_observer, "require identical estimates even if an observer skipped");
+  app.add_option("--wrench-sync-s", o.wrench_sync_s,
+                 "wall time to wait for the previous estimate before answering a state (a wait that long fails)");
   CLI11_PARSE(app, argc, argv);
   Checks C;
   try {
@@ -105,11 +108,15 @@ int main(int argc, char** argv) {
                                    fmt("%g", o.sim_s), "--payload", fmt("%g", o.payload), "--payload-at-s",
                                    fmt("%g", o.payload_at_s), "--noise-seed", std::to_string(o.noise_seed)});
       cl.setPolicy([](const robot_state_t& s) -> std::optional<Velocity> { return script(s.utime); });
-      cl.setWrenchSync(1.0);  // as the controller: the observer stays in step, its estimates are reproducible too
+      // As the controller: state n is answered only once the estimate of state n-1 is in, so the plant cannot
+      // publish state n+1 before the observer has taken state n-1, and the observer (STATE queue 64) sees every
+      // state. Its estimates are then a function of the states alone and must be bit-identical too.
+      cl.setWrenchSync(o.wrench_sync_s);
       const int64_t t0 = bus::monotonicUs();
       const bool done = cl.waitUntil([&] { return !cl.running(plant); }, 60);
       const double wall = (bus::monotonicUs() - t0) * 1e-6;
-      cl.pumpFor(0.1);  // the last estimates
+      // The estimate of the last state (not a fixed wait: a loaded machine may take longer than any guess).
+      cl.waitUntil([&] { return cl.hasState() && cl.wrenches().count(cl.latest().seq) > 0; }, 5.0);
       cl.setPolicy(nullptr);
       cl.stop(obs);
       const double sim = cl.hasState() ? cl.latest().utime * 1e-6 : 0;
@@ -164,20 +171,18 @@ int main(int argc, char** argv) {
       ++common;
       wdiff += *it->second != w.second;
     }
-    // The client answers state n only once the observer's estimate of state n-1 is in (as the controller does),
-    // so the observer sees every state and its estimates must be bit-identical too. Were an observer ever left
-    // behind (a sync timeout), its one-message STATE queue would skip a state and its filter follow a different,
-    // equally valid history: then the estimates are reported, not judged.
+    // Every state has its estimate in both runs (the wrench sync makes skipping impossible unless the observer
+    // stalled for wrench_sync_s, which is then reported as the failure it is), and the estimates are identical.
     const size_t skipped_a = a.size() > wa.size() ? a.size() - wa.size() : 0;
     const size_t skipped_b = bb.size() > wb.size() ? bb.size() - wb.size() : 0;
-    const std::string wdetail =
-        fmt("%zu / %zu estimates for %zu states (skipped %zu / %zu), %zu for the same state "
-            "in both runs, %zu differ",
-            wa.size(), wb.size(), a.size(), skipped_a, skipped_b, common, wdiff);
-    if ((skipped_a == 0 && skipped_b == 0 && cl.wrenchSyncTimeouts() == 0) || o.strict_observer)
-      C.check("observer_estimates_identical", common > 0 && wdiff == 0, wdetail);
-    else
-      C.info("observer_estimates", wdetail + " (an observer skipped states: see the comment in determinism.cpp)");
+    C.check("observer_saw_every_state", skipped_a == 0 && skipped_b == 0 && cl.wrenchSyncTimeouts() == 0,
+            fmt("%zu / %zu estimates for %zu / %zu states (missing %zu / %zu); %lld states answered after waiting "
+                "%.1f s for the previous estimate",
+                wa.size(), wb.size(), a.size(), bb.size(), skipped_a, skipped_b,
+                static_cast<long long>(cl.wrenchSyncTimeouts()), o.wrench_sync_s));
+    C.check("observer_estimates_identical", common > 0 && common == a.size() && common == bb.size() && wdiff == 0,
+            fmt("%zu estimates for the same state in both runs (of %zu states), %zu differ bit-wise", common, a.size(),
+                wdiff));
     for (const auto& e : cl.exits()) C.info("process_exit", e);
   } catch (const std::exception& e) {
     std::cerr << "cocarry-plant-determinism: " << e.what() << std::endl;

@@ -3,14 +3,15 @@
 // Static holds: the simulated plant starts at --pose-deg; the client answers every state with a zero command;
 // payloads are attached in turn (the first with the plant's --payload/--payload-at-s, the next by SIM_CONTROL).
 // For each payload, after settling, checks
-//   - the plant's measured joint torques against ArmKinematics::gravityTorques(q, {include_tool, payload})
-//     (within --torque-tol of each joint's torque, plus an absolute floor for joints that carry almost nothing);
-//   - the observer's WRENCH_ESTIMATE vertical force against -M g (within --force-tol of M g; |Fz| < 0.1 N
-//     for M = 0);
+//   - the plant's measured joint torques against ArmKinematics::gravityTorques(q, {include_tool, payload}),
+//     within --torque-tol-nm on every joint (derived below from the constraint solver's accuracy);
+//   - the observer's WRENCH_ESTIMATE force against (0, 0, -M g), within the bound that the torque tolerance implies
+//     through the observer's pseudoinverse (derived below);
 //   or, with --expect-saturation M, that the plant reports the joint that cannot hold M as saturated.
 // Motion (--motion): with a payload attached, the client commands a joint-space sinusoid and reports the RMS error
 // of the observer's force against GROUND_TRUTH ext_force, with a loose bound (see --help of --motion and
 // docs/plant-contract.md).
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <iostream>
@@ -31,8 +32,15 @@ struct Options {
   std::vector<double> expect_saturation;  // payloads that must saturate a joint (reported, not checked statically)
   double first_at_s = 0.3;
   double settle_s = 0.3, average_s = 0.2;
-  double torque_tol = 0.02, torque_floor = 0.02;
-  double force_tol = 0.03, zero_force_tol = 0.1;
+  // Torque tolerance [N m], absolute, the same on every joint. What may legitimately differ between the plant's
+  // measured torque and the gravity model at rest is the constraint solver's residual: the plant's direct
+  // (Dantzig) LCP solve leaves ~2e-5 N m (measured); Bullet's iterative PGS fallback with 50 iterations holds
+  // gravity torques to ~3e-4 N m (platform notes). The arm is at rest after settle_s (velocity motors at zero
+  // command), so no inertial term. 1e-3 N m is 3x the PGS figure. What it catches: a 1 % error of a 1 kg payload
+  // changes joint 2's torque at q0 by 0.01 * 9.81 N * 0.78 m = 0.077 N m (77x the tolerance), a 1 % error of the
+  // arm's own link masses changes it by ~0.2 N m; the former 2 %-of-torque tolerance (0.6 N m on joint 2 at q0)
+  // let an 8 % payload error pass.
+  double torque_tol_nm = 1e-3;
   bool motion = false;
   double motion_payload = 2.0, motion_s = 2.0, motion_amp = 0.15, motion_hz = 0.5;
   std::string urdf = defaultUrdfPath();
@@ -171,27 +179,30 @@ class Statics {
     double worst = 0;
     for (int i = 0; i < 7; ++i) {
       const double err = tau[i] - ref[i];
-      const double rel = std::abs(ref[i]) > 1e-9 ? std::abs(err) / std::abs(ref[i]) : 0.0;
-      ok = ok && std::abs(err) <= opt_.torque_tol * std::abs(ref[i]) + opt_.torque_floor;
-      if (std::abs(ref[i]) > 0.5) worst = std::max(worst, rel);
-      per += fmt(" j%d %.4f/%.4f (%+.3f %%)", i + 1, tau[i], ref[i], 100 * rel * (err < 0 ? -1 : 1));
+      ok = ok && std::abs(err) <= opt_.torque_tol_nm;
+      worst = std::max(worst, std::abs(err));
+      per += fmt(" j%d %.5f/%.5f (%+.1e)", i + 1, tau[i], ref[i], err);
     }
     C_.check(fmt("%s_%gkg_torques", opt_.label.c_str(), m), ok,
-             fmt("measured/model [N m]:%s; worst %.4f %% on joints above 0.5 N m (limit %.0f %% + %.2f N m)",
-                 per.c_str(), 100 * worst, 100 * opt_.torque_tol, opt_.torque_floor));
-    const double weight = m * kG;
-    const double ferr = f.z() + weight;
-    const bool fok =
-        nf > 0 && (m == 0 ? std::abs(ferr) < opt_.zero_force_tol : std::abs(ferr) <= opt_.force_tol * weight);
-    C_.check(
-        fmt("%s_%gkg_observer_fz", opt_.label.c_str(), m), fok,
-        fmt("observer Fz %.4f N vs -M g %.4f N: error %.4f N (%s), |F_xy| %.4f N, ground truth Fz %.4f N "
-            "(%d estimates)",
-            f.z(), -weight, ferr,
-            m == 0 ? fmt("limit %.2f N", opt_.zero_force_tol).c_str()
-                   : fmt("%.3f %% of the weight, limit %.0f %%", 100 * std::abs(ferr) / weight, 100 * opt_.force_tol)
-                         .c_str(),
-            std::hypot(f.x(), f.y()), truth.z(), nf));
+             fmt("measured/model [N m] (error):%s; worst %.2e N m (limit %.1e N m)", per.c_str(), worst,
+                 opt_.torque_tol_nm));
+    // Observer force bound. At rest the observer's estimate is F = P (tau_measured - tau_g(q)) (P: force rows of
+    // pinv(J^T), J the 6x7 flange Jacobian; undamped away from singularities; the low-pass has settled: 0.3 s is
+    // 38 time constants at 20 Hz). The true flange force is P (tau_model - tau_g(q)) with tau_model the reference
+    // above, so |F - F_true| <= ||P||_2 ||tau_measured - tau_model||_2 <= ||P||_2 sqrt(7) torque_tol_nm.
+    ArmState st;
+    arm_.forward(q, st);
+    const Matrix6x7d j = arm_.flangeJacobian(st);
+    const Eigen::Matrix<double, 6, 7> pinv_jt = (j * j.transpose()).inverse() * j;  // pinv(J^T) = (J J^T)^-1 J
+    const double p_norm = Eigen::JacobiSVD<Eigen::MatrixXd>(pinv_jt.topRows<3>()).singularValues()(0);
+    const double force_bound = p_norm * std::sqrt(7.0) * opt_.torque_tol_nm;
+    const Eigen::Vector3d ferr = f - Eigen::Vector3d(0, 0, -m * kG);
+    C_.check(fmt("%s_%gkg_observer_force", opt_.label.c_str(), m), nf > 0 && ferr.norm() <= force_bound,
+             fmt("observer F (%.5f, %.5f, %.5f) N vs (0, 0, %.4f) N: error %.2e N (limit ||pinv(J^T)_F|| %.2f /m x "
+                 "sqrt(7) x %.1e N m = %.2e N; a 1 %% payload error would be %.3f N); ground truth Fz %.4f N "
+                 "(%d estimates)",
+                 f.x(), f.y(), f.z(), -m * kG, ferr.norm(), p_norm, opt_.torque_tol_nm, force_bound, 0.01 * m * kG,
+                 truth.z(), nf));
   }
 
   void motion(double m) {
@@ -201,47 +212,73 @@ class Statics {
     const size_t from = cl_.states().size();
     cl_.waitUntil([&] { return cl_.latest().utime >= motion_t1_ + 200000; }, 30.0);
     const auto& s = cl_.states();
-    // RMS of (observer - ground truth) over the motion, skipping the first 0.1 s (filter transient).
-    double se[3] = {0, 0, 0}, sn = 0, peak = 0, a_peak = 0;
+    // The observer is quasi-static: it leaves out the arm's own inertial and Coriolis torques M(q) qdd + C qd.
+    // Expressed as a flange force they are of the order of the moving arm's mass (links + tool) times its
+    // accelerations, the largest of which is the flange's: m_arm |a(t)|. Its first-order low-pass (cut-off f_c)
+    // lags a changing force by tau_f = 1 / (2 pi f_c): tau_f |dF/dt| (F: the ground truth). And at rest it is
+    // exact to the static bound of plateau(). Per sample: b(t) = m_arm |a(t)| + tau_f |dF_true/dt| + static.
+    // The RMS of the error is compared with the RMS of b over the same samples, the peak with the peak: each
+    // statistic against the same statistic of its bound (RMS against a peak-based bound was loose by the
+    // crest factor of the motion). Accelerations and force rates by central differences over +-10 states
+    // (10 ms, below the 2 s period by 200x: the sinusoid's second derivative is then exact to 0.01 %).
+    double m_arm = model_.toolMass();
+    for (const auto& j : model_.joints) m_arm += j.link.mass;
+    const double tau_f = 1.0 / (2 * M_PI * 20.0);  // ObserverParams::cutoff_hz default, as cocarry-observer runs
+    const double h = 0.01;
+    double se = 0, sb = 0, peak = 0, b_peak = 0, a_peak = 0, se_xyz[3] = {0, 0, 0};
     int n = 0;
     bool saturated = false;
-    for (size_t k = from; k < s.size(); ++k) {
+    double static_bound = -1;
+    for (size_t k = from + 10; k + 10 < s.size(); ++k) {
       const int64_t u = s[k].m.utime;
-      if (u < motion_t0_ + 100000 || u > motion_t1_) continue;
+      if (u < motion_t0_ + 100000 || u > motion_t1_) continue;  // skip the filter's start transient
       for (int i = 0; i < 7; ++i) saturated = saturated || s[k].m.saturated[i];
       const auto w = cl_.wrenches().find(s[k].m.seq);
       const auto g = cl_.truths().find(s[k].m.seq);
-      if (w == cl_.wrenches().end() || g == cl_.truths().end() || !w->second.valid) continue;
+      const auto g0 = cl_.truths().find(s[k - 10].m.seq), g1 = cl_.truths().find(s[k + 10].m.seq);
+      if (w == cl_.wrenches().end() || g == cl_.truths().end() || g0 == cl_.truths().end() ||
+          g1 == cl_.truths().end() || !w->second.valid)
+        continue;
+      if (static_bound < 0) {
+        Vector7d q;
+        for (int i = 0; i < 7; ++i) q[i] = s[k].m.q[kArm0 + i];
+        ArmState st;
+        arm_.forward(q, st);
+        const Matrix6x7d j = arm_.flangeJacobian(st);
+        const Eigen::Matrix<double, 6, 7> pinv_jt = (j * j.transpose()).inverse() * j;
+        static_bound = Eigen::JacobiSVD<Eigen::MatrixXd>(pinv_jt.topRows<3>()).singularValues()(0) * std::sqrt(7.0) *
+                       opt_.torque_tol_nm;
+      }
       const Eigen::Vector3d e(w->second.force[0] - g->second.ext_force[0], w->second.force[1] - g->second.ext_force[1],
                               w->second.force[2] - g->second.ext_force[2]);
-      for (int i = 0; i < 3; ++i) se[i] += e[i] * e[i];
-      sn += e.squaredNorm();
-      peak = std::max(peak, e.norm());
-      ++n;
-      // Flange acceleration by central differences over +-10 states (10 ms), for the bound.
-      if (k >= from + 10 && k + 10 < s.size() && s[k + 10].m.utime <= motion_t1_) {
-        Eigen::Vector3d p[3];
-        for (int d = 0; d < 3; ++d) {
-          const auto& r = s[k - 10 + 10 * static_cast<size_t>(d)].m;
-          p[d] = Eigen::Vector3d(r.ee_pose_task[0], r.ee_pose_task[1], r.ee_pose_task[2]);
-        }
-        a_peak = std::max(a_peak, ((p[2] - 2 * p[1] + p[0]) / (0.01 * 0.01)).norm());
+      Eigen::Vector3d p[3], f[2];
+      for (int d = 0; d < 3; ++d) {
+        const auto& r = s[k - 10 + 10 * static_cast<size_t>(d)].m;
+        p[d] = Eigen::Vector3d(r.ee_pose_task[0], r.ee_pose_task[1], r.ee_pose_task[2]);
       }
+      f[0] = Eigen::Vector3d(g0->second.ext_force[0], g0->second.ext_force[1], g0->second.ext_force[2]);
+      f[1] = Eigen::Vector3d(g1->second.ext_force[0], g1->second.ext_force[1], g1->second.ext_force[2]);
+      const double a = ((p[2] - 2 * p[1] + p[0]) / (h * h)).norm();
+      const double fdot = ((f[1] - f[0]) / (2 * h)).norm();
+      const double b = m_arm * a + tau_f * fdot + static_bound;
+      for (int i = 0; i < 3; ++i) se_xyz[i] += e[i] * e[i];
+      se += e.squaredNorm();
+      sb += b * b;
+      peak = std::max(peak, e.norm());
+      b_peak = std::max(b_peak, b);
+      a_peak = std::max(a_peak, a);
+      ++n;
     }
-    const double rms = n ? std::sqrt(sn / n) : 0.0;
-    // Bound: the observer leaves out the arm's own inertial and Coriolis torques. Expressed as a flange force, they
-    // are at most of the order of the moving arm's mass (links + tool) times the largest acceleration in the arm,
-    // that of the flange; plus 0.5 N for the filter lag and noise.
-    double m_arm = model_.toolMass();
-    for (const auto& j : model_.joints) m_arm += j.link.mass;
-    const double bound = m_arm * a_peak + 0.5;
-    C_.check(fmt("%s_%gkg_motion_rms", opt_.label.c_str(), m), n > 0 && rms <= bound && !saturated,
+    const double rms = n ? std::sqrt(se / n) : 0.0, b_rms = n ? std::sqrt(sb / n) : 0.0;
+    C_.check(fmt("%s_%gkg_motion_rms", opt_.label.c_str(), m), n > 1000 && rms <= b_rms && !saturated,
              fmt("sinusoid %.2f rad at %.2f Hz on joints 1,2,4 (and half on 6) for %.1f s: observer force error "
-                 "vs GROUND_TRUTH RMS %.3f N (x %.3f, y %.3f, z %.3f), peak %.3f N over %d samples; bound "
-                 "m_arm %.2f kg x peak flange acceleration %.3f m/s^2 + 0.5 N = %.3f N; saturated %s",
-                 opt_.motion_amp, opt_.motion_hz, opt_.motion_s, rms, n ? std::sqrt(se[0] / n) : 0.0,
-                 n ? std::sqrt(se[1] / n) : 0.0, n ? std::sqrt(se[2] / n) : 0.0, peak, n, m_arm, a_peak, bound,
-                 saturated ? "YES" : "no"));
+                 "vs GROUND_TRUTH RMS %.3f N (x %.3f, y %.3f, z %.3f) over %d samples; bound RMS of m_arm %.2f kg x "
+                 "|a| + %.1f ms x |dF/dt| + %.1e N = %.3f N; saturated %s",
+                 opt_.motion_amp, opt_.motion_hz, opt_.motion_s, rms, n ? std::sqrt(se_xyz[0] / n) : 0.0,
+                 n ? std::sqrt(se_xyz[1] / n) : 0.0, n ? std::sqrt(se_xyz[2] / n) : 0.0, n, m_arm, 1e3 * tau_f,
+                 static_bound, b_rms, saturated ? "YES" : "no"));
+    C_.check(fmt("%s_%gkg_motion_peak", opt_.label.c_str(), m), n > 1000 && peak <= b_peak,
+             fmt("peak error %.3f N; bound peak %.3f N (peak flange acceleration %.3f m/s^2)", peak, b_peak, a_peak));
   }
 
   int finish() {
@@ -272,8 +309,9 @@ int main(int argc, char** argv) {
   app.add_option("--payloads", o.payloads, "payloads held in turn [kg]")->delimiter(',');
   app.add_option("--expect-saturation", o.expect_saturation, "payloads (after --payloads) that must saturate")
       ->delimiter(',');
-  app.add_option("--torque-tol", o.torque_tol, "relative torque tolerance");
-  app.add_option("--force-tol", o.force_tol, "relative vertical force tolerance");
+  app.add_option("--settle-s", o.settle_s, "plant time from a payload change to the averaging window [s]");
+  app.add_option("--torque-tol-nm", o.torque_tol_nm,
+                 "absolute joint torque tolerance [N m] (also sets the force bound)");
   app.add_flag("--motion", o.motion, "joint sinusoid with --motion-payload: RMS error against ground truth");
   app.add_option("--motion-payload", o.motion_payload, "[kg]");
   app.add_option("--motion-s", o.motion_s, "[s]");

@@ -37,20 +37,34 @@ Vector7d gravityRef(const Plant& p, double payload) {
   return p.kinematics().arm().gravityTorques(Vector7d(s.q.tail<7>()), GravityOptions{true, payload, kG});
 }
 
-// Per-joint tolerance: 2 % of the joint's reference torque, but never below 2 % of the largest torque of its
-// actuator group (joints 1-4 large, 5-7 small): near-zero torques (joints 1, 3, 5, 7 at q0) are judged against
-// the scale of the torques that actuator size carries.
-Vector7d staticsTolerance(const Vector7d& ref) {
-  const double big = ref.head<4>().cwiseAbs().maxCoeff(), small = ref.tail<3>().cwiseAbs().maxCoeff();
-  Vector7d tol;
-  for (int i = 0; i < 7; ++i) tol[i] = std::max(0.02 * std::abs(ref[i]), 0.02 * (i < 4 ? big : small) * 0.1);
-  return tol;
+// Statics tolerance [N m], absolute, the same on every joint. At rest (settled, velocity motors at zero command) the
+// measured torque may differ from the gravity model only by the constraint solver's residual: the default direct
+// (Dantzig) LCP solve leaves ~2e-5 N m (measured), Bullet's PGS with 50 iterations ~3e-4 N m (platform notes: 50
+// iterations held the Gen3's gravity torques to within 3e-4 N m). 1e-3 N m is 3x the PGS figure. It is not relative
+// to the torque: the solver's residual does not scale with the load. What it must catch (StaticsToleranceCatches...
+// below): a 1 % error of a 1 kg payload is 0.077 N m on joint 2 at q0; the former 2 %-of-torque tolerance allowed
+// 0.6 N m there, so an 8 % payload error passed.
+constexpr double kStaticsTolNm = 1e-3;
+// Bullet's iterative PGS (the Dantzig solver's fallback) does not converge in its 50 iterations when a payload loads
+// the chain: measured 9.3e-3 N m on joint 2 with 1 kg at q0 (3e-4 of the torque; the platform notes' 3e-4 N m is the
+// bare arm), the residual showing as a slow drift of joint 6 (plant.hpp). 2x that: 0.02 N m, still 4x below the
+// 0.077 N m of a 1 % payload error, which the PGS test checks too.
+constexpr double kPgsStaticsTolNm = 0.02;
+
+// Largest |tau_measured - gravityTorques(q, payload_ref)| over the joints, with the joint.
+double worstStaticsError(const Plant& p, double payload_ref, double g, int* joint = nullptr) {
+  const auto& s = p.sample();
+  const Vector7d ref =
+      p.kinematics().arm().gravityTorques(Vector7d(s.q.tail<7>()), GravityOptions{true, payload_ref, g});
+  Eigen::Index j = 0;
+  const double worst = (s.tau_measured - ref).cwiseAbs().maxCoeff(&j);
+  if (joint) *joint = static_cast<int>(j);
+  return worst;
 }
 
-void expectStatics(const Plant& p, double payload, const char* label) {
+void expectStatics(const Plant& p, double payload, const char* label, double tol = kStaticsTolNm) {
   const auto& s = p.sample();
   const Vector7d ref = gravityRef(p, payload);
-  const Vector7d tol = staticsTolerance(ref);
   const Vector7d err = s.tau_measured - ref;
   std::printf("[statics %s] tau_err [N m] = %s\n", label, [&] {
     static char buf[256];
@@ -59,8 +73,8 @@ void expectStatics(const Plant& p, double payload, const char* label) {
     return buf;
   }());
   for (int i = 0; i < 7; ++i) {
-    EXPECT_LE(std::abs(err[i]), tol[i]) << label << " joint " << i + 1 << ": measured " << s.tau_measured[i]
-                                        << " reference " << ref[i];
+    EXPECT_LE(std::abs(err[i]), tol) << label << " joint " << i + 1 << ": measured " << s.tau_measured[i]
+                                     << " reference " << ref[i];
     EXPECT_FALSE(s.saturated[i]) << label << " joint " << i + 1;
   }
 }
@@ -112,6 +126,30 @@ TEST(Plant, StaticsWithoutPayloadAndWith1kgAtQ0) {
   EXPECT_LT((p.sample().q - paperQ0()).cwiseAbs().maxCoeff(), 1e-5);  // held still
 }
 
+// The statics check must fail on a wrong model: the same held plant judged against a reference with the payload
+// 1 % heavier or lighter, or with gravity of the wrong sign, exceeds the tolerance (by the margins printed).
+TEST(Plant, StaticsToleranceCatchesA1PercentPayloadErrorAndAWrongSign) {
+  Plant p(quietConfig());
+  p.attachObject(1.0, false);
+  run(p, 500);
+  int j = -1;
+  ASSERT_LE(worstStaticsError(p, 1.0, kG), kStaticsTolNm);
+  for (const double seeded : {1.01, 0.99, 1.08}) {
+    const double e = worstStaticsError(p, seeded, kG, &j);
+    std::printf("[statics] payload %.2f kg in the reference: worst error %.4f N m (joint %d) = %.0fx the tolerance\n",
+                seeded, e, j + 1, e / kStaticsTolNm);
+    EXPECT_GT(e, 10 * kStaticsTolNm) << "payload " << seeded;
+  }
+  EXPECT_GT(worstStaticsError(p, 1.0, -kG), 10 * kStaticsTolNm);
+  // Without a payload: the arm's own masses, 1 % off (gravity 1 % off scales every mass alike).
+  Plant bare(quietConfig());
+  run(bare, 300);
+  ASSERT_LE(worstStaticsError(bare, 0.0, kG), kStaticsTolNm);
+  const double e = worstStaticsError(bare, 0.0, 1.01 * kG, &j);
+  std::printf("[statics] arm masses 1 %% off: worst error %.4f N m (joint %d)\n", e, j + 1);
+  EXPECT_GT(e, 10 * kStaticsTolNm);
+}
+
 TEST(Plant, Statics3kgWhereTheArmCanHoldIt) {
   PlantConfig cfg = quietConfig();
   cfg.q_init = qFolded();
@@ -133,7 +171,9 @@ TEST(Plant, PgsSolverStaticsAreWithinTolerance) {
   Plant p(cfg);
   p.attachObject(1.0, false);
   run(p, 500);
-  expectStatics(p, 1.0, "q0, 1 kg, PGS 50 it");
+  expectStatics(p, 1.0, "q0, 1 kg, PGS 50 it", kPgsStaticsTolNm);
+  EXPECT_GT(worstStaticsError(p, 1.01, kG), 2 * kPgsStaticsTolNm);  // a 1 % payload error still fails
+  EXPECT_GT(worstStaticsError(p, 0.99, kG), 2 * kPgsStaticsTolNm);
 }
 
 TEST(Plant, Joint2SaturatesWith3kgAtQ0AndTheArmSags) {
