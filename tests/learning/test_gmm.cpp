@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "learning/gmm.hpp"
 #include "learning/kmeans.hpp"
@@ -180,12 +181,22 @@ TEST(Gmm, FiniteWithKCloseToN) {
 
 TEST(Gmm, ReseedsCollapsedComponent) {
   // One far outlier and K=3 on two clusters: whatever happens, the fit must stay finite and valid.
-  Eigen::MatrixXd x = sampleMixture({vec2(0, 0), vec2(10, 10)}, {cov2(1, 1, 0), cov2(1, 1, 0)}, {300, 300}, 4);
+  const Eigen::MatrixXd blobs =
+      sampleMixture({vec2(0, 0), vec2(10, 10)}, {cov2(1, 1, 0), cov2(1, 1, 0)}, {300, 300}, 4);
+  Eigen::MatrixXd x(blobs.rows() + 1, 2);
+  x << blobs, Eigen::RowVector2d(60, -60);  // the outlier: k-means++ gives it its own centre, N_k = 1 < 50
   GmmFitOptions o;
   o.num_components = 3;
   o.collapse_min_points = 50.0;  // force the reseed path
   const GmmFitResult r = fitGmm(x, o);
   expectFiniteValidModel(r);
+  // The point of the test: a reseed happened, and the status says when.
+  std::printf("[ gmm ] reseed iterations:");
+  for (int it : r.status.reseed_iterations) std::printf(" %d", it);
+  std::printf("\n");
+  ASSERT_FALSE(r.status.reseed_iterations.empty());
+  EXPECT_EQ(r.status.reseed_iterations.front(), 1);  // the outlier's component collapses at the first M-step
+  EXPECT_LE(static_cast<int>(r.status.reseed_iterations.size()), o.max_reseeds);
 }
 
 TEST(Gmm, ResponsibilitiesSumToOneAndMarginalMatches) {

@@ -1,6 +1,7 @@
 // Training on synthetic demonstrations: model shape and bookkeeping, reproduction errors on the training data.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <functional>
 
@@ -71,6 +72,98 @@ const Set& trainedSet() {
   return s;
 }
 
+// --- Independent scoring (the implementation's report is not trusted to score itself) ---------------------------
+// Training rows of one stage, taken here from the demonstrations: the samples with t in [start, end] of the segment,
+// downsampled to `rate_hz` by keeping the first sample at or after each multiple of the period from the start.
+struct StageRows {
+  std::vector<double> z, dz, fz;       // lift / lower
+  std::vector<Eigen::Vector2d> xy, v;  // carry
+};
+StageRows stageRows(const Set& s, int stage, double rate_hz) {
+  StageRows r;
+  const double period = 1.0 / rate_hz;
+  for (size_t d = 0; d < s.demos.size(); ++d) {
+    const Segments& g = s.segments[d];
+    const double* iv = stage == 1 ? g.lift : stage == 2 ? g.carry : g.lower;
+    double next = iv[0];
+    for (const DemoSample& x : s.demos[d].samples) {
+      if (x.t < iv[0] - 1e-12 || x.t + 1e-9 < next) continue;
+      if (x.t > iv[1] + 1e-12) break;
+      while (next <= x.t + 1e-9) next += period;
+      r.z.push_back(x.x.z());
+      r.dz.push_back(x.xdot.z());
+      r.fz.push_back(x.f_demo.z());
+      r.xy.emplace_back(x.x.x(), x.x.y());
+      r.v.emplace_back(x.xdot.x(), x.xdot.y());
+    }
+  }
+  return r;
+}
+// Weights of the model's input marginal: w_k(x) = pi_k N(x | mu_k^in, S_k^in,in) / sum_j pi_j N(x | mu_j^in, ...).
+Eigen::VectorXd inputWeights(const learning::GmmModel& m, const Eigen::VectorXd& x) {
+  const auto& in = m.inputs;
+  const auto p = static_cast<Eigen::Index>(in.size());
+  Eigen::VectorXd l(m.numComponents());
+  for (int k = 0; k < m.numComponents(); ++k) {
+    Eigen::VectorXd mu(p);
+    Eigen::MatrixXd c(p, p);
+    for (Eigen::Index a = 0; a < p; ++a) {
+      mu(a) = m.means[static_cast<size_t>(k)](in[static_cast<size_t>(a)]);
+      for (Eigen::Index b = 0; b < p; ++b)
+        c(a, b) = m.covariances[static_cast<size_t>(k)](in[static_cast<size_t>(a)], in[static_cast<size_t>(b)]);
+    }
+    const Eigen::VectorXd e = x - mu;
+    l(k) = std::log(m.priors(k)) - 0.5 * std::log(c.determinant()) - 0.5 * e.dot(c.ldlt().solve(e));
+  }
+  const Eigen::VectorXd w = (l.array() - l.maxCoeff()).exp();
+  return w / w.sum();
+}
+struct Score {
+  double mae = 0, max_abs = 0, percent = 0;
+  int n = 0;
+};
+// Lift / lower: f_s(z) = sum_k w_k(z) (b mu_k^f + K_k (mu_k^z - z)), b = 1 for the biased form, 0 for eq. (9);
+// MAE = mean |f_z - f_s(z)| over the rows, as a percentage of max |f_z|.
+Score forceScore(const learning::GmmModel& m, const StageRows& r) {
+  Score s;
+  const double b = m.impedance_form == learning::kImpedanceBiased ? 1.0 : 0.0;
+  for (size_t i = 0; i < r.z.size(); ++i) {
+    const Eigen::VectorXd w = inputWeights(m, Eigen::VectorXd::Constant(1, r.z[i]));
+    double f = 0;
+    for (int k = 0; k < m.numComponents(); ++k) {
+      const Eigen::VectorXd& mu = m.means[static_cast<size_t>(k)];
+      f += w(k) * (b * mu(2) + m.stiffness(k) * (mu(0) - r.z[i]));
+    }
+    s.mae += std::abs(r.fz[i] - f);
+    s.max_abs = std::max(s.max_abs, std::abs(r.fz[i]));
+  }
+  s.n = static_cast<int>(r.z.size());
+  s.mae /= s.n;
+  s.percent = 100 * s.mae / s.max_abs;
+  return s;
+}
+// Carry: GMR v(x) = sum_k h_k(x) (mu_k^v + S_k^vx (S_k^xx)^-1 (x - mu_k^x)); MAE over both axes of every row, as a
+// percentage of the largest |velocity component|.
+Score velocityScore(const learning::GmmModel& m, const StageRows& r) {
+  Score s;
+  for (size_t i = 0; i < r.xy.size(); ++i) {
+    const Eigen::VectorXd x = r.xy[i];
+    const Eigen::VectorXd h = inputWeights(m, x);
+    Eigen::Vector2d v = Eigen::Vector2d::Zero();
+    for (int k = 0; k < m.numComponents(); ++k) {
+      const Eigen::VectorXd& mu = m.means[static_cast<size_t>(k)];
+      const Eigen::MatrixXd& c = m.covariances[static_cast<size_t>(k)];
+      v += h(k) * (mu.tail<2>() + c.block<2, 2>(2, 0) * c.block<2, 2>(0, 0).ldlt().solve(x - mu.head<2>()));
+    }
+    s.mae += (r.v[i] - v).cwiseAbs().sum();
+    s.max_abs = std::max(s.max_abs, r.v[i].cwiseAbs().maxCoeff());
+  }
+  s.n = static_cast<int>(r.xy.size());
+  s.mae /= 2.0 * s.n;
+  s.percent = 100 * s.mae / s.max_abs;
+  return s;
+}
+
 TEST(Training, ModelsHaveTheShapesAndBookkeepingTheReproductionNeeds) {
   const TrainResult& r = trained();
   const Set& s = trainedSet();
@@ -136,8 +229,16 @@ TEST(Training, BiasedImpedanceReproducesTheDemonstratorForce) {
         "rank %d, %d clamped\n",
         rep.stage.c_str(), rep.force_mae, rep.force_mae_percent, rep.force_max_abs, mean_abs,
         rep.stiffness_condition_number, rep.stiffness_rank, rep.stiffness_clamped);
-    EXPECT_LT(rep.force_mae_percent, 10.0);
-    EXPECT_GT(rep.force_max_abs, 4.9);
+    // Scored here from the model and the demonstrations: the pass condition is on this figure; the report's own
+    // figure must agree with it (same rows, same formula: to rounding).
+    const Score sc = forceScore(*(st == 0 ? &r.lift : &r.lower), stageRows(s, st + 1, 100.0));
+    std::printf("[ training ] %s: independent force MAE %.4f N = %.2f %% of max %.3f N over %d rows\n",
+                rep.stage.c_str(), sc.mae, sc.percent, sc.max_abs, sc.n);
+    ASSERT_EQ(sc.n, rep.samples);
+    EXPECT_LT(sc.percent, 10.0);
+    EXPECT_GT(sc.max_abs, 4.9);
+    EXPECT_NEAR(rep.force_mae, sc.mae, 1e-9 * sc.max_abs);
+    EXPECT_NEAR(rep.force_max_abs, sc.max_abs, 1e-12);
   }
 }
 
@@ -151,16 +252,28 @@ TEST(Training, PaperImpedanceFormCannotHoldAOneSignedForce) {
   const double mean_abs = d.col(2).cwiseAbs().mean();
   std::printf("[ training ] lift, paper's eq. (9): force MAE %.3f N = %.1f %% of max (predicting 0: %.3f N)\n",
               rep.force_mae, rep.force_mae_percent, mean_abs);
-  EXPECT_GT(rep.force_mae_percent, 50.0);
-  EXPECT_LE(rep.force_mae, 1.05 * mean_abs);
+  const Score sc = forceScore(r.lift, stageRows(s, 1, 100.0));
+  std::printf("[ training ] lift, paper's eq. (9), independent: MAE %.3f N = %.1f %% of max\n", sc.mae, sc.percent);
+  ASSERT_EQ(r.lift.impedance_form, learning::kImpedancePaper);
+  EXPECT_GT(sc.percent, 50.0);
+  EXPECT_LE(sc.mae, 1.05 * mean_abs);
+  EXPECT_NEAR(rep.force_mae, sc.mae, 1e-9 * sc.max_abs);
 }
 
 TEST(Training, CarryGmrVelocityErrorIsSmall) {
   const StageReport& rep = trained().report.stages[1];
   std::printf("[ training ] carry: GMR velocity MAE %.4f m/s = %.2f %% of max |v_i| %.3f m/s (max speed %.3f m/s)\n",
               rep.velocity_mae, rep.velocity_mae_percent, rep.velocity_max_abs, rep.max_speed);
-  EXPECT_LT(rep.velocity_mae_percent, 5.0);
-  EXPECT_GT(rep.max_speed, 0.1);
+  const Score sc = velocityScore(trained().carry, stageRows(trainedSet(), 2, 100.0));
+  double speed = 0;
+  for (const auto& v : stageRows(trainedSet(), 2, 100.0).v) speed = std::max(speed, v.norm());
+  std::printf("[ training ] carry, independent: GMR velocity MAE %.5f m/s = %.2f %% of max %.4f m/s\n", sc.mae,
+              sc.percent, sc.max_abs);
+  ASSERT_EQ(sc.n, rep.samples);
+  EXPECT_LT(sc.percent, 5.0);
+  EXPECT_GT(speed, 0.1);
+  EXPECT_NEAR(rep.velocity_mae, sc.mae, 1e-9 * sc.max_abs);
+  EXPECT_NEAR(rep.max_speed, speed, 1e-12);
 }
 
 TEST(Training, ReportJson) {
