@@ -1,6 +1,6 @@
 # Learning-from-demonstration tests: synthetic demonstrations (segmentation, training, reproduction errors) and,
 # when the learner is configured, its log loader on LCM logs written here (intact, truncated, corrupted, foreign).
-set(_lfd_test_sources test_segmentation.cpp test_training.cpp synthetic.cpp)
+set(_lfd_test_sources test_segmentation.cpp test_segmentation_paths.cpp test_training.cpp synthetic.cpp)
 if(TARGET cocarry_learner_core)
   list(APPEND _lfd_test_sources test_log_loader.cpp)
 endif()
