@@ -30,7 +30,8 @@ if(TARGET cocarry-plant AND TARGET cocarry-observer)
     TIMEOUT 60 LABELS plant multiproc)
   set_tests_properties(plant.conformance_detects_slow_watchdog PROPERTIES
     PASS_REGULAR_EXPRESSION "\\[FAIL\\] watchdog_holds: holding from state seq [0-9]+, [0-9.]+ ms of plant time \\((1[5-9]|2[0-9])[0-9][.][0-9] ms wall\\)")
-  # Statics at the paper's q0: no load and 1 kg within 2 % (torques) and 3 % (observer); 3 kg at the tool needs
+  # Statics at the paper's q0: no load and 1 kg, torques within 1e-3 N m (the constraint solver's residual), the
+  # observer's force within the bound that implies through its pseudoinverse (~1e-2 N); 3 kg at the tool needs
   # -46.5 N m on joint 2 (limit 40): expected saturation, reported by the plant.
   cocarry_add_netns_test(plant.statics_q0
     COMMAND $<TARGET_FILE:cocarry-plant-statics> --label q0 --payloads 0,1 --expect-saturation 3
@@ -41,7 +42,8 @@ if(TARGET cocarry-plant AND TARGET cocarry-observer)
   cocarry_add_netns_test(plant.statics_reach
     COMMAND $<TARGET_FILE:cocarry-plant-statics> --label reach --pose-deg 0,0,0,130,0,-90,0 --payloads 0,1,3,5
     TIMEOUT 60 LABELS plant multiproc)
-  # Observer during motion: RMS error against ground truth, 2 kg, joint sinusoid, same pose.
+  # Observer during motion: RMS (and peak) error against ground truth vs the RMS (and peak) of the per-sample bound
+  # of what a quasi-static observer omits (arm inertia, filter lag), 2 kg, joint sinusoid, same pose.
   cocarry_add_netns_test(plant.observer_motion
     COMMAND $<TARGET_FILE:cocarry-plant-statics> --label motion --pose-deg 0,0,0,130,0,-90,0 --motion
             --motion-payload 2
