@@ -11,7 +11,6 @@ endif()
 
 option(COCARRY_WERROR "Treat warnings in project code as errors" ON)
 option(COCARRY_BUILD_BENCHMARKS "Build Google Benchmark targets" ON)
-set(COCARRY_SKIP_DIRS "" CACHE STRING "Sub-folders (by name) to leave out of the build")
 option(COCARRY_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
 
 find_package(PkgConfig REQUIRED)
@@ -40,6 +39,8 @@ endif()
 # Where the one robot model lives; every binary gets it as its default --urdf.
 set(COCARRY_URDF "${CMAKE_SOURCE_DIR}/common/urdf/cocarry_wmm.urdf")
 set(COCARRY_CONFIG_DIR "${CMAKE_SOURCE_DIR}/config")
+
+include(${CMAKE_SOURCE_DIR}/cmake/CocarryHelpers.cmake)
 
 enable_testing()
 

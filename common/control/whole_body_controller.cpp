@@ -367,12 +367,13 @@ Vector11d WholeBodyController::solveWithLimits(const RobotStateData& s, const Ve
   Matrix6x11d j = ws_.jacobian;
   Vector11d pinned = Vector11d::Zero();
   std::array<bool, kNumInputs> is_pinned{};
-  Vector11d v_task, v_null;
+  Vector11d v_task, v_null, v_task_free;
   Eigen::Matrix<double, 11, 6> jp;
   for (int iter = 0; iter <= kNumInputs; ++iter) {
     const PinvResult pr = weightedPinv<6, 11>(j, p_.w, p_.pinv, jp);
     if (iter == 0) out_.sigma_min = pr.sigma_min;
     v_task = pinned + jp * (xr - ws_.jacobian * pinned);
+    if (iter == 0) v_task_free = v_task;
     Vector11d vn_free = vn;
     for (int i = 0; i < kNumInputs; ++i)
       if (is_pinned[i]) vn_free[i] = 0;
@@ -392,6 +393,14 @@ Vector11d WholeBodyController::solveWithLimits(const RobotStateData& s, const Ve
     is_pinned[worst] = true;
     pinned[worst] = std::clamp(v_try[worst], lo[worst], hi[worst]);
     j.col(worst).setZero();
+  }
+  // More inputs pinned than the task's redundancy leaves: the pinned solution no longer meets the task and bends it
+  // (a blocked flange on a fast track was turned into a rotation nobody asked for). Then the unpinned solution,
+  // scaled as a whole below, is the one that keeps the task's direction.
+  if ((ws_.jacobian * v_task - xr).norm() >
+      (ws_.jacobian * v_task_free - xr).norm() + 1e-9 * std::max(1.0, xr.norm())) {
+    v_task = v_task_free;
+    v_null.setZero();
   }
   double ts = 1.0;
   if ((v_task.array() > hi.array() + 1e-12).any() || (v_task.array() < lo.array() - 1e-12).any())
