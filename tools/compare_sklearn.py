@@ -6,9 +6,14 @@ Usage: /usr/bin/python3 tools/compare_sklearn.py /path/to/cocarry-gmm
 For every data set both fit the same K (full covariances, k-means init, tol=1e-3). scikit-learn uses
 n_init=1, reg_covar=1e-6 (its defaults apart from tol); cocarry-gmm its defaults (3 restarts, reg_rel=1e-6
 relative to each dimension's variance). The mean log-likelihood per sample [nats] of both models is
-evaluated on the data in original units (ours by `cocarry-gmm score`, sklearn's by GaussianMixture.score).
-Pass: ours >= sklearn - 0.01 nats/sample on every data set. Prints a table; exit status 1 on failure.
+evaluated on the data in original units. Our model is scored twice: by our own `cocarry-gmm score` and, independently,
+by scikit-learn's GaussianMixture.score_samples with the parameters read from our model file (weights_, means_,
+covariances_, precisions_cholesky_ set; the model file is in original units). The two must agree within
+SELF_TOLERANCE (our scorer is not allowed to flatter our fit), and the pass condition uses sklearn's evaluation:
+ours (scored by sklearn) >= sklearn's own fit - 0.01 nats/sample on every data set. Prints a table; exit status 1 on
+failure.
 """
+import json
 import os
 import subprocess
 import sys
@@ -20,6 +25,29 @@ from sklearn.datasets import make_blobs
 from sklearn.mixture import GaussianMixture
 
 TOLERANCE = 0.01  # nats/sample
+# Two evaluations of the same mixture on the same data differ only by rounding (log-sum-exp over K components of
+# ~4000 samples in double precision: ~1e-13 per sample); 1e-9 nats/sample leaves room and no room for a wrong density.
+SELF_TOLERANCE = 1e-9
+
+
+def sklearn_from_model(path):
+    """A fitted sklearn GaussianMixture holding exactly the parameters of a cocarry model file."""
+    m = json.load(open(path))
+    w = np.asarray(m["priors"], dtype=float)
+    mu = np.asarray(m["means"], dtype=float)
+    cov = np.asarray(m["covariances"], dtype=float)  # covariances[k][row][col], original units
+    k, d = mu.shape
+    assert w.shape == (k,) and cov.shape == (k, d, d), "model file shapes"
+    gm = GaussianMixture(n_components=k, covariance_type="full")
+    gm.weights_, gm.means_, gm.covariances_ = w, mu, cov
+    # sklearn's convention: precision = P P^T with P = inv(L)^T, L = cholesky(covariance) (lower).
+    prec = np.empty_like(cov)
+    for c in range(k):
+        lower = np.linalg.cholesky(cov[c])
+        prec[c] = np.linalg.solve(lower, np.eye(d)).T
+    gm.precisions_cholesky_ = prec
+    gm.precisions_ = np.einsum("kij,klj->kil", prec, prec)
+    return gm
 
 
 def datasets():
@@ -80,19 +108,28 @@ def main():
                 t = time.perf_counter()
                 run([binary, "fit", "--in", csv, "--k", str(k), "--seed", "0", "--restarts", str(restarts),
                      "--out", model])
-                ours[restarts] = (float(run([binary, "score", "--model", model, "--in", csv])),
-                                  time.perf_counter() - t)
+                self_score = float(run([binary, "score", "--model", model, "--in", csv]))
+                elapsed = time.perf_counter() - t
+                by_sklearn = float(np.mean(sklearn_from_model(model).score_samples(x)))
+                if not abs(self_score - by_sklearn) <= SELF_TOLERANCE:
+                    failures += 1
+                    print(f"FAIL {name} ({restarts} restarts): cocarry-gmm score says {self_score:.9f}, sklearn's "
+                          f"score_samples on the same model file {by_sklearn:.9f} nats/sample "
+                          f"(limit {SELF_TOLERANCE:g})")
+                ours[restarts] = (by_sklearn, elapsed, self_score)
             t = time.perf_counter()
             gm = GaussianMixture(n_components=k, covariance_type="full", tol=1e-3, reg_covar=1e-6, n_init=1,
                                  init_params="kmeans", random_state=0).fit(x)
             sk_time = time.perf_counter() - t
             sk = gm.score(x)
-            ok = ours[3][0] >= sk - TOLERANCE
+            ok = ours[3][0] >= sk - TOLERANCE and abs(ours[3][0] - ours[3][2]) <= SELF_TOLERANCE
             failures += 0 if ok else 1
             rows.append((name, k, ours[3][0], ours[1][0], sk, ours[3][0] - sk, ours[3][1], sk_time,
                          "ok" if ok else "FAIL"))
     hdr = ("data set", "K", "ours (3 restarts)", "ours (1 restart)", "sklearn (n_init=1)", "diff",
            "ours s", "sklearn s", "")
+    print("ours: our model files scored by sklearn's score_samples (equal to cocarry-gmm score within "
+          f"{SELF_TOLERANCE:g}, checked)")
     print("{:<20} {:>3} {:>18} {:>17} {:>19} {:>8} {:>7} {:>9} {}".format(*hdr))
     for r in rows:
         print("{:<20} {:>3} {:>18.5f} {:>17.5f} {:>19.5f} {:>+8.4f} {:>7.3f} {:>9.3f} {}".format(*r))
