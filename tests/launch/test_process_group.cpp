@@ -66,25 +66,40 @@ TEST(ProcessGroup, ExecFailureNamesProcessAndCommand) {
 }
 
 TEST(ProcessGroup, StopSendsSigintFirst) {
-  ProcessGroup g(StopPolicy{2.0, 2.0});
-  const int i = g.add("sleeper", {"sleep", "30"});
+  // The claim: stop() sends SIGINT first and returns as soon as the child has ended on it, without waiting out the
+  // grace period. The exit signal shows the first half; the second needs a time bound, taken from the policy: a
+  // stop that escalated or waited would take at least the SIGINT grace (20 s here), so anything below it proves
+  // that it did not, however slow the machine (the child ends on SIGINT at once; a busy host delays that by
+  // scheduling, milliseconds to a second, far below 20 s).
+  constexpr double kIntGraceS = 20.0;
+  ProcessGroup g(StopPolicy{kIntGraceS, 2.0});
+  const int i = g.add("sleeper", {"sleep", "60"});
   g.start(i);
   EXPECT_TRUE(g.running(i));
   const auto t0 = std::chrono::steady_clock::now();
   const ExitStatus st = g.stop(i);
   EXPECT_TRUE(st.signaled);
   EXPECT_EQ(st.signal, SIGINT);
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, 1s);
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), kIntGraceS);
   EXPECT_FALSE(g.running(i));
 }
 
 TEST(ProcessGroup, EscalatesToSigkillWhenSignalsAreIgnored) {
   ProcessGroup g(StopPolicy{0.2, 0.2});
-  // The child ignores INT and TERM (trap '' ...), then sleeps in a loop.
-  const int i = g.add("stubborn", {"sh", "-c", "trap '' INT TERM; while :; do sleep 0.05; done"});
+  // The child ignores INT and TERM (trap '' ...), says so by creating a file, then sleeps in a loop. The test waits
+  // for the file (not for a fixed 100 ms, which a busy machine overran: the child died of the SIGINT it had not
+  // yet learned to ignore), up to 20 s.
+  char tmpl[] = "/tmp/cocarry-pg-XXXXXX";
+  ASSERT_NE(mkdtemp(tmpl), nullptr);
+  const std::string ready = std::string(tmpl) + "/trapped";
+  const int i = g.add("stubborn", {"sh", "-c", "trap '' INT TERM; touch " + ready + "; while :; do sleep 0.05; done"});
   g.start(i);
-  std::this_thread::sleep_for(100ms);  // let it install the traps
+  const auto until = std::chrono::steady_clock::now() + 20s;
+  while (access(ready.c_str(), F_OK) != 0 && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(5ms);
+  ASSERT_EQ(access(ready.c_str(), F_OK), 0) << "the child did not install its traps within 20 s";
   const ExitStatus st = g.stop(i);
+  unlink(ready.c_str());
+  rmdir(tmpl);
   EXPECT_TRUE(st.signaled);
   EXPECT_EQ(st.signal, SIGKILL);
 }
