@@ -14,7 +14,7 @@ endforeach()
 set(_F ${CMAKE_CURRENT_SOURCE_DIR})
 set(_BIN ${CMAKE_BINARY_DIR}/bin)
 # Tests that run a plant need the CPU: they never run at the same time as each other.
-set(_rt_lock "cocarry_realtime_plant")
+set(_rt_lock ${COCARRY_REALTIME_LOCK})  # CocarryNetnsTest.cmake: the lock of every real-time test
 
 function(_fault_test name script timeout)
   cocarry_add_netns_test(NAME faults.${name} COMMAND ${_F}/${script} ${_BIN} ${ARGN} TIMEOUT ${timeout}

@@ -46,12 +46,14 @@ int main(int argc, char** argv) {
     const auto& ch = bus.channels();
     task_status_t status{};
     bool have_status = false;
+    int64_t status_count = 0;
     health_t ctl_health{};
     int64_t health_count = 0;
     std::vector<fault_t> faults;
     bus::Inbox<task_status_t> st(bus, mon, ch.task_status, bus::InboxOptions{1000, false}, [&](const task_status_t& m) {
       status = m;
       have_status = true;
+      ++status_count;
     });
     bus::Inbox<health_t> hl(bus, mon, ch.health, bus::InboxOptions{1000, false}, [&](const health_t& h) {
       if (h.process == "cocarry-controller") {
@@ -65,13 +67,6 @@ int main(int argc, char** argv) {
         std::cout << "models: FAULT " << f.reason << (f.active ? " raised: " : " cleared: ") << f.detail << std::endl;
       }
     });
-    const auto pump = [&](double s) {
-      const int64_t end = bus::monotonicUs() + static_cast<int64_t>(s * 1e6);
-      while (bus::monotonicUs() < end && !bus::stopFlag()) {
-        bus.handleOnce(5);
-        mon.tick();
-      }
-    };
     const auto waitFor = [&](const std::function<bool()>& ok, double s) {
       const int64_t end = bus::monotonicUs() + static_cast<int64_t>(s * 1e6);
       while (bus::monotonicUs() < end && !bus::stopFlag()) {
@@ -105,17 +100,39 @@ int main(int argc, char** argv) {
       if (!ok) ++failures;
       return ok;
     };
-    const auto pub = [&](const gmm_model_t& m) { bus.publish(ch.gmm_model, m); };
+    int64_t sent = 0;  // GMM_MODEL messages published (nothing else publishes on it here)
+    const auto pub = [&](const gmm_model_t& m) {
+      bus.publish(ch.gmm_model, m);
+      ++sent;
+    };
     const auto pubRaw = [&](const std::vector<uint8_t>& b) {
       bus.lcm().publish(ch.gmm_model, b.data(), static_cast<unsigned>(b.size()));
+      ++sent;
+    };
+    int64_t gmm_base = 0;  // the controller's GMM_MODEL count (accepted + rejected) before the first message
+    const auto gmmTaken = [&] {
+      int64_t a, d, i;
+      modelStats(a, d, i);
+      return a + d + i - gmm_base;
     };
     const auto inUse = [&](int64_t a, int64_t b, int64_t c) {
       return have_status && status.model_versions[0] == a && status.model_versions[1] == b &&
              status.model_versions[2] == c;
     };
+    // "Still in use": a fixed pause proves nothing on a busy machine (the controller may not have read the message
+    // yet, and a model it took later would be missed). Wait until the controller's own HEALTH counts every message
+    // sent so far on GMM_MODEL (accepted + rejected), then for a TASK_STATUS published after that HEALTH, and judge
+    // the versions it reports. Bounded by --step-timeout-s (4 s: four HEALTH periods), which only a controller that
+    // never takes the message reaches, and that is a failure.
     const auto stays = [&](int64_t a, int64_t b, int64_t c) {
-      pump(0.5);
-      return inUse(a, b, c);
+      if (!waitFor([&] { return gmmTaken() >= sent; }, step_timeout_s)) {
+        std::cout << "models: the controller's HEALTH counts " << gmmTaken() << " GMM_MODEL messages of " << sent
+                  << " sent within " << step_timeout_s << " s" << std::endl;
+        return false;
+      }
+      const int64_t n = status_count;
+      waitFor([&] { return status_count > n + 1; }, step_timeout_s);
+      return status_count > n + 1 && inUse(a, b, c);
     };
     const auto modelFaults = [&](bool active) {
       int n = 0;
@@ -129,6 +146,7 @@ int main(int argc, char** argv) {
     check(inUse(-1, -1, -1), "no model in use at start");
     int64_t acc0, dec0, inv0;
     modelStats(acc0, dec0, inv0);
+    gmm_base = acc0 + dec0 + inv0;
 
     // 1
     pub(stageModel(1, 10));

@@ -59,6 +59,14 @@ struct FaultEvent {
   double t = 0;
   std::string source, reason, detail;
   bool active = false;
+  int64_t commands_before = 0;  // COMMANDs received before this FAULT (the bus keeps one sender's order)
+};
+
+// One received COMMAND, for the checks that hold for every command after an event (--expect-zero-command).
+struct CmdSeen {
+  int64_t seq = -1;
+  bool zero = false;
+  int8_t mode = 0;
 };
 
 struct ProcInfo {
@@ -93,6 +101,7 @@ class Probe {
     std::vector<double> track_offset{0.0, 0.0, 0.1};
     double track_speed = 0.1, track_period_s = 3.0, drive_hz = 20.0;
     bool nullspace = true;
+    bool schedule_on_plant_clock = false;  // --drive-schedule times are plant time (STATE utime) [s]
     int dump_states = 0;
     double log_speed_above = -1;
     Limits lim;
@@ -114,6 +123,8 @@ class Probe {
   }
 
   double now() const { return (bus::monotonicUs() - t0_us_) * 1e-6; }
+  /// Plant time: the latest STATE's utime [s] (-1 before the first STATE).
+  double plantNow() const { return state_.has() ? state_.latest().utime * 1e-6 : -1.0; }
 
   void drive() {
     if (schedule_.empty() || !have_a_) return;
@@ -121,8 +132,9 @@ class Probe {
     if (t - last_drive_s_ < 1.0 / o_.drive_hz) return;
     last_drive_s_ = t;
     std::string mode = schedule_.front().second;
+    const double t_sched = o_.schedule_on_plant_clock ? plantNow() : t;
     for (const auto& [at, m] : schedule_)
-      if (t >= at) mode = m;
+      if (t_sched >= at) mode = m;
     controller_mode_t cm{};
     cm.utime = bus::wallTimeUs();
     cm.seq = ++mode_seq_;
@@ -176,6 +188,7 @@ class Probe {
   std::string worst_step;
   std::vector<HoldEpisode> holds;
   std::vector<FaultEvent> faults;
+  std::vector<CmdSeen> cmd_log;  // every COMMAND, in the order received
   std::map<std::string, ProcInfo> procs;
   bool truth_seen = false, attached_last = false, ever_detached_after_attach = false, ever_attached = false;
   task_status_t status_last_{};
@@ -352,6 +365,7 @@ class Probe {
 
   void onCommand(const robot_command_t& m) {
     ++commands;
+    cmd_log.push_back(CmdSeen{m.seq, allZero(m.v_ref), m.mode});
     const bool new_instance = last_cmd_.seq < 0 || m.seq <= last_cmd_.seq;
     if (new_instance) {
       ++cmd_instances;
@@ -381,7 +395,7 @@ class Probe {
   }
 
   void onFault(const fault_t& f) {
-    faults.push_back(FaultEvent{now(), f.source, f.reason, f.detail, f.active != 0});
+    faults.push_back(FaultEvent{now(), f.source, f.reason, f.detail, f.active != 0, commands});
     std::cout << std::fixed << std::setprecision(3) << "probe: t=" << now() << " FAULT " << f.source << " " << f.reason
               << (f.active ? " raised: " : " cleared: ") << f.detail << std::endl;
   }
@@ -472,7 +486,7 @@ int main(int argc, char** argv) {
   CLI::App app{"cocarry-fault-probe: watches (and drives) a cocarry system under faults, then checks what it saw"};
   bus::BusOptions bus_opt;
   Probe::Opts po;
-  double duration_s = 10, alive_window_s = 2.5;
+  double duration_s = 10, alive_window_s = 10;
   std::string stop_file;
   std::vector<std::string> expect_fault, expect_cleared, forbid_fault, expect_alive, expect_restart, min_rejected;
   std::vector<std::string> only_prefixes;
@@ -484,6 +498,15 @@ int main(int argc, char** argv) {
   bus::addBusOptions(app, bus_opt);
   app.add_option("--duration-s", duration_s, "watch this long [s]")->capture_default_str();
   app.add_option("--stop-file", stop_file, "end as soon as this file exists");
+  double until_plant_s = -1;
+  std::string clock_file;
+  app.add_option("--until-plant-s", until_plant_s,
+                 "end when plant time (STATE utime) reaches this [s]; --duration-s is then a wall-clock cap, and "
+                 "not reaching it is a failure");
+  app.add_flag("--schedule-plant-clock", po.schedule_on_plant_clock, "--drive-schedule times are plant time");
+  app.add_option("--clock-file", clock_file,
+                 "write the plant time [s] to this file every 10 ms of wall time (for scripts that act on plant "
+                 "time: lib.sh at_plant)");
   app.add_option("--pid-dir", po.pid_dir, "write <process>.pid files here from HEALTH");
   app.add_option("--drive", po.drive, "drive the task: track, admittance, reconfigure, idle");
   app.add_option("--drive-schedule", po.schedule, "MODE@SECONDS,... (e.g. track@0,admittance@14)");
@@ -504,7 +527,9 @@ int main(int argc, char** argv) {
   app.add_option("--expect-cleared", expect_cleared, "SOURCE:REASON raised and later cleared (not active at the end)");
   app.add_option("--forbid-fault", forbid_fault, "SOURCE:REASON never raised (SOURCE may be *)");
   app.add_option("--expect-alive", expect_alive, "process published HEALTH in the last --alive-window-s");
-  app.add_option("--alive-window-s", alive_window_s)->capture_default_str();
+  app.add_option("--alive-window-s", alive_window_s,
+                 "--expect-alive: wait this long after the watch for a HEALTH of each process [s]")
+      ->capture_default_str();
   app.add_option("--expect-restart", expect_restart, "process seen with more than one pid");
   app.add_option("--min-rejected", min_rejected,
                  "PROCESS:CHANNEL:N: the process counted >= N rejected messages on CHANNEL (without prefix; * = all)");
@@ -520,7 +545,13 @@ int main(int argc, char** argv) {
   app.add_flag("--check-steps", check_steps, "no step in commanded or applied velocity (ratio <= 1)");
   app.add_flag("--expect-attached", expect_attached, "GROUND_TRUTH object_attached true at the end, never dropped");
   app.add_flag("--expect-faulted", expect_faulted, "TASK_STATUS faulted (safe stop) at the end");
-  app.add_flag("--expect-zero-command", expect_zero_command, "the last COMMAND is all zero");
+  app.add_flag("--expect-zero-command", expect_zero_command,
+               "every COMMAND from the first --expect-fault raise on (the controller publishes the stopping command "
+               "before its FAULT) is all zero and in mode SAFE_STOP, and at least --min-zero-commands of them came");
+  int min_zero_commands = 100;
+  app.add_option("--min-zero-commands", min_zero_commands,
+                 "with --expect-zero-command: commands that must follow the fault (default 100: 0.1 s at 1 kHz)")
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {
     po.lim.arm = max_arm_accel * dt;
@@ -538,13 +569,41 @@ int main(int argc, char** argv) {
     mon.publishHealth();
     Census census;
     if (census_on) bus.lcm().subscribe(".*", &Census::onRaw, &census)->setQueueCapacity(1000000);
-    while (!bus::stopFlag() && probe.now() < duration_s && !fileExists(stop_file)) {
+    double clock_written = -1;
+    while (!bus::stopFlag() && probe.now() < duration_s && !fileExists(stop_file) &&
+           !(until_plant_s >= 0 && probe.plantNow() >= until_plant_s)) {
       bus.handleOnce(2);
       probe.drive();
       mon.tick();
+      if (!clock_file.empty() && probe.now() - clock_written >= 0.01) {
+        clock_written = probe.now();
+        {
+          std::ofstream f(clock_file + ".tmp");
+          f << std::fixed << std::setprecision(4) << probe.plantNow() << "\n";
+        }
+        std::rename((clock_file + ".tmp").c_str(), clock_file.c_str());
+      }
     }
+    const double plant_end_s = probe.plantNow();
     // Drain what is queued.
     for (int i = 0; i < 200000 && bus.handleOnce(0); ++i) {
+    }
+    // --expect-alive: every process publishes HEALTH once a second (ProcessMonitor). A process is alive when a
+    // HEALTH of it arrives after the end of the watch minus one period. Rather than a fixed window (2.5 s, which a
+    // descheduled process on a busy machine overran), the probe waits for that HEALTH, up to --alive-window-s
+    // (default 10 s = ten HEALTH periods): only a dead or hung process reaches the bound, so it can be generous.
+    const int64_t alive_since_us = bus::monotonicUs() - 1000000;
+    const auto allAlive = [&] {
+      for (const auto& name : expect_alive) {
+        const auto it = probe.procs.find(name);
+        if (it == probe.procs.end() || it->second.last_us < alive_since_us) return false;
+      }
+      return true;
+    };
+    const int64_t alive_end_us = bus::monotonicUs() + static_cast<int64_t>(alive_window_s * 1e6);
+    while (!allAlive() && bus::monotonicUs() < alive_end_us && !bus::stopFlag()) {
+      bus.handleOnce(5);
+      mon.tick();
     }
     const bool have_cmd = probe.lastCommand() != nullptr;
     const robot_command_t last_cmd = have_cmd ? *probe.lastCommand() : robot_command_t{};
@@ -554,6 +613,7 @@ int main(int argc, char** argv) {
     std::cout << "probe: seconds=" << probe.now() << " states=" << probe.states << " state_pairs=" << probe.state_pairs
               << " plant_instances=" << probe.plant_instances << " commands=" << probe.commands
               << " controller_instances=" << probe.cmd_instances << "\n";
+    std::cout << "probe: plant time at the end " << plant_end_s << " s\n";
     std::cout << "probe: track targets reached=" << probe.arrivals << " missed=" << probe.misses << "\n";
     std::cout << "probe: max_speed=" << probe.max_speed << " m/s (at t=" << probe.max_speed_t << " s)"
               << " flange displacement from the plant's first state: max=" << probe.max_displacement * 1e3
@@ -655,8 +715,9 @@ int main(int argc, char** argv) {
       const auto it = probe.procs.find(name);
       if (it == probe.procs.end())
         fails.push_back(name + ": no HEALTH seen");
-      else if ((bus::monotonicUs() - it->second.last_us) * 1e-6 > alive_window_s)
-        fails.push_back(name + ": no HEALTH in the last " + std::to_string(alive_window_s) + " s (died?)");
+      else if (it->second.last_us < alive_since_us)
+        fails.push_back(name + ": no HEALTH from 1 s before the end of the watch to " + std::to_string(alive_window_s) +
+                        " s after it (died or hung?)");
     }
     for (const auto& name : expect_restart) {
       const auto it = probe.procs.find(name);
@@ -684,6 +745,10 @@ int main(int argc, char** argv) {
     if (min_arrivals >= 0 && probe.arrivals < min_arrivals)
       fails.push_back("track targets reached " + std::to_string(probe.arrivals) +
                       ", expected >= " + std::to_string(min_arrivals));
+    if (until_plant_s >= 0 && plant_end_s < until_plant_s)
+      fails.push_back("plant time reached only " + std::to_string(plant_end_s) + " s of " +
+                      std::to_string(until_plant_s) + " s within the wall-clock cap --duration-s " +
+                      std::to_string(duration_s));
     if (probe.states < min_states)
       fails.push_back(std::to_string(probe.states) + " states, expected >= " + std::to_string(min_states));
     if (check_steps) {
@@ -697,7 +762,40 @@ int main(int argc, char** argv) {
                       ", dropped: " + std::to_string(probe.ever_detached_after_attach) + ")");
     if (expect_faulted && (!probe.have_status() || !probe.status_last_.faulted))
       fails.push_back("TASK_STATUS does not show a safe stop");
-    if (expect_zero_command && (!have_cmd || !allZero(last_cmd.v_ref))) fails.push_back("last COMMAND is not zero");
+    if (expect_zero_command) {
+      // From the first raise of an expected fault (without --expect-fault: of any fault) to the end.
+      const FaultEvent* first = nullptr;
+      for (const auto& f : probe.faults) {
+        if (!f.active) continue;
+        bool match = expect_fault.empty();
+        for (const auto& spec : expect_fault) match = match || faultMatch(f, spec);
+        if (match) {
+          first = &f;
+          break;
+        }
+      }
+      if (!first) {
+        fails.push_back("--expect-zero-command: no expected fault was raised, nothing to check from");
+      } else {
+        int64_t after = 0, nonzero = 0, not_stop = 0, first_bad = -1;
+        for (size_t i = static_cast<size_t>(first->commands_before); i < probe.cmd_log.size(); ++i) {
+          const CmdSeen& c = probe.cmd_log[i];
+          ++after;
+          const bool bad_v = !c.zero, bad_mode = c.mode != robot_command_t::MODE_SAFE_STOP;
+          nonzero += bad_v;
+          not_stop += bad_mode;
+          if ((bad_v || bad_mode) && first_bad < 0) first_bad = c.seq;
+        }
+        std::cout << "probe: commands after " << first->source << ":" << first->reason << " (t=" << first->t
+                  << " s): " << after << ", not all zero: " << nonzero << ", mode not SAFE_STOP: " << not_stop << "\n";
+        if (nonzero > 0 || not_stop > 0)
+          fails.push_back(std::to_string(nonzero) + " non-zero and " + std::to_string(not_stop) +
+                          " non-SAFE_STOP COMMANDs after the fault (first: seq " + std::to_string(first_bad) + ")");
+        if (after < min_zero_commands)
+          fails.push_back("only " + std::to_string(after) +
+                          " COMMANDs after the fault, expected >= " + std::to_string(min_zero_commands));
+      }
+    }
     for (const auto& f : fails) std::cout << "FAIL: " << f << "\n";
     std::cout << (fails.empty() ? "probe: all checks passed" : "probe: checks FAILED") << std::endl;
     return fails.empty() ? 0 : 1;

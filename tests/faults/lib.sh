@@ -104,6 +104,19 @@ at() {
   return 0
 }
 
+# at_plant T CLOCK_FILE [WALL_TIMEOUT_S]: waits until the plant time the probe writes to CLOCK_FILE (--clock-file)
+# reaches T seconds; fails after WALL_TIMEOUT_S (default 60) of wall time. For schedules that must land at a point
+# of the task, which runs on plant time (a lockstep plant runs at whatever speed the loop allows).
+at_plant() {
+  local t=$1 file=$2 timeout=${3:-60} end
+  end=$((SECONDS + timeout))
+  while ((SECONDS <= end)); do
+    if [[ -f $file ]] && awk -v t="$t" '{ exit !($1 >= t) }' "$file" 2>/dev/null; then return 0; fi
+    sleep 0.01
+  done
+  fail "plant time did not reach $t s within $timeout s of wall time (at $(cat "$file" 2>/dev/null) s)"
+}
+
 # alive PID...: all running (and not zombies).
 alive() {
   for p in "$@"; do

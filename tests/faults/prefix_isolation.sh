@@ -14,9 +14,11 @@ for r in WMM1_ WMM2_; do
   start observer$r "$BIN/cocarry-observer" --channel-prefix $r
   start controller$r "$BIN/cocarry-controller" --mode idle --channel-prefix $r
 done
-start probe2 "$BIN/cocarry-fault-probe" --channel-prefix WMM2_ --duration-s 11 --max-speed 0.001 --min-states 8000 \
+# 11 s of each robot's own plant time (the targets switch on it; a real-time plant on a loaded host lags the wall
+# clock), capped at 40 s of wall time; 8000 of the 11 000 states at least (the probe may miss some under load).
+start probe2 "$BIN/cocarry-fault-probe" --channel-prefix WMM2_ --until-plant-s 11 --duration-s 40 --max-speed 0.001 --min-states 8000 \
   --expect-alive cocarry-plant --expect-alive cocarry-observer --expect-alive cocarry-controller
-"$BIN/cocarry-fault-probe" --channel-prefix WMM1_ --duration-s 11 --drive track --track-offset 0,0.1,0 \
+"$BIN/cocarry-fault-probe" --channel-prefix WMM1_ --until-plant-s 11 --duration-s 40 --drive track --track-offset 0,0.1,0 \
   --track-period-s 3 --min-arrivals 2 --min-states 8000 --census --only-prefixes WMM1_,WMM2_ \
   --expect-alive cocarry-plant --expect-alive cocarry-observer --expect-alive cocarry-controller >"$WORK/probe1.out" 2>&1
 rc1=$?

@@ -6,7 +6,13 @@
 #                     the plant holds; after SIGCONT the controller resumes from rest (no velocity step)
 #                     SIGSTOP plant      -> controller and observer: stale_state
 #   ADMITTANCE task:  SIGSTOP observer   -> controller: stale_wrench (zero command)
-# Every fault is cleared after SIGCONT; all processes alive at the end; the task reaches its targets.
+# Every fault is cleared after SIGCONT; all processes alive at the end; the task reaches its targets (at least 2 of
+# the 3 that fall due in TRACK, at plant time 3, 6 and 9 s; the controller's stall at 3.4 s costs the second one its
+# margin: resumed from rest at ~4.4 s it needs ~1.2 s for the 10 cm).
+# Everything is scheduled on plant time (the probe's --clock-file and --schedule-plant-clock): the task's targets
+# switch on plant time, so a stall lands at the same point of the task whether the plant runs in real time or in
+# lockstep (about 5x real time here, far less on a loaded machine). The stalls themselves last 1 s of wall time: the
+# watchdogs they must trip are wall-clock ones (50 ms command watchdog, 0.25 s lockstep timeout, stale_state).
 #
 #   stall.sh BIN_DIR CLOCK
 set -uo pipefail
@@ -14,27 +20,24 @@ BIN=${1:?usage: stall.sh BIN_DIR realtime|lockstep}
 CLOCK=${2:?usage: stall.sh BIN_DIR realtime|lockstep}
 source "$(dirname "$0")/lib.sh"
 
-# The task's targets switch every 3 s of plant time. A lockstep plant runs at whatever speed the loop allows (about
-# 5x real time here, far less on a loaded machine), so no target may fall due in the 11 s of TRACK: there, progress
-# is checked as plant time (2 s of states at least) and the step / drift / fault checks.
 if [[ $CLOCK == lockstep ]]; then
   plant_fault=cocarry-plant:lockstep_timeout
-  arrivals=0
 else
   plant_fault=cocarry-plant:command_timeout
-  arrivals=2
 fi
+arrivals=2
 start plant "$BIN/cocarry-plant" --clock "$CLOCK"
 start observer "$BIN/cocarry-observer"
 start controller "$BIN/cocarry-controller" --mode idle
-start probe "$BIN/cocarry-fault-probe" --duration-s 19 --pid-dir "$WORK/pids" \
+# 19 s of plant time; the wall-clock cap (45 s, under ctest's 60) only bounds a plant that stopped advancing.
+start probe "$BIN/cocarry-fault-probe" --until-plant-s 19 --duration-s 45 --pid-dir "$WORK/pids" \
+  --clock-file "$WORK/plant_clock" --schedule-plant-clock \
   --drive-schedule "track@0,admittance@11" --track-offset 0,0.1,0 --track-speed 0.1 --track-period-s 3 \
   --expect-alive cocarry-plant --expect-alive cocarry-observer --expect-alive cocarry-controller \
   --expect-cleared "$plant_fault" \
   --expect-cleared cocarry-controller:stale_state --expect-cleared cocarry-observer:stale_state \
   --expect-cleared cocarry-controller:stale_wrench \
   --min-holds 1 --max-hold-latency-ms 60 --max-hold-drift-m 0.01 --check-steps --max-speed "$TRACK_MAX_SPEED" --min-arrivals $arrivals --min-states 2000 --log-speed-above "$TRACK_MAX_SPEED"
-mark_t0
 pid_from_health cocarry-controller "" 10 >/dev/null || fail "the controller never published HEALTH"
 stall() {  # stall NAME SECONDS
   note "SIGSTOP $1 for $2 s"
@@ -43,11 +46,11 @@ stall() {  # stall NAME SECONDS
   kill -CONT "$(bgpid "$1")"
   note "SIGCONT $1"
 }
-at 3.4
+at_plant 3.4 "$WORK/plant_clock" 40
 stall controller 1
-at 6.4
+at_plant 6.4 "$WORK/plant_clock" 40
 stall plant 1
-at 13
+at_plant 13 "$WORK/plant_clock" 40
 stall observer 1
 wait "$(bgpid probe)"
 prc=$?
