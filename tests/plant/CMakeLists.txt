@@ -18,18 +18,20 @@ if(TARGET cocarry-plant AND TARGET cocarry-observer)
   set(_plant $<TARGET_FILE:cocarry-plant>)
   # The contract, against the simulated plant in both clock modes (a hardware bridge runs the same program with
   # its own --plant-cmd). --payload-check uses SIM_CONTROL, so it is for simulated plants only.
-  cocarry_add_netns_test(plant.conformance_lockstep
+  # REALTIME (the shared lock of every real-time test, CocarryNetnsTest.cmake): the watchdog checks are on the
+  # wall clock, in lockstep too (its lockstep timeout).
+  cocarry_add_netns_test(plant.conformance_lockstep REALTIME
     COMMAND $<TARGET_FILE:cocarry-plant-conformance> --plant-cmd "${_plant} --clock lockstep" --payload-check
     TIMEOUT 60 LABELS plant multiproc)
-  cocarry_add_netns_test(plant.conformance_realtime
+  cocarry_add_netns_test(plant.conformance_realtime REALTIME
     COMMAND $<TARGET_FILE:cocarry-plant-conformance> --plant-cmd "${_plant} --clock realtime" --payload-check
     TIMEOUT 60 LABELS plant multiproc)
-  # The test must catch a plant that breaks the contract: a watchdog of 200 ms instead of 50 ms.
-  cocarry_add_netns_test(plant.conformance_detects_slow_watchdog
-    COMMAND $<TARGET_FILE:cocarry-plant-conformance> --plant-cmd "${_plant} --clock realtime --watchdog-s 0.2"
+  # The test must catch a plant that breaks the contract: a watchdog of 200 ms instead of 50 ms. Both must hold: the
+  # conformance program exits 1 (a failed check) and the failed check is watchdog_holds. (A PASS_REGULAR_EXPRESSION
+  # alone made ctest ignore the exit status, and its wall-clock window of 150-299 ms broke on a busy machine.)
+  cocarry_add_netns_test(plant.conformance_detects_slow_watchdog REALTIME
+    COMMAND sh -c "$<TARGET_FILE:cocarry-plant-conformance> --plant-cmd '${_plant} --clock realtime --watchdog-s 0.2' >slow_watchdog.txt 2>&1; rc=$?; cat slow_watchdog.txt; echo \"conformance exit status $rc (want 1)\"; test $rc -eq 1 && grep -q '^\\[FAIL\\] watchdog_holds: holding from state seq' slow_watchdog.txt"
     TIMEOUT 60 LABELS plant multiproc)
-  set_tests_properties(plant.conformance_detects_slow_watchdog PROPERTIES
-    PASS_REGULAR_EXPRESSION "\\[FAIL\\] watchdog_holds: holding from state seq [0-9]+, [0-9.]+ ms of plant time \\((1[5-9]|2[0-9])[0-9][.][0-9] ms wall\\)")
   # Statics at the paper's q0: no load and 1 kg within 2 % (torques) and 3 % (observer); 3 kg at the tool needs
   # -46.5 N m on joint 2 (limit 40): expected saturation, reported by the plant.
   cocarry_add_netns_test(plant.statics_q0

@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <iostream>
 #include <random>
 #include <set>
@@ -45,8 +46,15 @@ struct Options {
   double startup_s = 15;          // wall time allowed for the first STATE
   bool payload_check = false;     // simulation only: attach a payload via SIM_CONTROL and check tau_measured
   double payload_kg = 1.0;
-  double torque_tol = 0.02;    // relative, per joint, with an absolute floor of torque_floor
-  double torque_floor = 0.05;  // [N m]
+  // Static torques against the model's gravity torques, per joint: |tau_measured - tau_model| <= torque_tol |tau_model|
+  // + torque_floor. What may legitimately differ: the constraint solver's residual (platform notes: 50 PGS
+  // iterations hold the Gen3 within 3e-4 N m of the exact gravity torques; the default dantzig solve is exact,
+  // measured 2e-5 N m) and the settling left after 0.3 s (the mean over 0.1 s of held states). So 1e-3 N m, about
+  // 3x the PGS residual, and nothing relative: the model and the plant read the same URDF. (It was 2 % + 0.05 N m:
+  // 0.62 N m at joint 2 with 1 kg, which passed a payload 8 % too heavy.) A mass error of 1 % at 1 kg moves joint 2 by
+  // 0.01 * 9.81 * 0.64 = 0.06 N m, 60x this bound.
+  double torque_tol = 0.0;
+  double torque_floor = 1e-3;  // [N m]
   std::string urdf = defaultUrdfPath();
 };
 
@@ -106,9 +114,10 @@ class Conformance {
                              : "real time"));
     if (opt_.utime_tol_us < 0) opt_.utime_tol_us = hardware_ ? 0.5 * static_cast<double>(period_us_) : 0.0;
     // The plant's name: the process whose HEALTH lists the COMMAND channel.
-    cl_.waitUntil([&] { return !plantName().empty(); }, 2.5);
+    // HEALTH comes once a second; 10 s (ten periods) is reached only by a plant that does not publish it.
+    cl_.waitUntil([&] { return !plantName().empty(); }, 10.0);
     C_.check("health_names_plant", !plantName().empty(),
-             plantName().empty() ? "no HEALTH listing " + cl_.ch().command + " within 2.5 s"
+             plantName().empty() ? "no HEALTH listing " + cl_.ch().command + " within 10 s"
                                  : "HEALTH from '" + plantName() + "' lists " + cl_.ch().command);
     return true;
   }
@@ -178,7 +187,8 @@ class Conformance {
     const size_t from = cl_.states().size();
     cl_.answer(cl_.latest(), Velocity{});
     answerZero();
-    const bool ok = cl_.waitUntil([&] { return cl_.latest().last_command_seq >= first; }, 1.0);
+    // A bound for the failing case only (a plant that never applies it): 10 s, 200 watchdog periods.
+    const bool ok = cl_.waitUntil([&] { return cl_.latest().last_command_seq >= first; }, 10.0);
     size_t i = indexOfSeq(cl_.latest().seq);
     for (size_t k = from; k < cl_.states().size(); ++k)
       if (cl_.states()[k].m.last_command_seq >= first) {
@@ -189,7 +199,7 @@ class Conformance {
              ok ? fmt("state seq %lld reports last_command_seq %lld (%zu states after the answer)",
                       static_cast<long long>(cl_.states()[i].m.seq),
                       static_cast<long long>(cl_.states()[i].m.last_command_seq), i - from + 1)
-                : "no state reports the first command within 1 s");
+                : "no state reports the first command within 10 s");
     waitSim(latestUtime() + 200000, 5.0);
   }
 
@@ -233,6 +243,7 @@ class Conformance {
     const int j = kArm0 + opt_.joint - 1;
     const int64_t t0 = latestUtime() + 5 * period_us_;
     const int64_t t1 = t0 + static_cast<int64_t>(std::llround(opt_.move_s * 1e6));
+    wait_ns_at_move_ = runQueueWaitNs();
     std::set<int64_t> vel;
     cl_.setPolicy([&, j](const robot_state_t& s) -> std::optional<Velocity> {
       Velocity v{};
@@ -290,10 +301,33 @@ class Conformance {
                                    "at once)",
                                    sim, wall, sim / wall));
     } else {
-      // Faster than the wall clock is a pacing bug; slower means the host starved the plant (it then lets plant
-      // time lag rather than step a burst): tolerated down to 0.8 on a shared machine, and printed.
-      C_.check("realtime_pacing", sim / wall <= 1.02 && sim / wall >= 0.8,
-               fmt("%.3f s of plant time in %.3f s wall (ratio %.4f, limit 0.8 .. 1.02)", sim, wall, sim / wall));
+      // Pacing, measured so that a busy machine cannot fake or hide it. offset = receipt time - plant time of each
+      // state: a plant paced by the wall clock keeps it constant; this client's own delays (descheduled, a backlog
+      // in the socket) only ever add to it. So the smallest offset of the first and of the last quarter of the move
+      // are the plant's own pacing, free of the client's delays: a plant running ahead of the wall clock makes the
+      // later one smaller. Limit: 2 periods (the plant stamps a tick when it wakes, up to one period late, and the
+      // least-delayed receipt in each quarter may still carry one period of delivery jitter) over the 0.5 s; a plant
+      // 1 % fast is 5 ms ahead by then. Behind the wall clock the plant may fall only by what the host took from it:
+      // the plant process's run-queue wait (/proc/PID/schedstat, time it was ready to run and could not) over the
+      // same span, plus the same 2 periods; a plant that sleeps too long per tick falls behind without waiting.
+      const size_t q = (i1 - i0) / 4;
+      auto minOffset = [&](size_t a, size_t b) {
+        int64_t m = INT64_MAX;
+        for (size_t k = a; k <= b; ++k) m = std::min(m, s[k].recv_us - s[k].m.utime);
+        return m;
+      };
+      const double drift_ms = q > 0 ? (minOffset(i1 - q, i1) - minOffset(i0, i0 + q)) * 1e-3 : 0.0;
+      const double span_s = (s[i1].m.utime - s[i0].m.utime) * 1e-6;
+      const double waited_ms = (runQueueWaitNs() - wait_ns_at_move_) * 1e-6;
+      const double tol_ms = 2 * opt_.period_s * 1e3;
+      const bool waited_known = wait_ns_at_move_ >= 0;
+      C_.check("realtime_pacing",
+               q > 0 && drift_ms >= -tol_ms && (waited_known ? drift_ms <= waited_ms + tol_ms : drift_ms <= tol_ms),
+               fmt("over %.3f s of plant time the plant fell %.2f ms behind the wall clock (client delays removed; "
+                   "negative: ahead), limit -%.0f ms .. the plant's run-queue wait %.2f ms + %.0f ms%s; %.3f s of "
+                   "plant time in %.3f s wall as received (ratio %.4f, information)",
+                   span_s, drift_ms, tol_ms, waited_known ? waited_ms : 0.0, tol_ms,
+                   waited_known ? "" : " (run-queue wait unknown: no /proc/PID/schedstat)", sim, wall, sim / wall));
     }
   }
 
@@ -428,12 +462,21 @@ class Conformance {
                    "answer, then free-ran at real time holding",
                    n_ls, gap * 1e-3));
     }
-    // STATE keeps coming while holding (in lockstep after the timeout: at real time).
-    int recent = 0;
-    for (size_t k = s.size(); k-- > 0 && s[k].recv_us >= end_wall - 200000;) ++recent;
-    C_.check("watchdog_states_continue", recent >= 0.5 * 0.2 / opt_.period_s,
-             fmt("%d states in the last 0.2 s of wall time while holding (nominal %.0f, limit half of it)", recent,
-                 0.2 / opt_.period_s));
+    // STATE keeps coming while holding (in lockstep after the timeout: at real time), one per period of plant time:
+    // counted on the plant's clock (a count per wall-clock window measured the host's load, not the plant). The
+    // 0.35 s of plant time observed above must be there state by state: seq +1 and utime + one period each.
+    size_t i_from = std::max(from, i_last) + 1, n_cont = 0, n_bad = 0;
+    for (size_t k = i_from; k < s.size(); ++k) {
+      ++n_cont;
+      if (s[k].m.seq != s[k - 1].m.seq + 1 ||
+          std::abs(static_cast<double>(s[k].m.utime - s[k - 1].m.utime - period_us_)) > opt_.utime_tol_us)
+        ++n_bad;
+    }
+    const double cont_s = i_from < s.size() ? (s.back().m.utime - s[i_from - 1].m.utime) * 1e-6 : 0.0;
+    C_.check("watchdog_states_continue", cont_s >= 0.35 && n_bad == 0,
+             fmt("%zu states over %.3f s of plant time after the last answered state (want >= 0.35 s), %zu not one "
+                 "period and one seq after the previous (want 0); %.2f s of wall time",
+                 n_cont, cont_s, n_bad, (end_wall - stop_wall) * 1e-6));
   }
 
   void resume() {
@@ -450,7 +493,7 @@ class Conformance {
       const bool ls_ok = !lockstep_ || faultCount(fault_t::REASON_LOCKSTEP_TIMEOUT, false, t_res, INT64_MAX) >= 1;
       return state_ok && fault_ok && ls_ok;
     };
-    cl_.waitUntil(resumed, 2.0);
+    cl_.waitUntil(resumed, 10.0);  // failing case only: a plant that does not resume (200 watchdog periods)
     const auto& s = cl_.states();
     size_t i_free = s.size();
     for (size_t k = from; k < s.size(); ++k)
@@ -461,7 +504,7 @@ class Conformance {
     C_.check("resume_clears_hold", i_free < s.size(),
              i_free < s.size() ? fmt("holding false from state seq %lld, %zu states after the first fresh command",
                                      static_cast<long long>(s[i_free].m.seq), i_free - from + 1)
-                               : "still holding 2 s after commands resumed");
+                               : "still holding 10 s after commands resumed");
     const int cleared = faultCount(fault_t::REASON_COMMAND_TIMEOUT, false, t_res, INT64_MAX);
     C_.check("resume_clears_fault", cleared == 1,
              fmt("%d FAULT clear(s) (active=false) of command_timeout after resuming (want one)", cleared));
@@ -491,9 +534,9 @@ class Conformance {
         if (it->recv_us > t && it->m.process == plantName()) return &it->m;
       return nullptr;
     };
-    cl_.waitUntil([&] { return plantHealthAfter(t_base) != nullptr; }, 2.5);
+    cl_.waitUntil([&] { return plantHealthAfter(t_base) != nullptr; }, 10.0);  // 1 Hz; ten periods
     const health_t* h0p = plantHealthAfter(t_base);
-    if (!C_.check("health_periodic", h0p != nullptr, h0p ? "plant HEALTH arrives" : "no plant HEALTH in 2.5 s")) return;
+    if (!C_.check("health_periodic", h0p != nullptr, h0p ? "plant HEALTH arrives" : "no plant HEALTH in 10 s")) return;
     const ChannelCounts c0 = countsOf(*h0p, cl_.ch().command);
     std::mt19937 rng(42);
     robot_command_t good{};
@@ -562,7 +605,7 @@ class Conformance {
     answerZero();
     cl_.answer(cl_.latest(), Velocity{});
     const int64_t t_end = bus::monotonicUs();
-    cl_.waitUntil([&] { return plantHealthAfter(t_end + 20000) != nullptr; }, 2.5);
+    cl_.waitUntil([&] { return plantHealthAfter(t_end + 20000) != nullptr; }, 10.0);
     const health_t* h1p = plantHealthAfter(t_end + 20000);
     bool applied = false, held = false;
     double dq = 0;
@@ -616,10 +659,10 @@ class Conformance {
       for (int i = 0; i < 7; ++i) {
         const double err = tau[i] - ref[i];
         ok = ok && std::abs(err) <= opt_.torque_tol * std::abs(ref[i]) + opt_.torque_floor;
-        per += fmt(" j%d %.3f/%.3f", i + 1, tau[i], ref[i]);
+        per += fmt(" j%d %.5f/%.5f", i + 1, tau[i], ref[i]);
       }
       C_.check(name, ok,
-               fmt("payload %.2f kg, measured/model gravity torque [N m]:%s (limit %.0f %% + %.2f N m)", mass,
+               fmt("payload %.2f kg, measured/model gravity torque [N m]:%s (limit %.2g %% + %.1e N m)", mass,
                    per.c_str(), 100 * opt_.torque_tol, opt_.torque_floor));
     };
     measure(0.0, "static_torques_no_payload");
@@ -686,6 +729,19 @@ class Conformance {
   int64_t period_us_ = 1000;
   bool lockstep_ = false, hardware_ = false;
   int64_t phase_start_us_ = 0;
+  int64_t wait_ns_at_move_ = -1;
+
+  /// The plant process's total run-queue wait [ns] (second field of /proc/PID/schedstat; PID from its HEALTH), or -1.
+  int64_t runQueueWaitNs() const {
+    int32_t pid = -1;
+    for (const auto& h : cl_.health())
+      if (h.m.process == plantName()) pid = h.m.pid;
+    if (pid <= 0) return -1;
+    std::ifstream f("/proc/" + std::to_string(pid) + "/schedstat");
+    long long run = 0, wait = -1;
+    if (!(f >> run >> wait)) return -1;
+    return wait;
+  }
 };
 
 }  // namespace
