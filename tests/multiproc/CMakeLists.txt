@@ -23,10 +23,11 @@ if(TARGET cocarry-logger AND TARGET cocarry-launch)
     TIMEOUT 30 LABELS multiproc)
   # Throughput: 20 000 states at 20 kHz (20x the STATE rate) must all be recorded; an unthrottled burst may lose
   # some, but the logger's drop report must equal the loss.
-  cocarry_add_netns_test(multiproc.logger_burst_20khz
+  # REALTIME: a publisher paced at 20 kHz and a logger that must keep up need their CPU on time.
+  cocarry_add_netns_test(multiproc.logger_burst_20khz REALTIME
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/logger_burst.sh ${CMAKE_BINARY_DIR}/bin 20000 20000
     TIMEOUT 30 LABELS multiproc)
-  cocarry_add_netns_test(multiproc.logger_burst_unthrottled
+  cocarry_add_netns_test(multiproc.logger_burst_unthrottled REALTIME
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/logger_burst.sh ${CMAKE_BINARY_DIR}/bin 20000 0
     TIMEOUT 30 LABELS multiproc)
   # The launcher in a namespace: a critical process that dies makes it fail naming the process; restarts.
@@ -36,6 +37,7 @@ if(TARGET cocarry-logger AND TARGET cocarry-launch)
 endif()
 
 # cocarry-spy (lcm-spy + the types jar) starts headless under Xvfb, finds the types, prints no exception.
+# Xvfb, x11-utils and Java are installed by tools/install-deps.sh: the test fails, never skips, without them.
 if(TARGET cocarry_types_jar)
   cocarry_add_netns_test(multiproc.spy_headless
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/spy_headless.sh ${CMAKE_BINARY_DIR}/bin

@@ -9,7 +9,9 @@ STARTUP_S=${SPY_STARTUP_S:-15}
 SETTLE_S=${SPY_SETTLE_S:-3}
 fail() { echo "FAIL: $*" >&2; exit 1; }
 [[ "${COCARRY_NETNS:-}" == 1 ]] || fail "not inside a cocarry-netns namespace"
-for t in Xvfb xwininfo java lcm-spy; do command -v $t >/dev/null || { echo "SKIP: $t not installed"; exit 77; }; done
+# What the test needs is installed by tools/install-deps.sh (xvfb, x11-utils, default-jdk-headless, liblcm-bin): a
+# missing one is a failure, not a skip.
+for t in Xvfb xwininfo java lcm-spy; do command -v $t >/dev/null || fail "$t not installed (tools/install-deps.sh installs it)"; done
 WORK=$(mktemp -d)
 pids=()
 cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done; wait 2>/dev/null; rm -rf "$WORK"; }
