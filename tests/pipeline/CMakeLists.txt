@@ -1,25 +1,38 @@
 # End to end at reduced size: one payload, two demonstrations recorded by lcm-logger, offline training,
 # reproduction, report, with lcm-spy's decoder on the bus throughout; then the reproduction's targets and the
-# learned force are checked.
+# learned force are checked. lcm-logger, lcm-logplayer and Java are installed by tools/install-deps.sh: the tests are
+# always defined, and fail (never vanish or skip) when a tool is missing.
+# Every test here is RUN_SERIAL: a lockstep pipeline takes both cores. Time on the 2-core machine, alone (ctest
+# --timeout bounds): reduced ~1 min, replay_learner ~40 s, refusals ~1 min, reuse_demos ~50 s, bic ~1 min,
+# logger_fails ~20 s, stage_timeout ~10 s, prepare_auto ~1.5 min.
 include(${CMAKE_SOURCE_DIR}/tests/multiproc/CocarryNetnsTest.cmake)
-find_program(LCM_LOGGER lcm-logger)
-if(LCM_LOGGER)
-  cocarry_add_netns_test(pipeline.reduced
-    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_reduced.sh ${CMAKE_CURRENT_SOURCE_DIR}/scenario_short.yaml
-            ${CMAKE_BINARY_DIR}/cocarry_types.jar
+set(_short ${CMAKE_CURRENT_SOURCE_DIR}/scenario_short.yaml)
+set(_run ${CMAKE_CURRENT_BINARY_DIR}/run)
+cocarry_add_netns_test(pipeline.reduced
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_reduced.sh ${_short} ${CMAKE_BINARY_DIR}/cocarry_types.jar
+  TIMEOUT 900 LABELS "pipeline")
+set_tests_properties(pipeline.reduced PROPERTIES RUN_SERIAL TRUE FIXTURES_SETUP pipeline_run)
+# The captured demonstration logs, trained again offline and replayed through LCM's file:// provider to a live
+# learner: the same models as cocarry-run's, always compared.
+cocarry_add_netns_test(pipeline.replay_learner
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/replay_learner.sh ${_run} 100
+  TIMEOUT 600 LABELS "pipeline")
+set_tests_properties(pipeline.replay_learner PROPERTIES FIXTURES_REQUIRED pipeline_run RUN_SERIAL TRUE)
+# Scenarios the robot cannot do: a clear message, exit 1, nothing recorded.
+cocarry_add_netns_test(pipeline.refusals
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/refusals.sh ${CMAKE_SOURCE_DIR}
+  TIMEOUT 300 LABELS "pipeline")
+set_tests_properties(pipeline.refusals PROPERTIES RUN_SERIAL TRUE)
+# cocarry-run's options and failure paths (options.sh says what each checks).
+foreach(case reuse bic)
+  cocarry_add_netns_test(pipeline.${case}
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/options.sh ${case} ${_short} ${_run}
+    TIMEOUT 600 LABELS "pipeline")
+  set_tests_properties(pipeline.${case} PROPERTIES FIXTURES_REQUIRED pipeline_run RUN_SERIAL TRUE)
+endforeach()
+foreach(case logger_fails stage_timeout prepare)
+  cocarry_add_netns_test(pipeline.${case}
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/options.sh ${case} ${_short}
     TIMEOUT 900 LABELS "pipeline")
-  set_tests_properties(pipeline.reduced PROPERTIES RUN_SERIAL TRUE FIXTURES_SETUP pipeline_run)
-  # The captured demonstration logs, trained again offline and replayed by lcm-logplayer to a live learner: the same
-  # models as cocarry-run's.
-  find_program(LCM_LOGPLAYER lcm-logplayer)
-  if(LCM_LOGPLAYER)
-    cocarry_add_netns_test(pipeline.replay_learner
-      COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/replay_learner.sh ${CMAKE_CURRENT_BINARY_DIR}/run 100
-      TIMEOUT 600 LABELS "pipeline")
-    set_tests_properties(pipeline.replay_learner PROPERTIES FIXTURES_REQUIRED pipeline_run RUN_SERIAL TRUE)
-  endif()
-  # Scenarios the robot cannot do: a clear message, exit 1, nothing recorded.
-  cocarry_add_netns_test(pipeline.refusals
-    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/refusals.sh ${CMAKE_SOURCE_DIR}
-    TIMEOUT 300 LABELS "pipeline")
-endif()
+  set_tests_properties(pipeline.${case} PROPERTIES RUN_SERIAL TRUE)
+endforeach()

@@ -1,6 +1,8 @@
 #!/usr/bin/python3
 """Checks a reduced cocarry-run (tests/pipeline/scenario_short.yaml): every stage ran, the reproduction reached its
-targets (lift within 1 cm, carry x and y each within 5 cm), and the learned demonstrator force has the right sign and magnitude
+targets (lift within 1 cm, carry x and y each within 5 cm, the force MAE of lifting and lowering and the carry's
+velocity MAE within the paper's worst cases, 8.35 % and 12.1 %: read from the report's figures and compared here, and
+every target the report itself lists must be met), and the learned demonstrator force has the right sign and magnitude
 (the robot side's share of the weight, m g (1 - user share) = m g / 2, as the stable support force, within 30 %:
 the demonstrator's lead and the observer's lag make it differ, the sign and order of magnitude must not).
 Usage: check_pipeline.py RUN_DIR"""
@@ -11,7 +13,11 @@ import sys
 
 run = sys.argv[1]
 rep = json.load(open(os.path.join(run, "report.json")))
-ok = True
+FORCE_PCT, VEL_PCT = 8.35, 12.1  # the paper's worst cases (Xing et al. 2020, Sec. IV-C), as tools/plots/report.py
+ok = bool(rep["payloads"])
+if not ok:
+    print("FAIL: the report lists no payload")
+nan = float("nan")
 for p in rep["payloads"]:
     m = p["payload_kg"]
     support = p.get("support_force_N", float("nan"))
@@ -25,11 +31,24 @@ for p in rep["payloads"]:
         "carry y within 5 cm": p["targets"]["y_within_5cm"],
         "support force up, within 30 %% of m g / 2 = %.2f N" % expect: support > 0 and abs(support - expect) <= 0.3 * expect,
         "demonstrations lifted within 1 cm": abs(p["demo_lift_height_m"] - p["target_lift_m"]) <= 0.01,
+        # The MAE figures themselves (a missing figure is a failure: NaN compares false).
+        "lift force MAE <= %.2f %%" % FORCE_PCT: p.get("lift_force_mae_pct", nan) <= FORCE_PCT,
+        "lower force MAE <= %.2f %%" % FORCE_PCT: p.get("lower_force_mae_pct", nan) <= FORCE_PCT,
+        "carry velocity MAE <= %.1f %%" % VEL_PCT: p.get("vel_mae_pct", nan) <= VEL_PCT,
     }
+    # Every target the report computes (whatever it adds later) must be met, and it must list the MAE targets.
+    for name in ("force_mae_le_8.35pct", "vel_mae_le_12.1pct"):
+        checks["report lists target %s" % name] = name in p["targets"]
+    for name, met in sorted(p["targets"].items()):
+        checks["report: target %s met" % name] = bool(met)
     print("%g kg: lift %.1f cm, dx %.3f m, dy %.3f m, support force %.2f N, force MAE lift %.1f %%, velocity MAE %.1f %%" % (
-        m, 100 * p.get("lift_height_m", float("nan")), p.get("dx_m", float("nan")), p.get("dy_m", float("nan")), support,
-        p.get("lift_force_mae_pct", float("nan")), p.get("vel_mae_pct", float("nan"))))
+        m, 100 * p.get("lift_height_m", nan), p.get("dx_m", nan), p.get("dy_m", nan), support,
+        p.get("lift_force_mae_pct", nan), p.get("vel_mae_pct", nan)))
+    print("    force MAE lower %.1f %%" % p.get("lower_force_mae_pct", nan))
     for name, good in checks.items():
         print("  %s %s" % ("PASS" if good else "FAIL", name))
         ok = ok and good
+if not rep.get("all_targets_met", False):
+    print("  FAIL the report says a target was missed (all_targets_met false)")
+    ok = False
 sys.exit(0 if ok else 1)

@@ -2,8 +2,8 @@
 # Multi-process test (inside a private network namespace, see CocarryNetnsTest.cmake), on the run folder the
 # pipeline.reduced test leaves (ctest fixture): the demonstration logs that lcm-logger captured
 #  1. train again offline (cocarry-learner --logs, as cocarry-run does): the same models, bit for bit;
-#  2. replay each log with the stock lcm-logplayer to a live cocarry-learner (--live): the same models, bit for bit,
-#     when no message was lost on the way (the learner's HEALTH and its report count what it dropped).
+#  2. replay the logs through LCM's file:// provider into a live cocarry-learner (--live --lcm-url file://...): the
+#     same gaps as the logs have and the same models, bit for bit, always compared (the provider cannot drop).
 set -euo pipefail
 RUN=${1:?usage: replay_learner.sh RUN_DIR [SEED]}
 SEED=${2:-100}
@@ -23,35 +23,32 @@ echo "--- 1. offline training again from $N logs in $LOGS"
 cocarry-learner --logs "$LOGS" --out "$WORK/offline" $ARGS >"$WORK/offline.txt" 2>&1 || { cat "$WORK/offline.txt"; fail "offline training failed"; }
 /usr/bin/python3 "$HERE/compare_models.py" "$RUN/models/$TAG" "$WORK/offline" || fail "offline retraining gave other models"
 
-echo "--- 2. lcm-logplayer -> live cocarry-learner"
-# The learner's three channels only, slower than recorded (the logs' timestamps are the wall clock of a lockstep run,
-# 3-5x faster than simulated time: all channels at -s 4 lost 9 of 41 490 states, the three at -s 2 lost 26, under a
-# parallel ctest; the receive buffer is capped at net.core.rmem_max = 4 MB). Whatever the live learner misses beyond
-# the logs' own gaps was lost on the way: it must say so; the models are compared bit for bit when nothing was.
-live_replay() {  # speed -> prints the live learner's total missing states
-  cat >"$WORK/player.sh" <<PLAY
-for f in $LOGS/*.lcmlog; do lcm-logplayer -s $1 -e '^(STATE|DEMO_HANDLE_FT|WRENCH_ESTIMATE)\$' "\$f"; sleep 3; done
-PLAY
-  rm -rf "$WORK/live"
-  cocarry-launch --until cocarry-learner \
-    --proc "cocarry-learner=cocarry-learner --live --live-demos $N --live-gap-s 1.5 --live-timeout-s 400 --out $WORK/live $ARGS" \
-    --proc "player:nowait,optional=sh $WORK/player.sh" >"$WORK/live.txt" 2>&1 || { tail -40 "$WORK/live.txt" >&2; fail "live learner failed"; }
-  grep -E "^cocarry-learner: (live|warning)" "$WORK/live.txt" >&2 || true
-  grep -o 'live collection done: [0-9]*' "$WORK/live.txt" | awk '{print $4}'
-}
+echo "--- 2. the logs through LCM's file:// provider -> live cocarry-learner (--live, its own bus URL)"
+# A replay that cannot lose a state: the file provider hands every event of the log to the learner's handlers inside
+# its own handle() call (no socket, no subscription queue in between), so the live learner must see exactly what the
+# logs hold and train exactly the same models; the comparison always happens. The logs are merged into one (the
+# learner's three channels) with a 6 s jump of the time stamps between two demonstrations: played at speed=1 (the
+# recording's own pace) the provider waits there, and that silence (> --live-gap-s 1.5 s, and > the inbox's 0.5 s
+# restarted-sender rule, each demonstration's plant numbering its states from 0) ends a live demonstration. If the
+# learner fell more than 4 s behind the recording's pace the gap would shrink: it would then merge or drop a
+# demonstration and fail (timeout, or other models), never pass silently.
+/usr/bin/python3 "$HERE/merge_logs.py" "$WORK/all.lcmlog" --gap-s 6 --channels 'STATE|DEMO_HANDLE_FT|WRENCH_ESTIMATE' \
+  "$LOGS"/*.lcmlog || fail "could not merge the logs"
+span_s=$(/usr/bin/python3 -c "
+import struct,sys
+d=open(sys.argv[1],'rb').read(); h=struct.Struct('>IqqII'); p=0; t=[]
+while p < len(d):
+    s,n,u,c,l=h.unpack_from(d,p); t.append(u); p+=h.size+c+l
+print(int((t[-1]-t[0])/1e6)+1)" "$WORK/all.lcmlog")
+echo "merged log spans ${span_s} s at speed=1"
+cocarry-learner --live --live-demos "$N" --live-gap-s 1.5 --live-timeout-s $((2 * span_s + 120)) \
+  --lcm-url "file://$WORK/all.lcmlog?speed=1" --out "$WORK/live" $ARGS >"$WORK/live.txt" 2>&1 ||
+  { tail -40 "$WORK/live.txt" >&2; fail "live learner on the file:// replay failed"; }
+grep -E "^cocarry-learner: (live|warning|demonstration)" "$WORK/live.txt" || true
+live=$(grep -o 'live collection done: [0-9]*' "$WORK/live.txt" | awk '{print $4}')
+[[ -n "$live" ]] || fail "the live learner reported no total"
 in_logs=$(grep -o '[0-9]* STATE messages missing' "$WORK/offline.txt" | awk '{s += $1} END {print s + 0}')
-for speed in 0.5 0.25; do
-  live=$(live_replay $speed)
-  [[ -n "$live" ]] || fail "the live learner reported no total"
-  echo "replay at -s $speed: STATE messages missing: $in_logs in the logs, $live in the live collection"
-  [[ "$live" -ge "$in_logs" ]] || fail "the live learner reports fewer gaps than the logs have"
-  [[ "$live" -eq "$in_logs" ]] && break
-done
-if [[ "$live" -gt "$in_logs" ]]; then
-  grep -q "warning: live-.* lost" "$WORK/live.txt" || fail "states were lost on the way and the learner did not warn"
-  echo "NOTE: $((live - in_logs)) states lost on the way at both speeds (machine load): the learner warned; models not compared"
-  echo "PASS"
-  exit 0
-fi
+echo "STATE messages missing: $in_logs in the logs (lcm-logger's), $live in the live collection"
+[[ "$live" -eq "$in_logs" ]] || fail "the live learner saw other gaps than the logs hold ($live vs $in_logs): a replay through the file provider loses nothing"
 /usr/bin/python3 "$HERE/compare_models.py" "$RUN/models/$TAG" "$WORK/live" || fail "the live learner on the replayed logs gave other models"
 echo "PASS"

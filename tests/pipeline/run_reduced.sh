@@ -14,27 +14,28 @@ rm -rf run spy.txt spy.err
 # Every channel a run uses (FAULT, CONTROLLER_MODE and SIM_CONTROL carry events that a clean run does not have;
 # tests/faults sends them).
 EXPECT=STATE,COMMAND,FT_SENSOR,DEMO_HANDLE_FT,GROUND_TRUTH,WRENCH_ESTIMATE,TASK_STATUS,HEALTH,GMM_MODEL
-spy=
-if command -v java >/dev/null && [[ -f $JAR && -f /usr/share/java/lcm.jar ]]; then
-  CLASSPATH="$JAR:/usr/share/java/lcm.jar:/usr/share/java/jchart2d.jar" \
-    nice -n 19 java -XX:TieredStopAtLevel=1 -XX:CICompilerCount=1 "$HERE/../multiproc/SpyDecode.java" --expect "$EXPECT" >spy.txt 2>spy.err &
-  spy=$!
-  for _ in $(seq 300); do grep -q "listening" spy.txt 2>/dev/null && break; sleep 0.1; done
-  grep -q "listening" spy.txt || fail "SpyDecode did not start: $(tail -5 spy.err)"
-else
-  echo "NOTE: java, lcm.jar or $JAR missing: the decode check is skipped (the run is checked all the same)"
-fi
+# The decode check is part of the claim: without Java, lcm.jar or the types jar the test fails (tools/install-deps.sh
+# installs them; the build makes the jar).
+command -v java >/dev/null || fail "java not found (tools/install-deps.sh installs default-jdk-headless)"
+[[ -f /usr/share/java/lcm.jar ]] || fail "/usr/share/java/lcm.jar not found (tools/install-deps.sh installs liblcm-java)"
+[[ -f /usr/share/java/jchart2d.jar ]] || fail "/usr/share/java/jchart2d.jar not found (libjchart2d-java)"
+[[ -f $JAR ]] || fail "types jar $JAR not found (the build makes it)"
+CLASSPATH="$JAR:/usr/share/java/lcm.jar:/usr/share/java/jchart2d.jar" \
+  nice -n 19 java -XX:TieredStopAtLevel=1 -XX:CICompilerCount=1 "$HERE/../multiproc/SpyDecode.java" --expect "$EXPECT" >spy.txt 2>spy.err &
+spy=$!
+for _ in $(seq 300); do grep -q "listening" spy.txt 2>/dev/null && break; sleep 0.1; done
+grep -q "listening" spy.txt || fail "SpyDecode did not start: $(tail -5 spy.err)"
 cocarry-run --scenario "$SCENARIO" --out run --no-plots --stage-timeout-s 300 2>&1 | tee run.txt
 rc=${PIPESTATUS[0]}
-if [[ -n $spy ]]; then
-  kill -TERM "$spy"
-  wait "$spy"
-  spy_rc=$?
-  echo "--- lcm-spy's decoder on the bus during the run:"
-  cat spy.txt
-  [[ $spy_rc -eq 0 ]] || fail "a message on the bus was not decodable the way lcm-spy decodes it"
-fi
-[[ $rc -le 3 ]] || fail "cocarry-run exited $rc"
+kill -TERM "$spy"
+wait "$spy"
+spy_rc=$?
+echo "--- lcm-spy's decoder on the bus during the run:"
+cat spy.txt
+[[ $spy_rc -eq 0 ]] || fail "a message on the bus was not decodable the way lcm-spy decodes it"
+# 0: every stage ran and the report found every target met; 3: a target was missed (the report names it); 1: a stage
+# failed. Only 0 passes; check_pipeline.py below prints which target was missed either way.
+[[ -f run/report.json ]] || fail "cocarry-run exited $rc and wrote no run/report.json"
 # What lcm-logger missed, by STATE's sequence numbers: the learner must count and report it per log. How much is
 # lost depends on the machine's load, so it is printed, not asserted (the stock logger keeps LCM's default
 # 30-message subscription queue and cannot be told otherwise: measured 0-0.1 % of ~41 500 states per demonstration
@@ -42,4 +43,6 @@ fi
 grep -E "lcmlog: .* STATE messages missing" run.txt >/dev/null || fail "the learner did not report the logs' sequence gaps"
 sed -nE 's/.*lcmlog: [0-9]+ events, ([0-9]+) samples.* ([0-9]+) STATE messages missing.*/\1 \2/p' run.txt |
   awk '{ printf "NOTE: lcm-logger missed %d of %d states (%.3f %%)\n", $2, $1 + $2, 100 * $2 / ($1 + $2) }'
-/usr/bin/python3 "$HERE/check_pipeline.py" run
+/usr/bin/python3 "$HERE/check_pipeline.py" run || fail "the report's checks failed (see above)"
+[[ $rc -eq 0 ]] || fail "cocarry-run exited $rc (3: the report says a target was missed)"
+echo PASS
