@@ -10,7 +10,7 @@
 #                                      (the controller re-seeds from the new plant's state, from rest)
 #   t=16 s  task -> ADMITTANCE; t=18 s kill -9 the observer -> the controller reports stale_wrench and commands
 #                                      zero; the restarted observer's estimates resume it
-# At the end every process is alive (HEALTH in the last 2.5 s), each was seen with two pids, every fault raised by a
+# At the end every process is alive (a HEALTH after the end of the watch - 1 s, waited for up to 10 s), each was seen with two pids, every fault raised by a
 # survivor was cleared, and the task reached its targets after the restarts.
 #
 #   kill_restart.sh BIN_DIR
