@@ -20,10 +20,15 @@ add_custom_command(
   COMMENT "lcm-gen: C++ headers")
 add_custom_target(cocarry_lcmtypes_cpp DEPENDS ${cpp_headers})
 
+# The generated headers alone, for the constants of the messages (util/vocabulary.hpp) in libraries off the bus:
+# their only LCM dependency is the header-only lcm_coretypes.h.
+add_library(cocarry_lcmtypes_headers INTERFACE)
+add_dependencies(cocarry_lcmtypes_headers cocarry_lcmtypes_cpp)
+target_include_directories(cocarry_lcmtypes_headers SYSTEM INTERFACE ${LCM_CPP_DIR} ${LCM_INCLUDE_DIRS})
+
 add_library(cocarry_lcmtypes INTERFACE)
 add_dependencies(cocarry_lcmtypes cocarry_lcmtypes_cpp)
-target_include_directories(cocarry_lcmtypes SYSTEM INTERFACE ${LCM_CPP_DIR})
-target_link_libraries(cocarry_lcmtypes INTERFACE PkgConfig::LCM)
+target_link_libraries(cocarry_lcmtypes INTERFACE cocarry_lcmtypes_headers PkgConfig::LCM)
 
 # Java jar for lcm-spy.
 execute_process(COMMAND pkg-config --variable=classpath lcm-java

@@ -41,6 +41,7 @@
 #include "session/session.hpp"
 #include "sim/src/plant.hpp"
 #include "sim/src/scenario.hpp"
+#include "util/limits.hpp"
 
 using namespace cocarry;
 using json = nlohmann::json;
@@ -405,7 +406,7 @@ int main(int argc, char** argv) {
           out["runs"].push_back(runNoListener(c, o));
         }
     bus::BusOptions lo = bo;
-    lo.url = bus::withRecvBuffer(bus::resolveUrl(bo, nullptr), 8 << 20);
+    lo.url = bus::withRecvBuffer(bus::resolveUrl(bo, nullptr), kLargeRecvBufBytes);
     bus::Bus bus(lo);
     bus::ProcessMonitor monitor(bus, "cocarry-bench-loop");
     Listener L(bus);

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "util/error.hpp"
+
 namespace cocarry::bus {
 
 /// The LCM wire encoding of a message (what publish sends, what a log event holds).
@@ -18,10 +20,7 @@ std::vector<uint8_t> encode(const T& m) {
   return b;
 }
 
-class BusError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+using cocarry::BusError;
 
 /// The default URL keeps traffic on this host (ttl=0).
 constexpr const char* kDefaultUrl = "udpm://239.255.76.67:7667?ttl=0";

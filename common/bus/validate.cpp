@@ -15,6 +15,9 @@
 #include <cocarry/sim_control_t.hpp>
 #include <cocarry/task_status_t.hpp>
 #include <cocarry/wrench_estimate_t.hpp>
+#include <sstream>
+
+#include "util/limits.hpp"
 
 namespace cocarry::bus {
 namespace {
@@ -99,7 +102,11 @@ bool validate<controller_mode_t>(const controller_mode_t& m, std::string& why) {
 template <>
 bool validate<sim_control_t>(const sim_control_t& m, std::string& why) {
   if (!nonNegativeTime(m.utime, why) || !finite(m.payload_kg, "payload_kg", why)) return false;
-  if (m.payload_kg < 0 || m.payload_kg > 8) return (why = "payload_kg outside 0..8", false);
+  if (m.payload_kg < 0 || m.payload_kg > kMaxObjectMass) {
+    std::ostringstream o;
+    o << "payload_kg outside 0.." << kMaxObjectMass;
+    return (why = o.str(), false);
+  }
   if (m.action < sim_control_t::ACTION_ATTACH_PAYLOAD || m.action > sim_control_t::ACTION_STOP_SCRIPT)
     return (why = "unknown action", false);
   return true;

@@ -7,6 +7,8 @@
 #include <Eigen/Core>
 #include <array>
 
+#include "util/limits.hpp"
+
 namespace cocarry {
 
 struct AdmittanceParams {
@@ -14,7 +16,7 @@ struct AdmittanceParams {
   Eigen::Vector3d psi{200, 200, 400};     // Psi [N s/m]
   Eigen::Vector3d gamma{0, 0, 0};         // Gamma [N/m]
   double deadband = 0.3;                  // [N]
-  double dt = 1e-3;                       // [s]
+  double dt = kControlDt;                 // [s]: the controller's ControllerParams::dt
   void validate() const;
 };
 

@@ -4,21 +4,6 @@
 
 namespace cocarry {
 
-const char* reproStageName(int stage) {
-  switch (stage) {
-    case kReproLift:
-      return "lift";
-    case kReproCarry:
-      return "carry";
-    case kReproLower:
-      return "lower";
-    case kReproDone:
-      return "done";
-    default:
-      return "none";
-  }
-}
-
 void ReproductionParams::validate() const {
   if (!(tolerance_z > 0) || !(tolerance_xy > 0)) throw InputError("reproduction tolerances must be positive");
   if (!(settle_speed >= 0) || !std::isfinite(settle_speed))

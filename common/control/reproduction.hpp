@@ -19,8 +19,13 @@
 
 namespace cocarry {
 
-enum ReproStage : int { kReproNone = 0, kReproLift = 1, kReproCarry = 2, kReproLower = 3, kReproDone = 4 };
-const char* reproStageName(int stage);
+/// The reproduction's stages: util/vocabulary.hpp's (named by stageName).
+constexpr Stage kReproNone = kStageIdle, kReproLift = kStageLift, kReproCarry = kStageCarry, kReproLower = kStageLower,
+                kReproDone = kStageDone;
+/// Kept for callers not yet moved to stageName (util/vocabulary.hpp), which it is.
+inline const char* reproStageName(int stage) {
+  return stageName(stage);
+}
 
 struct ReproductionParams {
   double tolerance_z = 0.003;   // lift/lower target reached when within this [m]

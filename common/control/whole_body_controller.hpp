@@ -18,10 +18,9 @@
 #include "model/force_capability.hpp"
 #include "model/pseudoinverse.hpp"
 #include "model/robot_state.hpp"
+#include "util/vocabulary.hpp"
 
 namespace cocarry {
-
-enum class ControlMode { Idle = 0, Admittance = 1, Track = 2, Reconfigure = 3, Reproduce = 4, SafeStop = 5 };
 
 enum class StopReason {
   None = 0,
@@ -37,7 +36,7 @@ const char* toString(StopReason r);
 const char* toString(ControlMode m);
 
 struct ControllerParams {
-  double dt = 1e-3;             // loop period [s]
+  double dt = kControlDt;       // loop period [s] (admittance.dt must equal it)
   AdmittanceParams admittance;  // eq. (2)
   double k_x = 50.0;            // position gain K_x [1/s]
   double k_o = 50.0;            // orientation gain K_o [1/s]
@@ -73,7 +72,7 @@ struct PolicyOutput {
   std::array<bool, 3> compliant{{false, false, false}};    // axes driven by the admittance
   bool done = false;
   // Status, for TASK_STATUS and reports.
-  int stage = 0;                                     // policy-defined stage code (0: none)
+  int stage = kStageIdle;                            // policy-defined stage code (kStageIdle: none)
   double stage_time = 0, stage_max = 0;              // [s]
   Eigen::Vector3d target = Eigen::Vector3d::Zero();  // current stage target [m]
   bool fallback = false;                             // a learned model was queried far from its data

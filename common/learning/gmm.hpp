@@ -10,19 +10,24 @@
 #include <vector>
 
 #include "util/parse.hpp"
+#include "util/vocabulary.hpp"
 
 namespace cocarry::learning {
 
 /// Thrown for an invalid model (bad sizes, non-finite values, priors not summing to 1, covariance not
 /// symmetric positive definite...). The message names the field, e.g. "field 'covariances[2]': ...".
-class ModelError : public cocarry::InputError {
- public:
-  using cocarry::InputError::InputError;
-};
+using cocarry::ModelError;
 
-/// Stage codes, as in the LCM gmm_model_t message (0 = not specified).
-enum Stage : int { kStageUnspecified = 0, kStageLift = 1, kStageCarry = 2, kStageLower = 3 };
-enum ImpedanceForm : int { kImpedancePaper = 0, kImpedanceBiased = 1 };
+/// Stage codes (util/vocabulary.hpp, the gmm_model_t message's; kStageIdle: not specified).
+using cocarry::kStageCarry;
+using cocarry::kStageIdle;
+using cocarry::kStageLift;
+using cocarry::kStageLower;
+using cocarry::Stage;
+enum ImpedanceForm : int {
+  kImpedancePaper = gmm_model_t::IMPEDANCE_PAPER,
+  kImpedanceBiased = gmm_model_t::IMPEDANCE_BIASED,
+};
 
 /// A trained Gaussian mixture for one task stage, in ORIGINAL units (means in dim_units, covariances in
 /// dim_units^2). norm_offset/norm_scale document the per-dimension standardisation used during fitting
@@ -38,7 +43,7 @@ struct GmmModel {
   Eigen::VectorXd stiffness;                 ///< K stiffnesses [N/m] (lifting/lowering) or empty
   std::vector<int> inputs;                   ///< GMR input dims / position dims of the impedance model
   std::vector<int> outputs;                  ///< GMR output dims / force dims of the impedance model
-  int stage = kStageUnspecified;             ///< Stage code
+  int stage = kStageIdle;                    ///< Stage code
   /// Impedance model form (lifting/lowering): kImpedancePaper f = sum_k w_k K_k (mu_k^x - x), eq. (9);
   /// kImpedanceBiased f = sum_k w_k (mu_k^f + K_k (mu_k^x - x)), the component's mean force as a feed-forward
   /// (needed to reproduce a one-signed force such as weight support; see stiffness.hpp).

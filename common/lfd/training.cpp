@@ -11,19 +11,6 @@
 namespace cocarry::lfd {
 namespace {
 
-const char* stageName(int stage) {
-  switch (stage) {
-    case learning::kStageLift:
-      return "lift";
-    case learning::kStageCarry:
-      return "carry";
-    case learning::kStageLower:
-      return "lower";
-    default:
-      return "?";
-  }
-}
-
 const double* interval(const Segments& s, int stage) {
   return stage == learning::kStageLift ? s.lift : stage == learning::kStageCarry ? s.carry : s.lower;
 }
@@ -102,7 +89,7 @@ TrainResult trainStages(const std::vector<Demonstration>& demos, const std::vect
     for (int st = 1; st <= 3; ++st) checkInterval(demos[d], segments[d], st);
   }
 
-  for (int stage = 1; stage <= 3; ++stage) {
+  for (int stage = kStageLift; stage <= kStageLower; ++stage) {
     const auto t_stage = Clock::now();
     const bool carry = stage == learning::kStageCarry;
     StageReport rep;

@@ -28,7 +28,7 @@ struct TrainOptions {
   bool stiffness_non_negative = true;  ///< NNLS (K_k >= 0) or unconstrained least squares
   /// Impedance form of lifting/lowering: learning::kImpedanceBiased (default: the components' mean force as a
   /// feed-forward, so the learned force can support the load) or learning::kImpedancePaper (eq. 9 as printed).
-  int impedance_form = 1;
+  int impedance_form = learning::kImpedanceBiased;
   void validate() const;  ///< throws InputError naming the field
 };
 

@@ -2,6 +2,7 @@
 // Forward kinematics, geometric Jacobian and gravity torques of the 7-DOF arm, in the arm-base frame.
 // Built once from a RobotModel (the URDF); evaluations allocate nothing.
 #include "model/robot_model.hpp"
+#include "util/limits.hpp"
 
 namespace cocarry {
 
@@ -17,7 +18,7 @@ struct ArmState {
 struct GravityOptions {
   bool include_tool = true;  // sensor + gripper bodies from the URDF
   double payload_kg = 0.0;   // point mass at the tool frame [kg]
-  double g = 9.81;           // [m/s^2], acting along -z of the arm base (upright mount)
+  double g = kGravity;       // [m/s^2], acting along -z of the arm base (upright mount)
 };
 
 class ArmKinematics {

@@ -15,8 +15,8 @@ struct CapabilityParams {
   double alpha = 600.0;
   double w1 = 0.6;
   double w2 = 0.4;
-  GravityOptions gravity{false, 0.0, 9.81};  // the arm's own gravity (tool excluded by default, as eq. 5)
-  double fd_step = 1e-7;                     // forward-difference step [rad]
+  GravityOptions gravity{false, 0.0, kGravity};  // the arm's own gravity (tool excluded by default, as eq. 5)
+  double fd_step = 1e-7;                         // forward-difference step [rad]
 };
 
 struct CapabilityValue {

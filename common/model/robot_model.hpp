@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "util/error.hpp"
+
 namespace cocarry {
 
 constexpr int kNumWheels = 4;
@@ -22,11 +24,6 @@ using Matrix6x11d = Eigen::Matrix<double, 6, 11>;
 using Matrix3x11d = Eigen::Matrix<double, 3, 11>;
 using Matrix11d = Eigen::Matrix<double, 11, 11>;
 using Vector6d = Eigen::Matrix<double, 6, 1>;
-
-class ModelError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 /// Mass and centre of mass of a rigid body, in some link frame.
 struct PointMass {

@@ -11,16 +11,17 @@
 // (< 0.1 m/s, < 1 m/s^2); their effect is measured against ground truth in the tests (RMS during motion).
 // The part of r that no flange wrench explains (||r - J^T F||) is reported as the residual norm.
 #include "model/robot_state.hpp"
+#include "util/limits.hpp"
 
 namespace cocarry {
 
 struct ObserverParams {
   double cutoff_hz = 20.0;           // low-pass cut-off [Hz]
-  double dt = 1e-3;                  // sample period [s]
+  double dt = kControlDt;            // sample period [s]: the plant's step
   double damping = 0.02;             // lambda_max of the damped pseudoinverse (see model/pseudoinverse.hpp)
   double singular_threshold = 0.02;  // smallest singular value of J_m below which damping starts
   bool include_tool = true;          // the tool (sensor, gripper) is part of the model, not an external load
-  double g = 9.81;                   // [m/s^2]
+  double g = kGravity;               // [m/s^2]: the plant's gravity
   void validate() const;
 };
 

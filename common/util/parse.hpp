@@ -1,16 +1,12 @@
 #pragma once
 // Strict parsing of numbers and number lists from user input (command line, CSV, config).
-// Every function throws cocarry::InputError with a message naming what was wrong.
-#include <stdexcept>
+// Every function throws cocarry::InputError (util/error.hpp) with a message naming what was wrong.
 #include <string>
 #include <vector>
 
-namespace cocarry {
+#include "util/error.hpp"
 
-class InputError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+namespace cocarry {
 
 // Parses a whole string as a finite double ("1e-3", "-2"); rejects trailing junk, empty, nan, inf.
 double parseDouble(const std::string& text, const std::string& what);

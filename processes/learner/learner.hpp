@@ -12,6 +12,7 @@
 #include "lfd/segmentation.hpp"
 #include "lfd/training.hpp"
 #include "log_loader.hpp"
+#include "util/limits.hpp"
 
 namespace cocarry::learner {
 
@@ -20,12 +21,12 @@ struct LearnerOptions {
   std::string models_dir;         ///< --models: publish saved models, no training
   bool live = false;              ///< collect demonstrations from the bus
   int live_demos = 0;
-  double live_gap_s = 2.0;                ///< a demonstration ends when DEMO_HANDLE_FT stops for this long [s]
-  double live_timeout_s = 0.0;            ///< give up collecting after this long (0: never) [s]
-  int64_t live_recv_buf_bytes = 8388608;  ///< socket receive buffer asked for in live mode [bytes]
-  std::string segments_file;              ///< manual segments (override per source)
-  std::string out_dir;                    ///< lift.json, carry.json, lower.json, training_report.json, segments.csv
-  bool skip_bad = false;                  ///< skip a log that is not a usable demonstration (with a warning)
+  double live_gap_s = 2.0;      ///< a demonstration ends when DEMO_HANDLE_FT stops for this long [s]
+  double live_timeout_s = 0.0;  ///< give up collecting after this long (0: never) [s]
+  int64_t live_recv_buf_bytes = kLargeRecvBufBytes;  ///< socket receive buffer asked for in live mode [bytes]
+  std::string segments_file;                         ///< manual segments (override per source)
+  std::string out_dir;    ///< lift.json, carry.json, lower.json, training_report.json, segments.csv
+  bool skip_bad = false;  ///< skip a log that is not a usable demonstration (with a warning)
   bool publish = false;
   double republish_s = 1.0;
   double publish_for_s = 0.0;  ///< 0: until SIGINT/SIGTERM

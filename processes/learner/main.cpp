@@ -1,5 +1,5 @@
 // cocarry-learner: trains the lift / carry / lower models from demonstration logs (or live demonstrations) and
-// ships them to the controller on GMM_MODEL.
+// ships them to the controller on GMM_MODEL. Exit status: 0 ok, 1 any error (kExitFailure).
 #include <iostream>
 
 #include "bus/cli.hpp"
@@ -17,7 +17,8 @@ int main(int argc, char** argv) {
   learner::LearnerOptions o;
   o.urdf = defaultUrdfPath();
   o.out_dir = "learner-out";
-  std::string velocity = "jacobian", bic_range;
+  std::string velocity = o.load.assemble.velocity == lfd::VelocitySource::FiniteDifference ? "fd" : "jacobian",
+              bic_range;
   int64_t version = -1;
   bus::addBusOptions(app, o.bus);
   bus::addConfigOption(app);
@@ -33,7 +34,9 @@ int main(int argc, char** argv) {
   app.add_option("--k-carry", o.train.k_carry, "GMM components, carry")->capture_default_str();
   app.add_option("--k-lower", o.train.k_lower, "GMM components, lower")->capture_default_str();
   app.add_flag("--bic", o.train.use_bic, "choose K per stage by BIC (see --bic-range)");
-  app.add_option("--bic-range", bic_range, "K range for --bic, KMIN:KMAX (default 2:15)");
+  app.add_option("--bic-range", bic_range,
+                 "K range for --bic, KMIN:KMAX (default " + std::to_string(o.train.bic_k_min) + ":" +
+                     std::to_string(o.train.bic_k_max) + ")");
   app.add_option("--seed", o.train.seed, "GMM fitting seed")->capture_default_str();
   app.add_option("--restarts", o.train.base.restarts, "EM restarts per fit")->capture_default_str();
   app.add_option("--sample-rate-hz", o.train.sample_rate_hz, "training data rate (the 1 kHz stream is downsampled)")
@@ -41,12 +44,14 @@ int main(int argc, char** argv) {
   app.add_option("--min-samples-per-component", o.train.min_samples_per_component,
                  "a stage needs at least this many samples per component")
       ->capture_default_str();
-  static std::string impedance = "biased";
+  static std::string impedance = o.train.impedance_form == learning::kImpedancePaper ? "paper" : "biased";
   app.add_option("--impedance", impedance,
                  "impedance form of lifting/lowering: biased (components' mean force as feed-forward; default) or "
                  "paper (eq. 9 as printed: cannot hold a one-signed support force)")
       ->check(CLI::IsMember({"biased", "paper"}))
-      ->each([&o](const std::string& v) { o.train.impedance_form = v == "paper" ? 0 : 1; });
+      ->each([&o](const std::string& v) {
+        o.train.impedance_form = v == "paper" ? learning::kImpedancePaper : learning::kImpedanceBiased;
+      });
   app.add_flag("!--stiffness-unconstrained", o.train.stiffness_non_negative,
                "allow negative stiffnesses (default: non-negative least squares)");
   app.add_option("--version", version, "model set version (default: wall time [us], newer run = newer version)");
@@ -99,6 +104,6 @@ int main(int argc, char** argv) {
     return learner::runLearner(o, std::cerr);
   } catch (const std::exception& e) {
     std::cerr << "cocarry-learner: error: " << e.what() << std::endl;
-    return 1;
+    return kExitFailure;
   }
 }

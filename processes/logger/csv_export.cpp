@@ -4,6 +4,7 @@
 #include <fstream>
 #include <functional>
 
+#include "bus/bus.hpp"
 #include "bus/inbox.hpp"
 #include "message_fields.hpp"
 #include "util/parse.hpp"
@@ -114,17 +115,19 @@ std::vector<std::string> exportableTypes() {
 }
 
 std::string typeForChannel(const std::string& channel) {
-  // Longest suffixes first: DEMO_HANDLE_FT before FT, CONTROLLER_MODE before anything shorter.
+  // The channel table's names (bus::Channels without a prefix), longest suffixes first: DEMO_HANDLE_FT before FT,
+  // CONTROLLER_MODE before anything shorter.
+  static const bus::Channels ch;
   static const std::vector<std::pair<std::string, std::string>> suffixes = {
-      {"DEMO_HANDLE_FT", "ft_sensor_t"},
-      {"WRENCH_ESTIMATE", "wrench_estimate_t"},
-      {"CONTROLLER_MODE", "controller_mode_t"},
-      {"GROUND_TRUTH", "ground_truth_t"},
-      {"TASK_STATUS", "task_status_t"},
-      {"SIM_CONTROL", "sim_control_t"},
-      {"FT_SENSOR", "ft_sensor_t"},
-      {"COMMAND", "robot_command_t"},
-      {"STATE", "robot_state_t"},
+      {ch.demo_handle_ft, "ft_sensor_t"},
+      {ch.wrench_estimate, "wrench_estimate_t"},
+      {ch.controller_mode, "controller_mode_t"},
+      {ch.ground_truth, "ground_truth_t"},
+      {ch.task_status, "task_status_t"},
+      {ch.sim_control, "sim_control_t"},
+      {ch.ft_sensor, "ft_sensor_t"},
+      {ch.command, "robot_command_t"},
+      {ch.state, "robot_state_t"},
   };
   for (const auto& [suffix, type] : suffixes)
     if (endsWith(channel, suffix)) return type;

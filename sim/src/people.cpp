@@ -1,7 +1,9 @@
 #include "sim/src/people.hpp"
 
 #include <cmath>
+#include <cocarry/sim_control_t.hpp>
 #include <string>
+#include <utility>
 
 #include "util/parse.hpp"
 
@@ -42,6 +44,41 @@ const char* peopleName(People p) {
       return "user (following)";
   }
   return "?";
+}
+
+namespace {
+const std::pair<const char*, People> kPeopleOptions[] = {{"none", People::None},
+                                                         {"user", People::User},
+                                                         {"follow", People::UserFollowing},
+                                                         {"demo", People::UserAndDemonstrator}};
+}  // namespace
+
+const std::vector<std::string>& peopleOptionNames() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> v;
+    for (const auto& o : kPeopleOptions) v.push_back(o.first);
+    return v;
+  }();
+  return names;
+}
+
+People peopleFromOption(const std::string& name) {
+  for (const auto& o : kPeopleOptions)
+    if (name == o.first) return o.second;
+  std::string known;
+  for (const auto& n : peopleOptionNames()) known += (known.empty() ? "" : ", ") + n;
+  throw InputError("--people: '" + name + "' is not one of " + known);
+}
+
+People peopleFromMessage(int code) {
+  switch (code) {
+    case sim_control_t::PEOPLE_USER:
+      return People::User;
+    case sim_control_t::PEOPLE_USER_AND_DEMONSTRATOR:
+      return People::UserAndDemonstrator;
+    default:
+      return People::None;
+  }
 }
 
 void ScriptConfig::validate() const {
@@ -132,13 +169,13 @@ double CarryScript::stageStart(int stage) const {
   const double lower = carry + (cfg_.carry_duration + cfg_.pause) * k;
   const double done = lower + cfg_.lower_duration * k;
   switch (stage) {
-    case 1:
+    case kStageLift:
       return lift;
-    case 2:
+    case kStageCarry:
       return carry;
-    case 3:
+    case kStageLower:
       return lower;
-    case 4:
+    case kStageDone:
       return done;
     default:
       return 0.0;
@@ -146,7 +183,7 @@ double CarryScript::stageStart(int stage) const {
 }
 
 double CarryScript::duration() const {
-  return stageStart(4);
+  return stageStart(kStageDone);
 }
 
 ScriptTarget CarryScript::at(double t) const {
@@ -154,31 +191,31 @@ ScriptTarget CarryScript::at(double t) const {
   const double h = cfg_.lift_height;
   const Eigen::Vector3d carry(cfg_.carry_dx, cfg_.carry_dy, 0.0);
   ScriptTarget out;
-  if (t < stageStart(1)) {
-    out.stage = 0;
+  if (t < stageStart(kStageLift)) {
+    out.stage = kStageIdle;
     return out;
   }
-  if (t < stageStart(2)) {
+  if (t < stageStart(kStageCarry)) {
     const double T = cfg_.lift_duration * k;
-    const double tau = (t - stageStart(1)) / T;
-    out.stage = 1;
+    const double tau = (t - stageStart(kStageLift)) / T;
+    out.stage = kStageLift;
     out.offset.z() = h * minimumJerk(tau);
     out.velocity.z() = h * minimumJerkRate(tau) / T;
     return out;
   }
-  if (t < stageStart(3)) {
+  if (t < stageStart(kStageLower)) {
     const double T = cfg_.carry_duration * k;
-    const double tau = (t - stageStart(2)) / T;
+    const double tau = (t - stageStart(kStageCarry)) / T;
     const double s = minimumJerk(tau), sd = minimumJerkRate(tau) / T;
-    out.stage = 2;
+    out.stage = kStageCarry;
     out.offset = carry * s + var_.path_bump * std::sin(M_PI * s);
     out.offset.z() += h;
     out.velocity = carry * sd + var_.path_bump * (M_PI * std::cos(M_PI * s) * sd);
     return out;
   }
   const double T = cfg_.lower_duration * k;
-  const double tau = (t - stageStart(3)) / T;
-  out.stage = t < stageStart(4) ? 3 : 4;
+  const double tau = (t - stageStart(kStageLower)) / T;
+  out.stage = t < stageStart(kStageDone) ? kStageLower : kStageDone;
   out.offset = carry;
   out.offset.z() = h * (1.0 - minimumJerk(tau));
   out.velocity.z() = -h * minimumJerkRate(tau) / T;

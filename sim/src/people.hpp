@@ -17,6 +17,10 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <random>
+#include <string>
+#include <vector>
+
+#include "util/vocabulary.hpp"
 
 namespace cocarry::sim {
 
@@ -28,6 +32,13 @@ enum class People {
   UserFollowing,        // a reproduction: the user holds the far end and follows the robot's lead (see PeopleConfig)
 };
 const char* peopleName(People p);
+/// The people modes a command line offers (--people): "none", "user", "follow" (UserFollowing), "demo"
+/// (UserAndDemonstrator).
+const std::vector<std::string>& peopleOptionNames();
+/// The mode of a --people name; throws InputError for a name not in peopleOptionNames().
+People peopleFromOption(const std::string& name);
+/// The mode a sim_control_t START_SCRIPT asks for (its PEOPLE_* constant); an unknown code is People::None.
+People peopleFromMessage(int code);
 /// Whether the user holds the object's far end / the demonstrator guides the tool in this mode.
 bool hasUser(People p);
 bool hasDemonstrator(People p);
@@ -73,7 +84,7 @@ struct ScriptVariation {
 };
 
 struct ScriptTarget {
-  int stage = 0;                                       // 0 idle, 1 lift, 2 carry, 3 lower, 4 done
+  int stage = kStageIdle;                              // util/vocabulary.hpp Stage: idle, lift, carry, lower, done
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();    // displacement from the start position [m]
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // [m/s]
 };
@@ -84,8 +95,8 @@ class CarryScript {
   CarryScript() = default;
   CarryScript(const ScriptConfig& cfg, const ScriptVariation& var);
   ScriptTarget at(double t) const;
-  double duration() const;             // time at which stage 4 (done) begins [s]
-  double stageStart(int stage) const;  // start of stage 1..4 [s]
+  double duration() const;             // time at which kStageDone begins [s]
+  double stageStart(int stage) const;  // start of stage kStageLift..kStageDone [s]
   const ScriptConfig& config() const { return cfg_; }
   const ScriptVariation& variation() const { return var_; }
 

@@ -23,6 +23,7 @@
 
 #include "model/wmm_kinematics.hpp"
 #include "sim/src/people.hpp"
+#include "util/limits.hpp"
 #include "util/parse.hpp"  // InputError
 
 namespace cocarry::sim {
@@ -51,12 +52,12 @@ Vector11d paperQ0();
 /// about 1e-3 rad/s).
 enum class SolverType { Dantzig, PGS };
 
-/// Heaviest object the plant attaches [kg] (the box and grasp model are validated up to this).
-constexpr double kMaxObjectMass = 8.0;
+/// Heaviest object the plant attaches [kg]: util/limits.hpp's.
+using cocarry::kMaxObjectMass;
 
 struct PlantConfig {
   std::string urdf = defaultUrdfPath();
-  double dt = 1e-3;  // [s]
+  double dt = kControlDt;  // [s]
   SolverType solver = SolverType::Dantzig;
   int solver_iterations = 50;      // PGS iterations (also the Dantzig solver's fallback)
   Vector11d q_init = paperQ0();    // [rad] wheels FL, FR, RL, RR then arm q1..q7
@@ -71,7 +72,7 @@ struct PlantConfig {
   double handle_force_noise = 0.05;   // [N] demonstrator handle sensor
   std::uint64_t seed = 1;             // sensor noise seed
   double platform_motor_force = 1e5;  // [N, N m] max force / torque of the virtual base motors ("strong")
-  double gravity = 9.81;              // [m/s^2] along -z
+  double gravity = kGravity;          // [m/s^2] along -z
   ObjectConfig object;
   ScriptConfig script;
   PeopleConfig people;
@@ -101,7 +102,7 @@ struct GroundTruth {
   bool object_present = false;                                        // an object body exists (held or released)
   bool user_active = false, demonstrator_active = false;
   People people = People::None;
-  int stage = 0;             // script stage 0 idle, 1 lift, 2 carry, 3 lower, 4 done
+  int stage = kStageIdle;    // script stage (util/vocabulary.hpp Stage)
   double script_time = 0.0;  // [s] since startScript
 };
 

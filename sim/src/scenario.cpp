@@ -189,9 +189,12 @@ void ExperimentConfig::validate() const {
   if (payloads_kg.empty()) throw InputError("experiment.payloads_kg: empty list");
   for (std::size_t i = 0; i < payloads_kg.size(); ++i) {
     const double m = payloads_kg[i];
-    if (!std::isfinite(m) || m < 0 || m > 8.0)
-      throw InputError("experiment.payloads_kg[" + std::to_string(i) + "]: " + std::to_string(m) +
-                       " kg must be in [0, 8]");
+    if (!std::isfinite(m) || m < 0 || m > kMaxObjectMass) {
+      std::ostringstream why;
+      why << "experiment.payloads_kg[" << i << "]: " << std::to_string(m) << " kg must be in [0, " << kMaxObjectMass
+          << "]";
+      throw InputError(why.str());
+    }
   }
   if (demonstrations < 1 || demonstrations > 1000)
     throw InputError("experiment.demonstrations: " + std::to_string(demonstrations) + " must be in [1, 1000]");
@@ -202,7 +205,9 @@ void Scenario::validate() const {
   experiment.validate();
 }
 
-std::string defaultScenarioPath() { return builtConfigDir() + "/scenario_default.yaml"; }
+std::string defaultScenarioPath() {
+  return builtConfigDir() + "/scenario_default.yaml";
+}
 
 Scenario parseScenario(const std::string& yaml_text, const std::string& source, const std::string& base_dir) {
   try {

@@ -264,7 +264,7 @@ int runForceCapability(const ForceCapabilityOptions& opt) {
     ArmState as;
     kin.arm().forward(qv.tail<7>(), as);
     const Vector7d tau_model = kin.arm().pointJacobian(as, as.tool.translation()).topRows<3>().transpose() *
-                               Eigen::Vector3d(0, 0, r.payload * 9.81);
+                               Eigen::Vector3d(0, 0, r.payload * sc.plant.gravity);
     Vector7d tau_meas = Vector7d::Zero();
     const PayloadResult* base = by[r.config][0.0];
     for (int i = 0; i < 7; ++i) tau_meas[i] = r.mean_tau[i] - base->mean_tau[i];
@@ -370,7 +370,7 @@ int runForceCapability(const ForceCapabilityOptions& opt) {
                             "/tools/plots/force_capability.py '" + opt.out_dir + "'";
     if (std::system(cmd.c_str()) != 0) std::cerr << "plotting failed (" << cmd << ")" << std::endl;
   }
-  return (t_drift && t_red && t_sat) ? 0 : 3;
+  return (t_drift && t_red && t_sat) ? kExitOk : kExitTargetMissed;
 }
 
 }  // namespace cocarry::experiment

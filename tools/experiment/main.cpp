@@ -1,5 +1,6 @@
 // cocarry-experiment: reproduces the paper's experiments in simulation, each as separate processes on the bus.
 //   cocarry-experiment force-capability [--out DIR] ...
+// Exit status: 0 all targets met, 3 a target missed (kExitTargetMissed), 1 any error (kExitFailure).
 #include <chrono>
 #include <ctime>
 #include <iostream>
@@ -38,13 +39,13 @@ int main(int argc, char** argv) {
       fc.out_dir = std::string("runs/force-capability-") + buf;
     }
     if (!(fc.k_n > 0) || !(fc.max_reconfig_s > 0) || !(fc.hold_s > 1.0) || fc.payloads.size() != 2)
-      throw std::runtime_error("bad option: --kn and --max-reconfig-s must be positive, --hold-s > 1 s");
+      throw InputError("bad option: --kn and --max-reconfig-s must be positive, --hold-s > 1 s");
     const int rc = experiment::runForceCapability(fc);
     std::cout << "results in " << fc.out_dir << (rc == 0 ? " (all targets met)" : " (a target was missed)")
               << std::endl;
     return rc;
   } catch (const std::exception& e) {
     std::cerr << "cocarry-experiment: " << e.what() << std::endl;
-    return 1;
+    return kExitFailure;
   }
 }

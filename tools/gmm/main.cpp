@@ -44,13 +44,8 @@ std::vector<int> modelDims(const GmmModel& m, const std::vector<std::string>& na
 
 struct FitArgs {
   std::string in, out, columns, units, inputs, outputs;
-  int k = 0;
-  std::uint64_t seed = 0;
-  int restarts = 3;
-  int max_iter = 300;
-  double tol = 1e-3;
-  double reg = 1e-6;
-  int stage = 0;
+  GmmFitOptions fit;  // --k, --seed, --restarts, --max-iter, --tol, --reg: defaults are GmmFitOptions'
+  int stage = kStageIdle;
   long long version = 0;
 };
 
@@ -66,24 +61,18 @@ int runFit(const FitArgs& a) {
       throw InputError("--units: " + std::to_string(units.size()) + " units for " + std::to_string(names.size()) +
                        " columns");
   }
-  if (a.k > data.rows())
-    throw InputError(a.in + ": --k " + std::to_string(a.k) + " is larger than the data supports (" +
+  const int k = a.fit.num_components;
+  if (k > data.rows())
+    throw InputError(a.in + ": --k " + std::to_string(k) + " is larger than the data supports (" +
                      std::to_string(data.rows()) + " rows)");
-  GmmFitOptions o;
-  o.num_components = a.k;
-  o.seed = a.seed;
-  o.restarts = a.restarts;
-  o.max_iterations = a.max_iter;
-  o.tol = a.tol;
-  o.reg_rel = a.reg;
-  GmmFitResult fit = fitGmm(data, o, names, units);
+  GmmFitResult fit = fitGmm(data, a.fit, names, units);
   GmmModel& m = fit.model;
   m.stage = a.stage;
   m.version = a.version;
   if (!a.inputs.empty()) m.inputs = modelDims(m, splitNames(a.inputs, "--inputs"), a.in);
   if (!a.outputs.empty()) m.outputs = modelDims(m, splitNames(a.outputs, "--outputs"), a.in);
   saveModel(m, a.out);
-  std::cerr << std::setprecision(6) << "cocarry-gmm fit: K=" << a.k << " N=" << data.rows() << " D=" << data.cols()
+  std::cerr << std::setprecision(6) << "cocarry-gmm fit: K=" << k << " N=" << data.rows() << " D=" << data.cols()
             << " mean log-likelihood " << fit.status.mean_log_likelihood << " nats/sample, "
             << (fit.status.converged ? "converged" : "NOT converged") << " after " << fit.status.iterations
             << " iterations (best of " << fit.status.restarts << " restarts) -> " << a.out << "\n";
@@ -138,8 +127,7 @@ int runRegress(const std::string& model_path, const std::string& in, const std::
   return 0;
 }
 
-int runBic(const std::string& in, const std::string& columns, const std::string& range, std::uint64_t seed,
-           int restarts) {
+int runBic(const std::string& in, const std::string& columns, const std::string& range, const GmmFitOptions& o) {
   const auto parts = splitString(range, ':');
   if (parts.size() != 2) throw InputError("--k-range: expected MIN:MAX, got '" + range + "'");
   const long long kmin = parseInt(parts[0], "--k-range min");
@@ -151,9 +139,6 @@ int runBic(const std::string& in, const std::string& columns, const std::string&
   if (kmin > data.rows())
     throw InputError(in + ": --k-range min " + std::to_string(kmin) + " is larger than the data supports (" +
                      std::to_string(data.rows()) + " rows)");
-  GmmFitOptions o;
-  o.seed = seed;
-  o.restarts = restarts;
   const BicResult r = bicSweep(data, static_cast<int>(kmin), static_cast<int>(kmax), o);
   std::cout << "k,bic,mean_log_likelihood,converged\n" << std::setprecision(10);
   for (const auto& e : r.entries)
@@ -171,24 +156,24 @@ int main(int argc, char** argv) {
   FitArgs fa;
   CLI::App* fit = app.add_subcommand("fit", "Fit a GMM by EM to CSV data (header row) and write a model file");
   fit->add_option("--in", fa.in, "input CSV with a header row")->required();
-  fit->add_option("--k", fa.k, "number of components")->required()->check(CLI::PositiveNumber);
-  fit->add_option("--seed", fa.seed, "random seed (std::mt19937_64)");
+  fit->add_option("--k", fa.fit.num_components, "number of components")->required()->check(CLI::PositiveNumber);
+  fit->add_option("--seed", fa.fit.seed, "random seed (std::mt19937_64)");
   fit->add_option("--columns", fa.columns, "comma-separated columns to use (default: all)");
   fit->add_option("--units", fa.units, "comma-separated units of the columns (stored in the model)");
   fit->add_option("--inputs", fa.inputs, "comma-separated input (position) dims stored in the model");
   fit->add_option("--outputs", fa.outputs, "comma-separated output (force/velocity) dims stored in the model");
-  fit->add_option("--restarts", fa.restarts, "number of k-means++/EM restarts")->check(CLI::PositiveNumber);
-  fit->add_option("--max-iter", fa.max_iter, "EM iteration bound")->check(CLI::PositiveNumber);
-  fit->add_option("--tol", fa.tol, "convergence tolerance on the mean log-likelihood [nats/sample]");
-  fit->add_option("--reg", fa.reg, "covariance regularisation relative to each dim's variance");
-  fit->add_option("--stage", fa.stage, "stage code (0 none, 1 lift, 2 carry, 3 lower)")->check(CLI::Range(0, 3));
+  fit->add_option("--restarts", fa.fit.restarts, "number of k-means++/EM restarts")->check(CLI::PositiveNumber);
+  fit->add_option("--max-iter", fa.fit.max_iterations, "EM iteration bound")->check(CLI::PositiveNumber);
+  fit->add_option("--tol", fa.fit.tol, "convergence tolerance on the mean log-likelihood [nats/sample]");
+  fit->add_option("--reg", fa.fit.reg_rel, "covariance regularisation relative to each dim's variance");
+  fit->add_option("--stage", fa.stage, "stage code (0 none, 1 lift, 2 carry, 3 lower)")
+      ->check(CLI::Range(static_cast<int>(kStageIdle), static_cast<int>(kStageLower)));
   fit->add_option("--version", fa.version, "model set version");
   fit->add_option("--out", fa.out, "output model file (JSON)")->required();
 
   std::string model_path, in, inputs, outputs, out_path, columns, range = "2:15";
   bool with_cov = false;
-  std::uint64_t seed = 0;
-  int restarts = 3;
+  GmmFitOptions bic;  // --seed, --restarts: defaults are GmmFitOptions'
   CLI::App* score = app.add_subcommand("score", "Print the mean log-likelihood per sample [nats] of CSV data");
   score->add_option("--model", model_path, "model file")->required();
   score->add_option("--in", in, "CSV with the model's dimension names as columns")->required();
@@ -205,8 +190,8 @@ int main(int argc, char** argv) {
   bicc->add_option("--in", in, "input CSV with a header row")->required();
   bicc->add_option("--k-range", range, "MIN:MAX component counts (default 2:15)");
   bicc->add_option("--columns", columns, "comma-separated columns to use (default: all)");
-  bicc->add_option("--seed", seed, "random seed");
-  bicc->add_option("--restarts", restarts, "restarts per fit")->check(CLI::PositiveNumber);
+  bicc->add_option("--seed", bic.seed, "random seed");
+  bicc->add_option("--restarts", bic.restarts, "restarts per fit")->check(CLI::PositiveNumber);
 
   try {
     app.parse(argc, argv);
@@ -218,16 +203,14 @@ int main(int argc, char** argv) {
     if (fit->parsed()) return runFit(fa);
     if (score->parsed()) return runScore(model_path, in);
     if (regress->parsed()) return runRegress(model_path, in, inputs, outputs, out_path, with_cov);
-    if (bicc->parsed()) return runBic(in, columns, range, seed, restarts);
-  } catch (const InputError& e) {
-    std::cerr << "cocarry-gmm: error: " << e.what() << "\n";
-    return 2;
+    if (bicc->parsed()) return runBic(in, columns, range, bic);
   } catch (const std::invalid_argument& e) {
     std::cerr << "cocarry-gmm: error: " << e.what() << "\n";
-    return 2;
+    return kExitBadInput;
   } catch (const std::exception& e) {
-    std::cerr << "cocarry-gmm: internal error: " << e.what() << "\n";
-    return 1;
+    const int rc = exitCodeFor(e);
+    std::cerr << "cocarry-gmm: " << (rc == kExitBadInput ? "error: " : "internal error: ") << e.what() << "\n";
+    return rc;
   }
-  return 2;
+  return kExitBadInput;
 }

@@ -158,11 +158,8 @@ int main(int argc, char** argv) {
     }
     Supervisor sup(specs, sopt, hooks, std::cerr);
     return sup.run();
-  } catch (const InputError& e) {
-    std::cerr << "cocarry-launch: " << e.what() << std::endl;
-    return kExitBadInput;
   } catch (const std::exception& e) {
     std::cerr << "cocarry-launch: " << e.what() << std::endl;
-    return kExitFailure;
+    return exitCodeFor(e);
   }
 }

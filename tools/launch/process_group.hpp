@@ -9,12 +9,11 @@
 #include <string>
 #include <vector>
 
+#include "util/error.hpp"
+
 namespace cocarry::launch {
 
-class LaunchError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+using cocarry::LaunchError;
 
 /// How a child ended.
 struct ExitStatus {

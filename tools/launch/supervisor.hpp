@@ -13,8 +13,12 @@
 
 namespace cocarry::launch {
 
-/// Launcher exit codes (besides --until NAME, which returns NAME's status, 128 + signal if it was killed).
-enum ExitCode : int { kExitOk = 0, kExitFailure = 1, kExitBadInput = 2 };
+/// Launcher exit codes: util/error.hpp's kExitOk, kExitFailure, kExitBadInput (besides --until NAME, which returns
+/// NAME's status, 128 + signal if it was killed).
+using cocarry::ExitCode;
+using cocarry::kExitBadInput;
+using cocarry::kExitFailure;
+using cocarry::kExitOk;
 
 struct SupervisorOptions {
   std::string until;     // if set: exit with this process's status when it ends

@@ -1,5 +1,6 @@
 // cocarry-model: the robot model from the URDF on the command line. Prints JSON.
 //   cocarry-model fk|jacobian|gravity|capability --q 0,0,0,0,0,44,0,101,0,-55,0 --deg [--payload KG] [--urdf F]
+// Exit codes: 0 ok, 2 bad input (options, robot model), 1 internal error.
 #include <CLI/CLI.hpp>
 #include <iostream>
 
@@ -40,6 +41,6 @@ int main(int argc, char** argv) {
     return 0;
   } catch (const std::exception& e) {
     std::cerr << "cocarry-model: " << e.what() << std::endl;
-    return 2;
+    return exitCodeFor(e);
   }
 }

@@ -5,6 +5,7 @@
 #include "model/force_capability.hpp"
 #include "model/mecanum.hpp"
 #include "model/wmm_kinematics.hpp"
+#include "util/limits.hpp"
 #include "util/parse.hpp"
 
 namespace cocarry::tools {
@@ -59,8 +60,8 @@ json jacobian(const RobotModel& m, const Vector11d& q) {
 json gravity(const RobotModel& m, const Vector11d& q, double payload_kg) {
   if (!(payload_kg >= 0) || !std::isfinite(payload_kg)) throw InputError("--payload must be >= 0 kg");
   const ArmKinematics arm(m);
-  const Vector7d with_tool = arm.gravityTorques(q.tail<7>(), GravityOptions{true, payload_kg, 9.81});
-  const Vector7d arm_only = arm.gravityTorques(q.tail<7>(), GravityOptions{false, 0.0, 9.81});
+  const Vector7d with_tool = arm.gravityTorques(q.tail<7>(), GravityOptions{true, payload_kg, kGravity});
+  const Vector7d arm_only = arm.gravityTorques(q.tail<7>(), GravityOptions{false, 0.0, kGravity});
   return {{"payload_kg", payload_kg},
           {"payload_point", "tool_frame"},
           {"tau_Nm", vec(with_tool)},
@@ -77,8 +78,8 @@ json capability(const RobotModel& m, const Vector11d& q, double payload_kg) {
   const Vector7d g = fc.gradient(q.tail<7>(), &v);
   ArmState s;
   arm.forward(q.tail<7>(), s);
-  const Vector7d tau_load =
-      arm.pointJacobian(s, s.tool.translation()).topRows<3>().transpose() * Eigen::Vector3d(0, 0, payload_kg * 9.81);
+  const Vector7d tau_load = arm.pointJacobian(s, s.tool.translation()).topRows<3>().transpose() *
+                            Eigen::Vector3d(0, 0, payload_kg * kGravity);
   return {{"sigma1", v.sigma1},
           {"sigma2", v.sigma2},
           {"sigma", v.sigma},

@@ -14,10 +14,7 @@
 
 namespace cocarry::session {
 
-class SessionError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+using cocarry::SessionError;
 
 /// Directory of the running executable (where the sibling cocarry binaries are).
 std::string binDir();
