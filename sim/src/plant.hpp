@@ -141,7 +141,7 @@ class Plant {
   /// Grasps a new object at the tool frame (any previous object is removed). with_user: the box of
   /// ObjectConfig's size held at its near end, the user holding its far end (holding still until a script
   /// moves them); otherwise a compact payload centred at the tool frame (static load = weight at the tool point).
-  /// mass 0 removes the object. Throws InputError for a mass outside [0, 8] kg.
+  /// mass 0 removes the object. Throws InputError for a mass outside [0, kMaxObjectMass].
   void attachObject(double mass_kg, bool with_user);
   /// Opens the grasp (the object falls or stays held by the user). No-op when nothing is attached.
   void releaseObject();
