@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "bus/clock.hpp"
+#include "util/error.hpp"
 
 namespace cocarry::bus {
 
@@ -20,10 +21,7 @@ std::vector<uint8_t> encode(const T& m) {
   return b;
 }
 
-class BusError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+using cocarry::BusError;
 
 /// The default URL keeps traffic on this host (ttl=0).
 constexpr const char* kDefaultUrl = "udpm://239.255.76.67:7667?ttl=0";
