@@ -30,21 +30,7 @@ const char* toString(StopReason r) {
 }
 
 const char* toString(ControlMode m) {
-  switch (m) {
-    case ControlMode::Idle:
-      return "idle";
-    case ControlMode::Admittance:
-      return "admittance";
-    case ControlMode::Track:
-      return "track";
-    case ControlMode::Reconfigure:
-      return "reconfigure";
-    case ControlMode::Reproduce:
-      return "reproduce";
-    case ControlMode::SafeStop:
-      return "safe_stop";
-  }
-  return "unknown";
+  return modeName(m);
 }
 
 namespace {
@@ -61,6 +47,9 @@ void requireNonNegative(double v, const char* name) {
 void ControllerParams::validate() const {
   requirePositive(dt, "dt");
   admittance.validate();
+  if (admittance.dt != dt)
+    throw InputError("admittance.dt (" + std::to_string(admittance.dt) + " s) must equal the loop period dt (" +
+                     std::to_string(dt) + " s)");
   requireNonNegative(k_x, "k_x");
   requireNonNegative(k_o, "k_o");
   for (int i = 0; i < kNumInputs; ++i) requirePositive(w[i], "w (pseudoinverse weight)");

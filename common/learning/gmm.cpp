@@ -315,7 +315,7 @@ void GmmModel::validate() const {
   for (size_t i = 0; i < outputs.size(); ++i)
     if (std::find(inputs.begin(), inputs.end(), outputs[i]) != inputs.end())
       fail(idx("outputs", i), "index " + std::to_string(outputs[i]) + " is also an input");
-  if (stage < 0 || stage > 3) fail("stage", "must be 0..3, got " + std::to_string(stage));
+  if (stage < kStageIdle || stage > kStageLower) fail("stage", "must be 0..3, got " + std::to_string(stage));
   if (!target.allFinite()) fail("target", "non-finite value");
   if (!start.allFinite()) fail("start", "non-finite value");
   if (!std::isfinite(duration_s)) fail("duration_s", "non-finite value");

@@ -104,14 +104,14 @@ void ControllerNode::onModel(const gmm_model_t& msg) {
     store_->models = candidate;
     store_->versions[idx] = msg.version;
     monitor_.clear(fault_t::REASON_MODEL_REJECTED);
-    std::cerr << "cocarry-controller: accepted " << reproStageName(msg.stage) << " model v" << msg.version << " (K "
+    std::cerr << "cocarry-controller: accepted " << stageName(msg.stage) << " model v" << msg.version << " (K "
               << msg.num_components << ")" << std::endl;
   } catch (const std::exception& e) {
     auto& st = monitor_.channel(bus_.channels().gmm_model);
     st.rejected_invalid++;
     st.last_reject_reason = e.what();
     monitor_.raise(fault_t::REASON_MODEL_REJECTED, "model_rejected",
-                   std::string(reproStageName(msg.stage)) + " model v" + std::to_string(msg.version) + ": " + e.what());
+                   std::string(stageName(msg.stage)) + " model v" + std::to_string(msg.version) + ": " + e.what());
   }
 }
 
@@ -190,7 +190,7 @@ void ControllerNode::answer(const robot_state_t& m, int64_t now_us) {
     task_status_t st{};
     st.utime = m.utime;
     st.mode = static_cast<int8_t>(out.mode);
-    st.stage = static_cast<int8_t>(out.mode == ControlMode::Reproduce ? out.policy.stage : 0);
+    st.stage = static_cast<int8_t>(out.mode == ControlMode::Reproduce ? out.policy.stage : kStageIdle);
     st.stage_time_s = out.policy.stage_time;
     st.stage_max_s = out.policy.stage_max;
     bus::copyTo(st.ee_position, out.x);

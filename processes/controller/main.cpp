@@ -11,16 +11,6 @@
 
 using namespace cocarry;
 
-namespace {
-std::map<std::string, ControlMode> modeNames() {
-  return {{"idle", ControlMode::Idle},
-          {"admittance", ControlMode::Admittance},
-          {"track", ControlMode::Track},
-          {"reconfigure", ControlMode::Reconfigure},
-          {"reproduce", ControlMode::Reproduce}};
-}
-}  // namespace
-
 int main(int argc, char** argv) {
   CLI::App app{"cocarry-controller: whole-body admittance control with force-capability optimisation"};
   bus::BusOptions bus_opt;
@@ -28,12 +18,13 @@ int main(int argc, char** argv) {
   ControllerNodeOptions node_opt;
   ReproductionParams repro;
   std::string urdf = defaultUrdfPath();
-  std::string mode_name = "idle";
-  std::vector<double> lambda{100, 100, 200}, psi{200, 200, 400}, gamma{0, 0, 0}, w, w_tau{1, 1, 1, 1, 2.5, 2.5, 2.5},
-      u{0, 0, 1};
+  std::string mode_name = modeName(ControlMode::Idle);
+  const auto vec = [](const auto& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
+  std::vector<double> lambda = vec(p.admittance.lambda), psi = vec(p.admittance.psi), gamma = vec(p.admittance.gamma),
+                      w, w_tau = vec(p.capability.w_tau), u = vec(p.capability.u);
   bool no_nullspace = false;
   bus::addBusOptions(app, bus_opt);
-  int64_t recv_buf_bytes = 4 << 20;
+  int64_t recv_buf_bytes = kRecvBufBytes;
   app.add_option("--recv-buf-bytes", recv_buf_bytes,
                  "socket receive buffer to ask for (udpm; capped by net.core.rmem_max; 0: the kernel's) [bytes]")
       ->check(CLI::Range(int64_t{0}, int64_t{1} << 30))
@@ -41,7 +32,12 @@ int main(int argc, char** argv) {
   bus::addConfigOption(app);
   app.add_option("--urdf", urdf, "robot model")->check(CLI::ExistingFile);
   app.add_option("--mode", mode_name, "initial mode")
-      ->check(CLI::IsMember({"idle", "admittance", "track", "reconfigure", "reproduce"}));
+      ->check(CLI::Validator(
+          [](std::string& s) {
+            const int m = modeFromName(s);
+            return m >= 0 && m != static_cast<int>(ControlMode::SafeStop) ? std::string() : "unknown mode '" + s + "'";
+          },
+          "MODE"));
   app.add_option("--dt", p.dt, "loop period [s]");
   app.add_option("--lambda", lambda, "admittance Lambda, 3 values [N s^2/m]")->expected(3)->delimiter(',');
   app.add_option("--psi", psi, "admittance Psi, 3 values [N s/m]")->expected(3)->delimiter(',');
@@ -111,7 +107,7 @@ int main(int argc, char** argv) {
     bus_opt.url = bus::withRecvBuffer(bus_opt.url, recv_buf_bytes);
     bus::Bus bus(bus_opt);
     bus::ProcessMonitor monitor(bus, "cocarry-controller");
-    ControllerNode node(bus, monitor, kin, p, modeNames().at(mode_name), node_opt, repro);
+    ControllerNode node(bus, monitor, kin, p, static_cast<ControlMode>(modeFromName(mode_name)), node_opt, repro);
     bus::installStopSignals();
     monitor.publishHealth();
     std::cerr << "cocarry-controller: mode " << mode_name << ", null space " << (p.nullspace ? "on" : "off") << ", on "

@@ -20,13 +20,7 @@
 #include "lfd/report.hpp"
 
 namespace cocarry::learner {
-namespace {
-
-const char* stageName(int s) {
-  return s == 1 ? "lift" : s == 2 ? "carry" : s == 3 ? "lower" : "?";
-}
-
-}  // namespace
+namespace {}  // namespace
 
 std::vector<LogLoadResult> loadLogs(const LearnerOptions& o, std::ostream& log) {
   const std::vector<std::string> paths = expandLogPaths(o.logs);
@@ -192,7 +186,8 @@ int publishModels(const StageModelSet& models, const LearnerOptions& o, std::ost
   ModelPublisherNode node(bus, monitor, models, o.republish_s, o.publish_for_s);
   bus::RunLoop(bus, node).run([] { return bus::stopFlag().load(); });
   if (bus.publishFailures() > 0)
-    throw InputError("GMM_MODEL publication failed " + std::to_string(bus.publishFailures()) + " times");
+    throw InputError(bus.channels().gmm_model + " publication failed " + std::to_string(bus.publishFailures()) +
+                     " times");
   log << "cocarry-learner: published " << node.rounds() << " rounds of 3 models\n";
   return node.rounds();
 }

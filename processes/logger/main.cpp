@@ -11,6 +11,7 @@
 #include "csv_export.hpp"
 #include "record_node.hpp"
 #include "recorder.hpp"
+#include "util/limits.hpp"
 #include "util/parse.hpp"
 
 namespace {
@@ -27,7 +28,7 @@ struct RecordArgs {
   std::string out, url, prefix;
   RecorderOptions rec;
   RecordTiming timing;
-  int64_t recv_buf_bytes = 4 << 20;  // Debian's default net.core.rmem_max; more needs that sysctl raised
+  int64_t recv_buf_bytes = kRecvBufBytes;  // Debian's default net.core.rmem_max; more needs that sysctl raised
   bool force = false, allow_network = false;
 };
 
@@ -124,11 +125,8 @@ int main(int argc, char** argv) {
   try {
     if (rec->parsed()) return runRecord(ra);
     return runExport(eo);
-  } catch (const InputError& e) {
-    std::cerr << "cocarry-logger: " << e.what() << std::endl;
-    return 2;
   } catch (const std::exception& e) {
     std::cerr << "cocarry-logger: " << e.what() << std::endl;
-    return 1;
+    return exitCodeFor(e);
   }
 }

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   app.add_option("--cutoff-hz", p.cutoff_hz, "low-pass cut-off [Hz]");
   app.add_option("--dt", p.dt, "state period [s]");
   app.add_option("--damping", p.damping, "lambda_max of the damped pseudoinverse");
+  app.add_option("--gravity", p.g, "gravity [m/s^2]: the plant's (scenario plant.gravity)")->capture_default_str();
   app.add_option("--stale-state-s", node_opt.stale_state_s, "report a fault when no state arrives for this long [s]");
   CLI11_PARSE(app, argc, argv);
   try {

@@ -1,5 +1,6 @@
 // cocarry-plant: the Bullet-simulated WMM on the bus (see plant_node.hpp for the contract it implements).
 #include <iostream>
+#include <sstream>
 
 #include "bus/cli.hpp"
 #include "bus/run_loop.hpp"
@@ -31,7 +32,7 @@ int main(int argc, char** argv) {
   app.add_option("--people", people,
                  "none, user (scripted), follow (the user follows the robot's lead: reproduction), demo (user and "
                  "demonstrator, scripted)")
-      ->check(CLI::IsMember({"none", "user", "follow", "demo"}));
+      ->check(CLI::IsMember(sim::peopleOptionNames()));
   app.add_option("--script-start-s", opt.script_start_s, "start the people's script at this sim time [s]");
   app.add_option("--script-seed", script_seed, "seed of this demonstration's variation");
   app.add_option("--exit-after-script-s", opt.exit_after_script_s, "exit this long after the script is done [s]");
@@ -55,15 +56,16 @@ int main(int argc, char** argv) {
     if (noise_seed >= 0) sc.plant.seed = static_cast<uint64_t>(noise_seed);
     sc.plant.validate();
     opt.clock = clock == "realtime" ? ClockMode::RealTime : ClockMode::Lockstep;
-    opt.people = people == "user"     ? sim::People::User
-                 : people == "follow" ? sim::People::UserFollowing
-                 : people == "demo"   ? sim::People::UserAndDemonstrator
-                                      : sim::People::None;
+    opt.people = sim::peopleFromOption(people);
     opt.script_seed = static_cast<uint64_t>(script_seed);
     if (!(opt.watchdog_s > 0)) throw InputError("--watchdog-s must be positive");
     if (!(opt.lockstep_timeout_s > 0)) throw InputError("--lockstep-timeout-s must be positive");
     if (!(opt.realtime_factor > 0)) throw InputError("--realtime-factor must be positive");
-    if (opt.payload_kg < 0 || opt.payload_kg > 8) throw InputError("--payload must be within 0..8 kg");
+    if (opt.payload_kg < 0 || opt.payload_kg > kMaxObjectMass) {
+      std::ostringstream why;
+      why << "--payload must be within 0.." << kMaxObjectMass << " kg";
+      throw InputError(why.str());
+    }
     sim::Plant plant(sc.plant);
     bus::Bus bus(bus_opt);
     bus::ProcessMonitor monitor(bus, "cocarry-plant");

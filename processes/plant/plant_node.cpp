@@ -39,10 +39,7 @@ void PlantNode::onSimControl(const sim_control_t& m) {
         plant_.releaseObject();
         break;
       case sim_control_t::ACTION_START_SCRIPT: {
-        const sim::People p = m.people == sim_control_t::PEOPLE_USER ? sim::People::User
-                              : m.people == sim_control_t::PEOPLE_USER_AND_DEMONSTRATOR
-                                  ? sim::People::UserAndDemonstrator
-                                  : sim::People::None;
+        const sim::People p = sim::peopleFromMessage(m.people);
         if (m.payload_kg > 0 && !plant_.sample().truth.attached)
           plant_.attachObject(m.payload_kg, p != sim::People::None);
         plant_.startScript(p, static_cast<uint64_t>(m.seed));
@@ -182,7 +179,7 @@ void PlantNode::stepOnce(int64_t now_us) {
     plant_.startScript(opt_.people, opt_.script_seed);
     script_started_ = true;
   }
-  if (script_started_ && s.truth.stage == 4 && script_done_at_ < 0) script_done_at_ = s.time;
+  if (script_started_ && s.truth.stage == kStageDone && script_done_at_ < 0) script_done_at_ = s.time;
   if (!payload_attached_ && opt_.payload_at_s >= 0 && s.time >= opt_.payload_at_s) {
     if (opt_.payload_kg > 0) plant_.attachObject(opt_.payload_kg, false);
     payload_attached_ = true;

@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include "util/limits.hpp"
+
 namespace cocarry::pipeline {
 
 struct PipelineOptions {
@@ -24,7 +26,7 @@ struct PipelineOptions {
                                // ~1.4 cm when the script ends; 1 s (as before) cut the lowering short, and the
                                // segmentation took the unsettled end as the lowering's rest level
   bool reuse_demos = false;    // keep the demonstration logs already in the run folder: retrain and reproduce only
-  int64_t logger_recv_buf_bytes = 4 << 20;  // lcm-logger's socket receive buffer (see loggerArgv) [bytes]
+  int64_t logger_recv_buf_bytes = kRecvBufBytes;  // lcm-logger's socket receive buffer (see loggerArgv) [bytes]
   // auto: a payload the start configuration cannot hold starts from the null-space optimum (reconfigured before
   // grasping); always: every payload does; never: such a payload is refused.
   std::string prepare = "auto";

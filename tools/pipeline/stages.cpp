@@ -17,6 +17,8 @@
 #include "model/arm_kinematics.hpp"
 #include "pipeline/process_runner.hpp"
 #include "session/session.hpp"
+#include "util/limits.hpp"
+#include "util/vocabulary.hpp"
 
 namespace cocarry::pipeline {
 namespace fs = std::filesystem;
@@ -33,11 +35,6 @@ double wallSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-const char* stageName(int s) {
-  static const char* names[] = {"idle", "lift", "carry", "lower", "done"};
-  return s >= 0 && s <= 4 ? names[s] : "?";
-}
-
 /// The robot model a scenario's plant uses (the project URDF unless the scenario names another).
 RobotModel scenarioModel(const sim::Scenario& sc) {
   return RobotModel::load(sc.plant.urdf.empty() ? defaultUrdfPath() : sc.plant.urdf);
@@ -46,8 +43,8 @@ RobotModel scenarioModel(const sim::Scenario& sc) {
 /// Why the robot cannot hold payload m at the scenario's start configuration ("" if it can): its motors carry its
 /// share of the object at the tool point while the learned force drives it.
 std::string infeasibility(const sim::Scenario& sc, double m) {
-  if (!(m > 0) || m > sim::kMaxObjectMass)
-    return "payload " + fmt(m) + " kg: the plant takes 0 < m <= " + fmt(sim::kMaxObjectMass) + " kg";
+  if (!(m > 0) || m > kMaxObjectMass)
+    return "payload " + fmt(m) + " kg: the plant takes 0 < m <= " + fmt(kMaxObjectMass) + " kg";
   const RobotModel model = scenarioModel(sc);
   const ArmKinematics arm(model);
   const double share = 1.0 - sc.plant.people.user_weight_share;
@@ -97,6 +94,7 @@ void checkLogger(const std::vector<launch::ExitEvent>& ended, const std::string&
 }
 
 /// Each channel of `log` to <dir>/<stem>_<channel>.csv, through the logger library's guarded decode path.
+// The logs hold the unprefixed channel names (the pipeline runs one robot), which name the CSV files report.py reads.
 void exportChannels(const std::string& log, const std::string& dir, const std::string& stem,
                     const std::vector<std::string>& channels) {
   for (const auto& ch : channels) {
@@ -156,7 +154,7 @@ void recordDemonstration(const StageContext& ctx, const RunPlan& plan, const Pay
   int stage = -1;
   double sim_t = 0;
   bus::Inbox<ground_truth_t> gt(
-      ctx.bus, ctx.mon, ctx.bus.channels().ground_truth, bus::InboxOptions{1, false}, [&](const ground_truth_t& g) {
+      ctx.bus, ctx.mon, bus::Channels().ground_truth, bus::InboxOptions{1, false}, [&](const ground_truth_t& g) {
         sim_t = g.utime * 1e-6;
         if (g.script_stage != stage) {
           stage = g.script_stage;
@@ -188,7 +186,7 @@ RunPlan planRun(const PipelineOptions& opt) {
   checkReach(sc);
   for (double m : plan.payloads)
     if (const std::string why = infeasibility(sc, m);
-        !why.empty() && (opt.prepare == "never" || !(m > 0) || m > sim::kMaxObjectMass))
+        !why.empty() && (opt.prepare == "never" || !(m > 0) || m > kMaxObjectMass))
       throw std::runtime_error(why);
   fs::create_directories(opt.out_dir);
   if (opt.reuse_demos) {
@@ -275,7 +273,8 @@ void demonstrate(const StageContext& ctx, const RunPlan& plan, const PayloadRun&
       continue;
     }
     recordDemonstration(ctx, plan, run, i, log);
-    exportChannels(log, run.csv, "demo_" + std::to_string(i), {"STATE", "DEMO_HANDLE_FT", "GROUND_TRUTH"});
+    exportChannels(log, run.csv, "demo_" + std::to_string(i),
+                   {bus::Channels().state, bus::Channels().demo_handle_ft, bus::Channels().ground_truth});
   }
 }
 
@@ -324,7 +323,7 @@ nlohmann::json reproduce(const StageContext& ctx, const RunPlan& plan, const Pay
   int stage = -1;
   double sim_t = 0, done_at = -1;
   bool faulted = false;
-  bus::Inbox<task_status_t> ts(ctx.bus, ctx.mon, ctx.bus.channels().task_status, bus::InboxOptions{1, false},
+  bus::Inbox<task_status_t> ts(ctx.bus, ctx.mon, bus::Channels().task_status, bus::InboxOptions{1, false},
                                [&](const task_status_t& t) {
                                  sim_t = t.utime * 1e-6;
                                  faulted = faulted || t.faulted;
@@ -332,7 +331,7 @@ nlohmann::json reproduce(const StageContext& ctx, const RunPlan& plan, const Pay
                                    stage = t.stage;
                                    std::cout << "  [" << run.tag << "] reproduction: " << stageName(stage) << " at "
                                              << fmt(sim_t, 4) << " s" << std::endl;
-                                   if (stage == 4) done_at = sim_t;
+                                   if (stage == kStageDone) done_at = sim_t;
                                  }
                                });
   s.start();
@@ -347,7 +346,9 @@ nlohmann::json reproduce(const StageContext& ctx, const RunPlan& plan, const Pay
   // Renamed so that the learner's --logs folder never mistakes it for a demonstration.
   const std::string kept = run.logs + "/../reproduction_" + run.tag + ".lcmlog";
   fs::rename(log, kept);
-  exportChannels(kept, run.csv, "reproduction", {"STATE", "TASK_STATUS", "WRENCH_ESTIMATE", "GROUND_TRUTH"});
+  exportChannels(kept, run.csv, "reproduction",
+                 {bus::Channels().state, bus::Channels().task_status, bus::Channels().wrench_estimate,
+                  bus::Channels().ground_truth});
   return {{"payload_kg", run.m},
           {"completed", done_at >= 0},
           {"safe_stop", faulted},
