@@ -202,7 +202,9 @@ void Scenario::validate() const {
   experiment.validate();
 }
 
-std::string defaultScenarioPath() { return builtConfigDir() + "/scenario_default.yaml"; }
+std::string defaultScenarioPath() {
+  return builtConfigDir() + "/scenario_default.yaml";
+}
 
 Scenario parseScenario(const std::string& yaml_text, const std::string& source, const std::string& base_dir) {
   try {
