@@ -492,6 +492,8 @@ struct Plant::Impl {
     return q;
   }
 
+  const btCollisionObject* objectCollisionObject() const { return object.get(); }
+
   Vector3d objectFarEnd() const {
     const btTransform& t = object->getWorldTransform();
     return eig(t * btVector3(btScalar(cfg.object.length / 2), 0, 0));
@@ -736,6 +738,43 @@ struct Plant::Impl {
     }
   }
 
+  // Contact forces on the robot's links and on the object from the ground, from the manifolds of the last step: a
+  // contact point's impulses act on body 0 along +normal (normal on body 1 pointing to body 0) and +friction
+  // directions, and on body 1 opposite.
+  void readContacts(GroundTruth& t) const {
+    for (auto& w : t.ground_wrench_link) w.setZero();
+    t.ground_wrench_object.setZero();
+    t.ground_contact_points = 0;
+    if (s.steps == 0) return;
+    for (int m = 0; m < dispatcher->getNumManifolds(); ++m) {
+      const btPersistentManifold* man = dispatcher->getManifoldByIndexInternal(m);
+      const bool ground0 = man->getBody0() == ground.get();
+      if (!ground0 && man->getBody1() != ground.get()) continue;
+      const btCollisionObject* other = ground0 ? man->getBody1() : man->getBody0();
+      Vector6d* out = nullptr;
+      if (object && other == objectCollisionObject()) {
+        out = &t.ground_wrench_object;
+      } else if (const auto* col = btMultiBodyLinkCollider::upcast(other);
+                 col && col->m_multiBody == mb.get() && col->m_link >= kFirstArmLink) {
+        out = &t.ground_wrench_link[static_cast<size_t>(col->m_link - kFirstArmLink)];
+      } else {
+        continue;
+      }
+      const double sign = ground0 ? -1.0 : 1.0;  // the other body is body 0 (+) or body 1 (-)
+      for (int k = 0; k < man->getNumContacts(); ++k) {
+        const btManifoldPoint& pt = man->getContactPoint(k);
+        const Vector3d impulse = eig(pt.m_normalWorldOnB) * pt.m_appliedImpulse +
+                                 eig(pt.m_lateralFrictionDir1) * pt.m_appliedImpulseLateral1 +
+                                 eig(pt.m_lateralFrictionDir2) * pt.m_appliedImpulseLateral2;
+        const Vector3d f = sign * impulse / cfg.dt;
+        const Vector3d p = eig(ground0 ? pt.getPositionWorldOnB() : pt.getPositionWorldOnA());
+        out->head<3>() += f;
+        out->tail<3>() += p.cross(f);
+        ++t.ground_contact_points;
+      }
+    }
+  }
+
   void readState(const Eigen::Vector3d& rate) {
     PlantSample& o = s;
     o.time = time;
@@ -806,6 +845,8 @@ struct Plant::Impl {
       return out;
     };
     t.wrench_flange = moved(o.flange_world.translation());
+
+    readContacts(t);
 
     o.ft_wrist = moved(p_sensor);
     for (int i = 0; i < 3; ++i) o.ft_wrist[i] += cfg.ft_force_noise * noise.gaussian();

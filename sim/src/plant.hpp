@@ -96,9 +96,15 @@ struct GroundTruth {
   Vector3d demonstrator_target = Vector3d::Zero(), demonstrator_target_vel = Vector3d::Zero();
   Vector3d tool_pos = Vector3d::Zero(), tool_vel = Vector3d::Zero();  // tool point, task frame
   Eigen::Isometry3d object_pose = Eigen::Isometry3d::Identity();      // object COM frame (if present)
-  double payload_kg = 0.0;                                            // mass of the attached object (0 when none)
-  bool attached = false;                                              // grasp constraint active
-  bool object_present = false;                                        // an object body exists (held or released)
+  // Ground contact, from the contact points' impulses of the last solve (the task frame; force first, then its
+  // moment about the task-frame origin): what the ground exerts on each arm link (index i: the link joint i + 1
+  // moves, the tool bodies included in the last) and on the object (held or not). Zero without contact.
+  std::array<Vector6d, kNumArmJoints> ground_wrench_link{};
+  Vector6d ground_wrench_object = Vector6d::Zero();
+  int ground_contact_points = 0;  // contact points between the ground and the robot or the object
+  double payload_kg = 0.0;        // mass of the attached object (0 when none)
+  bool attached = false;          // grasp constraint active
+  bool object_present = false;    // an object body exists (held or released)
   bool user_active = false, demonstrator_active = false;
   People people = People::None;
   int stage = 0;             // script stage 0 idle, 1 lift, 2 carry, 3 lower, 4 done
