@@ -58,7 +58,7 @@ namespace {
 constexpr int kLinkX = 0, kLinkY = 1, kLinkYaw = 2, kFirstArmLink = 3;
 constexpr int kNumLinks = kFirstArmLink + kNumArmJoints;
 constexpr int kLastLink = kNumLinks - 1;
-constexpr int kGroupRobot = 1 << 6, kGroupObject = 1 << 7, kGroupGround = 1 << 8;
+constexpr int kGroupRobot = 1 << 6, kGroupObject = 1 << 7, kGroupGround = 1 << 8, kGroupArm = 1 << 9;
 constexpr double kVirtualMass = 1.0, kVirtualInertia = 0.01;
 
 btVector3 bt(const Eigen::Vector3d& v) {
@@ -111,6 +111,39 @@ void requirePositive(double v, double hi, const std::string& name) {
   if (!(v > 0) || v > hi)
     throw InputError(name + ": " + std::to_string(v) + " must be in (0, " + std::to_string(hi) + "]");
 }
+
+// ---- Contact compliance in the MLCP ------------------------------------------------------------------------
+//
+// Bullet's MLCP is rigid: a resting contact next to velocity motors that hold still is statically indeterminate
+// (any split of the load between the motors and the contact points is a solution), its matrix A is singular and
+// the Dantzig solve either fails (falls back to PGS) or picks a split that changes from step to step. This solver
+// adds a compliance to the contact rows only (the motors, limits and the grasp stay rigid): the normal row of a
+// contact point becomes J v+ = b - c_n p with c_n = erp2 / (k dt^2), p the impulse, i.e. at rest the ground pushes
+// with F = k x depth (a spring of stiffness k per contact point, damping k dt / erp2 while it moves), and the
+// friction rows get c_t = kFrictionCompliance c_n (viscous creep of 2e-7 m/s per N under a saturated motor, far
+// below anything measured). A + C is then positive definite on the contact rows, the solve unique.
+constexpr double kFrictionCompliance = 1.0;
+
+class CompliantContactMLCPSolver : public btMultiBodyMLCPConstraintSolver {
+ public:
+  CompliantContactMLCPSolver(btMLCPSolverInterface* lcp, double normal_compliance)
+      : btMultiBodyMLCPConstraintSolver(lcp), c_n_(btScalar(normal_compliance)) {}
+
+ protected:
+  void createMLCPFast(const btContactSolverInfo& info) override {
+    btMultiBodyMLCPConstraintSolver::createMLCPFast(info);
+    // Row order (btMultiBodyMLCPConstraintSolver::solveGroupCacheFriendlySetup): non-contact constraints, then
+    // the contact normals, then the friction rows.
+    const int first = m_multiBodyNonContactConstraints.size();
+    const int friction = first + m_multiBodyNormalContactConstraints.size();
+    const btScalar c_t = btScalar(kFrictionCompliance) * c_n_;
+    for (int i = first; i < m_multiBodyA.rows(); ++i)
+      m_multiBodyA.setElem(i, i, m_multiBodyA(i, i) + (i < friction ? c_n_ : c_t));
+  }
+
+ private:
+  btScalar c_n_;
+};
 
 // ---- URDF rigid groups -------------------------------------------------------------------------------------
 
@@ -191,6 +224,7 @@ void PlantConfig::validate() const {
   requireRange(handle_force_noise, 0.0, 100.0, "plant.handle_force_noise");
   requirePositive(platform_motor_force, 1e9, "plant.platform_motor_force");
   requireRange(gravity, 0.0, 20.0, "plant.gravity");
+  requirePositive(contact_stiffness, 1e9, "plant.contact_stiffness");
   object.validate();
   script.validate();
   people.validate();
@@ -220,7 +254,8 @@ struct Plant::Impl {
   std::unique_ptr<btRigidBody> ground;
 
   std::unique_ptr<btCollisionShape> object_shape;
-  std::unique_ptr<btRigidBody> object;
+  std::unique_ptr<btMultiBody> object;  // a floating base without links (see "Object" above)
+  std::unique_ptr<btMultiBodyLinkCollider> object_collider;
   std::unique_ptr<btMultiBodyConstraint> grasp;
   btMultiBodyFixedConstraint* grasp_fixed = nullptr;
   Eigen::Vector4d last_wheel_rates = Eigen::Vector4d::Zero();  // the grasp, when rigid (angular rows too)
@@ -371,7 +406,9 @@ struct Plant::Impl {
     broadphase = std::make_unique<btDbvtBroadphase>();
     if (cfg.solver == SolverType::Dantzig) {
       mlcp = std::make_unique<btDantzigSolver>();
-      solver = std::make_unique<btMultiBodyMLCPConstraintSolver>(mlcp.get());
+      const double erp2 = btContactSolverInfo().m_erp2;
+      solver =
+          std::make_unique<CompliantContactMLCPSolver>(mlcp.get(), erp2 / (cfg.contact_stiffness * cfg.dt * cfg.dt));
     } else {
       solver = std::make_unique<btMultiBodyConstraintSolver>();
     }
@@ -379,6 +416,9 @@ struct Plant::Impl {
                                                        collision_config.get());
     world->setGravity(btVector3(0, 0, btScalar(-cfg.gravity)));
     world->getSolverInfo().m_numIterations = cfg.solver_iterations;
+    // Two friction directions per contact point (Bullet's default is one, along the sliding direction or an
+    // arbitrary tangent, which leaves a resting contact frictionless across it).
+    world->getSolverInfo().m_solverMode |= SOLVER_USE_2_FRICTION_DIRECTIONS;
     world->addMultiBody(mb.get(), kGroupRobot, 0);
 
     // A collider on every link (without them Bullet never solves the motors), colliding with nothing.
@@ -418,7 +458,10 @@ struct Plant::Impl {
       col->setCollisionShape(compound.get());
       col->setActivationState(DISABLE_DEACTIVATION);
       shapes.push_back(std::move(compound));
-      world->addCollisionObject(col.get(), kGroupRobot, 0);
+      if (i >= kFirstArmLink)
+        world->addCollisionObject(col.get(), kGroupArm, kGroupGround);
+      else
+        world->addCollisionObject(col.get(), kGroupRobot, 0);
       mb->getLink(i).m_collider = col.get();
       colliders.push_back(std::move(col));
     }
@@ -444,7 +487,7 @@ struct Plant::Impl {
     ground_shape = std::make_unique<btStaticPlaneShape>(btVector3(0, 0, 1), btScalar(ground_z));
     btRigidBody::btRigidBodyConstructionInfo gi(0, nullptr, ground_shape.get());
     ground = std::make_unique<btRigidBody>(gi);
-    world->addRigidBody(ground.get(), kGroupGround, kGroupObject);
+    world->addRigidBody(ground.get(), kGroupGround, kGroupObject | kGroupArm);
   }
 
   void setPlatformJoints(const PlatformPose& p, const Eigen::Vector3d& rate) {
@@ -492,16 +535,13 @@ struct Plant::Impl {
     return q;
   }
 
-  const btCollisionObject* objectCollisionObject() const { return object.get(); }
+  const btCollisionObject* objectCollisionObject() const { return object_collider.get(); }
 
-  Vector3d objectFarEnd() const {
-    const btTransform& t = object->getWorldTransform();
-    return eig(t * btVector3(btScalar(cfg.object.length / 2), 0, 0));
-  }
+  btTransform objectWorld() const { return object->getBaseWorldTransform(); }
+  Vector3d objectFarEnd() const { return eig(objectWorld() * btVector3(btScalar(cfg.object.length / 2), 0, 0)); }
   Vector3d objectFarEndVel() const {
-    const btTransform& t = object->getWorldTransform();
-    const btVector3 rel = t.getBasis() * btVector3(btScalar(cfg.object.length / 2), 0, 0);
-    return eig(object->getVelocityInLocalPoint(rel));
+    const btVector3 rel = objectWorld().getBasis() * btVector3(btScalar(cfg.object.length / 2), 0, 0);
+    return eig(object->getBaseVel() + object->getBaseOmega().cross(rel));
   }
 
   void removeObject() {
@@ -511,7 +551,10 @@ struct Plant::Impl {
       grasp_fixed = nullptr;
     }
     if (object) {
-      world->removeRigidBody(object.get());
+      world->removeCollisionObject(object_collider.get());
+      world->removeMultiBody(object.get());
+      object->setBaseCollider(nullptr);
+      object_collider.reset();
       object.reset();
     }
     object_shape.reset();
@@ -543,30 +586,36 @@ struct Plant::Impl {
     }
     btVector3 inertia(0, 0, 0);
     object_shape->calculateLocalInertia(btScalar(mass), inertia);
-    btRigidBody::btRigidBodyConstructionInfo info(btScalar(mass), nullptr, object_shape.get(), inertia);
-    info.m_startWorldTransform = bt(body);
-    info.m_linearDamping = 0;
-    info.m_angularDamping = 0;
-    object = std::make_unique<btRigidBody>(info);
-    object->setActivationState(DISABLE_DEACTIVATION);
-    object->setSleepingThresholds(0, 0);
+    object = std::make_unique<btMultiBody>(0, btScalar(mass), inertia, false, false);
+    object->finalizeMultiDof();
+    object->setBaseWorldTransform(bt(body));
+    object->setLinearDamping(0);
+    object->setAngularDamping(0);
+    object->setUseGyroTerm(true);
+    object->setCanSleep(false);
     // Start with the tool's velocity so the grasp does not jerk.
     std::array<Vector3d, kNumLinks> w, v;
     linkVelocities(w, v);
     const Vector3d com_last = comWorld(kLastLink).translation();
-    object->setLinearVelocity(bt(Vector3d(v[kLastLink] + w[kLastLink].cross(body.translation() - com_last))));
-    object->setAngularVelocity(bt(w[kLastLink]));
-    world->addRigidBody(object.get(), kGroupObject, kGroupGround);
+    object->setBaseVel(bt(Vector3d(v[kLastLink] + w[kLastLink].cross(body.translation() - com_last))));
+    object->setBaseOmega(bt(w[kLastLink]));
+    world->addMultiBody(object.get(), kGroupObject, kGroupGround);
+    object_collider = std::make_unique<btMultiBodyLinkCollider>(object.get(), -1);
+    object_collider->setCollisionShape(object_shape.get());
+    object_collider->setWorldTransform(bt(body));
+    object_collider->setActivationState(DISABLE_DEACTIVATION);
+    world->addCollisionObject(object_collider.get(), kGroupObject, kGroupGround);
+    object->setBaseCollider(object_collider.get());
 
     const Eigen::Isometry3d com = comWorld(kLastLink);
     const Eigen::Vector3d pivot_a = com.inverse() * tool.translation();
     const Eigen::Matrix3d frame_a = com.linear().transpose() * body.linear();  // grasp frame = object frame
     if (with_user && cfg.object.pivot_grasp) {
-      grasp = std::make_unique<btMultiBodyPoint2Point>(mb.get(), kLastLink, object.get(), bt(pivot_a), pivot_b);
+      grasp = std::make_unique<btMultiBodyPoint2Point>(mb.get(), kLastLink, object.get(), -1, bt(pivot_a), pivot_b);
       grasp_fixed = nullptr;
     } else {
-      auto fixed = std::make_unique<btMultiBodyFixedConstraint>(mb.get(), kLastLink, object.get(), bt(pivot_a), pivot_b,
-                                                                bt(frame_a), btMatrix3x3::getIdentity());
+      auto fixed = std::make_unique<btMultiBodyFixedConstraint>(mb.get(), kLastLink, object.get(), -1, bt(pivot_a),
+                                                                pivot_b, bt(frame_a), btMatrix3x3::getIdentity());
       grasp_fixed = fixed.get();
       grasp = std::move(fixed);
     }
@@ -722,8 +771,9 @@ struct Plant::Impl {
       const double k = script_running ? var.user_gain_scale : 1.0;
       user_force = personForce(cfg.people.user_stiffness * k, cfg.people.user_damping * k, user_target, user_target_vel,
                                s.truth.user_hand, s.truth.user_hand_vel, user_share * object_mass * g);
-      const btVector3 rel = object->getWorldTransform().getBasis() * btVector3(btScalar(cfg.object.length / 2), 0, 0);
-      object->applyForce(bt(user_force), rel);
+      const btVector3 rel = objectWorld().getBasis() * btVector3(btScalar(cfg.object.length / 2), 0, 0);
+      object->addBaseForce(bt(user_force));
+      object->addBaseTorque(rel.cross(bt(user_force)));
     }
     if (demo_active && script_running) {
       demo_target = demo_start + tgt.offset;
@@ -807,7 +857,7 @@ struct Plant::Impl {
     t.object_present = static_cast<bool>(object);
     t.attached = static_cast<bool>(grasp);
     t.payload_kg = grasp ? object_mass : 0.0;
-    t.object_pose = object ? eig(object->getWorldTransform()) : Eigen::Isometry3d::Identity();
+    t.object_pose = object ? eig(objectWorld()) : Eigen::Isometry3d::Identity();
     if (object && object_is_box) {
       t.user_hand = objectFarEnd();
       t.user_hand_vel = objectFarEndVel();

@@ -72,6 +72,9 @@ struct PlantConfig {
   std::uint64_t seed = 1;             // sensor noise seed
   double platform_motor_force = 1e5;  // [N, N m] max force / torque of the virtual base motors ("strong")
   double gravity = 9.81;              // [m/s^2] along -z
+  // [N/m] per contact point between the ground and an arm link or the object (Dantzig solver: the compliance that
+  // makes a resting contact determinate; a hard floor under a gripper pad: 30 N sink it by 0.03 mm).
+  double contact_stiffness = 5e4;
   ObjectConfig object;
   ScriptConfig script;
   PeopleConfig people;

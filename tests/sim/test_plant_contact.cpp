@@ -119,22 +119,27 @@ TEST(PlantContact, Collapse3kgAtQ0RestsOnTheGroundWithSteadyStaticTorques) {
   EXPECT_EQ(s.solver_fallbacks, 0);
 }
 
-// (b) The bare gripper pressed on the ground: joint 2 drives the arm down at 0.2 rad/s until the gripper meets the
-// ground, then keeps pushing (its motor at its 40 N m limit) while the other joints hold still.
+// (b) The bare gripper pressed on the ground: joint 2 lowers the arm at 0.05 rad/s until the gripper meets the
+// ground, pushes on for 50 ms (about 1.5 mm into the contact's compliance), then every joint holds still: the arm
+// keeps pressing with what the contact's spring returns, held by the motors.
 TEST(PlantContact, GripperPressedOnTheGroundGivesSteadyStaticTorques) {
   Plant p(quietConfig());
   PlantInput down;
-  down.v_ref[5] = 0.2;  // arm joint 2: lowers the flange at q0
-  for (int k = 0; k < 8000 && p.sample().truth.ground_contact_points == 0; ++k) p.step(down);
-  ASSERT_GT(p.sample().truth.ground_contact_points, 0)
+  down.v_ref[5] = 0.05;  // arm joint 2: lowers the flange at q0
+  for (int k = 0; k < 40000 && p.sample().truth.ground_wrench_link[6][2] <= 0; ++k) p.step(down);
+  ASSERT_GT(p.sample().truth.ground_wrench_link[6][2], 0.0)
       << "the gripper never met the ground: q2 = " << p.sample().q[5] << " rad";
-  for (int k = 0; k < 1000; ++k) p.step(down);  // settle
-  const RestStats r = observeRest(p, down, kTwoSeconds, 0.0);
+  for (int k = 0; k < 50; ++k) p.step(down);
+  const PlantInput still;
+  for (int k = 0; k < 500; ++k) p.step(still);  // settle
+  const RestStats r = observeRest(p, still, kTwoSeconds, 0.0);
   print("gripper pressed on the ground", r);
   const PlantSample& s = p.sample();
+  std::printf("[gripper pressed on the ground] ground force on the last link %.2f %.2f %.2f N\n",
+              s.truth.ground_wrench_link[6][0], s.truth.ground_wrench_link[6][1], s.truth.ground_wrench_link[6][2]);
   EXPECT_GT(r.min_contact_points, 0);
-  EXPECT_GT(s.truth.ground_wrench_link[6][2], 10.0) << "the gripper presses on the ground";
-  EXPECT_TRUE(s.saturated[1]) << "joint 2 pushes with all it has";
+  EXPECT_GT(s.truth.ground_wrench_link[6][2], 5.0) << "the gripper presses on the ground";
+  for (int i = 0; i < 7; ++i) EXPECT_FALSE(s.saturated[i]) << "joint " << i + 1;
   EXPECT_LT(r.max_joint_speed, 1e-3);
   EXPECT_EQ(r.sign_changes, 0);
   EXPECT_LT(r.max_tick_change, kMaxTickChange);
