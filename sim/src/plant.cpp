@@ -7,8 +7,9 @@
 //   3..9 the arm joints 1..7; link 9 also carries every body fixed below the last arm link (F/T sensor, gripper).
 // Every Bullet link frame sits at the link's COM with its axes along the principal axes of its inertia tensor
 // (btMultiBody only stores a diagonal inertia); joint axes, pivot offsets and parent rotations are expressed in
-// those frames. Each link has a btMultiBodyLinkCollider (compound of its URDF collision shapes); the robot's
-// colliders are in a collision group that collides with nothing, the ground plane only collides with objects.
+// those frames. Each link has a btMultiBodyLinkCollider (compound of its URDF collision shapes). The arm links
+// (3..9) and the object collide with the ground plane and with nothing else (no self-collision, no arm-platform,
+// arm-object or object-platform contact); the platform link (kinematic base, wheels included) collides with nothing.
 //
 // Base: the double-precision pose p_{k+1} = WmmKinematics::integratePlatform(p_k, w, dt) is authoritative. The
 // virtual joints' motors get the velocity target (p_{k+1} - p_k) / dt so that the dynamics (reaction of the arm,
@@ -20,7 +21,9 @@
 // ArmKinematics::gravityTorques. Joint damping from the URDF (0 here) is applied as a joint torque; Bullet's
 // default link damping (0.04) is set to 0.
 //
-// Object: btRigidBody box held by a btMultiBodyFixedConstraint at the tool frame. The constraint's rows are
+// Object: a box as a floating-base btMultiBody without links (so that its ground contacts, the grasp and the motors
+// are rows of one MLCP; as a btRigidBody its contacts were solved in a separate LCP and the two alternated, issue
+// 16), held by a btMultiBodyFixedConstraint (or a point-to-point pivot) at the tool frame. The constraint's rows are
 // world x, y, z (linear, at the pivot) and the three axes of the grasp frame (angular); a positive applied impulse
 // acts on the robot along +row (and on the object along -row), so the wrench the object exerts on the robot at the
 // tool point is (lambda_lin, sum lambda_ang_k n_k) / dt.

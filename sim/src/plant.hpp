@@ -11,8 +11,10 @@
 //   beyond a joint's limit saturates it. Measured torque = motor impulse / dt (torque the motor supplies, the
 //   sign convention of ArmKinematics::gravityTorques). Tool bodies (F/T sensor, gripper) lumped into the last link.
 // - Each link's inertia is rotated to its principal axes and the Bullet link frame rotated with it.
-// - Objects: a box (user-carried object) or a compact payload, held at the tool frame by a
-//   btMultiBodyFixedConstraint (rigid grasp), attach / release at run time.
+// - Objects: a box (user-carried object) or a compact payload (a floating-base btMultiBody), held at the tool frame by
+//   a btMultiBodyFixedConstraint (rigid grasp) or a pivot, attach / release at run time.
+// - Ground contact: the arm links and the object collide with the ground plane (Dantzig solver: compliant contact
+//   rows, contact_stiffness); GroundTruth reports the contact wrenches. No self- or arm-platform collision.
 // - Sensors: a tool-compensated ATI Axia80 at ft_sensor_link (the wrench the object and the people exert on the
 //   tool, at the sensor origin, in the task frame, plus Gaussian noise) and a demonstrator-handle force sensor.
 #include <Eigen/Geometry>
