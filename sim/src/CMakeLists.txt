@@ -4,6 +4,9 @@ add_library(cocarry_sim STATIC
   inertia.cpp
   people.cpp
   plant.cpp
+  plant_model_builder.cpp
+  plant_people.cpp
+  plant_sensors.cpp
   scenario.cpp)
 target_include_directories(cocarry_sim PUBLIC ${CMAKE_SOURCE_DIR})
 target_include_directories(cocarry_sim SYSTEM PRIVATE ${BULLET_INCLUDE_DIRS})
