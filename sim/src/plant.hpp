@@ -104,7 +104,9 @@ struct GroundTruth {
   // Ground contact, from the contact points' impulses of the last solve (the task frame; force first, then its
   // moment about the task-frame origin): what the ground exerts on each arm link (index i: the link joint i + 1
   // moves, the tool bodies included in the last) and on the object (held or not). Zero without contact.
-  std::array<Vector6d, kNumArmJoints> ground_wrench_link{};
+  std::array<Vector6d, kNumArmJoints> ground_wrench_link = {Vector6d::Zero(), Vector6d::Zero(), Vector6d::Zero(),
+                                                            Vector6d::Zero(), Vector6d::Zero(), Vector6d::Zero(),
+                                                            Vector6d::Zero()};
   Vector6d ground_wrench_object = Vector6d::Zero();
   int ground_contact_points = 0;  // contact points between the ground and the robot or the object
   double payload_kg = 0.0;        // mass of the attached object (0 when none)
