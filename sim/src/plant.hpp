@@ -11,8 +11,10 @@
 //   beyond a joint's limit saturates it. Measured torque = motor impulse / dt (torque the motor supplies, the
 //   sign convention of ArmKinematics::gravityTorques). Tool bodies (F/T sensor, gripper) lumped into the last link.
 // - Each link's inertia is rotated to its principal axes and the Bullet link frame rotated with it.
-// - Objects: a box (user-carried object) or a compact payload, held at the tool frame by a
-//   btMultiBodyFixedConstraint (rigid grasp), attach / release at run time.
+// - Objects: a box (user-carried object) or a compact payload (a floating-base btMultiBody), held at the tool frame by
+//   a btMultiBodyFixedConstraint (rigid grasp) or a pivot, attach / release at run time.
+// - Ground contact: the arm links and the object collide with the ground plane (Dantzig solver: compliant contact
+//   rows, contact_stiffness); GroundTruth reports the contact wrenches. No self- or arm-platform collision.
 // - Sensors: a tool-compensated ATI Axia80 at ft_sensor_link (the wrench the object and the people exert on the
 //   tool, at the sensor origin, in the task frame, plus Gaussian noise) and a demonstrator-handle force sensor.
 #include <Eigen/Geometry>
@@ -73,6 +75,9 @@ struct PlantConfig {
   std::uint64_t seed = 1;             // sensor noise seed
   double platform_motor_force = 1e5;  // [N, N m] max force / torque of the virtual base motors ("strong")
   double gravity = kGravity;          // [m/s^2] along -z
+  // [N/m] per contact point between the ground and an arm link or the object (Dantzig solver: the compliance that
+  // makes a resting contact determinate; a hard floor under a gripper pad: 30 N sink it by 0.03 mm).
+  double contact_stiffness = 5e4;
   ObjectConfig object;
   ScriptConfig script;
   PeopleConfig people;
@@ -97,9 +102,17 @@ struct GroundTruth {
   Vector3d demonstrator_target = Vector3d::Zero(), demonstrator_target_vel = Vector3d::Zero();
   Vector3d tool_pos = Vector3d::Zero(), tool_vel = Vector3d::Zero();  // tool point, task frame
   Eigen::Isometry3d object_pose = Eigen::Isometry3d::Identity();      // object COM frame (if present)
-  double payload_kg = 0.0;                                            // mass of the attached object (0 when none)
-  bool attached = false;                                              // grasp constraint active
-  bool object_present = false;                                        // an object body exists (held or released)
+  // Ground contact, from the contact points' impulses of the last solve (the task frame; force first, then its
+  // moment about the task-frame origin): what the ground exerts on each arm link (index i: the link joint i + 1
+  // moves, the tool bodies included in the last) and on the object (held or not). Zero without contact.
+  std::array<Vector6d, kNumArmJoints> ground_wrench_link = {Vector6d::Zero(), Vector6d::Zero(), Vector6d::Zero(),
+                                                            Vector6d::Zero(), Vector6d::Zero(), Vector6d::Zero(),
+                                                            Vector6d::Zero()};
+  Vector6d ground_wrench_object = Vector6d::Zero();
+  int ground_contact_points = 0;  // contact points between the ground and the robot or the object
+  double payload_kg = 0.0;        // mass of the attached object (0 when none)
+  bool attached = false;          // grasp constraint active
+  bool object_present = false;    // an object body exists (held or released)
   bool user_active = false, demonstrator_active = false;
   People people = People::None;
   int stage = kStageIdle;    // script stage (util/vocabulary.hpp Stage)
