@@ -137,7 +137,8 @@ void Plant::Impl::removeObject() {
 
 void Plant::Impl::attach(double mass, bool with_user) {
   if (!std::isfinite(mass) || mass < 0 || mass > kMaxObjectMass)
-    throw InputError("attachObject: mass " + std::to_string(mass) + " kg must be in [0, 8]");
+    throw InputError("attachObject: mass " + std::to_string(mass) + " kg must be in [0, " +
+                     std::to_string(static_cast<int>(kMaxObjectMass)) + "]");
   removeObject();
   if (mass == 0) return;
   const Eigen::Isometry3d last = lastLinkWorld();

@@ -209,7 +209,7 @@ struct Plant::Impl {
   Vector3d user_force = Vector3d::Zero(), demo_force = Vector3d::Zero();
   Vector3d user_target = Vector3d::Zero(), user_target_vel = Vector3d::Zero();
   Vector3d demo_target = Vector3d::Zero(), demo_target_vel = Vector3d::Zero();
-  int stage = 0;
+  int stage = kStageIdle;
 
   void applyPeople();
 
