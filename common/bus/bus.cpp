@@ -35,8 +35,8 @@ std::string resolveUrl(const BusOptions& opt, std::string* warning) {
   }
   // Providers that can leave the host: udpm:// and mpudpm:// (multicast, by their ttl) and tcpq:// (a TCP server,
   // unless on the loopback). LCM splits URL arguments on '&' and ',' and the last ttl= wins, so EVERY ttl= counts
-  // and a value that is not a plain number is refused: "?ttl=0&ttl=1", "?recv_buf_size=1,ttl=1" and "mpudpm://" once
-  // passed as host-only (tests/faults ttl_refused.sh).
+  // and a value that is not a plain number is refused: "?ttl=0&ttl=1", "?recv_buf_size=1,ttl=1" and a bare
+  // "mpudpm://" are not host-only (tests/faults/ttl_refused.sh asserts each).
   if (url.rfind("udpm://", 0) == 0 || url.rfind("mpudpm://", 0) == 0) {
     int ttl = 0;  // LCM's default ttl for udpm is 0
     static const std::regex ttl_re("[?&,]ttl=([^&,]*)");

@@ -102,8 +102,8 @@ class Inbox {
     return false;
   }
   // Messages computed from a state (wrench_estimate_t, ground_truth_t) carry no seq of their own: their order is the
-  // seq of that state, so a replayed old estimate is refused like a replayed old state (tests/faults, faults.junk:
-  // replayed WRENCH_ESTIMATEs used to be accepted and zeroed the admittance controller as "stale").
+  // seq of that state, so a replayed old estimate is refused like a replayed old state (accepted, it would replace
+  // the current estimate and zero the admittance controller as if the observer were stale).
   template <class U>
   static constexpr auto hasStateSeq(int) -> decltype(std::declval<U>().state_seq, bool()) {
     return true;

@@ -153,9 +153,9 @@ bool validate<gmm_model_t>(const gmm_model_t& m, std::string& why) {
     if (Eigen::LLT<Eigen::MatrixXd>(c).info() != Eigen::Success)
       return (why = "covariance " + std::to_string(k) + " not positive definite", false);
     // Numerically usable: variances within [kMinVar, kMaxAbs] and a well-conditioned correlation matrix, so the
-    // GMR's inverses stay far from overflow (a model with variances 1e300 next to 5e-315 passed the checks above and
-    // made the reproduction policy output NaN, which then sticks in the controller's rate limiter; found by
-    // fuzz/fuzz_gmm_model).
+    // GMR's inverses stay far from overflow. Symmetric positive definite is not enough: extreme variances side by
+    // side (e.g. 1e300 next to 5e-315) pass the checks above and make the reproduction policy output NaN, which
+    // would then stick in the controller's rate limiter.
     const Eigen::VectorXd d = c.diagonal();
     if (d.minCoeff() < kMinVar || d.maxCoeff() > kMaxAbs || c.cwiseAbs().maxCoeff() > kMaxAbs)
       return (why = "covariance " + std::to_string(k) + " has a variance outside [1e-12, 1e6]", false);

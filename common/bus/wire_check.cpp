@@ -63,7 +63,7 @@ bool WireWalker::strings(int64_t count, size_t max_len) {
     if (d_[pos_ - 1] != 0) return false;  // LCM strings carry their terminating NUL
     // ... and no other: LCM's C++ decoder keeps a NUL inside the string, but its encoder stops there (c_str), so
     // the message would not survive re-encoding (a re-published or logged copy differs) and a name such as
-    // "cocarry-plant\0x" prints like one it is not (found by fuzz/fuzz_bus_decode: a fault_t reason "command_ti\0...").
+    // "cocarry-plant\0x" would print like one it is not.
     if (std::memchr(d_ + pos_ - static_cast<size_t>(len), 0, static_cast<size_t>(len) - 1) != nullptr) return false;
   }
   return true;

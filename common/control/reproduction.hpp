@@ -1,7 +1,8 @@
 #pragma once
 // Reproduction of the demonstrated co-carrying task from learned models (the paper's section III-C):
 //  - lifting and lowering: admittance in the vertical axis only, driven by the measured force plus the learned
-//    demonstrator force f_s(z) = sum_k w_k(z) K_k (mu_k^z - z), eq. (9); horizontal position held. z is taken in
+//    demonstrator force f_s(z) (learning::ImpedanceModel: the biased form of eq. (9) by default, the model's
+//    impedance_form); horizontal position held. z is taken in
 //    the stage's frame (option vertical_stage_frame): the height relative to where this stage began, plus the
 //    demonstrations' mean start height, so a lowering that begins a few mm off the demonstrated carry height
 //    (the lift stops within tolerance_z of its target) meets the demonstrated force profile, not its steep edge;
@@ -32,19 +33,21 @@ struct ReproductionParams {
   double tolerance_xy = 0.02;   // carry target reached when within this, or when past it [m]
   double settle_speed = 0.005;  // ... and the stage's motion (|z'|, |(x', y')|) slower than this [m/s]; 0: no wait
   double timeout_factor = 1.0;  // stage time-out = factor * longest demonstration of the stage
-  bool carry_compliant = true;  // GMR plus horizontal admittance to the user's pull (GMR alone starts from rest at ~0:
-                                // measured 2 cm of 50)
+  bool carry_compliant = true;  // GMR plus horizontal admittance to the user's pull (position->velocity GMR alone
+                                // gives ~0 velocity at the demonstrations' resting start: the carry barely begins)
   /// Carry GMR query-input noise [m] (learning::WeightOptions::input_noise_std): a few demonstrations of one path
-  /// give components ~1 mm thin across it, and plain GMR turned the flange's 1 cm sideways offset into twice the
-  /// demonstrated speed (measured: 0.141 vs 0.071 m/s mid-carry). Of the order of the demonstrations' spread.
+  /// give components ~1 mm thin across it, and plain GMR then turns a centimetre of sideways offset into a multiple
+  /// of the demonstrated speed. Of the order of the demonstrations' spread across the path.
   double carry_input_noise = 0.02;
   /// Lift/lower impedance queried at z - z_stage_start + model.start.z (and reached at model.target.z in that
-  /// frame). The demonstrated lowering force falls by 4.6 N in its first mm, and the reproduction's carry ran 5.6 mm
-  /// below the demonstrations' (the lift stops within tolerance_z): lowering force MAE 15.8 % -> 10.0 % at 1 kg.
+  /// frame). The lift stops within tolerance_z of its target, so the carry and the lowering run a few mm off the
+  /// demonstrated height, where the demonstrated lowering force is steep (newtons per mm): in the stage's frame the
+  /// lowering meets the demonstrated force profile, not its edge.
   bool vertical_stage_frame = true;
-  /// Carry GMR queried at (x, y) - (x, y)_stage_start + model.start (and its target shifted alike). At 5 kg the
-  /// demonstrators' lift dragged the compliant flange 15 mm along the path before the carry began, the reproduction's
-  /// (horizontally held) lift did not, and position->velocity GMR crept from behind the demonstrated start.
+  /// Carry GMR queried at (x, y) - (x, y)_stage_start + model.start (and its target shifted alike). The
+  /// demonstrators' lift drags the compliant flange along the path before the carry begins; the reproduction's
+  /// lift, horizontally held, does not, so queried at the absolute position the position->velocity GMR would start
+  /// behind the demonstrated start and creep.
   bool carry_stage_frame = true;
   void validate() const;
 };

@@ -208,10 +208,9 @@ bool WholeBodyController::safeToMove(const ControllerInput& in) {
   }
   // A holding plant stands still under its own position hold, whatever we last commanded: the command that ends the
   // hold must start from rest, so the rate limiter is set to zero (not ramped: the robot is not moving at our last
-  // command) and the references are re-seeded once the plant moves again. Ticking normally here instead let each
-  // holding state ramp the command up by one rate-limit step while the measured flange stood still and the
-  // reference ran ahead: after a 1 s controller stall in real time, the backlog of holding states it answered wound
-  // the command up and the flange reached 0.64 m/s when the plant took it (tests/faults stall.sh, clean-clone CI).
+  // command) and the references are re-seeded once the plant moves again. Ticked normally, each holding state would
+  // ramp the command up by one rate-limit step while the flange stands still and the reference runs ahead, so the
+  // backlog of holding states queued during a stall would wind the command up into a jump when the plant takes it.
   if (s.holding) {
     v_prev_.setZero();
     out_.v.setZero();

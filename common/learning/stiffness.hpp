@@ -1,6 +1,7 @@
 #pragma once
-// Impedance (stiffness) learning for lifting/lowering, eqs. (8)-(10):
-//   f_s(x) = sum_k w_k(x) K_k (mu_k^x - x),
+// Impedance (stiffness) learning for lifting/lowering, eqs. (8)-(10), in two forms:
+//   biased (the default):  f_s(x) = sum_k w_k(x) (mu_k^f + K_k (mu_k^x - x))   (mu_k^f: component k's mean force)
+//   the paper's eq. (9):   f_s(x) = sum_k w_k(x) K_k (mu_k^x - x),
 // w_k(x) = GMM responsibilities from the position dims only, one scalar stiffness K_k per component
 // applied along each of the p force dims (p = number of position dims).
 #include <Eigen/Dense>
@@ -14,8 +15,8 @@ namespace cocarry::learning {
 struct StiffnessOptions {
   /// Fit the biased form f = sum_k w_k (mu_k^f + K_k (mu_k^x - x)): K is fitted to f - sum_k w_k mu_k^f, where
   /// mu_k^f are the components' means over `force_dims` (required then). The paper's form (false) cannot produce a
-  /// force of one sign over the data: each attractor term changes sign at its mean (measured: 77 % MAE on a lift
-  /// whose demonstrator force is weight support plus lead; see tests/lfd).
+  /// force of one sign over the data: each attractor term changes sign at its mean, so for a demonstration whose
+  /// force is weight support least squares leaves f ~ 0 (tests/lfd/test_training.cpp asserts both).
   bool biased = false;
   std::vector<int> force_dims;
   bool non_negative = true;  ///< constrain K >= 0 (Lawson-Hanson NNLS), else unconstrained least squares
@@ -55,7 +56,8 @@ class ImpedanceModel {
   ImpedanceModel(const GmmModel& model, const std::vector<int>& position_dims, const Eigen::VectorXd& stiffness,
                  const WeightOptions& options = {});
 
-  /// f_est(x) = sum_k w_k(x) K_k (mu_k^x - x); x and f of size p (position units -> force units).
+  /// f_est(x) = sum_k w_k(x) (mu_k^f + K_k (mu_k^x - x)), mu_k^f = 0 for the paper's form; x and f of size p
+  /// (position units -> force units).
   QueryInfo force(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> f);
   /// Batch version: positions N x p -> forces N x p.
   Eigen::MatrixXd forces(const Eigen::MatrixXd& positions);

@@ -1,8 +1,9 @@
 #pragma once
 // Training of the three stage models from segmented demonstrations (the paper's section III-B):
 //  - lift and lower: a GMM over (z [m], dz [m/s], f_z [N]) (inputs {0}: the position dim of the weights; outputs
-//    {2}: the force dim) and one stiffness per component, K_k, from least squares on
-//    f_z = sum_k w_k(z) K_k (mu_k^z - z) (learning::estimateStiffness, eq. (9)-(10)), f_z = demonstrator force;
+//    {2}: the force dim) and one stiffness per component, K_k, from (non-negative) least squares on
+//    f_z = sum_k w_k(z) (mu_k^f + K_k (mu_k^z - z)) (learning::estimateStiffness, eq. (9)-(10); mu_k^f = 0 with
+//    TrainOptions::impedance_form = the paper's), f_z = demonstrator force;
 //  - carry: a GMM over (x, y, dx, dy) [m, m, m/s, m/s], inputs {0, 1}, outputs {2, 3} (GMR position -> velocity).
 // Each model also carries target (mean stage end point over the demonstrations, task frame), start (mean start
 // point), duration_s (longest demonstration of the stage), num_demonstrations, version and stage.

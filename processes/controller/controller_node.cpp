@@ -46,18 +46,18 @@ ControllerNode::ControllerNode(bus::Bus& bus, bus::ProcessMonitor& monitor, cons
       kin_(kin),
       controller_(kin, p),
       opt_(opt),
-      // Increasing state_seq: a replayed (old) estimate must not replace the current one (it made the admittance
-      // controller stop as if the observer were stale; found by tests/faults junk.sh).
-      // onWrench answers a state held back for its wrench estimate (without it, such a state waited out the whole
-      // sync timeout: lockstep ran at ~50 states/s; tests/faults stall_lockstep).
+      // Increasing state_seq: a replayed (old) estimate must not replace the current one (it would stop the
+      // admittance controller as if the observer were stale).
+      // onWrench answers a state held back for its wrench estimate as soon as the estimate is in: a state never
+      // waits out the whole sync timeout, so the loop runs at the observer's pace, not the timeout's.
       wrench_(bus, monitor, bus.channels().wrench_estimate, bus::InboxOptions{1, true},
               [this](const wrench_estimate_t& w) { onWrench(w); }),
       state_(bus, monitor, bus.channels().state, bus::InboxOptions{1, true},
              [this](const robot_state_t& m) { onState(m); }),
       mode_(bus, monitor, bus.channels().controller_mode, bus::InboxOptions{8, true},
             [this](const controller_mode_t& m) { onMode(m); }),
-      // Bulk channel: a deep queue, so a burst of models is taken in full (with 64, a burst of 200 lost 124 of them
-      // silently, among them the newest; tests/faults model_ingest.sh).
+      // Bulk channel: a deep queue, so a burst of models is taken in full (LCM drops the newest arrivals, silently,
+      // while a subscription's queue is full, and the newest model is the one that counts).
       models_(bus, monitor, bus.channels().gmm_model, bus::InboxOptions{4096, false},
               [this](const gmm_model_t& m) { onModel(m); }),
       store_(std::make_unique<ModelStore>()),
@@ -125,9 +125,9 @@ void ControllerNode::onState(const robot_state_t& m) {
   const bool observer_alive =
       wrench_.has() && now - wrench_.receiptUs() < static_cast<int64_t>(std::max(timeout, 0.1) * 1e6);
   if (timeout > 0 && observer_alive && wrench_.latest().state_seq < m.seq - 1) {
-    // A newer state replaces the one waiting, but not the time the wait began: with the observer stalled, restarting
-    // the wait on every state (1 kHz) answered nothing until the observer counted as dead, 100 ms later, so the plant's
-    // watchdog fired first (tests/faults stall.sh, observer stall) instead of the controller's stale_wrench stop.
+    // A newer state replaces the one waiting, but not the time the wait began: restarted on every state (1 kHz), the
+    // wait would answer nothing while the observer is stalled until it counted as dead, and the plant's watchdog
+    // would fire before the controller's own stale_wrench stop.
     if (!pending_) pending_since_us_ = now;
     pending_ = true;
     pending_state_ = m;
@@ -154,11 +154,9 @@ void ControllerNode::answer(const robot_state_t& m, int64_t now_us) {
   // the plant is holding (its watchdog fired: we stalled, or it stalled, or it has just started) the controller answers
   // from rest (WholeBodyController: zero, rate limiter at zero, references re-seeded). A restarted plant (its clock
   // went back: a new plant starts again at utime 0, at rest) is answered the same way. (A plant that merely answered
-  // late is still executing our last command: continuing from it is right, so a gap alone does not count.) Found by
-  // tests/faults: after SIGSTOP/SIGCONT of the controller its first command stepped from zero to the velocity of
-  // before the stall and saturated joint 1; after a plant restart the controller drove the new plant from the old
-  // plant's references and the flange reached 0.49 m/s; and answering the backlog of holding states queued during a
-  // stall wound the command up (0.64 m/s).
+  // late is still executing our last command: continuing from it is right, so a gap alone does not count.) Otherwise
+  // a controller resuming after a stall would step from zero to its old velocity, a restarted plant would be driven
+  // from the old plant's references, and a backlog of holding states would wind the command up.
   const bool restarted = have_last_utime_ && m.utime < last_utime_;
   if (restarted) in.state.holding = true;
   last_utime_ = m.utime;
@@ -216,8 +214,8 @@ void ControllerNode::reportReason(const ControllerOutput& out) {
     monitor_.clear(faultCode(last_reason_));
   if (reason == StopReason::StaleWrench && !wrench_.has()) {
     // Start-up: the observer has not answered the first states yet. The output is zero, as for a stale estimate,
-    // but nothing has failed, so no FAULT (every session began with one, and the run's fault list with a false
-    // alarm). An estimate that was fresh and then went stale is a fault.
+    // but nothing has failed, so no FAULT (it would be a false alarm at the start of every run). An estimate that
+    // was fresh and then went stale is a fault.
     if (!announced_wrench_wait_) std::cerr << "cocarry-controller: waiting for the first WRENCH_ESTIMATE" << std::endl;
     announced_wrench_wait_ = true;
   } else if (reason != StopReason::None) {

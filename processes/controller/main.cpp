@@ -97,9 +97,9 @@ int main(int argc, char** argv) {
     repro.validate();
     const RobotModel model = RobotModel::load(urdf);
     const WmmKinematics kin(model);
-    // GMM_MODEL is a bulk channel: give the socket room for a burst of models next to the 1 kHz state traffic (with
-    // the kernel's default 208 KB, a burst of 200 models under lockstep traffic lost 36 of them, silently, in
-    // tests/faults model_ingest.sh). The kernel caps the request at net.core.rmem_max.
+    // GMM_MODEL is a bulk channel: give the socket room for a burst of models next to the 1 kHz state traffic (the
+    // kernel's default buffer overflows under a burst and drops datagrams silently). The kernel caps the request at
+    // net.core.rmem_max.
     if (bus_opt.url.empty()) {
       const char* env = std::getenv("LCM_DEFAULT_URL");
       bus_opt.url = (env && *env) ? env : bus::kDefaultUrl;

@@ -128,7 +128,7 @@ void PlantNode::takeCommand() {
     const robot_command_t& c = commands_.latest();
     // A command answering a state older than the watchdog period is stale by definition: a controller that resumes
     // after a stall first answers the old state it had queued, with the velocity of before the stall, while this
-    // plant has been holding (tests/faults stall.sh: applying it stepped the arm and saturated joint 1).
+    // plant has been holding; applied, it would step the arm.
     const int64_t max_age = std::max<int64_t>(1, std::llround(opt_.watchdog_s / plant_.config().dt));
     if (c.state_seq < 0 || c.state_seq > seq_) {
       monitor_.channel(bus_.channels().command).rejected_invalid++;
@@ -140,8 +140,8 @@ void PlantNode::takeCommand() {
                                                                      " states old (more than the watchdog period)";
     } else if (holding_ && c.state_seq < hold_since_seq_) {
       // After a watchdog hold, resume only on a command that answers a state published during the hold: one that
-      // answers an earlier state was computed for a moving robot and still carries the velocity of before the hold
-      // (tests/faults kill_restart.sh: such late answers stepped the arm from rest).
+      // answers an earlier state was computed for a moving robot and still carries the velocity of before the hold,
+      // which would step the arm from rest.
       monitor_.channel(bus_.channels().command).rejected_invalid++;
       monitor_.channel(bus_.channels().command).last_reject_reason = "answers state " + std::to_string(c.state_seq) +
                                                                      ", from before the hold that began at state " +

@@ -48,10 +48,10 @@ struct ObjectConfig {
 Vector11d paperQ0();
 
 /// Bullet constraint solver. Dantzig: btMultiBodyMLCPConstraintSolver with btDantzigSolver, a direct boxed-LCP
-/// solve of the ~20 constraint rows (exact statics: 2e-5 N m, no drift, and faster here: 33 vs 56 us/step);
+/// solve of the ~20 constraint rows (exact statics, no drift under a held load, and at this size faster than PGS);
 /// it falls back to PGS if the LCP fails (counted in PlantSample::solver_fallbacks). PGS: Bullet's projected
-/// Gauss-Seidel btMultiBodyConstraintSolver with solver_iterations (50 lets a 1 kg payload drift joint 6 by
-/// about 1e-3 rad/s).
+/// Gauss-Seidel btMultiBodyConstraintSolver with solver_iterations (an iterative solve: with 50 iterations a held
+/// 1 kg payload drifts joint 6 by about 1e-3 rad/s).
 enum class SolverType { Dantzig, PGS };
 
 /// Heaviest object the plant attaches [kg]: util/limits.hpp's.

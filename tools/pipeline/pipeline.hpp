@@ -19,12 +19,12 @@ struct PipelineOptions {
   std::string clock = "lockstep";     // or realtime
   double stage_wall_timeout_s = 600;  // any one run
   bool plots = true;
-  double k_n = 0.7;  // null-space gain of the run's controllers (the paper's 0.07 is 10x slower; see README)
+  double k_n = 0.7;  // null-space gain of the run's controllers (the paper's 0.07 is 10x slower; docs/parameters.md)
   std::vector<std::string> controller_args;  // extra arguments for every cocarry-controller of the run
   double demo_settle_s = 5.0;  // a demonstration is recorded this long after the script's lowering ends [s]: the
                                // admittance (Psi_z / K = 400 / 300 N s/m / N/m = 1.3 s) lags the demonstrator by
-                               // ~1.4 cm when the script ends; 1 s (as before) cut the lowering short, and the
-                               // segmentation took the unsettled end as the lowering's rest level
+                               // ~1.4 cm when the script ends; a shorter recording cuts the lowering short, and the
+                               // segmentation takes the unsettled end as the lowering's rest level
   bool reuse_demos = false;    // keep the demonstration logs already in the run folder: retrain and reproduce only
   int64_t logger_recv_buf_bytes = kRecvBufBytes;  // lcm-logger's socket receive buffer (see loggerArgv) [bytes]
   // auto: a payload the start configuration cannot hold starts from the null-space optimum (reconfigured before

@@ -75,17 +75,15 @@ void checkReach(const sim::Scenario& sc) {
 }
 
 /// The stock lcm-logger, recording one file. Its subscription queue is LCM's default 30 messages, which it cannot
-/// change: descheduled for ~1 ms under a lockstep run's ~30 000 messages/s, it drops (measured: 337-765 of 41 492
-/// states of a demonstration while a JVM started beside it). So it runs at a higher priority (nice -10; as root,
-/// else GNU nice warns and runs it unchanged) and with a 4 MB socket buffer. The learner counts what is missing
-/// anyway. (Debian's lcm-logger 1.3.1 lists -l but refuses it: --lcm-url= works.)
+/// change: descheduled for ~1 ms under a lockstep run's ~30 000 messages/s, it drops. So it runs at a higher
+/// priority (nice -10; as root, else GNU nice warns and runs it unchanged) and with a 4 MB socket buffer. The learner
+/// counts what is missing anyway. (Debian's lcm-logger 1.3.1 lists -l but refuses it: --lcm-url= works.)
 std::vector<std::string> loggerArgv(const std::string& url, const std::string& file) {
   return {"nice", "-n", "-10", "lcm-logger", "--quiet", "--lcm-url=" + url, "-f", file};
 }
 
-/// lcm-logger writes its backlog after SIGINT: under load (a build beside the run) 3 s were not enough and the
-/// reproduction's log lost its last 6 s (measured). It gets 30 s, and a log whose writer did not end cleanly is an
-/// error, not a silently short file.
+/// lcm-logger writes its backlog after SIGINT, which under load takes seconds: it gets 30 s, and a log whose writer
+/// did not end cleanly is an error, not a silently short file.
 const launch::StopPolicy kLoggerStop{30.0, 5.0};
 void checkLogger(const std::vector<launch::ExitEvent>& ended, const std::string& log) {
   for (const auto& e : ended)
@@ -225,8 +223,8 @@ std::map<double, std::string> prepare(const StageContext& ctx, const RunPlan& pl
       fo.wall_timeout_s = opt.stage_wall_timeout_s;
       fs::create_directories(fo.out_dir);
       prepared = experiment::reconfigure(ctx.bus, ctx.mon, fo);
-      // A reconfiguration the arm could not follow (e.g. its own weight beyond a joint's limit: at 20 m/s^2 the
-      // flange fell 870 mm and sigma did not move) is a failure, not a start configuration.
+      // A reconfiguration the arm could not follow (e.g. its own weight beyond a joint's limit: the flange falls
+      // and sigma does not rise) is a failure, not a start configuration.
       if (!(prepared->max_drift <= opt.prepare_max_drift_m))
         throw std::runtime_error("the null-space reconfiguration failed: the flange drifted " +
                                  fmt(prepared->max_drift * 1e3) + " mm (limit " + fmt(opt.prepare_max_drift_m * 1e3) +
