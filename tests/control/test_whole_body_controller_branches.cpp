@@ -16,42 +16,22 @@
 #include <vector>
 
 #include "control/whole_body_controller.hpp"
-#include "test_util.hpp"
+#include "controller_test_util.hpp"
 #include "util/parse.hpp"
 
 using namespace cocarry;
+using test::input;
+using test::integrate;
+using test::stateAt;
 
 namespace {
 
-RobotStateData stateAt(const Vector7d& q_arm, PlatformPose pose = {}) {
-  RobotStateData s;
-  s.utime = 1000000;
-  s.seq = 1;
-  s.q.tail<7>() = q_arm;
-  s.pose = pose;
-  s.tau_limit = test::model().effortLimits();
-  return s;
-}
-ControllerInput input(const RobotStateData& s) {
-  ControllerInput in;
-  in.state = s;
-  in.wrench_valid = true;
-  in.wrench_utime = s.utime;
-  return in;
-}
 ControllerParams fastParams() {
   ControllerParams p;
   p.max_arm_accel = 1e9;  // no rate limit: the instantaneous maths
   p.max_wheel_accel = 1e9;
   p.nullspace = false;
   return p;
-}
-void integrate(const WmmKinematics& k, RobotStateData& s, const Vector11d& v, double dt) {
-  s.pose = k.integratePlatform(s.pose, v.head<4>(), dt);
-  s.q += v * dt;
-  s.qd = v;
-  s.utime += static_cast<int64_t>(dt * 1e6);
-  ++s.seq;
 }
 
 // Records what the controller passes to it and returns a scripted output.

@@ -1,20 +1,11 @@
-# Learning-from-demonstration tests: synthetic demonstrations (segmentation, training, reproduction errors) and,
-# when the learner is configured, its log loader on LCM logs written here (intact, truncated, corrupted, foreign).
-set(_lfd_test_sources test_segmentation.cpp test_segmentation_paths.cpp test_training.cpp synthetic.cpp)
-if(TARGET cocarry_learner_core)
-  list(APPEND _lfd_test_sources test_log_loader.cpp)
-endif()
-add_executable(test_lfd ${_lfd_test_sources})
-target_link_libraries(test_lfd PRIVATE cocarry_lfd GTest::gtest_main cocarry_warnings)
-if(TARGET cocarry_learner_core)
-  target_link_libraries(test_lfd PRIVATE cocarry_learner_core)
-  target_compile_definitions(test_lfd PRIVATE COCARRY_HAVE_LEARNER=1)
-endif()
-target_compile_definitions(test_lfd PRIVATE COCARRY_TEST_TMPDIR="${CMAKE_CURRENT_BINARY_DIR}")
+# Learning-from-demonstration tests (common/lfd): synthetic demonstrations (segmentation, training, reproduction
+# errors). The synthetic demonstrations are a library, also used by the learner's log-loader tests (tests/processes).
+add_library(cocarry_lfd_synthetic STATIC synthetic.cpp)
+target_include_directories(cocarry_lfd_synthetic PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(cocarry_lfd_synthetic PUBLIC cocarry_lfd PRIVATE cocarry_warnings)
+
+add_executable(test_lfd test_segmentation.cpp test_segmentation_paths.cpp test_training.cpp)
+target_link_libraries(test_lfd PRIVATE cocarry_lfd_synthetic cocarry_control GTest::gtest_main cocarry_warnings)
+target_compile_definitions(test_lfd PRIVATE COCARRY_HAVE_CONTROL=1 COCARRY_TEST_TMPDIR="${CMAKE_CURRENT_BINARY_DIR}")
 include(GoogleTest)
-# WriteBenchLogs is a generator for the training benchmark (COCARRY_LFD_BENCH_DIR), not a test.
-gtest_discover_tests(test_lfd TEST_PREFIX "lfd." TEST_FILTER "-*WriteBenchLogs*" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
-if(TARGET cocarry_control)
-  target_link_libraries(test_lfd PRIVATE cocarry_control)
-  target_compile_definitions(test_lfd PRIVATE COCARRY_HAVE_CONTROL=1)
-endif()
+gtest_discover_tests(test_lfd TEST_PREFIX "lfd." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)

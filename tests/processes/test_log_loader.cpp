@@ -303,7 +303,7 @@ TEST(Learner, EndToEndOnLogsWithSkipBadAndManualSegments) {
 }
 
 // Not a test: writes 12 full-length demonstration logs (seeds 100..111) into $COCARRY_LFD_BENCH_DIR for timing the
-// learner end to end: test_lfd --gtest_also_run_disabled_tests --gtest_filter='*WriteBenchLogs'.
+// learner end to end: test_processes --gtest_also_run_disabled_tests --gtest_filter='*WriteBenchLogs'.
 TEST(LogLoader, DISABLED_WriteBenchLogs) {
   const char* dir = std::getenv("COCARRY_LFD_BENCH_DIR");
   if (!dir) GTEST_SKIP() << "set COCARRY_LFD_BENCH_DIR";

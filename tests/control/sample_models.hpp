@@ -1,10 +1,12 @@
 #pragma once
-// Small valid stage models (two-component impedance along z, one-component carry along x) for node tests.
+// Small valid stage models (two-component impedance along z, one-component carry along x) for the reproduction
+// policy and the controller node tests.
 #include "learning/gmm.hpp"
 
 namespace cocarry::test {
 
-inline learning::GmmModel impedanceModel(int stage, double z0, double z1, double f, int64_t version) {
+/// Two components along z with their mean forces: a biased impedance model of a vertical stage.
+inline learning::GmmModel impedanceModel(int stage, double z0, double z1, double f, int64_t version = 0) {
   learning::GmmModel m;
   m.dim_names = {"z", "dz", "f_z"};
   m.dim_units = {"m", "m/s", "N"};
@@ -25,7 +27,8 @@ inline learning::GmmModel impedanceModel(int stage, double z0, double z1, double
   return m;
 }
 
-inline learning::GmmModel carryModel(int64_t version) {
+/// One component moving along +x at 0.05 m/s.
+inline learning::GmmModel carryModel(int64_t version = 0) {
   learning::GmmModel m;
   m.dim_names = {"x", "y", "dx", "dy"};
   m.dim_units = {"m", "m", "m/s", "m/s"};
