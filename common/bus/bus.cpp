@@ -1,5 +1,7 @@
 #include "bus/bus.hpp"
 
+#include <poll.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
@@ -85,6 +87,13 @@ Bus::Bus(const BusOptions& opt, Clock& clock) : clock_(clock), channels_(opt.cha
 
 bool Bus::handleOnce(int timeout_ms) {
   return lcm_->handleTimeout(timeout_ms) > 0;
+}
+
+bool Bus::waitReadable(int64_t timeout_us) {
+  pollfd fd{lcm_->getFileno(), POLLIN, 0};
+  const int64_t t = std::max<int64_t>(timeout_us, 0);
+  timespec ts{static_cast<time_t>(t / 1000000), static_cast<long>((t % 1000000) * 1000)};
+  return ppoll(&fd, 1, &ts, nullptr) > 0 && (fd.revents & POLLIN);
 }
 
 int64_t wallTimeUs() {

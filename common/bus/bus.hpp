@@ -51,6 +51,9 @@ class Bus {
   const std::string& url() const { return url_; }
   /// Handles at most one message, waiting up to timeout_ms. Returns true if one was handled.
   bool handleOnce(int timeout_ms);
+  /// Waits until a message is ready to be handled or timeout_us has passed (microsecond precision, unlike LCM's
+  /// millisecond timeout). Returns true if one is ready.
+  bool waitReadable(int64_t timeout_us);
   template <class T>
   void publish(const std::string& channel, const T& msg) {
     if (lcm_->publish(channel, &msg) != 0) ++publish_failures_;

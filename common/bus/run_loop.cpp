@@ -27,15 +27,11 @@ void RunLoop::waitUntil(int64_t due_us) {
     return;
   }
   const int64_t now = clock.monotonicUs();
-  const int64_t left_us = due_us == Node::kNever ? int64_t{opt_.max_block_ms} * 1000 : due_us - now;
-  if (left_us <= 0) {
-    while (bus_.handleOnce(0)) {
-    }
-  } else if (left_us >= 1000) {
-    // LCM waits in whole milliseconds: block until a message or the last millisecond before the deadline.
-    bus_.handleOnce(static_cast<int>(std::min<int64_t>(left_us / 1000, opt_.max_block_ms)));
-  } else {
-    clock.sleepUntilUs(due_us);  // the last fraction of a millisecond, exactly
+  const int64_t max_us = int64_t{opt_.max_block_ms} * 1000;
+  const int64_t left_us = due_us == Node::kNever ? max_us : std::min(due_us - now, max_us);
+  // Wait on the bus's socket with a microsecond timeout: a message is handled as soon as it is ready, and the node
+  // is called again at its deadline to the microsecond (a real-time plant's 1 kHz tick).
+  if (left_us <= 0 || bus_.waitReadable(left_us)) {
     while (bus_.handleOnce(0)) {
     }
   }

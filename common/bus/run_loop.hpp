@@ -1,8 +1,8 @@
 #pragma once
 // The one run loop every process uses: hands the node its messages and the time, and waits on the bus until the
-// node's next deadline. With a clock that advances by itself (SystemClock) it blocks in the bus for whole
-// milliseconds and sleeps the last sub-millisecond exactly (a real-time plant's 1 kHz tick); with a ManualClock it
-// drains the in-process bus and jumps the clock to the deadline (deterministic unit tests).
+// node's next deadline. With a clock that advances by itself (SystemClock) it waits on the bus's socket until a
+// message is ready or the deadline comes, to the microsecond; with a ManualClock it drains the in-process bus and
+// jumps the clock to the deadline (deterministic unit tests).
 #include <functional>
 
 #include "bus/bus.hpp"
