@@ -24,6 +24,10 @@ inline ControllerInput input(const RobotStateData& s) {
   return in;
 }
 
+inline Eigen::Vector3d position(const WmmKinematics& kin, const RobotStateData& s) {
+  return kin.flangeWorld(s.pose, s.qArm()).translation();
+}
+
 inline void integrate(const WmmKinematics& k, RobotStateData& s, const Vector11d& v, double dt) {
   s.pose = k.integratePlatform(s.pose, v.head<4>(), dt);
   s.q += v * dt;

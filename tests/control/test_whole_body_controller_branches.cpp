@@ -22,6 +22,7 @@
 using namespace cocarry;
 using test::input;
 using test::integrate;
+using test::position;
 using test::stateAt;
 
 namespace {
@@ -45,10 +46,6 @@ class ScriptedPolicy : public TaskPolicy {
   std::vector<PolicyInput> starts, updates;
   PolicyOutput out;
 };
-
-Eigen::Vector3d position(const WmmKinematics& kin, const RobotStateData& s) {
-  return kin.flangeWorld(s.pose, s.qArm()).translation();
-}
 
 }  // namespace
 

@@ -14,6 +14,7 @@
 using namespace cocarry;
 using test::input;
 using test::integrate;
+using test::position;
 using test::stateAt;
 
 namespace {
@@ -24,9 +25,6 @@ ControllerParams fastParams() {
   p.max_wheel_accel = 1e9;
   p.nullspace = false;
   return p;
-}
-Eigen::Vector3d position(const WmmKinematics& kin, const RobotStateData& s) {
-  return kin.flangeWorld(s.pose, s.qArm()).translation();
 }
 
 }  // namespace
