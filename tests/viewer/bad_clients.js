@@ -1,0 +1,155 @@
+#!/usr/bin/env node
+// viewer.bad_input's clients: malformed WebSocket frames, bad requests, a client that never reads, 50 clients at
+// once; then a fresh client must still get STATE promptly. Prints what it saw; exit 1 if a check fails.
+//   bad_clients.js --port 8765 [--phase all|frames|requests|stuck|many|fresh]
+'use strict';
+const net = require('net');
+const crypto = require('crypto');
+const WebSocket = require('ws');
+
+const a = { port: '8765', phase: 'all', stuck_s: '8' };
+for (let i = 2; i < process.argv.length; i += 2) a[process.argv[i].replace(/^--/, '')] = process.argv[i + 1];
+const PORT = Number(a.port);
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+let failed = false;
+const fail = (m) => { console.error('bad_clients: FAIL: ' + m); failed = true; };
+const SUB = 'foxglove.websocket.v1';
+
+/// A raw TCP client that completes the WebSocket handshake and then does whatever the caller writes.
+function rawClient() {
+  return new Promise((res, rej) => {
+    const s = net.connect(PORT, '127.0.0.1');
+    const key = crypto.randomBytes(16).toString('base64');
+    let buf = Buffer.alloc(0);
+    s.once('connect', () => s.write(`GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n` +
+      `Sec-WebSocket-Key: ${key}\r\nSec-WebSocket-Version: 13\r\nSec-WebSocket-Protocol: ${SUB}\r\n\r\n`));
+    const onData = (d) => {
+      buf = Buffer.concat([buf, d]);
+      const end = buf.indexOf('\r\n\r\n');
+      if (end < 0) return;
+      s.removeListener('data', onData);
+      if (!/^HTTP\/1\.1 101/.test(buf.toString())) return rej(new Error('handshake refused: ' + buf.toString().split('\r\n')[0]));
+      res(s);
+    };
+    s.on('data', onData);
+    s.on('error', rej);
+  });
+}
+/// A masked client frame.
+function frame(opcode, payload, { fin = true, mask = true, lenOverride = null } = {}) {
+  const p = Buffer.from(payload);
+  const head = [((fin ? 0x80 : 0) | opcode)];
+  const len = lenOverride ?? p.length;
+  let ext = Buffer.alloc(0);
+  if (lenOverride !== null && lenOverride > 0xffff) { head.push((mask ? 0x80 : 0) | 127); ext = Buffer.alloc(8); ext.writeBigUInt64BE(BigInt(len)); }
+  else if (len > 125) { head.push((mask ? 0x80 : 0) | 126); ext = Buffer.alloc(2); ext.writeUInt16BE(len); }
+  else head.push((mask ? 0x80 : 0) | len);
+  const m = crypto.randomBytes(4);
+  const body = mask ? Buffer.from(p.map((b, i) => b ^ m[i % 4])) : p;
+  return Buffer.concat([Buffer.from(head), ext, mask ? m : Buffer.alloc(0), body]);
+}
+const closedWithin = (s, ms) => new Promise((r) => { const t = setTimeout(() => r(false), ms); s.on('close', () => { clearTimeout(t); r(true); }); s.on('error', () => {}); s.resume(); });
+
+/// A well-behaved Foxglove client (plain ws) that subscribes to `topics` and counts messages.
+function goodClient(topics) {
+  return new Promise((res, rej) => {
+    const ws = new WebSocket(`ws://127.0.0.1:${PORT}/`, [SUB]);
+    const c = { ws, count: 0, status: [], latencies: [], closed: false };
+    ws.on('message', (d, isBinary) => {
+      if (!isBinary) {
+        const m = JSON.parse(d.toString());
+        if (m.op === 'advertise') {
+          const subs = m.channels.filter((ch) => topics.includes(ch.topic)).map((ch, i) => ({ id: i + 1, channelId: ch.id }));
+          ws.send(JSON.stringify({ op: 'subscribe', subscriptions: subs }));
+          res(c);
+        } else if (m.op === 'status') c.status.push(m);
+        return;
+      }
+      ++c.count;
+      const t = Number(d.readBigUInt64LE(5)) / 1e6;
+      c.latencies.push(Date.now() - t);
+    });
+    ws.on('close', () => { c.closed = true; });
+    ws.on('error', rej);
+  });
+}
+
+async function frames() {
+  const cases = [
+    ['random bytes', () => crypto.randomBytes(4096)],
+    ['unmasked text frame', () => frame(1, '{"op":"subscribe"}', { mask: false })],
+    ['reserved opcode 3', () => frame(3, 'x')],
+    ['2^62-byte frame length', () => frame(2, 'abc', { lenOverride: 2 ** 62 })],
+    ['continuation without a start', () => frame(0, 'abc')],
+    ['control frame > 125 bytes', () => frame(9, 'p'.repeat(200))],
+    ['text that is not UTF-8 / JSON', () => frame(1, Buffer.from([0xff, 0xfe, 0x00, 0x7b]))],
+  ];
+  for (const [what, bytes] of cases) {
+    const s = await rawClient();
+    s.write(bytes());
+    const closed = await closedWithin(s, 3000);
+    console.log(`malformed: ${what}: ${closed ? 'connection closed by the server' : 'ignored (connection kept)'}`);
+    s.destroy();
+  }
+}
+
+async function requests() {
+  const c = await goodClient([]);
+  const bad = ['not json', '{"op":"nope"}', '{"op":"subscribe","subscriptions":[{"id":1,"channelId":999999}]}',
+    '{"op":"subscribe","subscriptions":"x"}', '{"op":"unsubscribe","subscriptionIds":[42]}',
+    '{"op":"advertise","channels":[{"id":1,"topic":"COMMAND","encoding":"json","schemaName":"x"}]}', '[]', '{"op":7}'];
+  for (const b of bad) c.ws.send(b);
+  c.ws.send(Buffer.from([1, 0, 0, 0, 1, 2, 3]));  // client message data: no client publishing here
+  await sleep(1000);
+  console.log(`bad requests: ${bad.length + 1} sent, ${c.status.length} status replies (levels ${[...new Set(c.status.map((s) => s.level))]})`);
+  if (c.status.length !== bad.length + 1) fail(`expected ${bad.length + 1} status replies, got ${c.status.length}`);
+  if (c.closed) fail('the server closed a client for bad requests');
+  c.ws.close();
+}
+
+async function stuck() {
+  // Subscribes to everything, then never reads: the server's writes to it block, its queue drops, it is dropped.
+  const s = await rawClient();
+  s.pause();
+  let adv = Buffer.alloc(0);
+  await new Promise((r) => { s.resume(); s.on('data', function f(d) { adv = Buffer.concat([adv, d]); if (adv.includes('"advertise"')) { s.removeListener('data', f); r(); } }); });
+  // The advertise frame's JSON: channel ids 1..N are in it; subscribe to each id (unknown ones are refused, fine).
+  const subs = [];
+  for (let i = 1; i < 60; ++i) subs.push({ id: i, channelId: i });
+  s.write(frame(1, JSON.stringify({ op: 'subscribe', subscriptions: subs })));
+  s.pause();
+  const other = await goodClient(['STATE']);
+  await sleep(Number(a.stuck_s) * 1000);
+  console.log(`never-reading client: ${Number(a.stuck_s)} s; a reading client meanwhile got ${other.count} STATE`);
+  // 100 Hz forwarding cap: a client that is never held up by the stuck one gets ~100 per second.
+  if (other.count < 50 * Number(a.stuck_s)) fail(`the reading client got only ${other.count} states beside a stuck one`);
+  other.ws.close();
+  s.destroy();
+}
+
+async function many() {
+  const n = 50;
+  const cs = await Promise.all(Array.from({ length: n }, () => goodClient(['STATE'])));
+  await sleep(3000);
+  const counts = cs.map((c) => c.count).sort((x, y) => x - y);
+  console.log(`${n} clients at once: STATE received min ${counts[0]}, median ${counts[n >> 1]}, max ${counts[n - 1]} in 3 s`);
+  if (counts[0] < 100) fail(`a client of ${n} got only ${counts[0]} states in 3 s`);
+  for (const c of cs) c.ws.close();
+}
+
+async function fresh() {
+  const c = await goodClient(['STATE']);
+  await sleep(2000);
+  const l = c.latencies.sort((x, y) => x - y);
+  const p95 = l[Math.floor(0.95 * l.length)];
+  console.log(`fresh client after the abuse: ${c.count} STATE in 2 s, latency p95 ${p95} ms (ms clock)`);
+  if (c.count < 100) fail(`fresh client got ${c.count} states`);
+  if (!(p95 <= 100)) fail(`fresh client latency p95 ${p95} ms`);
+  c.ws.close();
+}
+
+(async () => {
+  const phases = { frames, requests, stuck, many, fresh };
+  for (const [name, f] of Object.entries(phases)) if (a.phase === 'all' || a.phase === name) await f();
+  process.exit(failed ? 1 : 0);
+})().catch((e) => { console.error('bad_clients: ' + e.stack); process.exit(1); });

@@ -1,0 +1,146 @@
+#!/usr/bin/env node
+// Loads the viewer's page in headless Chromium (Debian's chromium, driven over the DevTools protocol with the `ws`
+// package), lets it run, reads the page's probe (window.cocarryProbe) and saves a screenshot. Checks:
+//   - the rendered flange (urdf-loader's end_effector_link after the state's joints and platform pose are applied)
+//     is within --max-flange-mm of the plant's flange in the same state (robot_state_t.ee_pose_task);
+//   - frames are drawn at --min-fps or more;
+//   - bus-to-page latency (the viewer's receipt of a STATE to the animation frame that draws it) p95 <= --max-p95-ms.
+// With --log-controls: exercises the log playback (pause, speed, seek) through the page's own controls' API.
+// Prints one JSON line with the measured figures; exit 0 when every check passes, 1 otherwise.
+//   page_probe.js --url http://127.0.0.1:8765/ --seconds 8 --screenshot out.png
+'use strict';
+const { spawn } = require('child_process');
+const fs = require('fs');
+const os = require('os');
+const path = require('path');
+const http = require('http');
+const WebSocket = require('ws');
+
+const args = { url: 'http://127.0.0.1:8765/', seconds: 8, screenshot: '', 'min-fps': 20, 'max-p95-ms': 100,
+  'max-flange-mm': 5, 'min-states': 50, 'log-controls': false, width: 1100, height: 700, chromium: 'chromium' };
+for (let i = 2; i < process.argv.length; ++i) {
+  const k = process.argv[i].replace(/^--/, '');
+  if (!(k in args)) { console.error(`page_probe: unknown option --${k}`); process.exit(2); }
+  if (typeof args[k] === 'boolean') args[k] = true; else args[k] = process.argv[++i];
+}
+const num = (k) => Number(args[k]);
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+function fail(msg) { console.error('page_probe: FAIL: ' + msg); process.exitCode = 1; }
+
+function getJson(url) {
+  return new Promise((res, rej) => {
+    http.get(url, (r) => { let b = ''; r.on('data', (d) => (b += d)); r.on('end', () => { try { res(JSON.parse(b)); } catch (e) { rej(e); } }); }).on('error', rej);
+  });
+}
+
+async function main() {
+  const profile = fs.mkdtempSync(path.join(os.tmpdir(), 'cocarry-chromium-'));
+  const chrome = spawn(args.chromium, [
+    '--headless=new', '--no-sandbox', '--disable-dev-shm-usage', '--no-first-run', '--no-default-browser-check',
+    '--mute-audio', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist',
+    '--disable-background-timer-throttling', '--disable-renderer-backgrounding', '--disable-backgrounding-occluded-windows',
+    `--window-size=${args.width},${args.height}`, `--user-data-dir=${profile}`, '--remote-debugging-port=0',
+    '--remote-debugging-address=127.0.0.1', 'about:blank'], { stdio: ['ignore', 'ignore', 'pipe'] });
+  const cleanup = () => { try { chrome.kill('SIGKILL'); } catch (e) { /* gone */ } fs.rmSync(profile, { recursive: true, force: true }); };
+  process.on('exit', cleanup);
+  const port = await new Promise((res, rej) => {
+    let err = '';
+    const t = setTimeout(() => rej(new Error('chromium did not start (no DevTools port in 30 s): ' + err.slice(-500))), 30000);
+    chrome.stderr.on('data', (d) => {
+      err += d;
+      const m = err.match(/DevTools listening on ws:\/\/127\.0\.0\.1:(\d+)\//);
+      if (m) { clearTimeout(t); res(Number(m[1])); }
+    });
+    chrome.on('exit', (c) => rej(new Error(`chromium exited ${c}: ${err.slice(-500)}`)));
+  });
+  const targets = await getJson(`http://127.0.0.1:${port}/json/list`);
+  const page = targets.find((t) => t.type === 'page');
+  const cdp = new WebSocket(page.webSocketDebuggerUrl, { perMessageDeflate: false });
+  await new Promise((r, j) => { cdp.on('open', r); cdp.on('error', j); });
+  let nextId = 1;
+  const pending = new Map();
+  const consoleLines = [];
+  cdp.on('message', (d) => {
+    const m = JSON.parse(d);
+    if (m.id && pending.has(m.id)) { pending.get(m.id)(m); pending.delete(m.id); }
+    if (m.method === 'Runtime.consoleAPICalled') consoleLines.push(m.params.args.map((a) => a.value ?? a.description).join(' '));
+    if (m.method === 'Runtime.exceptionThrown') consoleLines.push('EXCEPTION ' + JSON.stringify(m.params.exceptionDetails).slice(0, 400));
+  });
+  const send = (method, params = {}) => new Promise((res, rej) => {
+    const id = nextId++;
+    pending.set(id, (m) => (m.error ? rej(new Error(method + ': ' + JSON.stringify(m.error))) : res(m.result)));
+    cdp.send(JSON.stringify({ id, method, params }));
+  });
+  const evaluate = async (expr) => {
+    const r = await send('Runtime.evaluate', { expression: expr, returnByValue: true, awaitPromise: true });
+    if (r.exceptionDetails) throw new Error('evaluate: ' + JSON.stringify(r.exceptionDetails).slice(0, 400));
+    return r.result.value;
+  };
+  await send('Runtime.enable');
+  await send('Page.enable');
+  await send('Page.navigate', { url: args.url });
+  // Wait for the page to connect and draw states.
+  const t0 = Date.now();
+  for (;;) {
+    const st = await evaluate('window.cocarryProbe ? window.cocarryProbe.rendered : -1').catch(() => -1);
+    if (st > 5) break;
+    if (Date.now() - t0 > 30000) {
+      console.error(consoleLines.join('\n'));
+      throw new Error('the page drew no state within 30 s');
+    }
+    await sleep(200);
+  }
+  // Measure over a window: reset the probe's arrays, wait, read.
+  await evaluate('(() => { const p = window.cocarryProbe; p.latencyMs.length = 0; p.flangeErrM.length = 0; p.frameTimes.length = 0; p.frames0 = p.frames; p.rendered0 = p.rendered; p.t0 = performance.now(); return 1; })()');
+  let controlsOk = true;
+  if (args['log-controls']) {
+    // Pause, change speed, seek, and play again: the log's status must follow each request.
+    const st0 = await evaluate('fetch("api/playback").then(r => r.json())');
+    const paused = await evaluate('window.cocarryPlayback({play: false}).then(() => fetch("api/playback")).then(r => r.json())');
+    await sleep(600);
+    const paused2 = await evaluate('fetch("api/playback").then(r => r.json())');
+    const fast = await evaluate('window.cocarryPlayback({speed: 8}).then(() => fetch("api/playback")).then(r => r.json())');
+    const mid = st0.start_us + 0.5 * (st0.end_us - st0.start_us);
+    const seeked = await evaluate(`window.cocarryPlayback({seek_us: ${mid}}).then(() => fetch("api/playback")).then(r => r.json())`);
+    const bad = await evaluate('fetch("api/playback", {method: "POST", body: JSON.stringify({speed: 100})}).then(r => r.status)');
+    const slow = await evaluate('window.cocarryPlayback({speed: 1, play: true}).then(() => fetch("api/playback")).then(r => r.json())');
+    const checks = [
+      [st0.mode === 'log', 'mode is log'],
+      [paused.playing === false && Math.abs(paused2.t_us - paused.t_us) < 1000, 'pause holds the time'],
+      [fast.speed === 8, 'speed 8x'],
+      [Math.abs(seeked.t_us - mid) < 50000, `seek to the middle (${seeked.t_us} vs ${mid})`],
+      [bad === 400, 'speed 100x refused with 400'],
+      [slow.playing === true && slow.speed === 1, 'play again at 1x'],
+    ];
+    for (const [ok, what] of checks) if (!ok) { controlsOk = false; fail('log controls: ' + what); }
+  }
+  await sleep(num('seconds') * 1000);
+  const p = await evaluate(`(() => { const p = window.cocarryProbe; return { frames: p.frames - p.frames0,
+    rendered: p.rendered - p.rendered0, dt: (performance.now() - p.t0) / 1000, lat: p.latencyMs.slice(), err: p.flangeErrM.slice() }; })()`);
+  const lat = p.lat.slice().sort((a, b) => a - b);
+  const q = (a, f) => (a.length ? a[Math.min(a.length - 1, Math.floor(f * a.length))] : NaN);
+  const result = {
+    seconds: Number(p.dt.toFixed(2)), fps: Number((p.frames / p.dt).toFixed(1)), states_drawn: p.rendered,
+    latency_ms_p50: Number(q(lat, 0.5).toFixed(2)), latency_ms_p95: Number(q(lat, 0.95).toFixed(2)),
+    latency_ms_max: Number((lat[lat.length - 1] ?? NaN).toFixed(2)),
+    flange_err_mm_max: Number((1000 * Math.max(...p.err)).toFixed(4)), flange_samples: p.err.length,
+    log_controls: args['log-controls'] ? controlsOk : undefined,
+  };
+  if (args.screenshot) {
+    const shot = await send('Page.captureScreenshot', { format: 'png' });
+    fs.writeFileSync(args.screenshot, Buffer.from(shot.data, 'base64'));
+    result.screenshot = args.screenshot;
+  }
+  console.log(JSON.stringify(result));
+  if (p.rendered < num('min-states')) fail(`only ${p.rendered} states drawn in ${p.dt} s (want >= ${args['min-states']})`);
+  if (!(result.fps >= num('min-fps'))) fail(`fps ${result.fps} < ${args['min-fps']}`);
+  if (!(result.latency_ms_p95 <= num('max-p95-ms'))) fail(`latency p95 ${result.latency_ms_p95} ms > ${args['max-p95-ms']} ms`);
+  if (!(p.err.length > 0 && result.flange_err_mm_max <= num('max-flange-mm')))
+    fail(`rendered flange off by ${result.flange_err_mm_max} mm (> ${args['max-flange-mm']} mm) over ${p.err.length} states`);
+  const ex = consoleLines.filter((l) => l.startsWith('EXCEPTION'));
+  if (ex.length) fail('page exceptions: ' + ex.join('\n'));
+  cdp.close();
+  cleanup();
+  process.exit(process.exitCode || 0);
+}
+main().catch((e) => { console.error('page_probe: ' + e.message); process.exit(1); });
