@@ -9,10 +9,16 @@ PKGS=(build-essential cmake pkg-config git
       default-jdk-headless clang clang-format libclang-rt-14-dev
       python3 python3-numpy python3-matplotlib python3-sklearn
       iproute2 util-linux procps
-      xvfb x11-utils)
+      xvfb x11-utils
+      libcivetweb-dev nodejs chromium chromium-driver curl)
 # Every package a test needs is here (tests/CMakeLists.txt: a test never skips for a missing tool): xvfb and
 # x11-utils (xwininfo) for multiproc.spy_headless; liblcm-bin (lcm-logger, lcm-logplayer, lcm-spy), Java and
-# libjchart2d-java for the pipeline and spy tests; iproute2 / util-linux (ip, unshare) for the namespace tests.
+# libjchart2d-java for the pipeline and spy tests; iproute2 / util-linux (ip, unshare) for the namespace tests;
+# libcivetweb-dev (HTTP + WebSocket) for cocarry-viewer, nodejs and npm for its page's assets (npm ci at build time)
+# and test clients, chromium (headless, DevTools protocol) and curl for its browser tests.
+# npm: Debian's package, unless the nodejs installed already brings its own npm (NodeSource's does, and conflicts
+# with Debian's).
+command -v npm >/dev/null 2>&1 || PKGS+=(npm)
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

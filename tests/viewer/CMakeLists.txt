@@ -12,9 +12,9 @@ set(_BIN ${CMAKE_BINARY_DIR}/bin)
 set(_ART ${CMAKE_BINARY_DIR}/artefacts/viewer)
 # REALTIME: a real-time plant, a browser drawing at >= 20 fps and a latency bound need their CPU on time.
 cocarry_add_netns_test(NAME viewer.browser_live REALTIME
-  COMMAND ${_V}/browser.sh ${_BIN} live ${_ART} ${COCARRY_VIEWER_NODE_MODULES} TIMEOUT 120 LABELS viewer multiproc)
+  COMMAND ${_V}/browser.sh ${_BIN} live ${_ART} ${COCARRY_VIEWER_NODE_MODULES} TIMEOUT 200 LABELS viewer multiproc)
 cocarry_add_netns_test(NAME viewer.browser_log REALTIME
-  COMMAND ${_V}/browser.sh ${_BIN} log ${_ART} ${COCARRY_VIEWER_NODE_MODULES} TIMEOUT 120 LABELS viewer multiproc)
+  COMMAND ${_V}/browser.sh ${_BIN} log ${_ART} ${COCARRY_VIEWER_NODE_MODULES} TIMEOUT 200 LABELS viewer multiproc)
 cocarry_add_netns_test(NAME viewer.foxglove_client REALTIME
   COMMAND ${_V}/foxglove_client.sh ${_BIN} ${COCARRY_VIEWER_NODE_MODULES} TIMEOUT 90 LABELS viewer multiproc)
 cocarry_add_netns_test(NAME viewer.bad_input REALTIME

@@ -113,7 +113,7 @@ function check() {
     const arm = chain('base_link', 'end_effector_link');
     const world = chain('world', 'end_effector_link');
     const fk = JSON.parse(execFileSync(a['model-bin'], ['fk', '--q', s.q.join(',')]).toString());
-    const p = fk.flange_position || fk.position || (fk.flange && fk.flange.position);
+    const p = fk.flange_position_m;
     const e1 = Math.hypot(arm.t.x - p[0], arm.t.y - p[1], arm.t.z - p[2]);
     const e2 = Math.hypot(world.t.x - s.ee_pose_task[0], world.t.y - s.ee_pose_task[1], world.t.z - s.ee_pose_task[2]);
     worstFk = Math.max(worstFk, e1);

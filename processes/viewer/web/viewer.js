@@ -59,7 +59,8 @@ fetch('robot.urdf').then((r) => r.text()).then((text) => {
     if (o.isMesh) o.material = new THREE.MeshLambertMaterial({ color: o.parent && o.parent.name.startsWith('wheel') ? 0x333333 : 0x8899aa });
   });
   scene.add(robot);
-});
+  window.cocarryRobot = robot;
+}).catch((e) => console.error('robot.urdf: ' + e));
 
 // --- state ---
 let paused = false;
