@@ -40,7 +40,9 @@ std::string messageDataFrame(uint32_t sub, uint64_t t_ns, const std::string& pay
 }
 
 namespace {
-bool isId(const json& v) { return v.is_number_unsigned() && v.get<uint64_t>() <= 0xffffffffULL; }
+bool isId(const json& v) {
+  return v.is_number_unsigned() && v.get<uint64_t>() <= 0xffffffffULL;
+}
 }  // namespace
 
 ClientRequest parseClientMessage(const std::string& text) {
@@ -61,8 +63,7 @@ ClientRequest parseClientMessage(const std::string& text) {
       return r;
     }
     for (const auto& s : j["subscriptions"]) {
-      if (!s.is_object() || !s.contains("id") || !s.contains("channelId") || !isId(s["id"]) ||
-          !isId(s["channelId"])) {
+      if (!s.is_object() || !s.contains("id") || !s.contains("channelId") || !isId(s["id"]) || !isId(s["channelId"])) {
         r.error = "subscribe: each subscription needs unsigned 32-bit 'id' and 'channelId'";
         r.subscribe.clear();
         return r;
@@ -138,8 +139,7 @@ json quatSchema() {
   return q;
 }
 json timeSchema() {
-  return {{"type", "object"},
-          {"properties", {{"sec", {{"type", "integer"}}}, {"nsec", {{"type", "integer"}}}}}};
+  return {{"type", "object"}, {"properties", {{"sec", {{"type", "integer"}}}, {"nsec", {{"type", "integer"}}}}}};
 }
 json poseSchema() {
   return {{"type", "object"}, {"properties", {{"position", vec3Schema()}, {"orientation", quatSchema()}}}};
@@ -147,22 +147,27 @@ json poseSchema() {
 json colorSchema() {
   return {{"type", "object"},
           {"properties",
-           {{"r", {{"type", "number"}}}, {"g", {{"type", "number"}}}, {"b", {{"type", "number"}}},
+           {{"r", {{"type", "number"}}},
+            {"g", {{"type", "number"}}},
+            {"b", {{"type", "number"}}},
             {"a", {{"type", "number"}}}}}};
 }
-json arrayOf(json items) { return {{"type", "array"}, {"items", std::move(items)}}; }
+json arrayOf(json items) {
+  return {{"type", "array"}, {"items", std::move(items)}};
+}
 }  // namespace
 
 const std::string& frameTransformSchema() {
-  static const std::string s = json{{"title", "foxglove.FrameTransform"},
-                                    {"type", "object"},
-                                    {"properties",
-                                     {{"timestamp", timeSchema()},
-                                      {"parent_frame_id", {{"type", "string"}}},
-                                      {"child_frame_id", {{"type", "string"}}},
-                                      {"translation", vec3Schema()},
-                                      {"rotation", quatSchema()}}}}
-                                   .dump();
+  static const std::string s = json{
+      {"title", "foxglove.FrameTransform"},
+      {"type", "object"},
+      {"properties",
+       {{"timestamp", timeSchema()},
+        {"parent_frame_id", {{"type", "string"}}},
+        {"child_frame_id", {{"type", "string"}}},
+        {"translation", vec3Schema()},
+        {"rotation",
+         quatSchema()}}}}.dump();
   return s;
 }
 

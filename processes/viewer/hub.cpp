@@ -24,7 +24,8 @@ Hub::~Hub() {
     c->queue.close();
   }
   // A sender blocked in a write to a client that never reads returns when the transport's write times out.
-  for (int i = 0; i < 500 && active_senders_.load() > 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  for (int i = 0; i < 500 && active_senders_.load() > 0; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
 }
 uint32_t Hub::addChannel(const std::string& topic, const std::string& schema_name, const std::string& schema) {
   std::vector<std::shared_ptr<Client>> to_tell;
@@ -102,7 +103,9 @@ void Hub::sendLoop(Hub* hub, std::shared_ptr<Client> c) {
   --hub->active_senders_;
 }
 
-void Hub::sendNow(Client& c, Frame f) { c.queue.push(std::move(f)); }
+void Hub::sendNow(Client& c, Frame f) {
+  c.queue.push(std::move(f));
+}
 
 void Hub::onText(int64_t client, const std::string& text) {
   std::lock_guard<std::mutex> lk(m_);
@@ -128,9 +131,9 @@ void Hub::onBinary(int64_t client, size_t size) {
   auto it = clients_.find(client);
   if (it == clients_.end()) return;
   ++bad_requests_;
-  sendNow(*it->second, Frame{false, statusJson(2, "cocarry-viewer: refused a binary message of " +
-                                                      std::to_string(size) +
-                                                      " bytes: this server accepts no client publishing")});
+  sendNow(*it->second,
+          Frame{false, statusJson(2, "cocarry-viewer: refused a binary message of " + std::to_string(size) +
+                                         " bytes: this server accepts no client publishing")});
 }
 
 void Hub::disconnect(int64_t client) {

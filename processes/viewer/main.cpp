@@ -43,7 +43,8 @@ int main(int argc, char** argv) {
   bus::addBusOptions(app, bus_opt);
   app.add_option("--port", web.port, "HTTP and WebSocket port")->capture_default_str()->check(CLI::Range(1, 65535));
   app.add_option("--host", web.host, "listen address (keep the loopback unless you mean it)")->capture_default_str();
-  app.add_option("--web-root", web.web_root, "folder of the page and its assets")->capture_default_str()
+  app.add_option("--web-root", web.web_root, "folder of the page and its assets")
+      ->capture_default_str()
       ->check(CLI::ExistingDirectory);
   app.add_option("--urdf", urdf, "robot model")->check(CLI::ExistingFile);
   app.add_option("--log", log_path, "serve this recorded run (.lcmlog) instead of the bus")->check(CLI::ExistingFile);
@@ -52,36 +53,51 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   app.add_option("--netns-wait-s", netns_wait_s,
                  "wait up to this long for --netns to become a namespace other than ours (0: do not wait) [s]")
-      ->capture_default_str()->check(CLI::Range(0.0, 3600.0));
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 3600.0));
   app.add_option("--bus-wait-s", bus_wait_s,
                  "retry opening the bus this long (a namespace's multicast route may not be up yet) [s]")
-      ->capture_default_str()->check(CLI::Range(0.0, 600.0));
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 600.0));
   app.add_option("--stream-max-rate-hz", vopt.stream_max_rate_hz,
                  "forward the 1 kHz channels (STATE, GROUND_TRUTH, ...) at most this often (0: all) [Hz]")
-      ->capture_default_str()->check(CLI::Range(0.0, 100000.0));
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 100000.0));
   app.add_option("--derived-rate-hz", vopt.derived_rate_hz, "FrameTransform and SceneUpdate rate [Hz]")
-      ->capture_default_str()->check(CLI::Range(0.1, 1000.0));
+      ->capture_default_str()
+      ->check(CLI::Range(0.1, 1000.0));
   app.add_option("--queue-frames", hub_opt.queue_frames, "per-client queue; the oldest is dropped when full [frames]")
-      ->capture_default_str()->check(CLI::Range(1, 1000000));
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000000));
   app.add_option("--max-clients", hub_opt.max_clients, "connections beyond this are refused")
-      ->capture_default_str()->check(CLI::Range(1, 1000));
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
   app.add_option("--threads", web.threads, "web server threads (each open WebSocket holds one)")
-      ->capture_default_str()->check(CLI::Range(4, 1000));
+      ->capture_default_str()
+      ->check(CLI::Range(4, 1000));
   app.add_option("--write-timeout-ms", web.write_timeout_ms, "drop a client that takes no data for this long [ms]")
-      ->capture_default_str()->check(CLI::Range(100, 600000));
+      ->capture_default_str()
+      ->check(CLI::Range(100, 600000));
   app.add_option("--object-size", object_size, "object box length,width,height [m] (scenario object.*)")
-      ->delimiter(',')->expected(3)->check(CLI::PositiveNumber);
+      ->delimiter(',')
+      ->expected(3)
+      ->check(CLI::PositiveNumber);
   app.add_option("--floor-z", vopt.scene.floor_z, "floor height in the task frame [m]")->capture_default_str();
   app.add_option("--force-scale", vopt.scene.force_scale_m_per_n, "arrow length per newton [m/N]")
-      ->capture_default_str()->check(CLI::PositiveNumber);
-  app.add_option("--min-speed", lim.min_speed, "slowest log playback [-]")->capture_default_str()
+      ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  app.add_option("--max-speed", lim.max_speed, "fastest log playback [-]")->capture_default_str()
+  app.add_option("--min-speed", lim.min_speed, "slowest log playback [-]")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_option("--max-speed", lim.max_speed, "fastest log playback [-]")
+      ->capture_default_str()
       ->check(CLI::PositiveNumber);
   CLI11_PARSE(app, argc, argv);
   try {
-    if (object_size.size() == 3) vopt.scene.object_size = Eigen::Vector3d(object_size[0], object_size[1], object_size[2]);
-    if (!log_path.empty() && !netns.empty()) throw InputError("cocarry-viewer: --log serves a file; --netns is for the bus");
+    if (object_size.size() == 3)
+      vopt.scene.object_size = Eigen::Vector3d(object_size[0], object_size[1], object_size[2]);
+    if (!log_path.empty() && !netns.empty())
+      throw InputError("cocarry-viewer: --log serves a file; --netns is for the bus");
     if (web.threads < hub_opt.max_clients + 4)
       throw InputError("cocarry-viewer: --threads must be at least --max-clients + 4 (each WebSocket holds a thread)");
     vopt.channel_prefix = bus_opt.channel_prefix;
@@ -113,9 +129,12 @@ int main(int argc, char** argv) {
     server.handle("/api/stats", [&](const std::string&, const std::string&, const std::string&) {
       const auto s = hub.stats();
       return HttpReply{200, "application/json",
-                       nlohmann::json{{"clients", s.clients}, {"refused_clients", s.refused_clients},
-                                      {"frames_sent", s.frames_sent}, {"frames_dropped", s.frames_dropped},
-                                      {"bad_requests", s.bad_requests}, {"dropped_clients", s.dropped_clients}}
+                       nlohmann::json{{"clients", s.clients},
+                                      {"refused_clients", s.refused_clients},
+                                      {"frames_sent", s.frames_sent},
+                                      {"frames_dropped", s.frames_dropped},
+                                      {"bad_requests", s.bad_requests},
+                                      {"dropped_clients", s.dropped_clients}}
                            .dump()};
     });
     std::cout << "cocarry-viewer: open " << server.url() << (player ? " (log " + log_path + ")" : "") << std::endl;

@@ -13,8 +13,9 @@ ViewerCore::ViewerCore(Hub& hub, const RobotFrames& frames, ViewerOptions opt)
       if (s.type == t.name) schema_name = t.schema_name, schema = t.schema;
     ids_.push_back(hub_.addChannel(opt_.channel_prefix + s.name, schema_name, schema));
   }
-  last_forward_us_.assign(specs_.size(), std::numeric_limits<int64_t>::min() / 2);
-  for (const auto& l : frames_.links()) tf_channels_[l] = hub_.addChannel("/tf/" + l, "foxglove.FrameTransform", frameTransformSchema());
+  next_forward_us_.assign(specs_.size(), std::numeric_limits<int64_t>::min() / 2);
+  for (const auto& l : frames_.links())
+    tf_channels_[l] = hub_.addChannel("/tf/" + l, "foxglove.FrameTransform", frameTransformSchema());
   scene_channel_ = hub_.addChannel("/scene", "foxglove.SceneUpdate", sceneUpdateSchema());
 }
 
@@ -57,7 +58,7 @@ void ViewerCore::reset() {
   ground_truth_ = wrench_ = task_status_ = goal_ = nlohmann::json();
   models_.clear();
   scene_.clearPaths();
-  std::fill(last_forward_us_.begin(), last_forward_us_.end(), std::numeric_limits<int64_t>::min() / 2);
+  std::fill(next_forward_us_.begin(), next_forward_us_.end(), std::numeric_limits<int64_t>::min() / 2);
 }
 
 }  // namespace cocarry::viewer

@@ -3,6 +3,7 @@
 // that subscribe (JSON, rate-capped on the 1 kHz stream channels), keep the latest of what the derived channels need,
 // and at the derived rate publish one foxglove.FrameTransform per URDF link and the foxglove.SceneUpdate.
 // Every encoding is done only when some client subscribes to the channel, so an unwatched viewer costs little.
+#include <algorithm>
 #include <map>
 #include <optional>
 #include <string>
@@ -52,7 +53,7 @@ class ViewerCore {
   ViewerOptions opt_;
   std::vector<ChannelSpec> specs_;
   std::vector<uint32_t> ids_;
-  std::vector<int64_t> last_forward_us_;
+  std::vector<int64_t> next_forward_us_;  // per spec: when a capped channel may forward next [us]
   std::map<std::string, uint32_t> tf_channels_;
   uint32_t scene_channel_ = 0;
   int64_t next_derived_us_ = 0;
@@ -68,8 +69,15 @@ void ViewerCore::onMessage(size_t spec, const T& m, int64_t now_us, uint64_t wal
   const uint32_t id = ids_[spec];
   if (hub_.wanted(id)) {
     const bool capped = specs_[spec].stream && opt_.stream_max_rate_hz > 0;
-    if (!capped || now_us - last_forward_us_[spec] >= static_cast<int64_t>(1e6 / opt_.stream_max_rate_hz)) {
-      last_forward_us_[spec] = now_us;
+    // A schedule, not a minimum gap: with messages arriving in bursts, the average stays at the cap (a lag of more
+    // than one period is forgotten rather than caught up).
+    if (!capped) {
+      hub_.publish(id, wall_ns, gen::toJson(m).dump());
+    } else if (now_us >= next_forward_us_[spec]) {
+      const auto period = static_cast<int64_t>(1e6 / opt_.stream_max_rate_hz);
+      int64_t& next = next_forward_us_[spec];
+      next += period;
+      if (next <= now_us - period) next = now_us + period;
       hub_.publish(id, wall_ns, gen::toJson(m).dump());
     }
   }

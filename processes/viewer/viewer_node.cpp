@@ -23,13 +23,17 @@ ViewerNode::ViewerNode(bus::Bus& bus, bus::ProcessMonitor& monitor, ViewerCore& 
   }
 }
 
-void ViewerNode::start(int64_t now_us) { onTime(now_us); }
+void ViewerNode::start(int64_t now_us) {
+  onTime(now_us);
+}
 
 void ViewerNode::onTime(int64_t now_us) {
   core_.tick(now_us, static_cast<uint64_t>(bus_.clock().wallUs()) * 1000ULL);
   monitor_.tick();
 }
 
-int64_t ViewerNode::deadlineUs() const { return std::min(core_.nextDueUs(), monitor_.nextHealthUs()); }
+int64_t ViewerNode::deadlineUs() const {
+  return std::min(core_.nextDueUs(), monitor_.nextHealthUs());
+}
 
 }  // namespace cocarry::viewer

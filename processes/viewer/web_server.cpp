@@ -41,7 +41,9 @@ int logMessage(const mg_connection* conn, const char* msg) {
   return 1;  // quiet: errors reach the user through WebServer's exception or the hub's status messages
 }
 
-int wsConnect(const mg_connection*, void*) { return 0; }  // 0: accept
+int wsConnect(const mg_connection*, void*) {
+  return 0;
+}  // 0: accept
 
 void wsReady(mg_connection* conn, void* cb) {
   auto* impl = static_cast<WebServer::Impl*>(cb);
@@ -122,16 +124,23 @@ WebServer::WebServer(Hub& hub, WebServerOptions opt) : impl_(std::make_unique<Im
   static std::once_flag once;
   std::call_once(once, [] { mg_init_library(0); });
   const auto& o = impl_->opt;
-  if (o.port < 1 || o.port > 65535) throw InputError("cocarry-viewer: --port " + std::to_string(o.port) + " is not 1..65535");
+  if (o.port < 1 || o.port > 65535)
+    throw InputError("cocarry-viewer: --port " + std::to_string(o.port) + " is not 1..65535");
   const std::string ports = o.host + ":" + std::to_string(o.port);
   const std::string threads = std::to_string(o.threads);
   const std::string timeout = std::to_string(o.write_timeout_ms);
-  const char* options[] = {"listening_ports", ports.c_str(),
-                           "document_root", o.web_root.c_str(),
-                           "num_threads", threads.c_str(),
-                           "request_timeout_ms", timeout.c_str(),
-                           "enable_directory_listing", "no",
-                           "enable_keep_alive", "no",
+  const char* options[] = {"listening_ports",
+                           ports.c_str(),
+                           "document_root",
+                           o.web_root.c_str(),
+                           "num_threads",
+                           threads.c_str(),
+                           "request_timeout_ms",
+                           timeout.c_str(),
+                           "enable_directory_listing",
+                           "no",
+                           "enable_keep_alive",
+                           "no",
                            nullptr};
   mg_callbacks cb;
   std::memset(&cb, 0, sizeof cb);
@@ -177,6 +186,8 @@ void WebServer::handle(const std::string& uri, HttpHandler h) {
   mg_set_request_handler(impl_->ctx, impl_->handlers.back().first.c_str(), httpHandler, &impl_->handlers.back().second);
 }
 
-std::string WebServer::url() const { return "http://" + impl_->opt.host + ":" + std::to_string(impl_->opt.port) + "/"; }
+std::string WebServer::url() const {
+  return "http://" + impl_->opt.host + ":" + std::to_string(impl_->opt.port) + "/";
+}
 
 }  // namespace cocarry::viewer

@@ -15,9 +15,9 @@ namespace cocarry::viewer {
 struct WebServerOptions {
   std::string host = "127.0.0.1";  // listen address (loopback only by default)
   int port = 8765;
-  std::string web_root;            // folder with index.html and vendor/
-  int threads = 80;                // civetweb workers: each open WebSocket holds one, plus HTTP requests
-  int write_timeout_ms = 3000;     // a client that takes no data for this long is dropped
+  std::string web_root;         // folder with index.html and vendor/
+  int threads = 80;             // civetweb workers: each open WebSocket holds one, plus HTTP requests
+  int write_timeout_ms = 3000;  // a client that takes no data for this long is dropped
 };
 
 /// An HTTP GET/POST handler: (method, body) -> (status, content type, body).
@@ -26,7 +26,8 @@ struct HttpReply {
   std::string content_type = "application/json";
   std::string body;
 };
-using HttpHandler = std::function<HttpReply(const std::string& method, const std::string& query, const std::string& body)>;
+using HttpHandler =
+    std::function<HttpReply(const std::string& method, const std::string& query, const std::string& body)>;
 
 class WebServer {
  public:

@@ -29,6 +29,7 @@ function rawClient() {
       if (end < 0) return;
       s.removeListener('data', onData);
       if (!/^HTTP\/1\.1 101/.test(buf.toString())) return rej(new Error('handshake refused: ' + buf.toString().split('\r\n')[0]));
+      s.leftover = buf.subarray(end + 4);  // frames that came with the handshake's answer
       res(s);
     };
     s.on('data', onData);
@@ -107,33 +108,55 @@ async function requests() {
   c.ws.close();
 }
 
+/// STATE per second a lone reading client gets now (the reference of the phases below: the forwarding cap, or less
+/// when the machine is loaded).
+async function referenceRate(seconds = 2) {
+  const c = await goodClient(['STATE']);
+  await sleep(seconds * 1000);
+  c.ws.close();
+  return c.count / seconds;
+}
+
 async function stuck() {
+  const r0 = await referenceRate();
   // Subscribes to everything, then never reads: the server's writes to it block, its queue drops, it is dropped.
   const s = await rawClient();
-  s.pause();
-  let adv = Buffer.alloc(0);
-  await new Promise((r) => { s.resume(); s.on('data', function f(d) { adv = Buffer.concat([adv, d]); if (adv.includes('"advertise"')) { s.removeListener('data', f); r(); } }); });
-  // The advertise frame's JSON: channel ids 1..N are in it; subscribe to each id (unknown ones are refused, fine).
+  let adv = s.leftover;
+  if (!adv.includes('"advertise"'))
+    await new Promise((r) => { s.resume(); s.on('data', function f(d) { adv = Buffer.concat([adv, d]); if (adv.includes('"advertise"')) { s.removeListener('data', f); r(); } }); });
   const subs = [];
-  for (let i = 1; i < 60; ++i) subs.push({ id: i, channelId: i });
+  for (let i = 1; i < 60; ++i) subs.push({ id: i, channelId: i });  // unknown ids are refused, fine
   s.write(frame(1, JSON.stringify({ op: 'subscribe', subscriptions: subs })));
   s.pause();
   const other = await goodClient(['STATE']);
-  await sleep(Number(a.stuck_s) * 1000);
-  console.log(`never-reading client: ${Number(a.stuck_s)} s; a reading client meanwhile got ${other.count} STATE`);
-  // 100 Hz forwarding cap: a client that is never held up by the stuck one gets ~100 per second.
-  if (other.count < 50 * Number(a.stuck_s)) fail(`the reading client got only ${other.count} states beside a stuck one`);
+  const perSecond = [];
+  for (let i = 0; i < Number(a.stuck_s); ++i) {
+    const before = other.count;
+    await sleep(1000);
+    perSecond.push(other.count - before);
+  }
+  console.log(`never-reading client: ${a.stuck_s} s beside a reading client, which got ${perSecond.join(' ')} STATE ` +
+    `per second (alone before: ${r0.toFixed(0)}/s)`);
+  // Were the hub held up by the stuck client, the reading one would stop once the stuck one's socket buffers filled
+  // (within a second at these rates): it must get STATE in every second, on average at least half its rate alone.
+  if (Math.min(...perSecond) === 0) fail('the reading client went a whole second without a state');
+  const mean = perSecond.reduce((x, y) => x + y, 0) / perSecond.length;
+  if (mean < 0.5 * r0) fail(`the reading client got ${mean}/s beside a stuck one, ${r0}/s alone`);
   other.ws.close();
   s.destroy();
 }
 
 async function many() {
+  const r0 = await referenceRate();
   const n = 50;
   const cs = await Promise.all(Array.from({ length: n }, () => goodClient(['STATE'])));
   await sleep(3000);
   const counts = cs.map((c) => c.count).sort((x, y) => x - y);
-  console.log(`${n} clients at once: STATE received min ${counts[0]}, median ${counts[n >> 1]}, max ${counts[n - 1]} in 3 s`);
-  if (counts[0] < 100) fail(`a client of ${n} got only ${counts[0]} states in 3 s`);
+  console.log(`${n} clients at once: STATE received min ${counts[0]}, median ${counts[n >> 1]}, max ${counts[n - 1]} ` +
+    `in 3 s (one client alone before: ${r0.toFixed(0)}/s)`);
+  // Each of the 50 is served: at least a quarter of a lone client's rate (50 sender threads and 50 parsers share
+  // the 2 cores; a starved or refused client would get none).
+  if (counts[0] < 0.25 * r0 * 3) fail(`a client of ${n} got only ${counts[0]} states in 3 s`);
   for (const c of cs) c.ws.close();
 }
 
@@ -148,6 +171,8 @@ async function fresh() {
   c.ws.close();
 }
 
+// Every phase is bounded: a hang is a failure, not a ctest timeout.
+setTimeout(() => { console.error('bad_clients: FAIL: phase ' + a.phase + ' did not finish in 60 s'); process.exit(1); }, 60000).unref();
 (async () => {
   const phases = { frames, requests, stuck, many, fresh };
   for (const [name, f] of Object.entries(phases)) if (a.phase === 'all' || a.phase === name) await f();

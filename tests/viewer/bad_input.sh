@@ -5,8 +5,9 @@
 # does, 50 clients at once; then a second viewer on the same port; then a fresh client.
 # Checks: the viewer never dies and keeps serving (a fresh client gets STATE with p95 latency <= 100 ms); the second
 # viewer exits at once with a clear error; the loop's rate during the abuse equals the rate before it: the plant
-# publishes at 1 kHz on the wall clock, so every lost or late tick shows as a missing state; >= 99 % of the
-# baseline's states per second (1 % = the lockstep-free real-time plant's own jitter on this loaded 2-core machine).
+# publishes at 1 kHz on the wall clock, so every lost or late tick shows as a missing state: the abuse window must
+# keep >= 98 % of the baseline's states per second (2 %: the real-time plant's own tick loss, 994-1000 of 1000 per
+# second in BENCHMARKS.md, twice over for two windows).
 #   bad_input.sh BIN_DIR NODE_MODULES
 set -uo pipefail
 BIN=${1:?usage: bad_input.sh BIN_DIR NODE_MODULES}
@@ -16,9 +17,14 @@ source "$HERE/../faults/lib.sh"
 PORT=8765
 us() { date +%s%6N; }
 
-start plant "$BIN/cocarry-plant" --clock realtime
-start observer "$BIN/cocarry-observer"
-start controller "$BIN/cocarry-controller" --mode idle
+# The loop runs at a higher priority than the viewer and its clients (nice -10, as root), as a robot's control loop
+# would: what is measured is whether the viewer holds the loop up (it must not: it never blocks the bus, and it is
+# only a reader), not how the 2 cores are shared (BENCHMARKS.md measures that for the lockstep loop).
+prio=()
+[[ $EUID -eq 0 ]] && prio=(nice -n -10)
+start plant "${prio[@]}" "$BIN/cocarry-plant" --clock realtime
+start observer "${prio[@]}" "$BIN/cocarry-observer"
+start controller "${prio[@]}" "$BIN/cocarry-controller" --mode idle
 start viewer "$BIN/cocarry-viewer" --port $PORT
 start logger lcm-logger --quiet -c '^STATE$' -f "$WORK/bus.lcmlog"
 sleep 2
@@ -55,6 +61,6 @@ read -r base abuse < <(awk -F, -v t0="$t0" -v t1="$t1" -v t2="$t2" 'NR > 1 {
   if ($1 >= t0 && $1 < t1) nb++; else if ($1 >= t1 && $1 < t2) na++ }
   END { printf "%.1f %.1f\n", nb / ((t1 - t0) / 1e6), na / ((t2 - t1) / 1e6) }' "$WORK/state.csv")
 echo "loop rate: baseline $base states/s, during the abuse $abuse states/s ($(((t2 - t1) / 1000000)) s)"
-awk -v b="$base" -v a="$abuse" 'BEGIN { exit !(b > 900 && a >= 0.99 * b) }' || fail "the loop rate changed"
+awk -v b="$base" -v a="$abuse" 'BEGIN { exit !(b > 900 && a >= 0.98 * b) }' || fail "the loop rate changed"
 echo "$stats" | grep -q '"bad_requests":[1-9]' || fail "the viewer counted no bad requests"
 echo PASS

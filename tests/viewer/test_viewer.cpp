@@ -88,8 +88,8 @@ TEST(ViewerChannels, AvailableChannelsAreThoseWithATypeAndGoalFollowsItsLcmFile)
   const auto av = availableChannelSpecs();
   std::vector<std::string> names;
   for (const auto& c : av) names.push_back(c.name);
-  for (const char* want : {"STATE", "GROUND_TRUTH", "WRENCH_ESTIMATE", "FT_SENSOR", "TASK_STATUS", "FAULT", "HEALTH",
-                           "GMM_MODEL"})
+  for (const char* want :
+       {"STATE", "GROUND_TRUTH", "WRENCH_ESTIMATE", "FT_SENSOR", "TASK_STATUS", "FAULT", "HEALTH", "GMM_MODEL"})
     EXPECT_NE(std::find(names.begin(), names.end(), want), names.end()) << want;
 #ifdef COCARRY_VIEWER_HAVE_GOAL_T
   EXPECT_NE(std::find(names.begin(), names.end(), "GOAL"), names.end());
@@ -129,11 +129,15 @@ TEST(Foxglove, ClientMessagesAreParsedOrRefusedWithAReason) {
 TEST(Foxglove, SubscriptionsRefuseUnknownChannelsAndDuplicates) {
   std::map<uint32_t, ChannelInfo> ch = {{1, ChannelInfo{1, "A", "", ""}}, {2, ChannelInfo{2, "B", "", ""}}};
   Subscriptions s;
-  EXPECT_TRUE(s.apply(parseClientMessage(R"({"op":"subscribe","subscriptions":[{"id":1,"channelId":1}]})"), ch).empty());
+  EXPECT_TRUE(
+      s.apply(parseClientMessage(R"({"op":"subscribe","subscriptions":[{"id":1,"channelId":1}]})"), ch).empty());
   EXPECT_EQ(s.subscriptionFor(1), 1);
-  EXPECT_EQ(s.apply(parseClientMessage(R"({"op":"subscribe","subscriptions":[{"id":1,"channelId":2}]})"), ch).size(), 1u);
-  EXPECT_EQ(s.apply(parseClientMessage(R"({"op":"subscribe","subscriptions":[{"id":2,"channelId":1}]})"), ch).size(), 1u);
-  EXPECT_EQ(s.apply(parseClientMessage(R"({"op":"subscribe","subscriptions":[{"id":3,"channelId":99}]})"), ch).size(), 1u);
+  EXPECT_EQ(s.apply(parseClientMessage(R"({"op":"subscribe","subscriptions":[{"id":1,"channelId":2}]})"), ch).size(),
+            1u);
+  EXPECT_EQ(s.apply(parseClientMessage(R"({"op":"subscribe","subscriptions":[{"id":2,"channelId":1}]})"), ch).size(),
+            1u);
+  EXPECT_EQ(s.apply(parseClientMessage(R"({"op":"subscribe","subscriptions":[{"id":3,"channelId":99}]})"), ch).size(),
+            1u);
   EXPECT_TRUE(s.apply(parseClientMessage(R"({"op":"unsubscribe","subscriptionIds":[1]})"), ch).empty());
   EXPECT_EQ(s.subscriptionFor(1), -1);
   EXPECT_EQ(s.apply(parseClientMessage(R"({"op":"unsubscribe","subscriptionIds":[1]})"), ch).size(), 1u);
@@ -305,7 +309,9 @@ TEST(RobotFrames, ComposedLinkPosesEqualTheModelsFk) {
   const auto w0 = rf.worldPoses(PlatformPose{}, Vector11d::Zero());
   const auto w1 = rf.worldPoses(PlatformPose{}, q);
   EXPECT_LT((w0.at("wheel_fl_link").translation() - w1.at("wheel_fl_link").translation()).norm(), 1e-12);
-  EXPECT_NEAR(Eigen::AngleAxisd(w0.at("wheel_fl_link").rotation().transpose() * w1.at("wheel_fl_link").rotation()).angle(), 1.0, 1e-12);
+  EXPECT_NEAR(
+      Eigen::AngleAxisd(w0.at("wheel_fl_link").rotation().transpose() * w1.at("wheel_fl_link").rotation()).angle(), 1.0,
+      1e-12);
 }
 
 TEST(RobotFrames, FrameTransformJsonCarriesParentChildAndUnitQuaternion) {
@@ -356,7 +362,9 @@ TEST(Scene, ObjectPartnerAndCarryEllipses) {
   SceneInputs in;
   in.ground_truth = json{{"object_pose", {1.0, 0.0, 0.3, 1, 0, 0, 0}}, {"user_force", {0, 0, 5.0}}};
   // A carry model with one component of standard deviations 0.2 (x) and 0.1 (y).
-  in.models.push_back(json{{"stage", 2}, {"dim", 4}, {"dim_names", {"x", "y", "dx", "dy"}},
+  in.models.push_back(json{{"stage", 2},
+                           {"dim", 4},
+                           {"dim_names", {"x", "y", "dx", "dy"}},
                            {"means", {{0.5, -0.5, 0, 0}}},
                            {"covariances", {{0.04, 0, 0, 0, 0, 0.01, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1}}},
                            {"target", {0.9, -1.35, 0.3}}});
