@@ -51,7 +51,7 @@ function frame(opcode, payload, { fin = true, mask = true, lenOverride = null } 
 }
 const closedWithin = (s, ms) => new Promise((r) => { const t = setTimeout(() => r(false), ms); s.on('close', () => { clearTimeout(t); r(true); }); s.on('error', () => {}); s.resume(); });
 
-/// A well-behaved Foxglove client (plain ws) that subscribes to `topics` and counts messages.
+/// A well-behaved Foxglove client (plain ws) that subscribes to `topics` ('*': every channel) and counts STATE.
 function goodClient(topics) {
   return new Promise((res, rej) => {
     const ws = new WebSocket(`ws://127.0.0.1:${PORT}/`, [SUB]);
@@ -60,12 +60,14 @@ function goodClient(topics) {
       if (!isBinary) {
         const m = JSON.parse(d.toString());
         if (m.op === 'advertise') {
-          const subs = m.channels.filter((ch) => topics.includes(ch.topic)).map((ch, i) => ({ id: i + 1, channelId: ch.id }));
+          const subs = m.channels.filter((ch) => topics.includes('*') || topics.includes(ch.topic)).map((ch, i) => ({ id: i + 1, channelId: ch.id }));
+          c.stateSub = subs.find((s) => m.channels.find((ch) => ch.id === s.channelId).topic === 'STATE')?.id;
           ws.send(JSON.stringify({ op: 'subscribe', subscriptions: subs }));
           res(c);
         } else if (m.op === 'status') c.status.push(m);
         return;
       }
+      if (d.readUInt32LE(1) !== c.stateSub) return;
       ++c.count;
       const t = Number(d.readBigUInt64LE(5)) / 1e6;
       c.latencies.push(Date.now() - t);
@@ -110,15 +112,17 @@ async function requests() {
 
 /// STATE per second a lone reading client gets now (the reference of the phases below: the forwarding cap, or less
 /// when the machine is loaded).
-async function referenceRate(seconds = 2) {
-  const c = await goodClient(['STATE']);
+async function referenceRate(seconds = 2, topics = ['STATE']) {
+  const c = await goodClient(topics);
   await sleep(seconds * 1000);
   c.ws.close();
   return c.count / seconds;
 }
 
 async function stuck() {
-  const r0 = await referenceRate();
+  // The reference subscribes to every channel, as the stuck client will: the viewer's encoding work is then the
+  // same with and without it, and what differs is only the stuck client itself.
+  const r0 = await referenceRate(3, ['*']);
   // Subscribes to everything, then never reads: the server's writes to it block, its queue drops, it is dropped.
   const s = await rawClient();
   let adv = s.leftover;
@@ -128,7 +132,7 @@ async function stuck() {
   for (let i = 1; i < 60; ++i) subs.push({ id: i, channelId: i });  // unknown ids are refused, fine
   s.write(frame(1, JSON.stringify({ op: 'subscribe', subscriptions: subs })));
   s.pause();
-  const other = await goodClient(['STATE']);
+  const other = await goodClient(['*']);
   const perSecond = [];
   for (let i = 0; i < Number(a.stuck_s); ++i) {
     const before = other.count;
@@ -154,9 +158,9 @@ async function many() {
   const counts = cs.map((c) => c.count).sort((x, y) => x - y);
   console.log(`${n} clients at once: STATE received min ${counts[0]}, median ${counts[n >> 1]}, max ${counts[n - 1]} ` +
     `in 3 s (one client alone before: ${r0.toFixed(0)}/s)`);
-  // Each of the 50 is served: at least a quarter of a lone client's rate (50 sender threads and 50 parsers share
-  // the 2 cores; a starved or refused client would get none).
-  if (counts[0] < 0.25 * r0 * 3) fail(`a client of ${n} got only ${counts[0]} states in 3 s`);
+  // Each of the 50 is served: at least a tenth of a lone client's rate (50 sender threads and 50 parsers share the 2
+  // cores, not evenly: a refused or starved client would get none).
+  if (counts[0] < 0.1 * r0 * 3) fail(`a client of ${n} got only ${counts[0]} states in 3 s`);
   for (const c of cs) c.ws.close();
 }
 

@@ -55,11 +55,16 @@ kill -INT "$(bgpid logger)"
 for _ in $(seq 1 100); do kill -0 "$(bgpid logger)" 2>/dev/null || break; sleep 0.1; done
 "$BIN/cocarry-logger" export --log "$WORK/bus.lcmlog" --channel STATE --csv "$WORK/state.csv" >/dev/null ||
   fail "export failed"
-# States per second of the plant (its utime is wall time in real time) in the baseline and the abuse windows, by
-# the log's receipt time (column 1).
+# The plant's ticks per second in the baseline and the abuse windows (by the log's receipt time, column 1): from its
+# own seq (column 3, +1 per published state) over its own time (utime, column 2: wall time in real time), so a state
+# the logger missed does not count as a lost tick.
 read -r base abuse < <(awk -F, -v t0="$t0" -v t1="$t1" -v t2="$t2" 'NR > 1 {
-  if ($1 >= t0 && $1 < t1) nb++; else if ($1 >= t1 && $1 < t2) na++ }
-  END { printf "%.1f %.1f\n", nb / ((t1 - t0) / 1e6), na / ((t2 - t1) / 1e6) }' "$WORK/state.csv")
+  w = ($1 >= t0 && $1 < t1) ? 1 : ($1 >= t1 && $1 < t2) ? 2 : 0
+  if (!w) next
+  if (!(w in s0)) { s0[w] = $3; u0[w] = $2 }
+  s1[w] = $3; u1[w] = $2 }
+  END { printf "%.1f %.1f\n", (s1[1] - s0[1]) / ((u1[1] - u0[1]) / 1e6), (s1[2] - s0[2]) / ((u1[2] - u0[2]) / 1e6) }' \
+  "$WORK/state.csv")
 echo "loop rate: baseline $base states/s, during the abuse $abuse states/s ($(((t2 - t1) / 1000000)) s)"
 awk -v b="$base" -v a="$abuse" 'BEGIN { exit !(b > 900 && a >= 0.98 * b) }' || fail "the loop rate changed"
 echo "$stats" | grep -q '"bad_requests":[1-9]' || fail "the viewer counted no bad requests"

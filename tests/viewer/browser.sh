@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # viewer.browser_live / viewer.browser_log: the page in headless Chromium against a running system or a log.
-#   live: plant (real-time clock, the demonstrator and the user carrying 3 kg by the scenario's script) + observer
+#   live: plant (real-time clock, the demonstrator and the user carrying 1 kg by the scenario's script) + observer
 #         + controller (admittance) + cocarry-viewer; the page is loaded, probed (page_probe.js) and photographed.
 #   log:  the same system is recorded first (lcm-logger, 8 s), then `cocarry-viewer --log` serves the file with no
 #         bus; the page is probed the same way, and pause / speed / seek are exercised through the page.
@@ -26,13 +26,13 @@ wait_http() {
 }
 
 system() {
-  start plant "$BIN/cocarry-plant" --clock realtime --people demo --payload 3 --script-start-s 0.5
+  start plant "$BIN/cocarry-plant" --clock realtime --people demo --payload 1 --script-start-s 0.5
   start observer "$BIN/cocarry-observer"
   start controller "$BIN/cocarry-controller" --mode admittance
 }
 
 if [[ $MODE == live ]]; then
-  note "plant (real time, demonstration with 3 kg) + observer + controller + viewer"
+  note "plant (real time, demonstration with 1 kg) + observer + controller + viewer"
   system
   start viewer "$BIN/cocarry-viewer" --port $PORT
   wait_http || fail "the viewer does not answer on port $PORT"

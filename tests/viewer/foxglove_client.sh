@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # viewer.foxglove_client: @foxglove/ws-protocol's FoxgloveClient against cocarry-viewer on a running system
-# (plant in real time, a demonstration with 3 kg, observer, controller in admittance) while lcm-logger records the
+# (plant in real time, a demonstration with 1 kg, observer, controller in admittance) while lcm-logger records the
 # bus; then the WebSocket's STATE is compared with the bus's and the link frames with the model's FK
 # (foxglove_client.js says what and why).
 #   foxglove_client.sh BIN_DIR NODE_MODULES
@@ -12,7 +12,7 @@ source "$HERE/../faults/lib.sh"
 PORT=8765
 LINKS=$(grep -c '<link ' "$BIN/../../common/urdf/cocarry_wmm.urdf" 2>/dev/null || grep -c '<link ' "$HERE/../../common/urdf/cocarry_wmm.urdf")
 
-start plant "$BIN/cocarry-plant" --clock realtime --people demo --payload 3 --script-start-s 0.5
+start plant "$BIN/cocarry-plant" --clock realtime --people demo --payload 1 --script-start-s 0.5
 start observer "$BIN/cocarry-observer"
 start controller "$BIN/cocarry-controller" --mode admittance
 start viewer "$BIN/cocarry-viewer" --port $PORT

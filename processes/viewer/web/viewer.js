@@ -54,8 +54,11 @@ const WHEELS = ['wheel_fl_joint', 'wheel_fr_joint', 'wheel_rl_joint', 'wheel_rr_
 const ARM = ['joint_1', 'joint_2', 'joint_3', 'joint_4', 'joint_5', 'joint_6', 'joint_7'];
 fetch('robot.urdf').then((r) => r.text()).then((text) => {
   const loader = new URDFLoader();
+  // The project URDF has collision geometry only (primitives, no meshes): draw that.
+  loader.parseCollision = true;
   robot = loader.parse(text);
   robot.traverse((o) => {
+    if (o.isURDFCollider) o.visible = true;
     if (o.isMesh) o.material = new THREE.MeshLambertMaterial({ color: o.parent && o.parent.name.startsWith('wheel') ? 0x333333 : 0x8899aa });
   });
   scene.add(robot);
