@@ -118,6 +118,7 @@ void LogPlayer::deliver(const lcm::LogEvent& e, int64_t mono) {
 
 void LogPlayer::run(const std::function<bool()>& stop) {
   const lcm::LogEvent* e = nullptr;
+  bool eof = false;  // every event up to the end delivered
   while (!stop()) {
     const int64_t now = bus::monotonicUs();
     int64_t target;
@@ -127,19 +128,29 @@ void LogPlayer::run(const std::function<bool()>& stop) {
         log_->seekToTimestamp(seek_to_);
         seek_to_ = -1;
         e = nullptr;
+        eof = false;
         core_.reset();
       }
       target = positionUs(now);
-      if (playing_ && target >= end_us_) {
-        anchor_log_us_ = end_us_;
+      if (playing_ && target >= end_us_ && eof) {
+        if (lim_.loop) {
+          seek_to_ = start_us_;
+          anchor_log_us_ = start_us_;
+        } else {
+          anchor_log_us_ = end_us_;
+          playing_ = false;
+        }
         anchor_mono_us_ = now;
-        playing_ = false;
       }
     }
     // Deliver everything due by the playback position, in bounded batches so a seek or stop is seen soon.
     for (int n = 0; n < 20000; ++n) {
       if (!e) e = log_->readNextEvent();
-      if (!e || e->timestamp > target) break;
+      if (!e) {
+        eof = true;
+        break;
+      }
+      if (e->timestamp > target) break;
       deliver(*e, bus::monotonicUs());
       e = nullptr;
     }

@@ -18,13 +18,14 @@ namespace cocarry::viewer {
 
 struct PlaybackLimits {
   double min_speed = 0.25, max_speed = 8.0;  // [-]
+  bool loop = true;                          // at the end, start again (false: pause at the end)
 };
 
 class LogPlayer {
  public:
   /// Opens and scans the log (first and last event time); throws InputError naming the file if it cannot.
   LogPlayer(const std::string& path, ViewerCore& core, PlaybackLimits lim = {});
-  /// Plays until stop() is true. Pauses at the end of the log (play again restarts from the beginning).
+  /// Plays until stop() is true. At the end of the log: from the start again (loop), or pause (play restarts it).
   void run(const std::function<bool()>& stop);
 
   void play(bool on);

@@ -86,6 +86,7 @@ int main(int argc, char** argv) {
   app.add_option("--force-scale", vopt.scene.force_scale_m_per_n, "arrow length per newton [m/N]")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  app.add_flag("!--no-loop", lim.loop, "pause at the end of the log instead of starting again");
   app.add_option("--min-speed", lim.min_speed, "slowest log playback [-]")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
