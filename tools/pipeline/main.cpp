@@ -42,6 +42,14 @@ int main(int argc, char** argv) {
   app.add_flag("--reuse-demos", o.reuse_demos,
                "keep the demonstration logs of an earlier run in --out (same scenario, payloads and count): "
                "retrain from them and reproduce");
+  app.add_option("--lcm-url", o.lcm_url,
+                 "LCM URL of the run and of every process it starts (default: $LCM_DEFAULT_URL or the host-only "
+                 "udpm://239.255.76.67:7667?ttl=0)");
+  app.add_flag("--allow-network", o.allow_network,
+               "allow a URL with ttl > 0 (traffic leaves the host; passed on to every process; README, trust model)");
+  app.add_option("--robot-netns", o.robot_netns,
+                 "run the plant, observer and controller in this network namespace (ip netns exec; two hosts: "
+                 "tools/netns/cocarry-twohost)");
   CLI11_PARSE(app, argc, argv);
   try {
     session::ensureNetns(argc, argv);

@@ -14,7 +14,7 @@ int runPipeline(const PipelineOptions& opt) {
   std::cout << "cocarry-run: " << plan.payloads.size() << " payload(s), " << plan.demos
             << " demonstration(s) each, clock " << opt.clock << ", run folder " << opt.out_dir << std::endl;
 
-  bus::Bus bus(bus::BusOptions{});
+  bus::Bus bus(bus::BusOptions{opt.lcm_url, opt.allow_network, ""});
   bus::ProcessMonitor mon(bus, "cocarry-run");
   const StageContext ctx{opt, bus, mon, bus::withRecvBuffer(bus.url(), opt.logger_recv_buf_bytes)};
   const std::map<double, std::string> scenario_of = prepare(ctx, plan);

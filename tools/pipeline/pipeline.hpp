@@ -34,6 +34,14 @@ struct PipelineOptions {
   // The user of the reproduction: "follow" (follows the robot's lead, people.user_follow_delay late) or "user" (the
   // demonstrations' script, blind to what the robot does: the robot then fights a partner on another timetable).
   std::string reproduction_user = "follow";
+  // Two hosts (tools/netns/cocarry-twohost, docs/two-hosts.md). The bus URL of the run and of every cocarry process
+  // it starts (empty: $LCM_DEFAULT_URL or the host-only default); a ttl > 0 URL needs allow_network, which is then
+  // passed on to them too.
+  std::string lcm_url;
+  bool allow_network = false;
+  // Non-empty: the robot's processes (plant, observer, controller) run in this network namespace
+  // (`ip netns exec NAME`); the recorder, the learner, the report and cocarry-run itself stay where cocarry-run runs.
+  std::string robot_netns;
 };
 
 /// Returns 0 when every stage ran and every target was met, 3 when it ran but a target was missed; throws with

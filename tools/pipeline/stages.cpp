@@ -10,6 +10,7 @@
 #include <iostream>
 #include <optional>
 #include <sstream>
+#include <unistd.h>
 
 #include "bus/cli.hpp"
 #include "experiment/force_capability.hpp"
@@ -108,6 +109,25 @@ void exportChannels(const std::string& log, const std::string& dir, const std::s
   }
 }
 
+/// What every cocarry process of the run gets so that it joins the run's bus (two hosts: the URL with ttl=1 and the
+/// explicit opt-in); nothing for the host-only default.
+std::vector<std::string> busArgs(const PipelineOptions& opt) {
+  std::vector<std::string> a;
+  if (!opt.lcm_url.empty()) a = {"--lcm-url", opt.lcm_url};
+  if (opt.allow_network) a.push_back("--allow-network");
+  return a;
+}
+
+/// `spec` as a process of the robot's host: in opt.robot_netns when set (`ip netns exec` execs the command in
+/// place, so the pid, the signals and the exit status are the process's own).
+session::ProcSpec onRobot(const PipelineOptions& opt, session::ProcSpec spec) {
+  if (opt.robot_netns.empty()) return spec;
+  const std::string local = session::binDir() + "/" + spec.argv[0];
+  if (spec.argv[0].find('/') == std::string::npos && access(local.c_str(), X_OK) == 0) spec.argv[0] = local;
+  spec.argv.insert(spec.argv.begin(), {"ip", "netns", "exec", opt.robot_netns});
+  return spec;
+}
+
 /// The run's cocarry-controller: `mode_args`, then the run's k_N and its extra controller arguments.
 std::vector<std::string> controllerArgv(const PipelineOptions& opt, const std::vector<std::string>& mode_args) {
   std::vector<std::string> ctl = {"cocarry-controller"};
@@ -115,6 +135,8 @@ std::vector<std::string> controllerArgv(const PipelineOptions& opt, const std::v
   ctl.push_back("--kn");
   ctl.push_back(fmt(opt.k_n, 6));
   ctl.insert(ctl.end(), opt.controller_args.begin(), opt.controller_args.end());
+  const std::vector<std::string> b = busArgs(opt);
+  ctl.insert(ctl.end(), b.begin(), b.end());
   return ctl;
 }
 
@@ -122,7 +144,7 @@ std::vector<std::string> controllerArgv(const PipelineOptions& opt, const std::v
 /// `exit_after_s` after the script.
 std::vector<std::string> plantArgv(const PipelineOptions& opt, const PayloadRun& run, const std::string& people,
                                    int64_t seed, double exit_after_s) {
-  return {"cocarry-plant",
+  std::vector<std::string> argv = {"cocarry-plant",
           "--scenario",
           run.scenario,
           "--clock",
@@ -137,6 +159,17 @@ std::vector<std::string> plantArgv(const PipelineOptions& opt, const PayloadRun&
           std::to_string(seed),
           "--exit-after-script-s",
           fmt(exit_after_s, 6)};
+  const std::vector<std::string> b = busArgs(opt);
+  argv.insert(argv.end(), b.begin(), b.end());
+  return argv;
+}
+
+/// cocarry-observer on the run's bus.
+std::vector<std::string> observerArgv(const PipelineOptions& opt) {
+  std::vector<std::string> argv = {"cocarry-observer"};
+  const std::vector<std::string> b = busArgs(opt);
+  argv.insert(argv.end(), b.begin(), b.end());
+  return argv;
 }
 
 /// One demonstration (number i of plan.demos), recorded to `log`.
@@ -146,9 +179,9 @@ void recordDemonstration(const StageContext& ctx, const RunPlan& plan, const Pay
   const auto t0 = std::chrono::steady_clock::now();
   session::Session s(ctx.bus, ctx.mon, 10.0, kLoggerStop);
   s.add({"lcm-logger", loggerArgv(ctx.logger_url, log), false});
-  s.add({"cocarry-controller", controllerArgv(opt, {"--mode", "admittance"})});
-  s.add({"cocarry-observer", {"cocarry-observer"}});
-  s.add({"cocarry-plant", plantArgv(opt, run, "demo", plan.seed0 + i, opt.demo_settle_s), true, true});
+  s.add(onRobot(opt, {"cocarry-controller", controllerArgv(opt, {"--mode", "admittance"})}));
+  s.add(onRobot(opt, {"cocarry-observer", observerArgv(opt)}));
+  s.add(onRobot(opt, {"cocarry-plant", plantArgv(opt, run, "demo", plan.seed0 + i, opt.demo_settle_s), true, true}));
   int stage = -1;
   double sim_t = 0;
   bus::Inbox<ground_truth_t> gt(
@@ -212,6 +245,9 @@ std::map<double, std::string> prepare(const StageContext& ctx, const RunPlan& pl
     const std::string why = infeasibility(sc, m);
     scenario_of[m] = plan.scenario_file;
     if (opt.prepare == "never" || (opt.prepare == "auto" && why.empty())) continue;
+    if (!opt.robot_netns.empty())
+      throw std::runtime_error("payload " + fmt(m) + " kg needs the null-space reconfiguration, which does not run "
+                               "on two hosts (--robot-netns); run it with --prepare never or on one host");
     if (!prepared) {
       const auto t0 = std::chrono::steady_clock::now();
       std::cout << "  preparing: " << (why.empty() ? "--prepare always" : why)
@@ -314,10 +350,12 @@ nlohmann::json reproduce(const StageContext& ctx, const RunPlan& plan, const Pay
   const std::string log = run.logs + "/reproduction.lcmlog.repro";
   session::Session s(ctx.bus, ctx.mon, 10.0, kLoggerStop);
   s.add({"lcm-logger", loggerArgv(ctx.logger_url, log), false});
-  s.add({"cocarry-controller", controllerArgv(opt, {"--mode", "reproduce", "--wait-for-models"})});
-  s.add({"cocarry-learner", {"cocarry-learner", "--models", run.models, "--publish", "--republish-s", "0.5"}});
-  s.add({"cocarry-observer", {"cocarry-observer"}});
-  s.add({"cocarry-plant", plantArgv(opt, run, opt.reproduction_user, plan.seed0, 20), true, true});
+  s.add(onRobot(opt, {"cocarry-controller", controllerArgv(opt, {"--mode", "reproduce", "--wait-for-models"})}));
+  std::vector<std::string> learner = {"cocarry-learner", "--models", run.models, "--publish", "--republish-s", "0.5"};
+  for (const auto& a : busArgs(opt)) learner.push_back(a);
+  s.add({"cocarry-learner", learner});
+  s.add(onRobot(opt, {"cocarry-observer", observerArgv(opt)}));
+  s.add(onRobot(opt, {"cocarry-plant", plantArgv(opt, run, opt.reproduction_user, plan.seed0, 20), true, true}));
   int stage = -1;
   double sim_t = 0, done_at = -1;
   bool faulted = false;

@@ -1,0 +1,147 @@
+#!/usr/bin/python3
+"""The checks of faults.sh (one case, from its environment): the robot's own log against the workstation's.
+Prints the figures RELIABILITY.md's "Two hosts" table holds, then fails (exit 1) on the first check that does not
+hold. Times are wall-clock microseconds (CLOCK_REALTIME: the same clock in every namespace, and the clock of the
+loggers' receive times)."""
+import math
+import os
+import statistics
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import lcmlog  # noqa: E402
+
+E = os.environ
+CASE, W, LINK = E["CASE"], E["W"], E["LINK"]
+T = {k: int(E[k]) for k in ("T_START", "T_END", "T_DOWN", "T_DOWN2", "T_UP", "T_UP2", "T_KILL", "T_RESTART")}
+F_PLANT = 1000.0  # the real-time plant's rate, 1 / dt (dt = 1 ms) [Hz]
+failures = []
+
+
+def check(ok, what):
+    print(("ok    " if ok else "FAIL  ") + what)
+    if not ok:
+        failures.append(what)
+
+
+def window(st, t0, t1):
+    return [(t, s) for t, s in st if t0 <= t <= t1]
+
+
+def rate(st):
+    """The plant's loop rate from its own sequence numbers (independent of a logger's drops) [Hz]."""
+    if len(st) < 2:
+        return 0.0
+    return (st[-1][1] - st[0][1]) / ((st[-1][0] - st[0][0]) * 1e-6)
+
+
+robot_counts = lcmlog.channel_counts(W + "/robot.lcmlog")
+r_st = lcmlog.states(W + "/robot.lcmlog")
+r_ts = lcmlog.task_status(W + "/robot.lcmlog")
+w_st = lcmlog.states(W + "/ws.lcmlog")
+t0, t1 = T["T_START"] + 1_000_000, T["T_END"] - 500_000  # steady state: 1 s after the robot is up, 0.5 s before stop
+print(f"case {CASE}; link: {LINK}")
+print(f"robot log: {sum(robot_counts.values())} events, channels {sorted(robot_counts)}")
+
+# --- the robot side, every case
+rw = window(r_st, t0, t1)
+f_all = rate(rw)
+span, got, miss, _, _ = lcmlog.seq_stats(rw)
+print(f"robot: loop {f_all:.1f} Hz over {(t1 - t0) * 1e-6:.1f} s; robot's own logger missed {miss} of {span} states")
+# A 1 kHz loop on a wall clock: the rate is the plant's as long as it keeps up. 2 % covers the scheduler's stalls on
+# this shared 2-core machine (platform notes: rare 2-5 ms spikes, caught up afterwards) and nothing more: a loop
+# waiting on the link (20 ms a tick) would be at < 50 Hz.
+check(abs(f_all / F_PLANT - 1) <= 0.02, f"robot loop rate {f_all:.1f} Hz within 2 % of {F_PLANT:.0f} Hz")
+check(robot_counts.get("FAULT", 0) == 0, f"no FAULT on the robot's bus ({robot_counts.get('FAULT', 0)} seen)")
+faulted = sum(1 for x in r_ts if x[3])
+check(len(r_ts) > 0 and faulted == 0, f"the controller never in safe stop ({faulted} of {len(r_ts)} TASK_STATUS faulted)")
+if miss / max(span, 1) > 0.001:
+    print(f"NOTE: the robot's own lcm-logger missed {100 * miss / span:.3f} % (the stock logger's 30-message queue)")
+logger_drop = miss / max(span, 1)
+
+# --- the link
+if CASE in ("loss_1pct", "loss_10pct"):
+    p = 0.01 if CASE == "loss_1pct" else 0.10
+    ww = window(w_st, t0, t1)
+    span_w, got_w, miss_w, gmax, gaps = lcmlog.seq_stats(ww)
+    lost = miss_w / span_w
+    # Each STATE is one datagram in one frame, lost independently with probability p: the lost fraction of n is
+    # binomial, sd sqrt(p (1 - p) / n); 5 sd, plus what the same stock logger missed on the robot (its own drops).
+    tol = 5 * math.sqrt(p * (1 - p) / span_w) + logger_drop
+    print(f"workstation: {got_w} of {span_w} states, lost {100 * lost:.3f} % (link {100 * p:.0f} %), "
+          f"{len(gaps)} gaps, longest {gmax}")
+    check(abs(lost - p) <= tol, f"lost fraction {100 * lost:.3f} % = {100 * p:.0f} % +- {100 * tol:.3f} %")
+elif CASE == "delay_20ms":
+    at_robot = {s: t for t, s in rw}
+    lat = sorted((t - at_robot[s]) * 1e-3 for t, s in window(w_st, t0, t1) if s in at_robot)
+    med, p99 = statistics.median(lat), lat[int(0.99 * (len(lat) - 1))]
+    print(f"workstation: {len(lat)} states matched; one-way latency min {lat[0]:.2f}, median {med:.2f}, "
+          f"p99 {p99:.2f}, max {lat[-1]:.2f} ms")
+    # The link delays every frame by 20 +- 1 ms (uniform) and keeps their order, so no frame arrives in less than
+    # 19 ms; the two loggers' wake-ups add a little either way (0.5 ms: above the 0.1 ms of an idle hop). The median
+    # is 20 ms plus the in-order wait (a frame never overtakes the one ahead: under 1 ms) and the scheduler: <= 23 ms.
+    check(lat[0] >= 18.5, f"no state faster than the link: min {lat[0]:.2f} ms >= 18.5 ms")
+    check(20 <= med <= 23, f"median one-way latency {med:.2f} ms in [20, 23] ms")
+    check(len(lat) >= 0.99 * (t1 - t0) * 1e-6 * F_PLANT, f"{len(lat)} states crossed (no loss on this link)")
+elif CASE == "link_down":
+    t_down = (T["T_DOWN"] + T["T_DOWN2"]) / 2
+    t_up = (T["T_UP"] + T["T_UP2"]) / 2
+    out = window(r_st, T["T_DOWN"], T["T_UP2"])
+    f_out = rate(out)
+    before = window(r_st, t0, T["T_DOWN"])
+    f_before = rate(before)
+    print(f"robot: loop {f_before:.1f} Hz before the outage, {f_out:.1f} Hz during it")
+    check(abs(f_out / f_before - 1) <= 0.02, "robot loop rate during the outage within 2 % of the rate before it")
+    stages = [x[1] for x in r_ts if T["T_DOWN"] <= x[0] <= T["T_UP2"]]
+    versions = {x[2] for x in r_ts if x[0] >= T["T_DOWN"]}
+    print(f"robot: reproduction stages during the outage {sorted(set(stages))}, model versions {versions}")
+    check(len(stages) > 0 and all(min(v) >= 0 for v in versions),
+          "the controller kept reproducing on the models it had")
+    span_w, got_w, miss_w, gmax, gaps = lcmlog.seq_stats(w_st)
+    dur = (t_up - t_down) * 1e-6
+    expect = f_out * dur
+    # The gap is the states sent while the link was down: rate x outage. The toggles are timed to < 1 ms (bash's
+    # kill between two clock reads); frames inside the link when it went down (up to delay + jitter = 3 ms) are lost
+    # with it; the emulator may be descheduled for up to ~20 ms when a toggle comes (this loaded 2-core machine).
+    lo, hi = expect - 0.020 * f_out, expect + 0.023 * f_out
+    print(f"workstation: outage {dur:.3f} s x {f_out:.1f} Hz = {expect:.0f} states expected; largest gap {gmax} "
+          f"(gaps: {len(gaps)}, {miss_w} states missing in all)")
+    check(lo <= gmax <= hi, f"the workstation's gap {gmax} states in [{lo:.0f}, {hi:.0f}]")
+    check(miss_w - gmax <= 0.001 * span_w + logger_drop * span_w,
+          f"apart from the outage, the workstation missed {miss_w - gmax} states (<= 0.1 % + the logger's drops)")
+elif CASE == "model_while_down":
+    r_models = [t for t, ch, _ in lcmlog.events(W + "/robot.lcmlog") if ch == "GMM_MODEL"]
+    first_model = min(r_models) if r_models else None
+    with_models = [x[0] for x in r_ts if min(x[2]) >= 0]
+    first_use = min(with_models) if with_models else None
+    waited = [x for x in r_ts if x[0] < T["T_UP"]]
+    print(f"robot: {len(r_models)} GMM_MODEL received, first {((first_model or 0) - T['T_UP']) * 1e-3:.1f} ms after the "
+          f"link came up; controller on the models {((first_use or 0) - T['T_UP']) * 1e-3:.1f} ms after it")
+    check(first_model is not None and first_model > T["T_UP"], "no model reached the robot while the link was down")
+    check(len(waited) > 0 and all(min(x[2]) < 0 and x[1] == 0 for x in waited),
+          "while waiting, the controller stayed idle with no model")
+    # The learner re-publishes every 0.5 s: the first copy after the link is up arrives within 0.5 s + the link's
+    # 3 ms; the controller takes it on its next state and reports it in the next TASK_STATUS (every 20 ms).
+    check(first_use is not None and first_use - T["T_UP"] <= 0.5e6 + 3e3 + 20e3 + 5e3,
+          "the controller runs on the models within one re-publish period (0.5 s) + 28 ms of the link coming up")
+elif CASE == "workstation_restart":
+    versions = {x[2] for x in r_ts if x[0] >= t0}
+    print(f"robot: model versions in use {versions}")
+    check(len(versions) == 1 and min(next(iter(versions))) >= 0,
+          "the controller kept one model set throughout (the restarted learner's re-publish changes nothing)")
+    gone = window(r_st, T["T_KILL"], T["T_RESTART"] + 1_000_000)
+    print(f"robot: loop {rate(gone):.1f} Hz while the workstation was down and restarting")
+    check(abs(rate(gone) / F_PLANT - 1) <= 0.02, "robot loop rate within 2 % of 1 kHz while the workstation was away")
+    w2 = lcmlog.states(W + "/ws2.lcmlog")
+    last1 = max((s for _, s in w_st), default=-1)
+    first2 = min((s for _, s in w2), default=-1)
+    rec = (T["T_END"] - T["T_RESTART"]) * 1e-6
+    print(f"workstation: first log ends at seq {last1}; the restarted logger's starts at {first2}, {len(w2)} states "
+          f"in {rec:.1f} s")
+    check(first2 > last1 >= 0, "the restarted workstation records the robot's states from where they are now")
+    # It records from its start (within 1 s of the restart: process start-up) to the stop: at least (rec - 1 s) x rate.
+    check(len(w2) >= (rec - 1.0) * F_PLANT * 0.98, "the restarted logger records the robot at its full rate")
+
+if failures:
+    print(f"{len(failures)} check(s) failed")
+    sys.exit(1)
