@@ -14,7 +14,9 @@ set(_here ${CMAKE_CURRENT_SOURCE_DIR})
 # robot publishes.
 cocarry_add_netns_test(twohost.stock_tools
   COMMAND ${_here}/stock_tools.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/cocarry_types.jar
+          ${CMAKE_CURRENT_BINARY_DIR}/run
   TIMEOUT 120 REALTIME LABELS "twohost")
+set_tests_properties(twohost.stock_tools PROPERTIES FIXTURES_REQUIRED twohost_run)
 # The reduced pipeline across the link: demonstrations recorded and trained on the workstation, models shipped to
 # the robot, reproduction on the robot, report on the workstation.
 cocarry_add_netns_test(twohost.pipeline
