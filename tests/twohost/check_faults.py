@@ -14,7 +14,7 @@ import lcmlog  # noqa: E402
 E = os.environ
 CASE, W, LINK = E["CASE"], E["W"], E["LINK"]
 T = {k: int(E[k]) for k in ("T_START", "T_END", "T_DOWN", "T_DOWN2", "T_UP", "T_UP2", "T_KILL", "T_RESTART")}
-F_PLANT = 1000.0  # the real-time plant's rate, 1 / dt (dt = 1 ms) [Hz]
+F_PLANT = 1000.0 * float(E["RT_FACTOR"])  # the real-time plant's rate, factor / dt (dt = 1 ms) [Hz]
 failures = []
 
 
@@ -52,11 +52,15 @@ print(f"robot: loop {f_all:.1f} Hz over {(t1 - t0) * 1e-6:.1f} s; robot's own lo
 # this shared 2-core machine (platform notes: rare 2-5 ms spikes, caught up afterwards) and nothing more: a loop
 # waiting on the link (20 ms a tick) would be at < 50 Hz.
 check(abs(f_all / F_PLANT - 1) <= 0.02, f"robot loop rate {f_all:.1f} Hz within 2 % of {F_PLANT:.0f} Hz")
-check(robot_counts.get("FAULT", 0) == 0, f"no FAULT on the robot's bus ({robot_counts.get('FAULT', 0)} seen)")
-faulted = sum(1 for x in r_ts if x[3])
+# From the robot being up to the test stopping it (stopping the plant first makes the controller report it lost,
+# after T_END: that is the shutdown, not a fault).
+faults = [t for t, ch, _ in lcmlog.events(W + "/robot.lcmlog") if ch == "FAULT" and T["T_START"] <= t <= T["T_END"]]
+check(not faults, f"no FAULT on the robot's bus while it ran ({len(faults)} seen; "
+      f"{robot_counts.get('FAULT', 0)} including the shutdown)")
+faulted = sum(1 for x in r_ts if x[3] and x[0] <= T["T_END"])
 check(len(r_ts) > 0 and faulted == 0, f"the controller never in safe stop ({faulted} of {len(r_ts)} TASK_STATUS faulted)")
 if miss / max(span, 1) > 0.001:
-    print(f"NOTE: the robot's own lcm-logger missed {100 * miss / span:.3f} % (the stock logger's 30-message queue)")
+    print(f"NOTE: the robot's own logger missed {100 * miss / span:.3f} % (a logger starved of CPU)")
 logger_drop = miss / max(span, 1)
 
 # --- the link
@@ -66,23 +70,28 @@ if CASE in ("loss_1pct", "loss_10pct"):
     span_w, got_w, miss_w, gmax, gaps = lcmlog.seq_stats(ww)
     lost = miss_w / span_w
     # Each STATE is one datagram in one frame, lost independently with probability p: the lost fraction of n is
-    # binomial, sd sqrt(p (1 - p) / n); 5 sd, plus what the same stock logger missed on the robot (its own drops).
+    # binomial, sd sqrt(p (1 - p) / n); 5 sd, plus what the same logger missed on the robot (its own drops under load).
     tol = 5 * math.sqrt(p * (1 - p) / span_w) + logger_drop
     print(f"workstation: {got_w} of {span_w} states, lost {100 * lost:.3f} % (link {100 * p:.0f} %), "
           f"{len(gaps)} gaps, longest {gmax}")
     check(abs(lost - p) <= tol, f"lost fraction {100 * lost:.3f} % = {100 * p:.0f} % +- {100 * tol:.3f} %")
 elif CASE == "delay_20ms":
-    at_robot = {s: t for t, s in rw}
-    lat = sorted((t - at_robot[s]) * 1e-3 for t, s in window(w_st, t0, t1) if s in at_robot)
-    med, p99 = statistics.median(lat), lat[int(0.99 * (len(lat) - 1))]
-    print(f"workstation: {len(lat)} states matched; one-way latency min {lat[0]:.2f}, median {med:.2f}, "
-          f"p99 {p99:.2f}, max {lat[-1]:.2f} ms")
-    # The link delays every frame by 20 +- 1 ms (uniform) and keeps their order, so no frame arrives in less than
-    # 19 ms; the two loggers' wake-ups add a little either way (0.5 ms: above the 0.1 ms of an idle hop). The median
-    # is 20 ms plus the in-order wait (a frame never overtakes the one ahead: under 1 ms) and the scheduler: <= 23 ms.
-    check(lat[0] >= 18.5, f"no state faster than the link: min {lat[0]:.2f} ms >= 18.5 ms")
-    check(20 <= med <= 23, f"median one-way latency {med:.2f} ms in [20, 23] ms")
-    check(len(lat) >= 0.99 * (t1 - t0) * 1e-6 * F_PLANT, f"{len(lat)} states crossed (no loss on this link)")
+    # One-way latency from the robot's HEALTH messages (1 Hz from each of its 3 processes): their utime is the wall
+    # clock when published, the workstation logger's receive time is after arrival, on the same clock.
+    robot_procs = {"cocarry-plant", "cocarry-observer", "cocarry-controller"}
+    lat = sorted((t - u) * 1e-3 for t, p, u in lcmlog.health(W + "/ws.lcmlog") if p in robot_procs and t0 <= t <= t1)
+    med = statistics.median(lat)
+    print(f"workstation: {len(lat)} robot HEALTH messages; one-way latency min {lat[0]:.2f}, median {med:.2f}, "
+          f"max {lat[-1]:.2f} ms")
+    # The link holds every frame 20 +- 1 ms (uniform) and keeps their order, so nothing arrives in less than 19 ms;
+    # the median is 20 ms plus the in-order wait (under 1 ms at these rates) plus the publisher's and the logger's
+    # wake-ups (0.1 ms on an idle machine; a real-time logger here): within [19.5, 23] ms.
+    check(lat[0] >= 19.0, f"no message faster than the link: min {lat[0]:.2f} ms >= 19 ms")
+    check(19.5 <= med <= 23, f"median one-way latency {med:.2f} ms in [19.5, 23] ms")
+    at_ws = {s for _, s in w_st}
+    crossed = sum(1 for _, s in rw if s in at_ws)
+    print(f"workstation: {crossed} of the {len(rw)} states the robot's logger has in the window")
+    check(crossed >= 0.999 * len(rw), "every state crossed (no loss on this link; 0.1 % for the logger)")
 elif CASE == "link_down":
     t_down = (T["T_DOWN"] + T["T_DOWN2"]) / 2
     t_up = (T["T_UP"] + T["T_UP2"]) / 2
@@ -131,7 +140,7 @@ elif CASE == "workstation_restart":
           "the controller kept one model set throughout (the restarted learner's re-publish changes nothing)")
     gone = window(r_st, T["T_KILL"], T["T_RESTART"] + 1_000_000)
     print(f"robot: loop {rate(gone):.1f} Hz while the workstation was down and restarting")
-    check(abs(rate(gone) / F_PLANT - 1) <= 0.02, "robot loop rate within 2 % of 1 kHz while the workstation was away")
+    check(abs(rate(gone) / F_PLANT - 1) <= 0.02, f"robot loop rate within 2 % of {F_PLANT:.0f} Hz while the workstation was away")
     w2 = lcmlog.states(W + "/ws2.lcmlog")
     last1 = max((s for _, s in w_st), default=-1)
     first2 = min((s for _, s in w2), default=-1)

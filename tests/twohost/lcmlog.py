@@ -52,6 +52,17 @@ def task_status(path):
     return out
 
 
+def health(path):
+    """[(receive time [us], process, publication time [us])] of HEALTH (health_t: utime, then the process name)."""
+    out = []
+    for ts, ch, d in events(path):
+        if ch == "HEALTH":
+            utime = struct.unpack_from(">q", d, 8)[0]
+            n = struct.unpack_from(">i", d, 16)[0]
+            out.append((ts, d[20:20 + n - 1].decode(errors="replace"), utime))
+    return out
+
+
 def seq_stats(st):
     """Loss and gaps of a STATE sequence: (span, received, missing, largest gap [seqs], gap list [(after seq, n)])."""
     seqs = sorted(set(s for _, s in st))
