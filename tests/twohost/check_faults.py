@@ -106,6 +106,9 @@ elif CASE == "link_down":
     print(f"robot: reproduction stages during the outage {sorted(set(stages))}, model versions {versions}")
     check(len(stages) > 0 and all(min(v) >= 0 for v in versions),
           "the controller kept reproducing on the models it had")
+    # TASK_STATUS comes every 20 states (--status-every): the controller ran through the outage at its full rate.
+    n_expect = (T["T_UP2"] - T["T_DOWN"]) * 1e-6 * f_out / 20
+    check(len(stages) >= 0.95 * n_expect, f"{len(stages)} TASK_STATUS during the outage (>= 95 % of {n_expect:.0f})")
     span_w, got_w, miss_w, gmax, gaps = lcmlog.seq_stats(w_st)
     dur = (t_up - t_down) * 1e-6
     expect = f_out * dur

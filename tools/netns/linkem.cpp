@@ -41,7 +41,8 @@ int openRaw(const std::string& ifname) {
   const unsigned idx = if_nametoindex(ifname.c_str());
   if (idx == 0) throw std::runtime_error("no interface '" + ifname + "'");
   const int fd = socket(AF_PACKET, SOCK_RAW | SOCK_NONBLOCK, htons(ETH_P_ALL));
-  if (fd < 0) throw std::runtime_error(std::string("AF_PACKET socket: ") + std::strerror(errno) + " (needs CAP_NET_RAW)");
+  if (fd < 0)
+    throw std::runtime_error(std::string("AF_PACKET socket: ") + std::strerror(errno) + " (needs CAP_NET_RAW)");
   sockaddr_ll sll{};
   sll.sll_family = AF_PACKET;
   sll.sll_protocol = htons(ETH_P_ALL);
@@ -186,8 +187,8 @@ int main(int argc, char** argv) {
       }
     }
     for (const Direction* d : {&ab, &ba})
-      std::cerr << "cocarry-linkem: " << d->name << ": received " << d->received << ", lost " << d->lost
-                << " (" << (d->received ? 100.0 * static_cast<double>(d->lost) / static_cast<double>(d->received) : 0.0)
+      std::cerr << "cocarry-linkem: " << d->name << ": received " << d->received << ", lost " << d->lost << " ("
+                << (d->received ? 100.0 * static_cast<double>(d->lost) / static_cast<double>(d->received) : 0.0)
                 << " %), dropped while down " << d->down_dropped << ", sent " << d->sent << ", send errors "
                 << d->send_errors << std::endl;
     return 0;

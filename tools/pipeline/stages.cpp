@@ -1,5 +1,6 @@
 #include "pipeline/stages.hpp"
 
+#include <unistd.h>
 #include <cmath>
 #include <cocarry/ground_truth_t.hpp>
 #include <cocarry/task_status_t.hpp>
@@ -10,7 +11,6 @@
 #include <iostream>
 #include <optional>
 #include <sstream>
-#include <unistd.h>
 
 #include "bus/cli.hpp"
 #include "experiment/force_capability.hpp"
@@ -142,9 +142,9 @@ std::vector<std::string> controllerArgv(const PipelineOptions& opt, const std::v
 
 /// The run's cocarry-plant for one trial of `run`: the script from t = 0 with `seed`, `people` mode, ending
 /// `exit_after_s` after the script.
-std::vector<std::string> plantArgv(const PipelineOptions& opt, const PayloadRun& run, const std::string& people,
-                                   int64_t seed, double exit_after_s) {
-  std::vector<std::string> argv = {"cocarry-plant",
+std::vector<std::string> plantScriptArgv(const PipelineOptions& opt, const PayloadRun& run, const std::string& people,
+                                         int64_t seed, double exit_after_s) {
+  return {"cocarry-plant",
           "--scenario",
           run.scenario,
           "--clock",
@@ -159,6 +159,12 @@ std::vector<std::string> plantArgv(const PipelineOptions& opt, const PayloadRun&
           std::to_string(seed),
           "--exit-after-script-s",
           fmt(exit_after_s, 6)};
+}
+
+/// The same on the run's bus.
+std::vector<std::string> plantArgv(const PipelineOptions& opt, const PayloadRun& run, const std::string& people,
+                                   int64_t seed, double exit_after_s) {
+  std::vector<std::string> argv = plantScriptArgv(opt, run, people, seed, exit_after_s);
   const std::vector<std::string> b = busArgs(opt);
   argv.insert(argv.end(), b.begin(), b.end());
   return argv;
@@ -246,7 +252,8 @@ std::map<double, std::string> prepare(const StageContext& ctx, const RunPlan& pl
     scenario_of[m] = plan.scenario_file;
     if (opt.prepare == "never" || (opt.prepare == "auto" && why.empty())) continue;
     if (!opt.robot_netns.empty())
-      throw std::runtime_error("payload " + fmt(m) + " kg needs the null-space reconfiguration, which does not run "
+      throw std::runtime_error("payload " + fmt(m) +
+                               " kg needs the null-space reconfiguration, which does not run "
                                "on two hosts (--robot-netns); run it with --prepare never or on one host");
     if (!prepared) {
       const auto t0 = std::chrono::steady_clock::now();
