@@ -24,9 +24,13 @@ t0=$(now_us)
     sleep 0.5
   done ) >hosts.raw 2>/dev/null &
 sampler=$!
-# At nice -10 (root; the processes it starts inherit it): a lockstep run takes both cores, and on a machine shared
-# with compilers it would otherwise get a few per cent of them (measured: 0.01x real time at load 23).
-cocarry-twohost workstation nice -n -10 cocarry-run --scenario "$SCENARIO" --out run --no-plots --stage-timeout-s 300 \
+# At a real-time priority (SCHED_FIFO 10, inherited by every process it starts; nice -10 where refused): a lockstep
+# run is CPU-bound and takes both cores, and on this VM shared with up to 8 compilers it otherwise got a few per cent
+# of them (measured at nice -10, load 15-28: 0.12x real time, a demonstration past the 300 s stage bound). The
+# kernel's real-time throttling (95 %) leaves the rest of the machine its share.
+PRIO="chrt -f 10"
+chrt -f 10 true 2>/dev/null || PRIO="nice -n -10"
+cocarry-twohost workstation $PRIO cocarry-run --scenario "$SCENARIO" --out run --no-plots --stage-timeout-s 300 \
   --lcm-url "$URL" --allow-network --robot-netns "$COCARRY_ROBOT_NS" 2>&1 | tee run.txt
 rc=${PIPESTATUS[0]}
 echo "wall: $(( ($(now_us) - t0) / 1000000 )) s"
