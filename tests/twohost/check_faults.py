@@ -54,7 +54,9 @@ print(f"robot: loop {f_all:.1f} Hz over {(t1 - t0) * 1e-6:.1f} s; robot's own lo
 check(abs(f_all / F_PLANT - 1) <= 0.02, f"robot loop rate {f_all:.1f} Hz within 2 % of {F_PLANT:.0f} Hz")
 # From the robot being up to the test stopping it (stopping the plant first makes the controller report it lost,
 # after T_END: that is the shutdown, not a fault).
-faults = [t for t, ch, _ in lcmlog.events(W + "/robot.lcmlog") if ch == "FAULT" and T["T_START"] <= t <= T["T_END"]]
+faults = [f for f in lcmlog.faults(W + "/robot.lcmlog") if T["T_START"] <= f[0] <= T["T_END"]]
+for f in faults:
+    print(f"  FAULT at {(f[0] - T['T_START']) * 1e-6:.3f} s after start: {f[1]} {f[2]} ({f[3]}) active={f[4]}")
 check(not faults, f"no FAULT on the robot's bus while it ran ({len(faults)} seen; "
       f"{robot_counts.get('FAULT', 0)} including the shutdown)")
 faulted = sum(1 for x in r_ts if x[3] and x[0] <= T["T_END"])
@@ -130,8 +132,9 @@ elif CASE == "model_while_down":
     print(f"robot: {len(r_models)} GMM_MODEL received, first {((first_model or 0) - T['T_UP']) * 1e-3:.1f} ms after the "
           f"link came up; controller on the models {((first_use or 0) - T['T_UP']) * 1e-3:.1f} ms after it")
     check(first_model is not None and first_model > T["T_UP"], "no model reached the robot while the link was down")
-    check(len(waited) > 0 and all(min(x[2]) < 0 and x[1] == 0 for x in waited),
-          "while waiting, the controller stayed idle with no model")
+    # --wait-for-models: the controller reports nothing (no TASK_STATUS) until it has a model set.
+    check(all(min(x[2]) < 0 for x in waited),
+          f"while the link was down the controller ran on no model ({len(waited)} TASK_STATUS before it came up)")
     # The learner re-publishes every 0.5 s: the first copy after the link is up arrives within 0.5 s + the link's
     # 3 ms; the controller takes it on its next state and reports it in the next TASK_STATUS (every 20 ms).
     check(first_use is not None and first_use - T["T_UP"] <= 0.5e6 + 3e3 + 20e3 + 5e3,

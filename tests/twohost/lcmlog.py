@@ -63,6 +63,24 @@ def health(path):
     return out
 
 
+def _string(d, i):
+    n = struct.unpack_from(">i", d, i)[0]
+    return d[i + 4:i + 4 + n - 1].decode(errors="replace"), i + 4 + n
+
+
+def faults(path):
+    """[(receive time [us], source, reason, detail, active)] of FAULT (fault_t)."""
+    out = []
+    for ts, ch, d in events(path):
+        if ch == "FAULT":
+            src, i = _string(d, 16)
+            i += 4  # code
+            reason, i = _string(d, i)
+            detail, i = _string(d, i)
+            out.append((ts, src, reason, detail, d[i] != 0))
+    return out
+
+
 def seq_stats(st):
     """Loss and gaps of a STATE sequence: (span, received, missing, largest gap [seqs], gap list [(after seq, n)])."""
     seqs = sorted(set(s for _, s in st))
