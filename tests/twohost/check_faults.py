@@ -70,12 +70,26 @@ if CASE in ("loss_1pct", "loss_10pct"):
     p = 0.01 if CASE == "loss_1pct" else 0.10
     ww = window(w_st, t0, t1)
     span_w, got_w, miss_w, gmax, gaps = lcmlog.seq_stats(ww)
-    lost = miss_w / span_w
-    # Each STATE is one datagram in one frame, lost independently with probability p: the lost fraction of n is
-    # binomial, sd sqrt(p (1 - p) / n); 5 sd, plus what the same logger missed on the robot (its own drops under load).
-    tol = 5 * math.sqrt(p * (1 - p) / span_w) + logger_drop
-    print(f"workstation: {got_w} of {span_w} states, lost {100 * lost:.3f} % (link {100 * p:.0f} %), "
+    print(f"workstation: {got_w} of {span_w} states, lost {100 * miss_w / span_w:.3f} % (link {100 * p:.0f} %), "
           f"{len(gaps)} gaps, longest {gmax}")
+    # Every message the robot publishes once a tick (STATE, COMMAND, WRENCH_ESTIMATE, FT_SENSOR, GROUND_TRUTH) is one
+    # datagram in one frame, lost independently with probability p: the robot's count against the workstation's over
+    # the same window (the workstation's shifted by the link's 2 ms) is binomial, sd sqrt(p (1 - p) / n) with
+    # n ~ 5 x 2100 (0.1 % at 1 %, 0.3 % at 10 %); 5 sd, plus the window's edges (1 message per channel) and what the
+    # same logger missed on the robot (its own drops).
+    per_tick = ("STATE", "COMMAND", "WRENCH_ESTIMATE", "FT_SENSOR", "GROUND_TRUTH")
+    rc = {c: 0 for c in per_tick}
+    wc = {c: 0 for c in per_tick}
+    for t, ch, _ in lcmlog.events(W + "/robot.lcmlog"):
+        if ch in rc and t0 <= t <= t1:
+            rc[ch] += 1
+    for t, ch, _ in lcmlog.events(W + "/ws.lcmlog"):
+        if ch in wc and t0 + 2000 <= t <= t1 + 2000:
+            wc[ch] += 1
+    n = sum(rc.values())
+    lost = 1 - sum(wc.values()) / n
+    tol = 5 * math.sqrt(p * (1 - p) / n) + len(per_tick) / n + logger_drop
+    print(f"workstation: {sum(wc.values())} of the robot's {n} per-tick messages, lost {100 * lost:.3f} %")
     check(abs(lost - p) <= tol, f"lost fraction {100 * lost:.3f} % = {100 * p:.0f} % +- {100 * tol:.3f} %")
 elif CASE == "delay_20ms":
     # One-way latency from the robot's HEALTH messages (1 Hz from each of its 3 processes): their utime is the wall
@@ -136,9 +150,13 @@ elif CASE == "model_while_down":
     check(all(min(x[2]) < 0 for x in waited),
           f"while the link was down the controller ran on no model ({len(waited)} TASK_STATUS before it came up)")
     # The learner re-publishes every 0.5 s: the first copy after the link is up arrives within 0.5 s + the link's
-    # 3 ms; the controller takes it on its next state and reports it in the next TASK_STATUS (every 20 ms).
-    check(first_use is not None and first_use - T["T_UP"] <= 0.5e6 + 3e3 + 20e3 + 5e3,
-          "the controller runs on the models within one re-publish period (0.5 s) + 28 ms of the link coming up")
+    # 3 ms; the controller takes it on its next state and reports it in its next TASK_STATUS (every 20 states);
+    # 5 ms for the loggers' wake-ups.
+    status_us = 20 / F_PLANT * 1e6
+    check(first_model is not None and first_model - T["T_UP"] <= 0.5e6 + 3e3 + 5e3,
+          "the first model arrives within one re-publish period (0.5 s) + 8 ms of the link coming up")
+    check(first_use is not None and first_use - T["T_UP"] <= 0.5e6 + 3e3 + status_us + 5e3,
+          f"the controller runs on them within 0.5 s + {(3e3 + status_us + 5e3) * 1e-3:.0f} ms of the link coming up")
 elif CASE == "workstation_restart":
     versions = {x[2] for x in r_ts if x[0] >= t0}
     print(f"robot: model versions in use {versions}")
