@@ -57,6 +57,16 @@ check(abs(f_all / F_PLANT - 1) <= 0.02, f"robot loop rate {f_all:.1f} Hz within 
 faults = [f for f in lcmlog.faults(W + "/robot.lcmlog") if T["T_START"] <= f[0] <= T["T_END"]]
 for f in faults:
     print(f"  FAULT at {(f[0] - T['T_START']) * 1e-6:.3f} s after start: {f[1]} {f[2]} ({f[3]}) active={f[4]}")
+if CASE == "model_while_down":
+    # With no model yet the controller (--wait-for-models) commands nothing, and the plant's watchdog holds the robot
+    # (command_timeout, by design: plant contract) until the models come over the link; that hold is expected here,
+    # raised before the link came up and cleared after it. Any other fault is not.
+    hold = [f for f in faults if f[1] == "cocarry-plant" and f[2] == "command_timeout"]
+    print(f"robot: the plant held the robot (command_timeout) {len([f for f in hold if f[4]])} time(s) while the "
+          "controller had no model")
+    check(all((f[4] and f[0] < T["T_UP"]) or (not f[4] and f[0] > T["T_UP"]) for f in hold),
+          "the plant's hold began while the link was down and ended after it came up")
+    faults = [f for f in faults if f not in hold]
 check(not faults, f"no FAULT on the robot's bus while it ran ({len(faults)} seen; "
       f"{robot_counts.get('FAULT', 0)} including the shutdown)")
 faulted = sum(1 for x in r_ts if x[3] and x[0] <= T["T_END"])

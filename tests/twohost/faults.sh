@@ -9,8 +9,9 @@
 #   link_down              the link down for 5 s during a reproduction on the pipeline's models
 #   model_while_down       the link down while the learner ships the models; up 3 s later
 #   workstation_restart    the workstation's learner and logger killed (-9) during a reproduction, restarted 2 s later
-# Every case asserts on the robot's side: the loop at the plant's rate (RT_FACTOR x 1 kHz, within 2 %), no FAULT on the bus and the controller never in safe stop; and what the link
-# case predicts on the workstation's side (below, with the derivation of each tolerance).
+# Every case asserts on the robot's side: the loop at the plant's rate (RT_FACTOR x 1 kHz, within 2 %), no FAULT on
+# its bus (model_while_down: but the plant's designed hold while no model has come) and the controller never in safe
+# stop; and what the link case predicts on the workstation's side (check_faults.py, each tolerance derived there).
 set -uo pipefail
 HERE=$(cd "$(dirname "$0")" && pwd)
 if [[ "${1:-}" != --inner ]]; then
@@ -63,10 +64,11 @@ sleep 0.5
 
 # --- the robot host
 ARGS="--lcm-url '$URL' --allow-network"
-# The plant's wall-clock loop runs at RT_FACTOR x 1 kHz (--realtime-factor; 1 = real time). On a quiet 2-core machine
-# 1 works; beside other builds (load 10+ here) a 1 kHz loop of three processes is not scheduled on time whatever the
-# link does, so the tests default to 0.25 (250 Hz): the link's faults are the same, the CPU need a quarter.
-RT_FACTOR=${COCARRY_TWOHOST_RT_FACTOR:-0.25}
+# The plant's wall-clock loop runs at RT_FACTOR x 1 kHz (--realtime-factor; default 1 = real time, 1 kHz). With the
+# real-time priorities below, 1 kHz held at load 23 on this 2-core VM; without them (nice -10 only) a loaded machine
+# does not schedule a 1 kHz loop of three processes on time whatever the link does (350 Hz measured at load 15):
+# COCARRY_TWOHOST_RT_FACTOR=0.25 then runs the same checks at 250 Hz, a quarter of the CPU.
+RT_FACTOR=${COCARRY_TWOHOST_RT_FACTOR:-1}
 RT="--realtime-factor $RT_FACTOR"
 # The controller's stale-input limits (20 ms by receipt = 20 ticks at 1 kHz) and the plant's command watchdog (50 ms =
 # 50 ticks) are kept at the same number of ticks of this loop.
