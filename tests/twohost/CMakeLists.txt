@@ -12,6 +12,8 @@ include(${CMAKE_SOURCE_DIR}/tests/multiproc/CocarryNetnsTest.cmake)
 set(_here ${CMAKE_CURRENT_SOURCE_DIR})
 # The network is made and removed whole, on exit and on SIGTERM; its addresses exist only in its namespaces.
 cocarry_add_netns_test(twohost.cleanup COMMAND ${_here}/cleanup.sh TIMEOUT 60 LABELS "twohost")
+# tcpq:// with its hub on the robot, for links where multicast does not work.
+cocarry_add_netns_test(twohost.tcpq COMMAND ${_here}/tcpq.sh TIMEOUT 90 REALTIME LABELS "twohost")
 # Launch files per host (config/twohost/): lcm-logger and lcm-spy's decoder on the workstation see every channel the
 # robot publishes.
 cocarry_add_netns_test(twohost.stock_tools

@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <csignal>
@@ -63,18 +64,41 @@ int openRaw(const std::string& ifname) {
   return fd;
 }
 
-/// A veth sender leaves the UDP checksum to "hardware" (CHECKSUM_PARTIAL): read from a packet socket, the field
-/// holds only the pseudo-header sum. UDP over IPv4 allows 0 (no checksum), which the receiver accepts.
-void clearUdpChecksum(std::vector<uint8_t>& f) {
-  if (f.size() < sizeof(ether_header) + sizeof(iphdr) + sizeof(udphdr)) return;
+/// One's-complement sum of 16-bit big-endian words (RFC 1071), folded later.
+uint32_t sum16(const uint8_t* p, size_t n, uint32_t acc) {
+  for (; n > 1; p += 2, n -= 2) acc += static_cast<uint32_t>(p[0] << 8 | p[1]);
+  if (n) acc += static_cast<uint32_t>(p[0] << 8);
+  return acc;
+}
+
+/// A veth sender leaves the transport checksum to "hardware" (CHECKSUM_PARTIAL): read from a packet socket, the field
+/// holds only the pseudo-header sum. UDP over IPv4 allows 0 (no checksum), which the receiver accepts; TCP (tcpq://)
+/// gets its checksum computed here (RFC 793: over the pseudo-header and the segment).
+void fixChecksum(std::vector<uint8_t>& f) {
+  if (f.size() < sizeof(ether_header) + sizeof(iphdr)) return;
   const auto* eh = reinterpret_cast<const ether_header*>(f.data());
   if (ntohs(eh->ether_type) != ETHERTYPE_IP) return;
   const auto* ip = reinterpret_cast<const iphdr*>(f.data() + sizeof(ether_header));
-  if (ip->protocol != IPPROTO_UDP || (ntohs(ip->frag_off) & IP_OFFMASK) != 0) return;
+  if ((ntohs(ip->frag_off) & IP_OFFMASK) != 0 || (ntohs(ip->frag_off) & IP_MF) != 0) {
+    if (ip->protocol != IPPROTO_UDP || (ntohs(ip->frag_off) & IP_OFFMASK) != 0) return;
+  }
   const size_t off = sizeof(ether_header) + static_cast<size_t>(ip->ihl) * 4;
-  if (f.size() < off + sizeof(udphdr)) return;
-  auto* udp = reinterpret_cast<udphdr*>(f.data() + off);
-  udp->check = 0;
+  const size_t end = std::min(f.size(), sizeof(ether_header) + ntohs(ip->tot_len));
+  if (ip->protocol == IPPROTO_UDP && end >= off + sizeof(udphdr)) {
+    reinterpret_cast<udphdr*>(f.data() + off)->check = 0;
+  } else if (ip->protocol == IPPROTO_TCP && end >= off + 20) {
+    uint8_t* seg = f.data() + off;
+    const size_t len = end - off;
+    seg[16] = seg[17] = 0;
+    uint32_t acc = sum16(reinterpret_cast<const uint8_t*>(&ip->saddr), 8, 0);  // source and destination address
+    acc += IPPROTO_TCP;
+    acc += static_cast<uint32_t>(len);
+    acc = sum16(seg, len, acc);
+    while (acc >> 16) acc = (acc & 0xffff) + (acc >> 16);
+    const uint16_t c = static_cast<uint16_t>(~acc);
+    seg[16] = static_cast<uint8_t>(c >> 8);
+    seg[17] = static_cast<uint8_t>(c & 0xff);
+  }
 }
 
 struct Frame {
@@ -108,7 +132,7 @@ void receive(Direction& d) {
       continue;
     }
     Frame f{d.model.releaseUs(nowUs()), std::vector<uint8_t>(buf.begin(), buf.begin() + n)};
-    clearUdpChecksum(f.bytes);
+    fixChecksum(f.bytes);
     d.queue.push_back(std::move(f));
   }
 }
