@@ -4,7 +4,7 @@
 # tcpq://198.18.0.1:7700 with --allow-network: the workstation's recorder gets every STATE the robot's has (TCP: no
 # loss; 0.1 % for the recorders' edges). The robot's loop rate is printed, not asserted: with tcpq the hub is on the
 # control loop (plant -> hub -> controller, two TCP hops through a Java process for every message), and the 1 kHz
-# loop made 500-570 Hz here. Multicast (the default) keeps the loop off any hub.
+# loop made 474-572 Hz here. Multicast (the default) keeps the loop off any hub.
 set -uo pipefail
 HERE=$(cd "$(dirname "$0")" && pwd)
 if [[ "${1:-}" != --inner ]]; then exec cocarry-twohost --tcpq --delay-ms 2 --jitter-ms 1 -- "$0" --inner; fi
