@@ -80,7 +80,8 @@ bool validate<ground_truth_t>(const ground_truth_t& m, std::string& why) {
   return nonNegativeTime(m.utime, why) && finite(m.ext_force, "ext_force", why) &&
          finite(m.ext_torque, "ext_torque", why) && finite(m.demo_force, "demo_force", why) &&
          finite(m.user_force, "user_force", why) && finite(m.object_pose, "object_pose", why) &&
-         finite(m.payload_kg, "payload_kg", why);
+         finite(m.payload_kg, "payload_kg", why) && finite(m.partner_force, "partner_force", why) &&
+         finite(m.far_end_position, "far_end_position", why) && finite(m.far_end_velocity, "far_end_velocity", why);
 }
 
 template <>
@@ -107,8 +108,17 @@ bool validate<sim_control_t>(const sim_control_t& m, std::string& why) {
     o << "payload_kg outside 0.." << kMaxObjectMass;
     return (why = o.str(), false);
   }
-  if (m.action < sim_control_t::ACTION_ATTACH_PAYLOAD || m.action > sim_control_t::ACTION_STOP_SCRIPT)
+  if (m.action < sim_control_t::ACTION_ATTACH_PAYLOAD || m.action > sim_control_t::ACTION_PARTNER_BEHAVIOUR)
     return (why = "unknown action", false);
+  if (m.action == sim_control_t::ACTION_PARTNER_BEHAVIOUR) {
+    // The ranges themselves are the simulator's (sim::PartnerBehaviour::validate); here only what every reader needs.
+    if (!finite(m.duration_s, "duration_s", why) || !finite(m.pace, "pace", why) ||
+        !finite(m.curvature, "curvature", why) || !finite(m.regrasp_after_s, "regrasp_after_s", why) ||
+        !finite(m.force_n, "force_n", why))
+      return false;
+    if (m.behaviour < sim_control_t::PARTNER_LEAD || m.behaviour > sim_control_t::PARTNER_PUSH)
+      return (why = "unknown partner behaviour " + std::to_string(m.behaviour), false);
+  }
   return true;
 }
 

@@ -71,6 +71,12 @@ void visit(const ground_truth_t& m, V& v) {
   v("payload_kg", m.payload_kg);
   v("object_attached", m.object_attached);
   v("script_stage", m.script_stage);
+  v("partner_force", m.partner_force);
+  v("partner_behaviour", m.partner_behaviour);
+  v("partner_behaviour_start_utime", m.partner_behaviour_start_utime);
+  v("partner_grasping", m.partner_grasping);
+  v("far_end_position", m.far_end_position);
+  v("far_end_velocity", m.far_end_velocity);
 }
 
 template <class V>
@@ -109,6 +115,12 @@ void visit(const sim_control_t& m, V& v) {
   v("payload_kg", m.payload_kg);
   v("people", m.people);
   v("seed", m.seed);
+  v("behaviour", m.behaviour);
+  v("duration_s", m.duration_s);
+  v("pace", m.pace);
+  v("curvature", m.curvature);
+  v("regrasp_after_s", m.regrasp_after_s);
+  v("force_n", m.force_n);
 }
 
 }  // namespace cocarry::logger

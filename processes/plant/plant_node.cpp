@@ -49,6 +49,21 @@ void PlantNode::onSimControl(const sim_control_t& m) {
       case sim_control_t::ACTION_STOP_SCRIPT:
         plant_.stopScript();
         break;
+      case sim_control_t::ACTION_PARTNER_BEHAVIOUR: {
+        sim::PartnerBehaviour b;
+        b.kind = sim::partnerKindFromCode(m.behaviour);
+        b.duration_s = m.duration_s;
+        b.pace = m.pace;
+        b.curvature = m.curvature;
+        b.regrasp_after_s = m.regrasp_after_s;
+        const Eigen::Vector3d f(m.force_n[0], m.force_n[1], m.force_n[2]);
+        b.force_n = f.norm();
+        if (b.force_n > 0) b.direction = f / b.force_n;
+        b.seed = static_cast<uint64_t>(m.seed);
+        plant_.startPartnerBehaviour(b);
+        std::cerr << "cocarry-plant: partner behaviour " << sim::partnerKindName(b.kind) << std::endl;
+        break;
+      }
       default:
         break;
     }
@@ -112,6 +127,16 @@ void PlantNode::publishState() {
   g.payload_kg = s.truth.payload_kg;
   g.object_attached = s.truth.attached;
   g.script_stage = static_cast<int8_t>(s.truth.stage);
+  for (int i = 0; i < 3; ++i) {
+    g.partner_force[i] = s.truth.partner_force[i];
+    g.far_end_position[i] = s.truth.user_hand[i];
+    g.far_end_velocity[i] = s.truth.user_hand_vel[i];
+  }
+  g.partner_behaviour = static_cast<int8_t>(s.truth.partner_behaviour);
+  g.partner_behaviour_start_utime = s.truth.partner_behaviour_start < 0
+                                        ? 0
+                                        : static_cast<int64_t>(std::llround(s.truth.partner_behaviour_start * 1e6));
+  g.partner_grasping = s.truth.partner_grasping;
   bus_.publish(bus_.channels().ground_truth, g);
 }
 

@@ -104,6 +104,92 @@ void PeopleConfig::validate() const {
   requireRange(user_follow_delay, 0.0, 1.0, "people.user_follow_delay");
 }
 
+const char* partnerKindName(PartnerKind k) {
+  switch (k) {
+    case PartnerKind::None:
+      return "none";
+    case PartnerKind::Lead:
+      return "lead";
+    case PartnerKind::Stop:
+      return "stop";
+    case PartnerKind::Release:
+      return "release";
+    case PartnerKind::Impulse:
+      return "impulse";
+    case PartnerKind::Push:
+      return "push";
+  }
+  return "?";
+}
+
+PartnerKind partnerKindFromName(const std::string& name, const std::string& key) {
+  for (PartnerKind k :
+       {PartnerKind::Lead, PartnerKind::Stop, PartnerKind::Release, PartnerKind::Impulse, PartnerKind::Push})
+    if (name == partnerKindName(k)) return k;
+  throw InputError(key + ": '" + name + "' is not a partner behaviour (lead, stop, release, impulse or push)");
+}
+
+PartnerKind partnerKindFromCode(int code) {
+  if (code < static_cast<int>(PartnerKind::Lead) || code > static_cast<int>(PartnerKind::Push))
+    throw InputError("partner behaviour code " + std::to_string(code) + " is not one of sim_control_t PARTNER_*");
+  return static_cast<PartnerKind>(code);
+}
+
+void PartnerBehaviour::validate(const std::string& key) const {
+  if (kind == PartnerKind::None) throw InputError(key + ".kind: missing (lead, stop, release, impulse or push)");
+  if (stage != kStageLift && stage != kStageCarry && stage != kStageLower)
+    throw InputError(key + ".stage: " + std::to_string(stage) + " is not lift, carry or lower");
+  if (kind == PartnerKind::Lead && stage != kStageCarry)
+    throw InputError(key + ".stage: a lead is of the carry, not the " + std::string(stageName(stage)));
+  requireRange(at_s, 0.0, 1000.0, key + ".at_s");
+  requireRange(duration_s, kind == PartnerKind::Lead ? -1000.0 : 0.0, 1000.0, key + ".duration_s");
+  if ((kind == PartnerKind::Stop || kind == PartnerKind::Impulse || kind == PartnerKind::Push) && !(duration_s > 0))
+    throw InputError(key + ".duration_s: a " + partnerKindName(kind) + " needs a duration > 0");
+  requireRange(pace, 0.6, 1.5, key + ".pace");
+  requireRange(curvature, -0.5, 0.5, key + ".curvature");
+  requireRange(regrasp_after_s, -1e9, 1000.0, key + ".regrasp_after_s");
+  requireRange(force_n, 0.0, 500.0, key + ".force_n");
+  for (int i = 0; i < 3; ++i) requireFinite(direction[i], key + ".direction[" + std::to_string(i) + "]");
+  if ((kind == PartnerKind::Impulse || kind == PartnerKind::Push) && !(direction.norm() > 1e-9))
+    throw InputError(key + ".direction: a zero vector has no direction");
+  if (ramp_s >= 0 || !std::isfinite(ramp_s)) requireRange(ramp_s, 0.0, 10.0, key + ".ramp_s");
+  if (kind == PartnerKind::Release && regrasp_after_s >= 0 && regrasp_after_s < ramp())
+    throw InputError(key + ".regrasp_after_s: " + std::to_string(regrasp_after_s) +
+                     " s is before the release is complete (ramp " + std::to_string(ramp()) + " s)");
+  if ((kind == PartnerKind::Push || kind == PartnerKind::Impulse) && 2 * ramp() > duration_s)
+    throw InputError(key + ".ramp_s: " + std::to_string(ramp()) + " s rise and fall do not fit in duration_s " +
+                     std::to_string(duration_s) + " s");
+  requireRange(jitter_s, 0.0, 100.0, key + ".jitter_s");
+  requireRange(resume_s, 0.0, 100.0, key + ".resume_s");
+}
+
+double PartnerBehaviour::ramp() const {
+  if (ramp_s >= 0) return ramp_s;
+  switch (kind) {
+    case PartnerKind::Release:
+      return 0.1;
+    case PartnerKind::Push:
+      return 0.2;
+    default:
+      return 0.0;
+  }
+}
+
+Eigen::Vector3d PartnerBehaviour::force() const {
+  const double n = direction.norm();
+  return n > 0 ? Eigen::Vector3d(force_n * direction / n) : Eigen::Vector3d::Zero();
+}
+
+double PartnerBehaviour::startDelay() const {
+  if (!(jitter_s > 0)) return at_s;
+  Rng rng(seed);
+  return at_s + rng.uniform(0.0, jitter_s);
+}
+
+void PartnerConfig::validate() const {
+  for (std::size_t i = 0; i < behaviours.size(); ++i) behaviours[i].validate("partner[" + std::to_string(i) + "]");
+}
+
 bool hasUser(People p) {
   return p == People::User || p == People::UserAndDemonstrator || p == People::UserFollowing;
 }

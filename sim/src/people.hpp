@@ -74,6 +74,57 @@ struct PeopleConfig {
   void validate() const;
 };
 
+/// What a partner (the user at the far end) can do beyond following the script or the robot's lead. The codes are
+/// sim_control_t's PARTNER_* constants. Each behaviour acts on the user's hand law
+///   F = g(t) [K (p_target - p) + D (v_target - v) + share m g z] + F_b(t)
+/// - Lead: from its start the hand follows the partner's own timetable, not the robot: the remaining carry
+///   displacement of the script (to the script's carry end point) in pace x carry_duration (minimum jerk), plus a
+///   lateral bump curvature * sin(pi s) to the left of the travel direction (horizontal), then holds, then lowers by
+///   lift_height in lower_duration x pace after a pause x pace. Meant for the carry; expects the robot to follow.
+/// - Stop: the hand target freezes (v_target = 0) for duration_s, then blends back to where the partner would be
+///   (following the robot, or on the script's timetable) over resume_s, minimum jerk: the partner walks on.
+/// - Release: g ramps linearly from 1 to 0 in ramp_s (0.1 s): the partner's share of the weight and their grip
+///   force go to zero. With regrasp_after_s >= 0 the hand grasps again that long after the release started, where
+///   the far end is then: g ramps back to 1 in ramp_s and the target blends back over resume_s.
+/// - Impulse (stumble): F_b = force for duration_s (rectangular pulse when ramp_s = 0).
+/// - Push (push / pull): F_b = force for duration_s, ramped in and out (linear, ramp_s = 0.2 s by default).
+enum class PartnerKind : int { None = 0, Lead = 1, Stop = 2, Release = 3, Impulse = 4, Push = 5 };
+/// A behaviour starts at its stage's start + at_s in the script's timetable (the plant does not know the robot's
+/// stages), or at once when a SIM_CONTROL PARTNER_BEHAVIOUR triggers it. Nothing in it is random except the start
+/// jitter (seeded), so a scenario with jitter_s = 0 is exactly repeatable.
+/// "none", "lead", "stop", "release", "impulse", "push".
+const char* partnerKindName(PartnerKind k);
+/// The kind named `name`; throws InputError naming `key` for another name (or "none").
+PartnerKind partnerKindFromName(const std::string& name, const std::string& key);
+/// The kind of a sim_control_t PARTNER_* code; throws InputError for another code.
+PartnerKind partnerKindFromCode(int code);
+
+struct PartnerBehaviour {
+  PartnerKind kind = PartnerKind::None;
+  int stage = kStageCarry;      // the script stage whose start at_s counts from: lift, carry or lower
+  double at_s = 0.0;            // [s] after that stage's start in the script's timetable (ignored when triggered)
+  double duration_s = 1.0;      // [s] stop, impulse, push; lead: <= 0 (or any value) the whole remaining carry
+  double pace = 1.0;            // lead: partner's carry duration / the demonstrations' [-], 0.6 .. 1.5
+  double curvature = 0.0;       // lead: lateral bump at mid-carry, + left of travel [m], -0.5 .. 0.5
+  double regrasp_after_s = -1;  // release: re-grasp this long after the release starts [s]; < 0 never
+  double force_n = 60.0;        // impulse, push: magnitude [N], 0 .. 500
+  Eigen::Vector3d direction = Eigen::Vector3d(0, 1, 0);  // impulse, push: task frame, normalised when used
+  double ramp_s = -1;     // [s] < 0: the kind's default (release 0.1, push 0.2, others 0)
+  double resume_s = 1.0;  // [s] stop, release with re-grasp: blend back to the partner's own target
+  double jitter_s = 0.0;  // [s] start delayed by a draw uniform in [0, jitter_s) from seed
+  std::uint64_t seed = 1;
+  /// Throws InputError naming `key` and the bad field (e.g. lead outside the carry, pace outside 0.6..1.5).
+  void validate(const std::string& key = "partner") const;
+  double ramp() const;            // ramp_s or the kind's default [s]
+  Eigen::Vector3d force() const;  // force_n * direction / |direction| [N]
+  double startDelay() const;      // at_s + the seeded jitter [s]
+};
+
+struct PartnerConfig {
+  std::vector<PartnerBehaviour> behaviours;  // empty: the partner only follows (today's behaviour)
+  void validate() const;
+};
+
 /// One demonstration's draw of the variation (identity when all variation amplitudes are 0).
 struct ScriptVariation {
   double time_scale = 1.0;

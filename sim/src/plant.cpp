@@ -93,6 +93,7 @@ void PlantConfig::validate() const {
   object.validate();
   script.validate();
   people.validate();
+  partner.validate();
 }
 
 // ---- Impl: construction, objects, stepping ---------------------------------------------------------------
@@ -296,6 +297,10 @@ void Plant::startScript(People mode, std::uint64_t seed) {
 }
 void Plant::stopScript() {
   impl_->stop();
+}
+void Plant::startPartnerBehaviour(const PartnerBehaviour& b) {
+  b.validate("partner behaviour");
+  impl_->startPartner(b);
 }
 const PlantConfig& Plant::config() const {
   return impl_->cfg;

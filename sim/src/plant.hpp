@@ -81,6 +81,7 @@ struct PlantConfig {
   ObjectConfig object;
   ScriptConfig script;
   PeopleConfig people;
+  PartnerConfig partner;  // scheduled partner behaviours (none: today's partner)
   /// Throws InputError naming the first bad field and its value.
   void validate() const;
 };
@@ -117,6 +118,12 @@ struct GroundTruth {
   People people = People::None;
   int stage = kStageIdle;    // script stage (util/vocabulary.hpp Stage)
   double script_time = 0.0;  // [s] since startScript
+  // The partner (the user at the far end): total force on the far end (hand law and behaviour; = user_force), the
+  // behaviour active now (the latest started; None when none is) and its start, and whether they hold their end.
+  Vector3d partner_force = Vector3d::Zero();
+  PartnerKind partner_behaviour = PartnerKind::None;
+  double partner_behaviour_start = -1.0;  // [s] plant time; < 0 when none is active
+  bool partner_grasping = false;
 };
 
 struct PlantSample {
@@ -163,6 +170,8 @@ class Plant {
   void startScript(People mode, std::uint64_t seed);
   /// Stops both people (they let go).
   void stopScript();
+  /// Starts a partner behaviour now (its stage and at_s are ignored). Throws InputError for an invalid one.
+  void startPartnerBehaviour(const PartnerBehaviour& b);
 
   const PlantConfig& config() const;
   const WmmKinematics& kinematics() const;

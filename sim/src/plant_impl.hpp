@@ -203,6 +203,29 @@ struct Plant::Impl {
 
   void stop();
 
+  // Partner behaviours (plant_people.cpp): the scheduled ones of cfg.partner (pending until their stage time) and
+  // those started at run time.
+  struct PartnerState {
+    PartnerBehaviour b;
+    double start = -1;  // [s] plant time, < 0 pending
+    bool scheduled = false;
+    Vector3d from = Vector3d::Zero();      // stop: frozen target; lead: start target; release: far end at re-grasp
+    Vector3d lead_end = Vector3d::Zero();  // lead: end of the carry motion
+    double lead_carry_s = 0, lead_pause_s = 0, lead_lower_s = 0, lead_drop = 0;
+    bool regrasped = false;
+  };
+  std::vector<PartnerState> partner;
+  bool partner_lead_hold = false;  // a lead finished: the partner stays at its end point
+  Vector3d partner_hold = Vector3d::Zero();
+  void startPartner(const PartnerBehaviour& b);
+  void activatePartner(PartnerState& ps);
+  /// The partner's behaviours applied to the hand's base target: target and its velocity, the grip scale g, the
+  /// added force; also the reported behaviour.
+  void partnerModify(Vector3d& target, Vector3d& target_vel, double& grip, Vector3d& extra);
+  PartnerKind partner_now = PartnerKind::None;
+  double partner_now_start = -1;
+  bool partner_grasping = true;
+
   void step(const PlantInput& in);
 
   // The people's forces (plant_people.cpp).

@@ -19,6 +19,150 @@ void Plant::Impl::start(People mode, std::uint64_t seed) {
   if (user_active) user_start = objectFarEnd();
   demo_active = with_demo;
   resetFollow();
+  partner.clear();
+  for (const PartnerBehaviour& b : cfg.partner.behaviours) {
+    PartnerState ps;
+    ps.b = b;
+    ps.scheduled = true;
+    partner.push_back(ps);
+  }
+  partner_lead_hold = false;
+  partner_now = PartnerKind::None;
+  partner_now_start = -1;
+  partner_grasping = true;
+}
+
+void Plant::Impl::startPartner(const PartnerBehaviour& b) {
+  PartnerState ps;
+  ps.b = b;
+  partner.push_back(ps);
+  activatePartner(partner.back());
+}
+
+void Plant::Impl::activatePartner(PartnerState& ps) {
+  ps.start = time;
+  ps.from = user_target;
+  if (ps.b.kind == PartnerKind::Lead) {
+    // The partner's own carry: from where their hand is heading now to the script's carry end point, horizontally
+    // (the height they hold now is kept), at their pace; then their pause and lower to the start height.
+    const ScriptConfig& sc = script.config();
+    const double k = script.variation().time_scale;
+    const Vector3d carry(sc.carry_dx, sc.carry_dy, 0.0);
+    Vector3d end = user_start + carry;
+    end.z() = ps.from.z();
+    const double full = carry.norm();
+    const double remaining = (end - ps.from).norm();
+    const double frac = full > 1e-9 ? std::clamp(remaining / full, 0.1, 1.0) : 1.0;
+    ps.lead_end = end;
+    ps.lead_carry_s = ps.b.pace * sc.carry_duration * k * frac;
+    ps.lead_pause_s = ps.b.pace * sc.pause * k;
+    ps.lead_lower_s = ps.b.pace * sc.lower_duration * k;
+    ps.lead_drop = ps.from.z() - user_start.z();
+  }
+}
+
+void Plant::Impl::partnerModify(Vector3d& target, Vector3d& target_vel, double& grip, Vector3d& extra) {
+  grip = 1.0;
+  extra.setZero();
+  partner_now = PartnerKind::None;
+  partner_now_start = -1;
+  partner_grasping = true;
+  const double t_script = time - script_start;
+  for (PartnerState& ps : partner) {
+    if (ps.start < 0 && ps.scheduled && script_running && t_script >= script.stageStart(ps.b.stage) + ps.b.startDelay())
+      activatePartner(ps);
+  }
+  if (partner_lead_hold) {
+    target = partner_hold;
+    target_vel.setZero();
+  }
+  const auto report = [&](const PartnerState& ps) {
+    if (ps.start >= partner_now_start) {
+      partner_now = ps.b.kind;
+      partner_now_start = ps.start;
+    }
+  };
+  // In start order, so that a later behaviour acts on the target an earlier one made.
+  for (PartnerState& ps : partner) {
+    if (ps.start < 0) continue;
+    const double u = time - ps.start;
+    const PartnerBehaviour& b = ps.b;
+    switch (b.kind) {
+      case PartnerKind::Lead: {
+        if (partner_lead_hold) break;
+        const Vector3d d = ps.lead_end - ps.from;
+        const Vector3d left = Vector3d::UnitZ().cross(d.norm() > 1e-9 ? Vector3d(d.normalized()) : Vector3d::UnitX());
+        const double Tc = ps.lead_carry_s, Tp = ps.lead_pause_s, Tl = ps.lead_lower_s;
+        if (u < Tc) {
+          const double sv = minimumJerk(u / Tc), sd = minimumJerkRate(u / Tc) / Tc;
+          target = ps.from + d * sv + b.curvature * std::sin(M_PI * sv) * left;
+          target_vel = d * sd + b.curvature * M_PI * std::cos(M_PI * sv) * sd * left;
+        } else if (u < Tc + Tp + Tl) {
+          const double tau = (u - Tc - Tp) / Tl;
+          target = ps.lead_end;
+          target.z() -= ps.lead_drop * minimumJerk(tau);
+          target_vel = Vector3d(0, 0, -ps.lead_drop * minimumJerkRate(tau) / Tl);
+        } else {
+          partner_lead_hold = true;
+          partner_hold = ps.lead_end - Vector3d(0, 0, ps.lead_drop);
+          target = partner_hold;
+          target_vel.setZero();
+          break;
+        }
+        report(ps);
+        break;
+      }
+      case PartnerKind::Stop: {
+        if (u < b.duration_s) {
+          target = ps.from;
+          target_vel.setZero();
+          report(ps);
+        } else if (u < b.duration_s + b.resume_s) {
+          const double tau = (u - b.duration_s) / b.resume_s;
+          const Vector3d own = target;
+          target = ps.from + (own - ps.from) * minimumJerk(tau);
+          target_vel = target_vel * minimumJerk(tau) + (own - ps.from) * minimumJerkRate(tau) / b.resume_s;
+        }
+        break;
+      }
+      case PartnerKind::Release: {
+        const double r = b.ramp();
+        const bool regrasp = b.regrasp_after_s >= 0 && u >= b.regrasp_after_s;
+        if (!regrasp) {
+          grip *= r > 0 ? std::clamp(1.0 - u / r, 0.0, 1.0) : 0.0;
+          partner_grasping = false;
+          report(ps);
+          break;
+        }
+        if (!ps.regrasped) {
+          ps.regrasped = true;
+          ps.from = objectFarEnd();
+        }
+        const double v = u - b.regrasp_after_s;
+        grip *= r > 0 ? std::clamp(v / r, 0.0, 1.0) : 1.0;
+        if (v < b.resume_s) {
+          const double tau = v / b.resume_s;
+          const Vector3d own = target;
+          target = ps.from + (own - ps.from) * minimumJerk(tau);
+          target_vel = target_vel * minimumJerk(tau) + (own - ps.from) * minimumJerkRate(tau) / b.resume_s;
+        }
+        if (v < r) report(ps);
+        break;
+      }
+      case PartnerKind::Impulse:
+      case PartnerKind::Push: {
+        if (u >= b.duration_s) break;
+        const double r = b.ramp();
+        double a = 1.0;
+        if (r > 0) a = std::min({1.0, u / r, (b.duration_s - u) / r});
+        extra += std::max(0.0, a) * b.force();
+        report(ps);
+        break;
+      }
+      case PartnerKind::None:
+        break;
+    }
+  }
 }
 
 void Plant::Impl::resetFollow() {
@@ -65,9 +209,14 @@ void Plant::Impl::applyPeople() {
       user_target = user_idle_target;
       user_target_vel.setZero();
     }
+    double grip = 1.0;
+    Vector3d extra = Vector3d::Zero();
+    partnerModify(user_target, user_target_vel, grip, extra);
     const double k = script_running ? var.user_gain_scale : 1.0;
-    user_force = personForce(cfg.people.user_stiffness * k, cfg.people.user_damping * k, user_target, user_target_vel,
-                             s.truth.user_hand, s.truth.user_hand_vel, user_share * object_mass * g);
+    user_force =
+        grip * personForce(cfg.people.user_stiffness * k, cfg.people.user_damping * k, user_target, user_target_vel,
+                           s.truth.user_hand, s.truth.user_hand_vel, user_share * object_mass * g) +
+        extra;
     const btVector3 rel = objectWorld().getBasis() * btVector3(btScalar(cfg.object.length / 2), 0, 0);
     object->addBaseForce(bt(user_force));
     object->addBaseTorque(rel.cross(bt(user_force)));

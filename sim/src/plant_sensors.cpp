@@ -85,6 +85,10 @@ void Plant::Impl::readState(const Eigen::Vector3d& rate) {
   t.stage = stage;
   t.script_time = script_running ? time - script_start : 0.0;
   t.user_force = user_force;
+  t.partner_force = user_force;
+  t.partner_behaviour = partner_now;
+  t.partner_behaviour_start = partner_now == PartnerKind::None ? -1.0 : partner_now_start;
+  t.partner_grasping = t.user_active && partner_grasping;
   t.demonstrator_force = demo_force;
   t.user_target = t.user_active ? user_target : Vector3d::Zero();
   t.user_target_vel = t.user_active ? user_target_vel : Vector3d::Zero();

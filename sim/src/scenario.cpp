@@ -172,9 +172,52 @@ Scenario parseNode(const YAML::Node& root, const std::string& base_dir) {
   const auto section = [](const std::map<std::string, Setter>& keys) {
     return Setter([&keys](const YAML::Node& n, const std::string& k) { readMap(n, k, keys); });
   };
+  // partner: a list of behaviours, each a map (people.hpp PartnerBehaviour).
+  const Setter partner_list = [&](const YAML::Node& n, const std::string& k) {
+    if (n.IsNull()) return;
+    if (!n.IsSequence()) throw InputError(k + ": expected a list of behaviours, got '" + show(n) + "'");
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      const std::string key = k + "[" + std::to_string(i) + "]";
+      PartnerBehaviour b;
+      bool have_kind = false;
+      readMap(n[i], key,
+              {{"kind",
+                [&](const YAML::Node& v, const std::string& kk) {
+                  b.kind = partnerKindFromName(trim(scalar(v, kk)), kk);
+                  have_kind = true;
+                }},
+               {"stage",
+                [&](const YAML::Node& v, const std::string& kk) {
+                  const std::string name = trim(scalar(v, kk));
+                  const int st = stageFromName(name);
+                  if (st != kStageLift && st != kStageCarry && st != kStageLower)
+                    throw InputError(kk + ": '" + name + "' is not a stage (lift, carry or lower)");
+                  b.stage = st;
+                }},
+               {"at_s", num(b.at_s)},
+               {"duration_s", num(b.duration_s)},
+               {"pace", num(b.pace)},
+               {"curvature", num(b.curvature)},
+               {"regrasp_after_s", num(b.regrasp_after_s)},
+               {"force_n", num(b.force_n)},
+               {"direction",
+                [&](const YAML::Node& v, const std::string& kk) {
+                  const auto d = numbers(v, kk, 3);
+                  b.direction = Eigen::Vector3d(d[0], d[1], d[2]);
+                }},
+               {"ramp_s", num(b.ramp_s)},
+               {"resume_s", num(b.resume_s)},
+               {"jitter_s", num(b.jitter_s)},
+               {"seed", [&](const YAML::Node& v, const std::string& kk) { b.seed = seed(v, kk); }}});
+      if (!have_kind) throw InputError(key + ".kind: missing (lead, stop, release, impulse or push)");
+      b.validate(key);
+      p.partner.behaviours.push_back(b);
+    }
+  };
   if (root.IsNull()) throw InputError("empty scenario");
   readMap(root, "",
-          {{"plant", section(plant_keys)},
+          {{"partner", partner_list},
+           {"plant", section(plant_keys)},
            {"object", section(object_keys)},
            {"script", section(script_keys)},
            {"people", section(people_keys)},
@@ -282,6 +325,26 @@ std::string dumpScenario(const Scenario& s) {
   e << YAML::Key << "gain_variation" << YAML::Value << pc.gain_variation;
   e << YAML::Key << "user_follow_delay" << YAML::Value << pc.user_follow_delay;
   e << YAML::EndMap;
+  e << YAML::Key << "partner" << YAML::Value << YAML::BeginSeq;
+  for (const PartnerBehaviour& b : p.partner.behaviours) {
+    e << YAML::BeginMap;
+    e << YAML::Key << "kind" << YAML::Value << partnerKindName(b.kind);
+    e << YAML::Key << "stage" << YAML::Value << stageName(b.stage);
+    e << YAML::Key << "at_s" << YAML::Value << b.at_s;
+    e << YAML::Key << "duration_s" << YAML::Value << b.duration_s;
+    e << YAML::Key << "pace" << YAML::Value << b.pace;
+    e << YAML::Key << "curvature" << YAML::Value << b.curvature;
+    e << YAML::Key << "regrasp_after_s" << YAML::Value << b.regrasp_after_s;
+    e << YAML::Key << "force_n" << YAML::Value << b.force_n;
+    e << YAML::Key << "direction" << YAML::Value << YAML::Flow << YAML::BeginSeq << b.direction.x() << b.direction.y()
+      << b.direction.z() << YAML::EndSeq;
+    e << YAML::Key << "ramp_s" << YAML::Value << b.ramp_s;
+    e << YAML::Key << "resume_s" << YAML::Value << b.resume_s;
+    e << YAML::Key << "jitter_s" << YAML::Value << b.jitter_s;
+    e << YAML::Key << "seed" << YAML::Value << b.seed;
+    e << YAML::EndMap;
+  }
+  e << YAML::EndSeq;
   e << YAML::Key << "experiment" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "payloads_kg" << YAML::Value << YAML::Flow << s.experiment.payloads_kg;
   e << YAML::Key << "demonstrations" << YAML::Value << s.experiment.demonstrations;
