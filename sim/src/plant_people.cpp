@@ -69,7 +69,9 @@ void Plant::Impl::partnerModify(Vector3d& target, Vector3d& target_vel, double& 
   partner_grasping = true;
   const double t_script = time - script_start;
   for (PartnerState& ps : partner) {
-    if (ps.start < 0 && ps.scheduled && script_running && t_script >= script.stageStart(ps.b.stage) + ps.b.startDelay())
+    // 1e-9: a start time on a step boundary is not taken a step late by rounding.
+    if (ps.start < 0 && ps.scheduled && script_running &&
+        t_script + 1e-9 >= script.stageStart(ps.b.stage) + ps.b.startDelay())
       activatePartner(ps);
   }
   if (partner_lead_hold) {
