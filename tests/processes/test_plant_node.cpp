@@ -204,4 +204,54 @@ TEST_F(PlantFixture, SimControlAttachesReleasesAndStartsTheScriptAndRefusesAnUnk
   EXPECT_EQ(st.rejected_invalid, rejected + 2);
 }
 
+TEST_F(PlantFixture, SimControlPartnerBehaviourStartsAtReceiptAndGroundTruthReportsIt) {
+  make(ClockMode::RealTime);
+  sim_control_t m{};
+  m.utime = 1;
+  m.seq = 1;
+  m.action = sim_control_t::ACTION_START_SCRIPT;
+  m.payload_kg = 2.0;
+  m.people = sim_control_t::PEOPLE_USER;
+  io.publish(io.bus.channels().sim_control, m);
+  io.advance(*node, 10 * kMs);
+  EXPECT_EQ(truth->last().partner_behaviour, sim_control_t::PARTNER_NONE);
+  EXPECT_TRUE(truth->last().partner_grasping);
+  m.seq = 2;
+  m.action = sim_control_t::ACTION_PARTNER_BEHAVIOUR;
+  m.behaviour = sim_control_t::PARTNER_IMPULSE;
+  m.duration_s = 0.3;
+  m.pace = 1.0;
+  m.force_n[1] = 60;
+  const double t_receipt = plantTime();
+  io.publish(io.bus.channels().sim_control, m);
+  io.advance(*node, kMs);
+  const ground_truth_t& g = truth->last();
+  const sim::GroundTruth& t = plant->sample().truth;
+  EXPECT_EQ(g.partner_behaviour, sim_control_t::PARTNER_IMPULSE);
+  // Started at the first step after receipt (real-time pacing: within the 1 ms advance, i.e. 2 plant steps).
+  EXPECT_NEAR(g.partner_behaviour_start_utime * 1e-6, t_receipt, 2.5e-3);
+  EXPECT_TRUE(g.partner_grasping);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(g.partner_force[i], t.partner_force[i]);
+    EXPECT_EQ(g.far_end_position[i], t.user_hand[i]);
+    EXPECT_EQ(g.far_end_velocity[i], t.user_hand_vel[i]);
+  }
+  // 60 N on the 1 kg share of the held box: within a few ms the hand's spring and damper take back less than 10 N.
+  EXPECT_GT(g.partner_force[1], 50.0);
+  const auto& st = io.monitor.channel(io.bus.channels().sim_control);
+  const int64_t rejected = st.rejected_invalid;
+  m.seq = 3;
+  m.behaviour = 9;  // no such behaviour: refused by the guarded path
+  io.publish(io.bus.channels().sim_control, m);
+  io.advance(*node, kMs);
+  EXPECT_EQ(st.rejected_invalid, rejected + 1);
+  m.seq = 4;
+  m.behaviour = sim_control_t::PARTNER_LEAD;
+  m.pace = 0.3;  // outside 0.6 .. 1.5: the plant refuses it with a named fault
+  io.publish(io.bus.channels().sim_control, m);
+  io.advance(*node, kMs);
+  EXPECT_TRUE(io.monitor.active(fault_t::REASON_BAD_INPUT));
+  EXPECT_EQ(truth->last().partner_behaviour, sim_control_t::PARTNER_IMPULSE);
+}
+
 }  // namespace
