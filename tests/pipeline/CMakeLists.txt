@@ -36,3 +36,9 @@ foreach(case logger_fails stage_timeout prepare)
     TIMEOUT 900 LABELS "pipeline")
   set_tests_properties(pipeline.${case} PROPERTIES RUN_SERIAL TRUE)
 endforeach()
+# cocarry-run --partner on a copy of pipeline.reduced's run: two behaviours at one payload, the report's partner
+# section (partner.sh says what it checks). ~2.5 min alone.
+cocarry_add_netns_test(pipeline.partner
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/partner.sh ${_short} ${_run} ${CMAKE_CURRENT_SOURCE_DIR}/partner_suite_short.yaml
+  TIMEOUT 900 LABELS "pipeline")
+set_tests_properties(pipeline.partner PROPERTIES FIXTURES_REQUIRED pipeline_run RUN_SERIAL TRUE)

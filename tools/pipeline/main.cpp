@@ -42,6 +42,10 @@ int main(int argc, char** argv) {
   app.add_flag("--reuse-demos", o.reuse_demos,
                "keep the demonstration logs of an earlier run in --out (same scenario, payloads and count): "
                "retrain from them and reproduce");
+  app.add_option("--partner", o.partner_suite,
+                 "partner suite (behaviours, payloads, times; 'default': config/partner_suite.yaml): after the "
+                 "normal reproduction of each of its payloads, one reproduction per behaviour; report section "
+                 "'partner'");
   CLI11_PARSE(app, argc, argv);
   try {
     session::ensureNetns(argc, argv);

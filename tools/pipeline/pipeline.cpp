@@ -23,7 +23,9 @@ int runPipeline(const PipelineOptions& opt) {
     const PayloadRun run = payloadRun(opt, m, scenario_of.at(m));
     demonstrate(ctx, plan, run);
     train(opt, plan, run);
-    summary.push_back(reproduce(ctx, plan, run));
+    nlohmann::json entry = reproduce(ctx, plan, run);
+    if (plan.with_partner) entry["partner"] = reproducePartner(ctx, plan, run);
+    summary.push_back(entry);
   }
   return report(opt, summary, t_start);
 }

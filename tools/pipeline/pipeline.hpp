@@ -34,6 +34,9 @@ struct PipelineOptions {
   // The user of the reproduction: "follow" (follows the robot's lead, people.user_follow_delay late) or "user" (the
   // demonstrations' script, blind to what the robot does: the robot then fights a partner on another timetable).
   std::string reproduction_user = "follow";
+  // --partner: a partner suite file (tools/pipeline/partner_suite.hpp; "default": config/partner_suite.yaml),
+  // reproduced against after each of its payloads' normal reproduction. Empty: none.
+  std::string partner_suite;
 };
 
 /// Returns 0 when every stage ran and every target was met, 3 when it ran but a target was missed; throws with

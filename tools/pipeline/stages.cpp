@@ -1,6 +1,7 @@
 #include "pipeline/stages.hpp"
 
 #include <cmath>
+#include <cocarry/fault_t.hpp>
 #include <cocarry/ground_truth_t.hpp>
 #include <cocarry/task_status_t.hpp>
 #include <csignal>
@@ -195,6 +196,18 @@ RunPlan planRun(const PipelineOptions& opt) {
       throw std::runtime_error("--reuse-demos: the scenario differs from the one the demonstrations in " + opt.out_dir +
                                " were recorded with");
   }
+  if (!opt.partner_suite.empty()) {
+    plan.with_partner = true;
+    plan.partner = loadPartnerSuite(opt.partner_suite);
+    if (plan.partner.payloads_kg.empty()) plan.partner.payloads_kg = {plan.payloads.front()};
+    for (double m : plan.partner.payloads_kg) {
+      bool found = false;
+      for (double p : plan.payloads) found = found || std::abs(p - m) < 1e-9;
+      if (!found)
+        throw std::runtime_error("--partner: " + plan.partner.source + " asks for " + fmt(m) +
+                                 " kg, which this run does not train (payloads: --payloads or the scenario's)");
+    }
+  }
   { std::ofstream(opt.out_dir + "/scenario.yaml") << sim::dumpScenario(sc); }
   plan.scenario_file = fs::absolute(opt.out_dir + "/scenario.yaml").string();
   return plan;
@@ -308,10 +321,16 @@ void train(const PipelineOptions& opt, const RunPlan& plan, const PayloadRun& ru
   std::cout << "  [" << run.tag << "] trained in " << fmt(wallSince(t0), 3) << " s -> " << run.models << std::endl;
 }
 
-nlohmann::json reproduce(const StageContext& ctx, const RunPlan& plan, const PayloadRun& run) {
+namespace {
+
+/// One reproduction of `run` (its scenario file may carry a partner: block): log to logs/<stem>_<m>kg.lcmlog, CSV
+/// csv/<m>kg/<stem>_*.csv, and the FAULT events seen, each with the plant time of the GROUND_TRUTH last seen before
+/// it (the fault's own utime is its sender's wall clock), to csv/<m>kg/<stem>_events.json.
+nlohmann::json runReproduction(const StageContext& ctx, const RunPlan& plan, const PayloadRun& run,
+                               const std::string& stem, const std::string& label) {
   const PipelineOptions& opt = ctx.opt;
   const auto t0 = std::chrono::steady_clock::now();
-  const std::string log = run.logs + "/reproduction.lcmlog.repro";
+  const std::string log = run.logs + "/" + stem + ".lcmlog.repro";
   session::Session s(ctx.bus, ctx.mon, 10.0, kLoggerStop);
   s.add({"lcm-logger", loggerArgv(ctx.logger_url, log), false});
   s.add({"cocarry-controller", controllerArgv(opt, {"--mode", "reproduce", "--wait-for-models"})});
@@ -327,31 +346,83 @@ nlohmann::json reproduce(const StageContext& ctx, const RunPlan& plan, const Pay
                                  faulted = faulted || t.faulted;
                                  if (t.stage != stage) {
                                    stage = t.stage;
-                                   std::cout << "  [" << run.tag << "] reproduction: " << stageName(stage) << " at "
+                                   std::cout << "  [" << run.tag << "] " << label << ": " << stageName(stage) << " at "
                                              << fmt(sim_t, 4) << " s" << std::endl;
                                    if (stage == kStageDone) done_at = sim_t;
                                  }
                                });
+  double plant_t = 0;
+  bus::Inbox<ground_truth_t> gt(ctx.bus, ctx.mon, bus::Channels().ground_truth, bus::InboxOptions{1, false},
+                                [&](const ground_truth_t& g) { plant_t = g.utime * 1e-6; });
+  nlohmann::json events = nlohmann::json::array();
+  bus::Inbox<fault_t> fl(ctx.bus, ctx.mon, bus::Channels().fault, bus::InboxOptions{64, true}, [&](const fault_t& f) {
+    events.push_back({{"sim_t_s", plant_t},
+                      {"reason", f.reason},
+                      {"code", f.code},
+                      {"active", static_cast<bool>(f.active)},
+                      {"source", f.source},
+                      {"detail", f.detail}});
+  });
   s.start();
   // Done 2 s (sim) after the policy finished, on a safe stop, or when the plant ends (the user's script + margin).
   const bool ok = s.runUntil([&] { return (done_at >= 0 && sim_t > done_at + 2.0) || faulted; },
                              opt.stage_wall_timeout_s, "cocarry-plant");
   checkLogger(s.stop(), log);
-  if (!ok) throw std::runtime_error("reproduction (" + run.tag + ") did not finish in time");
+  if (!ok) throw std::runtime_error(label + " (" + run.tag + ") did not finish in time");
   for (const auto& f : s.faults()) std::cout << "    fault: " << f << std::endl;
-  std::cout << "  [" << run.tag << "] reproduction " << (done_at >= 0 ? "completed" : "ended before completion")
+  std::cout << "  [" << run.tag << "] " << label << " " << (done_at >= 0 ? "completed" : "ended before completion")
             << (faulted ? " (safe stop)" : "") << " in " << fmt(wallSince(t0), 3) << " s wall" << std::endl;
   // Renamed so that the learner's --logs folder never mistakes it for a demonstration.
-  const std::string kept = run.logs + "/../reproduction_" + run.tag + ".lcmlog";
+  const std::string kept = run.logs + "/../" + stem + "_" + run.tag + ".lcmlog";
   fs::rename(log, kept);
-  exportChannels(kept, run.csv, "reproduction",
+  exportChannels(kept, run.csv, stem,
                  {bus::Channels().state, bus::Channels().task_status, bus::Channels().wrench_estimate,
                   bus::Channels().ground_truth});
+  std::ofstream(run.csv + "/" + stem + "_events.json") << events.dump(2) << "\n";
   return {{"payload_kg", run.m},
           {"completed", done_at >= 0},
           {"safe_stop", faulted},
           {"faults", s.faults()},
           {"scenario", run.scenario}};
+}
+
+}  // namespace
+
+nlohmann::json reproduce(const StageContext& ctx, const RunPlan& plan, const PayloadRun& run) {
+  return runReproduction(ctx, plan, run, "reproduction", "reproduction");
+}
+
+nlohmann::json reproducePartner(const StageContext& ctx, const RunPlan& plan, const PayloadRun& run) {
+  nlohmann::json out = nlohmann::json::array();
+  bool listed = false;
+  for (double m : plan.partner.payloads_kg) listed = listed || std::abs(m - run.m) < 1e-9;
+  if (!listed) return out;
+  const sim::Scenario base = sim::loadScenario(run.scenario);
+  for (const PartnerCase& c : plan.partner.cases) {
+    sim::Scenario sc = base;
+    sc.plant.partner.behaviours = c.behaviours;
+    const std::string file = fs::absolute(ctx.opt.out_dir + "/scenario_partner_" + c.name + "_" + run.tag + ".yaml");
+    std::ofstream(file) << sim::dumpScenario(sc);
+    PayloadRun pr = run;
+    pr.scenario = file;
+    nlohmann::json e = runReproduction(ctx, plan, pr, "partner_" + c.name, "partner " + c.name);
+    nlohmann::json behaviours = nlohmann::json::array();
+    for (const sim::PartnerBehaviour& b : c.behaviours)
+      behaviours.push_back({{"kind", sim::partnerKindName(b.kind)},
+                            {"stage", stageName(b.stage)},
+                            {"at_s", b.at_s},
+                            {"duration_s", b.duration_s},
+                            {"pace", b.pace},
+                            {"curvature", b.curvature},
+                            {"regrasp_after_s", b.regrasp_after_s},
+                            {"force_n", b.force_n},
+                            {"direction", {b.direction.x(), b.direction.y(), b.direction.z()}}});
+    e["name"] = c.name;
+    e["csv_stem"] = "partner_" + c.name;
+    e["behaviours"] = behaviours;
+    out.push_back(e);
+  }
+  return out;
 }
 
 int report(const PipelineOptions& opt, const nlohmann::json& summary, std::chrono::steady_clock::time_point t_start) {

@@ -11,6 +11,7 @@
 
 #include "bus/bus.hpp"
 #include "bus/health.hpp"
+#include "pipeline/partner_suite.hpp"
 #include "pipeline/pipeline.hpp"
 #include "sim/src/scenario.hpp"
 
@@ -23,6 +24,8 @@ struct RunPlan {
   int demos = 0;
   int64_t seed0 = 0;          // demonstration seed base
   std::string scenario_file;  // absolute path of the run folder's scenario.yaml
+  bool with_partner = false;  // --partner given
+  PartnerSuite partner;       // its suite (payloads resolved: each among `payloads`)
 };
 
 /// Validation: the options against the scenario (--prepare, lift height within reach, each payload within the
@@ -63,6 +66,12 @@ void train(const PipelineOptions& opt, const RunPlan& plan, const PayloadRun& ru
 /// Reproduction: the learned models driving the controller with the reproduction's user; the log goes to
 /// logs/reproduction_<m>kg.lcmlog and CSV. Returns the payload's entry of run_status.json.
 nlohmann::json reproduce(const StageContext& ctx, const RunPlan& plan, const PayloadRun& run);
+
+/// Partner suite: for each case of plan.partner, a reproduction like reproduce()'s with the scenario of `run` plus the
+/// case's partner: block (written to scenario_partner_<case>_<m>kg.yaml), logged to logs/partner_<case>_<m>kg.lcmlog
+/// and csv/<m>kg/partner_<case>_*.csv. Returns the entries of run_status.json's "partner" list (none when `run` is
+/// not one of the suite's payloads).
+nlohmann::json reproducePartner(const StageContext& ctx, const RunPlan& plan, const PayloadRun& run);
 
 /// Report: writes run_status.json and runs tools/plots/report.py on the run folder. Returns its exit code (0 every
 /// target met, 3 a target missed); throws if it could not run or was killed.

@@ -269,8 +269,15 @@ def main():
         plots(run, results)
     clean = [{k: v for k, v in r.items() if not k.startswith("_")} for r in results]
     all_met = all(all(r["targets"].values()) for r in clean)
-    json.dump({"payloads": clean, "paper": PAPER, "targets": TARGET, "all_targets_met": all_met},
-              open(os.path.join(run, "report.json"), "w"), indent=2, default=float)
+    # The partner suite's section (cocarry-run --partner): measured, not (yet) a target of the exit status.
+    here = os.path.dirname(os.path.abspath(__file__))
+    sys.path.insert(0, here)
+    import partner_report
+    partner_json, partner_lines = partner_report.section(run, do_plots, os.path.dirname(os.path.dirname(here)))
+    out = {"payloads": clean, "paper": PAPER, "targets": TARGET, "all_targets_met": all_met}
+    if partner_json:
+        out["partner"] = partner_json
+    json.dump(out, open(os.path.join(run, "report.json"), "w"), indent=2, default=float)
     lines = ["# cocarry reproduction report (paper experiment IV-C, simulated)", "",
              "| payload | lift [cm] (paper) | dx [m] (paper) | dy [m] (paper) | force MAE lift / lower [N] (%) | vel MAE [cm/s] (%) | support force [N] (paper) | min torque margin [N m] (joint) | targets |",
              "|---|---|---|---|---|---|---|---|---|"]
@@ -293,6 +300,7 @@ def main():
         lines.append("- %g kg: demonstrations lifted %.1f cm and moved (%.3f, %.3f) m; stages reached: %s%s." % (
             r["payload_kg"], 100 * r["demo_lift_height_m"], r["demo_dx_m"], r["demo_dy_m"], ", ".join(r["stages_reached"]),
             "; ended in a SAFE STOP" if r["safe_stop"] else ""))
+    lines += partner_lines
     open(os.path.join(run, "report.md"), "w").write("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0 if all_met else 3
