@@ -229,6 +229,7 @@ TEST(Partner, LeadCarriesOnTheOwnTimetableWithPaceAndCurvature) {
     Plant p(cfg);
     p.attachObject(kMass, true);
     p.startScript(People::UserFollowing, 1);  // the robot is still: without the lead the partner would stay
+    const double z_start = p.sample().truth.user_hand.z();
     const ScriptConfig& sc = cfg.script;
     const double t_lead = sc.start_delay + sc.lift_duration + sc.pause;
     const double Tc = pace * sc.carry_duration, Tp = pace * sc.pause, Tl = pace * sc.lower_duration;
@@ -259,8 +260,9 @@ TEST(Partner, LeadCarriesOnTheOwnTimetableWithPaceAndCurvature) {
       } else {
         ASSERT_EQ(t.partner_behaviour, PartnerKind::None) << u;
         // Carried to the script's end point and lowered back to the start height.
-        EXPECT_LT((t.user_target - (from + carry - Eigen::Vector3d(0, 0, from.z() - t.user_target.z()))).norm(),
-                  1e-9);
+        // (The robot is still: the lead starts above the far end's start, at its height, so the lower is 0 m.)
+        const Eigen::Vector3d end(from.x() + carry.x(), from.y() + carry.y(), z_start);
+        EXPECT_LT((t.user_target - end).norm(), 1e-9);
         checked_end = true;
       }
     }
