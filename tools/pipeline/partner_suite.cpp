@@ -60,8 +60,8 @@ PartnerSuite parseNode(const YAML::Node& root, const std::string& source) {
     PartnerCase pc;
     if (!c["name"] || !c["name"].IsScalar()) throw InputError(key + ".name: missing");
     pc.name = trim(c["name"].Scalar());
-    if (pc.name.empty() || pc.name.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-") !=
-                               std::string::npos)
+    if (pc.name.empty() || pc.name.find_first_not_of(
+                               "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-") != std::string::npos)
       throw InputError(key + ".name: '" + pc.name + "' must be letters, digits, _ or - (it names files)");
     if (!names.insert(pc.name).second) throw InputError(key + ".name: '" + pc.name + "' is used twice");
     const YAML::Node b = c["partner"];
