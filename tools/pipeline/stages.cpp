@@ -327,7 +327,7 @@ namespace {
 /// csv/<m>kg/<stem>_*.csv, and the FAULT events seen, each with the plant time of the GROUND_TRUTH last seen before
 /// it (the fault's own utime is its sender's wall clock), to csv/<m>kg/<stem>_events.json.
 nlohmann::json runReproduction(const StageContext& ctx, const RunPlan& plan, const PayloadRun& run,
-                               const std::string& stem, const std::string& label) {
+                               const std::string& stem, const std::string& label, double after_fault_s = 0) {
   const PipelineOptions& opt = ctx.opt;
   const auto t0 = std::chrono::steady_clock::now();
   const std::string log = run.logs + "/" + stem + ".lcmlog.repro";
@@ -340,9 +340,11 @@ nlohmann::json runReproduction(const StageContext& ctx, const RunPlan& plan, con
   int stage = -1;
   double sim_t = 0, done_at = -1;
   bool faulted = false;
+  double fault_at = -1;
   bus::Inbox<task_status_t> ts(ctx.bus, ctx.mon, bus::Channels().task_status, bus::InboxOptions{1, false},
                                [&](const task_status_t& t) {
                                  sim_t = t.utime * 1e-6;
+                                 if (t.faulted && !faulted) fault_at = sim_t;
                                  faulted = faulted || t.faulted;
                                  if (t.stage != stage) {
                                    stage = t.stage;
@@ -364,9 +366,14 @@ nlohmann::json runReproduction(const StageContext& ctx, const RunPlan& plan, con
                       {"detail", f.detail}});
   });
   s.start();
-  // Done 2 s (sim) after the policy finished, on a safe stop, or when the plant ends (the user's script + margin).
-  const bool ok = s.runUntil([&] { return (done_at >= 0 && sim_t > done_at + 2.0) || faulted; },
-                             opt.stage_wall_timeout_s, "cocarry-plant");
+  // Done 2 s (sim) after the policy finished, on a safe stop (after_fault_s later, in plant time: GROUND_TRUTH flows
+  // on while the controller holds), or when the plant ends (the user's script + margin).
+  const bool ok = s.runUntil(
+      [&] {
+        return (done_at >= 0 && sim_t > done_at + 2.0) ||
+               (faulted && std::max(sim_t, plant_t) >= fault_at + after_fault_s);
+      },
+      opt.stage_wall_timeout_s, "cocarry-plant");
   checkLogger(s.stop(), log);
   if (!ok) throw std::runtime_error(label + " (" + run.tag + ") did not finish in time");
   for (const auto& f : s.faults()) std::cout << "    fault: " << f << std::endl;
@@ -405,7 +412,9 @@ nlohmann::json reproducePartner(const StageContext& ctx, const RunPlan& plan, co
     std::ofstream(file) << sim::dumpScenario(sc);
     PayloadRun pr = run;
     pr.scenario = file;
-    nlohmann::json e = runReproduction(ctx, plan, pr, "partner_" + c.name, "partner " + c.name);
+    // A safe stop is recorded for 3 s more (plant time): what the object does after it (a sink, a swing) is part of
+    // the behaviour's figures.
+    nlohmann::json e = runReproduction(ctx, plan, pr, "partner_" + c.name, "partner " + c.name, 3.0);
     nlohmann::json behaviours = nlohmann::json::array();
     for (const sim::PartnerBehaviour& b : c.behaviours)
       behaviours.push_back({{"kind", sim::partnerKindName(b.kind)},
