@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The main job (README): install what is missing, build, then the whole pipeline of the paper's experiment IV-C
-# (demonstrations -> learning -> reproduction -> report) and the force-capability experiment IV-B.
+# (demonstrations -> learning -> reproduction -> report, then the partner suite) and the force-capability experiment
+# IV-B.
 # Arguments go to cocarry-run (e.g. --payloads 1 --demos 2). Results: runs/<time>/ (report.md, figures/, logs/).
 # --viewer: also serve the live 3D view (cocarry-viewer) on http://127.0.0.1:${COCARRY_VIEWER_PORT:-8765}/ for the
 # whole run: both experiments then run in one private namespace, which the viewer joins after opening its port on
@@ -17,7 +18,11 @@ stamp=$(date +%Y%m%d-%H%M%S)
 experiments() {
   local status=0
   build/bin/cocarry-experiment force-capability --out "runs/$stamp/force-capability" || status=$?
-  build/bin/cocarry-run --out "runs/$stamp/carry" "$@" || { s=$?; [ $status -eq 0 ] && status=$s; }
+  # The default partner suite (config/partner_suite.yaml: its behaviours at the run's first payload) unless the
+  # arguments name one.
+  local partner=(--partner default) a
+  for a in "$@"; do [[ $a == --partner* ]] && partner=(); done
+  build/bin/cocarry-run --out "runs/$stamp/carry" "${partner[@]}" "$@" || { s=$?; [ $status -eq 0 ] && status=$s; }
   return $status
 }
 status=0

@@ -50,6 +50,10 @@ int main(int argc, char** argv) {
   app.add_option("--robot-netns", o.robot_netns,
                  "run the plant, observer and controller in this network namespace (ip netns exec; two hosts: "
                  "tools/netns/cocarry-twohost)");
+  app.add_option("--partner", o.partner_suite,
+                 "partner suite (behaviours, payloads, times; 'default': config/partner_suite.yaml): after the "
+                 "normal reproduction of each of its payloads, one reproduction per behaviour; report section "
+                 "'partner'");
   CLI11_PARSE(app, argc, argv);
   try {
     session::ensureNetns(argc, argv);

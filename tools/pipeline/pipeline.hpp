@@ -42,6 +42,9 @@ struct PipelineOptions {
   // Non-empty: the robot's processes (plant, observer, controller) run in this network namespace
   // (`ip netns exec NAME`); the recorder, the learner, the report and cocarry-run itself stay where cocarry-run runs.
   std::string robot_netns;
+  // --partner: a partner suite file (tools/pipeline/partner_suite.hpp; "default": config/partner_suite.yaml),
+  // reproduced against after each of its payloads' normal reproduction. Empty: none.
+  std::string partner_suite;
 };
 
 /// Returns 0 when every stage ran and every target was met, 3 when it ran but a target was missed; throws with
