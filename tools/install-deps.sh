@@ -8,11 +8,12 @@ PKGS=(build-essential cmake pkg-config git
       libgtest-dev libbenchmark-dev liborocos-kdl-dev
       default-jdk-headless clang clang-format libclang-rt-14-dev
       python3 python3-numpy python3-matplotlib python3-sklearn
-      iproute2 util-linux procps
+      iproute2 util-linux procps time
       xvfb x11-utils)
 # Every package a test needs is here (tests/CMakeLists.txt: a test never skips for a missing tool): xvfb and
 # x11-utils (xwininfo) for multiproc.spy_headless; liblcm-bin (lcm-logger, lcm-logplayer, lcm-spy), Java and
-# libjchart2d-java for the pipeline and spy tests; iproute2 / util-linux (ip, unshare) for the namespace tests.
+# libjchart2d-java for the pipeline and spy tests; iproute2 / util-linux (ip, unshare) for the namespace tests;
+# time (GNU time: the context switches of every thread of a process) for bench/loop.
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -25,8 +25,10 @@
 #include <cocarry/robot_state_t.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -70,6 +72,28 @@ int runEcho(const bus::BusOptions& bo) {
   }
   return 0;
 }
+
+// ---------------------------------------------------------------------------------------------------------------
+// Raw LCM ping-pong, the reference of the loop's latency: no guarded decode, no run loop, no node. The pong side
+// republishes every BENCH_PING datagram's bytes on BENCH_PONG; the ping side (this process) times the round trip.
+const char* const kPing = "BENCH_PING";
+const char* const kPong = "BENCH_PONG";
+struct Pong {
+  lcm::LCM* lcm;
+  void on(const lcm::ReceiveBuffer* rb, const std::string&) { lcm->publish(kPong, rb->data, rb->data_size); }
+};
+int runPong(const bus::BusOptions& bo) {
+  bus::Bus bus(bo);
+  Pong p{&bus.lcm()};
+  bus.lcm().subscribe(kPing, &Pong::on, &p);
+  bus::installStopSignals();
+  while (!bus::stopFlag()) bus.handleOnce(10);
+  return 0;
+}
+struct PingSide {
+  bool got = false;
+  void on(const lcm::ReceiveBuffer*, const std::string&) { got = true; }
+};
 
 // ---------------------------------------------------------------------------------------------------------------
 // Listener: raw subscriptions, fixed-offset parsing of the few fields needed (after checking the type hash).
@@ -162,6 +186,7 @@ struct Options {
   std::string out = "bench_loop.json";
   int repeat = 1;
   int fifo = 0;
+  int pings = 10000;  // raw ping-pong round trips per run
 };
 
 struct Config {
@@ -179,6 +204,27 @@ std::vector<std::string> cmd(const Config& c, const std::string& exe, std::vecto
   v.push_back(session::binDir() + "/" + exe);
   v.insert(v.end(), args.begin(), args.end());
   return v;
+}
+
+/// The loop processes of the no-listener runs go under GNU time, which reports the rusage of the child and all its
+/// threads when it ends: voluntary context switches (%w: every blocking wait that was woken, LCM's receive thread
+/// included) and involuntary ones (%c: preemptions).
+const char* const kGnuTime = "/usr/bin/time";
+std::vector<std::string> timed(const std::string& file, std::vector<std::string> argv) {
+  std::vector<std::string> v = {kGnuTime, "-f", "%w %c", "-o", file};
+  v.insert(v.end(), argv.begin(), argv.end());
+  return v;
+}
+/// {voluntary, involuntary} context switches from a GNU time output file; {-1, -1} if unreadable.
+std::pair<double, double> readCtx(const std::string& file) {
+  std::ifstream f(file);
+  std::string line, last;
+  while (std::getline(f, line))
+    if (!line.empty() && std::isdigit(static_cast<unsigned char>(line[0]))) last = line;
+  std::istringstream is(last);
+  double w = -1, c = -1;
+  if (!(is >> w >> c)) return {-1, -1};
+  return {w, c};
 }
 
 std::string loadavg() {
@@ -317,18 +363,28 @@ json runNoListener(const Config& c, const Options& o) {
   j["client"] = c.controller ? "cocarry-controller --mode reconfigure --no-nullspace" : "echo";
   j["loadavg_before"] = loadavg();
   double wall[2] = {0, 0};
+  std::map<std::string, std::pair<double, double>> ctx[2];
+  const bool count = access(kGnuTime, X_OK) == 0;
+  const std::string dir = "/tmp/cocarry-bench-loop." + std::to_string(getpid());
+  if (count) std::filesystem::create_directories(dir);
   bool ok = true;
   for (int r = 0; r < 2; ++r) {
     launch::ProcessGroup g;
-    if (c.observer) g.start(g.add("cocarry-observer", cmd(c, "cocarry-observer", {})));
+    std::vector<std::pair<std::string, std::string>> files;  // process -> GNU time file
+    auto add = [&](const std::string& name, std::vector<std::string> argv) {
+      if (!count) return g.add(name, argv);
+      files.push_back({name, dir + "/" + name + ".ctx"});
+      return g.add(name, timed(files.back().second, argv));
+    };
+    if (c.observer) g.start(add("cocarry-observer", cmd(c, "cocarry-observer", {})));
     if (c.controller)
-      g.start(g.add("cocarry-controller", cmd(c, "cocarry-controller", {"--mode", "reconfigure", "--no-nullspace"})));
+      g.start(add("cocarry-controller", cmd(c, "cocarry-controller", {"--mode", "reconfigure", "--no-nullspace"})));
     else
-      g.start(g.add("cocarry-bench-echo", cmd(c, "cocarry-bench-loop", {"--echo"})));
+      g.start(add("cocarry-bench-echo", cmd(c, "cocarry-bench-loop", {"--echo"})));
     usleep(1000000);
     const double d = r == 0 ? 1.0 : 1.0 + o.sim_s;
     const int p =
-        g.add("cocarry-plant", cmd(c, "cocarry-plant", {"--clock", "lockstep", "--duration-s", std::to_string(d)}));
+        add("cocarry-plant", cmd(c, "cocarry-plant", {"--clock", "lockstep", "--duration-s", std::to_string(d)}));
     const int64_t t0 = bus::monotonicUs();
     g.start(p);
     bool done = false;
@@ -343,6 +399,7 @@ json runNoListener(const Config& c, const Options& o) {
     wall[r] = (bus::monotonicUs() - t0) * 1e-6;
     ok = ok && done;
     g.stopAll();
+    for (const auto& [name, file] : files) ctx[r][name] = readCtx(file);
   }
   const double dw = wall[1] - wall[0];
   j["completed"] = ok;
@@ -350,6 +407,60 @@ json runNoListener(const Config& c, const Options& o) {
   j["sim_s"] = o.sim_s;
   j["ticks_per_s"] = o.sim_s * 1000.0 / dw;
   j["realtime_factor"] = o.sim_s / dw;
+  // Per tick of the extra sim_s (start-up, the 1 s wait and the stop cancel in the difference of the two runs).
+  const double ticks = o.sim_s * 1000.0;
+  for (const auto& [name, v1] : ctx[1]) {
+    const auto v0 = ctx[0][name];
+    if (v1.first < 0 || v0.first < 0) continue;
+    j["wakeups_per_tick"][name] = (v1.first - v0.first) / ticks;
+    j["preemptions_per_tick"][name] = (v1.second - v0.second) / ticks;
+  }
+  if (count) std::filesystem::remove_all(dir);
+  j["faults"] = json::array();
+  j["loadavg_after"] = loadavg();
+  return j;
+}
+
+/// Raw LCM ping-pong between this process and a pong process on the same URL: the round trip every loop latency
+/// is compared with (two hops, each a kernel delivery and a wake-up of LCM's receive thread and main thread).
+json runPingPong(const bus::BusOptions& bo, const Options& o) {
+  json j;
+  j["config"] = "raw_lcm_pingpong";
+  j["loadavg_before"] = loadavg();
+  launch::ProcessGroup g;
+  g.start(g.add("cocarry-bench-pong", {session::binDir() + "/cocarry-bench-loop", "--pong"}));
+  bus::Bus bus(bo);
+  PingSide side;
+  auto* sub = bus.lcm().subscribe(kPong, &PingSide::on, &side);
+  std::vector<uint8_t> msg(65, 0x5a);  // the size of a small control message
+  std::vector<double> rtt;
+  rtt.reserve(static_cast<size_t>(o.pings));
+  // Until the pong side answers (it has to start and subscribe), then warm-up, then the measured round trips.
+  int64_t deadline = bus::monotonicUs() + 10000000;
+  bool up = false;
+  while (!up && bus::monotonicUs() < deadline) {
+    side.got = false;
+    bus.lcm().publish(kPing, msg.data(), static_cast<unsigned>(msg.size()));
+    for (int k = 0; k < 20 && !side.got; ++k) bus.handleOnce(5);
+    up = side.got;
+  }
+  int lost = 0;
+  for (int i = 0; up && i < o.pings + 200; ++i) {
+    side.got = false;
+    const int64_t t0 = bus::monotonicUs();
+    bus.lcm().publish(kPing, msg.data(), static_cast<unsigned>(msg.size()));
+    while (!side.got && bus::monotonicUs() - t0 < 100000) bus.handleOnce(100);
+    if (!side.got) {
+      ++lost;
+      continue;
+    }
+    if (i >= 200) rtt.push_back(static_cast<double>(bus::monotonicUs() - t0));
+  }
+  bus.lcm().unsubscribe(sub);
+  g.stopAll();
+  j["completed"] = up;
+  j["round_trip_us"] = toJson(stats(rtt));
+  j["lost"] = lost;
   j["faults"] = json::array();
   j["loadavg_after"] = loadavg();
   return j;
@@ -371,12 +482,15 @@ std::string sub(const json& j, const char* k, const char* f, int prec = 0) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  json out;
   CLI::App app{"cocarry-bench-loop: lockstep speed and real-time latency of plant + observer + controller"};
   Options o;
   bus::BusOptions bo;
-  bool echo = false, no_lockstep = false, no_realtime = false;
+  bool echo = false, pong = false, no_lockstep = false, no_realtime = false;
   bus::addBusOptions(app, bo);
   app.add_flag("--echo", echo, "(internal) run as the echo client");
+  app.add_flag("--pong", pong, "(internal) run as the raw ping-pong's pong side");
+  app.add_option("--pings", o.pings, "raw LCM ping-pong round trips per run")->check(CLI::PositiveNumber);
   app.add_option("--sim-s", o.sim_s, "lockstep: plant time measured per configuration [s]");
   app.add_option("--rt-s", o.rt_s, "realtime: wall time measured per configuration [s]");
   app.add_option("--out", o.out, "JSON results");
@@ -388,13 +502,21 @@ int main(int argc, char** argv) {
   app.add_flag("--no-realtime", no_realtime, "skip the real-time configurations");
   CLI11_PARSE(app, argc, argv);
   if (echo) return runEcho(bo);
+  if (pong) return runPong(bo);
   try {
     session::ensureNetns(argc, argv);
+    // Every process this bench starts uses the same transport (they read $LCM_DEFAULT_URL).
+    const std::string url = bus::resolveUrl(bo, nullptr);
+    setenv("LCM_DEFAULT_URL", url.c_str(), 1);
+    out["lcm_url"] = url;
     bus::installStopSignals();
-    json out;
     out["host_cores"] = sysconf(_SC_NPROCESSORS_ONLN);
     const double step_us = plantStepUs();
     out["plant_step_us_in_process"] = step_us;
+    for (int r = 0; r < o.repeat; ++r) {
+      std::cerr << "cocarry-bench-loop: raw LCM ping-pong ..." << std::endl;
+      out["runs"].push_back(runPingPong(bo, o));
+    }
     if (!no_lockstep)
       for (int r = 0; r < o.repeat; ++r)
         for (const Config& c : {Config{"lockstep_observer_controller_nolistener", true, true, true, 0},
@@ -454,6 +576,16 @@ int main(int argc, char** argv) {
                 << (r.contains("applied_previous_answer_fraction") ? num(r, "applied_previous_answer_fraction", 4)
                                                                    : std::string("-"))
                 << "\n";
+      if (r.contains("round_trip_us"))
+        std::cout << "    round trip: median " << sub(r, "round_trip_us", "median_us") << ", p99 "
+                  << sub(r, "round_trip_us", "p99_us") << ", max " << sub(r, "round_trip_us", "max_us") << " us\n";
+      if (r.contains("wakeups_per_tick")) {
+        std::cout << "    per tick, wake-ups (preemptions):";
+        for (const auto& [name, v] : r["wakeups_per_tick"].items())
+          std::cout << " " << name << " " << std::setprecision(2) << v.get<double>() << " ("
+                    << r["preemptions_per_tick"][name].get<double>() << ")";
+        std::cout << std::fixed << "\n";
+      }
       std::cout << "    load average " << r["loadavg_before"].get<std::string>() << " -> "
                 << r["loadavg_after"].get<std::string>() << "\n";
       if (!r["faults"].empty()) std::cout << "    faults: " << r["faults"].dump() << "\n";

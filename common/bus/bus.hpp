@@ -26,6 +26,15 @@ using cocarry::BusError;
 /// The default URL keeps traffic on this host (ttl=0).
 constexpr const char* kDefaultUrl = "udpm://239.255.76.67:7667?ttl=0";
 
+/// Multi-port multicast (LCM's mpudpm provider): channel C goes to UDP port base + djb2(C) % nports, so the kernel
+/// delivers a datagram only to the processes subscribed to its channel, where udpm wakes every process on the group
+/// for every message. Regex subscribers (lcm-logger) learn the ports from the channel-map broadcasts every mpudpm
+/// process sends. LCM's Java library, and with it lcm-spy, has no mpudpm: its traffic is invisible to lcm-spy.
+/// nports is LCM's default 500: no two of the unprefixed channel names share a port (test bus.MultiPortUrl). The base
+/// port 7668 (the channel-map port) keeps it apart from udpm's 7667 in one namespace: an mpudpm process would
+/// otherwise receive every udpm datagram on its channel-map socket.
+constexpr const char* kMultiPortUrl = "mpudpm://239.255.76.67:7668?ttl=0";
+
 struct BusOptions {
   std::string url;             // empty: $LCM_DEFAULT_URL, else kDefaultUrl
   bool allow_network = false;  // a ttl > 0 URL needs this explicit opt-in
@@ -61,6 +70,7 @@ class Bus {
   long publishFailures() const { return publish_failures_; }
 
  private:
+  void announceChannels();
   std::unique_ptr<lcm::LCM> lcm_;
   Clock& clock_;
   Channels channels_;
@@ -77,9 +87,9 @@ int64_t monotonicUs();
 /// Resolves the URL from options and environment and enforces the ttl rule. Exposed for tests.
 std::string resolveUrl(const BusOptions& opt, std::string* warning);
 
-/// Adds ?recv_buf_size=BYTES (or &...) to a udpm:// URL that has none; other URLs are returned unchanged. For a
-/// subscriber that needs every message of a 1 kHz stream: the kernel's default socket buffer (208 KB) overflows in
-/// bursts and drops datagrams silently. The kernel caps the request at net.core.rmem_max.
+/// Adds ?recv_buf_size=BYTES (or &...) to a udpm:// or mpudpm:// URL that has none; other URLs are returned unchanged.
+/// For a subscriber that needs every message of a 1 kHz stream: the kernel's default socket buffer (208 KB) overflows
+/// in bursts and drops datagrams silently. The kernel caps the request at net.core.rmem_max.
 std::string withRecvBuffer(const std::string& url, int64_t bytes);
 
 }  // namespace cocarry::bus

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <map>
 #include <optional>
 
 #include "bus/bus.hpp"
@@ -86,6 +87,40 @@ TEST(Channels, PrefixApplied) {
   EXPECT_EQ(c.state, "WMM1_STATE");
   EXPECT_EQ(c.demo_handle_ft, "WMM1_DEMO_HANDLE_FT");
   EXPECT_EQ(bus::Channels().health, "HEALTH");
+}
+
+// LCM's mpudpm sends channel C to port base + djb2(C) % nports (lcm_mpudpm.c, map_channel_to_port); this is that
+// function. Two channels on one port wake each other's subscribers, which is what the provider is used to avoid.
+uint32_t djb2(const std::string& s) {
+  uint32_t h = 5381;
+  for (char ch : s) h += (h << 5) + static_cast<uint32_t>(ch);
+  return h;
+}
+
+TEST(MultiPortUrl, EveryChannelOnItsOwnPortAndHostOnly) {
+  const std::string url = bus::kMultiPortUrl;
+  ASSERT_EQ(url.rfind("mpudpm://", 0), 0u);
+  EXPECT_EQ(url.find("nports="), std::string::npos) << "the port count below is LCM's default, 500";
+  const uint32_t nports = 500;
+  const bus::Channels c;
+  std::map<uint32_t, std::string> port_of;
+  for (const std::string& ch : {c.state, c.command, c.wrench_estimate, c.ft_sensor, c.demo_handle_ft, c.ground_truth,
+                                c.gmm_model, c.task_status, c.fault, c.health, c.controller_mode, c.sim_control}) {
+    const uint32_t p = djb2(ch) % nports;
+    EXPECT_NE(p, 0u) << ch << " would share the channel-map port";
+    EXPECT_TRUE(port_of.emplace(p, ch).second) << ch << " shares port offset " << p << " with " << port_of[p];
+  }
+  std::string warning;
+  EXPECT_EQ(bus::resolveUrl(bus::BusOptions{url, false, ""}, &warning), url);
+  EXPECT_TRUE(warning.empty());
+}
+
+TEST(WithRecvBuffer, AddedToUdpmAndMpudpmOnly) {
+  EXPECT_EQ(bus::withRecvBuffer("udpm://239.255.76.67:7667?ttl=0", 4096),
+            "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4096");
+  EXPECT_EQ(bus::withRecvBuffer("mpudpm://239.255.76.67:7668", 4096), "mpudpm://239.255.76.67:7668?recv_buf_size=4096");
+  EXPECT_EQ(bus::withRecvBuffer("mpudpm://x?recv_buf_size=1", 4096), "mpudpm://x?recv_buf_size=1");
+  EXPECT_EQ(bus::withRecvBuffer("memq://", 4096), "memq://");
 }
 
 bus::BusOptions memq() {

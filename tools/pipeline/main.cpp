@@ -1,5 +1,7 @@
 // cocarry-run: the main job. Demonstrations (lcm-logger records each), offline training, reproduction, report.
+#include <chrono>
 #include <ctime>
+#include <iomanip>
 #include <iostream>
 
 #include "bus/cli.hpp"
@@ -11,7 +13,8 @@ using namespace cocarry;
 int main(int argc, char** argv) {
   CLI::App app{"cocarry-run: demonstrate, learn, reproduce (the paper's experiment IV-C), as separate processes"};
   pipeline::PipelineOptions o;
-  app.add_option("--out", o.out_dir, "run folder (default runs/<time>)");
+  app.add_option("--out", o.out_dir, "run folder (default runs/<time>)")
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   app.add_option("--scenario", o.scenario, "scenario YAML (default config/scenario_default.yaml)");
   app.add_option("--payloads", o.payloads, "payloads [kg], e.g. 1,3,5 (default: the scenario's)")->delimiter(',');
   app.add_option("--demos", o.demonstrations, "demonstrations per payload (default: the scenario's)");
@@ -42,7 +45,20 @@ int main(int argc, char** argv) {
   app.add_flag("--reuse-demos", o.reuse_demos,
                "keep the demonstration logs of an earlier run in --out (same scenario, payloads and count): "
                "retrain from them and reproduce");
+  app.add_option("--lcm-url", o.lcm_url,
+                 "the run's bus; the default mpudpm wakes each process only for its channels, but lcm-spy cannot see "
+                 "it: udpm://239.255.76.67:7667?ttl=0 for a run lcm-spy can watch")
+      ->capture_default_str();
+  app.add_option("--jobs", o.jobs,
+                 "payloads run at once, each in its own private network namespace (0: all; 1: one after another, "
+                 "in this namespace)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--worker-payload", o.worker_payload, "(internal) a parallel run's worker: this payload only")
+      ->group("");
+  app.add_option("--worker-scenario", o.worker_scenario, "(internal) the worker's scenario file")->group("");
   CLI11_PARSE(app, argc, argv);
+  o.argv.assign(argv, argv + argc);
   try {
     session::ensureNetns(argc, argv);
     bus::installStopSignals();
@@ -52,7 +68,11 @@ int main(int argc, char** argv) {
       std::strftime(buf, sizeof buf, "%Y%m%d-%H%M%S", std::localtime(&t));
       o.out_dir = std::string("runs/") + buf;
     }
+    const auto t0 = std::chrono::steady_clock::now();
     const int rc = pipeline::runPipeline(o);
+    if (o.worker_payload > 0) return rc;
+    std::cout << "cocarry-run: wall time " << std::fixed << std::setprecision(1)
+              << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s" << std::endl;
     std::cout << "cocarry-run: " << (rc == 0 ? "all targets met" : "finished; some targets missed (see report)")
               << ". Run folder: " << o.out_dir << std::endl;
     return rc;

@@ -1,29 +1,147 @@
 #include "pipeline/pipeline.hpp"
 
+#include <unistd.h>
+
 #include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <map>
+#include <sstream>
 
+#include "bus/cli.hpp"
+#include "launch/process_group.hpp"
 #include "pipeline/stages.hpp"
+#include "session/session.hpp"
 
 namespace cocarry::pipeline {
 
+namespace {
+
+std::string tagOf(double m) {
+  std::ostringstream t;
+  t << m << "kg";
+  return t.str();
+}
+
+std::string statusFile(const PipelineOptions& opt, double m) {
+  return opt.out_dir + "/run_status_" + tagOf(m) + ".json";
+}
+
+/// One payload's demonstrations, training and reproduction on `ctx`'s bus.
+nlohmann::json runPayload(const StageContext& ctx, const RunPlan& plan, double m, const std::string& scenario) {
+  const PayloadRun run = payloadRun(ctx.opt, m, scenario);
+  demonstrate(ctx, plan, run);
+  train(ctx.opt, plan, run);
+  return reproduce(ctx, plan, run);
+}
+
+/// The workers of a parallel run: each payload is this program again (`--worker-payload`), in a private network
+/// namespace of its own (cocarry-netns --fresh), so the payloads' loops never hear each other and each loop's
+/// processes wake only for their own traffic. At most `jobs` run at once; a worker that fails ends the run with its
+/// payload named (its own message, on the shared stderr, says why), and the others are stopped.
+class Workers {
+ public:
+  Workers(const PipelineOptions& opt, size_t jobs) : opt_(opt), jobs_(jobs) {}
+  void add(double m, const std::string& scenario) {
+    std::vector<std::string> argv = {session::binDir() + "/cocarry-netns", "--fresh", "--",
+                                     session::binDir() + "/cocarry-run"};
+    argv.insert(argv.end(), opt_.argv.begin() + 1, opt_.argv.end());
+    for (const std::string& a :
+         {std::string("--out"), opt_.out_dir, std::string("--worker-payload"), std::to_string(m)})
+      argv.push_back(a);
+    if (!scenario.empty()) {  // else the worker prepares its start itself
+      argv.push_back("--worker-scenario");
+      argv.push_back(scenario);
+    }
+    pending_.push_back({m, g_.add("cocarry-run " + tagOf(m), argv)});
+    fill();
+  }
+  /// Waits for every worker; throws when one fails or the run is interrupted.
+  void wait() {
+    while (running_ > 0 || !pending_.empty()) {
+      for (const auto& e : g_.poll()) {
+        --running_;
+        if (!e.status.success())
+          throw std::runtime_error("payload " + e.name.substr(e.name.find(' ') + 1) + " failed: its worker (" + e.name +
+                                   ") ended with " + e.status.describe());
+      }
+      fill();
+      if (bus::stopFlag()) throw std::runtime_error("interrupted");
+      usleep(20000);
+    }
+  }
+
+ private:
+  void fill() {
+    while (!pending_.empty() && (jobs_ == 0 || running_ < jobs_)) {
+      g_.start(pending_.front().second);
+      pending_.erase(pending_.begin());
+      ++running_;
+    }
+  }
+  const PipelineOptions& opt_;
+  size_t jobs_;
+  size_t running_ = 0;
+  launch::ProcessGroup g_;
+  std::vector<std::pair<double, int>> pending_;
+};
+
+}  // namespace
+
 int runPipeline(const PipelineOptions& opt) {
   const auto t_start = std::chrono::steady_clock::now();
-  const RunPlan plan = planRun(opt);
-  std::cout << "cocarry-run: " << plan.payloads.size() << " payload(s), " << plan.demos
-            << " demonstration(s) each, clock " << opt.clock << ", run folder " << opt.out_dir << std::endl;
-
-  bus::Bus bus(bus::BusOptions{});
+  // Every process of the run (and lcm-logger) is on this bus.
+  std::string warning;
+  const std::string url = bus::resolveUrl(bus::BusOptions{opt.lcm_url, false, ""}, &warning);
+  setenv("LCM_DEFAULT_URL", url.c_str(), 1);
+  bus::Bus bus(bus::BusOptions{url, false, ""});
   bus::ProcessMonitor mon(bus, "cocarry-run");
   const StageContext ctx{opt, bus, mon, bus::withRecvBuffer(bus.url(), opt.logger_recv_buf_bytes)};
-  const std::map<double, std::string> scenario_of = prepare(ctx, plan);
+
+  if (opt.worker_payload > 0) {
+    const RunPlan plan = workerPlan(opt);
+    const std::string scenario =
+        opt.worker_scenario.empty() ? prepare(ctx, plan).at(opt.worker_payload) : opt.worker_scenario;
+    const nlohmann::json status = runPayload(ctx, plan, opt.worker_payload, scenario);
+    std::ofstream(statusFile(opt, opt.worker_payload)) << status.dump(2) << "\n";
+    return 0;
+  }
+
+  const RunPlan plan = planRun(opt);
+  std::cout << "cocarry-run: " << plan.payloads.size() << " payload(s), " << plan.demos
+            << " demonstration(s) each, clock " << opt.clock << ", bus " << url << ", "
+            << (opt.jobs == 1 || plan.payloads.size() == 1
+                    ? std::string("one payload at a time")
+                    : (opt.jobs == 0 ? std::string("all payloads") : std::to_string(opt.jobs)) +
+                          " payload(s) at once, each in its own network namespace")
+            << ", run folder " << opt.out_dir << std::endl;
   nlohmann::json summary = nlohmann::json::array();
-  for (double m : plan.payloads) {
-    const PayloadRun run = payloadRun(opt, m, scenario_of.at(m));
-    demonstrate(ctx, plan, run);
-    train(opt, plan, run);
-    summary.push_back(reproduce(ctx, plan, run));
+  // One payload, or --jobs 1: in this namespace, on this bus (where a tool started beside cocarry-run can watch).
+  const bool serial = opt.jobs == 1 || plan.payloads.size() == 1;
+  if (serial) {
+    const std::map<double, std::string> scenario_of = prepare(ctx, plan);
+    for (double m : plan.payloads) summary.push_back(runPayload(ctx, plan, m, scenario_of.at(m)));
+  } else {
+    // One process group per process (launch::ProcessGroup reaps with waitpid(-1)): nothing else starts processes
+    // here while the workers run. So a single payload that needs the null-space reconfiguration (prepare) does it in
+    // its own worker (no --worker-scenario), beside the others; several are prepared here first, once.
+    int to_prepare = 0;
+    for (double m : plan.payloads) to_prepare += needsPreparation(opt, plan, m);
+    std::map<double, std::string> scenario_of;
+    if (to_prepare > 1) scenario_of = prepare(ctx, plan);
+    Workers w(opt, static_cast<size_t>(opt.jobs));
+    for (double m : plan.payloads) std::filesystem::remove(statusFile(opt, m));
+    for (double m : plan.payloads)
+      w.add(m, scenario_of.count(m) ? scenario_of.at(m) : needsPreparation(opt, plan, m) ? "" : plan.scenario_file);
+    w.wait();
+    for (double m : plan.payloads) {
+      std::ifstream f(statusFile(opt, m));
+      if (!f) throw std::runtime_error("payload " + tagOf(m) + ": its worker wrote no " + statusFile(opt, m));
+      summary.push_back(nlohmann::json::parse(f));
+      std::filesystem::remove(statusFile(opt, m));
+    }
   }
   return report(opt, summary, t_start);
 }

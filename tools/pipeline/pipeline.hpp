@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "bus/bus.hpp"
 #include "util/limits.hpp"
 
 namespace cocarry::pipeline {
@@ -34,6 +35,17 @@ struct PipelineOptions {
   // The user of the reproduction: "follow" (follows the robot's lead, people.user_follow_delay late) or "user" (the
   // demonstrations' script, blind to what the robot does: the robot then fights a partner on another timetable).
   std::string reproduction_user = "follow";
+  // The bus of the run's processes (every one reads $LCM_DEFAULT_URL, which the run sets; lcm-logger gets it as
+  // --lcm-url). mpudpm (the default): each process wakes only for the channels it subscribes; lcm-spy cannot see it
+  // (README, "Watching a run").
+  std::string lcm_url = bus::kMultiPortUrl;
+  // Payloads at once, each in its own private network namespace (demonstrations, training, reproduction); 0: all.
+  int jobs = 0;
+  // Internal (a worker of a parallel run): this payload only, from this scenario file, writing
+  // run_status_<m>kg.json; the parent plans, prepares and reports.
+  double worker_payload = -1;
+  std::string worker_scenario;
+  std::vector<std::string> argv;  // the command line, for the workers
 };
 
 /// Returns 0 when every stage ran and every target was met, 3 when it ran but a target was missed; throws with

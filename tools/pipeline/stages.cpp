@@ -200,6 +200,20 @@ RunPlan planRun(const PipelineOptions& opt) {
   return plan;
 }
 
+RunPlan workerPlan(const PipelineOptions& opt) {
+  RunPlan plan;
+  plan.scenario = sim::loadScenario(opt.out_dir + "/scenario.yaml");
+  plan.payloads = {opt.worker_payload};
+  plan.demos = opt.demonstrations > 0 ? opt.demonstrations : plan.scenario.experiment.demonstrations;
+  plan.seed0 = opt.seed >= 0 ? opt.seed : static_cast<int64_t>(plan.scenario.experiment.demonstration_seed);
+  plan.scenario_file = fs::absolute(opt.out_dir + "/scenario.yaml").string();
+  return plan;
+}
+
+bool needsPreparation(const PipelineOptions& opt, const RunPlan& plan, double m) {
+  return opt.prepare == "always" || (opt.prepare == "auto" && !infeasibility(plan.scenario, m).empty());
+}
+
 std::map<double, std::string> prepare(const StageContext& ctx, const RunPlan& plan) {
   // The null-space optimisation (the paper's, which runs throughout the task) is run to convergence before the
   // object is grasped, and the payload's trials start from the configuration it reached (same flange pose).

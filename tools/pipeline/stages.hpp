@@ -29,6 +29,11 @@ struct RunPlan {
 /// plant's range and, unless it may be prepared, within the robot's capability; --reuse-demos: the same scenario
 /// as the kept demonstrations). Creates the run folder and writes scenario.yaml there.
 RunPlan planRun(const PipelineOptions& opt);
+/// A worker's plan: the parent's (planRun) without writing anything; the payload is opt.worker_payload.
+RunPlan workerPlan(const PipelineOptions& opt);
+/// Whether payload m starts from the null-space optimum (prepare): --prepare always, or auto and the scenario's start
+/// configuration cannot hold it.
+bool needsPreparation(const PipelineOptions& opt, const RunPlan& plan, double m);
 
 /// What the stages that start processes on the bus share.
 struct StageContext {
