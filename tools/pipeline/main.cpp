@@ -50,8 +50,8 @@ int main(int argc, char** argv) {
                  "it: udpm://239.255.76.67:7667?ttl=0 for a run lcm-spy can watch")
       ->capture_default_str();
   app.add_option("--jobs", o.jobs,
-                 "payloads run at once, each in its own private network namespace (0: all; 1: one after another, "
-                 "in this namespace)")
+                 "payloads run at once, each in its own private network namespace (0: one per core; 1: one after "
+                 "another, in this namespace)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   app.add_option("--worker-payload", o.worker_payload, "(internal) a parallel run's worker: this payload only")

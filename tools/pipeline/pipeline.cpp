@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -9,6 +10,7 @@
 #include <iostream>
 #include <map>
 #include <sstream>
+#include <thread>
 
 #include "bus/cli.hpp"
 #include "launch/process_group.hpp"
@@ -42,8 +44,13 @@ nlohmann::json runPayload(const StageContext& ctx, const RunPlan& plan, double m
 /// processes wake only for their own traffic. At most `jobs` run at once; a worker that fails ends the run with its
 /// payload named (its own message, on the shared stderr, says why), and the others are stopped.
 class Workers {
+  // A stopped worker stops its own session first (lcm-logger alone may take its 30 s writing the backlog): killed
+  // earlier, it would leave its processes running in its namespace.
+  static constexpr launch::StopPolicy kWorkerStop{45.0, 10.0};
+
  public:
-  Workers(const PipelineOptions& opt, size_t jobs) : opt_(opt), jobs_(jobs) {}
+  Workers(const PipelineOptions& opt, size_t jobs)
+      : opt_(opt), jobs_(jobs > 0 ? jobs : std::max<size_t>(1, std::thread::hardware_concurrency())), g_(kWorkerStop) {}
   void add(double m, const std::string& scenario) {
     std::vector<std::string> argv = {session::binDir() + "/cocarry-netns", "--fresh", "--",
                                      session::binDir() + "/cocarry-run"};
@@ -75,7 +82,7 @@ class Workers {
 
  private:
   void fill() {
-    while (!pending_.empty() && (jobs_ == 0 || running_ < jobs_)) {
+    while (!pending_.empty() && running_ < jobs_) {
       g_.start(pending_.front().second);
       pending_.erase(pending_.begin());
       ++running_;

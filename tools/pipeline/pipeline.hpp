@@ -39,7 +39,9 @@ struct PipelineOptions {
   // --lcm-url). mpudpm (the default): each process wakes only for the channels it subscribes; lcm-spy cannot see it
   // (README, "Watching a run").
   std::string lcm_url = bus::kMultiPortUrl;
-  // Payloads at once, each in its own private network namespace (demonstrations, training, reproduction); 0: all.
+  // Payloads at once, each in its own private network namespace (demonstrations, training, reproduction); 0: one
+  // per core. More lockstep loops than cores starve each other: measured with 3 on 2 cores under heavy load, the
+  // plants' 0.5 s lockstep timeout fired (a demonstration free-running at real time is a broken one).
   int jobs = 0;
   // Internal (a worker of a parallel run): this payload only, from this scenario file, writing
   // run_status_<m>kg.json; the parent plans, prepares and reports.
