@@ -85,24 +85,6 @@ Bus::Bus(const BusOptions& opt, Clock& clock) : clock_(clock), channels_(opt.cha
                    "'. For udpm:// a multicast route is required, even on one host. Run inside a private network "
                    "namespace with one (tools/netns/cocarry-netns), or: ip route add 224.0.0.0/4 dev lo");
   }
-  if (url_.rfind("mpudpm://", 0) == 0) announceChannels();
-}
-
-namespace {
-void ignoreMessage(const lcm::ReceiveBuffer*, const std::string&, void*) {}
-}  // namespace
-
-void Bus::announceChannels() {
-  // mpudpm announces a channel's port when a process first subscribes to it or publishes on it, and the datagram of
-  // a first publication follows its announcement at once: a regex subscriber (lcm-logger) that has not bound that
-  // port yet loses it. Subscribing (and unsubscribing at once) to every channel of the contract here, before anything
-  // is published, broadcasts the whole map, so a logger started earlier listens on every channel in time.
-  const Channels& c = channels_;
-  for (const std::string* ch :
-       {&c.state, &c.command, &c.wrench_estimate, &c.ft_sensor, &c.demo_handle_ft, &c.ground_truth, &c.gmm_model,
-        &c.task_status, &c.fault, &c.health, &c.controller_mode, &c.sim_control})
-    if (lcm::Subscription* s = lcm_->subscribeFunction(*ch, &ignoreMessage, static_cast<void*>(nullptr)))
-      lcm_->unsubscribe(s);
 }
 
 bool Bus::handleOnce(int timeout_ms) {

@@ -29,10 +29,12 @@ constexpr const char* kDefaultUrl = "udpm://239.255.76.67:7667?ttl=0";
 /// Multi-port multicast (LCM's mpudpm provider): channel C goes to UDP port base + djb2(C) % nports, so the kernel
 /// delivers a datagram only to the processes subscribed to its channel, where udpm wakes every process on the group
 /// for every message. Regex subscribers (lcm-logger) learn the ports from the channel-map broadcasts every mpudpm
-/// process sends. LCM's Java library, and with it lcm-spy, has no mpudpm: its traffic is invisible to lcm-spy.
-/// nports is LCM's default 500: no two of the unprefixed channel names share a port (test bus.MultiPortUrl). The base
-/// port 7668 (the channel-map port) keeps it apart from udpm's 7667 in one namespace: an mpudpm process would
-/// otherwise receive every udpm datagram on its channel-map socket.
+/// process sends when it first subscribes to or publishes on a channel (and every ~5 s): the datagram of a first
+/// publication follows its broadcast at once, so a logger misses the first message of a channel no process has
+/// subscribed to yet (in a run: FT_SENSOR, DEMO_HANDLE_FT). LCM's Java library, and with it lcm-spy, has no mpudpm: its
+/// traffic is invisible to lcm-spy. nports is LCM's default 500: no two of the unprefixed channel names share a port
+/// (test bus.MultiPortUrl). The base port 7668 (the channel-map port) keeps it apart from udpm's 7667 in one namespace:
+/// an mpudpm process would otherwise receive every udpm datagram on its channel-map socket.
 constexpr const char* kMultiPortUrl = "mpudpm://239.255.76.67:7668?ttl=0";
 
 struct BusOptions {
@@ -70,7 +72,6 @@ class Bus {
   long publishFailures() const { return publish_failures_; }
 
  private:
-  void announceChannels();
   std::unique_ptr<lcm::LCM> lcm_;
   Clock& clock_;
   Channels channels_;
