@@ -6,6 +6,7 @@
 # --viewer: also serve the live 3D view (cocarry-viewer) on http://127.0.0.1:${COCARRY_VIEWER_PORT:-8765}/ for the
 # whole run: both experiments then run in one private namespace, which the viewer joins after opening its port on
 # the host (docs/viewer.md).
+# IV-C's payloads run in parallel private namespaces of their own (cocarry-run --jobs, one per core by default).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 viewer=0
@@ -25,6 +26,8 @@ experiments() {
   build/bin/cocarry-run --out "runs/$stamp/carry" "${partner[@]}" "$@" || { s=$?; [ $status -eq 0 ] && status=$s; }
   return $status
 }
+mkdir -p runs
+t0=$(date +%s.%N)
 status=0
 if [[ $viewer -eq 1 ]]; then
   port=${COCARRY_VIEWER_PORT:-8765}
@@ -43,4 +46,5 @@ else
   experiments ${args[@]+"${args[@]}"} || status=$?
 fi
 echo "results: runs/$stamp (force-capability/report.md, carry/report.md; logs/ keeps every run's .lcmlog for cocarry-viewer --log)"
+awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN { s = b - a; printf "main job wall time (IV-B and IV-C, after the build): %d min %.1f s\n", int(s / 60), s - 60 * int(s / 60) }'
 exit $status

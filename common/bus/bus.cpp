@@ -25,7 +25,9 @@ Channels::Channels(const std::string& p)
       sim_control(p + "SIM_CONTROL") {}
 
 std::string withRecvBuffer(const std::string& url, int64_t bytes) {
-  if (url.rfind("udpm://", 0) != 0 || url.find("recv_buf_size=") != std::string::npos || bytes <= 0) return url;
+  if ((url.rfind("udpm://", 0) != 0 && url.rfind("mpudpm://", 0) != 0) ||
+      url.find("recv_buf_size=") != std::string::npos || bytes <= 0)
+    return url;
   return url + (url.find('?') == std::string::npos ? "?" : "&") + "recv_buf_size=" + std::to_string(bytes);
 }
 

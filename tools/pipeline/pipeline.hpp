@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "bus/bus.hpp"
 #include "util/limits.hpp"
 
 namespace cocarry::pipeline {
@@ -45,6 +46,15 @@ struct PipelineOptions {
   // --partner: a partner suite file (tools/pipeline/partner_suite.hpp; "default": config/partner_suite.yaml),
   // reproduced against after each of its payloads' normal reproduction. Empty: none.
   std::string partner_suite;
+  // Payloads at once, each in its own private network namespace (demonstrations, training, reproduction); 0: one
+  // per core. More lockstep loops than cores starve each other: measured with 3 on 2 cores under heavy load, the
+  // plants' 0.5 s lockstep timeout fired (a demonstration free-running at real time is a broken one).
+  int jobs = 0;
+  // Internal (a worker of a parallel run): this payload only, from this scenario file, writing
+  // run_status_<m>kg.json; the parent plans, prepares and reports.
+  double worker_payload = -1;
+  std::string worker_scenario;
+  std::vector<std::string> argv;  // the command line, for the workers
 };
 
 /// Returns 0 when every stage ran and every target was met, 3 when it ran but a target was missed; throws with
