@@ -177,7 +177,7 @@ const ControllerOutput& WholeBodyController::tick(const ControllerInput& in) {
   Eigen::Vector3d xdot_d;
   if (!referenceVelocity(in, xdot_d)) return out_;
   const Vector6d xr = taskVelocity(xdot_d);
-  const Vector11d vn = nullSpaceVelocity(in.state);
+  const Vector11d vn = nullSpaceVelocity();
   const Vector11d v = solveWithLimits(in.state, xr, vn);
   // Command rate limit: no step in commanded velocity (also when resuming).
   v_prev_ = rateLimited(v, 1.0);
@@ -335,11 +335,12 @@ Vector6d WholeBodyController::taskVelocity(Eigen::Vector3d xdot_d) {
   return xr;
 }
 
-Vector11d WholeBodyController::nullSpaceVelocity(const RobotStateData& s) {
+Vector11d WholeBodyController::nullSpaceVelocity() {
   // Gradient ascent of sigma, arm joints only: the wheels get no null-space command.
   Vector11d vn = Vector11d::Zero();
   if (p_.nullspace && p_.k_n > 0) {
-    vn.tail<kNumArmJoints>() = p_.k_n * capability_.gradient(s.qArm(), &out_.capability);
+    // ws_ holds the forward pass of this state (safeToMove, or seed after it): the gradient needs no FK of its own.
+    vn.tail<kNumArmJoints>() = p_.k_n * capability_.gradient(ws_.arm, &out_.capability);
   } else {
     out_.capability = capability_.evaluate(ws_.arm);
   }

@@ -160,8 +160,8 @@ class WholeBodyController {
   bool referenceVelocity(const ControllerInput& in, Eigen::Vector3d& xdot_d);
   /// Limits and integrates the reference x_d; returns the task twist x_dot_r (eq. 3, orientation held).
   Vector6d taskVelocity(Eigen::Vector3d xdot_d);
-  /// Null space: v_N = k_N [0_4; grad sigma] (and the capability value of the state).
-  Vector11d nullSpaceVelocity(const RobotStateData& s);
+  /// Null space: v_N = k_N [0_4; grad sigma] (and the capability value of the state), from the forward pass in ws_.
+  Vector11d nullSpaceVelocity();
   /// Task solve with limits: J# x_dot_r + (I - J# J) v_N within the input bounds, pinning then scaling.
   Vector11d solveWithLimits(const RobotStateData& s, const Vector6d& xr, const Vector11d& vn);
 

@@ -1,23 +1,30 @@
 #include "model/arm_kinematics.hpp"
 
+#include <cmath>
+
 namespace cocarry {
 namespace {
-// Rodrigues rotation about a unit axis.
-inline Eigen::Matrix3d axisRotation(const Eigen::Vector3d& k, double angle) {
-  const double c = std::cos(angle), s = std::sin(angle), v = 1.0 - c;
-  Eigen::Matrix3d r;
-  r << k.x() * k.x() * v + c, k.x() * k.y() * v - k.z() * s, k.x() * k.z() * v + k.y() * s,
-      k.x() * k.y() * v + k.z() * s, k.y() * k.y() * v + c, k.y() * k.z() * v - k.x() * s,
-      k.x() * k.z() * v - k.y() * s, k.y() * k.z() * v + k.x() * s, k.z() * k.z() * v + c;
-  return r;
+inline Eigen::Matrix3d skew(const Eigen::Vector3d& k) {
+  Eigen::Matrix3d m;
+  m << 0, -k.z(), k.y(), k.z(), 0, -k.x(), -k.y(), k.x(), 0;
+  return m;
 }
 }  // namespace
 
 ArmKinematics::ArmKinematics(const RobotModel& model) : model_(model) {
   for (int i = 0; i < kNumArmJoints; ++i) {
-    origin_rot_[i] = model_.joints[i].origin.linear();
+    const Eigen::Matrix3d ro = model_.joints[i].origin.linear();
+    const Eigen::Matrix3d k = skew(model_.joints[i].axis);
+    b0_[i] = ro;
+    b1_[i] = ro * k;
+    b2_[i] = ro * k * k;
     origin_pos_[i] = model_.joints[i].origin.translation();
+    parent_axis_[i] = ro * model_.joints[i].axis;
   }
+  flange_rot_ = model_.last_link_to_flange.linear();
+  flange_pos_ = model_.last_link_to_flange.translation();
+  tool_rot_ = model_.last_link_to_tool.linear();
+  tool_pos_ = model_.last_link_to_tool.translation();
   double m = 0;
   Eigen::Vector3d first = Eigen::Vector3d::Zero();
   for (const auto& b : model_.tool_bodies) {
@@ -32,17 +39,25 @@ void ArmKinematics::forward(const Vector7d& q, ArmState& s) const {
   Eigen::Matrix3d r = Eigen::Matrix3d::Identity();
   Eigen::Vector3d p = Eigen::Vector3d::Zero();
   for (int i = 0; i < kNumArmJoints; ++i) {
+    const double sn = std::sin(q[i]), vc = 1.0 - std::cos(q[i]);
     p += r * origin_pos_[i];
-    r = r * origin_rot_[i];
     s.joint_pos[i] = p;
-    s.joint_axis[i] = r * model_.joints[i].axis;
-    r = r * axisRotation(model_.joints[i].axis, q[i]);
-    s.link_pose[i].linear() = r;
-    s.link_pose[i].translation() = p;
-    s.link_pose[i].makeAffine();
+    s.joint_axis[i] = r * parent_axis_[i];
+    const Eigen::Matrix3d local = b0_[i] + sn * b1_[i] + vc * b2_[i];
+    r = (r * local).eval();
+    auto& m = s.link_pose[i].matrix();
+    m.topLeftCorner<3, 3>() = r;
+    m.topRightCorner<3, 1>() = p;
+    m.row(3) << 0, 0, 0, 1;
   }
-  s.flange = s.link_pose[kNumArmJoints - 1] * model_.last_link_to_flange;
-  s.tool = s.link_pose[kNumArmJoints - 1] * model_.last_link_to_tool;
+  auto& f = s.flange.matrix();
+  f.topLeftCorner<3, 3>() = r * flange_rot_;
+  f.topRightCorner<3, 1>() = r * flange_pos_ + p;
+  f.row(3) << 0, 0, 0, 1;
+  auto& t = s.tool.matrix();
+  t.topLeftCorner<3, 3>() = r * tool_rot_;
+  t.topRightCorner<3, 1>() = r * tool_pos_ + p;
+  t.row(3) << 0, 0, 0, 1;
 }
 
 Eigen::Isometry3d ArmKinematics::flangePose(const Vector7d& q) const {
@@ -64,7 +79,8 @@ Matrix6x7d ArmKinematics::flangeJacobian(const ArmState& s) const {
   return pointJacobian(s, s.flange.translation());
 }
 
-Vector7d ArmKinematics::gravityTorques(const ArmState& s, const GravityOptions& opt) const {
+Vector7d ArmKinematics::gravityTorques(const ArmState& s, const GravityOptions& opt,
+                                       std::array<Eigen::Vector3d, kNumArmJoints>* lever) const {
   // tau_i = axis_i . ( sum_{j>=i} (c_j - p_i) x m_j g_up ) computed by a backward sweep of mass and first moment.
   const Eigen::Vector3d g_up(0, 0, opt.g);
   Vector7d tau;
@@ -83,7 +99,9 @@ Vector7d ArmKinematics::gravityTorques(const ArmState& s, const GravityOptions& 
     const PointMass& l = model_.joints[i].link;
     mass += l.mass;
     moment += l.mass * (s.link_pose[i] * l.com);
-    tau[i] = s.joint_axis[i].dot((moment - mass * s.joint_pos[i]).cross(g_up));
+    const Eigen::Vector3d h = moment - mass * s.joint_pos[i];
+    if (lever) (*lever)[i] = h;
+    tau[i] = s.joint_axis[i].dot(h.cross(g_up));
   }
   return tau;
 }

@@ -4,7 +4,9 @@
 //   sigma2 = f_g^T f_g / alpha,  f_g = (J_v^T)^+ tau_g   (end-effector force equivalent of the arm's own gravity)
 //   sigma  = w1 sigma1 - w2 sigma2,  and its gradient d sigma / d q_m.
 // J_v is the 3x7 linear flange Jacobian; u is a unit direction in the arm-base frame (the paper: vertical).
-// The gradient is by forward differences (step h); tests check it against a Richardson-extrapolated reference.
+// The gradient is analytic (derivation in force_capability.cpp), from the same single pass over the chain as the
+// value; tests check it against a Richardson-extrapolated central-difference reference. A forward-difference
+// gradient (step fd_step) is kept as the slow reference of benchmarks and tests.
 #include "model/arm_kinematics.hpp"
 
 namespace cocarry {
@@ -16,7 +18,7 @@ struct CapabilityParams {
   double w1 = 0.6;
   double w2 = 0.4;
   GravityOptions gravity{false, 0.0, kGravity};  // the arm's own gravity (tool excluded by default, as eq. 5)
-  double fd_step = 1e-7;                         // forward-difference step [rad]
+  double fd_step = 1e-7;                         // forward-difference step of gradientForwardDifference [rad]
 };
 
 struct CapabilityValue {
@@ -28,8 +30,12 @@ class ForceCapability {
   ForceCapability(const ArmKinematics& arm, const CapabilityParams& p);
   CapabilityValue evaluate(const Vector7d& q) const;
   CapabilityValue evaluate(const ArmState& s) const;
-  /// d sigma / d q by forward differences; also returns the value at q.
+  /// d sigma / d q, analytic; also returns the value at q.
   Vector7d gradient(const Vector7d& q, CapabilityValue* value = nullptr) const;
+  /// The same from a forward pass already done at q (no FK of its own).
+  Vector7d gradient(const ArmState& s, CapabilityValue* value = nullptr) const;
+  /// d sigma / d q by forward differences with step fd_step (8 evaluations): a reference, not for the loop.
+  Vector7d gradientForwardDifference(const Vector7d& q, CapabilityValue* value = nullptr) const;
   const CapabilityParams& params() const { return p_; }
 
  private:
