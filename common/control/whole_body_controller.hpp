@@ -110,7 +110,7 @@ struct ControllerOutput {
   CapabilityValue capability;
   double task_scale = 1, null_scale = 1;
   int pinned = 0;  // inputs held at a bound by the limit handling this tick
-  double sigma_min = 0;
+  double sigma_min = 0;  // smallest singular value of J W^-1/2 when below pinv.epsilon (it damps), else epsilon
   PolicyOutput policy;
 };
 

@@ -131,11 +131,12 @@ RestartResult runEm(const Eigen::MatrixXd& X, const Eigen::MatrixXd& feats, cons
   mStep(hardStats(X, feats, labels, k), n, reg, r.params);
 
   Eigen::VectorXd ll(n);
+  Eigen::MatrixXd resp(n, k);  // kept across iterations: the E-step then allocates no large workspace
   Stats st;
   int reseeds_done = 0;
   bool reseeded_last = false;
   for (int it = 0;; ++it) {
-    eStep(X, &feats, prepare(r.params.priors, r.params.means, r.params.covs), threads, ll, nullptr, &st);
+    eStep(X, &feats, prepare(r.params.priors, r.params.means, r.params.covs), threads, ll, &resp, &st);
     r.history.push_back(ll.mean());
     if (it > 0 && !reseeded_last &&
         std::abs(r.history[static_cast<size_t>(it)] - r.history[static_cast<size_t>(it - 1)]) < opt.tol) {

@@ -113,7 +113,8 @@ void logDensity(const Eigen::MatrixXd& X, Eigen::Index r0, Eigen::Index len, con
 }
 
 // E-step on rows [r0, r0 + len) (len <= kBlockRows): log-sum-exp over components, ll, responsibilities
-// written to resp rows [resp_r0, resp_r0 + len).
+// written to resp rows [resp_r0, resp_r0 + len). Every pass runs down a component's column of the block (Eigen's
+// packet exp and log), so the exponentials are vectorised, not one libm call per row and component.
 void processBlock(const Eigen::MatrixXd& X, Eigen::Index r0, Eigen::Index len, const Prepared& p, Workspace& ws,
                   Eigen::VectorXd& ll, Eigen::MatrixXd& resp, Eigen::Index resp_r0) {
   const Eigen::Index k = p.log_norm.size();
@@ -121,25 +122,30 @@ void processBlock(const Eigen::MatrixXd& X, Eigen::Index r0, Eigen::Index len, c
     logDensity(X, r0, len, p.chol[static_cast<size_t>(c)], p.means.col(c).data(), p.log_norm(c), ws,
                ws.logp.col(c).data());
   // Log-sum-exp per row. Terms more than 40 nats below the row maximum (relative weight < 4.3e-18, below
-  // double resolution of the sum) are set to exactly zero without evaluating exp.
+  // double resolution of the sum) are set to exactly zero.
   auto mx = ws.mx.head(len);
   mx = ws.logp.col(0).head(len).array();
   for (Eigen::Index c = 1; c < k; ++c) mx = mx.max(ws.logp.col(c).head(len).array());
-  const Eigen::Index lds = ws.logp.rows();
-  double* lp = ws.logp.data();
-  for (Eigen::Index n = 0; n < len; ++n) {
-    const double m = mx(n);
-    double sum = 0.0;
-    for (Eigen::Index c = 0; c < k; ++c) {
-      const double v = lp[c * lds + n] - m;
-      const double e = v > -40.0 ? std::exp(v) : 0.0;
-      lp[c * lds + n] = e;
-      sum += e;
+  auto sum = ws.sum.head(len);
+  auto v = ws.maha.head(len);
+  sum.setZero();
+  for (Eigen::Index c = 0; c < k; ++c) {
+    auto e = ws.logp.col(c).head(len).array();
+    v = e - mx;
+    e = v.exp();
+    double* __restrict ep = e.data();
+    const double* __restrict vp = v.data();
+    double* __restrict sp = sum.data();
+#pragma omp simd
+    for (Eigen::Index n = 0; n < len; ++n) {
+      ep[n] = vp[n] > -40.0 ? ep[n] : 0.0;
+      sp[n] += ep[n];
     }
-    ll(r0 + n) = m + std::log(sum);
-    const double inv = 1.0 / sum;
-    for (Eigen::Index c = 0; c < k; ++c) resp(resp_r0 + n, c) = lp[c * lds + n] * inv;
   }
+  ll.segment(r0, len).array() = mx + sum.log();
+  sum = sum.inverse();
+  for (Eigen::Index c = 0; c < k; ++c)
+    resp.col(c).segment(resp_r0, len).array() = ws.logp.col(c).head(len).array() * sum;
 }
 
 // One chunk: blocks of E-step, then the chunk's statistics by three small matrix products.

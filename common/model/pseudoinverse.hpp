@@ -10,18 +10,25 @@
 
 namespace cocarry {
 
+//
+// Cost: whether s_min >= epsilon is decided by a Cholesky factorisation of J W^-1 J^T - epsilon^2 I (it succeeds iff
+// that matrix is positive definite, i.e. s_min > epsilon); only when it fails is s_min computed (6x6 eigenvalues),
+// since only then does it set the damping. The pseudoinverse is the same either way.
 struct PinvOptions {
   double epsilon = 0.02;     // singular-value threshold where damping starts [same units as J W^-1/2]
   double lambda_max = 0.04;  // maximal damping
 };
 
 struct PinvResult {
-  double sigma_min = 0;  // smallest singular value of J W^-1/2
-  double lambda2 = 0;    // damping used
+  // Smallest singular value of J W^-1/2 when it is below epsilon (or with exact_sigma_min); above epsilon, where J# is
+  // undamped, it is reported as epsilon (a lower bound).
+  double sigma_min = 0;
+  double lambda2 = 0;  // damping used
 };
 
 template <int Rows, int Cols>
 PinvResult weightedPinv(const Eigen::Matrix<double, Rows, Cols>& j, const Eigen::Matrix<double, Cols, 1>& w_diag,
-                        const PinvOptions& opt, Eigen::Matrix<double, Cols, Rows>& j_pinv);
+                        const PinvOptions& opt, Eigen::Matrix<double, Cols, Rows>& j_pinv,
+                        bool exact_sigma_min = false);  // true: s_min also above epsilon (costs an eigensolve)
 
 }  // namespace cocarry

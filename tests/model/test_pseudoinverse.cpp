@@ -49,3 +49,37 @@ TEST(WeightedPinv, StaysBoundedAtASingularity) {
   EXPECT_LE(svd.singularValues()(0), 1.0 / (2 * opt.lambda_max) + 1e-9);
   EXPECT_TRUE(jp.allFinite());
 }
+
+TEST(WeightedPinv, CholeskyThresholdTestGivesTheSamePseudoinverseAsTheEigensolve) {
+  // Configurations from well-conditioned to singular (joints 2, 4, 6 pulled towards the stretched arm), so that the
+  // damping threshold is crossed. The fast path decides s_min >= epsilon by a Cholesky factorisation of
+  // J W^-1 J^T - epsilon^2 I; J# must equal the one with the exact s_min to rounding (1e-12 relative: 6x6
+  // factorisations of a matrix with entries ~1 and condition <= 1 / epsilon^2 = 2500).
+  const WmmKinematics k(test::model());
+  std::mt19937_64 rng(8);
+  const Vector7d w = (Vector7d() << 1, 1, 1, 1, 2, 2, 2).finished();
+  int damped = 0, undamped = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    Vector7d q = test::randomArm(rng);
+    const double shrink = std::pow(10.0, -4.0 * (trial % 10) / 9.0);  // 1 .. 1e-4
+    q[1] *= shrink;
+    q[3] *= shrink;
+    q[5] *= shrink;
+    WmmState s;
+    k.compute(PlatformPose{}, q, s);
+    Eigen::Matrix<double, 7, 6> jf, je;  // the arm alone (6x7): the stretched arm is singular
+    const PinvResult rf = weightedPinv<6, 7>(s.arm_jacobian_base, w, PinvOptions{}, jf);
+    const PinvResult re = weightedPinv<6, 7>(s.arm_jacobian_base, w, PinvOptions{}, je, true);
+    EXPECT_LT((jf - je).norm(), 1e-12 * std::max(1.0, je.norm())) << "trial " << trial;
+    EXPECT_NEAR(rf.lambda2, re.lambda2, 1e-15);
+    if (re.sigma_min < PinvOptions{}.epsilon) {
+      ++damped;
+      EXPECT_EQ(rf.sigma_min, re.sigma_min);
+    } else {
+      ++undamped;
+      EXPECT_EQ(rf.sigma_min, PinvOptions{}.epsilon);
+    }
+  }
+  EXPECT_GT(damped, 0);
+  EXPECT_GT(undamped, 0);
+}
