@@ -45,12 +45,15 @@ void BM_FitGmm_4000x4_K12(benchmark::State& state) {
   o.restarts = static_cast<int>(state.range(0));
   o.seed = 0;
   int iterations = 0;
+  double ll = 0;
   for (auto _ : state) {
     const GmmFitResult r = fitGmm(x, o);
     iterations = r.status.iterations;
+    ll = r.status.mean_log_likelihood;
     benchmark::DoNotOptimize(r.status.mean_log_likelihood);
   }
   state.counters["em_iters"] = iterations;
+  state.counters["mean_ll"] = ll;  // [nats/sample], for tools/bench_vs_sklearn.py
 }
 BENCHMARK(BM_FitGmm_4000x4_K12)->ArgName("restarts")->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond)->UseRealTime();
 

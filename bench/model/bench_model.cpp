@@ -89,12 +89,13 @@ void BM_WeightedPinvAndProjector(benchmark::State& st) {
   size_t i = 0;
   for (auto _ : st) {
     const Matrix6x11d& j = js[i++ & 255];
-    weightedPinv<6, 11>(j, w, PinvOptions{}, jp);
+    weightedPinv<6, 11>(j, w, PinvOptions{}, jp, st.range(0) != 0);
     Matrix11d n = Matrix11d::Identity() - jp * j;
     benchmark::DoNotOptimize(n.data());
   }
 }
-BENCHMARK(BM_WeightedPinvAndProjector);
+// exact_sigma_min 1: the previous cost (an eigensolve every call); 0: the controller's (Cholesky threshold test).
+BENCHMARK(BM_WeightedPinvAndProjector)->ArgName("exact_sigma_min")->Arg(0)->Arg(1);
 
 void BM_SigmaAndGradient(benchmark::State& st) {
   const ArmKinematics arm(model());
@@ -107,6 +108,19 @@ void BM_SigmaAndGradient(benchmark::State& st) {
   }
 }
 BENCHMARK(BM_SigmaAndGradient);
+
+// The previous scheme, kept as the reference: forward differences, 8 evaluations of sigma (8 FK passes).
+void BM_SigmaAndGradientForwardDifference(benchmark::State& st) {
+  const ArmKinematics arm(model());
+  const ForceCapability fc(arm, CapabilityParams{});
+  size_t i = 0;
+  for (auto _ : st) {
+    CapabilityValue v;
+    Vector7d g = fc.gradientForwardDifference(configs()[i++ & 255], &v);
+    benchmark::DoNotOptimize(g.data());
+  }
+}
+BENCHMARK(BM_SigmaAndGradientForwardDifference);
 
 // One whole 1 kHz step: FK, 6x11 Jacobian, admittance, weighted pinv, sigma gradient, null-space projection,
 // limit handling and rate limiting. The state follows the command (kinematic integration), as on the robot.

@@ -126,19 +126,18 @@ void processBlock(const Eigen::MatrixXd& X, Eigen::Index r0, Eigen::Index len, c
   auto mx = ws.mx.head(len);
   mx = ws.logp.col(0).head(len).array();
   for (Eigen::Index c = 1; c < k; ++c) mx = mx.max(ws.logp.col(c).head(len).array());
+  // exp is monotonic, so exp(v) > exp(-40) is the cut (exp's last-ulp error only matters at weight 4e-18).
+  constexpr double kCut = 4.248354255291588995e-18;  // exp(-40)
   auto sum = ws.sum.head(len);
-  auto v = ws.maha.head(len);
   sum.setZero();
   for (Eigen::Index c = 0; c < k; ++c) {
     auto e = ws.logp.col(c).head(len).array();
-    v = e - mx;
-    e = v.exp();
+    e = (e - mx).exp();
     double* __restrict ep = e.data();
-    const double* __restrict vp = v.data();
     double* __restrict sp = sum.data();
 #pragma omp simd
     for (Eigen::Index n = 0; n < len; ++n) {
-      ep[n] = vp[n] > -40.0 ? ep[n] : 0.0;
+      ep[n] = ep[n] > kCut ? ep[n] : 0.0;
       sp[n] += ep[n];
     }
   }

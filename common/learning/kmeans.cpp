@@ -10,13 +10,35 @@
 namespace cocarry::learning {
 namespace {
 
-// Squared distances of every point (column of X) to every centre (column of C): returns K x N.
-void squaredDistances(const Eigen::MatrixXd& X, const Eigen::VectorXd& x_sq, const Eigen::MatrixXd& C,
-                      Eigen::MatrixXd& out) {
-  out.noalias() = -2.0 * C.transpose() * X;
-  out.colwise() += C.colwise().squaredNorm().transpose();
-  out.rowwise() += x_sq.transpose();
-  out = out.cwiseMax(0.0);
+// Nearest centre (the lowest index among ties) of every point and its squared distance, by direct differences:
+// points and centres are columns and D is small, so one pass beats a K x N distance matrix from a product.
+// Returns whether any label changed.
+bool assignNearest(const Eigen::MatrixXd& X, const Eigen::MatrixXd& C, std::vector<int>& labels,
+                   Eigen::VectorXd& min_d) {
+  const Eigen::Index d = X.rows(), n = X.cols(), k = C.cols();
+  const double* c = C.data();
+  bool changed = false;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double* x = X.data() + i * d;
+    double best = std::numeric_limits<double>::infinity();
+    int best_c = 0;
+    for (Eigen::Index cc = 0; cc < k; ++cc) {
+      const double* cp = c + cc * d;
+      double s = 0.0;
+      for (Eigen::Index j = 0; j < d; ++j) {
+        const double t = x[j] - cp[j];
+        s += t * t;
+      }
+      if (s < best) {
+        best = s;
+        best_c = static_cast<int>(cc);
+      }
+    }
+    min_d(i) = best;
+    if (labels[static_cast<size_t>(i)] != best_c) changed = true;
+    labels[static_cast<size_t>(i)] = best_c;
+  }
+  return changed;
 }
 
 // Index drawn with probability proportional to weights (uniform if all weights are zero).
@@ -82,21 +104,12 @@ KMeansResult kmeans(const Eigen::MatrixXd& points, int k, std::mt19937_64& rng, 
   const Eigen::VectorXd mean = points.rowwise().mean();
   const double mean_var = (points.colwise() - mean).squaredNorm() / static_cast<double>(n * d);
   const double shift_tol = options.tol * mean_var;
-  const Eigen::VectorXd x_sq = points.colwise().squaredNorm().transpose();
-  Eigen::MatrixXd dist(k, n);
   Eigen::VectorXd min_d(n);
   Eigen::MatrixXd sums(d, k);
   Eigen::VectorXd counts(k);
   for (int it = 0; it < std::max(1, options.max_iterations); ++it) {
     res.iterations = it + 1;
-    squaredDistances(points, x_sq, res.centers, dist);
-    bool changed = false;
-    for (Eigen::Index i = 0; i < n; ++i) {
-      Eigen::Index best = 0;
-      min_d(i) = dist.col(i).minCoeff(&best);
-      if (res.labels[static_cast<size_t>(i)] != static_cast<int>(best)) changed = true;
-      res.labels[static_cast<size_t>(i)] = static_cast<int>(best);
-    }
+    bool changed = assignNearest(points, res.centers, res.labels, min_d);
     sums.setZero();
     counts.setZero();
     for (Eigen::Index i = 0; i < n; ++i) {
@@ -132,13 +145,8 @@ KMeansResult kmeans(const Eigen::MatrixXd& points, int k, std::mt19937_64& rng, 
     }
   }
   // Final assignment and inertia for the final centres.
-  squaredDistances(points, x_sq, res.centers, dist);
-  res.inertia = 0.0;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    Eigen::Index best = 0;
-    res.inertia += dist.col(i).minCoeff(&best);
-    res.labels[static_cast<size_t>(i)] = static_cast<int>(best);
-  }
+  assignNearest(points, res.centers, res.labels, min_d);
+  res.inertia = min_d.sum();
   return res;
 }
 

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "model/fast_trig.hpp"
+
 namespace cocarry {
 namespace {
 inline Eigen::Matrix3d skew(const Eigen::Vector3d& k) {
@@ -38,12 +40,14 @@ ArmKinematics::ArmKinematics(const RobotModel& model) : model_(model) {
 void ArmKinematics::forward(const Vector7d& q, ArmState& s) const {
   Eigen::Matrix3d r = Eigen::Matrix3d::Identity();
   Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  double sn[kNumArmJoints], cs[kNumArmJoints];
+  for (int i = 0; i < kNumArmJoints; ++i) fastSinCos(q[i], sn[i], cs[i]);  // independent: they overlap
   for (int i = 0; i < kNumArmJoints; ++i) {
-    const double sn = std::sin(q[i]), vc = 1.0 - std::cos(q[i]);
+    const double vc = 1.0 - cs[i];
     p += r * origin_pos_[i];
     s.joint_pos[i] = p;
     s.joint_axis[i] = r * parent_axis_[i];
-    const Eigen::Matrix3d local = b0_[i] + sn * b1_[i] + vc * b2_[i];
+    const Eigen::Matrix3d local = b0_[i] + sn[i] * b1_[i] + vc * b2_[i];
     r = (r * local).eval();
     auto& m = s.link_pose[i].matrix();
     m.topLeftCorner<3, 3>() = r;

@@ -1,5 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <limits>
+#include <vector>
+
+#include "model/fast_trig.hpp"
+
 #include "test_util.hpp"
 
 using namespace cocarry;
@@ -93,4 +98,19 @@ TEST(ArmKinematics, PayloadTorqueIsJacobianTransposeOfItsWeight) {
   const Matrix6x7d jt = arm.pointJacobian(s, s.tool.translation());
   const Vector7d expected = jt.topRows<3>().transpose() * Eigen::Vector3d(0, 0, 3.0 * 9.81);
   EXPECT_LT((d - expected).norm(), 1e-12);
+}
+
+TEST(FastSinCos, AgreesWithLibmToAFewUlp) {
+  // Reduction error ~ |n| 2^-86 plus kernel error < 1 ulp plus libm's own < 1 ulp: 4 eps absolute for results of
+  // magnitude <= 1. Covers the joint range, many turns of a continuous joint, quadrant boundaries, the fallback.
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> u(-50.0, 50.0);
+  std::vector<double> xs{0.0, -0.0, M_PI / 4, M_PI / 2, M_PI, -M_PI, 3 * M_PI / 2, 2 * M_PI, 1e-300, 1e4, -9.9e4, 2e5};
+  for (int i = 0; i < 20000; ++i) xs.push_back(u(rng));
+  for (const double x : xs) {
+    double s = 0, c = 0;
+    fastSinCos(x, s, c);
+    EXPECT_NEAR(s, std::sin(x), 4 * std::numeric_limits<double>::epsilon()) << x;
+    EXPECT_NEAR(c, std::cos(x), 4 * std::numeric_limits<double>::epsilon()) << x;
+  }
 }
