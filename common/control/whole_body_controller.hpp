@@ -109,7 +109,7 @@ struct ControllerOutput {
   Eigen::Vector3d x = Eigen::Vector3d::Zero(), xdot = Eigen::Vector3d::Zero(), x_ref = Eigen::Vector3d::Zero();
   CapabilityValue capability;
   double task_scale = 1, null_scale = 1;
-  int pinned = 0;  // inputs held at a bound by the limit handling this tick
+  int pinned = 0;        // inputs held at a bound by the limit handling this tick
   double sigma_min = 0;  // smallest singular value of J W^-1/2 when below pinv.epsilon (it damps), else epsilon
   PolicyOutput policy;
 };

@@ -39,9 +39,9 @@ Vector7d ForceCapability::gradient(const Vector7d& q, CapabilityValue* value) co
 //
 // Column derivatives of the geometric Jacobian (q_i rotates everything beyond joint i about z_i):
 //   dJ_k/dq_i = z_i x J_k  (i <= k),    dJ_k/dq_i = z_k x J_i  (i > k)
-// (for i < k both z_k and p_e - p_k rotate with joint i; the i = k case has dz_k = 0, d(p_e - p_k) = z_k x (p_e - p_k)).
-// Gravity torques: for k > i, z_k and h_k rotate about z_i, so d tau_k/dq_i = z_i . ((z_k x h_k) x g); for k <= i,
-// only the masses beyond joint i move: dh_k/dq_i = z_i x h_i and d tau_k/dq_i = z_k . ((z_i x h_i) x g).
+// (for i < k both z_k and p_e - p_k rotate with joint i; the i = k case has dz_k = 0, d(p_e - p_k) = z_k x (p_e -
+// p_k)). Gravity torques: for k > i, z_k and h_k rotate about z_i, so d tau_k/dq_i = z_i . ((z_k x h_k) x g); for k <=
+// i, only the masses beyond joint i move: dh_k/dq_i = z_i x h_i and d tau_k/dq_i = z_k . ((z_i x h_i) x g).
 //
 // sigma1 = 1/S, S = sum_k a_k^2, a_k = w_k u.J_k:  d sigma1 = -2 sigma1^2 sum_k a_k w_k u . dJ_k.
 // sigma2 = |f|^2/alpha, f = A^-1 J tau, A = J J^T: with y = A^-1 f, r = tau - J^T f, s = J^T y,
