@@ -41,6 +41,9 @@ gmm_model_t toMessage(const learning::GmmModel& m, int64_t utime) {
   g.num_demonstrations = m.num_demonstrations;
   g.mean_log_likelihood = m.mean_log_likelihood;
   g.impedance_form = static_cast<int8_t>(m.impedance_form);
+  g.anomaly_threshold = m.anomaly_threshold;
+  g.anomaly_nll_threshold = m.anomaly_nll_threshold;
+  for (int i = 0; i < 3; ++i) g.force_spread[i] = m.force_spread[i];
   return g;
 }
 
@@ -70,6 +73,9 @@ learning::GmmModel fromMessage(const gmm_model_t& g) {
   m.num_demonstrations = g.num_demonstrations;
   m.mean_log_likelihood = g.mean_log_likelihood;
   m.impedance_form = g.impedance_form;
+  m.anomaly_threshold = g.anomaly_threshold;
+  m.anomaly_nll_threshold = g.anomaly_nll_threshold;
+  m.force_spread = Eigen::Vector3d(g.force_spread[0], g.force_spread[1], g.force_spread[2]);
   m.validate();
   return m;
 }

@@ -1,8 +1,90 @@
 #include "control/reproduction.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace cocarry {
+
+const char* partnerEventName(int event) {
+  switch (event) {
+    case kEventNone:
+      return "none";
+    case kEventStopped:
+      return "partner_stopped";
+    case kEventReleased:
+      return "partner_released";
+    case kEventImpulse:
+      return "partner_impulse";
+    case kEventPushing:
+      return "partner_pushing";
+    case kEventCapacity:
+      return "capacity_exceeded";
+    default:
+      return "?";
+  }
+}
+
+PhaseEstimator::PhaseEstimator(double force_ref, double rate_max, double tau, double dt)
+    : force_ref_(force_ref), rate_max_(rate_max), alpha_(1.0 - std::exp(-dt / tau)) {
+  if (!(force_ref > 0) || !(rate_max >= 1) || !(tau > 0) || !(dt > 0) || !std::isfinite(force_ref + rate_max + tau))
+    throw InputError("phase estimator: force_ref > 0, rate_max >= 1, tau > 0 and dt > 0 required");
+}
+
+double PhaseEstimator::update(double f_along) {
+  if (!std::isfinite(f_along)) f_along = 0;
+  const double target = std::clamp(1.0 + f_along / force_ref_, 0.0, rate_max_);
+  rate_ += alpha_ * (target - rate_);
+  return rate_;
+}
+
+PartnerMonitor::PartnerMonitor(const ReproductionParams& p, double dt)
+    : p_(p), dt_(dt), score_(p.hysteresis), capacity_([&] {
+        learning::HysteresisParams h = p.hysteresis;
+        h.clear_ratio = p.capacity_clear_ratio / p.capacity_ratio;
+        return h;
+      }()) {}
+
+int PartnerMonitor::update(const MonitorInput& in) {
+  const bool cap = capacity_.update(in.torque_ratio / p_.capacity_ratio);
+  const bool anomalous = score_.update(in.ratio);
+  stop_t_ = in.stopped ? stop_t_ + dt_ : 0.0;
+  const int before = event_;
+  if (cap) {
+    event_ = kEventCapacity;
+  } else if (event_ == kEventCapacity) {
+    event_ = kEventNone;
+  }
+  if (event_ != kEventCapacity) {
+    if (anomalous) {
+      if (event_ == kEventNone || event_ == kEventStopped) {
+        // Classified when raised: the part of the residual that dominates says what the partner did.
+        if (in.support_residual > 0 && in.support_residual >= in.horizontal_residual)
+          event_ = kEventReleased;
+        else if (event_ == kEventStopped)
+          event_ = kEventStopped;  // holding back against a stopped robot: still the stop
+        else
+          event_ = in.horizontal_force >= p_.impulse_force_n ? kEventImpulse : kEventPushing;
+      } else if (event_ == kEventImpulse && event_t_ + dt_ > p_.impulse_max_s) {
+        event_ = kEventPushing;  // an impulse that lasts is a push
+      }
+    } else if (event_ == kEventStopped) {
+      // The stop ends when the partner walks on: the stop rule fails for the clearing time.
+      stop_clear_ = in.stopped ? 0 : stop_clear_ + 1;
+      if (stop_clear_ >= p_.hysteresis.off_ticks) event_ = kEventNone;
+    } else if (event_ != kEventNone) {
+      event_ = kEventNone;
+    }
+    if (event_ == kEventNone && stop_t_ >= p_.stop_detect_s) {
+      event_ = kEventStopped;
+      stop_clear_ = 0;
+    }
+  }
+  if (event_ != before && !(before == kEventImpulse && event_ == kEventPushing))
+    event_t_ = 0;
+  else
+    event_t_ += dt_;
+  return event_;
+}
 
 void ReproductionParams::validate() const {
   if (!(tolerance_z > 0) || !(tolerance_xy > 0)) throw InputError("reproduction tolerances must be positive");
@@ -12,6 +94,29 @@ void ReproductionParams::validate() const {
     throw InputError("reproduction timeout_factor must be positive");
   if (!(carry_input_noise >= 0) || !std::isfinite(carry_input_noise))
     throw InputError("reproduction carry_input_noise must be >= 0 [m]");
+  const auto pos = [](double v, const char* what) {
+    if (!(v > 0) || !std::isfinite(v)) throw InputError(std::string("reproduction ") + what + " must be positive");
+  };
+  pos(follow_force_ref, "follow_force_ref");
+  pos(follow_tau, "follow_tau");
+  if (!(follow_rate_max >= 1) || !std::isfinite(follow_rate_max))
+    throw InputError("reproduction follow_rate_max must be >= 1");
+  pos(stop_rate, "stop_rate");
+  pos(stop_detect_s, "stop_detect_s");
+  pos(stop_speed, "stop_speed");
+  pos(impulse_force_n, "impulse_force_n");
+  pos(impulse_max_s, "impulse_max_s");
+  pos(capacity_ratio, "capacity_ratio");
+  pos(capacity_clear_ratio, "capacity_clear_ratio");
+  if (capacity_clear_ratio >= capacity_ratio)
+    throw InputError("reproduction capacity_clear_ratio must be below capacity_ratio");
+  pos(hold_stiffness, "hold_stiffness");
+  pos(return_stiffness, "return_stiffness");
+  pos(force_bound, "force_bound");
+  pos(descent_speed, "descent_speed");
+  if (!(safe_height >= 0) || !std::isfinite(safe_height)) throw InputError("reproduction safe_height must be >= 0");
+  hysteresis.validate();
+  scorer.validate();
 }
 
 namespace {
@@ -43,6 +148,11 @@ ReproductionPolicy::ReproductionPolicy(const StageModels& models, const Reproduc
     requireShape(*models_.lower, 1, 1, true, "lower");
     lower_force_.emplace(*models_.lower);
   }
+  if (p_.follow) phase_.emplace(p_.follow_force_ref, p_.follow_rate_max, p_.follow_tau, kControlDt);
+  if (p_.monitor && models_.complete()) {
+    scorer_.emplace(*models_.lift, *models_.carry, *models_.lower, p_.scorer);
+    monitor_.emplace(p_, kControlDt);
+  }
 }
 
 void ReproductionPolicy::enter(int stage, const PolicyInput& in) {
@@ -56,11 +166,16 @@ void ReproductionPolicy::enter(int stage, const PolicyInput& in) {
 }
 
 void ReproductionPolicy::start(const PolicyInput& in) {
+  z0_ = in.x.z();
+  if (phase_) phase_->reset();
   enter(lift_force_ ? kReproLift : carry_gmr_ ? kReproCarry : lower_force_ ? kReproLower : kReproDone, in);
 }
 
 PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
   PolicyOutput out;
+  // A stage's time-out does not run while the partner holds the task up (stopped, released, pushing): the task
+  // resumes where it was.
+  if (event() != kEventNone) stage_start_t_ += kControlDt;
   const double t = in.t - stage_start_t_;
   const bool z_rest = p_.settle_speed == 0 || std::abs(in.xdot.z()) <= p_.settle_speed;
   const bool xy_rest = p_.settle_speed == 0 || in.xdot.head<2>().norm() <= p_.settle_speed;
@@ -119,13 +234,98 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
       out.fallback = qi.fallback;
       out.stage_max = p_.timeout_factor * m.duration_s;
       out.target = m.target + Eigen::Vector3d(xy_shift_.x(), xy_shift_.y(), 0);
+      const Eigen::Vector2d d = m.target.head<2>() - m.start.head<2>();
+      out.phase = d.squaredNorm() > 0 ? (in2_ - m.start.head<2>()).dot(d) / d.squaredNorm() : 1.0;
+      if (phase_) {
+        // Along the learned direction (GMR's, or the path's where GMR gives almost none, as at rest).
+        const Eigen::Vector2d dir = out2_.norm() > 1e-3 ? Eigen::Vector2d(out2_.normalized())
+                                    : d.norm() > 0      ? Eigen::Vector2d(d.normalized())
+                                                        : Eigen::Vector2d::Zero();
+        out.phase_rate = phase_->update(in.force.head<2>().dot(dir));
+        out.xdot_ff.head<2>() *= out.phase_rate;
+      }
       break;
     }
     default:
       out.done = true;
       break;
   }
+  if (stage_ == kReproLift || stage_ == kReproLower) {
+    const auto& m = stage_ == kReproLift ? *models_.lift : *models_.lower;
+    const double dz = m.target.z() - m.start.z();
+    out.phase = std::abs(dz) > 0 ? (in.x.z() - z_shift_ - m.start.z()) / dz : 1.0;
+  }
+  if (monitor_ && stage_ >= kReproLift && stage_ <= kReproLower) react(in, out);
   return out;
+}
+
+void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
+  learning::TaskSample ts;
+  ts.stage = stage_;
+  ts.x = in.x - Eigen::Vector3d(xy_shift_.x(), xy_shift_.y(), z_shift_);
+  ts.support = -in.force.z();
+  ts.horizontal = in.force.head<2>();
+  const learning::AnomalyValue& v = scorer_->score(ts);
+  out.anomaly_score = v.residual;
+  out.anomaly_nll = v.nll;
+  out.anomaly_threshold = scorer_->threshold(stage_);
+  out.anomaly_nll_threshold = scorer_->nllThreshold(stage_);
+  MonitorInput mi;
+  if (out.anomaly_threshold > 0) mi.ratio = v.residual / out.anomaly_threshold;
+  // The NLL counts in nats over its threshold: one nat above it is as far over as the residual at its threshold.
+  if (out.anomaly_nll_threshold != 0) mi.ratio = std::max(mi.ratio, 1.0 + (v.nll - out.anomaly_nll_threshold));
+  mi.support_residual = scorer_->supportResidual();
+  mi.horizontal_residual = scorer_->horizontalResidual();
+  mi.horizontal_force = ts.horizontal.norm();
+  mi.torque_ratio = in.torque_ratio;
+  if (stage_ == kReproCarry && out.phase > 0.02 && out.phase < 0.95) {
+    const auto& m = *models_.carry;
+    const Eigen::Vector2d d = m.target.head<2>() - m.start.head<2>();
+    const Eigen::Vector2d dir = d.norm() > 0 ? Eigen::Vector2d(d.normalized()) : Eigen::Vector2d::Zero();
+    mi.stopped = phase_ ? out.phase_rate < p_.stop_rate
+                        : in.xdot.head<2>().norm() < p_.stop_speed && in.force.head<2>().dot(dir) < 0;
+  }
+  const int ev = monitor_->update(mi);
+  out.event = ev;
+  if (ev != last_event_) hold_ = in.x;  // where the reaction begins
+  last_event_ = ev;
+  const double safe_z = z0_ + p_.safe_height;
+  const auto descend = [&] {
+    if (hold_.z() > safe_z) hold_.z() = std::max(safe_z, hold_.z() - p_.descent_speed * kControlDt);
+  };
+  switch (ev) {
+    case kEventStopped:
+      // The partner stands still: so does the task (following: the pace estimate is already near 0).
+      out.xdot_ff.head<2>().setZero();
+      break;
+    case kEventReleased:
+      // The whole load on the robot: hold where the release began (a virtual spring in the admittance, so the
+      // reference keeps its velocity: no step), or, without torque margin, descend under control to the safe height.
+      if (in.torque_ratio >= p_.capacity_clear_ratio) descend();
+      out.compliant = {true, true, true};
+      out.xdot_ff.setZero();
+      out.force_offset = -in.force + p_.hold_stiffness * (hold_ - in.x);
+      break;
+    case kEventImpulse:
+    case kEventPushing: {
+      // Yield to at most force_bound of the push and spring back to where it began: not carried off by it.
+      const Eigen::Vector2d f = in.force.head<2>();
+      const Eigen::Vector2d fb = f.norm() > p_.force_bound ? Eigen::Vector2d(f * (p_.force_bound / f.norm())) : f;
+      out.compliant[0] = out.compliant[1] = true;
+      out.xdot_ff.head<2>().setZero();
+      out.force_offset.head<2>() = -f + fb + p_.return_stiffness * (hold_.head<2>() - in.x.head<2>());
+      break;
+    }
+    case kEventCapacity:
+      // The arm is at its torque limit: the slowest controlled descent, horizontal motion held.
+      descend();
+      out.compliant = {true, true, true};
+      out.xdot_ff.setZero();
+      out.force_offset = -in.force + p_.hold_stiffness * (hold_ - in.x);
+      break;
+    default:
+      break;
+  }
 }
 
 }  // namespace cocarry

@@ -15,6 +15,7 @@
 #include <optional>
 
 #include "control/whole_body_controller.hpp"
+#include "learning/anomaly.hpp"
 #include "learning/gmr.hpp"
 #include "learning/stiffness.hpp"
 
@@ -49,7 +50,84 @@ struct ReproductionParams {
   /// lift, horizontally held, does not, so queried at the absolute position the position->velocity GMR would start
   /// behind the demonstrated start and creep.
   bool carry_stage_frame = true;
+
+  // Following the partner (docs/partner.md). false: the carry's pace is GMR's alone (the fixed timetable of the
+  // demonstrations, kept for comparison).
+  bool follow = false;
+  double follow_force_ref = 10.0;  ///< force along the path that doubles (or stops) the carry's pace [N]
+  double follow_rate_max = 2.0;    ///< pace bound relative to the demonstrations [-]
+  double follow_tau = 0.1;         ///< pace estimate's time constant [s]
+  // Detection and reactions.
+  bool monitor = true;                   ///< score, classify and react (needs calibrated models)
+  learning::HysteresisParams hysteresis;
+  learning::TaskAnomalyOptions scorer;
+  double stop_rate = 0.2;          ///< following: pace below this mid-carry for stop_detect_s is partner_stopped [-]
+  double stop_detect_s = 0.1;      ///< [s]
+  double stop_speed = 0.02;        ///< fixed timetable: flange slower than this against the partner's force [m/s]
+  double impulse_force_n = 40.0;   ///< horizontal force at or above this is an impulse, below it a push [N]
+  double impulse_max_s = 0.5;      ///< an impulse lasting longer is a push [s]
+  double capacity_ratio = 0.95;    ///< |tau| / limit at or above this is capacity_exceeded [-]
+  double capacity_clear_ratio = 0.9;  ///< ... and below this for hysteresis.off_ticks clears it [-]
+  double hold_stiffness = 200.0;   ///< virtual spring to the held position in the admittance [N/m]
+  double return_stiffness = 100.0; ///< push / impulse: spring back to where it began [N/m]
+  double force_bound = 30.0;       ///< push / impulse: horizontal force passed to the admittance [N]
+  double descent_speed = 0.05;     ///< controlled descent (released without margin, capacity) [m/s]
+  double safe_height = 0.05;       ///< descent ends this far above the lift's start height [m]
   void validate() const;
+};
+
+/// The carry's pace from the interaction force: rate -> clamp(1 + f_along / force_ref, 0, rate_max), first-order
+/// with time constant tau; f_along is the measured force along the learned direction (the partner pulling ahead
+/// > 0, holding back < 0).
+class PhaseEstimator {
+ public:
+  PhaseEstimator(double force_ref, double rate_max, double tau, double dt);
+  double update(double f_along);
+  double rate() const { return rate_; }
+  void reset(double rate = 1.0) { rate_ = rate; }
+
+ private:
+  double force_ref_, rate_max_, alpha_;
+  double rate_ = 1.0;
+};
+
+/// Partner events (task_status_t EVENT_*), named by partnerEventName.
+enum PartnerEvent : int {
+  kEventNone = 0,
+  kEventStopped = 1,
+  kEventReleased = 2,
+  kEventImpulse = 3,
+  kEventPushing = 4,
+  kEventCapacity = 5,
+};
+const char* partnerEventName(int event);
+
+/// What the classifier sees at one tick.
+struct MonitorInput {
+  double ratio = 0;               ///< anomaly score / threshold (residual and NLL, the larger) [-]
+  double support_residual = 0;    ///< signed, > 0: more support needed than learned [sigma]
+  double horizontal_residual = 0; ///< [sigma]
+  double horizontal_force = 0;    ///< |f_xy| [N]
+  double torque_ratio = 0;        ///< [-]
+  bool stopped = false;           ///< the stop rule holds (pace or speed against force) this tick
+};
+
+/// The event state machine: the score's hysteresis raises and clears; the event is classified when raised (and an
+/// impulse that lasts becomes a push); capacity and stop have their own rules. One event at a time, capacity first.
+class PartnerMonitor {
+ public:
+  PartnerMonitor(const ReproductionParams& p, double dt);
+  int update(const MonitorInput& in);
+  int event() const { return event_; }
+  double eventTime() const { return event_t_; }  ///< time since the event began [s]
+
+ private:
+  ReproductionParams p_;
+  double dt_;
+  learning::HysteresisDetector score_, capacity_;
+  int event_ = kEventNone;
+  double event_t_ = 0, stop_t_ = 0;
+  int stop_clear_ = 0;
 };
 
 /// The learned models of the three stages (any may be missing; the policy then refuses to start that stage).
@@ -65,6 +143,7 @@ class ReproductionPolicy : public TaskPolicy {
   void start(const PolicyInput& in) override;
   PolicyOutput update(const PolicyInput& in) override;
   int stage() const { return stage_; }
+  int event() const { return monitor_ ? monitor_->event() : kEventNone; }
 
  private:
   void enter(int stage, const PolicyInput& in);
@@ -78,6 +157,14 @@ class ReproductionPolicy : public TaskPolicy {
   Eigen::Vector2d xy_shift_ = Eigen::Vector2d::Zero();  // carry: stage-frame position = (x, y) - xy_shift_ [m]
   Eigen::VectorXd in1_, out1_, in2_, out2_;
   Eigen::MatrixXd cov2_;
+  // Following and monitoring.
+  std::optional<PhaseEstimator> phase_;
+  std::optional<learning::TaskAnomalyScorer> scorer_;
+  std::optional<PartnerMonitor> monitor_;
+  int last_event_ = kEventNone;
+  double z0_ = 0;  // flange height when the reproduction started [m]
+  Eigen::Vector3d hold_ = Eigen::Vector3d::Zero();  // reaction's held / returned-to position [m]
+  void react(const PolicyInput& in, PolicyOutput& out);
 };
 
 }  // namespace cocarry

@@ -301,7 +301,11 @@ bool WholeBodyController::referenceVelocity(const ControllerInput& in, Eigen::Ve
         need_seed_ = true;  // start the policy from the measured state once it arrives
         return false;
       }
-      out_.policy = policy_->update(PolicyInput{policy_t_, out_.x, out_.xdot, f_meas});
+      double torque_ratio = 0;
+      for (int i = 0; i < kNumArmJoints; ++i)
+        if (in.state.tau_limit[i] > 0)
+          torque_ratio = std::max(torque_ratio, std::abs(in.state.tau_measured[i]) / in.state.tau_limit[i]);
+      out_.policy = policy_->update(PolicyInput{policy_t_, out_.x, out_.xdot, f_meas, torque_ratio});
       policy_t_ += p_.dt;
       Eigen::Vector3d f = Eigen::Vector3d::Zero();
       for (int a = 0; a < 3; ++a)

@@ -76,6 +76,11 @@ struct PolicyOutput {
   double stage_time = 0, stage_max = 0;              // [s]
   Eigen::Vector3d target = Eigen::Vector3d::Zero();  // current stage target [m]
   bool fallback = false;                             // a learned model was queried far from its data
+  // Partner monitoring (control/reproduction.hpp; docs/partner.md).
+  double anomaly_score = 0, anomaly_threshold = 0;  // [sigma]
+  double anomaly_nll = 0, anomaly_nll_threshold = 0;  // [nats per dimension]
+  double phase = 0, phase_rate = 1;                   // [-]
+  int event = 0;                                      // task_status_t EVENT_*
 };
 
 struct PolicyInput {
@@ -83,6 +88,7 @@ struct PolicyInput {
   Eigen::Vector3d x = Eigen::Vector3d::Zero();      // flange position [m]
   Eigen::Vector3d xdot = Eigen::Vector3d::Zero();   // flange velocity (J qd) [m/s]
   Eigen::Vector3d force = Eigen::Vector3d::Zero();  // measured external force [N]
+  double torque_ratio = 0;                          // largest arm |tau_measured| / tau_limit [-]
 };
 
 class TaskPolicy {

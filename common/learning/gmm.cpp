@@ -320,6 +320,9 @@ void GmmModel::validate() const {
   if (!start.allFinite()) fail("start", "non-finite value");
   if (!std::isfinite(duration_s)) fail("duration_s", "non-finite value");
   if (!std::isfinite(mean_log_likelihood)) fail("mean_log_likelihood", "non-finite value");
+  if (!(anomaly_threshold >= 0) || !std::isfinite(anomaly_threshold)) fail("anomaly_threshold", "must be finite, >= 0");
+  if (!std::isfinite(anomaly_nll_threshold)) fail("anomaly_nll_threshold", "non-finite value");
+  if (!force_spread.allFinite() || (force_spread.array() < 0).any()) fail("force_spread", "must be finite, >= 0");
 }
 
 GmmFitResult fitGmm(const Eigen::MatrixXd& data, const GmmFitOptions& options, const std::vector<std::string>& names,

@@ -55,6 +55,10 @@ struct GmmModel {
   double duration_s = 0.0;                           ///< longest demonstration of this stage [s]
   int num_demonstrations = 0;                        ///< demonstrations used [-]
   double mean_log_likelihood = 0.0;                  ///< training mean log-likelihood [nats/sample]
+  // Anomaly detection (learning/anomaly.hpp, docs/partner.md); 0: not calibrated.
+  double anomaly_threshold = 0.0;                          ///< force-residual threshold [sigma]
+  double anomaly_nll_threshold = 0.0;                      ///< NLL threshold [nats per dimension]
+  Eigen::Vector3d force_spread = Eigen::Vector3d::Zero();  ///< demonstrator force std per axis [N]
 
   int dim() const { return static_cast<int>(norm_offset.size()); }
   int numComponents() const { return static_cast<int>(priors.size()); }

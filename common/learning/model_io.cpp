@@ -100,6 +100,9 @@ json modelToJson(const GmmModel& model) {
   j["duration_s"] = model.duration_s;
   j["num_demonstrations"] = model.num_demonstrations;
   j["mean_log_likelihood"] = model.mean_log_likelihood;
+  j["anomaly_threshold"] = model.anomaly_threshold;
+  j["anomaly_nll_threshold"] = model.anomaly_nll_threshold;
+  j["force_spread"] = toArray(model.force_spread);
   return j;
 }
 
@@ -149,6 +152,10 @@ GmmModel modelFromJson(const json& j) {
     m.num_demonstrations = static_cast<int>(integer(j["num_demonstrations"], "num_demonstrations"));
   if (j.contains("mean_log_likelihood"))
     m.mean_log_likelihood = number(j["mean_log_likelihood"], "mean_log_likelihood");
+  if (j.contains("anomaly_threshold")) m.anomaly_threshold = number(j["anomaly_threshold"], "anomaly_threshold");
+  if (j.contains("anomaly_nll_threshold"))
+    m.anomaly_nll_threshold = number(j["anomaly_nll_threshold"], "anomaly_nll_threshold");
+  if (j.contains("force_spread")) m.force_spread = vector(j["force_spread"], "force_spread", 3);
   m.validate();
   return m;
 }

@@ -5,7 +5,8 @@ add_library(cocarry_lfd STATIC
   demonstration.cpp
   segmentation.cpp
   training.cpp
-  report.cpp)
+  report.cpp
+  anomaly_calibration.cpp)
 target_include_directories(cocarry_lfd PUBLIC ${CMAKE_SOURCE_DIR}/common)
 target_link_libraries(cocarry_lfd
   PUBLIC cocarry_learning cocarry_model cocarry_util Eigen3::Eigen nlohmann_json::nlohmann_json

@@ -183,6 +183,7 @@ void ControllerNode::answer(const robot_state_t& m, int64_t now_us) {
   cmd.mode = static_cast<int8_t>(out.mode);
   bus_.publish(bus_.channels().command, cmd);
   reportReason(out);
+  reportEvent(out);
 
   if (++states_seen_ % opt_.status_every == 0) {
     task_status_t st{};
@@ -200,8 +201,29 @@ void ControllerNode::answer(const robot_state_t& m, int64_t now_us) {
     st.support_force = out.policy.force_offset.z();
     for (int i = 0; i < 3; ++i) st.model_versions[i] = store_->versions[i];
     st.faulted = out.mode == ControlMode::SafeStop;
+    st.anomaly_score = out.policy.anomaly_score;
+    st.anomaly_threshold = out.policy.anomaly_threshold;
+    st.anomaly_nll = out.policy.anomaly_nll;
+    st.anomaly_nll_threshold = out.policy.anomaly_nll_threshold;
+    st.phase = out.policy.phase;
+    st.phase_rate = out.policy.phase_rate;
+    st.event = static_cast<int8_t>(partner_event_);
+    st.event_name = partnerEventName(partner_event_);
     bus_.publish(bus_.channels().task_status, st);
   }
+}
+
+void ControllerNode::reportEvent(const ControllerOutput& out) {
+  // Every partner event is a FAULT while it lasts (raised at its start, cleared at its end), with its own reason.
+  const int ev = out.mode == ControlMode::Reproduce ? out.policy.event : kEventNone;
+  if (ev == partner_event_) return;
+  if (partner_event_ != kEventNone) monitor_.clear(fault_t::REASON_PARTNER_STOPPED + partner_event_ - 1);
+  if (ev != kEventNone)
+    monitor_.raise(fault_t::REASON_PARTNER_STOPPED + ev - 1, partnerEventName(ev),
+                   std::string(partnerEventName(ev)) + " in " + stageName(out.policy.stage) + ": score " +
+                       std::to_string(out.policy.anomaly_score) + " sigma (threshold " +
+                       std::to_string(out.policy.anomaly_threshold) + ")");
+  partner_event_ = ev;
 }
 
 void ControllerNode::reportReason(const ControllerOutput& out) {

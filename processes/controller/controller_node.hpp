@@ -57,6 +57,7 @@ class ControllerNode final : public bus::Node {
   void onMode(const controller_mode_t& m);
   void onModel(const gmm_model_t& m);
   void reportReason(const ControllerOutput& out);
+  void reportEvent(const ControllerOutput& out);
 
   bus::Bus& bus_;
   bus::ProcessMonitor& monitor_;
@@ -77,6 +78,7 @@ class ControllerNode final : public bus::Node {
   bool have_last_utime_ = false;
   int64_t last_mode_seq_ = -1;
   StopReason last_reason_ = StopReason::None;
+  int partner_event_ = kEventNone;
   bool announced_wrench_wait_ = false;  // start-up wait for the observer printed (not a fault)
   bool announced_refusal_ = false;      // a mode refused under a latched safe stop printed
   bool pending_ = false;

@@ -76,6 +76,27 @@ int main(int argc, char** argv) {
   app.add_flag("!--repro-carry-absolute", repro.carry_stage_frame,
                "query the carry GMR at the absolute position (default: in the carry's frame)");
   app.add_flag("!--repro-carry-gmr-only", repro.carry_compliant, "carry by GMR alone (no horizontal compliance)");
+  // Following the partner and reacting to what they do (docs/partner.md).
+  app.add_flag("--repro-follow", repro.follow, "carry at the partner's pace (force along the path), not GMR's alone");
+  app.add_option("--repro-follow-force-ref", repro.follow_force_ref, "force along the path that doubles the pace [N]");
+  app.add_option("--repro-follow-rate-max", repro.follow_rate_max, "pace bound relative to the demonstrations");
+  app.add_option("--repro-follow-tau", repro.follow_tau, "pace estimate time constant [s]");
+  app.add_flag("!--repro-no-monitor", repro.monitor, "no anomaly score, partner events or reactions");
+  app.add_option("--repro-anomaly-on-ticks", repro.hysteresis.on_ticks, "ticks over the threshold to raise an event");
+  app.add_option("--repro-anomaly-off-ticks", repro.hysteresis.off_ticks, "ticks under clear ratio to clear it");
+  app.add_option("--repro-anomaly-clear-ratio", repro.hysteresis.clear_ratio, "clear below this * threshold");
+  app.add_option("--repro-support-floor", repro.scorer.support_floor, "support force measurement accuracy [N]");
+  app.add_option("--repro-stop-rate", repro.stop_rate, "following: pace below this mid-carry is a stop");
+  app.add_option("--repro-stop-speed", repro.stop_speed, "fixed pace: flange speed below this is a stop [m/s]");
+  app.add_option("--repro-impulse-force", repro.impulse_force_n, "horizontal force of an impulse (else a push) [N]");
+  app.add_option("--repro-impulse-max-s", repro.impulse_max_s, "an impulse lasting longer is a push [s]");
+  app.add_option("--repro-capacity-ratio", repro.capacity_ratio, "|tau| / limit that is capacity_exceeded");
+  app.add_option("--repro-capacity-clear-ratio", repro.capacity_clear_ratio, "... cleared below this");
+  app.add_option("--repro-force-bound", repro.force_bound, "push / impulse: horizontal force yielded to [N]");
+  app.add_option("--repro-hold-stiffness", repro.hold_stiffness, "reaction hold spring in the admittance [N/m]");
+  app.add_option("--repro-return-stiffness", repro.return_stiffness, "push: spring back to its start [N/m]");
+  app.add_option("--repro-descent-speed", repro.descent_speed, "controlled descent speed [m/s]");
+  app.add_option("--repro-safe-height", repro.safe_height, "descent ends this far above the start height [m]");
   app.add_option(
       "--wrench-sync-timeout-s", node_opt.wrench_sync_timeout_s,
       "real-time plant: wait this long for the wrench of the previous state before answering (0: never) [s]");

@@ -324,7 +324,15 @@ int runLearner(const LearnerOptions& o, std::ostream& log) {
   }
   const std::vector<lfd::Segments> segs = segmentAll(demos, o, log);
   log << "cocarry-learner: segments\n" << segmentsTable(demos, segs);
-  const lfd::TrainResult r = lfd::trainStages(demos, segs, o.train);
+  lfd::TrainResult r = lfd::trainStages(demos, segs, o.train);
+  if (o.calibrate_anomaly) {
+    const lfd::AnomalyCalibration cal = lfd::calibrateAnomaly(demos, segs, o.train, o.anomaly, r);
+    log << "cocarry-learner: anomaly thresholds (" << (cal.leave_one_out ? "leave-one-out" : "in-sample") << "):";
+    for (const auto& sc : cal.stages)
+      log << " " << stageName(sc.stage) << " " << std::fixed << std::setprecision(2) << sc.threshold
+          << " sigma (max held-out " << sc.max_residual << "), NLL " << sc.nll_threshold << ";";
+    log << "\n";
+  }
   log << "cocarry-learner: trained " << demos.size() << " demonstrations in " << std::fixed << std::setprecision(2)
       << r.report.total_time_s << " s (version " << o.train.version << ")\n"
       << lfd::trainReportSummary(r.report);

@@ -18,6 +18,7 @@
 #include "bus/node.hpp"
 #include "learning/gmm.hpp"
 #include "lfd/segmentation.hpp"
+#include "lfd/anomaly_calibration.hpp"
 #include "lfd/training.hpp"
 #include "log_loader.hpp"
 #include "util/limits.hpp"
@@ -40,6 +41,8 @@ struct LearnerOptions {
   double publish_for_s = 0.0;  ///< 0: until SIGINT/SIGTERM
   std::string urdf;
   lfd::TrainOptions train;
+  bool calibrate_anomaly = true;  ///< calibrate the partner-monitoring thresholds (lfd/anomaly_calibration.hpp)
+  lfd::AnomalyCalibrationOptions anomaly;
   lfd::SegmentOptions segment;
   LoadOptions load;
   bus::BusOptions bus;

@@ -54,6 +54,14 @@ int main(int argc, char** argv) {
       });
   app.add_flag("!--stiffness-unconstrained", o.train.stiffness_non_negative,
                "allow negative stiffnesses (default: non-negative least squares)");
+  app.add_flag("!--no-anomaly-calibration", o.calibrate_anomaly, "ship no partner-monitoring thresholds");
+  app.add_flag("!--anomaly-in-sample", o.anomaly.leave_one_out, "calibrate thresholds in-sample (no leave-one-out)");
+  app.add_option("--anomaly-margin", o.anomaly.margin, "threshold = margin * largest held-out score")
+      ->capture_default_str();
+  app.add_option("--anomaly-floor", o.anomaly.threshold_floor, "threshold never below [sigma]")->capture_default_str();
+  app.add_option("--anomaly-nll-margin", o.anomaly.nll_margin, "NLL threshold margin [nats/dim]")->capture_default_str();
+  app.add_option("--anomaly-support-floor", o.anomaly.scorer.support_floor, "support force accuracy [N]")
+      ->capture_default_str();
   app.add_option("--version", version, "model set version (default: wall time [us], newer run = newer version)");
   app.add_option("--velocity", velocity,
                  "flange velocity: jacobian (J(q) qd from the URDF) or fd (finite differences of ee_pose_task)")
@@ -99,6 +107,7 @@ int main(int argc, char** argv) {
     o.load.assemble.velocity = velocity == "fd" ? lfd::VelocitySource::FiniteDifference : lfd::VelocitySource::Jacobian;
     o.train.version = version >= 0 ? version : bus::wallTimeUs();
     o.train.validate();
+    o.anomaly.validate();
     o.segment.validate();
     bus::installStopSignals();
     return learner::runLearner(o, std::cerr);

@@ -89,6 +89,13 @@ void visit(const task_status_t& m, V& v) {
   v("support_force", m.support_force);
   v("model_versions", m.model_versions);
   v("faulted", m.faulted);
+  v("anomaly_score", m.anomaly_score);
+  v("anomaly_threshold", m.anomaly_threshold);
+  v("anomaly_nll", m.anomaly_nll);
+  v("anomaly_nll_threshold", m.anomaly_nll_threshold);
+  v("phase", m.phase);
+  v("phase_rate", m.phase_rate);
+  v("event", m.event);  // event_name (a string) is not exported: event is its code
 }
 
 template <class V>
