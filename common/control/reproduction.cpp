@@ -111,6 +111,8 @@ void ReproductionParams::validate() const {
   if (capacity_clear_ratio >= capacity_ratio)
     throw InputError("reproduction capacity_clear_ratio must be below capacity_ratio");
   pos(hold_stiffness, "hold_stiffness");
+  if (!(support_damping >= 0) || !std::isfinite(support_damping))
+    throw InputError("reproduction support_damping must be >= 0 [N s/m]");
   pos(return_stiffness, "return_stiffness");
   pos(force_bound, "force_bound");
   pos(descent_speed, "descent_speed");
@@ -263,7 +265,10 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
   learning::TaskSample ts;
   ts.stage = stage_;
   ts.x = in.x - Eigen::Vector3d(xy_shift_.x(), xy_shift_.y(), z_shift_);
-  ts.support = -in.force.z();
+  // The force the robot's partner role supplies, as the demonstrator's force was in the demonstrations: there the
+  // demonstrator drove the compliant flange, f_demo = Psi_z z' - f_object (quasi-static); here the learned force
+  // drives it the same way while z is compliant (lift, lower), and the position hold supplies it in the carry.
+  ts.support = -in.force.z() + (stage_ == kReproCarry ? 0.0 : p_.support_damping * in.xdot.z());
   ts.horizontal = in.force.head<2>();
   const learning::AnomalyValue& v = scorer_->score(ts);
   out.anomaly_score = v.residual;

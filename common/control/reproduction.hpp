@@ -58,21 +58,23 @@ struct ReproductionParams {
   double follow_rate_max = 2.0;    ///< pace bound relative to the demonstrations [-]
   double follow_tau = 0.1;         ///< pace estimate's time constant [s]
   // Detection and reactions.
-  bool monitor = true;                   ///< score, classify and react (needs calibrated models)
+  bool monitor = true;  ///< score, classify and react (needs calibrated models)
   learning::HysteresisParams hysteresis;
   learning::TaskAnomalyOptions scorer;
-  double stop_rate = 0.2;          ///< following: pace below this mid-carry for stop_detect_s is partner_stopped [-]
-  double stop_detect_s = 0.1;      ///< [s]
-  double stop_speed = 0.02;        ///< fixed timetable: flange slower than this against the partner's force [m/s]
-  double impulse_force_n = 40.0;   ///< horizontal force at or above this is an impulse, below it a push [N]
-  double impulse_max_s = 0.5;      ///< an impulse lasting longer is a push [s]
-  double capacity_ratio = 0.95;    ///< |tau| / limit at or above this is capacity_exceeded [-]
+  double stop_rate = 0.2;             ///< following: pace below this mid-carry for stop_detect_s is partner_stopped [-]
+  double stop_detect_s = 0.1;         ///< [s]
+  double stop_speed = 0.02;           ///< fixed timetable: flange slower than this against the partner's force [m/s]
+  double impulse_force_n = 40.0;      ///< horizontal force at or above this is an impulse, below it a push [N]
+  double impulse_max_s = 0.5;         ///< an impulse lasting longer is a push [s]
+  double capacity_ratio = 0.95;       ///< |tau| / limit at or above this is capacity_exceeded [-]
   double capacity_clear_ratio = 0.9;  ///< ... and below this for hysteresis.off_ticks clears it [-]
-  double hold_stiffness = 200.0;   ///< virtual spring to the held position in the admittance [N/m]
-  double return_stiffness = 100.0; ///< push / impulse: spring back to where it began [N/m]
-  double force_bound = 30.0;       ///< push / impulse: horizontal force passed to the admittance [N]
-  double descent_speed = 0.05;     ///< controlled descent (released without margin, capacity) [m/s]
-  double safe_height = 0.05;       ///< descent ends this far above the lift's start height [m]
+  /// The vertical admittance damping Psi_z (AdmittanceParams::psi.z()): support = -f_z + Psi_z z' [N s/m].
+  double support_damping = 400.0;
+  double hold_stiffness = 200.0;      ///< virtual spring to the held position in the admittance [N/m]
+  double return_stiffness = 100.0;    ///< push / impulse: spring back to where it began [N/m]
+  double force_bound = 30.0;          ///< push / impulse: horizontal force passed to the admittance [N]
+  double descent_speed = 0.05;        ///< controlled descent (released without margin, capacity) [m/s]
+  double safe_height = 0.05;          ///< descent ends this far above the lift's start height [m]
   void validate() const;
 };
 
@@ -104,12 +106,12 @@ const char* partnerEventName(int event);
 
 /// What the classifier sees at one tick.
 struct MonitorInput {
-  double ratio = 0;               ///< anomaly score / threshold (residual and NLL, the larger) [-]
-  double support_residual = 0;    ///< signed, > 0: more support needed than learned [sigma]
-  double horizontal_residual = 0; ///< [sigma]
-  double horizontal_force = 0;    ///< |f_xy| [N]
-  double torque_ratio = 0;        ///< [-]
-  bool stopped = false;           ///< the stop rule holds (pace or speed against force) this tick
+  double ratio = 0;                ///< anomaly score / threshold (residual and NLL, the larger) [-]
+  double support_residual = 0;     ///< signed, > 0: more support needed than learned [sigma]
+  double horizontal_residual = 0;  ///< [sigma]
+  double horizontal_force = 0;     ///< |f_xy| [N]
+  double torque_ratio = 0;         ///< [-]
+  bool stopped = false;            ///< the stop rule holds (pace or speed against force) this tick
 };
 
 /// The event state machine: the score's hysteresis raises and clears; the event is classified when raised (and an
@@ -162,7 +164,7 @@ class ReproductionPolicy : public TaskPolicy {
   std::optional<learning::TaskAnomalyScorer> scorer_;
   std::optional<PartnerMonitor> monitor_;
   int last_event_ = kEventNone;
-  double z0_ = 0;  // flange height when the reproduction started [m]
+  double z0_ = 0;                                   // flange height when the reproduction started [m]
   Eigen::Vector3d hold_ = Eigen::Vector3d::Zero();  // reaction's held / returned-to position [m]
   void react(const PolicyInput& in, PolicyOutput& out);
 };

@@ -77,7 +77,7 @@ struct PolicyOutput {
   Eigen::Vector3d target = Eigen::Vector3d::Zero();  // current stage target [m]
   bool fallback = false;                             // a learned model was queried far from its data
   // Partner monitoring (control/reproduction.hpp; docs/partner.md).
-  double anomaly_score = 0, anomaly_threshold = 0;  // [sigma]
+  double anomaly_score = 0, anomaly_threshold = 0;    // [sigma]
   double anomaly_nll = 0, anomaly_nll_threshold = 0;  // [nats per dimension]
   double phase = 0, phase_rate = 1;                   // [-]
   int event = 0;                                      // task_status_t EVENT_*

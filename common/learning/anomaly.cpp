@@ -11,8 +11,7 @@ constexpr double kLog2Pi = 1.8378770664093454835606594728112;
 }
 
 StageScorer::StageScorer(const GmmModel& model, const std::vector<int>& inputs, const std::vector<int>& outputs,
-                         const Eigen::VectorXd& output_floor, const WeightOptions& options)
-{
+                         const Eigen::VectorXd& output_floor, const WeightOptions& options) {
   if (!outputs.empty()) gmr_.emplace(model, inputs, outputs, options);
   std::vector<int> dims = inputs;
   dims.insert(dims.end(), outputs.begin(), outputs.end());

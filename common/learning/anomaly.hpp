@@ -20,8 +20,8 @@
 namespace cocarry::learning {
 
 struct AnomalyValue {
-  double nll = 0;       ///< per dimension of the scored point [nats]
-  double residual = 0;  ///< Mahalanobis distance of the output from GMR's prediction, extra dims included [sigma]
+  double nll = 0;             ///< per dimension of the scored point [nats]
+  double residual = 0;        ///< Mahalanobis distance of the output from GMR's prediction, extra dims included [sigma]
   Eigen::VectorXd predicted;  ///< GMR conditional mean of the output [output units]
 };
 
@@ -51,9 +51,9 @@ class StageScorer {
 
 /// What the task's anomaly score is made of at one tick (docs/partner.md), in the stage's frame:
 struct TaskSample {
-  int stage = kStageIdle;                          ///< kStageLift, kStageCarry or kStageLower
-  Eigen::Vector3d x = Eigen::Vector3d::Zero();     ///< flange position in the stage's frame [m]
-  double support = 0;                              ///< vertical force the robot's partner role must supply [N]
+  int stage = kStageIdle;                                ///< kStageLift, kStageCarry or kStageLower
+  Eigen::Vector3d x = Eigen::Vector3d::Zero();           ///< flange position in the stage's frame [m]
+  double support = 0;                                    ///< vertical force the robot's partner role must supply [N]
   Eigen::Vector2d horizontal = Eigen::Vector2d::Zero();  ///< horizontal interaction force at the flange [N]
 };
 
@@ -76,9 +76,9 @@ class TaskAnomalyScorer {
   TaskAnomalyScorer(const GmmModel& lift, const GmmModel& carry, const GmmModel& lower,
                     const TaskAnomalyOptions& o = {});
   const AnomalyValue& score(const TaskSample& s);
-  double supportResidual() const { return support_residual_; }  ///< signed [sigma]
+  double supportResidual() const { return support_residual_; }        ///< signed [sigma]
   double horizontalResidual() const { return horizontal_residual_; }  ///< [sigma]
-  double predictedSupport() const { return predicted_support_; }  ///< [N]
+  double predictedSupport() const { return predicted_support_; }      ///< [N]
   /// The stage's calibrated thresholds (0 if not calibrated).
   double threshold(int stage) const;
   double nllThreshold(int stage) const;
@@ -99,10 +99,10 @@ class TaskAnomalyScorer {
 double calibrateThreshold(const std::vector<double>& normal_scores, double margin, double floor);
 
 struct HysteresisParams {
-  int on_ticks = 20;          ///< consecutive ticks with score >= threshold to raise (20 ms at 1 kHz)
-  double clear_ratio = 0.7;   ///< score below clear_ratio * threshold counts towards clearing
-  int off_ticks = 200;        ///< consecutive such ticks to clear (0.2 s at 1 kHz)
-  void validate() const;      ///< throws InputError
+  int on_ticks = 20;         ///< consecutive ticks with score >= threshold to raise (20 ms at 1 kHz)
+  double clear_ratio = 0.7;  ///< score below clear_ratio * threshold counts towards clearing
+  int off_ticks = 200;       ///< consecutive such ticks to clear (0.2 s at 1 kHz)
+  void validate() const;     ///< throws InputError
 };
 
 /// Raise after on_ticks ticks over the threshold, clear after off_ticks ticks under clear_ratio of it: a single

@@ -65,7 +65,8 @@ AnomalyCalibration calibrateAnomaly(const std::vector<Demonstration>& demos, con
     Eigen::Vector3d sum2 = Eigen::Vector3d::Zero();
     size_t n = 0;
     for (size_t d = 0; d < demos.size(); ++d)
-      for (const auto& s : stageSamples(demos[d], segments[d], stage, stageModel(models, stage), train.sample_rate_hz)) {
+      for (const auto& s :
+           stageSamples(demos[d], segments[d], stage, stageModel(models, stage), train.sample_rate_hz)) {
         sum2 += Eigen::Vector3d(s.horizontal.x(), s.horizontal.y(), s.support).cwiseAbs2();
         ++n;
       }

@@ -39,7 +39,6 @@ std::vector<learning::TaskSample> stageSamples(const Demonstration& demo, const 
 
 /// Calibrates and writes anomaly_threshold, anomaly_nll_threshold and force_spread into models.lift/carry/lower.
 AnomalyCalibration calibrateAnomaly(const std::vector<Demonstration>& demos, const std::vector<Segments>& segments,
-                                    const TrainOptions& train, const AnomalyCalibrationOptions& o,
-                                    TrainResult& models);
+                                    const TrainOptions& train, const AnomalyCalibrationOptions& o, TrainResult& models);
 
 }  // namespace cocarry::lfd

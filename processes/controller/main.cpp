@@ -86,6 +86,8 @@ int main(int argc, char** argv) {
   app.add_option("--repro-anomaly-off-ticks", repro.hysteresis.off_ticks, "ticks under clear ratio to clear it");
   app.add_option("--repro-anomaly-clear-ratio", repro.hysteresis.clear_ratio, "clear below this * threshold");
   app.add_option("--repro-support-floor", repro.scorer.support_floor, "support force measurement accuracy [N]");
+  app.add_option("--repro-support-damping", repro.support_damping,
+                 "Psi_z of the support force -f_z + Psi_z z' (the admittance's) [N s/m]");
   app.add_option("--repro-stop-rate", repro.stop_rate, "following: pace below this mid-carry is a stop");
   app.add_option("--repro-stop-speed", repro.stop_speed, "fixed pace: flange speed below this is a stop [m/s]");
   app.add_option("--repro-impulse-force", repro.impulse_force_n, "horizontal force of an impulse (else a push) [N]");
@@ -115,6 +117,7 @@ int main(int argc, char** argv) {
     if (!(p.capability.u.norm() > 0)) throw InputError("--u must be a non-zero direction");
     p.nullspace = !no_nullspace;
     p.validate();
+    if (app.count("--repro-support-damping") == 0) repro.support_damping = p.admittance.psi.z();
     repro.validate();
     const RobotModel model = RobotModel::load(urdf);
     const WmmKinematics kin(model);

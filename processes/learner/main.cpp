@@ -59,7 +59,8 @@ int main(int argc, char** argv) {
   app.add_option("--anomaly-margin", o.anomaly.margin, "threshold = margin * largest held-out score")
       ->capture_default_str();
   app.add_option("--anomaly-floor", o.anomaly.threshold_floor, "threshold never below [sigma]")->capture_default_str();
-  app.add_option("--anomaly-nll-margin", o.anomaly.nll_margin, "NLL threshold margin [nats/dim]")->capture_default_str();
+  app.add_option("--anomaly-nll-margin", o.anomaly.nll_margin, "NLL threshold margin [nats/dim]")
+      ->capture_default_str();
   app.add_option("--anomaly-support-floor", o.anomaly.scorer.support_floor, "support force accuracy [N]")
       ->capture_default_str();
   app.add_option("--version", version, "model set version (default: wall time [us], newer run = newer version)");

@@ -120,7 +120,7 @@ TEST(Anomaly, TaskScorerSignsTheSupportResidualAndScalesTheHorizontalForce) {
   TaskSample t;
   t.stage = kStageCarry;
   t.x = Eigen::Vector3d(0.5, 0, 0.1);
-  t.support = 5.0 + 4.0;  // lift prediction at its end height 0.1 m is 5 N: 4 sigma more than learned
+  t.support = 5.0 + 4.0;                  // lift prediction at its end height 0.1 m is 5 N: 4 sigma more than learned
   t.horizontal = Eigen::Vector2d(30, 0);  // 3 carry spreads
   const AnomalyValue& v = s.score(t);
   EXPECT_NEAR(s.supportResidual(), 4.0, 1e-6);

@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# partner.* (inside a private network namespace, see CocarryNetnsTest.cmake): one reproduction against a partner who
+# does BEHAVIOUR (sim partner: block, docs/partner.md), on the models of pipeline.reduced's run (ctest fixture
+# pipeline_run), then check_behaviour.py asserts the issue-12 figures on the logged TASK_STATUS / GROUND_TRUTH / FAULT.
+#   behaviour.sh BIN_DIR SCENARIO RUN_DIR BEHAVIOUR CLOCK [controller args...]
+#   BEHAVIOUR: none | stop | release | impulse | push | lead0.6 | lead1.0 | lead1.5
+set -uo pipefail
+BIN=${1:?usage: behaviour.sh BIN SCENARIO RUN_DIR BEHAVIOUR CLOCK [controller args]}
+SCENARIO=${2:?}
+RUN=${3:?}
+BEH=${4:?}
+CLOCK=${5:?}
+shift 5
+HERE=$(cd "$(dirname "$0")" && pwd)
+source "$HERE/../faults/lib.sh"
+trap cleanup EXIT
+MODELS=$(ls -d "$RUN"/models/*kg | head -1)
+[[ -f "$MODELS/lift.json" ]] || fail "no models in $RUN/models (pipeline.reduced's run folder)"
+PAYLOAD=$(basename "$MODELS" | sed 's/kg//')
+S="$WORK/scenario.yaml"
+cp "$SCENARIO" "$S"
+# Times count from the script stage's start in the script's timetable (sim/src/people.hpp PartnerBehaviour).
+case "$BEH" in
+  none) ;;
+  stop) printf 'partner:\n  - {kind: stop, stage: carry, at_s: 8, duration_s: 4}\n' >>"$S" ;;
+  release) printf 'partner:\n  - {kind: release, stage: carry, at_s: 8, regrasp_after_s: 5}\n' >>"$S" ;;
+  impulse) printf 'partner:\n  - {kind: impulse, stage: carry, at_s: 8, duration_s: 0.3, force_n: 60, direction: [0, 1, 0]}\n' >>"$S" ;;
+  push) printf 'partner:\n  - {kind: push, stage: carry, at_s: 8, duration_s: 3, force_n: 30, direction: [0, 1, 0]}\n' >>"$S" ;;
+  lead*) printf 'partner:\n  - {kind: lead, stage: carry, at_s: 0, pace: %s}\n' "${BEH#lead}" >>"$S" ;;
+  *) fail "unknown behaviour $BEH" ;;
+esac
+LOG="$WORK/run.lcmlog"
+start logger lcm-logger -q -c 'TASK_STATUS|GROUND_TRUTH|FAULT|WRENCH_ESTIMATE' "$LOG"
+start learner "$BIN/cocarry-learner" --models "$MODELS" --publish --republish-s 0.5
+start observer "$BIN/cocarry-observer"
+start controller "$BIN/cocarry-controller" --mode reproduce --wait-for-models --kn 0.7 "$@"
+note "reproduction ($CLOCK) against partner behaviour $BEH, $PAYLOAD kg, controller args: $*"
+timeout 600 "$BIN/cocarry-plant" --scenario "$S" --clock "$CLOCK" --people follow --payload "$PAYLOAD" \
+  --script-start-s 0 --script-seed 1 --exit-after-script-s 20 >"$WORK/plant.log" 2>&1 || fail "plant failed: $(tail -5 "$WORK/plant.log")"
+sleep 1
+kill -INT "$(bgpid logger)"
+for _ in $(seq 100); do kill -0 "$(bgpid logger)" 2>/dev/null || break; sleep 0.1; done
+for ch in TASK_STATUS GROUND_TRUTH WRENCH_ESTIMATE; do
+  "$BIN/cocarry-logger" export --log "$LOG" --channel "$ch" --csv "$WORK/$ch.csv" >/dev/null || fail "export $ch"
+done
+grep -h "cocarry-controller" "$WORK/controller.log" | grep -iE "partner|capacity" | head -20
+/usr/bin/python3 "$HERE/check_behaviour.py" "$WORK" "$BEH" "$CLOCK" || fail "checks failed for $BEH"
+echo PASS

@@ -1,0 +1,118 @@
+#!/usr/bin/python3
+"""Checks one reproduction against a partner behaviour (tests/partner/behaviour.sh) and prints its figures as JSON.
+
+Figures (issue 12, docs/partner.md): detection latency of the expected event after the behaviour's start (GROUND_TRUTH
+partner_behaviour_start_utime), false alarms (an event before the behaviour, or any event in a normal run), peak and
+RMS horizontal force of the partner's hand, robot stop time, grasp-point drop and peak speed, far-end peak speed,
+object attached throughout, the carry's end error (change of the flange -> far end offset over the run).
+Bounds asserted (each from the issue): detection <= 0.3 s; stop: flange below 0.01 m/s within 0.5 s of the partner's
+stop, horizontal partner force < 20 N during it; release: grasp drop <= 3 cm and grasp speed <= 0.1 m/s after the
+release; none: zero events; every run: object attached. TASK_STATUS comes at 50 Hz: latencies are measured to 20 ms.
+"""
+import csv
+import json
+import math
+import sys
+
+work, beh, clock = sys.argv[1], sys.argv[2], sys.argv[3]
+
+
+def rows(name):
+    with open(f"{work}/{name}.csv") as f:
+        return [{k: float(v) if v not in ("", None) else 0.0 for k, v in r.items()} for r in csv.DictReader(f)]
+
+
+ts = rows("TASK_STATUS")
+gt = rows("GROUND_TRUTH")
+fails = []
+EXPECT = {"stop": 1, "release": 2, "impulse": 3, "push": 4}
+NAMES = {0: "none", 1: "partner_stopped", 2: "partner_released", 3: "partner_impulse", 4: "partner_pushing",
+         5: "capacity_exceeded"}
+t0 = None
+for g in gt:
+    if g.get("partner_behaviour", 0) > 0 and g.get("partner_behaviour_start_utime", 0) > 0:
+        t0 = g["partner_behaviour_start_utime"] * 1e-6
+        break
+out = {"behaviour": beh, "clock": clock, "behaviour_start_s": t0}
+repro = [r for r in ts if r["mode"] == 4]  # MODE_REPRODUCE
+events = [(r["utime"] * 1e-6, int(r["event"])) for r in repro if int(r["event"]) != 0]
+out["events"] = sorted({NAMES.get(e, str(e)) for _, e in events})
+out["max_score_ratio_before"] = max(
+    (r["anomaly_score"] / r["anomaly_threshold"] for r in repro
+     if r["anomaly_threshold"] > 0 and (t0 is None or r["utime"] * 1e-6 < t0)), default=0.0)
+before = [e for t, e in events if t0 is None or t < t0]
+out["false_alarms"] = len({(round(t, 1), e) for t, e in before})
+if beh.startswith("lead") or beh == "none":
+    if before:
+        fails.append(f"events raised in a normal / lead run: {sorted({NAMES[e] for e in before})}")
+else:
+    if before:
+        fails.append(f"false alarm before the behaviour: {sorted({NAMES[e] for e in before})}")
+    want = EXPECT[beh]
+    hit = [t for t, e in events if e == want and t >= t0]
+    if not hit:
+        fails.append(f"{NAMES[want]} never raised")
+        out["detection_latency_s"] = None
+    else:
+        out["detection_latency_s"] = round(hit[0] - t0, 3)
+        if hit[0] - t0 > 0.3 + 0.02:
+            fails.append(f"{NAMES[want]} raised {hit[0] - t0:.3f} s after the behaviour began (bound 0.3 s)")
+    first = [e for t, e in events if t >= t0]
+    out["first_event"] = NAMES.get(first[0], "?") if first else None
+attached = all(g["object_attached"] > 0.5 for g in gt)
+out["object_attached"] = attached
+if not attached:
+    fails.append("GROUND_TRUTH.object_attached went false")
+
+
+def hforce(g):
+    return math.hypot(g["partner_force_0"], g["partner_force_1"])
+
+
+carry = [g for g in gt if g["script_stage"] == 2]
+if carry:
+    f = [hforce(g) for g in carry]
+    out["partner_hforce_peak_n"] = round(max(f), 2)
+    out["partner_hforce_rms_n"] = round(math.sqrt(sum(x * x for x in f) / len(f)), 2)
+
+
+def offset(r):
+    # Flange (TASK_STATUS) -> far end (GROUND_TRUTH at the nearest time), horizontal.
+    g = min(gt, key=lambda x: abs(x["utime"] - r["utime"]))
+    return (g["far_end_position_0"] - r["ee_position_0"], g["far_end_position_1"] - r["ee_position_1"])
+
+
+if repro and gt and "far_end_position_0" in gt[0]:
+    a, b = offset(repro[0]), offset(repro[-1])
+    out["end_offset_change_m"] = round(math.hypot(b[0] - a[0], b[1] - a[1]), 4)
+if t0 is not None and beh in ("stop", "release", "impulse", "push"):
+    after = [r for r in repro if r["utime"] * 1e-6 >= t0]
+    z0 = after[0]["ee_position_2"] if after else 0
+    window = [r for r in after if r["utime"] * 1e-6 <= t0 + 4.0]
+    sp = [math.sqrt(r["ee_velocity_0"] ** 2 + r["ee_velocity_1"] ** 2 + r["ee_velocity_2"] ** 2) for r in window]
+    out["grasp_peak_speed_mps"] = round(max(sp), 4) if sp else None
+    out["grasp_drop_m"] = round(z0 - min(r["ee_position_2"] for r in window), 4) if window else None
+    gw = [g for g in gt if t0 <= g["utime"] * 1e-6 <= t0 + 4.0]
+    if gw and "far_end_velocity_0" in gw[0]:
+        out["far_end_peak_speed_mps"] = round(max(
+            math.sqrt(g["far_end_velocity_0"] ** 2 + g["far_end_velocity_1"] ** 2 + g["far_end_velocity_2"] ** 2)
+            for g in gw), 4)
+    if gw:
+        out["partner_hforce_peak_after_n"] = round(max(hforce(g) for g in gw), 2)
+    if beh == "stop":
+        stopped = [r["utime"] * 1e-6 for r, s in zip(window, sp) if s < 0.01]
+        out["robot_stop_after_s"] = round(stopped[0] - t0, 3) if stopped else None
+        if not stopped or stopped[0] - t0 > 0.5:
+            fails.append(f"robot not stopped (< 0.01 m/s) within 0.5 s: {out['robot_stop_after_s']}")
+        if out["partner_hforce_peak_after_n"] >= 20:
+            fails.append(f"horizontal partner force {out['partner_hforce_peak_after_n']} N during the stop (bound 20)")
+    if beh == "release":
+        if out["grasp_drop_m"] > 0.03:
+            fails.append(f"grasp point dropped {out['grasp_drop_m']} m (bound 0.03)")
+        if out["grasp_peak_speed_mps"] > 0.1:
+            fails.append(f"grasp point speed {out['grasp_peak_speed_mps']} m/s (bound 0.1)")
+out["completed"] = any(r["stage"] == 4 for r in ts)
+print("FIGURES " + json.dumps(out))
+for f in fails:
+    print("FAIL: " + f)
+sys.exit(1 if fails else 0)
