@@ -48,6 +48,7 @@ int PartnerMonitor::update(const MonitorInput& in) {
   const bool cap = capacity_.update(in.torque_ratio / p_.capacity_ratio);
   const bool anomalous = score_.update(in.ratio);
   stop_t_ = in.stopped ? stop_t_ + dt_ : 0.0;
+  stop_clear_ = in.stopped ? 0 : stop_clear_ + 1;  // ticks since the stop rule last held
   const int before = event_;
   if (cap) {
     event_ = kEventCapacity;
@@ -68,8 +69,8 @@ int PartnerMonitor::update(const MonitorInput& in) {
         event_ = kEventPushing;  // an impulse that lasts is a push
       }
     } else if (event_ == kEventStopped) {
-      // The stop ends when the partner walks on: the stop rule fails for the clearing time.
-      stop_clear_ = in.stopped ? 0 : stop_clear_ + 1;
+      // The stop ends when the partner walks on: the stop rule has failed for the clearing time (and the score,
+      // raised by the partner holding back, has cleared).
       if (stop_clear_ >= p_.hysteresis.off_ticks) event_ = kEventNone;
     } else if (event_ != kEventNone) {
       event_ = kEventNone;

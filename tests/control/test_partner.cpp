@@ -20,7 +20,7 @@ TEST(PhaseEstimator, PaceFollowsTheForceAlongThePathWithItsTimeConstant) {
   EXPECT_NEAR(ph.rate(), 1.5, 1e-9);
   // Holding back with the reference force or more: pace 0 (never negative: the task does not run backwards).
   for (int i = 0; i < 2000; ++i) ph.update(-25.0);
-  EXPECT_NEAR(ph.rate(), 0.0, 1e-9);
+  EXPECT_NEAR(ph.rate(), 1.5 * std::exp(-20.0), 1e-12);  // 20 time constants from 1.5 towards 0
   // Bounded above.
   for (int i = 0; i < 3000; ++i) ph.update(1000.0);
   EXPECT_NEAR(ph.rate(), 2.0, 1e-9);
