@@ -70,11 +70,11 @@ struct ReproductionParams {
   double capacity_clear_ratio = 0.9;  ///< ... and below this for hysteresis.off_ticks clears it [-]
   /// The vertical admittance damping Psi_z (AdmittanceParams::psi.z()): support = -f_z + Psi_z z' [N s/m].
   double support_damping = 400.0;
-  double hold_stiffness = 200.0;      ///< virtual spring to the held position in the admittance [N/m]
-  double return_stiffness = 100.0;    ///< push / impulse: spring back to where it began [N/m]
-  double force_bound = 30.0;          ///< push / impulse: horizontal force passed to the admittance [N]
-  double descent_speed = 0.05;        ///< controlled descent (released without margin, capacity) [m/s]
-  double safe_height = 0.05;          ///< descent ends this far above the lift's start height [m]
+  double hold_stiffness = 200.0;    ///< virtual spring to the held position in the admittance [N/m]
+  double return_stiffness = 100.0;  ///< push / impulse: spring back to where it began [N/m]
+  double force_bound = 30.0;        ///< push / impulse: horizontal force passed to the admittance [N]
+  double descent_speed = 0.05;      ///< controlled descent (released without margin, capacity) [m/s]
+  double safe_height = 0.05;        ///< descent ends this far above the lift's start height [m]
   void validate() const;
 };
 
