@@ -58,7 +58,7 @@ struct ReproductionParams {
   double follow_rate_max = 2.0;    ///< pace bound relative to the demonstrations [-]
   double follow_tau = 0.1;         ///< pace estimate's time constant [s]
   // Detection and reactions.
-  bool monitor = true;  ///< score, classify and react (needs calibrated models)
+  bool monitor = false;  ///< score, classify and react (calibrated models); off until measured end to end
   learning::HysteresisParams hysteresis;
   learning::TaskAnomalyOptions scorer;
   double stop_rate = 0.2;             ///< following: pace below this mid-carry for stop_detect_s is partner_stopped [-]

@@ -81,7 +81,7 @@ int main(int argc, char** argv) {
   app.add_option("--repro-follow-force-ref", repro.follow_force_ref, "force along the path that doubles the pace [N]");
   app.add_option("--repro-follow-rate-max", repro.follow_rate_max, "pace bound relative to the demonstrations");
   app.add_option("--repro-follow-tau", repro.follow_tau, "pace estimate time constant [s]");
-  app.add_flag("!--repro-no-monitor", repro.monitor, "no anomaly score, partner events or reactions");
+  app.add_flag("--repro-monitor", repro.monitor, "anomaly score, partner events and reactions (docs/partner.md)");
   app.add_option("--repro-anomaly-on-ticks", repro.hysteresis.on_ticks, "ticks over the threshold to raise an event");
   app.add_option("--repro-anomaly-off-ticks", repro.hysteresis.off_ticks, "ticks under clear ratio to clear it");
   app.add_option("--repro-anomaly-clear-ratio", repro.hysteresis.clear_ratio, "clear below this * threshold");

@@ -14,7 +14,7 @@ foreach(beh none stop release impulse push lead0.6 lead1.5)
     endif()
     cocarry_add_netns_test(partner.${beh}_${clock}
       COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/behaviour.sh ${CMAKE_BINARY_DIR}/bin ${_short} ${_run} ${beh} ${clock}
-              --repro-follow
+              --repro-follow --repro-monitor
       ${_rt} TIMEOUT 600 LABELS "partner")
     set_tests_properties(partner.${beh}_${clock} PROPERTIES FIXTURES_REQUIRED pipeline_run RUN_SERIAL TRUE)
   endforeach()
