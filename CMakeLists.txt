@@ -41,6 +41,7 @@ set(COCARRY_URDF "${CMAKE_SOURCE_DIR}/common/urdf/cocarry_wmm.urdf")
 set(COCARRY_CONFIG_DIR "${CMAKE_SOURCE_DIR}/config")
 
 include(${CMAKE_SOURCE_DIR}/cmake/CocarryHelpers.cmake)
+include(${CMAKE_SOURCE_DIR}/cmake/CocarryIncludes.cmake)
 
 enable_testing()
 
