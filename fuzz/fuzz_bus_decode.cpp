@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "bus/convert.hpp"
-#include "bus/inbox.hpp"
+#include "cocarry/bus/convert.hpp"
+#include "cocarry/bus/inbox.hpp"
 #include "fault_messages.hpp"
 #include "fuzz_common.hpp"
 

@@ -6,9 +6,9 @@
 #include <cmath>
 #include <cstdint>
 
-#include "bus/gmm_convert.hpp"
-#include "bus/inbox.hpp"
-#include "control/reproduction.hpp"
+#include "cocarry/bus/gmm_convert.hpp"
+#include "cocarry/bus/inbox.hpp"
+#include "cocarry/control/reproduction.hpp"
 #include "fault_messages.hpp"
 #include "fuzz_common.hpp"
 

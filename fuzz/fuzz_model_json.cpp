@@ -4,8 +4,8 @@
 #include <cstdint>
 #include <string>
 
+#include "cocarry/learning/model_io.hpp"
 #include "fuzz_common.hpp"
-#include "learning/model_io.hpp"
 
 using namespace cocarry;
 

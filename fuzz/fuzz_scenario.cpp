@@ -4,8 +4,8 @@
 #include <cstdint>
 #include <string>
 
+#include "cocarry/sim/scenario.hpp"
 #include "fuzz_common.hpp"
-#include "sim/src/scenario.hpp"
 
 using namespace cocarry;
 

@@ -8,11 +8,11 @@
 #include <limits>
 #include <sstream>
 
+#include "cocarry/util/paths.hpp"
 #include "fault_messages.hpp"
-#include "util/paths.hpp"
 #ifdef COCARRY_HAVE_LEARNING
-#include "bus/gmm_convert.hpp"
-#include "learning/model_io.hpp"
+#include "cocarry/bus/gmm_convert.hpp"
+#include "cocarry/learning/model_io.hpp"
 #endif
 
 using namespace cocarry;

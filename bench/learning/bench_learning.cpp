@@ -7,10 +7,10 @@
 #include <cstdlib>
 #include <random>
 
-#include "learning/csv.hpp"
-#include "learning/gmm.hpp"
-#include "learning/gmr.hpp"
-#include "learning/stiffness.hpp"
+#include "cocarry/learning/csv.hpp"
+#include "cocarry/learning/gmm.hpp"
+#include "cocarry/learning/gmr.hpp"
+#include "cocarry/learning/stiffness.hpp"
 
 namespace {
 

@@ -38,12 +38,12 @@
 #include <optional>
 #include <sstream>
 
-#include "bus/cli.hpp"
-#include "bus/inbox.hpp"
-#include "session/session.hpp"
-#include "sim/src/plant.hpp"
-#include "sim/src/scenario.hpp"
-#include "util/limits.hpp"
+#include "cocarry/bus/cli.hpp"
+#include "cocarry/bus/inbox.hpp"
+#include "cocarry/sim/plant.hpp"
+#include "cocarry/sim/scenario.hpp"
+#include "cocarry/tools/session/session.hpp"
+#include "cocarry/util/limits.hpp"
 
 using namespace cocarry;
 using json = nlohmann::json;

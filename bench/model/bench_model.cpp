@@ -7,9 +7,9 @@
 #include <random>
 #include <stdexcept>
 
-#include "control/whole_body_controller.hpp"
-#include "model/force_capability.hpp"
-#include "model/pseudoinverse.hpp"
+#include "cocarry/control/whole_body_controller.hpp"
+#include "cocarry/model/force_capability.hpp"
+#include "cocarry/model/pseudoinverse.hpp"
 
 #ifdef COCARRY_HAVE_KDL
 #include <kdl/chain.hpp>

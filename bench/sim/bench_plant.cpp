@@ -1,7 +1,7 @@
 // Plant step time (one 1 ms physics step, sensors and people included).
 #include <benchmark/benchmark.h>
 
-#include "sim/src/plant.hpp"
+#include "cocarry/sim/plant.hpp"
 
 using namespace cocarry;
 using namespace cocarry::sim;

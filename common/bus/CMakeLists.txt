@@ -10,7 +10,7 @@ add_library(cocarry_bus STATIC
   convert.cpp
   gmm_convert.cpp)
 target_link_libraries(cocarry_bus PUBLIC Threads::Threads CLI11::CLI11)
-target_include_directories(cocarry_bus PUBLIC ${CMAKE_SOURCE_DIR}/common)
+target_link_libraries(cocarry_bus PUBLIC cocarry_include)
 target_link_libraries(cocarry_bus
   PUBLIC cocarry_lcmtypes cocarry_model cocarry_util cocarry_learning PkgConfig::LCM PRIVATE cocarry_warnings)
 # Always defined: the GMM conversions are always part of the bus (fuzz/seed_corpus.cpp still tests for it).

@@ -1,4 +1,4 @@
-#include "bus/bus.hpp"
+#include "cocarry/bus/bus.hpp"
 
 #include <poll.h>
 

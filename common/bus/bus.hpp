@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "bus/clock.hpp"
-#include "util/error.hpp"
+#include "cocarry/bus/clock.hpp"
+#include "cocarry/util/error.hpp"
 
 namespace cocarry::bus {
 

@@ -5,7 +5,7 @@
 #include <atomic>
 #include <csignal>
 
-#include "bus/bus.hpp"
+#include "cocarry/bus/bus.hpp"
 
 namespace cocarry::bus {
 

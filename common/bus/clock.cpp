@@ -1,4 +1,4 @@
-#include "bus/clock.hpp"
+#include "cocarry/bus/clock.hpp"
 
 #include <cerrno>
 #include <chrono>

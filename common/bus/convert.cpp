@@ -1,4 +1,4 @@
-#include "bus/convert.hpp"
+#include "cocarry/bus/convert.hpp"
 
 namespace cocarry::bus {
 

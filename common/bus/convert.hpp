@@ -4,7 +4,7 @@
 #include <cocarry/robot_state_t.hpp>
 #include <cocarry/wrench_estimate_t.hpp>
 
-#include "model/robot_state.hpp"
+#include "cocarry/model/robot_state.hpp"
 
 namespace cocarry::bus {
 

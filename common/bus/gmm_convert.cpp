@@ -1,4 +1,4 @@
-#include "bus/gmm_convert.hpp"
+#include "cocarry/bus/gmm_convert.hpp"
 
 namespace cocarry::bus {
 

@@ -2,7 +2,7 @@
 // GmmModel (learning library) <-> gmm_model_t (LCM). Exact both ways for every field the message carries.
 #include <cocarry/gmm_model_t.hpp>
 
-#include "learning/gmm.hpp"
+#include "cocarry/learning/gmm.hpp"
 
 namespace cocarry::bus {
 

@@ -1,4 +1,4 @@
-#include "bus/health.hpp"
+#include "cocarry/bus/health.hpp"
 
 #include <unistd.h>
 

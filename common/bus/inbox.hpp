@@ -9,10 +9,10 @@
 #include <optional>
 #include <string>
 
-#include "bus/bus.hpp"
-#include "bus/health.hpp"
-#include "bus/validate.hpp"
-#include "bus/wire_check.hpp"
+#include "cocarry/bus/bus.hpp"
+#include "cocarry/bus/health.hpp"
+#include "cocarry/bus/validate.hpp"
+#include "cocarry/bus/wire_check.hpp"
 
 namespace cocarry::bus {
 

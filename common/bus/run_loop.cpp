@@ -1,4 +1,4 @@
-#include "bus/run_loop.hpp"
+#include "cocarry/bus/run_loop.hpp"
 
 #include <algorithm>
 

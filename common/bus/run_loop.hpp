@@ -5,8 +5,8 @@
 // jumps the clock to the deadline (deterministic unit tests).
 #include <functional>
 
-#include "bus/bus.hpp"
-#include "bus/node.hpp"
+#include "cocarry/bus/bus.hpp"
+#include "cocarry/bus/node.hpp"
 
 namespace cocarry::bus {
 

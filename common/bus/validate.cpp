@@ -1,4 +1,4 @@
-#include "bus/validate.hpp"
+#include "cocarry/bus/validate.hpp"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
@@ -17,7 +17,7 @@
 #include <cocarry/wrench_estimate_t.hpp>
 #include <sstream>
 
-#include "util/limits.hpp"
+#include "cocarry/util/limits.hpp"
 
 namespace cocarry::bus {
 namespace {

@@ -1,4 +1,4 @@
-#include "bus/wire_check.hpp"
+#include "cocarry/bus/wire_check.hpp"
 
 #include <cstring>
 

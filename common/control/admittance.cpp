@@ -1,9 +1,9 @@
-#include "control/admittance.hpp"
+#include "cocarry/control/admittance.hpp"
 
 #include <cmath>
 #include <unsupported/Eigen/MatrixFunctions>
 
-#include "util/parse.hpp"
+#include "cocarry/util/parse.hpp"
 
 namespace cocarry {
 

@@ -7,7 +7,7 @@
 #include <Eigen/Core>
 #include <array>
 
-#include "util/limits.hpp"
+#include "cocarry/util/limits.hpp"
 
 namespace cocarry {
 

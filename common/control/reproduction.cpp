@@ -1,4 +1,4 @@
-#include "control/reproduction.hpp"
+#include "cocarry/control/reproduction.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -14,10 +14,10 @@
 //    the stage has run as long as the longest demonstration of it (times `timeout_factor`).
 #include <optional>
 
-#include "control/whole_body_controller.hpp"
-#include "learning/anomaly.hpp"
-#include "learning/gmr.hpp"
-#include "learning/stiffness.hpp"
+#include "cocarry/control/whole_body_controller.hpp"
+#include "cocarry/learning/anomaly.hpp"
+#include "cocarry/learning/gmr.hpp"
+#include "cocarry/learning/stiffness.hpp"
 
 namespace cocarry {
 

@@ -1,9 +1,9 @@
-#include "control/whole_body_controller.hpp"
+#include "cocarry/control/whole_body_controller.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-#include "util/parse.hpp"
+#include "cocarry/util/parse.hpp"
 
 namespace cocarry {
 

@@ -14,11 +14,11 @@
 #include <memory>
 #include <string>
 
-#include "control/admittance.hpp"
-#include "model/force_capability.hpp"
-#include "model/pseudoinverse.hpp"
-#include "model/robot_state.hpp"
-#include "util/vocabulary.hpp"
+#include "cocarry/control/admittance.hpp"
+#include "cocarry/model/force_capability.hpp"
+#include "cocarry/model/pseudoinverse.hpp"
+#include "cocarry/model/robot_state.hpp"
+#include "cocarry/util/vocabulary.hpp"
 
 namespace cocarry {
 

@@ -15,7 +15,7 @@ set(COCARRY_LEARNING_SOURCES
 set(COCARRY_LEARNING_SOURCES ${COCARRY_LEARNING_SOURCES} CACHE INTERNAL "cocarry_learning sources")
 
 add_library(cocarry_learning STATIC ${COCARRY_LEARNING_SOURCES})
-target_include_directories(cocarry_learning PUBLIC ${CMAKE_SOURCE_DIR}/common)
+target_link_libraries(cocarry_learning PUBLIC cocarry_include)
 target_link_libraries(cocarry_learning
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json cocarry_util Threads::Threads
   PRIVATE cocarry_warnings)

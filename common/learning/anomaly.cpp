@@ -1,4 +1,4 @@
-#include "learning/anomaly.hpp"
+#include "cocarry/learning/anomaly.hpp"
 
 #include <algorithm>
 #include <cmath>

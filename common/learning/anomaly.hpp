@@ -14,8 +14,8 @@
 #include <optional>
 #include <vector>
 
-#include "learning/gmm.hpp"
-#include "learning/gmr.hpp"
+#include "cocarry/learning/gmm.hpp"
+#include "cocarry/learning/gmr.hpp"
 
 namespace cocarry::learning {
 

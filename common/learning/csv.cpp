@@ -1,4 +1,4 @@
-#include "learning/csv.hpp"
+#include "cocarry/learning/csv.hpp"
 
 #include <fstream>
 #include <iomanip>

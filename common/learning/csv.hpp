@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "util/parse.hpp"
+#include "cocarry/util/parse.hpp"
 
 namespace cocarry::learning {
 

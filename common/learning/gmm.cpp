@@ -1,4 +1,4 @@
-#include "learning/gmm.hpp"
+#include "cocarry/learning/gmm.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -9,9 +9,9 @@
 #include <set>
 #include <string>
 
-#include "learning/gmm_kernels.hpp"
-#include "learning/kmeans.hpp"
-#include "learning/parallel_for.hpp"
+#include "cocarry/learning/gmm_kernels.hpp"
+#include "cocarry/learning/kmeans.hpp"
+#include "cocarry/learning/parallel_for.hpp"
 
 namespace cocarry::learning {
 namespace {

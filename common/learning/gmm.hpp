@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "util/parse.hpp"
-#include "util/vocabulary.hpp"
+#include "cocarry/util/parse.hpp"
+#include "cocarry/util/vocabulary.hpp"
 
 namespace cocarry::learning {
 

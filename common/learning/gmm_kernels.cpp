@@ -1,4 +1,4 @@
-#include "learning/gmm_kernels.hpp"
+#include "cocarry/learning/gmm_kernels.hpp"
 
 #include <algorithm>
 #include <array>
@@ -7,8 +7,8 @@
 #include <string>
 #include <utility>
 
-#include "learning/gmm.hpp"
-#include "learning/parallel_for.hpp"
+#include "cocarry/learning/gmm.hpp"
+#include "cocarry/learning/parallel_for.hpp"
 
 namespace cocarry::learning::detail {
 namespace {

@@ -1,4 +1,4 @@
-#include "learning/gmr.hpp"
+#include "cocarry/learning/gmr.hpp"
 
 #include <cmath>
 #include <limits>

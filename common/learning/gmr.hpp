@@ -7,7 +7,7 @@
 #include <Eigen/Dense>
 #include <vector>
 
-#include "learning/gmm.hpp"
+#include "cocarry/learning/gmm.hpp"
 
 namespace cocarry::learning {
 

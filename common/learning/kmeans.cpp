@@ -1,4 +1,4 @@
-#include "learning/kmeans.hpp"
+#include "cocarry/learning/kmeans.hpp"
 
 #include <algorithm>
 #include <cmath>

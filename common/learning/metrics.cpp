@@ -1,4 +1,4 @@
-#include "learning/metrics.hpp"
+#include "cocarry/learning/metrics.hpp"
 
 #include <stdexcept>
 

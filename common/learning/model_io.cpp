@@ -1,4 +1,4 @@
-#include "learning/model_io.hpp"
+#include "cocarry/learning/model_io.hpp"
 
 #include <fstream>
 #include <string>

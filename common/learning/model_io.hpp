@@ -4,7 +4,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "learning/gmm.hpp"
+#include "cocarry/learning/gmm.hpp"
 
 namespace cocarry::learning {
 

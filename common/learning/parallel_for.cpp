@@ -1,4 +1,4 @@
-#include "learning/parallel_for.hpp"
+#include "cocarry/learning/parallel_for.hpp"
 
 #include <algorithm>
 

@@ -1,4 +1,4 @@
-#include "learning/stiffness.hpp"
+#include "cocarry/learning/stiffness.hpp"
 
 #include <algorithm>
 #include <cmath>

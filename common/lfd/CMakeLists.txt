@@ -7,7 +7,7 @@ add_library(cocarry_lfd STATIC
   training.cpp
   report.cpp
   anomaly_calibration.cpp)
-target_include_directories(cocarry_lfd PUBLIC ${CMAKE_SOURCE_DIR}/common)
+target_link_libraries(cocarry_lfd PUBLIC cocarry_include)
 target_link_libraries(cocarry_lfd
   PUBLIC cocarry_learning cocarry_model cocarry_util Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE cocarry_warnings)

@@ -1,4 +1,4 @@
-#include "lfd/anomaly_calibration.hpp"
+#include "cocarry/lfd/anomaly_calibration.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -7,8 +7,8 @@
 // force per axis over all demonstrations. Results are written into the models (gmm_model_t fields).
 #include <vector>
 
-#include "learning/anomaly.hpp"
-#include "lfd/training.hpp"
+#include "cocarry/learning/anomaly.hpp"
+#include "cocarry/lfd/training.hpp"
 
 namespace cocarry::lfd {
 

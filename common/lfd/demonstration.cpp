@@ -1,4 +1,4 @@
-#include "lfd/demonstration.hpp"
+#include "cocarry/lfd/demonstration.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "model/wmm_kinematics.hpp"
-#include "util/parse.hpp"
+#include "cocarry/model/wmm_kinematics.hpp"
+#include "cocarry/util/parse.hpp"
 
 namespace cocarry::lfd {
 

@@ -1,4 +1,4 @@
-#include "lfd/report.hpp"
+#include "cocarry/lfd/report.hpp"
 
 #include <cmath>
 #include <fstream>

@@ -3,7 +3,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "lfd/training.hpp"
+#include "cocarry/lfd/training.hpp"
 
 namespace cocarry::lfd {
 

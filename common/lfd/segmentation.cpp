@@ -1,4 +1,4 @@
-#include "lfd/segmentation.hpp"
+#include "cocarry/lfd/segmentation.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -30,7 +30,7 @@
 #include <utility>
 #include <vector>
 
-#include "lfd/demonstration.hpp"
+#include "cocarry/lfd/demonstration.hpp"
 
 namespace cocarry::lfd {
 

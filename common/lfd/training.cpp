@@ -1,12 +1,12 @@
-#include "lfd/training.hpp"
+#include "cocarry/lfd/training.hpp"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 
-#include "learning/gmr.hpp"
-#include "learning/metrics.hpp"
-#include "learning/stiffness.hpp"
+#include "cocarry/learning/gmr.hpp"
+#include "cocarry/learning/metrics.hpp"
+#include "cocarry/learning/stiffness.hpp"
 
 namespace cocarry::lfd {
 namespace {

@@ -11,9 +11,9 @@
 #include <string>
 #include <vector>
 
-#include "learning/gmm.hpp"
-#include "lfd/demonstration.hpp"
-#include "lfd/segmentation.hpp"
+#include "cocarry/learning/gmm.hpp"
+#include "cocarry/lfd/demonstration.hpp"
+#include "cocarry/lfd/segmentation.hpp"
 
 namespace cocarry::lfd {
 

@@ -1,8 +1,8 @@
-#include "model/arm_kinematics.hpp"
+#include "cocarry/model/arm_kinematics.hpp"
 
 #include <cmath>
 
-#include "model/fast_trig.hpp"
+#include "cocarry/model/fast_trig.hpp"
 
 namespace cocarry {
 namespace {

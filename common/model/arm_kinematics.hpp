@@ -3,8 +3,8 @@
 // Built once from a RobotModel (the URDF); evaluations allocate nothing. At construction every joint's fixed
 // transform is folded into fixed-size 3x3 factors (origin * Rodrigues terms), so one joint of FK is a sincos, one
 // 3x3 combination and one 3x3 product.
-#include "model/robot_model.hpp"
-#include "util/limits.hpp"
+#include "cocarry/model/robot_model.hpp"
+#include "cocarry/util/limits.hpp"
 
 namespace cocarry {
 

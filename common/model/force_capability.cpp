@@ -1,4 +1,4 @@
-#include "model/force_capability.hpp"
+#include "cocarry/model/force_capability.hpp"
 
 #include <Eigen/Cholesky>
 

@@ -7,7 +7,7 @@
 // The gradient is analytic (derivation in force_capability.cpp), from the same single pass over the chain as the
 // value; tests check it against a Richardson-extrapolated central-difference reference. A forward-difference
 // gradient (step fd_step) is kept as the slow reference of benchmarks and tests.
-#include "model/arm_kinematics.hpp"
+#include "cocarry/model/arm_kinematics.hpp"
 
 namespace cocarry {
 

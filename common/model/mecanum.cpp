@@ -1,4 +1,4 @@
-#include "model/mecanum.hpp"
+#include "cocarry/model/mecanum.hpp"
 
 #include <cmath>
 

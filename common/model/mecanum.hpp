@@ -2,7 +2,7 @@
 // Mecanum platform kinematics (4 wheels FL, FR, RL, RR; rollers in the "X" pattern; see the URDF header).
 #include <Eigen/Core>
 
-#include "model/robot_model.hpp"
+#include "cocarry/model/robot_model.hpp"
 
 namespace cocarry {
 

@@ -1,4 +1,4 @@
-#include "model/pseudoinverse.hpp"
+#include "cocarry/model/pseudoinverse.hpp"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>

@@ -1,4 +1,4 @@
-#include "model/robot_model.hpp"
+#include "cocarry/model/robot_model.hpp"
 
 #include <urdf_model/model.h>
 #include <urdf_parser/urdf_parser.h>
@@ -6,7 +6,7 @@
 #include <cmath>
 #include <fstream>
 
-#include "util/paths.hpp"
+#include "cocarry/util/paths.hpp"
 
 namespace cocarry {
 namespace {

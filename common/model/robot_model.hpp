@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "util/error.hpp"
+#include "cocarry/util/error.hpp"
 
 namespace cocarry {
 

@@ -2,7 +2,7 @@
 // The robot state as the library sees it (no LCM): what a plant or hardware bridge reports each tick.
 #include <array>
 
-#include "model/wmm_kinematics.hpp"
+#include "cocarry/model/wmm_kinematics.hpp"
 
 namespace cocarry {
 

@@ -1,4 +1,4 @@
-#include "model/wmm_kinematics.hpp"
+#include "cocarry/model/wmm_kinematics.hpp"
 
 #include <cmath>
 

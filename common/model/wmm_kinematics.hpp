@@ -1,8 +1,8 @@
 #pragma once
 // Whole-body kinematics of the wheeled mobile manipulator in the task frame.
 // Inputs are the 11 WMM rates v = [wheel FL, FR, RL, RR, arm q1..q7]; J = [J_b G(phi), J_m].
-#include "model/arm_kinematics.hpp"
-#include "model/mecanum.hpp"
+#include "cocarry/model/arm_kinematics.hpp"
+#include "cocarry/model/mecanum.hpp"
 
 namespace cocarry {
 

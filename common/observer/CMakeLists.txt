@@ -1,3 +1,3 @@
 add_library(cocarry_observer STATIC wrench_observer.cpp)
-target_include_directories(cocarry_observer PUBLIC ${CMAKE_SOURCE_DIR}/common)
+target_link_libraries(cocarry_observer PUBLIC cocarry_include)
 target_link_libraries(cocarry_observer PUBLIC cocarry_model PRIVATE cocarry_warnings)

@@ -1,11 +1,11 @@
-#include "observer/wrench_observer.hpp"
+#include "cocarry/observer/wrench_observer.hpp"
 
 #include <Eigen/Cholesky>
 #include <cmath>
 #include <stdexcept>
 
-#include "model/pseudoinverse.hpp"
-#include "util/parse.hpp"
+#include "cocarry/model/pseudoinverse.hpp"
+#include "cocarry/util/parse.hpp"
 
 namespace cocarry {
 

@@ -10,8 +10,8 @@
 // Inertial and Coriolis torques are not modelled: they are small at the hand-guiding speeds of the task
 // (< 0.1 m/s, < 1 m/s^2); their effect is measured against ground truth in the tests (RMS during motion).
 // The part of r that no flange wrench explains (||r - J^T F||) is reported as the residual norm.
-#include "model/robot_state.hpp"
-#include "util/limits.hpp"
+#include "cocarry/model/robot_state.hpp"
+#include "cocarry/util/limits.hpp"
 
 namespace cocarry {
 

@@ -3,7 +3,7 @@ add_library(cocarry_util STATIC
   parse.cpp
   paths.cpp
   vocabulary.cpp)
-target_include_directories(cocarry_util PUBLIC ${CMAKE_SOURCE_DIR}/common)
+target_link_libraries(cocarry_util PUBLIC cocarry_include)
 target_link_libraries(cocarry_util PUBLIC Eigen3::Eigen cocarry_lcmtypes_headers PRIVATE cocarry_warnings)
 add_dependencies(cocarry_util cocarry_lcmtypes_cpp)
 target_compile_definitions(cocarry_util PRIVATE

@@ -1,4 +1,4 @@
-#include "util/error.hpp"
+#include "cocarry/util/error.hpp"
 
 namespace cocarry {
 

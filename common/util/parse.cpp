@@ -1,4 +1,4 @@
-#include "util/parse.hpp"
+#include "cocarry/util/parse.hpp"
 
 #include <cerrno>
 #include <cmath>

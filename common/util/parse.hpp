@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "util/error.hpp"
+#include "cocarry/util/error.hpp"
 
 namespace cocarry {
 

@@ -1,4 +1,4 @@
-#include "util/paths.hpp"
+#include "cocarry/util/paths.hpp"
 
 namespace cocarry {
 

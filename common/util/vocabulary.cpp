@@ -1,4 +1,4 @@
-#include "util/vocabulary.hpp"
+#include "cocarry/util/vocabulary.hpp"
 
 namespace cocarry {
 namespace {

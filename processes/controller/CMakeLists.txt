@@ -1,6 +1,6 @@
 # The controller node (a library, unit-tested without processes) and its thin main.
 add_library(cocarry_controller_node STATIC controller_node.cpp)
-target_include_directories(cocarry_controller_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(cocarry_controller_node PUBLIC cocarry_include)
 target_link_libraries(cocarry_controller_node PUBLIC cocarry_control cocarry_bus PRIVATE cocarry_warnings)
 
 add_executable(cocarry-controller main.cpp)

@@ -1,10 +1,10 @@
-#include "controller_node.hpp"
+#include "cocarry/processes/controller/controller_node.hpp"
 
 #include <algorithm>
 #include <iostream>
 
-#include "bus/convert.hpp"
-#include "bus/gmm_convert.hpp"
+#include "cocarry/bus/convert.hpp"
+#include "cocarry/bus/gmm_convert.hpp"
 
 namespace cocarry {
 

@@ -9,11 +9,11 @@
 #include <cocarry/wrench_estimate_t.hpp>
 #include <memory>
 
-#include "bus/health.hpp"
-#include "bus/inbox.hpp"
-#include "bus/node.hpp"
-#include "control/reproduction.hpp"
-#include "control/whole_body_controller.hpp"
+#include "cocarry/bus/health.hpp"
+#include "cocarry/bus/inbox.hpp"
+#include "cocarry/bus/node.hpp"
+#include "cocarry/control/reproduction.hpp"
+#include "cocarry/control/whole_body_controller.hpp"
 
 namespace cocarry {
 

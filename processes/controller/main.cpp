@@ -4,10 +4,10 @@
 #include <iostream>
 #include <map>
 
-#include "bus/cli.hpp"
-#include "bus/run_loop.hpp"
-#include "controller_node.hpp"
-#include "util/parse.hpp"
+#include "cocarry/bus/cli.hpp"
+#include "cocarry/bus/run_loop.hpp"
+#include "cocarry/processes/controller/controller_node.hpp"
+#include "cocarry/util/parse.hpp"
 
 using namespace cocarry;
 

@@ -1,6 +1,6 @@
 # cocarry-learner: thin main over the learner core (log loader, live collector, training run, model publisher).
 add_library(cocarry_learner_core STATIC log_loader.cpp learner.cpp)
-target_include_directories(cocarry_learner_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(cocarry_learner_core PUBLIC cocarry_include)
 target_link_libraries(cocarry_learner_core PUBLIC cocarry_lfd cocarry_bus PRIVATE cocarry_warnings)
 
 add_executable(cocarry-learner main.cpp)

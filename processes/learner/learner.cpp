@@ -1,4 +1,4 @@
-#include "learner.hpp"
+#include "cocarry/processes/learner/learner.hpp"
 
 #include <cocarry/ft_sensor_t.hpp>
 #include <cocarry/gmm_model_t.hpp>
@@ -10,14 +10,14 @@
 #include <iostream>
 #include <sstream>
 
-#include "bus/cli.hpp"
-#include "bus/convert.hpp"
-#include "bus/gmm_convert.hpp"
-#include "bus/health.hpp"
-#include "bus/inbox.hpp"
-#include "bus/run_loop.hpp"
-#include "learning/model_io.hpp"
-#include "lfd/report.hpp"
+#include "cocarry/bus/cli.hpp"
+#include "cocarry/bus/convert.hpp"
+#include "cocarry/bus/gmm_convert.hpp"
+#include "cocarry/bus/health.hpp"
+#include "cocarry/bus/inbox.hpp"
+#include "cocarry/bus/run_loop.hpp"
+#include "cocarry/learning/model_io.hpp"
+#include "cocarry/lfd/report.hpp"
 
 namespace cocarry::learner {
 namespace {}  // namespace

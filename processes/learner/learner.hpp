@@ -12,16 +12,16 @@
 #include <cocarry/wrench_estimate_t.hpp>
 #include <deque>
 
-#include "bus/bus.hpp"
-#include "bus/health.hpp"
-#include "bus/inbox.hpp"
-#include "bus/node.hpp"
-#include "learning/gmm.hpp"
-#include "lfd/anomaly_calibration.hpp"
-#include "lfd/segmentation.hpp"
-#include "lfd/training.hpp"
-#include "log_loader.hpp"
-#include "util/limits.hpp"
+#include "cocarry/bus/bus.hpp"
+#include "cocarry/bus/health.hpp"
+#include "cocarry/bus/inbox.hpp"
+#include "cocarry/bus/node.hpp"
+#include "cocarry/learning/gmm.hpp"
+#include "cocarry/lfd/anomaly_calibration.hpp"
+#include "cocarry/lfd/segmentation.hpp"
+#include "cocarry/lfd/training.hpp"
+#include "cocarry/processes/learner/log_loader.hpp"
+#include "cocarry/util/limits.hpp"
 
 namespace cocarry::learner {
 

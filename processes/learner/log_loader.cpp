@@ -1,4 +1,4 @@
-#include "log_loader.hpp"
+#include "cocarry/processes/learner/log_loader.hpp"
 
 #include <sys/stat.h>
 #include <lcm/lcm-cpp.hpp>
@@ -11,9 +11,9 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "bus/bus.hpp"
-#include "bus/convert.hpp"
-#include "bus/inbox.hpp"
+#include "cocarry/bus/bus.hpp"
+#include "cocarry/bus/convert.hpp"
+#include "cocarry/bus/inbox.hpp"
 
 namespace cocarry::learner {
 

@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "lfd/demonstration.hpp"
+#include "cocarry/lfd/demonstration.hpp"
 
 namespace cocarry::learner {
 

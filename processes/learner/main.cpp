@@ -2,9 +2,9 @@
 // ships them to the controller on GMM_MODEL. Exit status: 0 ok, 1 any error (kExitFailure).
 #include <iostream>
 
-#include "bus/cli.hpp"
-#include "learner.hpp"
-#include "util/parse.hpp"
+#include "cocarry/bus/cli.hpp"
+#include "cocarry/processes/learner/learner.hpp"
+#include "cocarry/util/parse.hpp"
 
 using namespace cocarry;
 

@@ -1,13 +1,13 @@
-#include "csv_export.hpp"
+#include "cocarry/processes/logger/csv_export.hpp"
 
 #include <cstdio>
 #include <fstream>
 #include <functional>
 
-#include "bus/bus.hpp"
-#include "bus/inbox.hpp"
-#include "message_fields.hpp"
-#include "util/parse.hpp"
+#include "cocarry/bus/bus.hpp"
+#include "cocarry/bus/inbox.hpp"
+#include "cocarry/processes/logger/message_fields.hpp"
+#include "cocarry/util/parse.hpp"
 
 namespace cocarry::logger {
 

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "log_reader.hpp"
+#include "cocarry/processes/logger/log_reader.hpp"
 
 namespace cocarry::logger {
 

@@ -1,6 +1,6 @@
-#include "log_reader.hpp"
+#include "cocarry/processes/logger/log_reader.hpp"
 
-#include "util/parse.hpp"
+#include "cocarry/util/parse.hpp"
 
 namespace cocarry::logger {
 

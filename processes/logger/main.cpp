@@ -5,14 +5,14 @@
 #include <iomanip>
 #include <iostream>
 
-#include "bus/bus.hpp"
-#include "bus/health.hpp"
-#include "bus/run_loop.hpp"
-#include "csv_export.hpp"
-#include "record_node.hpp"
-#include "recorder.hpp"
-#include "util/limits.hpp"
-#include "util/parse.hpp"
+#include "cocarry/bus/bus.hpp"
+#include "cocarry/bus/health.hpp"
+#include "cocarry/bus/run_loop.hpp"
+#include "cocarry/processes/logger/csv_export.hpp"
+#include "cocarry/processes/logger/record_node.hpp"
+#include "cocarry/processes/logger/recorder.hpp"
+#include "cocarry/util/limits.hpp"
+#include "cocarry/util/parse.hpp"
 
 namespace {
 

@@ -1,4 +1,4 @@
-#include "record_node.hpp"
+#include "cocarry/processes/logger/record_node.hpp"
 
 #include <algorithm>
 

@@ -2,8 +2,8 @@
 // The recording logger as a clocked state machine (bus::Node): the Recorder takes every event of the chosen
 // channels; the node flushes periodically, ends at its duration or on a stop request, then drains what is still
 // queued (until drain_s without an event, max_drain_s in all) and finishes.
-#include "bus/node.hpp"
-#include "recorder.hpp"
+#include "cocarry/bus/node.hpp"
+#include "cocarry/processes/logger/recorder.hpp"
 
 namespace cocarry::logger {
 

@@ -1,4 +1,4 @@
-#include "recorder.hpp"
+#include "cocarry/processes/logger/recorder.hpp"
 
 #include <dirent.h>
 #include <sys/stat.h>
@@ -12,7 +12,7 @@
 #include <sstream>
 #include <vector>
 
-#include "util/parse.hpp"
+#include "cocarry/util/parse.hpp"
 
 namespace cocarry::logger {
 

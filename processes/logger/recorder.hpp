@@ -8,8 +8,8 @@
 #include <memory>
 #include <string>
 
-#include "bus/bus.hpp"
-#include "bus/health.hpp"
+#include "cocarry/bus/bus.hpp"
+#include "cocarry/bus/health.hpp"
 
 namespace cocarry::logger {
 

@@ -1,6 +1,6 @@
 # The observer node (a library, unit-tested without processes) and its thin main.
 add_library(cocarry_observer_node STATIC observer_node.cpp)
-target_include_directories(cocarry_observer_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(cocarry_observer_node PUBLIC cocarry_include)
 target_link_libraries(cocarry_observer_node PUBLIC cocarry_observer cocarry_bus PRIVATE cocarry_warnings)
 
 add_executable(cocarry-observer main.cpp)

@@ -1,9 +1,9 @@
 // cocarry-observer: subscribes STATE, publishes WRENCH_ESTIMATE (one per state). Thin main over ObserverNode.
 #include <iostream>
 
-#include "bus/cli.hpp"
-#include "bus/run_loop.hpp"
-#include "observer_node.hpp"
+#include "cocarry/bus/cli.hpp"
+#include "cocarry/bus/run_loop.hpp"
+#include "cocarry/processes/observer/observer_node.hpp"
 
 using namespace cocarry;
 

@@ -1,8 +1,8 @@
-#include "observer_node.hpp"
+#include "cocarry/processes/observer/observer_node.hpp"
 
 #include <cocarry/wrench_estimate_t.hpp>
 
-#include "bus/convert.hpp"
+#include "cocarry/bus/convert.hpp"
 
 namespace cocarry {
 

@@ -3,10 +3,10 @@
 // when states stop. A clocked state machine (bus::Node): states arrive through its Inbox, time through onTime.
 #include <cocarry/robot_state_t.hpp>
 
-#include "bus/health.hpp"
-#include "bus/inbox.hpp"
-#include "bus/node.hpp"
-#include "observer/wrench_observer.hpp"
+#include "cocarry/bus/health.hpp"
+#include "cocarry/bus/inbox.hpp"
+#include "cocarry/bus/node.hpp"
+#include "cocarry/observer/wrench_observer.hpp"
 
 namespace cocarry {
 

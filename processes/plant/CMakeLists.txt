@@ -1,6 +1,6 @@
 # The plant node (a library, unit-tested without processes) and its thin main.
 add_library(cocarry_plant_node STATIC plant_node.cpp)
-target_include_directories(cocarry_plant_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(cocarry_plant_node PUBLIC cocarry_include)
 target_link_libraries(cocarry_plant_node PUBLIC cocarry_sim cocarry_bus PRIVATE cocarry_warnings)
 
 add_executable(cocarry-plant main.cpp)

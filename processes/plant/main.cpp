@@ -2,11 +2,11 @@
 #include <iostream>
 #include <sstream>
 
-#include "bus/cli.hpp"
-#include "bus/run_loop.hpp"
-#include "plant_node.hpp"
-#include "sim/src/scenario.hpp"
-#include "util/parse.hpp"
+#include "cocarry/bus/cli.hpp"
+#include "cocarry/bus/run_loop.hpp"
+#include "cocarry/processes/plant/plant_node.hpp"
+#include "cocarry/sim/scenario.hpp"
+#include "cocarry/util/parse.hpp"
 
 using namespace cocarry;
 

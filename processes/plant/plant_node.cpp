@@ -1,4 +1,4 @@
-#include "plant_node.hpp"
+#include "cocarry/processes/plant/plant_node.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,8 +7,8 @@
 #include <cocarry/robot_state_t.hpp>
 #include <iostream>
 
-#include "bus/cli.hpp"
-#include "bus/convert.hpp"
+#include "cocarry/bus/cli.hpp"
+#include "cocarry/bus/convert.hpp"
 
 namespace cocarry {
 

@@ -13,10 +13,10 @@
 #include <cocarry/robot_command_t.hpp>
 #include <cocarry/sim_control_t.hpp>
 
-#include "bus/health.hpp"
-#include "bus/inbox.hpp"
-#include "bus/node.hpp"
-#include "sim/src/plant.hpp"
+#include "cocarry/bus/health.hpp"
+#include "cocarry/bus/inbox.hpp"
+#include "cocarry/bus/node.hpp"
+#include "cocarry/sim/plant.hpp"
 
 namespace cocarry {
 

@@ -10,7 +10,8 @@ find_program(NPM_EXECUTABLE npm REQUIRED)
 
 # JSON Schemas and JSON encoders of every .lcm type, generated at build time.
 file(GLOB VIEWER_LCM_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/lcmtypes/*.lcm)
-set(VIEWER_GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/gen)
+# In the include tree (cmake/CocarryIncludes.cmake): included as "cocarry/generated/lcm_json.hpp".
+set(VIEWER_GEN_DIR ${COCARRY_INCLUDE_ROOT}/cocarry/generated)
 add_custom_command(
   OUTPUT ${VIEWER_GEN_DIR}/lcm_json.hpp
   COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/gen_lcm_json.js ${VIEWER_GEN_DIR}/lcm_json.hpp ${VIEWER_LCM_FILES}
@@ -20,13 +21,14 @@ add_custom_target(cocarry_viewer_gen DEPENDS ${VIEWER_GEN_DIR}/lcm_json.hpp)
 
 add_library(cocarry_viewer_core STATIC foxglove.cpp hub.cpp robot_frames.cpp scene.cpp channels.cpp viewer_core.cpp)
 add_dependencies(cocarry_viewer_core cocarry_viewer_gen)
-target_include_directories(cocarry_viewer_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${VIEWER_GEN_DIR})
+target_link_libraries(cocarry_viewer_core PUBLIC cocarry_include)
 target_link_libraries(cocarry_viewer_core
   PUBLIC cocarry_model cocarry_lcmtypes_headers nlohmann_json::nlohmann_json Threads::Threads urdfdom::urdfdom_model
   PRIVATE cocarry_warnings)
 
 add_library(cocarry_viewer_node STATIC viewer_node.cpp log_player.cpp web_server.cpp netns.cpp)
-target_include_directories(cocarry_viewer_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} PRIVATE ${CIVETWEB_INCLUDE_DIR})
+target_link_libraries(cocarry_viewer_node PUBLIC cocarry_include)
+target_include_directories(cocarry_viewer_node PRIVATE ${CIVETWEB_INCLUDE_DIR})
 target_link_libraries(cocarry_viewer_node PUBLIC cocarry_viewer_core cocarry_bus ${CIVETWEB_LIBRARY} PRIVATE cocarry_warnings)
 
 # The page: index.html + viewer.js from here, three.js / urdf-loader / uPlot from node_modules.

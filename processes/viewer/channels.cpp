@@ -1,6 +1,6 @@
-#include "channels.hpp"
+#include "cocarry/processes/viewer/channels.hpp"
 
-#include "lcm_json.hpp"
+#include "cocarry/generated/lcm_json.hpp"
 
 namespace cocarry::viewer {
 

@@ -1,4 +1,4 @@
-#include "foxglove.hpp"
+#include "cocarry/processes/viewer/foxglove.hpp"
 
 namespace cocarry::viewer {
 

@@ -1,4 +1,4 @@
-#include "hub.hpp"
+#include "cocarry/processes/viewer/hub.hpp"
 
 #include <chrono>
 #include <random>

@@ -12,8 +12,8 @@
 #include <thread>
 #include <vector>
 
-#include "client_queue.hpp"
-#include "foxglove.hpp"
+#include "cocarry/processes/viewer/client_queue.hpp"
+#include "cocarry/processes/viewer/foxglove.hpp"
 
 namespace cocarry::viewer {
 

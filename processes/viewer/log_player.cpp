@@ -1,12 +1,12 @@
-#include "log_player.hpp"
+#include "cocarry/processes/viewer/log_player.hpp"
 
 #include <algorithm>
 #include <chrono>
 #include <iostream>
 #include <thread>
 
-#include "bus/bus.hpp"
-#include "bus/inbox.hpp"
+#include "cocarry/bus/bus.hpp"
+#include "cocarry/bus/inbox.hpp"
 
 namespace cocarry::viewer {
 

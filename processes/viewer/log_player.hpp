@@ -12,7 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "viewer_core.hpp"
+#include "cocarry/processes/viewer/viewer_core.hpp"
 
 namespace cocarry::viewer {
 

@@ -6,12 +6,12 @@
 #include <sstream>
 #include <thread>
 
-#include "bus/cli.hpp"
-#include "bus/run_loop.hpp"
-#include "log_player.hpp"
-#include "netns.hpp"
-#include "viewer_node.hpp"
-#include "web_server.hpp"
+#include "cocarry/bus/cli.hpp"
+#include "cocarry/bus/run_loop.hpp"
+#include "cocarry/processes/viewer/log_player.hpp"
+#include "cocarry/processes/viewer/netns.hpp"
+#include "cocarry/processes/viewer/viewer_node.hpp"
+#include "cocarry/processes/viewer/web_server.hpp"
 
 #ifndef COCARRY_VIEWER_WEB_ROOT
 #define COCARRY_VIEWER_WEB_ROOT ""

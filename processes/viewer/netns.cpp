@@ -1,4 +1,4 @@
-#include "netns.hpp"
+#include "cocarry/processes/viewer/netns.hpp"
 
 #include <fcntl.h>
 #include <sched.h>
@@ -10,7 +10,7 @@
 #include <cstring>
 #include <thread>
 
-#include "util/error.hpp"
+#include "cocarry/util/error.hpp"
 
 namespace cocarry::viewer {
 

@@ -1,4 +1,4 @@
-#include "robot_frames.hpp"
+#include "cocarry/processes/viewer/robot_frames.hpp"
 
 #include <urdf_model/model.h>
 #include <urdf_parser/urdf_parser.h>

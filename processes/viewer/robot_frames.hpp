@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "model/robot_model.hpp"
-#include "model/wmm_kinematics.hpp"
+#include "cocarry/model/robot_model.hpp"
+#include "cocarry/model/wmm_kinematics.hpp"
 
 namespace cocarry::viewer {
 

@@ -1,4 +1,4 @@
-#include "scene.hpp"
+#include "cocarry/processes/viewer/scene.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <cmath>

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "robot_frames.hpp"
+#include "cocarry/processes/viewer/robot_frames.hpp"
 
 namespace cocarry::viewer {
 

@@ -1,4 +1,4 @@
-#include "viewer_core.hpp"
+#include "cocarry/processes/viewer/viewer_core.hpp"
 
 namespace cocarry::viewer {
 

@@ -10,11 +10,11 @@
 #include <type_traits>
 #include <vector>
 
-#include "channels.hpp"
-#include "hub.hpp"
-#include "lcm_json.hpp"
-#include "robot_frames.hpp"
-#include "scene.hpp"
+#include "cocarry/generated/lcm_json.hpp"
+#include "cocarry/processes/viewer/channels.hpp"
+#include "cocarry/processes/viewer/hub.hpp"
+#include "cocarry/processes/viewer/robot_frames.hpp"
+#include "cocarry/processes/viewer/scene.hpp"
 
 namespace cocarry::viewer {
 

@@ -1,4 +1,4 @@
-#include "viewer_node.hpp"
+#include "cocarry/processes/viewer/viewer_node.hpp"
 
 #include <algorithm>
 

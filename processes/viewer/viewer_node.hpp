@@ -4,10 +4,10 @@
 #include <memory>
 #include <vector>
 
-#include "bus/health.hpp"
-#include "bus/inbox.hpp"
-#include "bus/node.hpp"
-#include "viewer_core.hpp"
+#include "cocarry/bus/health.hpp"
+#include "cocarry/bus/inbox.hpp"
+#include "cocarry/bus/node.hpp"
+#include "cocarry/processes/viewer/viewer_core.hpp"
 
 namespace cocarry::viewer {
 

@@ -1,4 +1,4 @@
-#include "web_server.hpp"
+#include "cocarry/processes/viewer/web_server.hpp"
 
 #include <civetweb.h>
 
@@ -7,7 +7,7 @@
 #include <map>
 #include <mutex>
 
-#include "util/error.hpp"
+#include "cocarry/util/error.hpp"
 
 namespace cocarry::viewer {
 

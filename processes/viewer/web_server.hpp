@@ -6,7 +6,7 @@
 #include <memory>
 #include <string>
 
-#include "hub.hpp"
+#include "cocarry/processes/viewer/hub.hpp"
 
 struct mg_context;
 

@@ -8,7 +8,7 @@ add_library(cocarry_sim STATIC
   plant_people.cpp
   plant_sensors.cpp
   scenario.cpp)
-target_include_directories(cocarry_sim PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(cocarry_sim PUBLIC cocarry_include)
 target_include_directories(cocarry_sim SYSTEM PRIVATE ${BULLET_INCLUDE_DIRS})
 target_link_libraries(cocarry_sim
   PUBLIC cocarry_model cocarry_util Eigen3::Eigen

@@ -1,4 +1,4 @@
-#include "sim/src/inertia.hpp"
+#include "cocarry/sim/inertia.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <cmath>

@@ -4,7 +4,7 @@
 // inertia tensor is therefore rotated to its principal axes and the Bullet link frame rotated with it.
 #include <Eigen/Geometry>
 
-#include "model/robot_model.hpp"
+#include "cocarry/model/robot_model.hpp"
 
 namespace cocarry::sim {
 

@@ -1,11 +1,11 @@
-#include "sim/src/people.hpp"
+#include "cocarry/sim/people.hpp"
 
 #include <cmath>
 #include <cocarry/sim_control_t.hpp>
 #include <string>
 #include <utility>
 
-#include "util/parse.hpp"
+#include "cocarry/util/parse.hpp"
 
 namespace cocarry::sim {
 namespace {

@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-#include "util/vocabulary.hpp"
+#include "cocarry/util/vocabulary.hpp"
 
 namespace cocarry::sim {
 

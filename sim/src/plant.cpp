@@ -31,14 +31,14 @@
 // F/T: the Axia80 reading is that external wrench (object + demonstrator, i.e. what lies beyond the sensor minus
 // the tool's own weight and inertia: an ideally tool-compensated sensor), moved to the sensor origin, in the task
 // frame, plus Gaussian noise.
-#include "sim/src/plant.hpp"
+#include "cocarry/sim/plant.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <string>
 
-#include "sim/src/plant_impl.hpp"
-#include "util/parse.hpp"
+#include "cocarry/sim/plant_impl.hpp"
+#include "cocarry/util/parse.hpp"
 
 namespace cocarry::sim {
 namespace {

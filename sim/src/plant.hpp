@@ -23,10 +23,10 @@
 #include <memory>
 #include <string>
 
-#include "model/wmm_kinematics.hpp"
-#include "sim/src/people.hpp"
-#include "util/limits.hpp"
-#include "util/parse.hpp"  // InputError
+#include "cocarry/model/wmm_kinematics.hpp"
+#include "cocarry/sim/people.hpp"
+#include "cocarry/util/limits.hpp"
+#include "cocarry/util/parse.hpp"  // InputError
 
 namespace cocarry::sim {
 

@@ -20,7 +20,7 @@
 #include <utility>
 #include <vector>
 
-#include "sim/src/plant.hpp"
+#include "cocarry/sim/plant.hpp"
 
 namespace cocarry::sim {
 namespace plant_internal {

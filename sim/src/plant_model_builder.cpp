@@ -1,6 +1,6 @@
 // The plant's Bullet model, built from the URDF: rigid link groups, principal-axis frames, colliders, motors,
 // limits, the ground, and the MLCP solver with compliant contact rows (see the notes at the top of plant.cpp).
-#include "sim/src/plant_impl.hpp"
+#include "cocarry/sim/plant_impl.hpp"
 
 #include <BulletDynamics/Featherstone/btMultiBodyMLCPConstraintSolver.h>
 #include <BulletDynamics/MLCPSolvers/btDantzigSolver.h>
@@ -10,8 +10,8 @@
 #include <algorithm>
 #include <string>
 
-#include "sim/src/inertia.hpp"
-#include "util/parse.hpp"
+#include "cocarry/sim/inertia.hpp"
+#include "cocarry/util/parse.hpp"
 
 namespace cocarry::sim {
 

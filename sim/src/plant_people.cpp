@@ -1,5 +1,5 @@
 // The simulated people acting on the plant: the user at the object's far end, the demonstrator at the tool.
-#include "sim/src/plant_impl.hpp"
+#include "cocarry/sim/plant_impl.hpp"
 
 #include <algorithm>
 #include <cmath>

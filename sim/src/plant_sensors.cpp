@@ -1,5 +1,5 @@
 // The plant's readouts: joint state and torques, the Axia80 and handle sensors, ground truth, ground contacts.
-#include "sim/src/plant_impl.hpp"
+#include "cocarry/sim/plant_impl.hpp"
 
 #include <algorithm>
 

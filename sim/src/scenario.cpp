@@ -1,4 +1,4 @@
-#include "sim/src/scenario.hpp"
+#include "cocarry/sim/scenario.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -9,8 +9,8 @@
 #include <map>
 #include <sstream>
 
-#include "util/parse.hpp"
-#include "util/paths.hpp"
+#include "cocarry/util/parse.hpp"
+#include "cocarry/util/paths.hpp"
 
 namespace cocarry::sim {
 namespace {

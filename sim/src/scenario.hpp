@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "sim/src/plant.hpp"
+#include "cocarry/sim/plant.hpp"
 
 namespace cocarry::sim {
 

@@ -14,7 +14,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "bus/bus.hpp"
+#include "cocarry/bus/bus.hpp"
 
 namespace cocarry::test {
 

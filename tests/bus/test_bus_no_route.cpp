@@ -4,7 +4,7 @@
 
 #include <cstdlib>
 
-#include "bus/bus.hpp"
+#include "cocarry/bus/bus.hpp"
 
 TEST(BusNoRoute, ConstructorThrowsBusErrorWithRemedy) {
   const char* armed = std::getenv("COCARRY_EXPECT_NO_ROUTE");

@@ -8,9 +8,9 @@
 #include <map>
 #include <optional>
 
-#include "bus/bus.hpp"
-#include "bus/health.hpp"
-#include "bus/inbox.hpp"
+#include "cocarry/bus/bus.hpp"
+#include "cocarry/bus/health.hpp"
+#include "cocarry/bus/inbox.hpp"
 #include "samples.hpp"
 
 namespace cocarry::test {

@@ -10,8 +10,8 @@
 #include <limits>
 #include <random>
 
-#include "bus/inbox.hpp"
-#include "bus/wire_check.hpp"
+#include "cocarry/bus/inbox.hpp"
+#include "cocarry/bus/wire_check.hpp"
 #include "rlimit.hpp"
 #include "samples.hpp"
 

@@ -1,7 +1,7 @@
 #pragma once
 // Inputs for whole-body controller tests: a state at an arm configuration, its controller input with a fresh wrench,
 // and the kinematic integration of a command (the plant's motion without dynamics).
-#include "control/whole_body_controller.hpp"
+#include "cocarry/control/whole_body_controller.hpp"
 #include "test_util.hpp"
 
 namespace cocarry::test {

@@ -1,7 +1,7 @@
 #pragma once
 // Small valid stage models (two-component impedance along z, one-component carry along x) for the reproduction
 // policy and the controller node tests.
-#include "learning/gmm.hpp"
+#include "cocarry/learning/gmm.hpp"
 
 namespace cocarry::test {
 

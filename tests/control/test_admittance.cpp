@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "control/admittance.hpp"
+#include "cocarry/control/admittance.hpp"
 
 using namespace cocarry;
 

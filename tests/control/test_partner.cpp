@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "control/reproduction.hpp"
+#include "cocarry/control/reproduction.hpp"
 
 namespace cocarry {
 namespace {

@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "control/reproduction.hpp"
+#include "cocarry/control/reproduction.hpp"
 #include "sample_models.hpp"
 
 using namespace cocarry;

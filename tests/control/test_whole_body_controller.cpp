@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "control/whole_body_controller.hpp"
+#include "cocarry/control/whole_body_controller.hpp"
 #include "controller_test_util.hpp"
 
 using namespace cocarry;

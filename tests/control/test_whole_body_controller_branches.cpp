@@ -15,9 +15,9 @@
 #include <string>
 #include <vector>
 
-#include "control/whole_body_controller.hpp"
+#include "cocarry/control/whole_body_controller.hpp"
+#include "cocarry/util/parse.hpp"
 #include "controller_test_util.hpp"
-#include "util/parse.hpp"
 
 using namespace cocarry;
 using test::input;

@@ -8,7 +8,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "control/whole_body_controller.hpp"
+#include "cocarry/control/whole_body_controller.hpp"
 #include "controller_test_util.hpp"
 
 using namespace cocarry;

@@ -22,9 +22,9 @@
 #include <iostream>
 #include <thread>
 
-#include "bus/cli.hpp"
-#include "bus/health.hpp"
-#include "bus/inbox.hpp"
+#include "cocarry/bus/cli.hpp"
+#include "cocarry/bus/health.hpp"
+#include "cocarry/bus/inbox.hpp"
 #include "fault_messages.hpp"
 
 using namespace cocarry;

@@ -30,11 +30,11 @@
 #include <random>
 #include <thread>
 
-#include "bus/cli.hpp"
-#include "bus/health.hpp"
-#include "bus/inbox.hpp"
+#include "cocarry/bus/cli.hpp"
+#include "cocarry/bus/health.hpp"
+#include "cocarry/bus/inbox.hpp"
+#include "cocarry/util/parse.hpp"
 #include "fault_messages.hpp"
-#include "util/parse.hpp"
 
 using namespace cocarry;
 using namespace cocarry::faults;

@@ -19,7 +19,7 @@
 #include <string>
 #include <vector>
 
-#include "bus/bus.hpp"
+#include "cocarry/bus/bus.hpp"
 
 namespace cocarry::faults {
 

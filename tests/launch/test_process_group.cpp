@@ -9,10 +9,10 @@
 #include <sstream>
 #include <thread>
 
-#include "launch_file.hpp"
-#include "process_group.hpp"
-#include "supervisor.hpp"
-#include "util/parse.hpp"
+#include "cocarry/tools/launch/launch_file.hpp"
+#include "cocarry/tools/launch/process_group.hpp"
+#include "cocarry/tools/launch/supervisor.hpp"
+#include "cocarry/util/parse.hpp"
 
 namespace cocarry::launch {
 namespace {

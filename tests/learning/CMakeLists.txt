@@ -8,7 +8,7 @@ gtest_discover_tests(test_learning DISCOVERY_TIMEOUT 60)
 # Allocation-free queries: the learning sources rebuilt with EIGEN_RUNTIME_NO_MALLOC for this binary only,
 # so Eigen aborts on any heap allocation while Eigen::internal::set_is_malloc_allowed(false) is in effect.
 add_executable(test_learning_nomalloc test_nomalloc.cpp ${COCARRY_LEARNING_SOURCES})
-target_include_directories(test_learning_nomalloc PRIVATE ${CMAKE_SOURCE_DIR}/common)
+target_link_libraries(test_learning_nomalloc PRIVATE cocarry_include)
 target_compile_definitions(test_learning_nomalloc PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 # Eigen reports a forbidden allocation through eigen_assert: keep assertions on in every build type.
 target_compile_options(test_learning_nomalloc PRIVATE -UNDEBUG -fopenmp-simd)

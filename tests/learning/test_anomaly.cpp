@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "learning/anomaly.hpp"
+#include "cocarry/learning/anomaly.hpp"
 
 namespace cocarry::learning {
 namespace {

@@ -2,7 +2,7 @@
 
 #include <sstream>
 
-#include "learning/csv.hpp"
+#include "cocarry/learning/csv.hpp"
 
 namespace cocarry::learning {
 namespace {

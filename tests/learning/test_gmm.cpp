@@ -3,8 +3,8 @@
 #include <cmath>
 #include <cstdio>
 
-#include "learning/gmm.hpp"
-#include "learning/kmeans.hpp"
+#include "cocarry/learning/gmm.hpp"
+#include "cocarry/learning/kmeans.hpp"
 #include "test_util.hpp"
 
 namespace cocarry::learning {

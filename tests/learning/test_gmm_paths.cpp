@@ -8,7 +8,7 @@
 #include <cmath>
 #include <numeric>
 
-#include "learning/gmm.hpp"
+#include "cocarry/learning/gmm.hpp"
 #include "test_util.hpp"
 
 namespace cocarry::learning {

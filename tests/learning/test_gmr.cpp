@@ -2,8 +2,8 @@
 
 #include <cmath>
 
-#include "learning/gmm.hpp"
-#include "learning/gmr.hpp"
+#include "cocarry/learning/gmm.hpp"
+#include "cocarry/learning/gmr.hpp"
 #include "test_util.hpp"
 
 namespace cocarry::learning {

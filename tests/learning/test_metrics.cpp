@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "learning/metrics.hpp"
+#include "cocarry/learning/metrics.hpp"
 
 namespace cocarry::learning {
 namespace {

@@ -3,8 +3,8 @@
 #include <cstring>
 #include <fstream>
 
-#include "learning/gmm.hpp"
-#include "learning/model_io.hpp"
+#include "cocarry/learning/gmm.hpp"
+#include "cocarry/learning/model_io.hpp"
 #include "test_util.hpp"
 
 namespace cocarry::learning {

@@ -5,9 +5,9 @@
 #include <cmath>
 #include <random>
 
-#include "learning/gmm.hpp"
-#include "learning/gmr.hpp"
-#include "learning/stiffness.hpp"
+#include "cocarry/learning/gmm.hpp"
+#include "cocarry/learning/gmr.hpp"
+#include "cocarry/learning/stiffness.hpp"
 
 namespace cocarry::learning {
 namespace {

@@ -2,9 +2,9 @@
 
 #include <cmath>
 
-#include "learning/gmm.hpp"
-#include "learning/metrics.hpp"
-#include "learning/stiffness.hpp"
+#include "cocarry/learning/gmm.hpp"
+#include "cocarry/learning/metrics.hpp"
+#include "cocarry/learning/stiffness.hpp"
 #include "test_util.hpp"
 
 namespace cocarry::learning {

@@ -6,7 +6,7 @@
 //   f_demo = K (p(t + lead) - p(t)) + D (v(t + lead) - v(t)) + (0, 0, m g / 2)   (+ noise).
 #include <cstdint>
 
-#include "lfd/demonstration.hpp"
+#include "cocarry/lfd/demonstration.hpp"
 
 namespace cocarry::lfd::test {
 

@@ -1,7 +1,7 @@
 // Leave-one-out calibration of the anomaly thresholds on synthetic demonstrations (lfd/anomaly_calibration.hpp).
 #include <gtest/gtest.h>
 
-#include "lfd/anomaly_calibration.hpp"
+#include "cocarry/lfd/anomaly_calibration.hpp"
 #include "synthetic.hpp"
 
 using namespace cocarry;

@@ -6,7 +6,7 @@
 #include <fstream>
 #include <functional>
 
-#include "lfd/segmentation.hpp"
+#include "cocarry/lfd/segmentation.hpp"
 #include "synthetic.hpp"
 
 using namespace cocarry;

@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "lfd/segmentation.hpp"
+#include "cocarry/lfd/segmentation.hpp"
 
 using namespace cocarry;
 using namespace cocarry::lfd;

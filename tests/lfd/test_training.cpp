@@ -5,13 +5,13 @@
 #include <cstdio>
 #include <functional>
 
-#include "learning/metrics.hpp"
-#include "learning/stiffness.hpp"
-#include "lfd/report.hpp"
-#include "lfd/training.hpp"
+#include "cocarry/learning/metrics.hpp"
+#include "cocarry/learning/stiffness.hpp"
+#include "cocarry/lfd/report.hpp"
+#include "cocarry/lfd/training.hpp"
 #include "synthetic.hpp"
 #ifdef COCARRY_HAVE_CONTROL
-#include "control/reproduction.hpp"
+#include "cocarry/control/reproduction.hpp"
 #endif
 
 using namespace cocarry;

@@ -3,7 +3,7 @@
 #include <limits>
 #include <vector>
 
-#include "model/fast_trig.hpp"
+#include "cocarry/model/fast_trig.hpp"
 
 #include "test_util.hpp"
 

@@ -3,7 +3,7 @@
 #include <limits>
 #include <vector>
 
-#include "model/force_capability.hpp"
+#include "cocarry/model/force_capability.hpp"
 #include "test_util.hpp"
 
 using namespace cocarry;

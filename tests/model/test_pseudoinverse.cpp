@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "model/pseudoinverse.hpp"
+#include "cocarry/model/pseudoinverse.hpp"
 #include "test_util.hpp"
 
 using namespace cocarry;

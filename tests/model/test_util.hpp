@@ -2,7 +2,7 @@
 #include <cmath>
 #include <random>
 
-#include "model/wmm_kinematics.hpp"
+#include "cocarry/model/wmm_kinematics.hpp"
 
 namespace cocarry::test {
 

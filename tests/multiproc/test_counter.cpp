@@ -6,9 +6,9 @@
 #include <csignal>
 #include <iostream>
 
-#include "bus/bus.hpp"
-#include "bus/health.hpp"
-#include "bus/inbox.hpp"
+#include "cocarry/bus/bus.hpp"
+#include "cocarry/bus/health.hpp"
+#include "cocarry/bus/inbox.hpp"
 
 using namespace cocarry;
 

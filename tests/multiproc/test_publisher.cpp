@@ -10,8 +10,8 @@
 #include <thread>
 #include <vector>
 
-#include "bus/bus.hpp"
-#include "bus/health.hpp"
+#include "cocarry/bus/bus.hpp"
+#include "cocarry/bus/health.hpp"
 
 using namespace cocarry;
 

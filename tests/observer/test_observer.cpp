@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "observer/wrench_observer.hpp"
+#include "cocarry/observer/wrench_observer.hpp"
 #include "test_util.hpp"
 
 using namespace cocarry;

@@ -16,9 +16,9 @@
 #include <random>
 #include <set>
 
-#include "bus/bus.hpp"
-#include "bus/cli.hpp"
-#include "model/arm_kinematics.hpp"
+#include "cocarry/bus/bus.hpp"
+#include "cocarry/bus/cli.hpp"
+#include "cocarry/model/arm_kinematics.hpp"
 #include "plant_client.hpp"
 
 using namespace cocarry;

@@ -9,8 +9,8 @@
 #include <fstream>
 #include <iostream>
 
-#include "bus/bus.hpp"
-#include "bus/cli.hpp"
+#include "cocarry/bus/bus.hpp"
+#include "cocarry/bus/cli.hpp"
 #include "plant_client.hpp"
 
 using namespace cocarry;

@@ -1,6 +1,6 @@
 #include "plant_client.hpp"
 
-#include "bus/cli.hpp"  // stopFlag
+#include "cocarry/bus/cli.hpp"  // stopFlag
 
 #include <unistd.h>
 #include <wordexp.h>

@@ -17,9 +17,9 @@
 #include <string>
 #include <vector>
 
-#include "bus/health.hpp"
-#include "bus/inbox.hpp"
-#include "process_group.hpp"  // cocarry_launch
+#include "cocarry/bus/health.hpp"
+#include "cocarry/bus/inbox.hpp"
+#include "cocarry/tools/launch/process_group.hpp"  // cocarry_launch
 
 namespace cocarry::planttest {
 

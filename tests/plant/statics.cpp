@@ -17,8 +17,8 @@
 #include <iostream>
 #include <sstream>
 
-#include "bus/cli.hpp"
-#include "model/arm_kinematics.hpp"
+#include "cocarry/bus/cli.hpp"
+#include "cocarry/model/arm_kinematics.hpp"
 #include "plant_client.hpp"
 
 using namespace cocarry;

@@ -7,10 +7,10 @@
 #include <string>
 #include <vector>
 
-#include "bus/bus.hpp"
-#include "bus/clock.hpp"
-#include "bus/health.hpp"
-#include "bus/node.hpp"
+#include "cocarry/bus/bus.hpp"
+#include "cocarry/bus/clock.hpp"
+#include "cocarry/bus/health.hpp"
+#include "cocarry/bus/node.hpp"
 
 namespace cocarry::test {
 

@@ -6,10 +6,10 @@
 #include <cocarry/robot_command_t.hpp>
 #include <cocarry/task_status_t.hpp>
 
-#include "bus/convert.hpp"
-#include "bus/gmm_convert.hpp"
-#include "bus/run_loop.hpp"
-#include "controller_node.hpp"
+#include "cocarry/bus/convert.hpp"
+#include "cocarry/bus/gmm_convert.hpp"
+#include "cocarry/bus/run_loop.hpp"
+#include "cocarry/processes/controller/controller_node.hpp"
 #include "node_harness.hpp"
 #include "sample_models.hpp"
 #include "test_util.hpp"

@@ -5,8 +5,8 @@
 
 #include <sstream>
 
-#include "bus/run_loop.hpp"
-#include "learner.hpp"
+#include "cocarry/bus/run_loop.hpp"
+#include "cocarry/processes/learner/learner.hpp"
 #include "node_harness.hpp"
 #include "sample_models.hpp"
 

@@ -11,11 +11,11 @@
 #include <filesystem>
 #include <fstream>
 
-#include "bus/bus.hpp"
-#include "learner.hpp"
-#include "learning/model_io.hpp"
-#include "lfd/segmentation.hpp"
-#include "log_loader.hpp"
+#include "cocarry/bus/bus.hpp"
+#include "cocarry/learning/model_io.hpp"
+#include "cocarry/lfd/segmentation.hpp"
+#include "cocarry/processes/learner/learner.hpp"
+#include "cocarry/processes/learner/log_loader.hpp"
 #include "synthetic.hpp"
 
 using namespace cocarry;

@@ -7,9 +7,9 @@
 
 #include <filesystem>
 
-#include "bus/run_loop.hpp"
+#include "cocarry/bus/run_loop.hpp"
+#include "cocarry/processes/logger/record_node.hpp"
 #include "node_harness.hpp"
-#include "record_node.hpp"
 
 using namespace cocarry;
 

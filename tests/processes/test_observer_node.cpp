@@ -3,10 +3,10 @@
 #include <cocarry/robot_state_t.hpp>
 #include <cocarry/wrench_estimate_t.hpp>
 
-#include "bus/convert.hpp"
-#include "bus/run_loop.hpp"
+#include "cocarry/bus/convert.hpp"
+#include "cocarry/bus/run_loop.hpp"
+#include "cocarry/processes/observer/observer_node.hpp"
 #include "node_harness.hpp"
-#include "observer_node.hpp"
 #include "test_util.hpp"
 
 using namespace cocarry;

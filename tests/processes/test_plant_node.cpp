@@ -8,9 +8,9 @@
 #include <cocarry/robot_state_t.hpp>
 #include <cocarry/sim_control_t.hpp>
 
-#include "bus/run_loop.hpp"
+#include "cocarry/bus/run_loop.hpp"
+#include "cocarry/processes/plant/plant_node.hpp"
 #include "node_harness.hpp"
-#include "plant_node.hpp"
 
 using namespace cocarry;
 

@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 #include <cocarry/task_status_t.hpp>
 
-#include "bus/run_loop.hpp"
+#include "cocarry/bus/run_loop.hpp"
 #include "node_harness.hpp"
 
 using namespace cocarry;

@@ -2,7 +2,7 @@
 
 #include <random>
 
-#include "sim/src/inertia.hpp"
+#include "cocarry/sim/inertia.hpp"
 
 using namespace cocarry;
 using namespace cocarry::sim;

@@ -4,8 +4,8 @@
 
 #include <cmath>
 
-#include "sim/src/plant.hpp"
-#include "sim/src/scenario.hpp"
+#include "cocarry/sim/plant.hpp"
+#include "cocarry/sim/scenario.hpp"
 
 using namespace cocarry;
 using namespace cocarry::sim;

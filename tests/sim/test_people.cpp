@@ -2,8 +2,8 @@
 
 #include <cmath>
 
-#include "sim/src/people.hpp"
-#include "util/parse.hpp"
+#include "cocarry/sim/people.hpp"
+#include "cocarry/util/parse.hpp"
 
 using namespace cocarry;
 using namespace cocarry::sim;

@@ -4,8 +4,8 @@
 #include <cstdio>
 #include <limits>
 
-#include "model/arm_kinematics.hpp"
-#include "sim/src/plant.hpp"
+#include "cocarry/model/arm_kinematics.hpp"
+#include "cocarry/sim/plant.hpp"
 
 using namespace cocarry;
 using namespace cocarry::sim;

@@ -6,9 +6,9 @@
 #include <cstdio>
 #include <vector>
 
-#include "model/arm_kinematics.hpp"
-#include "model/wmm_kinematics.hpp"
-#include "sim/src/plant.hpp"
+#include "cocarry/model/arm_kinematics.hpp"
+#include "cocarry/model/wmm_kinematics.hpp"
+#include "cocarry/sim/plant.hpp"
 
 using namespace cocarry;
 using namespace cocarry::sim;

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "sim/src/scenario.hpp"
+#include "cocarry/sim/scenario.hpp"
 
 using namespace cocarry;
 using namespace cocarry::sim;

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "link_model.hpp"
+#include "cocarry/tools/netns/link_model.hpp"
 
 using cocarry::netns::LinkModel;
 using cocarry::netns::LinkParams;

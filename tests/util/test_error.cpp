@@ -4,8 +4,8 @@
 
 #include <stdexcept>
 
-#include "util/error.hpp"
-#include "util/parse.hpp"
+#include "cocarry/util/error.hpp"
+#include "cocarry/util/parse.hpp"
 
 namespace cocarry {
 namespace {

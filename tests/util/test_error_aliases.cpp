@@ -4,11 +4,11 @@
 
 #include <type_traits>
 
-#include "bus/bus.hpp"
-#include "launch/process_group.hpp"
-#include "learning/gmm.hpp"
-#include "model/robot_model.hpp"
-#include "session/session.hpp"
+#include "cocarry/bus/bus.hpp"
+#include "cocarry/learning/gmm.hpp"
+#include "cocarry/model/robot_model.hpp"
+#include "cocarry/tools/launch/process_group.hpp"
+#include "cocarry/tools/session/session.hpp"
 
 namespace cocarry {
 namespace {

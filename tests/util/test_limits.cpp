@@ -4,12 +4,12 @@
 
 #include <cocarry/sim_control_t.hpp>
 
-#include "control/admittance.hpp"
-#include "control/whole_body_controller.hpp"
-#include "model/force_capability.hpp"
-#include "observer/wrench_observer.hpp"
-#include "sim/src/plant.hpp"
-#include "util/limits.hpp"
+#include "cocarry/control/admittance.hpp"
+#include "cocarry/control/whole_body_controller.hpp"
+#include "cocarry/model/force_capability.hpp"
+#include "cocarry/observer/wrench_observer.hpp"
+#include "cocarry/sim/plant.hpp"
+#include "cocarry/util/limits.hpp"
 
 namespace cocarry {
 namespace {

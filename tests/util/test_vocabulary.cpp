@@ -5,7 +5,7 @@
 #include <cocarry/gmm_model_t.hpp>
 #include <cocarry/robot_command_t.hpp>
 
-#include "util/vocabulary.hpp"
+#include "cocarry/util/vocabulary.hpp"
 
 namespace cocarry {
 namespace {

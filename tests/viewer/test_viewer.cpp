@@ -8,13 +8,13 @@
 #include <random>
 #include <thread>
 
-#include "client_queue.hpp"
-#include "foxglove.hpp"
-#include "hub.hpp"
+#include "cocarry/processes/viewer/client_queue.hpp"
+#include "cocarry/processes/viewer/foxglove.hpp"
+#include "cocarry/processes/viewer/hub.hpp"
+#include "cocarry/processes/viewer/robot_frames.hpp"
+#include "cocarry/processes/viewer/scene.hpp"
+#include "cocarry/processes/viewer/viewer_core.hpp"
 #include "lcm_json.hpp"
-#include "robot_frames.hpp"
-#include "scene.hpp"
-#include "viewer_core.hpp"
 
 using namespace cocarry;
 using namespace cocarry::viewer;

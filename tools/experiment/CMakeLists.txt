@@ -1,5 +1,5 @@
 add_library(cocarry_experiment STATIC force_capability.cpp)
-target_include_directories(cocarry_experiment PUBLIC ${CMAKE_SOURCE_DIR}/tools)
+target_link_libraries(cocarry_experiment PUBLIC cocarry_include)
 target_link_libraries(cocarry_experiment PUBLIC cocarry_session cocarry_model PRIVATE cocarry_sim nlohmann_json::nlohmann_json
                                                                                       cocarry_warnings)
 target_compile_definitions(cocarry_experiment PRIVATE COCARRY_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

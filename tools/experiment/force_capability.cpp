@@ -1,4 +1,4 @@
-#include "experiment/force_capability.hpp"
+#include "cocarry/tools/experiment/force_capability.hpp"
 
 #include <cmath>
 #include <cocarry/robot_state_t.hpp>
@@ -11,10 +11,10 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "model/force_capability.hpp"
-#include "model/wmm_kinematics.hpp"
-#include "session/session.hpp"
-#include "sim/src/scenario.hpp"
+#include "cocarry/model/force_capability.hpp"
+#include "cocarry/model/wmm_kinematics.hpp"
+#include "cocarry/sim/scenario.hpp"
+#include "cocarry/tools/session/session.hpp"
 
 namespace cocarry::experiment {
 namespace fs = std::filesystem;

@@ -4,8 +4,8 @@
 #include <string>
 #include <vector>
 
-#include "model/wmm_kinematics.hpp"
-#include "session/session.hpp"
+#include "cocarry/model/wmm_kinematics.hpp"
+#include "cocarry/tools/session/session.hpp"
 
 namespace cocarry::experiment {
 

@@ -5,9 +5,9 @@
 #include <ctime>
 #include <iostream>
 
-#include "bus/cli.hpp"
-#include "experiment/force_capability.hpp"
-#include "session/session.hpp"
+#include "cocarry/bus/cli.hpp"
+#include "cocarry/tools/experiment/force_capability.hpp"
+#include "cocarry/tools/session/session.hpp"
 
 using namespace cocarry;
 

@@ -8,11 +8,11 @@
 #include <string>
 #include <vector>
 
-#include "learning/csv.hpp"
-#include "learning/gmm.hpp"
-#include "learning/gmr.hpp"
-#include "learning/model_io.hpp"
-#include "util/parse.hpp"
+#include "cocarry/learning/csv.hpp"
+#include "cocarry/learning/gmm.hpp"
+#include "cocarry/learning/gmr.hpp"
+#include "cocarry/learning/model_io.hpp"
+#include "cocarry/util/parse.hpp"
 
 namespace {
 

@@ -1,6 +1,6 @@
 # cocarry-launch: a thin main over the process-group library (no LCM in the library).
 add_library(cocarry_launch STATIC process_group.cpp launch_file.cpp supervisor.cpp)
-target_include_directories(cocarry_launch PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(cocarry_launch PUBLIC cocarry_include)
 target_link_libraries(cocarry_launch PUBLIC cocarry_util PRIVATE yaml-cpp cocarry_warnings)
 
 add_executable(cocarry-launch main.cpp)

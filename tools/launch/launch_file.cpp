@@ -1,11 +1,11 @@
-#include "launch_file.hpp"
+#include "cocarry/tools/launch/launch_file.hpp"
 
 #include <yaml-cpp/yaml.h>
 
 #include <fstream>
 #include <set>
 
-#include "util/parse.hpp"
+#include "cocarry/util/parse.hpp"
 
 namespace cocarry::launch {
 

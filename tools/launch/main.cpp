@@ -14,12 +14,12 @@
 #include <map>
 #include <memory>
 
-#include "bus/bus.hpp"
-#include "bus/health.hpp"
-#include "bus/inbox.hpp"
-#include "launch_file.hpp"
-#include "supervisor.hpp"
-#include "util/parse.hpp"
+#include "cocarry/bus/bus.hpp"
+#include "cocarry/bus/health.hpp"
+#include "cocarry/bus/inbox.hpp"
+#include "cocarry/tools/launch/launch_file.hpp"
+#include "cocarry/tools/launch/supervisor.hpp"
+#include "cocarry/util/parse.hpp"
 
 namespace {
 

@@ -1,4 +1,4 @@
-#include "process_group.hpp"
+#include "cocarry/tools/launch/process_group.hpp"
 
 #include <fcntl.h>
 #include <linux/close_range.h>

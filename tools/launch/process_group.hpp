@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "util/error.hpp"
+#include "cocarry/util/error.hpp"
 
 namespace cocarry::launch {
 

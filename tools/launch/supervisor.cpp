@@ -1,4 +1,4 @@
-#include "supervisor.hpp"
+#include "cocarry/tools/launch/supervisor.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <sstream>
 #include <thread>
 
-#include "util/parse.hpp"
+#include "cocarry/util/parse.hpp"
 
 namespace cocarry::launch {
 

@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "launch_file.hpp"
-#include "process_group.hpp"
+#include "cocarry/tools/launch/launch_file.hpp"
+#include "cocarry/tools/launch/process_group.hpp"
 
 namespace cocarry::launch {
 

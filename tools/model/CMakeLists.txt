@@ -1,5 +1,5 @@
 add_library(cocarry_model_cli STATIC model_cli.cpp)
-target_include_directories(cocarry_model_cli PUBLIC ${CMAKE_SOURCE_DIR}/tools)
+target_link_libraries(cocarry_model_cli PUBLIC cocarry_include)
 target_link_libraries(cocarry_model_cli PUBLIC cocarry_model nlohmann_json::nlohmann_json PRIVATE cocarry_warnings)
 add_executable(cocarry-model main.cpp)
 target_link_libraries(cocarry-model PRIVATE cocarry_model_cli CLI11::CLI11 cocarry_warnings)

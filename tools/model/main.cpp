@@ -4,8 +4,8 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
-#include "model/model_cli.hpp"
-#include "util/parse.hpp"
+#include "cocarry/tools/model/model_cli.hpp"
+#include "cocarry/util/parse.hpp"
 
 int main(int argc, char** argv) {
   using namespace cocarry;

@@ -1,12 +1,12 @@
-#include "model/model_cli.hpp"
+#include "cocarry/tools/model/model_cli.hpp"
 
 #include <cmath>
 
-#include "model/force_capability.hpp"
-#include "model/mecanum.hpp"
-#include "model/wmm_kinematics.hpp"
-#include "util/limits.hpp"
-#include "util/parse.hpp"
+#include "cocarry/model/force_capability.hpp"
+#include "cocarry/model/mecanum.hpp"
+#include "cocarry/model/wmm_kinematics.hpp"
+#include "cocarry/util/limits.hpp"
+#include "cocarry/util/parse.hpp"
 
 namespace cocarry::tools {
 using nlohmann::json;

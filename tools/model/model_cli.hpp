@@ -3,7 +3,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "model/robot_model.hpp"
+#include "cocarry/model/robot_model.hpp"
 
 namespace cocarry::tools {
 

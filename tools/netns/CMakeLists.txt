@@ -5,7 +5,7 @@ install(PROGRAMS cocarry-netns cocarry-twohost DESTINATION bin)
 
 # cocarry-linkem: the link emulator cocarry-twohost puts between the two hosts (this kernel has no sch_netem).
 add_library(cocarry_link_model STATIC link_model.cpp)
-target_include_directories(cocarry_link_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(cocarry_link_model PUBLIC cocarry_include)
 target_link_libraries(cocarry_link_model PRIVATE cocarry_warnings)
 add_executable(cocarry-linkem linkem.cpp)
 target_link_libraries(cocarry-linkem PRIVATE cocarry_link_model CLI11::CLI11 cocarry_warnings)

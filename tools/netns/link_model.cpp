@@ -1,4 +1,4 @@
-#include "link_model.hpp"
+#include "cocarry/tools/netns/link_model.hpp"
 
 #include <algorithm>
 #include <cmath>

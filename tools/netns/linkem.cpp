@@ -25,7 +25,7 @@
 #include <string>
 #include <vector>
 
-#include "link_model.hpp"
+#include "cocarry/tools/netns/link_model.hpp"
 
 namespace {
 

@@ -4,9 +4,9 @@
 #include <iomanip>
 #include <iostream>
 
-#include "bus/cli.hpp"
-#include "pipeline/pipeline.hpp"
-#include "session/session.hpp"
+#include "cocarry/bus/cli.hpp"
+#include "cocarry/tools/pipeline/pipeline.hpp"
+#include "cocarry/tools/session/session.hpp"
 
 using namespace cocarry;
 
@@ -45,10 +45,11 @@ int main(int argc, char** argv) {
   app.add_flag("--reuse-demos", o.reuse_demos,
                "keep the demonstration logs of an earlier run in --out (same scenario, payloads and count): "
                "retrain from them and reproduce");
-  app.add_option("--lcm-url", o.lcm_url,
-                 "LCM URL of the run and of every process it starts (default: $LCM_DEFAULT_URL or the host-only "
-                 "udpm://239.255.76.67:7667?ttl=0, which lcm-spy can watch; mpudpm://239.255.76.67:7668?ttl=0 wakes each "
-                 "process only for its channels, but lcm-spy cannot see it: README, \"Watching a run\")");
+  app.add_option(
+      "--lcm-url", o.lcm_url,
+      "LCM URL of the run and of every process it starts (default: $LCM_DEFAULT_URL or the host-only "
+      "udpm://239.255.76.67:7667?ttl=0, which lcm-spy can watch; mpudpm://239.255.76.67:7668?ttl=0 wakes each "
+      "process only for its channels, but lcm-spy cannot see it: README, \"Watching a run\")");
   app.add_flag("--allow-network", o.allow_network,
                "allow a URL with ttl > 0 (traffic leaves the host; passed on to every process; README, trust model)");
   app.add_option("--robot-netns", o.robot_netns,

@@ -1,4 +1,4 @@
-#include "pipeline/partner_suite.hpp"
+#include "cocarry/tools/pipeline/partner_suite.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -6,10 +6,10 @@
 #include <set>
 #include <sstream>
 
-#include "sim/src/scenario.hpp"
-#include "util/limits.hpp"
-#include "util/parse.hpp"
-#include "util/paths.hpp"
+#include "cocarry/sim/scenario.hpp"
+#include "cocarry/util/limits.hpp"
+#include "cocarry/util/parse.hpp"
+#include "cocarry/util/paths.hpp"
 
 namespace cocarry::pipeline {
 

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "sim/src/people.hpp"
+#include "cocarry/sim/people.hpp"
 
 namespace cocarry::pipeline {
 

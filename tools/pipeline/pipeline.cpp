@@ -1,4 +1,4 @@
-#include "pipeline/pipeline.hpp"
+#include "cocarry/tools/pipeline/pipeline.hpp"
 
 #include <unistd.h>
 
@@ -12,10 +12,10 @@
 #include <sstream>
 #include <thread>
 
-#include "bus/cli.hpp"
-#include "launch/process_group.hpp"
-#include "pipeline/stages.hpp"
-#include "session/session.hpp"
+#include "cocarry/bus/cli.hpp"
+#include "cocarry/tools/launch/process_group.hpp"
+#include "cocarry/tools/pipeline/stages.hpp"
+#include "cocarry/tools/session/session.hpp"
 
 namespace cocarry::pipeline {
 

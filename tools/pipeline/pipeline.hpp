@@ -4,8 +4,8 @@
 #include <string>
 #include <vector>
 
-#include "bus/bus.hpp"
-#include "util/limits.hpp"
+#include "cocarry/bus/bus.hpp"
+#include "cocarry/util/limits.hpp"
 
 namespace cocarry::pipeline {
 

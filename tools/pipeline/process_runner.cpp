@@ -1,4 +1,4 @@
-#include "pipeline/process_runner.hpp"
+#include "cocarry/tools/pipeline/process_runner.hpp"
 
 #include <unistd.h>
 

@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "launch/process_group.hpp"
+#include "cocarry/tools/launch/process_group.hpp"
 
 namespace cocarry::pipeline {
 

@@ -1,4 +1,4 @@
-#include "pipeline/stages.hpp"
+#include "cocarry/tools/pipeline/stages.hpp"
 
 #include <unistd.h>
 #include <cmath>
@@ -13,14 +13,14 @@
 #include <optional>
 #include <sstream>
 
-#include "bus/cli.hpp"
-#include "experiment/force_capability.hpp"
-#include "logger/csv_export.hpp"
-#include "model/arm_kinematics.hpp"
-#include "pipeline/process_runner.hpp"
-#include "session/session.hpp"
-#include "util/limits.hpp"
-#include "util/vocabulary.hpp"
+#include "cocarry/bus/cli.hpp"
+#include "cocarry/model/arm_kinematics.hpp"
+#include "cocarry/processes/logger/csv_export.hpp"
+#include "cocarry/tools/experiment/force_capability.hpp"
+#include "cocarry/tools/pipeline/process_runner.hpp"
+#include "cocarry/tools/session/session.hpp"
+#include "cocarry/util/limits.hpp"
+#include "cocarry/util/vocabulary.hpp"
 
 namespace cocarry::pipeline {
 namespace fs = std::filesystem;
@@ -263,7 +263,8 @@ RunPlan workerPlan(const PipelineOptions& opt) {
     plan.with_partner = true;
     plan.partner = loadPartnerSuite(opt.partner_suite);
     if (plan.partner.payloads_kg.empty())
-      plan.partner.payloads_kg = {opt.payloads.empty() ? plan.scenario.experiment.payloads_kg.front() : opt.payloads.front()};
+      plan.partner.payloads_kg = {opt.payloads.empty() ? plan.scenario.experiment.payloads_kg.front()
+                                                       : opt.payloads.front()};
   }
   return plan;
 }

@@ -9,11 +9,11 @@
 #include <string>
 #include <vector>
 
-#include "bus/bus.hpp"
-#include "bus/health.hpp"
-#include "pipeline/partner_suite.hpp"
-#include "pipeline/pipeline.hpp"
-#include "sim/src/scenario.hpp"
+#include "cocarry/bus/bus.hpp"
+#include "cocarry/bus/health.hpp"
+#include "cocarry/sim/scenario.hpp"
+#include "cocarry/tools/pipeline/partner_suite.hpp"
+#include "cocarry/tools/pipeline/pipeline.hpp"
 
 namespace cocarry::pipeline {
 

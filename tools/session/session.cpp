@@ -1,4 +1,4 @@
-#include "session/session.hpp"
+#include "cocarry/tools/session/session.hpp"
 
 #include <limits.h>
 #include <unistd.h>
@@ -8,7 +8,7 @@
 #include <cstring>
 
 #include <iostream>
-#include "bus/cli.hpp"
+#include "cocarry/bus/cli.hpp"
 
 namespace cocarry::session {
 

@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "bus/health.hpp"
-#include "bus/inbox.hpp"
-#include "launch/process_group.hpp"
+#include "cocarry/bus/health.hpp"
+#include "cocarry/bus/inbox.hpp"
+#include "cocarry/tools/launch/process_group.hpp"
 
 namespace cocarry::session {
 
