@@ -29,8 +29,23 @@ struct Params {
   std::vector<Eigen::MatrixXd> covs;
 };
 
-// M-step from statistics; reg (D) is added to every covariance diagonal. Returns N_k.
-Eigen::VectorXd mStep(const Stats& st, Eigen::Index n, const Eigen::VectorXd& reg, Params& out) {
+// Zeroes the covariance entries outside the diagonal blocks (sizes `blocks`, empty: none).
+void applyBlocks(const std::vector<int>& blocks, Eigen::MatrixXd& cov) {
+  Eigen::Index r0 = 0;
+  for (const int br : blocks) {
+    Eigen::Index c0 = 0;
+    for (const int bc : blocks) {
+      if (c0 != r0) cov.block(r0, c0, br, bc).setZero();
+      c0 += bc;
+    }
+    r0 += br;
+  }
+}
+
+// M-step from statistics; reg (D) is added to every covariance diagonal; `blocks` as
+// GmmFitOptions::covariance_blocks. Returns N_k.
+Eigen::VectorXd mStep(const Stats& st, Eigen::Index n, const Eigen::VectorXd& reg, Params& out,
+                      const std::vector<int>& blocks = {}) {
   const Eigen::Index k = st.nk.size();
   const Eigen::Index d = st.s1.rows();
   const Eigen::VectorXd nk = st.nk.array() + 10.0 * std::numeric_limits<double>::epsilon();
@@ -49,6 +64,7 @@ Eigen::VectorXd mStep(const Stats& st, Eigen::Index n, const Eigen::VectorXd& re
         cov(j, i) = cov(i, j);
       }
     cov.diagonal() = cov.diagonal().cwiseMax(0.0) + reg;
+    applyBlocks(blocks, cov);
     out.covs[static_cast<size_t>(c)] = cov;
   }
   return nk;
@@ -128,7 +144,7 @@ RestartResult runEm(const Eigen::MatrixXd& X, const Eigen::MatrixXd& feats, cons
     centres = std::move(km.centers);
     labels = std::move(km.labels);
   }
-  mStep(hardStats(X, feats, labels, k), n, reg, r.params);
+  mStep(hardStats(X, feats, labels, k), n, reg, r.params, opt.covariance_blocks);
 
   Eigen::VectorXd ll(n);
   Stats st;
@@ -144,7 +160,7 @@ RestartResult runEm(const Eigen::MatrixXd& X, const Eigen::MatrixXd& feats, cons
     }
     if (it >= opt.max_iterations) break;
     Params next;
-    const Eigen::VectorXd nk = mStep(st, n, reg, next);
+    const Eigen::VectorXd nk = mStep(st, n, reg, next, opt.covariance_blocks);
     reseeded_last = false;
     if (reseeds_done < opt.max_reseeds && (nk.array() < opt.collapse_min_points).any()) {
       // Samples ordered by how badly the current mixture explains them.
@@ -336,6 +352,16 @@ GmmFitResult fitGmm(const Eigen::MatrixXd& data, const GmmFitOptions& options, c
     throw InputError("fitGmm: " + std::to_string(names.size()) + " names for " + std::to_string(d) + " dims");
   if (!units.empty() && static_cast<Eigen::Index>(units.size()) != d)
     throw InputError("fitGmm: " + std::to_string(units.size()) + " units for " + std::to_string(d) + " dims");
+  if (!options.covariance_blocks.empty()) {
+    long sum = 0;
+    for (const int b : options.covariance_blocks) {
+      if (b < 1) throw InputError("fitGmm: covariance block sizes must be >= 1");
+      sum += b;
+    }
+    if (sum != d)
+      throw InputError("fitGmm: covariance blocks sum to " + std::to_string(sum) + ", the data has " +
+                       std::to_string(d) + " dims");
+  }
 
   // Standardisation (offset = mean, scale = population std; constant dims get scale 1).
   Eigen::VectorXd offset = Eigen::VectorXd::Zero(d);

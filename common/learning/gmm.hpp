@@ -90,6 +90,11 @@ struct GmmFitOptions {
   double collapse_min_points = 1.0;
   int max_reseeds = 20;     ///< per restart; after that collapsed components are left as they are
   bool standardise = true;  ///< scale each dim by its std (offset = mean is always removed)
+  /// Block-diagonal covariances: sizes of consecutive dimension blocks (summing to D); the M-step keeps only
+  /// the within-block entries. Empty: full covariances. With one block per frame of frame-stacked data this is
+  /// the task-parameterised GMM's EM: a block-diagonal Gaussian is the product of its blocks' Gaussians, the
+  /// TP-GMM E-step's responsibility pi_i prod_j N(X^(j) | mu_i^(j), Sigma_i^(j)) (learning/tpgmm.hpp).
+  std::vector<int> covariance_blocks;
 };
 
 struct GmmFitStatus {

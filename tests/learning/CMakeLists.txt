@@ -1,5 +1,6 @@
 add_executable(test_learning
-  test_csv.cpp test_gmm.cpp test_gmm_paths.cpp test_gmr.cpp test_stiffness.cpp test_model_io.cpp test_metrics.cpp)
+  test_csv.cpp test_gmm.cpp test_gmm_paths.cpp test_gmr.cpp test_stiffness.cpp test_model_io.cpp test_metrics.cpp
+  test_tpgmm.cpp)
 target_link_libraries(test_learning PRIVATE cocarry_learning GTest::gtest_main cocarry_warnings)
 target_compile_definitions(test_learning PRIVATE COCARRY_TEST_TMPDIR="${CMAKE_CURRENT_BINARY_DIR}")
 include(GoogleTest)

@@ -1,6 +1,7 @@
 // cocarry-gmm: fit, score, regress and select (BIC) Gaussian mixture models from CSV files.
 // Exit codes: 0 ok, 2 bad input (file, CSV, options, model), 1 internal error.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -12,6 +13,7 @@
 #include "learning/gmm.hpp"
 #include "learning/gmr.hpp"
 #include "learning/model_io.hpp"
+#include "learning/tpgmm.hpp"
 #include "util/parse.hpp"
 
 namespace {
@@ -87,9 +89,8 @@ int runScore(const std::string& model_path, const std::string& in) {
   return 0;
 }
 
-int runRegress(const std::string& model_path, const std::string& in, const std::string& inputs,
-               const std::string& outputs, const std::string& out_path, bool with_cov) {
-  const GmmModel m = loadModel(model_path);
+int regressModel(const GmmModel& m, const std::string& model_path, const std::string& in, const std::string& inputs,
+                 const std::string& outputs, const std::string& out_path, bool with_cov) {
   const std::vector<std::string> in_names = splitNames(inputs, "--inputs");
   const std::vector<std::string> out_names = splitNames(outputs, "--outputs");
   Gmr gmr(m, modelDims(m, in_names, model_path), modelDims(m, out_names, model_path));
@@ -125,6 +126,94 @@ int runRegress(const std::string& model_path, const std::string& in, const std::
     std::cerr << "cocarry-gmm regress: " << fallbacks << " queries far from every component (nearest-component "
               << "fallback used)\n";
   return 0;
+}
+
+int runRegress(const std::string& model_path, const std::string& in, const std::string& inputs,
+               const std::string& outputs, const std::string& out_path, bool with_cov) {
+  return regressModel(loadModel(model_path), model_path, in, inputs, outputs, out_path, with_cov);
+}
+
+// Planar pose frames [x, y, heading] per demonstration (CSV columns demo, frame, x, y, heading; frame 0 = start,
+// 1 = goal), or as text "x,y,heading;x,y,heading".
+std::vector<TpFrame> parseFramesText(const std::string& s) {
+  std::vector<TpFrame> out;
+  for (const auto& part : splitString(s, ';')) {
+    const auto f = splitString(part, ',');
+    if (f.size() != 3) throw InputError("--frames: expected x,y,heading per frame, got '" + part + "'");
+    out.push_back(
+        planarPoseFrame(Eigen::Vector2d(parseDouble(trim(f[0]), "--frames x"), parseDouble(trim(f[1]), "--frames y")),
+                        parseDouble(trim(f[2]), "--frames heading")));
+  }
+  if (out.empty()) throw InputError("--frames: no frames given");
+  return out;
+}
+
+struct TpFitArgs {
+  std::string in, out, columns = "x,y,dx,dy", units = "m,m,m/s,m/s", demo_column = "demo", frames, inputs = "x,y",
+                       outputs = "dx,dy";
+  TpGmmFitOptions fit;
+  bool joint = false;
+  int stage = kStageIdle;
+  long long version = 0;
+};
+
+int runTpFit(TpFitArgs a) {
+  const CsvTable t = readCsv(a.in);
+  const std::vector<std::string> names = splitNames(a.columns, "--columns");
+  if (names.size() != 4) throw InputError("--columns: a planar TP-GMM takes x, y, dx, dy (4 columns)");
+  const Eigen::MatrixXd data = t.select(t.columns(names));
+  const Eigen::VectorXd demo_id = t.select({t.column(a.demo_column)}).col(0);
+  const CsvTable ft = readCsv(a.frames);
+  const Eigen::MatrixXd fr = ft.select(ft.columns({"demo", "frame", "x", "y", "heading"}));
+  std::vector<double> ids;
+  for (Eigen::Index r = 0; r < demo_id.size(); ++r)
+    if (std::find(ids.begin(), ids.end(), demo_id(r)) == ids.end()) ids.push_back(demo_id(r));
+  std::vector<TpDemo> demos;
+  for (const double id : ids) {
+    TpDemo d;
+    std::vector<Eigen::Index> rows;
+    for (Eigen::Index r = 0; r < demo_id.size(); ++r)
+      if (demo_id(r) == id) rows.push_back(r);
+    d.data.resize(static_cast<Eigen::Index>(rows.size()), 4);
+    for (size_t i = 0; i < rows.size(); ++i) d.data.row(static_cast<Eigen::Index>(i)) = data.row(rows[i]);
+    std::vector<std::pair<double, TpFrame>> frames;
+    for (Eigen::Index r = 0; r < fr.rows(); ++r)
+      if (fr(r, 0) == id) frames.emplace_back(fr(r, 1), planarPoseFrame(Eigen::Vector2d(fr(r, 2), fr(r, 3)), fr(r, 4)));
+    if (frames.empty()) throw InputError(a.frames + ": no frames for demo " + std::to_string(id));
+    std::sort(frames.begin(), frames.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+    for (auto& f : frames) d.frames.push_back(f.second);
+    demos.push_back(std::move(d));
+  }
+  std::vector<std::string> units = splitString(a.units, ',');
+  for (auto& u : units) u = trim(u);
+  a.fit.independent_frames = !a.joint;
+  TpGmmFitResult fit = fitTpGmm(demos, a.fit, names, units);
+  TpGmmModel& m = fit.model;
+  m.stage = a.stage;
+  m.version = a.version;
+  const auto dimsOf = [&](const std::string& list, const std::string& what) {
+    std::vector<int> out;
+    for (const auto& n : splitNames(list, what)) {
+      const auto it = std::find(names.begin(), names.end(), n);
+      if (it == names.end()) throw InputError(what + ": '" + n + "' is not one of the --columns");
+      out.push_back(static_cast<int>(it - names.begin()));
+    }
+    return out;
+  };
+  m.inputs = dimsOf(a.inputs, "--inputs");
+  m.outputs = dimsOf(a.outputs, "--outputs");
+  saveTpModel(m, a.out);
+  std::cerr << std::setprecision(6) << "cocarry-gmm tp-fit: K=" << a.fit.gmm.num_components << " demos=" << demos.size()
+            << " frames=" << m.numFrames() << " mean log-likelihood " << fit.status.mean_log_likelihood
+            << " nats/sample (stacked), " << (fit.status.converged ? "converged" : "NOT converged") << " -> " << a.out
+            << "\n";
+  return 0;
+}
+
+int runTpRegress(const std::string& model_path, const std::string& frames, const std::string& in,
+                 const std::string& inputs, const std::string& outputs, const std::string& out_path, bool with_cov) {
+  const TpGmmModel tp = loadTpModel(model_path);
+  return regressModel(tpGmmProduct(tp, parseFramesText(frames)), model_path, in, inputs, outputs, out_path, with_cov);
 }
 
 int runBic(const std::string& in, const std::string& columns, const std::string& range, const GmmFitOptions& o) {
@@ -193,6 +282,37 @@ int main(int argc, char** argv) {
   bicc->add_option("--seed", bic.seed, "random seed");
   bicc->add_option("--restarts", bic.restarts, "restarts per fit")->check(CLI::PositiveNumber);
 
+  TpFitArgs ta;
+  CLI::App* tpfit = app.add_subcommand(
+      "tp-fit", "Fit a task-parameterised GMM (start and goal pose frames) to planar carry demonstrations");
+  tpfit->add_option("--in", ta.in, "CSV: the data columns and a demonstration id column")->required();
+  tpfit->add_option("--frames", ta.frames, "CSV with columns demo,frame,x,y,heading (frame 0 start, 1 goal) [m, rad]")
+      ->required();
+  tpfit->add_option("--k", ta.fit.gmm.num_components, "number of components")->required()->check(CLI::PositiveNumber);
+  tpfit->add_option("--columns", ta.columns, "data columns x,y,dx,dy (default x,y,dx,dy)");
+  tpfit->add_option("--units", ta.units, "units of the columns (default m,m,m/s,m/s)");
+  tpfit->add_option("--demo-column", ta.demo_column, "demonstration id column (default demo)");
+  tpfit->add_option("--inputs", ta.inputs, "GMR inputs stored in the model (default x,y)");
+  tpfit->add_option("--outputs", ta.outputs, "GMR outputs stored in the model (default dx,dy)");
+  tpfit->add_option("--seed", ta.fit.gmm.seed, "random seed");
+  tpfit->add_option("--restarts", ta.fit.gmm.restarts, "restarts")->check(CLI::PositiveNumber);
+  tpfit->add_flag("--joint", ta.joint, "full joint-stacked covariances instead of independent frames");
+  tpfit->add_option("--stage", ta.stage, "stage code")->check(CLI::Range(0, 3));
+  tpfit->add_option("--version", ta.version, "model set version");
+  tpfit->add_option("--out", ta.out, "output TP-GMM file (JSON)")->required();
+
+  std::string tp_frames;
+  CLI::App* tpreg =
+      app.add_subcommand("tp-regress", "TP-GMM: GMR under given frames (product of the frames' Gaussians)");
+  tpreg->add_option("--model", model_path, "TP-GMM file")->required();
+  tpreg->add_option("--frames", tp_frames, "live frames \"x,y,heading;x,y,heading\" (start; goal) [m, rad]")
+      ->required();
+  tpreg->add_option("--in", in, "query CSV (must contain the input columns)")->required();
+  tpreg->add_option("--inputs", inputs, "comma-separated input dims")->required();
+  tpreg->add_option("--outputs", outputs, "comma-separated output dims")->required();
+  tpreg->add_option("--out", out_path, "output CSV (default stdout)");
+  tpreg->add_flag("--cov", with_cov, "also write the conditional covariance (upper triangle)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -204,6 +324,8 @@ int main(int argc, char** argv) {
     if (score->parsed()) return runScore(model_path, in);
     if (regress->parsed()) return runRegress(model_path, in, inputs, outputs, out_path, with_cov);
     if (bicc->parsed()) return runBic(in, columns, range, bic);
+    if (tpfit->parsed()) return runTpFit(ta);
+    if (tpreg->parsed()) return runTpRegress(model_path, tp_frames, in, inputs, outputs, out_path, with_cov);
   } catch (const std::invalid_argument& e) {
     std::cerr << "cocarry-gmm: error: " << e.what() << "\n";
     return kExitBadInput;
