@@ -22,7 +22,8 @@ Channels::Channels(const std::string& p)
       fault(p + "FAULT"),
       health(p + "HEALTH"),
       controller_mode(p + "CONTROLLER_MODE"),
-      sim_control(p + "SIM_CONTROL") {}
+      sim_control(p + "SIM_CONTROL"),
+      goal(p + "GOAL") {}
 
 std::string withRecvBuffer(const std::string& url, int64_t bytes) {
   if (url.rfind("udpm://", 0) != 0 || url.find("recv_buf_size=") != std::string::npos || bytes <= 0) return url;

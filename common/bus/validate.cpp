@@ -8,6 +8,7 @@
 #include <cocarry/fault_t.hpp>
 #include <cocarry/ft_sensor_t.hpp>
 #include <cocarry/gmm_model_t.hpp>
+#include <cocarry/goal_t.hpp>
 #include <cocarry/ground_truth_t.hpp>
 #include <cocarry/health_t.hpp>
 #include <cocarry/robot_command_t.hpp>
@@ -107,8 +108,27 @@ bool validate<sim_control_t>(const sim_control_t& m, std::string& why) {
     o << "payload_kg outside 0.." << kMaxObjectMass;
     return (why = o.str(), false);
   }
-  if (m.action < sim_control_t::ACTION_ATTACH_PAYLOAD || m.action > sim_control_t::ACTION_STOP_SCRIPT)
+  const bool move_goal = m.action == sim_control_t::ACTION_MOVE_GOAL;
+  if (!move_goal && (m.action < sim_control_t::ACTION_ATTACH_PAYLOAD || m.action > sim_control_t::ACTION_STOP_SCRIPT))
     return (why = "unknown action", false);
+  if (move_goal && !finite(m.goal_position, "goal_position", why)) return false;
+  return true;
+}
+
+template <>
+bool validate<goal_t>(const goal_t& m, std::string& why) {
+  if (!nonNegativeTime(m.utime, why)) return false;
+  if (m.seq < 0) return (why = "negative seq", false);
+  if (!finite(m.position, "position", why) || !finite(m.covariance, "covariance", why) ||
+      !finite(m.heading, "heading", why))
+    return false;
+  const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> c(m.covariance);
+  if ((c - c.transpose()).cwiseAbs().maxCoeff() > 1e-9 * (1.0 + c.cwiseAbs().maxCoeff()))
+    return (why = "covariance not symmetric", false);
+  // Positive semi-definite within rounding: a perfectly known axis (variance 0) is allowed.
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(c);
+  if (es.eigenvalues().minCoeff() < -1e-12 * (1.0 + c.cwiseAbs().maxCoeff()))
+    return (why = "covariance not positive semi-definite", false);
   return true;
 }
 

@@ -1,6 +1,7 @@
 add_library(cocarry_control STATIC
   admittance.cpp
   whole_body_controller.cpp
-  reproduction.cpp)
+  reproduction.cpp
+  goal_tracker.cpp)
 target_include_directories(cocarry_control PUBLIC ${CMAKE_SOURCE_DIR}/common)
 target_link_libraries(cocarry_control PUBLIC cocarry_model cocarry_util cocarry_learning PRIVATE cocarry_warnings)

@@ -12,6 +12,9 @@ void ReproductionParams::validate() const {
     throw InputError("reproduction timeout_factor must be positive");
   if (!(carry_input_noise >= 0) || !std::isfinite(carry_input_noise))
     throw InputError("reproduction carry_input_noise must be >= 0 [m]");
+  if (!(tp_rebuild_m >= 0) || !std::isfinite(tp_rebuild_m)) throw InputError("reproduction tp_rebuild_m must be >= 0");
+  if (!(tp_carry_timeout_s > 0) || !std::isfinite(tp_carry_timeout_s))
+    throw InputError("reproduction tp_carry_timeout_s must be positive");
 }
 
 namespace {
@@ -39,6 +42,12 @@ ReproductionPolicy::ReproductionPolicy(const StageModels& models, const Reproduc
     wo.input_noise_std = p_.carry_input_noise;
     carry_gmr_.emplace(*models_.carry, models_.carry->inputs, models_.carry->outputs, wo);
   }
+  if (models_.carry_tp) {
+    models_.carry_tp->validate();
+    if (models_.carry_tp->dim() != 4 || models_.carry_tp->numFrames() != 2 || models_.carry_tp->inputs.size() != 2 ||
+        models_.carry_tp->outputs.size() != 2)
+      throw learning::ModelError("carry TP-GMM: expected x, y, dx, dy in 2 frames (start, goal), 2 inputs, 2 outputs");
+  }
   if (models_.lower) {
     requireShape(*models_.lower, 1, 1, true, "lower");
     lower_force_.emplace(*models_.lower);
@@ -52,11 +61,43 @@ void ReproductionPolicy::enter(int stage, const PolicyInput& in) {
   const learning::GmmModel* m = stage == kReproLift ? &*models_.lift : stage == kReproLower ? &*models_.lower : nullptr;
   if (m && p_.vertical_stage_frame) z_shift_ = in.x.z() - m->start.z();
   xy_shift_.setZero();
-  if (stage == kReproCarry && p_.carry_stage_frame) xy_shift_ = in.x.head<2>() - models_.carry->start.head<2>();
+  if (stage == kReproCarry && usesTpCarry()) {
+    tp_start_ = in.x.head<2>();
+    rebuildTpCarry();
+  } else if (stage == kReproCarry) {
+    tp_gmr_.reset();
+    if (p_.carry_stage_frame) xy_shift_ = in.x.head<2>() - models_.carry->start.head<2>();
+  }
+}
+
+void ReproductionPolicy::setGoal(const Eigen::Vector3d& goal, double heading, bool heading_known) {
+  if (!goal.allFinite() || !std::isfinite(heading)) throw InputError("reproduction: non-finite goal");
+  goal_ = goal;
+  heading_ = heading;
+  heading_known_ = heading_known;
+  has_goal_ = true;
+}
+
+void ReproductionPolicy::rebuildTpCarry() {
+  const Eigen::Vector2d g = goal_.head<2>();
+  const Eigen::Vector2d d = g - tp_start_;
+  // The goal frame's heading: the final heading if the detector gives it, else the direction of approach (what
+  // the demonstrations' goal frames were given; learning/tpgmm.hpp).
+  const double h = heading_known_ ? heading_ : std::atan2(d.y(), d.x());
+  const learning::GmmModel prod = learning::tpGmmProduct(
+      *models_.carry_tp, {learning::planarPoseFrame(tp_start_, 0.0), learning::planarPoseFrame(g, h)});
+  learning::WeightOptions wo;
+  wo.input_noise_std = p_.carry_input_noise;
+  tp_gmr_.emplace(prod, prod.inputs, prod.outputs, wo);
+  tp_built_for_ = g;
 }
 
 void ReproductionPolicy::start(const PolicyInput& in) {
-  enter(lift_force_ ? kReproLift : carry_gmr_ ? kReproCarry : lower_force_ ? kReproLower : kReproDone, in);
+  enter(lift_force_                     ? kReproLift
+        : (carry_gmr_ || usesTpCarry()) ? kReproCarry
+        : lower_force_                  ? kReproLower
+                                        : kReproDone,
+        in);
 }
 
 PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
@@ -69,10 +110,20 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
     case kReproLift: {
       const auto& m = *models_.lift;
       if ((in.x.z() - z_shift_ >= m.target.z() - p_.tolerance_z && z_rest) || t >= p_.timeout_factor * m.duration_s)
-        enter(carry_gmr_ ? kReproCarry : lower_force_ ? kReproLower : kReproDone, in);
+        enter((carry_gmr_ || usesTpCarry()) ? kReproCarry : lower_force_ ? kReproLower : kReproDone, in);
       break;
     }
     case kReproCarry: {
+      if (tp_gmr_) {
+        // TP carry: reached at the goal (or past it along start -> goal), at rest; time-out as the single-frame's.
+        const Eigen::Vector2d d = goal_.head<2>() - tp_start_;
+        const Eigen::Vector2d xy = in.x.head<2>();
+        const double progress = d.squaredNorm() > 0 ? (xy - tp_start_).dot(d) / d.squaredNorm() : 1.0;
+        const double t_max = models_.carry ? p_.timeout_factor * models_.carry->duration_s : p_.tp_carry_timeout_s;
+        if ((((xy - goal_.head<2>()).norm() <= p_.tolerance_xy || progress >= 1.0) && xy_rest) || t >= t_max)
+          enter(lower_force_ ? kReproLower : kReproDone, in);
+        break;
+      }
       const auto& m = *models_.carry;
       // Reached: within the tolerance of the target, or past it along the demonstrated start -> target direction
       // (GMR beyond the data keeps the last components' small velocity; the target would be passed by otherwise).
@@ -111,6 +162,17 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
       break;
     }
     case kReproCarry: {
+      if (tp_gmr_) {
+        if ((goal_.head<2>() - tp_built_for_).norm() > p_.tp_rebuild_m) rebuildTpCarry();
+        in2_ = in.x.head<2>();
+        const learning::QueryInfo qi = tp_gmr_->queryMean(in2_, out2_);
+        out.xdot_ff.head<2>() = out2_;
+        out.compliant = {p_.carry_compliant, p_.carry_compliant, false};
+        out.fallback = qi.fallback;
+        out.stage_max = models_.carry ? p_.timeout_factor * models_.carry->duration_s : p_.tp_carry_timeout_s;
+        out.target = Eigen::Vector3d(goal_.x(), goal_.y(), in.x.z());
+        break;
+      }
       const auto& m = *models_.carry;
       in2_ = in.x.head<2>() - xy_shift_;
       const learning::QueryInfo qi = carry_gmr_->queryMean(in2_, out2_);

@@ -17,6 +17,7 @@
 #include "control/whole_body_controller.hpp"
 #include "learning/gmr.hpp"
 #include "learning/stiffness.hpp"
+#include "learning/tpgmm.hpp"
 
 namespace cocarry {
 
@@ -49,13 +50,20 @@ struct ReproductionParams {
   /// lift, horizontally held, does not, so queried at the absolute position the position->velocity GMR would start
   /// behind the demonstrated start and creep.
   bool carry_stage_frame = true;
+  /// TP carry: the product is rebuilt when the goal has moved more than this since the last build [m].
+  double tp_rebuild_m = 1e-3;
+  /// TP carry time-out when there is no single-frame carry model to take the duration from [s].
+  double tp_carry_timeout_s = 30.0;
   void validate() const;
 };
 
 /// The learned models of the three stages (any may be missing; the policy then refuses to start that stage).
 struct StageModels {
   std::optional<learning::GmmModel> lift, carry, lower;
-  bool complete() const { return lift && carry && lower; }
+  /// Optional task-parameterised carry (frames: start, goal; docs/goals.md). Used instead of `carry` while a goal
+  /// is set (ReproductionPolicy::setGoal); `carry` (if any) then only gives the stage time-out.
+  std::optional<learning::TpGmmModel> carry_tp;
+  bool complete() const { return lift && (carry || carry_tp) && lower; }
 };
 
 class ReproductionPolicy : public TaskPolicy {
@@ -65,8 +73,16 @@ class ReproductionPolicy : public TaskPolicy {
   void start(const PolicyInput& in) override;
   PolicyOutput update(const PolicyInput& in) override;
   int stage() const { return stage_; }
+  /// The carry's goal (placing point, task frame [m]; final heading [rad] if known, else the direction of approach
+  /// from the carry's start). With a TP carry model the carry heads there: the goal frame follows every call (the
+  /// caller smooths a moving goal: control/goal_tracker.hpp), the product of the frames' Gaussians is rebuilt when
+  /// the goal has moved more than tp_rebuild_m (an allocation, at most once per call).
+  void setGoal(const Eigen::Vector3d& goal, double heading, bool heading_known);
+  void clearGoal() { has_goal_ = false; }
+  bool usesTpCarry() const { return models_.carry_tp.has_value() && has_goal_; }
 
  private:
+  void rebuildTpCarry();
   void enter(int stage, const PolicyInput& in);
   StageModels models_;
   ReproductionParams p_;
@@ -78,6 +94,12 @@ class ReproductionPolicy : public TaskPolicy {
   Eigen::Vector2d xy_shift_ = Eigen::Vector2d::Zero();  // carry: stage-frame position = (x, y) - xy_shift_ [m]
   Eigen::VectorXd in1_, out1_, in2_, out2_;
   Eigen::MatrixXd cov2_;
+  // TP carry: the goal, the carry's start (stage entry), the goal the current product was built for.
+  bool has_goal_ = false, heading_known_ = false;
+  Eigen::Vector3d goal_ = Eigen::Vector3d::Zero();
+  double heading_ = 0.0;
+  Eigen::Vector2d tp_start_ = Eigen::Vector2d::Zero(), tp_built_for_ = Eigen::Vector2d::Constant(1e300);
+  std::optional<learning::Gmr> tp_gmr_;
 };
 
 }  // namespace cocarry

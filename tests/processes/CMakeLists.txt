@@ -2,10 +2,11 @@
 # every timing rule is asserted deterministically, in milliseconds, without a network or a second process.
 add_executable(test_processes test_controller_node.cpp test_plant_node.cpp test_observer_node.cpp
                               test_logger_node.cpp test_learner_nodes.cpp test_run_loop.cpp
-                              test_log_loader.cpp)
+                              test_log_loader.cpp test_perception_node.cpp)
 target_include_directories(test_processes PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/tests/model
                                               ${CMAKE_SOURCE_DIR}/tests/control)
 target_link_libraries(test_processes PRIVATE cocarry_controller_node cocarry_plant_node cocarry_observer_node
+                      cocarry_perception_node
                       cocarry_logger cocarry_learner_core cocarry_lfd_synthetic GTest::gtest_main
                       cocarry_warnings)
 target_compile_definitions(test_processes PRIVATE COCARRY_TEST_TMPDIR="${CMAKE_CURRENT_BINARY_DIR}")

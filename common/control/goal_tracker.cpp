@@ -1,0 +1,119 @@
+#include "control/goal_tracker.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "util/error.hpp"
+
+namespace cocarry {
+
+void GoalTrackerOptions::validate() const {
+  const auto need = [](bool ok, const char* what) {
+    if (!ok) throw InputError(std::string("goal tracker: ") + what);
+  };
+  need(std::isfinite(stale_s) && stale_s > 0, "stale_s must be > 0");
+  need(std::isfinite(lost_s) && lost_s >= stale_s, "lost_s must be >= stale_s");
+  need(std::isfinite(tau_s) && tau_s > 0, "tau_s must be > 0");
+  need(std::isfinite(max_base_travel_m) && max_base_travel_m > 0, "max_base_travel_m must be > 0");
+  need(std::isfinite(max_height_offset_m) && max_height_offset_m >= 0, "max_height_offset_m must be >= 0");
+  need(std::isfinite(max_payload_kg) && max_payload_kg >= 0, "max_payload_kg must be >= 0");
+  for (const auto& c : obstacles) need(c.centre.allFinite() && std::isfinite(c.radius) && c.radius > 0, "obstacle");
+}
+
+const char* goalFreshnessName(GoalFreshness f) {
+  switch (f) {
+    case GoalFreshness::kNone:
+      return "none";
+    case GoalFreshness::kFresh:
+      return "fresh";
+    case GoalFreshness::kStale:
+      return "stale";
+    case GoalFreshness::kLost:
+      return "lost";
+  }
+  return "?";
+}
+
+std::string goalRefusal(const Eigen::Vector3d& start, const Eigen::Vector3d& goal, double payload_kg,
+                        const GoalTrackerOptions& o) {
+  std::ostringstream why;
+  why.precision(3);
+  if (!goal.allFinite()) return "goal not finite";
+  const Eigen::Vector2d s = start.head<2>(), g = goal.head<2>();
+  const double travel = (g - s).norm();
+  if (travel > o.max_base_travel_m) {
+    why << "goal beyond the base's travel: " << travel << " m from the start > " << o.max_base_travel_m << " m";
+    return why.str();
+  }
+  const double dz = goal.z() - start.z();
+  if (std::abs(dz) > o.max_height_offset_m) {
+    why << "placing height beyond the arm's range: " << dz << " m from the start height, limit +-"
+        << o.max_height_offset_m << " m";
+    return why.str();
+  }
+  if (payload_kg > o.max_payload_kg) {
+    why << "payload " << payload_kg << " kg beyond the arm's capability " << o.max_payload_kg << " kg";
+    return why.str();
+  }
+  for (size_t i = 0; i < o.obstacles.size(); ++i) {
+    const CircleObstacle& c = o.obstacles[i];
+    if ((g - c.centre).norm() <= c.radius) {
+      why << "goal inside obstacle " << i << " (centre " << c.centre.x() << ", " << c.centre.y() << " m, radius "
+          << c.radius << " m)";
+      return why.str();
+    }
+    // Distance from the centre to the straight carry segment s -> g.
+    const Eigen::Vector2d d = g - s;
+    const double t = d.squaredNorm() > 0 ? std::clamp((c.centre - s).dot(d) / d.squaredNorm(), 0.0, 1.0) : 0.0;
+    if ((s + t * d - c.centre).norm() <= c.radius) {
+      why << "goal behind obstacle " << i << " (centre " << c.centre.x() << ", " << c.centre.y() << " m, radius "
+          << c.radius << " m): the carry would cross it";
+      return why.str();
+    }
+  }
+  return {};
+}
+
+GoalTracker::GoalTracker(const GoalTrackerOptions& o) : o_(o) {
+  o_.validate();
+}
+
+void GoalTracker::observe(const GoalObservation& g, int64_t now_us) {
+  if (!g.valid || !g.position.allFinite()) return;
+  target_ = g.position;
+  heading_ = g.heading;
+  heading_known_ = g.heading_known;
+  if (!has_) {  // the first goal is taken as it is: nothing moves yet
+    x_ = target_;
+    v_.setZero();
+    has_ = true;
+  }
+  last_valid_us_ = now_us;
+}
+
+GoalFreshness GoalTracker::update(int64_t now_us) {
+  if (last_update_us_ >= 0 && has_) {
+    // Critically damped: x'' = w^2 (target - x) - 2 w x', w = 1 / tau; semi-implicit Euler (stable for dt < tau).
+    const double dt = std::max(0.0, static_cast<double>(now_us - last_update_us_) * 1e-6);
+    const double w = 1.0 / o_.tau_s;
+    const int steps = std::max(1, static_cast<int>(std::ceil(dt / (0.1 * o_.tau_s))));
+    const double h = dt / steps;
+    for (int i = 0; i < steps; ++i) {
+      v_ += h * (w * w * (target_ - x_) - 2.0 * w * v_);
+      x_ += h * v_;
+    }
+  }
+  last_update_us_ = now_us;
+  if (!has_) return GoalFreshness::kNone;
+  const double silence = silenceS(now_us);
+  return silence >= o_.lost_s    ? GoalFreshness::kLost
+         : silence >= o_.stale_s ? GoalFreshness::kStale
+                                 : GoalFreshness::kFresh;
+}
+
+double GoalTracker::silenceS(int64_t now_us) const {
+  return has_ ? static_cast<double>(now_us - last_valid_us_) * 1e-6 : 0.0;
+}
+
+}  // namespace cocarry

@@ -1,0 +1,80 @@
+#pragma once
+// The goal a carry heads for, as the reproduction uses it: observations from perception (GOAL, goal_t) filtered into
+// a smoothly moving goal, their freshness (silence rules), and whether a goal can be reached at all.
+//
+//  - Freshness: no valid observation for stale_s (1 s) -> kStale: the last goal is kept and flagged; for lost_s
+//    (5 s) -> kLost: the carry stops and the robot holds.
+//  - Re-targeting: the goal handed to the TP-GMM's goal frame follows the observations through a critically damped
+//    second-order filter (time constant tau_s): a goal jump moves the goal frame, hence the product's components and
+//    the GMR velocity, continuously (no velocity step), and the ~1 cm detector noise is low-passed.
+//  - Reachability (refusal, with a reason): beyond the base's travel from the carry start, a placing height beyond
+//    the arm's range about the start height, inside or behind (the straight carry crosses) a modelled circular
+//    obstacle, or a payload beyond the arm's capability.
+// Library code: no LCM (the controller converts goal_t into GoalObservation).
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace cocarry {
+
+struct GoalObservation {
+  int64_t utime = 0;                                   // observation time [us]
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  // placing point, task frame [m]
+  double heading = 0.0;                                // final heading [rad], if heading_known
+  bool heading_known = false;
+  bool valid = false;
+};
+
+struct CircleObstacle {
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();  // task frame [m]
+  double radius = 0.0;                               // including the robot's and the object's clearance [m]
+};
+
+struct GoalTrackerOptions {
+  double stale_s = 1.0;                   // no valid observation for this long: keep the last goal, flag it [s]
+  double lost_s = 5.0;                    // no valid observation for this long: stop the carry and hold [s]
+  double tau_s = 0.4;                     // re-targeting filter time constant (critically damped) [s]
+  double max_base_travel_m = 3.0;         // farthest planar goal from the carry start [m]
+  double max_height_offset_m = 0.10;      // placing surface at most this above/below the start height [m]
+  double max_payload_kg = 8.0;            // arm capability with the payload (util/limits.hpp kMaxObjectMass) [kg]
+  std::vector<CircleObstacle> obstacles;  // modelled obstacles
+  void validate() const;                  // throws InputError naming the option
+};
+
+enum class GoalFreshness { kNone, kFresh, kStale, kLost };
+const char* goalFreshnessName(GoalFreshness f);  // "none", "fresh", "stale", "lost"
+
+/// Why a goal is refused; empty if it is reachable.
+std::string goalRefusal(const Eigen::Vector3d& start, const Eigen::Vector3d& goal, double payload_kg,
+                        const GoalTrackerOptions& o);
+
+class GoalTracker {
+ public:
+  explicit GoalTracker(const GoalTrackerOptions& o);
+  /// An observation received at now_us [us] (receipt time on the node's clock: the silence rules are about what
+  /// the controller has, not about the detector's latency). Invalid observations do not refresh the goal.
+  void observe(const GoalObservation& g, int64_t now_us);
+  /// Advances the filter to time now_us [us] (call every control tick) and returns the freshness.
+  GoalFreshness update(int64_t now_us);
+  bool hasGoal() const { return has_; }
+  /// The filtered goal (what the goal frame uses) and its rate [m, m/s].
+  const Eigen::Vector3d& goal() const { return x_; }
+  const Eigen::Vector3d& goalRate() const { return v_; }
+  /// The latest valid observation [m].
+  const Eigen::Vector3d& observed() const { return target_; }
+  double heading() const { return heading_; }
+  bool headingKnown() const { return heading_known_; }
+  /// Seconds since the latest valid observation (0 before any).
+  double silenceS(int64_t now_us) const;
+
+ private:
+  GoalTrackerOptions o_;
+  bool has_ = false;
+  Eigen::Vector3d target_ = Eigen::Vector3d::Zero(), x_ = Eigen::Vector3d::Zero(), v_ = Eigen::Vector3d::Zero();
+  double heading_ = 0.0;
+  bool heading_known_ = false;
+  int64_t last_valid_us_ = 0, last_update_us_ = -1;  // [us]
+};
+
+}  // namespace cocarry
