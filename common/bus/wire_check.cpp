@@ -6,6 +6,7 @@
 #include <cocarry/fault_t.hpp>
 #include <cocarry/ft_sensor_t.hpp>
 #include <cocarry/gmm_model_t.hpp>
+#include <cocarry/goal_t.hpp>
 #include <cocarry/ground_truth_t.hpp>
 #include <cocarry/health_t.hpp>
 #include <cocarry/robot_command_t.hpp>
@@ -109,6 +110,7 @@ COCARRY_FIXED_WIRE_CHECK(cocarry::ground_truth_t)
 COCARRY_FIXED_WIRE_CHECK(cocarry::task_status_t)
 COCARRY_FIXED_WIRE_CHECK(cocarry::controller_mode_t)
 COCARRY_FIXED_WIRE_CHECK(cocarry::sim_control_t)
+COCARRY_FIXED_WIRE_CHECK(cocarry::goal_t)
 #undef COCARRY_FIXED_WIRE_CHECK
 
 constexpr int32_t kMaxGmmDim = 16;

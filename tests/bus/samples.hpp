@@ -4,6 +4,7 @@
 #include <cocarry/fault_t.hpp>
 #include <cocarry/ft_sensor_t.hpp>
 #include <cocarry/gmm_model_t.hpp>
+#include <cocarry/goal_t.hpp>
 #include <cocarry/ground_truth_t.hpp>
 #include <cocarry/health_t.hpp>
 #include <cocarry/robot_command_t.hpp>
@@ -120,6 +121,18 @@ inline sim_control_t sample<sim_control_t>() {
   s.people = sim_control_t::PEOPLE_USER;
   s.seed = 42;
   return s;
+}
+template <>
+inline goal_t sample<goal_t>() {
+  goal_t g{};
+  g.utime = 13;
+  g.seq = 3;
+  g.position[0] = 0.9;
+  g.position[1] = -1.35;
+  for (int i = 0; i < 3; ++i) g.covariance[4 * i] = 1e-4;
+  g.source_id = 1;
+  g.valid = true;
+  return g;
 }
 template <>
 inline fault_t sample<fault_t>() {

@@ -42,8 +42,9 @@ void putI32(std::vector<uint8_t>& b, size_t off, uint32_t v) {
 
 template <class T>
 class GuardedDecodeAll : public ::testing::Test {};
-using AllTypes = ::testing::Types<robot_state_t, robot_command_t, wrench_estimate_t, ft_sensor_t, ground_truth_t,
-                                  task_status_t, controller_mode_t, sim_control_t, fault_t, health_t, gmm_model_t>;
+using AllTypes =
+    ::testing::Types<robot_state_t, robot_command_t, wrench_estimate_t, ft_sensor_t, ground_truth_t, task_status_t,
+                     controller_mode_t, sim_control_t, fault_t, health_t, gmm_model_t, goal_t>;
 TYPED_TEST_SUITE(GuardedDecodeAll, AllTypes);
 
 TYPED_TEST(GuardedDecodeAll, ValidMessageRoundTrips) {
@@ -274,6 +275,23 @@ TEST(Validate, RangesAndStructureRejected) {
             }).find("symmetric"),
             std::string::npos);
   EXPECT_FALSE(rejectReason<gmm_model_t>([](auto& m) { m.outputs = {5}; }).empty());
+}
+
+TEST(Validate, GoalRejectsNonFiniteAndBadCovariance) {
+  EXPECT_TRUE(decode<goal_t>(encode(sample<goal_t>())).ok);
+  EXPECT_NE(rejectReason<goal_t>([](auto& m) { m.position[1] = kNaN; }).find("position[1]"), std::string::npos);
+  EXPECT_NE(rejectReason<goal_t>([](auto& m) { m.covariance[1] = 1e-3; }).find("symmetric"), std::string::npos);
+  EXPECT_NE(rejectReason<goal_t>([](auto& m) { m.covariance[0] = -1e-4; }).find("semi-definite"), std::string::npos);
+  EXPECT_NE(rejectReason<goal_t>([](auto& m) { m.seq = -1; }).find("seq"), std::string::npos);
+  // A move-goal control needs a finite position; other actions do not read it.
+  EXPECT_NE(rejectReason<sim_control_t>([](auto& m) {
+              m.action = sim_control_t::ACTION_MOVE_GOAL;
+              m.goal_position[0] = kInf;
+            }).find("goal_position"),
+            std::string::npos);
+  sim_control_t move = sample<sim_control_t>();
+  move.action = sim_control_t::ACTION_MOVE_GOAL;
+  EXPECT_TRUE(decode<sim_control_t>(encode(move)).ok);
 }
 
 // --- The limits of this test run themselves ----------------------------------------------------------------------

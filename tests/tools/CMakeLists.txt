@@ -22,3 +22,6 @@ endforeach()
 # Exit status 2 (bad input, as the cases above) and the message.
 add_test(NAME model_cli.rejects_missing_urdf
          COMMAND sh -c "out=$($<TARGET_FILE:cocarry-model> fk --q ${q0} --deg --urdf /nonexistent.urdf 2>&1); rc=$?; echo \"$out\"; echo \"exit $rc\"; test $rc -eq 2 && echo \"$out\" | grep -q \"cannot open the file\"")
+# cocarry-gmm's TP-GMM fit and regression on CSV (check_tpgmm_cli.py says what is checked).
+add_test(NAME gmm_cli.tpgmm_fit_regress
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_tpgmm_cli.py $<TARGET_FILE:cocarry-gmm>)
