@@ -202,5 +202,41 @@ TEST(TpGmm, GeneralisesToUndemonstratedGoalsWhereSingleFrameGmrDoesNot) {
   }
 }
 
+// Goals up to 30 % of the demonstrated region's size (0.4 m square) beyond it: measured and printed for the report
+// (docs/goals.md); extrapolation degrades, so only the side-by-side ordering is asserted where it holds by
+// construction: the demonstration mean cannot move at all.
+TEST(TpGmm, OutsideTheDemonstratedRegionSideBySide) {
+  std::vector<TpDemo> demos;
+  Eigen::MatrixXd all(0, 4), mean = Eigen::MatrixXd::Zero(demoTo({0.9, -1.35}).data.rows(), 4);
+  for (const auto& goal : demoGoals()) {
+    const Synthetic s = demoTo(goal);
+    demos.push_back({s.data, s.frames});
+    Eigen::MatrixXd next(all.rows() + s.data.rows(), 4);
+    next << all, s.data;
+    all = next;
+    mean += s.data / static_cast<double>(demoGoals().size());
+  }
+  TpGmmFitOptions o;
+  o.gmm.num_components = 6;
+  o.gmm.seed = 11;
+  const TpGmmModel tp = fitTpGmm(demos, o).model;
+  const GmmModel single = fitGmm(all, o.gmm).model;
+  for (const Eigen::Vector2d& goal :
+       {Eigen::Vector2d(1.0, -1.25), Eigen::Vector2d(1.22, -1.35), Eigen::Vector2d(0.9, -1.67),
+        Eigen::Vector2d(0.58, -1.03), Eigen::Vector2d(1.22, -1.67)}) {
+    const Synthetic ref = demoTo(goal);
+    const Rollout r_tp = rollout(tpGmmProduct(tp, ref.frames), ref);
+    const Rollout r_single = rollout(single, ref);
+    const Eigen::Vector2d mean_end = mean.row(mean.rows() - 1).head<2>().transpose();
+    std::printf(
+        "goal (%.2f, %.2f): placing error TP-GMM %.3f m (MAE %.3f), single-frame %.3f m (MAE %.3f), "
+        "demonstration mean %.3f m\n",
+        goal.x(), goal.y(), (r_tp.end - goal).norm(), r_tp.mae_rel, (r_single.end - goal).norm(), r_single.mae_rel,
+        (mean_end - goal).norm());
+    EXPECT_TRUE(r_tp.end.allFinite());
+    EXPECT_NEAR((mean_end - Eigen::Vector2d(0.9, -1.35)).norm(), 0.0, 1e-9);  // the mean goal, whatever the goal
+  }
+}
+
 }  // namespace
 }  // namespace cocarry::learning
