@@ -75,6 +75,16 @@ std::string goalRefusal(const Eigen::Vector3d& start, const Eigen::Vector3d& goa
   return {};
 }
 
+Eigen::Vector2d reanchorStart(const Eigen::Vector2d& start, const Eigen::Vector2d& old_goal,
+                              const Eigen::Vector2d& new_goal, const Eigen::Vector2d& x, double max_progress) {
+  const Eigen::Vector2d d = old_goal - start;
+  const double phi = std::max(0.0, d.squaredNorm() > 0 ? (x - start).dot(d) / d.squaredNorm() : 0.0);
+  // Late in the carry the goal frame dominates the product and s' would amplify the goal's motion by
+  // phi / (1 - phi): the start frame then stays where it is.
+  if (phi >= std::min(max_progress, 0.95)) return start;
+  return (x - phi * new_goal) / (1.0 - phi);
+}
+
 GoalTracker::GoalTracker(const GoalTrackerOptions& o) : o_(o) {
   o_.validate();
 }

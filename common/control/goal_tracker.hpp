@@ -49,6 +49,15 @@ const char* goalFreshnessName(GoalFreshness f);  // "none", "fresh", "stale", "l
 std::string goalRefusal(const Eigen::Vector3d& start, const Eigen::Vector3d& goal, double payload_kg,
                         const GoalTrackerOptions& o);
 
+/// Re-targeting a position-driven TP carry: the start frame that puts the current position x on the straight
+/// start -> goal line at the progress it had on the old one, s' = (x - phi g') / (1 - phi), phi = the progress of x
+/// along start -> old_goal (>= 0). A demonstration from s' to g' passes x at that phase, so the product's
+/// components surround x again (a moved goal frame alone leaves x off the new path, where the goal frame's thin
+/// components give no usable velocity). From phi >= max_progress on, the start is returned unchanged: there the
+/// goal frame dominates and s' would amplify the goal's motion by phi / (1 - phi).
+Eigen::Vector2d reanchorStart(const Eigen::Vector2d& start, const Eigen::Vector2d& old_goal,
+                              const Eigen::Vector2d& new_goal, const Eigen::Vector2d& x, double max_progress = 0.8);
+
 class GoalTracker {
  public:
   explicit GoalTracker(const GoalTrackerOptions& o);

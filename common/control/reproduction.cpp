@@ -1,5 +1,7 @@
 #include "control/reproduction.hpp"
 
+#include "control/goal_tracker.hpp"
+
 #include <cmath>
 
 namespace cocarry {
@@ -163,7 +165,10 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
     }
     case kReproCarry: {
       if (tp_gmr_) {
-        if ((goal_.head<2>() - tp_built_for_).norm() > p_.tp_rebuild_m) rebuildTpCarry();
+        if ((goal_.head<2>() - tp_built_for_).norm() > p_.tp_rebuild_m) {
+          tp_start_ = reanchorStart(tp_start_, tp_built_for_, goal_.head<2>(), in.x.head<2>());
+          rebuildTpCarry();
+        }
         in2_ = in.x.head<2>();
         const learning::QueryInfo qi = tp_gmr_->queryMean(in2_, out2_);
         out.xdot_ff.head<2>() = out2_;
