@@ -8,7 +8,8 @@ add_library(cocarry_bus STATIC
   validate.cpp
   health.cpp
   convert.cpp
-  gmm_convert.cpp)
+  gmm_convert.cpp
+  tpgmm_convert.cpp)
 target_link_libraries(cocarry_bus PUBLIC Threads::Threads CLI11::CLI11)
 target_include_directories(cocarry_bus PUBLIC ${CMAKE_SOURCE_DIR}/common)
 target_link_libraries(cocarry_bus

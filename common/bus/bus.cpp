@@ -23,7 +23,8 @@ Channels::Channels(const std::string& p)
       health(p + "HEALTH"),
       controller_mode(p + "CONTROLLER_MODE"),
       sim_control(p + "SIM_CONTROL"),
-      goal(p + "GOAL") {}
+      goal(p + "GOAL"),
+      tpgmm_model(p + "TPGMM_MODEL") {}
 
 std::string withRecvBuffer(const std::string& url, int64_t bytes) {
   if (url.rfind("udpm://", 0) != 0 || url.find("recv_buf_size=") != std::string::npos || bytes <= 0) return url;

@@ -37,7 +37,8 @@ struct Channels {
   explicit Channels(const std::string& prefix = "");
   std::string state, command, wrench_estimate, ft_sensor, demo_handle_ft, ground_truth, gmm_model, task_status, fault,
       health, controller_mode, sim_control;
-  std::string goal;  // GOAL (goal_t): the placing point seen by perception
+  std::string goal;         // GOAL (goal_t): the placing point seen by perception
+  std::string tpgmm_model;  // TPGMM_MODEL (tpgmm_model_t): the task-parameterised carry model
 };
 
 /// Owns the lcm::LCM instance; throws BusError with a remedy when LCM cannot start (e.g. no multicast route).

@@ -15,6 +15,7 @@
 #include <cocarry/robot_state_t.hpp>
 #include <cocarry/sim_control_t.hpp>
 #include <cocarry/task_status_t.hpp>
+#include <cocarry/tpgmm_model_t.hpp>
 #include <cocarry/wrench_estimate_t.hpp>
 #include <sstream>
 
@@ -144,6 +145,29 @@ bool validate<health_t>(const health_t& m, std::string& why) {
 
 // Model numbers: bounds of magnitude, smallest variance, smallest correlation eigenvalue ratio (see below).
 constexpr double kMaxAbs = 1e6, kMinVar = 1e-12, kMinRcond = 1e-12;
+
+// The TP carry: sizes, ranges and finite numbers here (the Inbox rejects the message); priors summing to 1 and
+// positive-definite covariances are checked by the conversion (bus/tpgmm_convert.hpp, ModelError naming the field).
+template <>
+bool validate<tpgmm_model_t>(const tpgmm_model_t& m, std::string& why) {
+  if (!nonNegativeTime(m.utime, why)) return false;
+  if (m.version < 0) return (why = "negative version", false);
+  if (m.stage != gmm_model_t::STAGE_CARRY) return (why = "stage is not CARRY", false);
+  if (m.num_components < 1 || m.num_components > tpgmm_model_t::MAX_COMPONENTS)
+    return (why = "num_components outside 1.." + std::to_string(tpgmm_model_t::MAX_COMPONENTS), false);
+  for (int i = 0; i < 2; ++i)
+    if (m.inputs[i] < 0 || m.inputs[i] >= tpgmm_model_t::DIM || m.outputs[i] < 0 || m.outputs[i] >= tpgmm_model_t::DIM)
+      return (why = "input/output index outside 0..3", false);
+  if (!finite(m.priors, "priors", why) || !finite(m.mean_log_likelihood, "mean_log_likelihood", why)) return false;
+  for (int c = 0; c < tpgmm_model_t::MAX_COMPONENTS; ++c)
+    for (int f = 0; f < tpgmm_model_t::NUM_FRAMES; ++f) {
+      if (!finite(m.means[c][f], "mean", why) || !finite(m.covariances[c][f], "covariance", why)) return false;
+      for (double v : m.means[c][f])
+        if (std::abs(v) > kMaxAbs) return (why = "mean beyond 1e6", false);
+    }
+  if (m.num_demonstrations < 0) return (why = "negative num_demonstrations", false);
+  return true;
+}
 
 template <>
 bool validate<gmm_model_t>(const gmm_model_t& m, std::string& why) {

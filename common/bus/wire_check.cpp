@@ -13,6 +13,7 @@
 #include <cocarry/robot_state_t.hpp>
 #include <cocarry/sim_control_t.hpp>
 #include <cocarry/task_status_t.hpp>
+#include <cocarry/tpgmm_model_t.hpp>
 #include <cocarry/wrench_estimate_t.hpp>
 
 namespace cocarry::bus {
@@ -111,6 +112,7 @@ COCARRY_FIXED_WIRE_CHECK(cocarry::task_status_t)
 COCARRY_FIXED_WIRE_CHECK(cocarry::controller_mode_t)
 COCARRY_FIXED_WIRE_CHECK(cocarry::sim_control_t)
 COCARRY_FIXED_WIRE_CHECK(cocarry::goal_t)
+COCARRY_FIXED_WIRE_CHECK(cocarry::tpgmm_model_t)
 #undef COCARRY_FIXED_WIRE_CHECK
 
 constexpr int32_t kMaxGmmDim = 16;

@@ -36,32 +36,37 @@ const char* goalFreshnessName(GoalFreshness f) {
 }
 
 std::string goalRefusal(const Eigen::Vector3d& start, const Eigen::Vector3d& goal, double payload_kg,
-                        const GoalTrackerOptions& o) {
+                        const GoalTrackerOptions& o, GoalRefusalKind* kind) {
+  const auto refuse = [&](GoalRefusalKind k, std::string why) {
+    if (kind) *kind = k;
+    return why;
+  };
+  if (kind) *kind = GoalRefusalKind::kNone;
   std::ostringstream why;
   why.precision(3);
-  if (!goal.allFinite()) return "goal not finite";
+  if (!goal.allFinite()) return refuse(GoalRefusalKind::kNotFinite, "goal not finite");
   const Eigen::Vector2d s = start.head<2>(), g = goal.head<2>();
   const double travel = (g - s).norm();
   if (travel > o.max_base_travel_m) {
     why << "goal beyond the base's travel: " << travel << " m from the start > " << o.max_base_travel_m << " m";
-    return why.str();
+    return refuse(GoalRefusalKind::kTravel, why.str());
   }
   const double dz = goal.z() - start.z();
   if (std::abs(dz) > o.max_height_offset_m) {
     why << "placing height beyond the arm's range: " << dz << " m from the start height, limit +-"
         << o.max_height_offset_m << " m";
-    return why.str();
+    return refuse(GoalRefusalKind::kHeight, why.str());
   }
   if (payload_kg > o.max_payload_kg) {
     why << "payload " << payload_kg << " kg beyond the arm's capability " << o.max_payload_kg << " kg";
-    return why.str();
+    return refuse(GoalRefusalKind::kPayload, why.str());
   }
   for (size_t i = 0; i < o.obstacles.size(); ++i) {
     const CircleObstacle& c = o.obstacles[i];
     if ((g - c.centre).norm() <= c.radius) {
       why << "goal inside obstacle " << i << " (centre " << c.centre.x() << ", " << c.centre.y() << " m, radius "
           << c.radius << " m)";
-      return why.str();
+      return refuse(GoalRefusalKind::kObstacle, why.str());
     }
     // Distance from the centre to the straight carry segment s -> g.
     const Eigen::Vector2d d = g - s;
@@ -69,7 +74,7 @@ std::string goalRefusal(const Eigen::Vector3d& start, const Eigen::Vector3d& goa
     if ((s + t * d - c.centre).norm() <= c.radius) {
       why << "goal behind obstacle " << i << " (centre " << c.centre.x() << ", " << c.centre.y() << " m, radius "
           << c.radius << " m): the carry would cross it";
-      return why.str();
+      return refuse(GoalRefusalKind::kObstacle, why.str());
     }
   }
   return {};
@@ -124,6 +129,34 @@ GoalFreshness GoalTracker::update(int64_t now_us) {
 
 double GoalTracker::silenceS(int64_t now_us) const {
   return has_ ? static_cast<double>(now_us - last_valid_us_) * 1e-6 : 0.0;
+}
+
+GoalHoldPolicy::GoalHoldPolicy(std::shared_ptr<TaskPolicy> inner, int hold_stage, double ramp_s)
+    : inner_(std::move(inner)), hold_stage_(hold_stage), ramp_s_(ramp_s) {
+  if (!inner_) throw InputError("GoalHoldPolicy needs a policy");
+  if (!(ramp_s > 0) || !std::isfinite(ramp_s)) throw InputError("goal hold ramp_s must be positive");
+}
+
+void GoalHoldPolicy::start(const PolicyInput& in) {
+  factor_ = 1.0;
+  tau_ = last_t_ = in.t;
+  last_stage_ = -1;
+  inner_->start(in);
+}
+
+PolicyOutput GoalHoldPolicy::update(const PolicyInput& in) {
+  const double dt = std::max(0.0, in.t - last_t_);
+  last_t_ = in.t;
+  const double target = hold_ && last_stage_ == hold_stage_ ? 0.0 : 1.0;
+  const double step = dt / ramp_s_;
+  factor_ = target < factor_ ? std::max(target, factor_ - step) : std::min(target, factor_ + step);
+  tau_ += factor_ * dt;
+  PolicyInput inner_in = in;
+  inner_in.t = tau_;
+  PolicyOutput out = inner_->update(inner_in);
+  last_stage_ = out.stage;
+  if (out.stage == hold_stage_) out.xdot_ff *= factor_;
+  return out;
 }
 
 }  // namespace cocarry

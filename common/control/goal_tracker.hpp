@@ -10,11 +10,15 @@
 //  - Reachability (refusal, with a reason): beyond the base's travel from the carry start, a placing height beyond
 //    the arm's range about the start height, inside or behind (the straight carry crosses) a modelled circular
 //    obstacle, or a payload beyond the arm's capability.
+//  - Holding on a lost goal: GoalHoldPolicy wraps the reproduction and ramps the carry to rest.
 // Library code: no LCM (the controller converts goal_t into GoalObservation).
 #include <Eigen/Core>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
+
+#include "control/whole_body_controller.hpp"
 
 namespace cocarry {
 
@@ -45,9 +49,12 @@ struct GoalTrackerOptions {
 enum class GoalFreshness { kNone, kFresh, kStale, kLost };
 const char* goalFreshnessName(GoalFreshness f);  // "none", "fresh", "stale", "lost"
 
-/// Why a goal is refused; empty if it is reachable.
+/// The kind of a refusal (codes as task_status_t GOAL_REASON_*).
+enum class GoalRefusalKind : int { kNone = 0, kNotFinite = 1, kTravel = 2, kHeight = 3, kPayload = 4, kObstacle = 5 };
+
+/// Why a goal is refused; empty if it is reachable. `kind` (if given) receives the kind.
 std::string goalRefusal(const Eigen::Vector3d& start, const Eigen::Vector3d& goal, double payload_kg,
-                        const GoalTrackerOptions& o);
+                        const GoalTrackerOptions& o, GoalRefusalKind* kind = nullptr);
 
 /// Re-targeting a position-driven TP carry: the start frame that puts the current position x on the straight
 /// start -> goal line at the progress it had on the old one, s' = (x - phi g') / (1 - phi), phi = the progress of x
@@ -84,6 +91,30 @@ class GoalTracker {
   double heading_ = 0.0;
   bool heading_known_ = false;
   int64_t last_valid_us_ = 0, last_update_us_ = -1;  // [us]
+};
+
+/// Stops the carry and holds while the goal is lost (or refused), without a velocity step: while holding in
+/// `hold_stage`, the inner policy's feed-forward velocity is scaled by a factor ramped linearly to 0 over ramp_s
+/// (deceleration |v| / ramp_s), and back to 1 when released. The inner policy runs on a clock advanced at that factor
+/// (tau' = factor), so its stage time stands still while held: a long hold does not run the carry into its time-out,
+/// and a resumed carry continues where it stopped. The force offset and compliant axes pass unchanged (the object
+/// stays supported). Other stages are not held.
+class GoalHoldPolicy final : public TaskPolicy {
+ public:
+  GoalHoldPolicy(std::shared_ptr<TaskPolicy> inner, int hold_stage, double ramp_s);  // ramp_s > 0, else InputError
+  void setHold(bool hold) { hold_ = hold; }
+  bool holdRequested() const { return hold_; }
+  double factor() const { return factor_; }  // 1 running, 0 held [-]
+  void start(const PolicyInput& in) override;
+  PolicyOutput update(const PolicyInput& in) override;
+
+ private:
+  std::shared_ptr<TaskPolicy> inner_;
+  int hold_stage_;
+  double ramp_s_;
+  bool hold_ = false;
+  double factor_ = 1.0, tau_ = 0.0, last_t_ = 0.0;
+  int last_stage_ = -1;
 };
 
 }  // namespace cocarry

@@ -1,10 +1,13 @@
 #include "controller_node.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <iostream>
 
 #include "bus/convert.hpp"
 #include "bus/gmm_convert.hpp"
+#include "bus/tpgmm_convert.hpp"
+#include "util/error.hpp"
 
 namespace cocarry {
 
@@ -38,6 +41,13 @@ int32_t faultCode(StopReason r) {
 }
 }  // namespace
 
+void ControllerNodeOptions::validate() const {
+  goal.validate();
+  if (!(goal_hold_ramp_s > 0) || !std::isfinite(goal_hold_ramp_s))
+    throw InputError("goal_hold_ramp_s must be positive");
+  if (!(payload_kg >= 0) || !std::isfinite(payload_kg)) throw InputError("payload_kg must be >= 0");
+}
+
 ControllerNode::ControllerNode(bus::Bus& bus, bus::ProcessMonitor& monitor, const WmmKinematics& kin,
                                const ControllerParams& p, ControlMode initial, const ControllerNodeOptions& opt,
                                const ReproductionParams& repro)
@@ -60,8 +70,15 @@ ControllerNode::ControllerNode(bus::Bus& bus, bus::ProcessMonitor& monitor, cons
       // while a subscription's queue is full, and the newest model is the one that counts).
       models_(bus, monitor, bus.channels().gmm_model, bus::InboxOptions{4096, false},
               [this](const gmm_model_t& m) { onModel(m); }),
+      // Perception publishes every frame with seq + 1 (valid or not): a replayed observation must not refresh it.
+      goals_(bus, monitor, bus.channels().goal, bus::InboxOptions{8, true}, [this](const goal_t& m) { onGoal(m); }),
+      tp_models_(bus, monitor, bus.channels().tpgmm_model, bus::InboxOptions{16, false},
+                 [this](const tpgmm_model_t& m) { onTpModel(m); }),
       store_(std::make_unique<ModelStore>()),
-      repro_(repro) {
+      repro_(repro),
+      tracker_((opt.validate(), opt.goal)) {
+  store_->models.carry_tp = opt_.carry_tp;
+  if (opt_.carry_tp) tp_version_ = opt_.carry_tp->version;
   controller_.setMode(initial);
 }
 
@@ -94,13 +111,7 @@ void ControllerNode::onModel(const gmm_model_t& msg) {
     learning::GmmModel m = bus::fromMessage(msg);
     StageModels candidate = store_->models;
     (idx == 0 ? candidate.lift : idx == 1 ? candidate.carry : candidate.lower) = m;
-    if (candidate.complete()) {
-      auto policy = std::make_shared<ReproductionPolicy>(candidate, repro_);  // validates what the stages need
-      if (controller_.mode() != ControlMode::Reproduce || !controller_.hasPolicy())
-        controller_.setPolicy(policy);
-      else
-        pending_policy_ = policy;  // never swap models under a running reproduction
-    }
+    if (candidate.complete()) install(candidate);
     store_->models = candidate;
     store_->versions[idx] = msg.version;
     monitor_.clear(fault_t::REASON_MODEL_REJECTED);
@@ -115,9 +126,78 @@ void ControllerNode::onModel(const gmm_model_t& msg) {
   }
 }
 
+void ControllerNode::onTpModel(const tpgmm_model_t& msg) {
+  if (msg.version <= tp_version_) return;  // re-publication of what we have, or an older model
+  try {
+    StageModels candidate = store_->models;
+    candidate.carry_tp = bus::fromMessage(msg);
+    if (candidate.complete()) install(candidate);
+    store_->models = candidate;
+    tp_version_ = msg.version;
+    monitor_.clear(fault_t::REASON_MODEL_REJECTED);
+    std::cerr << "cocarry-controller: accepted TP carry model v" << msg.version << " (K " << msg.num_components << ")"
+              << std::endl;
+  } catch (const std::exception& e) {
+    auto& st = monitor_.channel(bus_.channels().tpgmm_model);
+    st.rejected_invalid++;
+    st.last_reject_reason = e.what();
+    monitor_.raise(fault_t::REASON_MODEL_REJECTED, "model_rejected",
+                   "TP carry model v" + std::to_string(msg.version) + ": " + e.what());
+  }
+}
+
+void ControllerNode::install(const StageModels& models) {
+  Policy p;
+  p.repro = std::make_shared<ReproductionPolicy>(models, repro_);  // validates what the stages need
+  p.held = std::make_shared<GoalHoldPolicy>(p.repro, kStageCarry, opt_.goal_hold_ramp_s);
+  if (controller_.mode() != ControlMode::Reproduce || !controller_.hasPolicy()) {
+    active_ = p;
+    controller_.setPolicy(p.held);
+  } else {
+    pending_policy_ = p;  // never swap models under a running reproduction
+  }
+}
+
+void ControllerNode::onGoal(const goal_t& m) {
+  if (!m.valid) return;  // out of view: silence, not a goal (the silence rules take it from here)
+  GoalObservation g;
+  g.utime = m.utime;
+  g.position = Eigen::Vector3d(m.position[0], m.position[1], m.position[2]);
+  g.heading = m.heading;
+  g.heading_known = m.heading_known;
+  g.valid = true;
+  // Reachability from where the flange is now (before any state: not judged yet).
+  GoalRefusalKind kind = GoalRefusalKind::kNone;
+  const std::string why = have_x_ ? goalRefusal(last_x_, g.position, opt_.payload_kg, opt_.goal, &kind) : "";
+  if (kind != GoalRefusalKind::kNone) {
+    if (refusal_ == GoalRefusalKind::kNone) std::cerr << "cocarry-controller: goal refused: " << why << std::endl;
+    refusal_ = kind;
+    refused_goal_ = g.position;
+    monitor_.raise(fault_t::REASON_UNREACHABLE, "unreachable", "goal refused: " + why);
+    return;
+  }
+  if (refusal_ != GoalRefusalKind::kNone) monitor_.clear(fault_t::REASON_UNREACHABLE);
+  refusal_ = GoalRefusalKind::kNone;
+  tracker_.observe(g, goals_.receiptUs());
+}
+
+void ControllerNode::applyGoal(int64_t now_us) {
+  freshness_ = tracker_.update(now_us);
+  if (!active_.held) return;
+  const bool usable = tracker_.hasGoal() && refusal_ == GoalRefusalKind::kNone &&
+                      (freshness_ == GoalFreshness::kFresh || freshness_ == GoalFreshness::kStale);
+  if (store_->models.carry_tp) {
+    if (usable) active_.repro->setGoal(tracker_.goal(), tracker_.heading(), tracker_.headingKnown());
+    // Lost or refused: hold (a TP carry has no goal to head for). Before any goal the carry is held as well.
+    active_.held->setHold(!usable);
+  } else {
+    active_.held->setHold(false);  // the single-frame carry does not depend on the goal
+  }
+}
+
 void ControllerNode::onState(const robot_state_t& m) {
   if (opt_.wait_for_models && controller_.mode() == ControlMode::Reproduce && !controller_.hasPolicy() &&
-      !pending_policy_)
+      !pending_policy_.held)
     return;  // a lockstep plant waits, without moving, until the models are in
   const double timeout =
       m.plant_mode == robot_state_t::PLANT_LOCKSTEP ? opt_.lockstep_wrench_sync_timeout_s : opt_.wrench_sync_timeout_s;
@@ -170,11 +250,15 @@ void ControllerNode::answer(const robot_state_t& m, int64_t now_us) {
     // sim-time lag check (state utime - wrench utime) applies. Real time: age since receipt.
     in.wrench_age_s = m.plant_mode == robot_state_t::PLANT_LOCKSTEP ? 0.0 : (now_us - wrench_.receiptUs()) * 1e-6;
   }
-  if (pending_policy_ && controller_.mode() != ControlMode::Reproduce) {
-    controller_.setPolicy(pending_policy_);
-    pending_policy_.reset();
+  if (pending_policy_.held && controller_.mode() != ControlMode::Reproduce) {
+    active_ = pending_policy_;
+    controller_.setPolicy(active_.held);
+    pending_policy_ = Policy{};
   }
+  applyGoal(now_us);
   const ControllerOutput& out = controller_.tick(in);
+  last_x_ = out.x;
+  have_x_ = out.x.allFinite();
   robot_command_t cmd{};
   cmd.utime = m.utime;
   cmd.seq = ++cmd_seq_;
@@ -200,6 +284,17 @@ void ControllerNode::answer(const robot_state_t& m, int64_t now_us) {
     st.support_force = out.policy.force_offset.z();
     for (int i = 0; i < 3; ++i) st.model_versions[i] = store_->versions[i];
     st.faulted = out.mode == ControlMode::SafeStop;
+    st.goal_reason = static_cast<int8_t>(refusal_);
+    if (refusal_ != GoalRefusalKind::kNone) {
+      st.goal_state = task_status_t::GOAL_REFUSED;
+      bus::copyTo(st.goal_position, refused_goal_);
+    } else {
+      st.goal_state = freshness_ == GoalFreshness::kFresh   ? task_status_t::GOAL_FRESH
+                      : freshness_ == GoalFreshness::kStale ? task_status_t::GOAL_STALE
+                      : freshness_ == GoalFreshness::kLost  ? task_status_t::GOAL_LOST
+                                                            : task_status_t::GOAL_NONE;
+      if (tracker_.hasGoal()) bus::copyTo(st.goal_position, tracker_.goal());
+    }
     bus_.publish(bus_.channels().task_status, st);
   }
 }

@@ -3,17 +3,22 @@
 // TASK_STATUS and FAULT. All control maths is in common/control.
 #include <cocarry/controller_mode_t.hpp>
 #include <cocarry/gmm_model_t.hpp>
+#include <cocarry/goal_t.hpp>
 #include <cocarry/robot_command_t.hpp>
 #include <cocarry/robot_state_t.hpp>
 #include <cocarry/task_status_t.hpp>
+#include <cocarry/tpgmm_model_t.hpp>
 #include <cocarry/wrench_estimate_t.hpp>
 #include <memory>
+#include <optional>
 
 #include "bus/health.hpp"
 #include "bus/inbox.hpp"
 #include "bus/node.hpp"
+#include "control/goal_tracker.hpp"
 #include "control/reproduction.hpp"
 #include "control/whole_body_controller.hpp"
+#include "learning/tpgmm.hpp"
 
 namespace cocarry {
 
@@ -28,6 +33,14 @@ struct ControllerNodeOptions {
   // wrench is then judged in sim time only. With a real-time plant the wait is short and wall-clock age counts.
   double wrench_sync_timeout_s = 0.002;         // real-time plant [s]
   double lockstep_wrench_sync_timeout_s = 0.3;  // lockstep plant (below the plant's 0.5 s lockstep timeout) [s]
+  // Carrying to a goal seen at run time (docs/goals.md). With a TP carry model the carry heads for the tracked GOAL;
+  // a lost (or refused) goal stops the carry, ramped over goal_hold_ramp_s, and holds.
+  std::optional<learning::TpGmmModel>
+      carry_tp;                   // initial TP carry model (frames: start, goal); TPGMM_MODEL replaces it
+  GoalTrackerOptions goal;        // silence rules, re-targeting, reachability
+  double goal_hold_ramp_s = 0.5;  // carry velocity ramped to rest over this on a lost goal [s]
+  double payload_kg = 0.0;        // payload the reachability check assumes [kg]
+  void validate() const;          // throws InputError naming the option
 };
 
 class ModelStore;  // learned models (reproduction), defined with the reproduction policy
@@ -49,6 +62,10 @@ class ControllerNode final : public bus::Node {
   /// States held back for their wrench estimate, and how many of those waits timed out.
   int64_t wrenchSyncWaits() const { return wrench_sync_waits_; }
   int64_t wrenchSyncTimeouts() const { return wrench_sync_timeouts_; }
+  /// TP carry model version in use (-1: none).
+  int64_t tpModelVersion() const { return tp_version_; }
+  /// The goal hold around the reproduction in use (nullptr before a complete model set).
+  const GoalHoldPolicy* goalHold() const { return active_.held.get(); }
 
  private:
   void onState(const robot_state_t& m);
@@ -56,6 +73,12 @@ class ControllerNode final : public bus::Node {
   void answer(const robot_state_t& m, int64_t now_us);
   void onMode(const controller_mode_t& m);
   void onModel(const gmm_model_t& m);
+  void onGoal(const goal_t& m);
+  void onTpModel(const tpgmm_model_t& m);
+  /// Installs a complete model set: the reproduction, wrapped in the goal hold.
+  void install(const StageModels& models);
+  /// Goal freshness into the policy (goal, hold) and the TASK_STATUS goal fields.
+  void applyGoal(int64_t now_us);
   void reportReason(const ControllerOutput& out);
 
   bus::Bus& bus_;
@@ -67,9 +90,22 @@ class ControllerNode final : public bus::Node {
   bus::Inbox<robot_state_t> state_;
   bus::Inbox<controller_mode_t> mode_;
   bus::Inbox<gmm_model_t> models_;
+  bus::Inbox<goal_t> goals_;
+  bus::Inbox<tpgmm_model_t> tp_models_;
   std::unique_ptr<ModelStore> store_;
   ReproductionParams repro_;
-  std::shared_ptr<ReproductionPolicy> pending_policy_;
+  struct Policy {
+    std::shared_ptr<ReproductionPolicy> repro;
+    std::shared_ptr<GoalHoldPolicy> held;  // what the controller runs
+  };
+  Policy active_, pending_policy_;
+  GoalTracker tracker_;
+  GoalFreshness freshness_ = GoalFreshness::kNone;
+  GoalRefusalKind refusal_ = GoalRefusalKind::kNone;  // of the latest valid goal
+  Eigen::Vector3d refused_goal_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d last_x_ = Eigen::Vector3d::Zero();  // flange position of the last state answered [m]
+  bool have_x_ = false;
+  int64_t tp_version_ = -1;  // TP carry model version in use (-1: none, or the --carry-tp-model file's)
   int64_t cmd_seq_ = 0;
   int64_t states_seen_ = 0;
   int64_t last_state_seq_ = -1;

@@ -82,6 +82,18 @@ int main(int argc, char** argv) {
   app.add_option("--lockstep-wrench-sync-timeout-s", node_opt.lockstep_wrench_sync_timeout_s,
                  "lockstep plant: the same wait (sim time stands still meanwhile) [s]");
   app.add_flag("--wait-for-models", node_opt.wait_for_models, "reproduce: answer no state before the models are in");
+  std::string carry_tp_model;
+  app.add_option("--carry-tp-model", carry_tp_model,
+                 "TP-GMM carry model (cocarry-gmm tp-fit): the carry heads for the goal on GOAL (docs/goals.md)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--goal-stale-s", node_opt.goal.stale_s, "no valid GOAL for this long: goal flagged stale [s]");
+  app.add_option("--goal-lost-s", node_opt.goal.lost_s, "no valid GOAL for this long: the carry stops and holds [s]");
+  app.add_option("--goal-tau-s", node_opt.goal.tau_s, "goal re-targeting filter time constant [s]");
+  app.add_option("--goal-max-travel-m", node_opt.goal.max_base_travel_m, "farthest reachable goal [m]");
+  app.add_option("--goal-max-height-offset-m", node_opt.goal.max_height_offset_m,
+                 "placing height at most this above/below the flange [m]");
+  app.add_option("--goal-hold-ramp-s", node_opt.goal_hold_ramp_s, "lost goal: carry ramped to rest over [s]");
+  app.add_option("--payload-kg", node_opt.payload_kg, "payload assumed by the goal reachability check [kg]");
   CLI11_PARSE(app, argc, argv);
   try {
     p.admittance.lambda = Eigen::Vector3d(lambda[0], lambda[1], lambda[2]);
@@ -95,6 +107,8 @@ int main(int argc, char** argv) {
     p.nullspace = !no_nullspace;
     p.validate();
     repro.validate();
+    if (!carry_tp_model.empty()) node_opt.carry_tp = learning::loadTpModel(carry_tp_model);
+    node_opt.validate();
     const RobotModel model = RobotModel::load(urdf);
     const WmmKinematics kin(model);
     // GMM_MODEL is a bulk channel: give the socket room for a burst of models next to the 1 kHz state traffic (the

@@ -89,6 +89,9 @@ void visit(const task_status_t& m, V& v) {
   v("support_force", m.support_force);
   v("model_versions", m.model_versions);
   v("faulted", m.faulted);
+  v("goal_state", m.goal_state);
+  v("goal_reason", m.goal_reason);
+  v("goal_position", m.goal_position);
 }
 
 template <class V>

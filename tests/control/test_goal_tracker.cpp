@@ -7,6 +7,7 @@
 #include "control/reproduction.hpp"
 #include "learning/gmr.hpp"
 #include "learning/tpgmm.hpp"
+#include "util/error.hpp"
 
 using namespace cocarry;
 
@@ -140,3 +141,60 @@ TEST(GoalTracker, ReproductionPolicyCarriesToTheGoalSetAtRunTime) {
 }
 
 }  // namespace
+
+namespace {
+/// A carry at constant velocity that reports its stage time, to observe what GoalHoldPolicy does to it.
+struct ConstantCarry : TaskPolicy {
+  double t0 = 0;
+  void start(const PolicyInput& in) override { t0 = in.t; }
+  PolicyOutput update(const PolicyInput& in) override {
+    PolicyOutput o;
+    o.stage = kStageCarry;
+    o.stage_time = in.t - t0;
+    o.xdot_ff = Eigen::Vector3d(0.2, -0.1, 0.0);
+    o.force_offset = Eigen::Vector3d(0, 0, 30.0);
+    return o;
+  }
+};
+}  // namespace
+
+TEST(GoalHoldPolicy, RampsTheCarryToRestWithoutAStepFreezesItsClockAndResumes) {
+  auto inner = std::make_shared<ConstantCarry>();
+  const double ramp_s = 0.5, dt = 0.001;
+  GoalHoldPolicy hold(inner, kStageCarry, ramp_s);
+  PolicyInput in;
+  hold.start(in);
+  const double v = Eigen::Vector2d(0.2, -0.1).norm();
+  double t = 0, prev = v, largest_step = 0;
+  PolicyOutput out;
+  for (int i = 1; i <= 1000; ++i) {  // 1 s running
+    in.t = (t = i * dt);
+    out = hold.update(in);
+  }
+  EXPECT_NEAR(out.xdot_ff.norm(), v, 1e-12);
+  EXPECT_NEAR(out.stage_time, 1.0, 1e-9);
+  hold.setHold(true);
+  for (int i = 1; i <= 2000; ++i) {  // 2 s held
+    in.t = t + i * dt;
+    out = hold.update(in);
+    largest_step = std::max(largest_step, std::abs(out.xdot_ff.norm() - prev));
+    prev = out.xdot_ff.norm();
+    EXPECT_DOUBLE_EQ(out.force_offset.z(), 30.0);  // the object stays supported
+  }
+  t += 2.0;
+  // Linear ramp: per tick the speed changes by v dt / ramp_s (no step); at rest after ramp_s.
+  EXPECT_NEAR(largest_step, v * dt / ramp_s, 1e-12);
+  EXPECT_EQ(out.xdot_ff.norm(), 0.0);
+  // The inner clock advanced by the ramp's integral, ramp_s / 2 (+ one tick of the discrete ramp), then stood still.
+  EXPECT_NEAR(out.stage_time, 1.0 + ramp_s / 2, dt);
+  hold.setHold(false);
+  for (int i = 1; i <= 1000; ++i) {
+    in.t = t + i * dt;
+    out = hold.update(in);
+    largest_step = std::max(largest_step, std::abs(out.xdot_ff.norm() - prev));
+    prev = out.xdot_ff.norm();
+  }
+  EXPECT_NEAR(out.xdot_ff.norm(), v, 1e-12);  // resumed
+  EXPECT_NEAR(largest_step, v * dt / ramp_s, 1e-12);
+  EXPECT_THROW(GoalHoldPolicy(inner, kStageCarry, 0.0), InputError);
+}

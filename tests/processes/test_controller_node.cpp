@@ -3,12 +3,14 @@
 #include <gtest/gtest.h>
 #include <cocarry/controller_mode_t.hpp>
 #include <cocarry/gmm_model_t.hpp>
+#include <cocarry/goal_t.hpp>
 #include <cocarry/robot_command_t.hpp>
 #include <cocarry/task_status_t.hpp>
 
 #include "bus/convert.hpp"
 #include "bus/gmm_convert.hpp"
 #include "bus/run_loop.hpp"
+#include "bus/tpgmm_convert.hpp"
 #include "controller_node.hpp"
 #include "node_harness.hpp"
 #include "sample_models.hpp"
@@ -284,6 +286,137 @@ TEST_F(ControllerFixture, ModelHotSwapTakesNewerValidModelsOnlyAndKeepsTheModelI
 
   publish(test::impedanceModel(learning::kStageLift, 0.33, 0.60, 6.0, 8));  // newer and valid: replaces, fault cleared
   EXPECT_EQ(versions(), (std::array<int64_t, 3>{8, 5, 5}));
+  EXPECT_TRUE(io.faultCleared("model_rejected"));
+}
+
+// --- Carrying to a goal seen at run time (GOAL; docs/goals.md) ----------------------------------------------------
+
+/// A minimal valid TP carry model (one component, frames start and goal): the goal rules, not the carry, are tested.
+learning::TpGmmModel tinyTpCarry() {
+  learning::TpGmmModel m;
+  m.dim_names = {"x", "y", "dx", "dy"};
+  m.dim_units = {"m", "m", "m/s", "m/s"};
+  m.priors = Eigen::VectorXd::Ones(1);
+  m.means = {{Eigen::VectorXd::Zero(4), Eigen::VectorXd::Zero(4)}};
+  m.covariances = {{Eigen::MatrixXd::Identity(4, 4) * 0.01, Eigen::MatrixXd::Identity(4, 4) * 0.01}};
+  m.inputs = {0, 1};
+  m.outputs = {2, 3};
+  m.stage = learning::kStageCarry;
+  m.version = 1;
+  return m;
+}
+
+struct GoalFixture : ControllerFixture {
+  int64_t goal_seq = 0;
+  void SetUp() override {
+    opt.status_every = 1;
+    opt.wrench_sync_timeout_s = 0;
+    opt.carry_tp = tinyTpCarry();
+    make(ControlMode::Idle);
+    const auto publish = [&](const learning::GmmModel& m) {
+      io.publish(io.bus.channels().gmm_model, bus::toMessage(m, utime));
+      io.pump(*node);
+    };
+    publish(test::impedanceModel(learning::kStageLift, 0.33, 0.49, 6.0, 5));
+    publish(test::carryModel(5));
+    publish(test::impedanceModel(learning::kStageLower, 0.49, 0.33, 3.0, 5));
+    sendState();  // the flange position the reachability is judged from
+  }
+  void sendGoal(const Eigen::Vector3d& p, bool valid = true) {
+    goal_t g{};
+    g.utime = utime;
+    g.seq = ++goal_seq;
+    for (int i = 0; i < 3; ++i) g.position[i] = p[i];
+    g.valid = valid;
+    io.publish(io.bus.channels().goal, g);
+    io.pump(*node);
+  }
+  const task_status_t& statusNow() {
+    sendState();
+    return status->last();
+  }
+};
+
+TEST_F(GoalFixture, SilenceOfOneSecondIsFlaggedStaleAndFiveSecondsLostHoldsTheCarry) {
+  ASSERT_NE(node->goalHold(), nullptr);
+  EXPECT_EQ(statusNow().goal_state, task_status_t::GOAL_NONE);
+  EXPECT_TRUE(node->goalHold()->holdRequested());  // a TP carry with no goal has nowhere to go
+  const Eigen::Vector3d goal = flange() + Eigen::Vector3d(0.8, -0.5, 0.0);
+  sendGoal(goal);
+  const task_status_t& fresh = statusNow();
+  EXPECT_EQ(fresh.goal_state, task_status_t::GOAL_FRESH);
+  EXPECT_EQ(fresh.goal_reason, task_status_t::GOAL_REASON_NONE);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(fresh.goal_position[i], goal[i], 1e-9);  // the filter starts there
+  EXPECT_FALSE(node->goalHold()->holdRequested());
+
+  // Invalid frames (out of view) are silence: the rules count from the last valid observation (t = 0).
+  io.advance(*node, 500000);
+  sendGoal(goal, false);
+  io.advance(*node, 499000);  // 0.999 s
+  EXPECT_EQ(statusNow().goal_state, task_status_t::GOAL_FRESH);
+  io.advance(*node, 2000);  // 1.001 s: flagged, last goal kept, carry still heading there
+  const task_status_t& stale = statusNow();
+  EXPECT_EQ(stale.goal_state, task_status_t::GOAL_STALE);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(stale.goal_position[i], goal[i], 1e-9);
+  EXPECT_FALSE(node->goalHold()->holdRequested());
+  io.advance(*node, 3998000);  // 4.999 s
+  EXPECT_EQ(statusNow().goal_state, task_status_t::GOAL_STALE);
+  io.advance(*node, 2000);  // 5.001 s: lost, the carry stops and holds
+  EXPECT_EQ(statusNow().goal_state, task_status_t::GOAL_LOST);
+  EXPECT_TRUE(node->goalHold()->holdRequested());
+
+  sendGoal(goal);  // seen again: fresh, released
+  EXPECT_EQ(statusNow().goal_state, task_status_t::GOAL_FRESH);
+  EXPECT_FALSE(node->goalHold()->holdRequested());
+}
+
+TEST_F(GoalFixture, RefusedGoalIsPublishedWithItsReasonAndFaultUnreachable) {
+  const Eigen::Vector3d far = flange() + Eigen::Vector3d(opt.goal.max_base_travel_m + 0.5, 0.0, 0.0);
+  sendGoal(far);
+  const task_status_t& refused = statusNow();
+  EXPECT_EQ(refused.goal_state, task_status_t::GOAL_REFUSED);
+  EXPECT_EQ(refused.goal_reason, task_status_t::GOAL_REASON_TRAVEL);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(refused.goal_position[i], far[i], 1e-9);
+  EXPECT_TRUE(io.faultRaised("unreachable"));
+  EXPECT_TRUE(node->goalHold()->holdRequested());
+
+  const Eigen::Vector3d high = flange() + Eigen::Vector3d(0.5, 0.0, opt.goal.max_height_offset_m + 0.05);
+  sendGoal(high);
+  EXPECT_EQ(statusNow().goal_reason, task_status_t::GOAL_REASON_HEIGHT);
+
+  const Eigen::Vector3d ok = flange() + Eigen::Vector3d(0.5, 0.0, 0.0);
+  sendGoal(ok);  // reachable: taken, the refusal cleared
+  const task_status_t& taken = statusNow();
+  EXPECT_EQ(taken.goal_state, task_status_t::GOAL_FRESH);
+  EXPECT_EQ(taken.goal_reason, task_status_t::GOAL_REASON_NONE);
+  EXPECT_TRUE(io.faultCleared("unreachable"));
+  EXPECT_FALSE(node->goalHold()->holdRequested());
+}
+
+TEST_F(GoalFixture, TpCarryModelOnTheBusReplacesOnlyWithNewerValidModels) {
+  EXPECT_EQ(node->tpModelVersion(), 1);  // the option's model
+  const auto publish = [&](const tpgmm_model_t& m) {
+    io.publish(io.bus.channels().tpgmm_model, m);
+    io.pump(*node);
+  };
+  learning::TpGmmModel m = tinyTpCarry();
+  m.version = 3;
+  publish(bus::toMessage(m, utime));
+  EXPECT_EQ(node->tpModelVersion(), 3);
+  const GoalHoldPolicy* installed = node->goalHold();
+  m.version = 2;  // older: ignored
+  publish(bus::toMessage(m, utime));
+  EXPECT_EQ(node->tpModelVersion(), 3);
+  tpgmm_model_t bad = bus::toMessage(m, utime);
+  bad.version = 4;
+  bad.priors[0] = 0.5;  // passes the Inbox (finite), refused by the conversion: priors do not sum to 1
+  publish(bad);
+  EXPECT_EQ(node->tpModelVersion(), 3);
+  EXPECT_EQ(node->goalHold(), installed);  // the policy in use kept
+  EXPECT_TRUE(io.faultRaised("model_rejected"));
+  m.version = 5;
+  publish(bus::toMessage(m, utime));
+  EXPECT_EQ(node->tpModelVersion(), 5);
   EXPECT_TRUE(io.faultCleared("model_rejected"));
 }
 
