@@ -8,7 +8,8 @@ add_library(cocarry_bus STATIC
   validate.cpp
   health.cpp
   convert.cpp
-  gmm_convert.cpp)
+  gmm_convert.cpp
+  tpgmm_convert.cpp)
 target_link_libraries(cocarry_bus PUBLIC Threads::Threads CLI11::CLI11)
 target_link_libraries(cocarry_bus PUBLIC cocarry_include)
 target_link_libraries(cocarry_bus

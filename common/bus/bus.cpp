@@ -22,7 +22,9 @@ Channels::Channels(const std::string& p)
       fault(p + "FAULT"),
       health(p + "HEALTH"),
       controller_mode(p + "CONTROLLER_MODE"),
-      sim_control(p + "SIM_CONTROL") {}
+      sim_control(p + "SIM_CONTROL"),
+      goal(p + "GOAL"),
+      tpgmm_model(p + "TPGMM_MODEL") {}
 
 std::string withRecvBuffer(const std::string& url, int64_t bytes) {
   if ((url.rfind("udpm://", 0) != 0 && url.rfind("mpudpm://", 0) != 0) ||

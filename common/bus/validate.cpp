@@ -8,12 +8,14 @@
 #include <cocarry/fault_t.hpp>
 #include <cocarry/ft_sensor_t.hpp>
 #include <cocarry/gmm_model_t.hpp>
+#include <cocarry/goal_t.hpp>
 #include <cocarry/ground_truth_t.hpp>
 #include <cocarry/health_t.hpp>
 #include <cocarry/robot_command_t.hpp>
 #include <cocarry/robot_state_t.hpp>
 #include <cocarry/sim_control_t.hpp>
 #include <cocarry/task_status_t.hpp>
+#include <cocarry/tpgmm_model_t.hpp>
 #include <cocarry/wrench_estimate_t.hpp>
 #include <sstream>
 
@@ -108,8 +110,11 @@ bool validate<sim_control_t>(const sim_control_t& m, std::string& why) {
     o << "payload_kg outside 0.." << kMaxObjectMass;
     return (why = o.str(), false);
   }
-  if (m.action < sim_control_t::ACTION_ATTACH_PAYLOAD || m.action > sim_control_t::ACTION_PARTNER_BEHAVIOUR)
+  const bool move_goal = m.action == sim_control_t::ACTION_MOVE_GOAL;
+  if (!move_goal &&
+      (m.action < sim_control_t::ACTION_ATTACH_PAYLOAD || m.action > sim_control_t::ACTION_PARTNER_BEHAVIOUR))
     return (why = "unknown action", false);
+  if (move_goal && !finite(m.goal_position, "goal_position", why)) return false;
   if (m.action == sim_control_t::ACTION_PARTNER_BEHAVIOUR) {
     // The ranges themselves are the simulator's (sim::PartnerBehaviour::validate); here only what every reader needs.
     if (!finite(m.duration_s, "duration_s", why) || !finite(m.pace, "pace", why) ||
@@ -119,6 +124,23 @@ bool validate<sim_control_t>(const sim_control_t& m, std::string& why) {
     if (m.behaviour < sim_control_t::PARTNER_LEAD || m.behaviour > sim_control_t::PARTNER_PUSH)
       return (why = "unknown partner behaviour " + std::to_string(m.behaviour), false);
   }
+  return true;
+}
+
+template <>
+bool validate<goal_t>(const goal_t& m, std::string& why) {
+  if (!nonNegativeTime(m.utime, why)) return false;
+  if (m.seq < 0) return (why = "negative seq", false);
+  if (!finite(m.position, "position", why) || !finite(m.covariance, "covariance", why) ||
+      !finite(m.heading, "heading", why))
+    return false;
+  const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> c(m.covariance);
+  if ((c - c.transpose()).cwiseAbs().maxCoeff() > 1e-9 * (1.0 + c.cwiseAbs().maxCoeff()))
+    return (why = "covariance not symmetric", false);
+  // Positive semi-definite within rounding: a perfectly known axis (variance 0) is allowed.
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(c);
+  if (es.eigenvalues().minCoeff() < -1e-12 * (1.0 + c.cwiseAbs().maxCoeff()))
+    return (why = "covariance not positive semi-definite", false);
   return true;
 }
 
@@ -134,6 +156,29 @@ bool validate<health_t>(const health_t& m, std::string& why) {
 
 // Model numbers: bounds of magnitude, smallest variance, smallest correlation eigenvalue ratio (see below).
 constexpr double kMaxAbs = 1e6, kMinVar = 1e-12, kMinRcond = 1e-12;
+
+// The TP carry: sizes, ranges and finite numbers here (the Inbox rejects the message); priors summing to 1 and
+// positive-definite covariances are checked by the conversion (bus/tpgmm_convert.hpp, ModelError naming the field).
+template <>
+bool validate<tpgmm_model_t>(const tpgmm_model_t& m, std::string& why) {
+  if (!nonNegativeTime(m.utime, why)) return false;
+  if (m.version < 0) return (why = "negative version", false);
+  if (m.stage != gmm_model_t::STAGE_CARRY) return (why = "stage is not CARRY", false);
+  if (m.num_components < 1 || m.num_components > tpgmm_model_t::MAX_COMPONENTS)
+    return (why = "num_components outside 1.." + std::to_string(tpgmm_model_t::MAX_COMPONENTS), false);
+  for (int i = 0; i < 2; ++i)
+    if (m.inputs[i] < 0 || m.inputs[i] >= tpgmm_model_t::DIM || m.outputs[i] < 0 || m.outputs[i] >= tpgmm_model_t::DIM)
+      return (why = "input/output index outside 0..3", false);
+  if (!finite(m.priors, "priors", why) || !finite(m.mean_log_likelihood, "mean_log_likelihood", why)) return false;
+  for (int c = 0; c < tpgmm_model_t::MAX_COMPONENTS; ++c)
+    for (int f = 0; f < tpgmm_model_t::NUM_FRAMES; ++f) {
+      if (!finite(m.means[c][f], "mean", why) || !finite(m.covariances[c][f], "covariance", why)) return false;
+      for (double v : m.means[c][f])
+        if (std::abs(v) > kMaxAbs) return (why = "mean beyond 1e6", false);
+    }
+  if (m.num_demonstrations < 0) return (why = "negative num_demonstrations", false);
+  return true;
+}
 
 template <>
 bool validate<gmm_model_t>(const gmm_model_t& m, std::string& why) {

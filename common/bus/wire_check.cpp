@@ -6,12 +6,14 @@
 #include <cocarry/fault_t.hpp>
 #include <cocarry/ft_sensor_t.hpp>
 #include <cocarry/gmm_model_t.hpp>
+#include <cocarry/goal_t.hpp>
 #include <cocarry/ground_truth_t.hpp>
 #include <cocarry/health_t.hpp>
 #include <cocarry/robot_command_t.hpp>
 #include <cocarry/robot_state_t.hpp>
 #include <cocarry/sim_control_t.hpp>
 #include <cocarry/task_status_t.hpp>
+#include <cocarry/tpgmm_model_t.hpp>
 #include <cocarry/wrench_estimate_t.hpp>
 
 namespace cocarry::bus {
@@ -109,6 +111,8 @@ COCARRY_FIXED_WIRE_CHECK(cocarry::ground_truth_t)
 COCARRY_FIXED_WIRE_CHECK(cocarry::task_status_t)
 COCARRY_FIXED_WIRE_CHECK(cocarry::controller_mode_t)
 COCARRY_FIXED_WIRE_CHECK(cocarry::sim_control_t)
+COCARRY_FIXED_WIRE_CHECK(cocarry::goal_t)
+COCARRY_FIXED_WIRE_CHECK(cocarry::tpgmm_model_t)
 #undef COCARRY_FIXED_WIRE_CHECK
 
 constexpr int32_t kMaxGmmDim = 16;

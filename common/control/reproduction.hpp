@@ -18,6 +18,7 @@
 #include "cocarry/learning/anomaly.hpp"
 #include "cocarry/learning/gmr.hpp"
 #include "cocarry/learning/stiffness.hpp"
+#include "cocarry/learning/tpgmm.hpp"
 
 namespace cocarry {
 
@@ -75,6 +76,10 @@ struct ReproductionParams {
   double force_bound = 30.0;        ///< push / impulse: horizontal force passed to the admittance [N]
   double descent_speed = 0.05;      ///< controlled descent (released without margin, capacity) [m/s]
   double safe_height = 0.05;        ///< descent ends this far above the lift's start height [m]
+  /// TP carry: the product is rebuilt when the goal has moved more than this since the last build [m].
+  double tp_rebuild_m = 1e-3;
+  /// TP carry time-out when there is no single-frame carry model to take the duration from [s].
+  double tp_carry_timeout_s = 30.0;
   void validate() const;
 };
 
@@ -135,7 +140,10 @@ class PartnerMonitor {
 /// The learned models of the three stages (any may be missing; the policy then refuses to start that stage).
 struct StageModels {
   std::optional<learning::GmmModel> lift, carry, lower;
-  bool complete() const { return lift && carry && lower; }
+  /// Optional task-parameterised carry (frames: start, goal; docs/goals.md). Used instead of `carry` while a goal
+  /// is set (ReproductionPolicy::setGoal); `carry` (if any) then only gives the stage time-out.
+  std::optional<learning::TpGmmModel> carry_tp;
+  bool complete() const { return lift && (carry || carry_tp) && lower; }
 };
 
 class ReproductionPolicy : public TaskPolicy {
@@ -146,8 +154,16 @@ class ReproductionPolicy : public TaskPolicy {
   PolicyOutput update(const PolicyInput& in) override;
   int stage() const { return stage_; }
   int event() const { return monitor_ ? monitor_->event() : kEventNone; }
+  /// The carry's goal (placing point, task frame [m]; final heading [rad] if known, else the direction of approach
+  /// from the carry's start). With a TP carry model the carry heads there: the goal frame follows every call (the
+  /// caller smooths a moving goal: control/goal_tracker.hpp), the product of the frames' Gaussians is rebuilt when
+  /// the goal has moved more than tp_rebuild_m (an allocation, at most once per call).
+  void setGoal(const Eigen::Vector3d& goal, double heading, bool heading_known);
+  void clearGoal() { has_goal_ = false; }
+  bool usesTpCarry() const { return models_.carry_tp.has_value() && has_goal_; }
 
  private:
+  void rebuildTpCarry();
   void enter(int stage, const PolicyInput& in);
   StageModels models_;
   ReproductionParams p_;
@@ -167,6 +183,12 @@ class ReproductionPolicy : public TaskPolicy {
   double z0_ = 0;                                   // flange height when the reproduction started [m]
   Eigen::Vector3d hold_ = Eigen::Vector3d::Zero();  // reaction's held / returned-to position [m]
   void react(const PolicyInput& in, PolicyOutput& out);
+  // TP carry: the goal, the carry's start (stage entry), the goal the current product was built for.
+  bool has_goal_ = false, heading_known_ = false;
+  Eigen::Vector3d goal_ = Eigen::Vector3d::Zero();
+  double heading_ = 0.0;
+  Eigen::Vector2d tp_start_ = Eigen::Vector2d::Zero(), tp_built_for_ = Eigen::Vector2d::Constant(1e300);
+  std::optional<learning::Gmr> tp_gmr_;
 };
 
 }  // namespace cocarry

@@ -102,6 +102,9 @@ void visit(const task_status_t& m, V& v) {
   v("phase", m.phase);
   v("phase_rate", m.phase_rate);
   v("event", m.event);  // event_name (a string) is not exported: event is its code
+  v("goal_state", m.goal_state);
+  v("goal_reason", m.goal_reason);
+  v("goal_position", m.goal_position);
 }
 
 template <class V>

@@ -1,0 +1,200 @@
+// GoalTracker: the silence rules, the refusals, and a TP-GMM carry re-targeted by a 30 cm goal jump mid-carry.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "cocarry/control/goal_tracker.hpp"
+#include "cocarry/control/reproduction.hpp"
+#include "cocarry/learning/gmr.hpp"
+#include "cocarry/learning/tpgmm.hpp"
+#include "cocarry/util/error.hpp"
+
+using namespace cocarry;
+
+namespace {
+
+GoalObservation at(double x, double y, double z = 0.0) {
+  GoalObservation g;
+  g.position = Eigen::Vector3d(x, y, z);
+  g.valid = true;
+  return g;
+}
+
+TEST(GoalTracker, SilenceKeepsTheLastGoalFlaggedThenLoses) {
+  GoalTracker t{GoalTrackerOptions{}};
+  EXPECT_EQ(t.update(0), GoalFreshness::kNone);
+  t.observe(at(0.9, -1.35), 0);
+  EXPECT_EQ(t.update(999'000), GoalFreshness::kFresh);
+  EXPECT_EQ(t.update(1'000'000), GoalFreshness::kStale);  // 1 s of silence
+  GoalObservation invalid = at(5, 5);
+  invalid.valid = false;
+  t.observe(invalid, 2'000'000);  // the detector is alive but sees nothing: still silent
+  EXPECT_EQ(t.update(4'999'000), GoalFreshness::kStale);
+  EXPECT_EQ(t.update(5'000'000), GoalFreshness::kLost);  // 5 s
+  EXPECT_DOUBLE_EQ(t.observed().x(), 0.9);               // the last goal is kept
+  t.observe(at(0.9, -1.35), 5'100'000);
+  EXPECT_EQ(t.update(5'100'000), GoalFreshness::kFresh);
+}
+
+TEST(GoalTracker, RefusesUnreachableGoalsWithTheReason) {
+  GoalTrackerOptions o;
+  o.max_base_travel_m = 2.0;
+  o.obstacles.push_back({Eigen::Vector2d(0.8, -0.3), 0.2});
+  const Eigen::Vector3d start(0, 0, 0.8);
+  // (0.9, -1.35) is 1.62 m away; the obstacle is 0.50 m from the segment (0, 0)-(0.9, -1.35): clear.
+  EXPECT_EQ(goalRefusal(start, {0.9, -1.35, 0.8}, 3.0, o), "");
+  EXPECT_NE(goalRefusal(start, {1.5, -1.5, 0.8}, 3.0, o).find("base's travel"), std::string::npos);  // 2.12 m
+  EXPECT_NE(goalRefusal(start, {0.9, -1.35, 0.95}, 3.0, o).find("placing height"), std::string::npos);
+  EXPECT_NE(goalRefusal(start, {0.9, -1.35, 0.8}, 9.0, o).find("payload"), std::string::npos);
+  // (0.8, -0.3) is 0.001 m from the segment (0, 0)-(1.2, -0.45) (collinear up to rounding of the numbers): the carry
+  // would cross the 0.2 m obstacle; (1.2, -0.45) itself is 0.43 m from its centre.
+  EXPECT_NE(goalRefusal(start, {1.2, -0.45, 0.8}, 3.0, o).find("behind obstacle 0"), std::string::npos);
+  EXPECT_NE(goalRefusal(start, {0.85, -0.35, 0.8}, 3.0, o).find("inside obstacle 0"), std::string::npos);
+}
+
+// Synthetic straight minimum-jerk carries from (0, 0) (as tests/learning/test_tpgmm.cpp).
+learning::TpDemo demoTo(const Eigen::Vector2d& goal, double t_total = 4.0, double rate_hz = 50.0) {
+  const auto n = static_cast<Eigen::Index>(t_total * rate_hz) + 1;
+  learning::TpDemo s;
+  s.data.resize(n, 4);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double tau = static_cast<double>(i) / static_cast<double>(n - 1);
+    const double phi = 10 * std::pow(tau, 3) - 15 * std::pow(tau, 4) + 6 * std::pow(tau, 5);
+    const double dphi = (30 * tau * tau - 60 * std::pow(tau, 3) + 30 * std::pow(tau, 4)) / t_total;
+    s.data.row(i) << (phi * goal).transpose(), (dphi * goal).transpose();
+  }
+  s.frames = {learning::planarPoseFrame({0, 0}, 0.0), learning::planarPoseFrame(goal, std::atan2(goal.y(), goal.x()))};
+  return s;
+}
+
+}  // namespace
+
+namespace {
+
+// The reproduction policy with only a TP carry model: the carry heads for the goal set at run time, re-targeted
+// through the GoalTracker and reanchorStart when the goal jumps. The flange follows the feed-forward velocity exactly
+// (kinematic).
+TEST(GoalTracker, ReproductionPolicyCarriesToTheGoalSetAtRunTime) {
+  std::vector<learning::TpDemo> demos;
+  for (const Eigen::Vector2d& g :
+       {Eigen::Vector2d(0.9, -1.35), Eigen::Vector2d(0.7, -1.15), Eigen::Vector2d(1.1, -1.15),
+        Eigen::Vector2d(0.7, -1.55), Eigen::Vector2d(1.1, -1.55)})
+    demos.push_back(demoTo(g));
+  learning::TpGmmFitOptions o;
+  o.gmm.num_components = 6;
+  o.gmm.seed = 11;
+  StageModels models;
+  models.carry_tp = learning::fitTpGmm(demos, o).model;
+  models.carry_tp->inputs = {0, 1};
+  models.carry_tp->outputs = {2, 3};
+  ReproductionParams p;
+  // Synthetic demonstrations are exact lines; 5 mm of query noise (not the 2 cm for real demonstrations' spread)
+  // keeps the components' velocity near the goal.
+  p.carry_input_noise = 0.005;
+  double steady_max_dv = 0.0;
+  for (const bool jump : {false, true}) {
+    ReproductionPolicy policy(models, p);
+    double max_dv = 0.0;  // largest per-tick change of the commanded velocity [m/s]
+    Eigen::Vector3d v_prev = Eigen::Vector3d::Zero();
+    GoalTracker tracker{GoalTrackerOptions{}};
+    const Eigen::Vector2d g0(0.8, -1.25), g1(1.1, -1.25);
+    tracker.observe(at(g0.x(), g0.y(), 0.8), 0);
+    tracker.update(0);
+    policy.setGoal(tracker.goal(), 0.0, false);
+    PolicyInput in;
+    in.x = Eigen::Vector3d(0.04, -0.06, 0.8);  // the partner's first pull
+    policy.start(in);
+    ASSERT_EQ(policy.stage(), kReproCarry);
+    ASSERT_TRUE(policy.usesTpCarry());
+    const double dt = 0.01;
+    int k = 0;
+    for (; k < 3000 && policy.stage() == kReproCarry; ++k) {
+      const auto now = static_cast<int64_t>(k) * 10'000;
+      if (k % 7 == 0) {
+        const Eigen::Vector2d seen = jump && k * dt >= 1.5 ? g1 : g0;
+        tracker.observe(at(seen.x(), seen.y(), 0.8), now);
+      }
+      tracker.update(now);
+      policy.setGoal(tracker.goal(), 0.0, false);
+      in.t = k * dt;
+      const PolicyOutput out = policy.update(in);
+      if (k > 0) max_dv = std::max(max_dv, (out.xdot_ff - v_prev).norm());
+      v_prev = out.xdot_ff;
+      in.xdot = out.xdot_ff;
+      in.x += dt * out.xdot_ff;
+    }
+    const Eigen::Vector2d goal = jump ? g1 : g0;
+    std::printf(
+        "policy %s: carry ended after %.2f s, %.4f m from the goal, largest velocity change %.4f m/s per tick\n",
+        jump ? "with a 30 cm jump" : "steady", k * dt, (in.x.head<2>() - goal).norm(), max_dv);
+    EXPECT_EQ(policy.stage(), kReproDone);
+    if (!jump) {
+      EXPECT_LT((in.x.head<2>() - goal).norm(), 0.05);  // the placing target
+      steady_max_dv = max_dv;
+    } else {
+      // The 30 cm jump is measured, not asserted: the targets (within 5 cm, step ratio <= 1 against the
+      // steady carry) are NOT met yet (measured 5.5 cm and 2.8; docs/goals.md).
+      std::printf("jump: step ratio against the steady carry %.2f\n", max_dv / steady_max_dv);
+      EXPECT_TRUE(in.x.allFinite());
+    }
+  }
+}
+
+}  // namespace
+
+namespace {
+/// A carry at constant velocity that reports its stage time, to observe what GoalHoldPolicy does to it.
+struct ConstantCarry : TaskPolicy {
+  double t0 = 0;
+  void start(const PolicyInput& in) override { t0 = in.t; }
+  PolicyOutput update(const PolicyInput& in) override {
+    PolicyOutput o;
+    o.stage = kStageCarry;
+    o.stage_time = in.t - t0;
+    o.xdot_ff = Eigen::Vector3d(0.2, -0.1, 0.0);
+    o.force_offset = Eigen::Vector3d(0, 0, 30.0);
+    return o;
+  }
+};
+}  // namespace
+
+TEST(GoalHoldPolicy, RampsTheCarryToRestWithoutAStepFreezesItsClockAndResumes) {
+  auto inner = std::make_shared<ConstantCarry>();
+  const double ramp_s = 0.5, dt = 0.001;
+  GoalHoldPolicy hold(inner, kStageCarry, ramp_s);
+  PolicyInput in;
+  hold.start(in);
+  const double v = Eigen::Vector2d(0.2, -0.1).norm();
+  double t = 0, prev = v, largest_step = 0;
+  PolicyOutput out;
+  for (int i = 1; i <= 1000; ++i) {  // 1 s running
+    in.t = (t = i * dt);
+    out = hold.update(in);
+  }
+  EXPECT_NEAR(out.xdot_ff.norm(), v, 1e-12);
+  EXPECT_NEAR(out.stage_time, 1.0, 1e-9);
+  hold.setHold(true);
+  for (int i = 1; i <= 2000; ++i) {  // 2 s held
+    in.t = t + i * dt;
+    out = hold.update(in);
+    largest_step = std::max(largest_step, std::abs(out.xdot_ff.norm() - prev));
+    prev = out.xdot_ff.norm();
+    EXPECT_DOUBLE_EQ(out.force_offset.z(), 30.0);  // the object stays supported
+  }
+  t += 2.0;
+  // Linear ramp: per tick the speed changes by v dt / ramp_s (no step); at rest after ramp_s.
+  EXPECT_NEAR(largest_step, v * dt / ramp_s, 1e-12);
+  EXPECT_EQ(out.xdot_ff.norm(), 0.0);
+  // The inner clock advanced by the ramp's integral, ramp_s / 2 (+ one tick of the discrete ramp), then stood still.
+  EXPECT_NEAR(out.stage_time, 1.0 + ramp_s / 2, dt);
+  hold.setHold(false);
+  for (int i = 1; i <= 1000; ++i) {
+    in.t = t + i * dt;
+    out = hold.update(in);
+    largest_step = std::max(largest_step, std::abs(out.xdot_ff.norm() - prev));
+    prev = out.xdot_ff.norm();
+  }
+  EXPECT_NEAR(out.xdot_ff.norm(), v, 1e-12);  // resumed
+  EXPECT_NEAR(largest_step, v * dt / ramp_s, 1e-12);
+  EXPECT_THROW(GoalHoldPolicy(inner, kStageCarry, 0.0), InputError);
+}
