@@ -128,7 +128,8 @@ bool wireCheck<cocarry::gmm_model_t>(const uint8_t* data, size_t size, std::stri
                   w.count(&cov, kMaxGmmDim * kMaxGmmDim) && w.doubles(int64_t(k) * cov) &&
                   w.count(&ns, kMaxGmmComponents) && w.doubles(ns) && w.count(&ni, kMaxGmmDim) && w.i32s(ni) &&
                   w.count(&no, kMaxGmmDim) && w.i32s(no) && w.doubles(dim) && w.doubles(dim) && w.doubles(3) &&
-                  w.doubles(3) && w.doubles(1) && w.i32() && w.doubles(1) && w.i8() && w.atEnd();
+                  w.doubles(3) && w.doubles(1) && w.i32() && w.doubles(1) && w.i8() && w.doubles(2) && w.doubles(3) &&
+                  w.atEnd();
   if (!ok) why = "inconsistent counts or length (dim " + std::to_string(dim) + ", K " + std::to_string(k) + ")";
   return ok;
 }

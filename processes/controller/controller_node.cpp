@@ -292,7 +292,6 @@ void ControllerNode::answer(const robot_state_t& m, int64_t now_us) {
     st.phase = out.policy.phase;
     st.phase_rate = out.policy.phase_rate;
     st.event = static_cast<int8_t>(partner_event_);
-    st.event_name = partnerEventName(partner_event_);
     st.goal_reason = static_cast<int8_t>(refusal_);
     if (refusal_ != GoalRefusalKind::kNone) {
       st.goal_state = task_status_t::GOAL_REFUSED;

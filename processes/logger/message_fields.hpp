@@ -101,7 +101,7 @@ void visit(const task_status_t& m, V& v) {
   v("anomaly_nll_threshold", m.anomaly_nll_threshold);
   v("phase", m.phase);
   v("phase_rate", m.phase_rate);
-  v("event", m.event);  // event_name (a string) is not exported: event is its code
+  v("event", m.event);
   v("goal_state", m.goal_state);
   v("goal_reason", m.goal_reason);
   v("goal_position", m.goal_position);
