@@ -17,7 +17,7 @@ const http = require('http');
 const WebSocket = require('ws');
 
 const args = { url: 'http://127.0.0.1:8765/', seconds: 8, screenshot: '', 'min-fps': 20, 'max-p95-ms': 100,
-  'max-flange-mm': 5, 'min-states': 50, 'log-controls': false, width: 1100, height: 700, chromium: 'chromium' };
+  'max-flange-mm': 5, 'min-states': 50, 'log-controls': false, 'rate-report-only': false, width: 1100, height: 700, chromium: 'chromium' };
 for (let i = 2; i < process.argv.length; ++i) {
   const k = process.argv[i].replace(/^--/, '');
   if (!(k in args)) { console.error(`page_probe: unknown option --${k}`); process.exit(2); }
@@ -141,8 +141,15 @@ async function main() {
   }
   console.log(JSON.stringify(result));
   if (p.rendered < num('min-states')) fail(`only ${p.rendered} states drawn in ${p.dt} s (want >= ${args['min-states']})`);
-  if (!(result.fps >= num('min-fps'))) fail(`fps ${result.fps} < ${args['min-fps']}`);
-  if (!(result.latency_ms_p95 <= num('max-p95-ms'))) fail(`latency p95 ${result.latency_ms_p95} ms > ${args['max-p95-ms']} ms`);
+  // --rate-report-only: fps and latency are printed, not asserted (browser.sh says when, and why).
+  if (args['rate-report-only']) {
+    if (!(result.fps >= num('min-fps'))) console.error(`page_probe: NOT MET (reported only): fps ${result.fps} < ${args['min-fps']}`);
+    if (!(result.latency_ms_p95 <= num('max-p95-ms')))
+      console.error(`page_probe: NOT MET (reported only): latency p95 ${result.latency_ms_p95} ms > ${args['max-p95-ms']} ms`);
+  } else {
+    if (!(result.fps >= num('min-fps'))) fail(`fps ${result.fps} < ${args['min-fps']}`);
+    if (!(result.latency_ms_p95 <= num('max-p95-ms'))) fail(`latency p95 ${result.latency_ms_p95} ms > ${args['max-p95-ms']} ms`);
+  }
   if (!(p.err.length > 0 && result.flange_err_mm_max <= num('max-flange-mm')))
     fail(`rendered flange off by ${result.flange_err_mm_max} mm (> ${args['max-flange-mm']} mm) over ${p.err.length} states`);
   const ex = consoleLines.filter((l) => l.startsWith('EXCEPTION'));
