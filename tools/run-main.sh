@@ -14,6 +14,13 @@ args=()
 for a in "$@"; do
   if [[ $a == --viewer ]]; then viewer=1; else args+=("$a"); fi
 done
+# The viewer joins one namespace: the payloads then run there one after another (cocarry-run --jobs 1), not in
+# namespaces of their own it could not see.
+if [[ $viewer -eq 1 ]]; then
+  jobs_given=0
+  for a in ${args[@]+"${args[@]}"}; do [[ $a == --jobs* ]] && jobs_given=1; done
+  [[ $jobs_given -eq 0 ]] && args+=(--jobs 1)
+fi
 tools/build.sh
 stamp=$(date +%Y%m%d-%H%M%S)
 experiments() {
