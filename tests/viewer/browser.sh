@@ -33,7 +33,7 @@ system() {
 
 # The frame rate (>= 20 fps) and latency (p95 <= 100 ms) are NOT MET by headless Chromium's software
 # renderer (SwiftShader) on the 2-core test machine beside a real-time plant, observer and controller: measured
-# 8.7-12.1 fps live and 13.2-19.8 fps from a log, p95 97-169 ms (RELIABILITY.md, "The viewer"); a smaller window did
+# 8.7-12.1 fps live and 13.2-19.8 fps from a log, p95 97-169 ms (docs/viewer.md, "Tests"); a smaller window did
 # not help (not pixel-bound). Until the page's per-frame cost is found, they are printed, not asserted
 # (COCARRY_VIEWER_ASSERT_RATE=1 asserts them); everything else (flange within 5 mm of the plant's, states drawn, the
 # log controls, the screenshot) is asserted.
