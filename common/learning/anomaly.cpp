@@ -39,6 +39,9 @@ StageScorer::StageScorer(const GmmModel& model, const std::vector<int>& inputs, 
   diff_.resize(d);
   terms_.resize(marg.numComponents());
   cov_.resize(no, no);
+  r_.resize(no);
+  sol_.resize(no);
+  ldlt_ = Eigen::LDLT<Eigen::MatrixXd>(no);
   value_.predicted.resize(no);
 }
 
@@ -62,8 +65,10 @@ const AnomalyValue& StageScorer::score(const Eigen::Ref<const Eigen::VectorXd>& 
   if (gmr_) {
     gmr_->query(x, value_.predicted, cov_);
     cov_.diagonal() += floor2_;
-    const Eigen::VectorXd r = y - value_.predicted;  // |y| <= 3: a small allocation is not worth avoiding
-    d2 = r.dot(cov_.ldlt().solve(r));
+    r_ = y - value_.predicted;
+    ldlt_.compute(cov_);
+    sol_ = ldlt_.solve(r_);
+    d2 = r_.dot(sol_);
   }
   value_.residual = std::sqrt(std::max(0.0, d2) + extra.squaredNorm());
   return value_;

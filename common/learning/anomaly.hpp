@@ -40,12 +40,13 @@ class StageScorer {
 
  private:
   std::optional<Gmr> gmr_;
-  std::vector<Eigen::VectorXd> mu_;       // marginal means over inputs + outputs
-  std::vector<Eigen::MatrixXd> chol_;     // their lower Cholesky factors
-  std::vector<double> log_norm_;          // log pi_k - 0.5 (D log 2pi + log det)
-  Eigen::VectorXd floor2_;                // output floor^2
-  Eigen::VectorXd point_, diff_, terms_;  // workspaces
+  std::vector<Eigen::VectorXd> mu_;                 // marginal means over inputs + outputs
+  std::vector<Eigen::MatrixXd> chol_;               // their lower Cholesky factors
+  std::vector<double> log_norm_;                    // log pi_k - 0.5 (D log 2pi + log det)
+  Eigen::VectorXd floor2_;                          // output floor^2
+  Eigen::VectorXd point_, diff_, terms_, r_, sol_;  // workspaces: score() allocates nothing
   Eigen::MatrixXd cov_;
+  Eigen::LDLT<Eigen::MatrixXd> ldlt_;
   AnomalyValue value_;
 };
 
