@@ -6,6 +6,7 @@
 
 #include "cocarry/sim/plant.hpp"
 #include "cocarry/sim/scenario.hpp"
+#include "scenario_error.hpp"
 
 using namespace cocarry;
 using namespace cocarry::sim;
@@ -301,16 +302,7 @@ TEST(Partner, SameScenarioGivesBitIdenticalRunsAndTheSeedMovesOnlyTheJitteredSta
   }
 }
 
-namespace {
-std::string errorOf(const std::string& yaml) {
-  try {
-    parseScenario(yaml, "test.yaml");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
-}  // namespace
+using test::errorOf;
 
 TEST(Partner, ScenarioBlockParsesDumpsAndRejectsBadBehavioursByName) {
   const Scenario none = parseScenario("script:\n  lift_height: 0.2\n");

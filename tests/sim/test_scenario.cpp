@@ -3,20 +3,12 @@
 #include <cmath>
 
 #include "cocarry/sim/scenario.hpp"
+#include "scenario_error.hpp"
 
 using namespace cocarry;
 using namespace cocarry::sim;
 
-namespace {
-std::string errorOf(const std::string& yaml) {
-  try {
-    parseScenario(yaml, "test.yaml");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
-}  // namespace
+using test::errorOf;
 
 TEST(Scenario, DefaultFileHasThePaperValues) {
   const Scenario s = loadScenario(defaultScenarioPath());
