@@ -29,8 +29,12 @@ arrivals=2
 start plant "$BIN/cocarry-plant" --clock "$CLOCK"
 start observer "$BIN/cocarry-observer"
 start controller "$BIN/cocarry-controller" --mode idle
-# 19 s of plant time; the wall-clock cap (45 s, under ctest's 60) only bounds a plant that stopped advancing.
-start probe "$BIN/cocarry-fault-probe" --until-plant-s 19 --duration-s 45 --pid-dir "$WORK/pids" \
+# At least 19 s of plant time, and 2 s of plant time after the last SIGCONT (the script writes the stop file): in
+# lockstep the plant keeps stepping while the observer is stopped (the controller answers with zero commands), so
+# the observer's 1 s wall-clock stall can cover most of the remaining plant time on a fast machine, and a fixed plant
+# end time would end the watch before the recovery it must see. The wall-clock cap (45 s, under ctest's 60) only
+# bounds a plant that stopped advancing.
+start probe "$BIN/cocarry-fault-probe" --stop-file "$WORK/stop_probe" --duration-s 45 --pid-dir "$WORK/pids" \
   --clock-file "$WORK/plant_clock" --schedule-plant-clock \
   --drive-schedule "track@0,admittance@11" --track-offset 0,0.1,0 --track-speed 0.1 --track-period-s 3 \
   --expect-alive cocarry-plant --expect-alive cocarry-observer --expect-alive cocarry-controller \
@@ -52,6 +56,9 @@ at_plant 6.4 "$WORK/plant_clock" 40
 stall plant 1
 at_plant 13 "$WORK/plant_clock" 40
 stall observer 1
+resumed=$(cat "$WORK/plant_clock")
+at_plant "$(awk -v t="$resumed" 'BEGIN { e = t + 2; if (e < 19) e = 19; print e }')" "$WORK/plant_clock" 40
+touch "$WORK/stop_probe"
 wait "$(bgpid probe)"
 prc=$?
 cat "$WORK/probe.log"
