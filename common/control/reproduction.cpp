@@ -60,8 +60,10 @@ int PartnerMonitor::update(const MonitorInput& in) {
   if (event_ != kEventCapacity) {
     if (anomalous) {
       if (event_ == kEventNone || event_ == kEventStopped) {
-        // Classified when raised: the part of the residual that dominates says what the partner did.
-        if (in.support_residual > 0 && in.support_residual >= in.horizontal_residual)
+        // Classified when raised: the part of the residual that dominates says what the partner did. A release
+        // moves the vertical load either way at first: with a pivot grasp the box swings down and unloads the
+        // grasp before it loads it, so the support residual's size, not its sign, marks it.
+        if (std::abs(in.support_residual) >= in.horizontal_residual)
           event_ = kEventReleased;
         else if (event_ == kEventStopped)
           event_ = kEventStopped;  // holding back against a stopped robot: still the stop
@@ -347,7 +349,7 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
   MonitorInput mi;
   if (out.anomaly_threshold > 0) mi.ratio = v.residual / out.anomaly_threshold;
   // The NLL counts in nats over its threshold: one nat above it is as far over as the residual at its threshold.
-  if (out.anomaly_nll_threshold != 0) mi.ratio = std::max(mi.ratio, 1.0 + (v.nll - out.anomaly_nll_threshold));
+  if (p_.nll_events && out.anomaly_nll_threshold != 0) mi.ratio = std::max(mi.ratio, 1.0 + (v.nll - out.anomaly_nll_threshold));
   mi.support_residual = scorer_->supportResidual();
   mi.horizontal_residual = scorer_->horizontalResidual();
   mi.horizontal_force = ts.horizontal.norm();

@@ -62,6 +62,11 @@ struct ReproductionParams {
   bool monitor = false;  ///< score, classify and react (calibrated models); off until measured end to end
   learning::HysteresisParams hysteresis;
   learning::TaskAnomalyOptions scorer;
+  /// Also raise events on the NLL of (position, force) under the stage GMM (ratio 1 + NLL - nll_threshold). Off by
+  /// default: the joint density of a few demonstrations is a few newtons wide in force, and the reproduction's
+  /// support (the admittance's, not the demonstrator's hand) sits tens of nats outside it on a normal lift while the
+  /// GMR residual stays near 1.5 sigma (docs/partner.md, "Measured"). The NLL is published either way.
+  bool nll_events = false;
   double stop_rate = 0.2;             ///< following: pace below this mid-carry for stop_detect_s is partner_stopped [-]
   double stop_detect_s = 0.1;         ///< [s]
   double stop_speed = 0.02;           ///< fixed timetable: flange slower than this against the partner's force [m/s]

@@ -66,6 +66,11 @@ void ControllerParams::validate() const {
   requirePositive(stale_state_s, "stale_state_s");
   requirePositive(stale_wrench_s, "stale_wrench_s");
   requirePositive(saturation_ratio, "saturation_ratio");
+  requirePositive(descent_speed, "descent_speed");
+  requirePositive(descent_clear_ratio, "descent_clear_ratio");
+  if (descent_clear_ratio >= saturation_ratio)
+    throw InputError("controller descent_clear_ratio must be below saturation_ratio");
+  requireNonNegative(descent_max_payload, "descent_max_payload");
   requirePositive(capability.alpha, "capability alpha");
   requirePositive(pinv.epsilon, "pinv epsilon");
   requireNonNegative(pinv.lambda_max, "pinv lambda_max");
@@ -196,9 +201,19 @@ bool WholeBodyController::safeToMove(const ControllerInput& in) {
   out_.x = ws_.flange_world.translation();
   out_.xdot = ws_.jacobian.topRows<3>() * s.qd;
 
-  if (latchSafeStop(s)) return false;
+  if (in.wrench_valid && in.wrench.allFinite())
+    last_payload_kg_ = std::clamp(-in.wrench.z() / kGravity, 0.0, p_.descent_max_payload);
+  if (latchSafeStop(s)) {
+    if (latched_reason_ == StopReason::TorqueSaturation && p_.saturation_descent) {
+      descent_done_ = false;
+      descent_payload_kg_ = last_payload_kg_;
+      if (!descend(in)) zero(latched_reason_, latched_joint_);
+    }
+    return false;
+  }
   if (mode_ == ControlMode::SafeStop) {
-    zero(latched_reason_, latched_joint_);
+    if (!(latched_reason_ == StopReason::TorqueSaturation && p_.saturation_descent && descend(in)))
+      zero(latched_reason_, latched_joint_);
     return false;
   }
   if (mode_ == ControlMode::Idle) {
@@ -221,6 +236,66 @@ bool WholeBodyController::safeToMove(const ControllerInput& in) {
   return inputsFresh(in);
 }
 
+bool WholeBodyController::descend(const ControllerInput& in) {
+  const RobotStateData& s = in.state;
+  double worst = 0;
+  for (int i = 0; i < kNumArmJoints; ++i)
+    if (s.tau_limit[i] > 0) worst = std::max(worst, std::abs(s.tau_measured[i]) / s.tau_limit[i]);
+  if (worst >= p_.saturation_ratio) descent_done_ = false;  // saturated again while holding: descend again
+  if (worst < p_.descent_clear_ratio) descent_done_ = true;
+  if (descent_done_) return false;
+  // Cost c(q) = sum_i (tau_i(q) / limit_i)^4: the fourth power weighs the saturated joints most; the gradient by
+  // central differences (7 x 2 gravity passes, only while the stop lasts).
+  GravityOptions go;
+  go.include_tool = true;
+  go.payload_kg = descent_payload_kg_;
+  const auto cost = [&](const Vector7d& q) {
+    const Vector7d tau = kin_.arm().gravityTorques(q, go);
+    double c = 0;
+    for (int i = 0; i < kNumArmJoints; ++i) {
+      const double lim = s.tau_limit[i] > 0 ? s.tau_limit[i] : kin_.model().joints[i].effort_limit;
+      const double r = tau[i] / lim;
+      c += r * r * r * r;
+    }
+    return c;
+  };
+  const Vector7d q0 = s.qArm();
+  Vector7d grad;
+  constexpr double kEps = 1e-5;  // [rad]: central differences, error O(eps^2) of a smooth cost
+  for (int i = 0; i < kNumArmJoints; ++i) {
+    Vector7d qp = q0, qm = q0;
+    qp[i] += kEps;
+    qm[i] -= kEps;
+    grad[i] = (cost(qp) - cost(qm)) / (2 * kEps);
+  }
+  Vector11d target = Vector11d::Zero();
+  if (grad.norm() > 1e-12) {
+    target.tail<kNumArmJoints>() = -grad.normalized();
+    // As fast as the joint bounds and the flange speed bound allow, along the steepest descent of the cost.
+    Vector11d lo, hi;
+    inputBounds(s, lo, hi);
+    for (int i = 0; i < kNumWheels; ++i) lo[i] = hi[i] = 0;
+    double scale = 1e9;
+    for (int i = kNumWheels; i < kNumInputs; ++i) {
+      const double d = target[i];
+      if (d > 1e-12) scale = std::min(scale, hi[i] / d);
+      if (d < -1e-12) scale = std::min(scale, lo[i] / d);
+    }
+    const double ee = (ws_.jacobian.topRows<3>() * target).norm();
+    if (ee > 1e-12) scale = std::min(scale, p_.descent_speed / ee);
+    target *= std::max(0.0, scale);
+  }
+  out_.v = rateLimited(target, 1.0);
+  // The last command was bounded with the last state's Jacobian: bound the ramped one with this one's (a scale-down
+  // is a deceleration, within the rate limit).
+  const double ee_cmd = (ws_.jacobian.topRows<3>() * out_.v).norm();
+  if (ee_cmd > p_.descent_speed) out_.v *= p_.descent_speed / ee_cmd;
+  v_prev_ = out_.v;
+  out_.reason = StopReason::TorqueSaturation;
+  out_.reason_joint = latched_joint_;
+  return true;
+}
+
 bool WholeBodyController::latchSafeStop(const RobotStateData& s) {
   // Latched conditions first: torque saturation and joint limits end in a safe stop.
   if (mode_ == ControlMode::Idle || mode_ == ControlMode::SafeStop) return false;
@@ -237,7 +312,7 @@ bool WholeBodyController::latchSafeStop(const RobotStateData& s) {
     mode_ = ControlMode::SafeStop;
     latched_reason_ = r;
     latched_joint_ = i;
-    zero(r, i);
+    if (!(r == StopReason::TorqueSaturation && p_.saturation_descent)) zero(r, i);  // else the caller descends
     out_.mode = mode_;
     return true;
   }

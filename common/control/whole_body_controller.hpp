@@ -61,6 +61,16 @@ struct ControllerParams {
   double stale_wrench_s = 0.02;      // wrench estimate older than this (receipt or state clock) -> zero [s]
   double saturation_ratio = 0.999;   // |tau| >= ratio * limit counts as saturated
   bool stop_on_saturation = true;
+  // Torque saturation's safe stop: a zero command cannot hold a load beyond a motor's torque (the arm sinks until it
+  // hangs), so the stop first moves the arm down the gradient of the gravity-torque cost sum_i (tau_i / limit_i)^4
+  // (the arm's and tool's gravity plus the payload estimated from the wrench, model/arm_kinematics.hpp), which folds
+  // the load towards the saturated joints' axes, with the commanded flange speed at most descent_speed, until every
+  // |tau| / limit is under descent_clear_ratio; then it holds (zero command). false: zero command at once.
+  bool saturation_descent = true;
+  double descent_speed = 0.5;         // commanded flange speed bound during the descent [m/s] (the fold must
+                                      // outrun the fall: 0.1 m/s sank 612 mm, 0.5 m/s 285 mm; RELIABILITY.md)
+  double descent_clear_ratio = 0.9;   // descent ends when every arm |tau| / limit is below this [-]
+  double descent_max_payload = 20.0;  // payload estimate bound [kg] (the wrench estimate in a fall is rough)
   double track_tolerance = 1e-3;  // TRACK: target reached [m]
   void validate() const;          // throws InputError naming the bad value
 };
@@ -171,6 +181,9 @@ class WholeBodyController {
   /// Task solve with limits: J# x_dot_r + (I - J# J) v_N within the input bounds, pinning then scaling.
   Vector11d solveWithLimits(const RobotStateData& s, const Vector6d& xr, const Vector11d& vn);
 
+  /// Torque saturation's descent (ControllerParams::saturation_descent); false once the torques are under the clear
+  /// ratio (the caller then holds).
+  bool descend(const ControllerInput& in);
   void seed(const RobotStateData& s);
   void zero(StopReason r, int joint = -1);
   Vector11d rateLimited(const Vector11d& target, double accel_factor) const;
@@ -183,6 +196,9 @@ class WholeBodyController {
   ControlMode mode_ = ControlMode::Idle;
   StopReason latched_reason_ = StopReason::None;
   int latched_joint_ = -1;
+  bool descent_done_ = false;
+  double descent_payload_kg_ = 0.0;
+  double last_payload_kg_ = 0.0;  // from the last valid wrench estimate [kg]
   bool need_seed_ = true;
   bool policy_started_ = false;
   bool stale_ = false;

@@ -63,6 +63,11 @@ int main(int argc, char** argv) {
   app.add_option("--stale-state-s", p.stale_state_s, "state age limit [s]");
   app.add_option("--stale-wrench-s", p.stale_wrench_s, "wrench estimate age limit [s]");
   app.add_option("--saturation-ratio", p.saturation_ratio, "|tau| >= ratio*limit is saturation");
+  app.add_option("--saturation-descent", p.saturation_descent,
+                 "on torque saturation, fold the load down the gravity-torque gradient before holding (0: zero command)");
+  app.add_option("--saturation-descent-speed", p.descent_speed, "commanded flange speed bound of that descent [m/s]");
+  app.add_option("--saturation-descent-clear-ratio", p.descent_clear_ratio,
+                 "the descent ends when every arm |tau|/limit is below this");
   app.add_option("--status-every", node_opt.status_every, "TASK_STATUS every N states")->check(CLI::PositiveNumber);
   app.add_option("--repro-tolerance-z", repro.tolerance_z, "lift/lower target reached within [m]");
   app.add_option("--repro-tolerance-xy", repro.tolerance_xy, "carry target reached within [m]");
@@ -82,6 +87,8 @@ int main(int argc, char** argv) {
   app.add_option("--repro-follow-rate-max", repro.follow_rate_max, "pace bound relative to the demonstrations");
   app.add_option("--repro-follow-tau", repro.follow_tau, "pace estimate time constant [s]");
   app.add_flag("--repro-monitor", repro.monitor, "anomaly score, partner events and reactions (docs/partner.md)");
+  app.add_flag("--repro-anomaly-nll", repro.nll_events,
+               "also raise events when the (position, force) NLL exceeds its calibrated threshold");
   app.add_option("--repro-anomaly-on-ticks", repro.hysteresis.on_ticks, "ticks over the threshold to raise an event");
   app.add_option("--repro-anomaly-off-ticks", repro.hysteresis.off_ticks, "ticks under clear ratio to clear it");
   app.add_option("--repro-anomaly-clear-ratio", repro.hysteresis.clear_ratio, "clear below this * threshold");

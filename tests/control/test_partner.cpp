@@ -47,7 +47,7 @@ int runUntil(PartnerMonitor& m, const MonitorInput& in, int n, int want) {
   return 0;
 }
 
-TEST(PartnerMonitor, ReleaseIsClassifiedFromAPositiveSupportResidualWithinTheHysteresis) {
+TEST(PartnerMonitor, ReleaseIsClassifiedFromTheSupportResidualWithinTheHysteresis) {
   PartnerMonitor m(monitorParams(), kDt);
   MonitorInput quiet;
   quiet.ratio = 0.3;
@@ -60,6 +60,18 @@ TEST(PartnerMonitor, ReleaseIsClassifiedFromAPositiveSupportResidualWithinTheHys
   // Clears after off_ticks under clear_ratio.
   EXPECT_EQ(runUntil(m, quiet, 1000, kEventNone), 200);
   EXPECT_STREQ(partnerEventName(kEventReleased), "partner_released");
+}
+
+TEST(PartnerMonitor, ReleaseThatFirstUnloadsTheGraspIsStillARelease) {
+  // Pivot grasp: the released box swings down and the grasp first carries less than learned (negative support
+  // residual), with the swing's horizontal force smaller than that change.
+  PartnerMonitor m(monitorParams(), kDt);
+  MonitorInput rel;
+  rel.ratio = 1.2;
+  rel.support_residual = -3.6;
+  rel.horizontal_residual = 0.9;
+  rel.horizontal_force = 2.3;
+  EXPECT_EQ(runUntil(m, rel, 1000, kEventReleased), 20);
 }
 
 TEST(PartnerMonitor, LargeHorizontalForceIsAnImpulseThatBecomesAPushIfItLasts) {

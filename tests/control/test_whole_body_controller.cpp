@@ -299,3 +299,66 @@ TEST(WholeBodyController, AdmittanceMovesWithTheForce) {
   const double dz = kin.flangeWorld(s.pose, s.qArm()).translation().z() - x0.z();
   EXPECT_NEAR(dz, 10.0 / 400.0 * (3.0 - 0.5), 3e-3);
 }
+
+TEST(WholeBodyController, TorqueSaturationDescendsTheGravityTorqueGradientThenHolds) {
+  // 3 kg at the tool at q0: joint 2 is past its limit (the plant's case in faults.saturation). The unit model moves
+  // every joint as commanded (no motor limit), so the descent is seen as the controller means it: it lowers the cost
+  // sum (tau_i / limit_i)^4 along each command, within the flange speed bound and the rate limit, until every
+  // |tau| / limit is under the clear ratio, and then holds (zero command).
+  const WmmKinematics kin(test::model());
+  ControllerParams p;
+  WholeBodyController c(kin, p);
+  RobotStateData s = stateAt(test::q0Arm());
+  GravityOptions go;
+  go.payload_kg = 3.0;
+  const auto loadTorques = [&](RobotStateData& st) {
+    st.tau_measured = kin.arm().gravityTorques(st.qArm(), go);
+    for (int i = 0; i < kNumArmJoints; ++i) st.saturated[i] = std::abs(st.tau_measured[i]) >= st.tau_limit[i];
+  };
+  const auto cost = [&](const Vector7d& q) {
+    const Vector7d tau = kin.arm().gravityTorques(q, go);
+    double cst = 0;
+    for (int i = 0; i < kNumArmJoints; ++i) cst += std::pow(tau[i] / s.tau_limit[i], 4);
+    return cst;
+  };
+  loadTorques(s);
+  ASSERT_TRUE(s.saturated[1]) << "3 kg at q0 must saturate joint 2 for this test";
+  c.setMode(ControlMode::Reconfigure);
+  ControllerInput in = input(s);
+  in.wrench[2] = -3.0 * kGravity;  // the payload's weight on the flange
+  Vector11d v_prev = Vector11d::Zero();
+  int k = 0;
+  for (; k < 20000; ++k) {
+    in.state = s;
+    const ControllerOutput& out = c.tick(in);
+    ASSERT_EQ(out.reason, StopReason::TorqueSaturation);
+    ASSERT_EQ(out.mode, ControlMode::SafeStop);
+    EXPECT_EQ(out.v.head<4>().norm(), 0.0);  // the base holds
+    // Rate limit (no step; the final stop ramps at stop_accel_factor times it, as every stop) and the flange speed
+    // bound.
+    EXPECT_LE((out.v - v_prev).cwiseAbs().maxCoeff(), p.stop_accel_factor * p.max_arm_accel * p.dt + 1e-12);
+    EXPECT_LE((c.kinematics().jacobian.topRows<3>() * out.v).norm(), p.descent_speed + 1e-9);
+    const Vector7d va = out.v.tail<7>();
+    if (va.norm() > 1e-9) {
+      const Vector7d q = s.qArm();
+      EXPECT_LT(cost(q + 1e-6 * va.normalized()), cost(q)) << "tick " << k;
+    }
+    v_prev = out.v;
+    if (k > 10 && out.v.norm() == 0.0) break;
+    integrate(kin, s, out.v, p.dt);
+    loadTorques(s);
+  }
+  ASSERT_LT(k, 20000) << "the descent never ended";
+  for (int i = 0; i < kNumArmJoints; ++i)
+    EXPECT_LT(std::abs(s.tau_measured[i]) / s.tau_limit[i], p.descent_clear_ratio) << "joint " << i + 1;
+  // With the descent off the stop is a zero command at once.
+  ControllerParams off;
+  off.saturation_descent = false;
+  WholeBodyController c2(kin, off);
+  RobotStateData s2 = stateAt(test::q0Arm());
+  loadTorques(s2);
+  c2.setMode(ControlMode::Reconfigure);
+  ControllerInput in2 = input(s2);
+  in2.wrench[2] = -3.0 * kGravity;
+  EXPECT_EQ(c2.tick(in2).v.norm(), 0.0);
+}

@@ -40,14 +40,14 @@ out["events"] = sorted({NAMES.get(e, str(e)) for _, e in events})
 out["max_score_ratio_before"] = max(
     (r["anomaly_score"] / r["anomaly_threshold"] for r in repro
      if r["anomaly_threshold"] > 0 and (t0 is None or r["utime"] * 1e-6 < t0)), default=0.0)
-before = [e for t, e in events if t0 is None or t < t0]
+before = [(t, e) for t, e in events if t0 is None or t < t0]
 out["false_alarms"] = len({(round(t, 1), e) for t, e in before})
 if beh.startswith("lead") or beh == "none":
     if before:
-        fails.append(f"events raised in a normal / lead run: {sorted({NAMES[e] for e in before})}")
+        fails.append(f"events raised in a normal / lead run: {sorted({NAMES[e] for _, e in before})}")
 else:
     if before:
-        fails.append(f"false alarm before the behaviour: {sorted({NAMES[e] for e in before})}")
+        fails.append(f"false alarm before the behaviour: {sorted({NAMES[e] for _, e in before})}")
     want = EXPECT[beh]
     hit = [t for t, e in events if e == want and t >= t0]
     if not hit:
