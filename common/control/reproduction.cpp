@@ -349,7 +349,8 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
   MonitorInput mi;
   if (out.anomaly_threshold > 0) mi.ratio = v.residual / out.anomaly_threshold;
   // The NLL counts in nats over its threshold: one nat above it is as far over as the residual at its threshold.
-  if (p_.nll_events && out.anomaly_nll_threshold != 0) mi.ratio = std::max(mi.ratio, 1.0 + (v.nll - out.anomaly_nll_threshold));
+  if (p_.nll_events && out.anomaly_nll_threshold != 0)
+    mi.ratio = std::max(mi.ratio, 1.0 + (v.nll - out.anomaly_nll_threshold));
   mi.support_residual = scorer_->supportResidual();
   mi.horizontal_residual = scorer_->horizontalResidual();
   mi.horizontal_force = ts.horizontal.norm();

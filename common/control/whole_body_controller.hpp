@@ -71,8 +71,8 @@ struct ControllerParams {
                                       // outrun the fall: 0.1 m/s sank 612 mm, 0.5 m/s 285 mm; RELIABILITY.md)
   double descent_clear_ratio = 0.9;   // descent ends when every arm |tau| / limit is below this [-]
   double descent_max_payload = 20.0;  // payload estimate bound [kg] (the wrench estimate in a fall is rough)
-  double track_tolerance = 1e-3;  // TRACK: target reached [m]
-  void validate() const;          // throws InputError naming the bad value
+  double track_tolerance = 1e-3;      // TRACK: target reached [m]
+  void validate() const;              // throws InputError naming the bad value
 };
 
 /// What a task policy (e.g. learned reproduction) asks of the controller each tick.

@@ -63,8 +63,9 @@ int main(int argc, char** argv) {
   app.add_option("--stale-state-s", p.stale_state_s, "state age limit [s]");
   app.add_option("--stale-wrench-s", p.stale_wrench_s, "wrench estimate age limit [s]");
   app.add_option("--saturation-ratio", p.saturation_ratio, "|tau| >= ratio*limit is saturation");
-  app.add_option("--saturation-descent", p.saturation_descent,
-                 "on torque saturation, fold the load down the gravity-torque gradient before holding (0: zero command)");
+  app.add_option(
+      "--saturation-descent", p.saturation_descent,
+      "on torque saturation, fold the load down the gravity-torque gradient before holding (0: zero command)");
   app.add_option("--saturation-descent-speed", p.descent_speed, "commanded flange speed bound of that descent [m/s]");
   app.add_option("--saturation-descent-clear-ratio", p.descent_clear_ratio,
                  "the descent ends when every arm |tau|/limit is below this");
