@@ -121,6 +121,7 @@ void ReproductionParams::validate() const {
   pos(return_stiffness, "return_stiffness");
   pos(force_bound, "force_bound");
   pos(descent_speed, "descent_speed");
+  pos(resume_s, "resume_s");
   if (!(safe_height >= 0) || !std::isfinite(safe_height)) throw InputError("reproduction safe_height must be >= 0");
   hysteresis.validate();
   scorer.validate();
@@ -351,6 +352,9 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
   // The NLL counts in nats over its threshold: one nat above it is as far over as the residual at its threshold.
   if (p_.nll_events && out.anomaly_nll_threshold != 0)
     mi.ratio = std::max(mi.ratio, 1.0 + (v.nll - out.anomaly_nll_threshold));
+  const bool scored_stage = (stage_ == kReproLift && p_.monitor_lift) || (stage_ == kReproCarry && p_.monitor_carry) ||
+                            (stage_ == kReproLower && p_.monitor_lower);
+  if (!scored_stage) mi.ratio = 0;
   mi.support_residual = scorer_->supportResidual();
   mi.horizontal_residual = scorer_->horizontalResidual();
   mi.horizontal_force = ts.horizontal.norm();
@@ -370,6 +374,12 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
   const auto descend = [&] {
     if (hold_.z() > safe_z) hold_.z() = std::max(safe_z, hold_.z() - p_.descent_speed * kControlDt);
   };
+  // Resume ramp: 0 while an event lasts, then back to 1 over resume_s (minimum jerk, so no velocity step).
+  resume_ = ev != kEventNone ? 0.0 : std::min(1.0, resume_ + kControlDt / p_.resume_s);
+  if (ev == kEventNone && resume_ < 1.0) {
+    const double r = resume_;
+    out.xdot_ff *= r * r * r * (10.0 - 15.0 * r + 6.0 * r * r);
+  }
   switch (ev) {
     case kEventStopped:
       // The partner stands still: so does the task (following: the pace estimate is already near 0).

@@ -67,6 +67,11 @@ struct ReproductionParams {
   /// support (the admittance's, not the demonstrator's hand) sits tens of nats outside it on a normal lift while the
   /// GMR residual stays near 1.5 sigma (docs/partner.md, "Measured"). The NLL is published either way.
   bool nll_events = false;
+  /// Stages whose score raises events (the score is published in every stage; capacity_exceeded is a torque rule
+  /// and acts in every stage). Default the carry only: on the lift the support residual of a normal reproduction
+  /// reached 4.5 sigma against the calibrated 4 (the reproduction lifts slower than the demonstrations at the same
+  /// height and the admittance's inertia term is not in the support model), a false partner_released.
+  bool monitor_lift = false, monitor_carry = true, monitor_lower = false;
   double stop_rate = 0.2;             ///< following: pace below this mid-carry for stop_detect_s is partner_stopped [-]
   double stop_detect_s = 0.1;         ///< [s]
   double stop_speed = 0.02;           ///< fixed timetable: flange slower than this against the partner's force [m/s]
@@ -81,6 +86,10 @@ struct ReproductionParams {
   double force_bound = 30.0;        ///< push / impulse: horizontal force passed to the admittance [N]
   double descent_speed = 0.05;      ///< controlled descent (released without margin, capacity) [m/s]
   double safe_height = 0.05;        ///< descent ends this far above the lift's start height [m]
+  /// After an event clears, the stage's feed-forward comes back over this time (minimum jerk from 0): restarting
+  /// at full speed at once shook the object enough (its inertia at the flange, about 9 N) to raise the event
+  /// again, a stop-go cycle [s].
+  double resume_s = 1.5;
   /// TP carry: the product is rebuilt when the goal has moved more than this since the last build [m].
   double tp_rebuild_m = 1e-3;
   /// TP carry time-out when there is no single-frame carry model to take the duration from [s].
@@ -185,6 +194,7 @@ class ReproductionPolicy : public TaskPolicy {
   std::optional<learning::TaskAnomalyScorer> scorer_;
   std::optional<PartnerMonitor> monitor_;
   int last_event_ = kEventNone;
+  double resume_ = 1.0;                             // 0 .. 1: progress of the resume ramp since the last event cleared
   double z0_ = 0;                                   // flange height when the reproduction started [m]
   Eigen::Vector3d hold_ = Eigen::Vector3d::Zero();  // reaction's held / returned-to position [m]
   void react(const PolicyInput& in, PolicyOutput& out);

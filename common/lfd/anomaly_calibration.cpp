@@ -48,7 +48,11 @@ std::vector<learning::TaskSample> stageSamples(const Demonstration& demo, const 
     t.stage = stage;
     t.x = s.x - shift;
     t.support = s.f_demo.z();
-    t.horizontal = s.f_demo.head<2>();
+    // What the robot's sensing sees of the partner at run time: the object's force on the flange. In a
+    // demonstration the wrench estimate is the demonstrator's handle force plus the object's, so the object's is
+    // f_ext - f_demo; without an estimate, the demonstrator's own force stands in (larger: it drives the robot).
+    t.horizontal =
+        demo.has_f_ext ? Eigen::Vector2d((s.f_ext - s.f_demo).head<2>()) : Eigen::Vector2d(s.f_demo.head<2>());
     out.push_back(t);
   }
   return out;
@@ -60,7 +64,7 @@ AnomalyCalibration calibrateAnomaly(const std::vector<Demonstration>& demos, con
   o.validate();
   if (demos.empty() || demos.size() != segments.size())
     throw InputError("anomaly calibration: demonstrations and segments must be non-empty and of one size");
-  // Horizontal spread: RMS demonstrator force per axis and stage over all demonstrations.
+  // Horizontal spread: RMS per axis and stage, over all demonstrations, of the horizontal force stageSamples gives.
   for (int stage = kStageLift; stage <= kStageLower; ++stage) {
     Eigen::Vector3d sum2 = Eigen::Vector3d::Zero();
     size_t n = 0;

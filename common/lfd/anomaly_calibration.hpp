@@ -3,8 +3,10 @@
 // in turn is held out, the stage models are trained on the others, and the held-out demonstration's samples are
 // scored (learning::TaskAnomalyScorer, its demonstrator's force standing for the force the robot must supply).
 // A stage's threshold is margin times the largest held-out score, never below threshold_floor; its NLL threshold
-// is the largest held-out NLL plus nll_margin. The horizontal force spread of each stage is the RMS demonstrator
-// force per axis over all demonstrations. Results are written into the models (gmm_model_t fields).
+// is the largest held-out NLL plus nll_margin. The horizontal force of a sample is the object's force on the flange
+// (wrench estimate minus the demonstrator's handle force: what the robot senses of its partner when it reproduces),
+// or the demonstrator's force where a demonstration has no estimate; each stage's spread is its RMS per axis over
+// all demonstrations. Results are written into the models (gmm_model_t fields).
 #include <vector>
 
 #include "cocarry/learning/anomaly.hpp"

@@ -88,6 +88,12 @@ int main(int argc, char** argv) {
   app.add_option("--repro-follow-rate-max", repro.follow_rate_max, "pace bound relative to the demonstrations");
   app.add_option("--repro-follow-tau", repro.follow_tau, "pace estimate time constant [s]");
   app.add_flag("--repro-monitor", repro.monitor, "anomaly score, partner events and reactions (docs/partner.md)");
+  app.add_option("--repro-monitor-lift", repro.monitor_lift, "the score raises events in the lift (1/0)")
+      ->capture_default_str();
+  app.add_option("--repro-monitor-carry", repro.monitor_carry, "the score raises events in the carry (1/0)")
+      ->capture_default_str();
+  app.add_option("--repro-monitor-lower", repro.monitor_lower, "the score raises events in the lowering (1/0)")
+      ->capture_default_str();
   app.add_flag("--repro-anomaly-nll", repro.nll_events,
                "also raise events when the (position, force) NLL exceeds its calibrated threshold");
   app.add_option("--repro-anomaly-on-ticks", repro.hysteresis.on_ticks, "ticks over the threshold to raise an event");
@@ -107,6 +113,8 @@ int main(int argc, char** argv) {
   app.add_option("--repro-return-stiffness", repro.return_stiffness, "push: spring back to its start [N/m]");
   app.add_option("--repro-descent-speed", repro.descent_speed, "controlled descent speed [m/s]");
   app.add_option("--repro-safe-height", repro.safe_height, "descent ends this far above the start height [m]");
+  app.add_option("--repro-resume-s", repro.resume_s,
+                 "after an event clears, the feed-forward ramps back over this [s]");
   app.add_option(
       "--wrench-sync-timeout-s", node_opt.wrench_sync_timeout_s,
       "real-time plant: wait this long for the wrench of the previous state before answering (0: never) [s]");

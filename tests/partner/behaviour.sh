@@ -29,6 +29,9 @@ case "$BEH" in
   lead*) printf 'partner:\n  - {kind: lead, stage: carry, at_s: 0, pace: %s}\n' "${BEH#lead}" >>"$S" ;;
   *) fail "unknown behaviour $BEH" ;;
 esac
+# The plant runs this long after the script's end: the reproduction ends ~2 s after it (lockstep, pace 1.0), a
+# partner leading at pace 1.5 stretches the carry by half of its 25 s.
+case "$BEH" in lead*) after=20 ;; *) after=6 ;; esac
 LOG="$WORK/run.lcmlog"
 start logger lcm-logger -q -c 'TASK_STATUS|GROUND_TRUTH|FAULT|WRENCH_ESTIMATE' "$LOG"
 start learner "$BIN/cocarry-learner" --models "$MODELS" --publish --republish-s 0.5
@@ -36,7 +39,7 @@ start observer "$BIN/cocarry-observer"
 start controller "$BIN/cocarry-controller" --mode reproduce --wait-for-models --kn 0.7 "$@"
 note "reproduction ($CLOCK) against partner behaviour $BEH, $PAYLOAD kg, controller args: $*"
 timeout 600 "$BIN/cocarry-plant" --scenario "$S" --clock "$CLOCK" --people follow --payload "$PAYLOAD" \
-  --script-start-s 0 --script-seed 1 --exit-after-script-s 20 >"$WORK/plant.log" 2>&1 || fail "plant failed: $(tail -5 "$WORK/plant.log")"
+  --script-start-s 0 --script-seed 1 --exit-after-script-s "$after" >"$WORK/plant.log" 2>&1 || fail "plant failed: $(tail -5 "$WORK/plant.log")"
 sleep 1
 kill -INT "$(bgpid logger)"
 for _ in $(seq 100); do kill -0 "$(bgpid logger)" 2>/dev/null || break; sleep 0.1; done
