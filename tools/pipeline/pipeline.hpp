@@ -46,6 +46,9 @@ struct PipelineOptions {
   // --partner: a partner suite file (tools/pipeline/partner_suite.hpp; "default": config/partner_suite.yaml),
   // reproduced against after each of its payloads' normal reproduction. Empty: none.
   std::string partner_suite;
+  // The partner suite's reproductions run with these controller arguments added (following the partner, the
+  // anomaly monitor and its reactions: docs/partner.md).
+  std::vector<std::string> partner_controller_args{"--repro-follow", "--repro-monitor"};
   // Payloads at once, each in its own private network namespace (demonstrations, training, reproduction); 0: one
   // per core. More lockstep loops than cores starve each other: measured with 3 on 2 cores under heavy load, the
   // plants' 0.5 s lockstep timeout fired (a demonstration free-running at real time is a broken one).

@@ -391,13 +391,16 @@ namespace {
 /// csv/<m>kg/<stem>_*.csv, and the FAULT events seen, each with the plant time of the GROUND_TRUTH last seen before
 /// it (the fault's own utime is its sender's wall clock), to csv/<m>kg/<stem>_events.json.
 nlohmann::json runReproduction(const StageContext& ctx, const RunPlan& plan, const PayloadRun& run,
-                               const std::string& stem, const std::string& label, double after_fault_s = 0) {
+                               const std::string& stem, const std::string& label, double after_fault_s = 0,
+                               const std::vector<std::string>& extra_controller_args = {}) {
   const PipelineOptions& opt = ctx.opt;
+  std::vector<std::string> mode_args = {"--mode", "reproduce", "--wait-for-models"};
+  mode_args.insert(mode_args.end(), extra_controller_args.begin(), extra_controller_args.end());
   const auto t0 = std::chrono::steady_clock::now();
   const std::string log = run.logs + "/" + stem + ".lcmlog.repro";
   session::Session s(ctx.bus, ctx.mon, 10.0, kLoggerStop);
   s.add({"lcm-logger", loggerArgv(ctx.logger_url, log), false});
-  s.add(onRobot(opt, {"cocarry-controller", controllerArgv(opt, {"--mode", "reproduce", "--wait-for-models"})}));
+  s.add(onRobot(opt, {"cocarry-controller", controllerArgv(opt, mode_args)}));
   std::vector<std::string> learner = {"cocarry-learner", "--models", run.models, "--publish", "--republish-s", "0.5"};
   for (const auto& a : busArgs(opt)) learner.push_back(a);
   s.add({"cocarry-learner", learner});
@@ -480,7 +483,8 @@ nlohmann::json reproducePartner(const StageContext& ctx, const RunPlan& plan, co
     pr.scenario = file;
     // A safe stop is recorded for 3 s more (plant time): what the object does after it (a sink, a swing) is part of
     // the behaviour's figures.
-    nlohmann::json e = runReproduction(ctx, plan, pr, "partner_" + c.name, "partner " + c.name, 3.0);
+    nlohmann::json e =
+        runReproduction(ctx, plan, pr, "partner_" + c.name, "partner " + c.name, 3.0, ctx.opt.partner_controller_args);
     nlohmann::json behaviours = nlohmann::json::array();
     for (const sim::PartnerBehaviour& b : c.behaviours)
       behaviours.push_back({{"kind", sim::partnerKindName(b.kind)},
