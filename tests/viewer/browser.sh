@@ -46,7 +46,7 @@ if [[ $MODE == live ]]; then
   start viewer "$BIN/cocarry-viewer" --port $PORT
   wait_http || fail "the viewer does not answer on port $PORT"
   sleep 3  # into the lift
-  node "$HERE/page_probe.js" --url "http://127.0.0.1:$PORT/" --seconds 8 $RATE --screenshot "$ART/viewer_live.png" \
+  node "$HERE/page_probe.js" --url "http://127.0.0.1:$PORT/" --seconds 8 $RATE ${COCARRY_VIEWER_PROBE_ARGS:-} --screenshot "$ART/viewer_live.png" \
     | tee "$WORK/probe.json"
   rc=${PIPESTATUS[0]}
 else
@@ -61,7 +61,7 @@ else
   [[ -s "$WORK/run.lcmlog" ]] || fail "no log recorded"
   start viewer "$BIN/cocarry-viewer" --port $PORT --log "$WORK/run.lcmlog"
   wait_http || fail "the viewer (--log) does not answer on port $PORT"
-  node "$HERE/page_probe.js" --url "http://127.0.0.1:$PORT/" --seconds 6 $RATE --log-controls \
+  node "$HERE/page_probe.js" --url "http://127.0.0.1:$PORT/" --seconds 6 $RATE ${COCARRY_VIEWER_PROBE_ARGS:-} --log-controls \
     --screenshot "$ART/viewer_log.png" | tee "$WORK/probe.json"
   rc=${PIPESTATUS[0]}
 fi

@@ -17,7 +17,7 @@ const http = require('http');
 const WebSocket = require('ws');
 
 const args = { url: 'http://127.0.0.1:8765/', seconds: 8, screenshot: '', 'min-fps': 20, 'max-p95-ms': 100,
-  'max-flange-mm': 5, 'min-states': 50, 'log-controls': false, 'rate-report-only': false, width: 1100, height: 700, chromium: 'chromium' };
+  'max-flange-mm': 5, 'min-states': 50, 'log-controls': false, 'rate-report-only': false, profile: '', trace: '', 'gpu-compositing': false, width: 1100, height: 700, chromium: 'chromium' };
 for (let i = 2; i < process.argv.length; ++i) {
   const k = process.argv[i].replace(/^--/, '');
   if (!(k in args)) { console.error(`page_probe: unknown option --${k}`); process.exit(2); }
@@ -38,9 +38,14 @@ async function main() {
   // At a higher priority when root (as the pipeline's logger): the test measures the page's frame rate and
   // latency, which on a shared 2-core machine depend on getting the CPU on time.
   const niceArgs = process.getuid && process.getuid() === 0 ? ['-n', '-10', args.chromium] : [args.chromium];
+  // No GPU here: WebGL runs on SwiftShader (ANGLE's software GL), and the page is composited by Skia's software
+  // compositor (--disable-gpu-compositing, the classic headless mode's default) instead of through SwiftShader too.
+  // Compositing a 1100x700 frame through SwiftShader took 20-25 ms of CPU per frame (its worker threads), software
+  // compositing 4 ms (docs/viewer.md, "Frame rate"); --gpu-compositing restores the GPU path to compare.
   const chrome = spawn('nice', [...niceArgs,
     '--headless=new', '--no-sandbox', '--disable-dev-shm-usage', '--no-first-run', '--no-default-browser-check',
     '--mute-audio', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist',
+    ...(args['gpu-compositing'] ? [] : ['--disable-gpu-compositing']),
     '--disable-background-timer-throttling', '--disable-renderer-backgrounding', '--disable-backgrounding-occluded-windows',
     `--window-size=${args.width},${args.height}`, `--user-data-dir=${profile}`, '--remote-debugging-port=0',
     '--remote-debugging-address=127.0.0.1', 'about:blank'], { stdio: ['ignore', 'ignore', 'pipe'] });
@@ -99,7 +104,7 @@ async function main() {
     await sleep(200);
   }
   // Measure over a window: reset the probe's arrays, wait, read.
-  await evaluate('(() => { const p = window.cocarryProbe; p.latencyMs.length = 0; p.flangeErrM.length = 0; p.frameTimes.length = 0; p.frames0 = p.frames; p.rendered0 = p.rendered; p.t0 = performance.now(); return 1; })()');
+  await evaluate('(() => { const p = window.cocarryProbe; p.latencyMs.length = 0; p.transportMs.length = 0; p.flangeErrM.length = 0; p.frameTimes.length = 0; p.frames0 = p.frames; p.rendered0 = p.rendered; p.t0 = performance.now(); return 1; })()');
   let controlsOk = true;
   if (args['log-controls']) {
     // Pause, change speed, seek, and play again: the log's status must follow each request.
@@ -122,15 +127,55 @@ async function main() {
     ];
     for (const [ok, what] of checks) if (!ok) { controlsOk = false; fail('log controls: ' + what); }
   }
+  // --profile FILE: a CPU profile of the page's main thread over the window (DevTools' .cpuprofile format), and a
+  // summary of self time by function on stderr: where the page's per-frame time goes.
+  if (args.profile) { await send('Profiler.enable'); await send('Profiler.setSamplingInterval', { interval: 500 }); await send('Profiler.start'); }
+  // --trace FILE: a Chromium trace (all processes: renderer, GPU, compositor) over the window, for chrome://tracing.
+  const traceEvents = [];
+  let traceDone = null;
+  if (args.trace) {
+    cdp.on('message', (d) => {
+      const m = JSON.parse(d);
+      if (m.method === 'Tracing.dataCollected') traceEvents.push(...m.params.value);
+      if (m.method === 'Tracing.tracingComplete' && traceDone) traceDone();
+    });
+    await send('Tracing.start', { transferMode: 'ReportEvents', traceConfig: { includedCategories: ['toplevel', 'viz', 'gpu', 'cc', 'blink', 'benchmark', 'devtools.timeline', 'disabled-by-default-devtools.timeline'] } });
+  }
   await sleep(num('seconds') * 1000);
+  if (args.trace) {
+    const done = new Promise((r) => { traceDone = r; });
+    await send('Tracing.end');
+    await done;
+    fs.writeFileSync(args.trace, JSON.stringify({ traceEvents }));
+  }
+  if (args.profile) {
+    const { profile: prof } = await send('Profiler.stop');
+    fs.writeFileSync(args.profile, JSON.stringify(prof));
+    const dt = new Map(), self = new Map();
+    for (let i = 0; i < prof.samples.length; ++i) dt.set(prof.samples[i], (dt.get(prof.samples[i]) || 0) + (prof.timeDeltas[i] || 0));
+    let total = 0;
+    for (const n of prof.nodes) {
+      const cf = n.callFrame;
+      const key = `${cf.functionName || '(anon)'} ${cf.url.split('/').slice(-1)[0]}:${cf.lineNumber + 1}`;
+      const us = dt.get(n.id) || 0;
+      total += us;
+      self.set(key, (self.get(key) || 0) + us);
+    }
+    const top = [...self.entries()].sort((a, b) => b[1] - a[1]).slice(0, 40);
+    console.error(`page_probe: profile ${(total / 1e6).toFixed(2)} s sampled; self time, top 40:`);
+    for (const [k, us] of top) console.error(`  ${(us / 1000).toFixed(0).padStart(7)} ms ${(100 * us / total).toFixed(1).padStart(5)} %  ${k}`);
+  }
   const p = await evaluate(`(() => { const p = window.cocarryProbe; return { frames: p.frames - p.frames0,
-    rendered: p.rendered - p.rendered0, dt: (performance.now() - p.t0) / 1000, lat: p.latencyMs.slice(), err: p.flangeErrM.slice() }; })()`);
+    rendered: p.rendered - p.rendered0, dt: (performance.now() - p.t0) / 1000, lat: p.latencyMs.slice(), tr: p.transportMs.slice(), err: p.flangeErrM.slice(), calls: p.drawCalls }; })()`);
   const lat = p.lat.slice().sort((a, b) => a - b);
+  const tr = p.tr.slice().sort((a, b) => a - b);
   const q = (a, f) => (a.length ? a[Math.min(a.length - 1, Math.floor(f * a.length))] : NaN);
   const result = {
     seconds: Number(p.dt.toFixed(2)), fps: Number((p.frames / p.dt).toFixed(1)), states_drawn: p.rendered,
     latency_ms_p50: Number(q(lat, 0.5).toFixed(2)), latency_ms_p95: Number(q(lat, 0.95).toFixed(2)),
     latency_ms_max: Number((lat[lat.length - 1] ?? NaN).toFixed(2)),
+    // Of the latency: the viewer's receipt to the page's onmessage (the rest is the wait for the next frame).
+    transport_ms_p50: Number(q(tr, 0.5).toFixed(2)), transport_ms_p95: Number(q(tr, 0.95).toFixed(2)), draw_calls: p.calls,
     flange_err_mm_max: Number((1000 * Math.max(...p.err)).toFixed(4)), flange_samples: p.err.length,
     log_controls: args['log-controls'] ? controlsOk : undefined,
   };

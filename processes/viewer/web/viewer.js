@@ -2,6 +2,11 @@
 // cocarry-viewer. Draws the URDF with the state's platform pose and joints, the viewer's SceneUpdate (object,
 // partner, force arrows, GMM ellipses, paths, goal), a panel and live plots. window.cocarryProbe exposes what the
 // browser test measures: frames drawn, bus-to-page latency, rendered flange vs the plant's flange.
+// Per-frame cost: the stream channels (STATE, WRENCH_ESTIMATE, TASK_STATUS at 50-100 Hz) and the scene (50 Hz) are
+// kept as received bytes and decoded once per animation frame, the latest only (nothing between two frames is
+// drawn, so nothing else is decoded); a frame is drawn only when a state, the scene, the camera or the window
+// changed; the scene's objects and materials are reused (scene.js); the panel's DOM is written only when its text
+// changed, at 4 Hz, and the plots at 5 Hz.
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import URDFLoader from 'urdf-loader';
@@ -10,7 +15,8 @@ import { SceneDrawer } from './scene.js';
 
 const WINDOW_S = 20;  // plots show the last 20 s
 const PROBE_MAX = 5000;
-const probe = { frames: 0, frameTimes: [], latencyMs: [], flangeErrM: [], states: 0, rendered: 0, connected: false };
+const probe = { frames: 0, frameTimes: [], latencyMs: [], transportMs: [], flangeErrM: [], states: 0, rendered: 0,
+  connected: false, drawCalls: 0 };
 window.cocarryProbe = probe;
 const push = (a, v) => { a.push(v); if (a.length > PROBE_MAX) a.shift(); };
 
@@ -31,7 +37,7 @@ const sun = new THREE.DirectionalLight(0xffffff, 1.5);
 sun.position.set(2, -3, 5);
 scene.add(sun);
 const FLOOR_Z = -0.35;
-const grid = new THREE.GridHelper(12, 24, 0x99a, 0xccd);
+const grid = new THREE.GridHelper(12, 24, 0x9999aa, 0xccccdd);
 grid.rotateX(Math.PI / 2);
 grid.position.set(1, -1, FLOOR_Z);
 scene.add(grid);
@@ -45,7 +51,8 @@ function resize() {
   camera.aspect = w / Math.max(1, h);
   camera.updateProjectionMatrix();
 }
-window.addEventListener('resize', resize);
+let dirty = true;  // something to draw: a state, the scene, the camera, the window
+window.addEventListener('resize', () => { resize(); dirty = true; });
 resize();
 
 // --- the robot ---
@@ -63,33 +70,39 @@ fetch('robot.urdf').then((r) => r.text()).then((text) => {
   });
   scene.add(robot);
   window.cocarryRobot = robot;
+  dirty = true;
 }).catch((e) => console.error('robot.urdf: ' + e));
 
 // --- state ---
 let paused = false;
-let latestState = null, stateDirty = false, latestStateRecvNs = 0;
-const task = {}, faults = new Map(), health = new Map();
+let latestState = null;
+const faults = new Map(), health = new Map();
 const plotData = { t: [], fz: [], fs: [], v: [] };
 let lastWrench = null, lastStatus = null;
+// The latest undecoded message of each coalesced topic: { bytes, recvNs (the viewer's receipt), arriveMs }.
+const pending = new Map();
+const COALESCED = new Set(['STATE', 'WRENCH_ESTIMATE', 'TASK_STATUS', '/scene']);
+const utf8 = new TextDecoder();
+const decode = (bytes) => JSON.parse(utf8.decode(bytes));
+const followBox = document.getElementById('follow');
 
+const JOINTS = WHEELS.concat(ARM);
+const eePos = new THREE.Vector3(), camOffset = new THREE.Vector3();
 function applyState(s) {
   if (!robot) return false;
-  const names = WHEELS.concat(ARM);
-  for (let i = 0; i < 11; ++i) robot.setJointValue(names[i], s.q[i]);
+  for (let i = 0; i < 11; ++i) robot.setJointValue(JOINTS[i], s.q[i]);
   robot.position.set(s.platform_pose[0], s.platform_pose[1], 0);
   robot.rotation.set(0, 0, s.platform_pose[2]);
   robot.updateMatrixWorld(true);
   const ee = robot.links['end_effector_link'];
   if (ee) {
-    const p = new THREE.Vector3();
-    ee.getWorldPosition(p);
-    const e = Math.hypot(p.x - s.ee_pose_task[0], p.y - s.ee_pose_task[1], p.z - s.ee_pose_task[2]);
-    push(probe.flangeErrM, e);
+    ee.getWorldPosition(eePos);
+    push(probe.flangeErrM, Math.hypot(eePos.x - s.ee_pose_task[0], eePos.y - s.ee_pose_task[1], eePos.z - s.ee_pose_task[2]));
   }
-  if (document.getElementById('follow').checked) {
-    const d = new THREE.Vector3().subVectors(camera.position, controls.target);
+  if (followBox.checked) {
+    camOffset.subVectors(camera.position, controls.target);
     controls.target.set(s.platform_pose[0] + 0.4, s.platform_pose[1], 0);
-    camera.position.copy(controls.target).add(d);
+    camera.position.copy(controls.target).add(camOffset);
   }
   return true;
 }
@@ -102,6 +115,7 @@ function mkPlot(el, series) {
 const forcePlot = mkPlot(document.getElementById('plot-force'),
   [{ label: 'f_z est.', stroke: '#e33' }, { label: 'f_s learned', stroke: '#1a4' }]);
 const speedPlot = mkPlot(document.getElementById('plot-speed'), [{ label: '|v|', stroke: '#36f' }]);
+// One point per drawn state (the plots' resolution is the frame rate, 20-60 Hz: 400-1200 points over 20 s).
 function addPlotPoint(tS) {
   if (plotData.t.length && tS < plotData.t[plotData.t.length - 1]) for (const k in plotData) plotData[k].length = 0;
   plotData.t.push(tS);
@@ -109,12 +123,16 @@ function addPlotPoint(tS) {
   plotData.fs.push(lastStatus ? lastStatus.support_force : null);
   const v = lastStatus ? lastStatus.ee_velocity : null;
   plotData.v.push(v ? Math.hypot(v[0], v[1], v[2]) : null);
-  while (plotData.t.length && plotData.t[0] < tS - WINDOW_S) for (const k in plotData) plotData[k].shift();
 }
 let lastPlotDraw = 0;
 function drawPlots(now) {
   if (now - lastPlotDraw < 200) return;
   lastPlotDraw = now;
+  // The points older than the window go in one splice per draw (not one shift per point).
+  const t = plotData.t;
+  let old = 0;
+  while (old < t.length && t[old] < t[t.length - 1] - WINDOW_S) ++old;
+  if (old) for (const k in plotData) plotData[k].splice(0, old);
   forcePlot.setData([plotData.t, plotData.fz, plotData.fs]);
   speedPlot.setData([plotData.t, plotData.v]);
 }
@@ -123,6 +141,13 @@ function drawPlots(now) {
 const MODES = ['idle', 'admittance', 'track', 'reconfigure', 'reproduce', 'safe stop'];
 const STAGES = ['idle', 'lift', 'carry', 'lower', 'done'];
 let lastPanel = 0;
+const panelHtml = new Map();
+// Writes an element's HTML only when it changed (a write means style, layout and paint of the panel).
+function setHtml(id, html) {
+  if (panelHtml.get(id) === html) return;
+  panelHtml.set(id, html);
+  document.getElementById(id).innerHTML = html;
+}
 function drawPanel(now) {
   if (now - lastPanel < 250) return;
   lastPanel = now;
@@ -142,23 +167,23 @@ function drawPanel(now) {
   }
   const ft = probe.frameTimes;
   if (ft.length > 10) rows.push(['fps', (1000 * (ft.length - 1) / (ft[ft.length - 1] - ft[0])).toFixed(0)]);
-  document.getElementById('task').innerHTML = rows.map(([k, v]) => `<tr><td>${k}</td><td>${v}</td></tr>`).join('');
+  setHtml('task', rows.map(([k, v]) => `<tr><td>${k}</td><td>${v}</td></tr>`).join(''));
   const active = [...faults.values()].filter((f) => f.active);
-  const fe = document.getElementById('faults');
-  fe.className = active.length ? 'fault' : 'ok';
-  fe.textContent = active.length ? active.map((f) => `${f.source}: ${f.reason} (${f.detail})`).join('; ') : 'none';
-  document.getElementById('health').innerHTML = [...health.values()].map((h) => {
+  const esc = (t) => String(t).replace(/&/g, '&amp;').replace(/</g, '&lt;');
+  setHtml('faults', active.length ? `<span class="fault">${active.map((f) => esc(`${f.source}: ${f.reason} (${f.detail})`)).join('; ')}</span>` : 'none');
+  setHtml('health', [...health.values()].map((h) => {
     let rej = 0;
     for (let i = 0; i < h.num_channels; ++i) rej += h.rejected_decode[i] + h.rejected_invalid[i];
     const age = (Date.now() - h.seen) / 1000;
     return `<tr><td>${h.process}</td><td>up ${h.uptime_s.toFixed(0)} s, ${h.num_channels} ch, ` +
       `<span class="${rej ? 'fault' : ''}">${rej} rejected</span>, faults ${h.active_faults}` +
       `${age > 3 ? ' <span class="fault">(silent ' + age.toFixed(0) + ' s)</span>' : ''}</td></tr>`;
-  }).join('');
+  }).join(''));
 }
 
 // --- Foxglove WebSocket client ---
-const WANT = ['STATE', 'WRENCH_ESTIMATE', 'TASK_STATUS', 'FAULT', 'HEALTH', 'GMM_MODEL', '/scene'];
+// What the page draws: the GMM's ellipses and goal come in /scene (the viewer builds them from GMM_MODEL).
+const WANT = ['STATE', 'WRENCH_ESTIMATE', 'TASK_STATUS', 'FAULT', 'HEALTH', '/scene'];
 let ws = null;
 const bySub = new Map();
 function connect() {
@@ -190,33 +215,52 @@ function connect() {
     }
     const dv = new DataView(ev.data);
     if (dv.getUint8(0) !== 1) return;
-    const sub = dv.getUint32(1, true);
-    const tNs = dv.getBigUint64(5, true);
-    const msg = JSON.parse(new TextDecoder().decode(new Uint8Array(ev.data, 13)));
-    onMessage(bySub.get(sub), msg, tNs);
+    const topic = bySub.get(dv.getUint32(1, true));
+    if (paused && topic !== 'HEALTH' && topic !== 'FAULT') return;
+    const bytes = new Uint8Array(ev.data, 13);
+    if (COALESCED.has(topic)) {
+      pending.set(topic, { bytes, recvNs: dv.getBigUint64(5, true), arriveMs: performance.timeOrigin + performance.now() });
+      if (topic === 'STATE') ++probe.states;
+      return;
+    }
+    const m = decode(bytes);
+    if (topic === 'FAULT') faults.set(m.source + '/' + m.code, m);
+    else if (topic === 'HEALTH') { m.seen = Date.now(); health.set(m.process + '/' + m.pid, m); }
   };
 }
 
-function onMessage(topic, m, tNs) {
-  if (paused && topic !== 'HEALTH' && topic !== 'FAULT') return;
-  switch (topic) {
-    case 'STATE':
-      latestState = m; stateDirty = true; latestStateRecvNs = tNs; ++probe.states;
+// Decodes the latest message of each coalesced topic (once per frame); true when there is something new to draw.
+function takePending() {
+  let changed = false;
+  const w = pending.get('WRENCH_ESTIMATE'), st = pending.get('TASK_STATUS'), sc = pending.get('/scene');
+  if (w) lastWrench = decode(w.bytes);
+  if (st) lastStatus = decode(st.bytes);
+  if (sc) { drawer.update(decode(sc.bytes)); changed = true; }
+  const s = pending.get('STATE');
+  pending.clear();
+  if (s) {
+    const m = decode(s.bytes);
+    if (applyState(m)) {
+      latestState = m;
       addPlotPoint(m.utime / 1e6);
-      break;
-    case 'WRENCH_ESTIMATE': lastWrench = m; break;
-    case 'TASK_STATUS': lastStatus = m; break;
-    case 'FAULT': faults.set(m.source + '/' + m.code, m); break;
-    case 'HEALTH': m.seen = Date.now(); health.set(m.process + '/' + m.pid, m); break;
-    case '/scene': drawer.update(m); break;
-    default: break;
+      // Bus-to-page: the viewer's receipt (wall clock, in the message frame) to the frame that shows it; of which
+      // transport: the receipt to the page's onmessage.
+      push(probe.latencyMs, performance.timeOrigin + performance.now() - Number(s.recvNs) / 1e6);
+      push(probe.transportMs, s.arriveMs - Number(s.recvNs) / 1e6);
+      ++probe.rendered;
+      changed = true;
+    } else {
+      pending.set('STATE', s);  // the robot model is not loaded yet: keep it for the next frame
+    }
   }
+  return changed;
 }
 connect();
 
 // --- pause, log controls ---
 document.getElementById('pause').onclick = (e) => {
   paused = !paused;
+  pending.clear();
   e.target.textContent = paused ? 'resume view' : 'pause view';
 };
 let log = null;
@@ -247,17 +291,15 @@ window.cocarryPlayback = playback;
 // --- the frame loop ---
 function frame(now) {
   requestAnimationFrame(frame);
-  if (stateDirty && latestState && applyState(latestState)) {
-    stateDirty = false;
-    // Bus-to-page: the viewer's receipt (wall clock, in the message frame) to the frame that shows it.
-    const nowMs = performance.timeOrigin + performance.now();
-    push(probe.latencyMs, nowMs - Number(latestStateRecvNs) / 1e6);
-    ++probe.rendered;
+  if (takePending()) dirty = true;
+  if (controls.update()) dirty = true;
+  if (dirty) {
+    dirty = false;
+    renderer.render(scene, camera);
+    probe.drawCalls = renderer.info.render.calls;
+    ++probe.frames;
+    push(probe.frameTimes, now);
   }
-  controls.update();
-  renderer.render(scene, camera);
-  ++probe.frames;
-  push(probe.frameTimes, now);
   drawPanel(now);
   drawPlots(now);
 }
