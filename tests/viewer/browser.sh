@@ -31,14 +31,9 @@ system() {
   start controller "$BIN/cocarry-controller" --mode admittance
 }
 
-# The issue's frame rate (>= 20 fps) and latency (p95 <= 100 ms) are NOT MET by headless Chromium's software
-# renderer (SwiftShader) on the 2-core test machine beside a real-time plant, observer and controller: measured
-# 8.7-12.1 fps live and 13.2-19.8 fps from a log, p95 97-169 ms (docs/viewer.md, "Tests"); a smaller window did
-# not help (not pixel-bound). Until the page's per-frame cost is found, they are printed, not asserted
-# (COCARRY_VIEWER_ASSERT_RATE=1 asserts them); everything else (flange within 5 mm of the plant's, states drawn, the
-# log controls, the screenshot) is asserted.
-RATE=--rate-report-only
-[[ "${COCARRY_VIEWER_ASSERT_RATE:-0}" == 1 ]] && RATE=
+# Every check is asserted, the frame rate and the latency too: measured over the probe's window (8 s live, 6 s from
+# the log) after the page has drawn its first states, as the issue states them (>= 20 frames/s, p95 <= 100 ms).
+# COCARRY_VIEWER_PROBE_ARGS adds page_probe.js options (e.g. --profile FILE, --trace FILE) to look at a run.
 
 if [[ $MODE == live ]]; then
   note "plant (real time, demonstration with 1 kg) + observer + controller + viewer"
@@ -46,7 +41,7 @@ if [[ $MODE == live ]]; then
   start viewer "$BIN/cocarry-viewer" --port $PORT
   wait_http || fail "the viewer does not answer on port $PORT"
   sleep 3  # into the lift
-  node "$HERE/page_probe.js" --url "http://127.0.0.1:$PORT/" --seconds 8 $RATE ${COCARRY_VIEWER_PROBE_ARGS:-} --screenshot "$ART/viewer_live.png" \
+  node "$HERE/page_probe.js" --url "http://127.0.0.1:$PORT/" --seconds 8 ${COCARRY_VIEWER_PROBE_ARGS:-} --screenshot "$ART/viewer_live.png" \
     | tee "$WORK/probe.json"
   rc=${PIPESTATUS[0]}
 else
@@ -61,7 +56,7 @@ else
   [[ -s "$WORK/run.lcmlog" ]] || fail "no log recorded"
   start viewer "$BIN/cocarry-viewer" --port $PORT --log "$WORK/run.lcmlog"
   wait_http || fail "the viewer (--log) does not answer on port $PORT"
-  node "$HERE/page_probe.js" --url "http://127.0.0.1:$PORT/" --seconds 6 $RATE ${COCARRY_VIEWER_PROBE_ARGS:-} --log-controls \
+  node "$HERE/page_probe.js" --url "http://127.0.0.1:$PORT/" --seconds 6 ${COCARRY_VIEWER_PROBE_ARGS:-} --log-controls \
     --screenshot "$ART/viewer_log.png" | tee "$WORK/probe.json"
   rc=${PIPESTATUS[0]}
 fi

@@ -33,6 +33,23 @@ function getJson(url) {
   });
 }
 
+// The pids of a process and all its descendants (from /proc).
+function chromiumPids(root) {
+  const children = new Map();
+  for (const d of fs.readdirSync('/proc')) {
+    if (!/^\d+$/.test(d)) continue;
+    try {
+      const st = fs.readFileSync(`/proc/${d}/stat`, 'utf8');
+      const ppid = Number(st.slice(st.lastIndexOf(')') + 2).split(' ')[1]);
+      if (!children.has(ppid)) children.set(ppid, []);
+      children.get(ppid).push(Number(d));
+    } catch (e) { /* gone */ }
+  }
+  const out = [], todo = [root];
+  while (todo.length) { const p = todo.pop(); out.push(p); todo.push(...(children.get(p) || [])); }
+  return out;
+}
+
 async function main() {
   const profile = fs.mkdtempSync(path.join(os.tmpdir(), 'cocarry-chromium-'));
   // At a higher priority when root (as the pipeline's logger): the test measures the page's frame rate and
@@ -49,7 +66,21 @@ async function main() {
     '--disable-background-timer-throttling', '--disable-renderer-backgrounding', '--disable-backgrounding-occluded-windows',
     `--window-size=${args.width},${args.height}`, `--user-data-dir=${profile}`, '--remote-debugging-port=0',
     '--remote-debugging-address=127.0.0.1', 'about:blank'], { stdio: ['ignore', 'ignore', 'pipe'] });
+  // Chromium sets its own threads' priorities (its renderer's main thread, SwiftShader's workers at nice 0), which
+  // undoes the nice above for exactly the threads that draw: every second, each of its threads is set to it again.
+  let renice = null;
+  if (niceArgs.length > 1) {
+    const setAll = () => {
+      for (const pid of chromiumPids(chrome.pid)) {
+        let tids = [];
+        try { tids = fs.readdirSync(`/proc/${pid}/task`); } catch (e) { continue; }
+        for (const tid of tids) try { os.setPriority(Number(tid), -10); } catch (e) { /* gone */ }
+      }
+    };
+    renice = setInterval(setAll, 1000);
+  }
   const cleanup = () => {
+    if (renice) clearInterval(renice);
     try { chrome.kill('SIGKILL'); } catch (e) { /* gone */ }
     // Chromium's children may still be writing the profile: best effort, /tmp is cleaned anyway.
     try { fs.rmSync(profile, { recursive: true, force: true, maxRetries: 5 }); } catch (e) { /* left in /tmp */ }

@@ -289,16 +289,25 @@ setInterval(() => { if (log && log.mode === 'log') playback(); }, 500);
 window.cocarryPlayback = playback;
 
 // --- the frame loop ---
+// At most MAX_FPS frames/s (?max_fps=N, 0: every animation frame): with software rendering a frame costs 10-15 ms
+// of CPU in the browser, so drawing at the display's 60 Hz took most of a core from the processes on the bus.
+// Half a display interval of slack keeps every other 60 Hz tick for 30 fps.
+const MAX_FPS = Number(new URLSearchParams(location.search).get('max_fps') ?? 30);
+const MIN_FRAME_MS = MAX_FPS > 0 ? 1000 / MAX_FPS - 1000 / 120 : 0;
+let lastFrame = -Infinity;
 function frame(now) {
   requestAnimationFrame(frame);
-  if (takePending()) dirty = true;
-  if (controls.update()) dirty = true;
-  if (dirty) {
-    dirty = false;
-    renderer.render(scene, camera);
-    probe.drawCalls = renderer.info.render.calls;
-    ++probe.frames;
-    push(probe.frameTimes, now);
+  if (now - lastFrame >= MIN_FRAME_MS) {
+    if (takePending()) dirty = true;
+    if (controls.update()) dirty = true;
+    if (dirty) {
+      dirty = false;
+      lastFrame = now;
+      renderer.render(scene, camera);
+      probe.drawCalls = renderer.info.render.calls;
+      ++probe.frames;
+      push(probe.frameTimes, now);
+    }
   }
   drawPanel(now);
   drawPlots(now);
