@@ -129,13 +129,19 @@ WebServer::WebServer(Hub& hub, WebServerOptions opt) : impl_(std::make_unique<Im
   const std::string ports = o.host + ":" + std::to_string(o.port);
   const std::string threads = std::to_string(o.threads);
   const std::string timeout = std::to_string(o.write_timeout_ms);
-  const char* options[] = {"listening_ports", ports.c_str(), "document_root", o.web_root.c_str(), "num_threads",
-                           threads.c_str(), "request_timeout_ms", timeout.c_str(), "enable_directory_listing", "no",
-                           "enable_keep_alive", "no",
-                           // civetweb writes a WebSocket frame as two send()s (header, then payload): with Nagle's
-                           // algorithm the payload waited for the ACK of the header, which the receiver delays
-                           // (40 ms on Linux), and the page saw states 40-60 ms late (p50, live).
-                           "tcp_nodelay", "1", nullptr};
+  const char* options[] = {"listening_ports",
+                           ports.c_str(),
+                           "document_root",
+                           o.web_root.c_str(),
+                           "num_threads",
+                           threads.c_str(),
+                           "request_timeout_ms",
+                           timeout.c_str(),
+                           "enable_directory_listing",
+                           "no",
+                           "enable_keep_alive",
+                           "no",
+                           nullptr};
   mg_callbacks cb;
   std::memset(&cb, 0, sizeof cb);
   cb.log_message = logMessage;
