@@ -22,7 +22,9 @@ const push = (a, v) => { a.push(v); if (a.length > PROBE_MAX) a.shift(); };
 
 // --- three.js scene, z up (the task frame) ---
 const view = document.getElementById('view');
-const renderer = new THREE.WebGLRenderer({ antialias: false, preserveDrawingBuffer: true });
+// No preserveDrawingBuffer: the browser may swap the canvas's buffers instead of copying them at every frame
+// (with software rendering 1-3 ms of the browser's CPU per frame); a screenshot (DevTools) takes the composited page.
+const renderer = new THREE.WebGLRenderer({ antialias: false });
 renderer.setPixelRatio(1);
 view.appendChild(renderer.domElement);
 const scene = new THREE.Scene();
