@@ -57,8 +57,8 @@ async function main() {
   const niceArgs = process.getuid && process.getuid() === 0 ? ['-n', '-10', args.chromium] : [args.chromium];
   // No GPU here: WebGL runs on SwiftShader (ANGLE's software GL), and the page is composited by Skia's software
   // compositor (--disable-gpu-compositing, the classic headless mode's default) instead of through SwiftShader too.
-  // Compositing a 1100x700 frame through SwiftShader took 20-25 ms of CPU per frame (its worker threads), software
-  // compositing 4 ms (docs/viewer.md, "Frame rate"); --gpu-compositing restores the GPU path to compare.
+  // Compositing a 1100x700 frame through SwiftShader took 21-29 ms of CPU per frame (its worker threads), software
+  // compositing 4 ms (docs/viewer.md, "Frame rate and latency"); --gpu-compositing restores the GPU path to compare.
   const chrome = spawn('nice', [...niceArgs,
     '--headless=new', '--no-sandbox', '--disable-dev-shm-usage', '--no-first-run', '--no-default-browser-check',
     '--mute-audio', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist',
