@@ -55,6 +55,9 @@ function resize() {
 }
 let dirty = true;  // something to draw: a state, the scene, the camera, the window
 window.addEventListener('resize', () => { resize(); dirty = true; });
+// OrbitControls move the camera from their pointer and wheel handlers (and say so with 'change'), not only in
+// update(): a paused view is drawn again when it is orbited.
+controls.addEventListener('change', () => { dirty = true; });
 resize();
 
 // --- the robot ---
