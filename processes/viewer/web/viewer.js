@@ -128,11 +128,13 @@ function addPlotPoint(tS) {
   plotData.fs.push(lastStatus ? lastStatus.support_force : null);
   const v = lastStatus ? lastStatus.ee_velocity : null;
   plotData.v.push(v ? Math.hypot(v[0], v[1], v[2]) : null);
+  plotsStale = true;
 }
-let lastPlotDraw = 0;
+let lastPlotDraw = 0, plotsStale = false;
 function drawPlots(now) {
-  if (now - lastPlotDraw < 200) return;
+  if (!plotsStale || now - lastPlotDraw < 200) return;  // redrawn only with new points, at most at 5 Hz
   lastPlotDraw = now;
+  plotsStale = false;
   // The points older than the window go in one splice per draw (not one shift per point).
   const t = plotData.t;
   let old = 0;
