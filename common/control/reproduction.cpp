@@ -26,15 +26,17 @@ const char* partnerEventName(int event) {
   }
 }
 
-PhaseEstimator::PhaseEstimator(double force_ref, double rate_max, double tau, double dt)
-    : force_ref_(force_ref), rate_max_(rate_max), alpha_(1.0 - std::exp(-dt / tau)) {
-  if (!(force_ref > 0) || !(rate_max >= 1) || !(tau > 0) || !(dt > 0) || !std::isfinite(force_ref + rate_max + tau))
-    throw InputError("phase estimator: force_ref > 0, rate_max >= 1, tau > 0 and dt > 0 required");
+PhaseEstimator::PhaseEstimator(double force_ref, double rate_max, double tau, double dt, double ti)
+    : force_ref_(force_ref), rate_max_(rate_max), alpha_(1.0 - std::exp(-dt / tau)), dt_(dt), ti_(ti) {
+  if (!(force_ref > 0) || !(rate_max >= 1) || !(tau > 0) || !(dt > 0) || !(ti >= 0) ||
+      !std::isfinite(force_ref + rate_max + tau + ti))
+    throw InputError("phase estimator: force_ref > 0, rate_max >= 1, tau > 0, dt > 0 and ti >= 0 required");
 }
 
 double PhaseEstimator::update(double f_along) {
   if (!std::isfinite(f_along)) f_along = 0;
-  const double target = std::clamp(1.0 + f_along / force_ref_, 0.0, rate_max_);
+  if (ti_ > 0) base_ = std::clamp(base_ + dt_ * f_along / (force_ref_ * ti_), 0.0, rate_max_);
+  const double target = std::clamp(base_ + f_along / force_ref_, 0.0, rate_max_);
   rate_ += alpha_ * (target - rate_);
   return rate_;
 }
@@ -104,6 +106,7 @@ void ReproductionParams::validate() const {
   };
   pos(follow_force_ref, "follow_force_ref");
   pos(follow_tau, "follow_tau");
+  if (!(follow_ti >= 0) || !std::isfinite(follow_ti)) throw InputError("reproduction follow_ti must be >= 0 [s]");
   if (!(follow_rate_max >= 1) || !std::isfinite(follow_rate_max))
     throw InputError("reproduction follow_rate_max must be >= 1");
   pos(stop_rate, "stop_rate");
@@ -165,7 +168,7 @@ ReproductionPolicy::ReproductionPolicy(const StageModels& models, const Reproduc
     requireShape(*models_.lower, 1, 1, true, "lower");
     lower_force_.emplace(*models_.lower);
   }
-  if (p_.follow) phase_.emplace(p_.follow_force_ref, p_.follow_rate_max, p_.follow_tau, kControlDt);
+  if (p_.follow) phase_.emplace(p_.follow_force_ref, p_.follow_rate_max, p_.follow_tau, kControlDt, p_.follow_ti);
   if (p_.monitor && models_.complete()) {
     scorer_.emplace(*models_.lift, *models_.carry, *models_.lower, p_.scorer);
     monitor_.emplace(p_, kControlDt);

@@ -58,6 +58,7 @@ struct ReproductionParams {
   double follow_force_ref = 10.0;  ///< force along the path that doubles (or stops) the carry's pace [N]
   double follow_rate_max = 2.0;    ///< pace bound relative to the demonstrations [-]
   double follow_tau = 0.1;         ///< pace estimate's time constant [s]
+  double follow_ti = 0.0;          ///< integral time of the pace law [s]; 0: proportional only
   // Detection and reactions.
   bool monitor = false;  ///< score, classify and react (calibrated models); off until measured end to end
   learning::HysteresisParams hysteresis;
@@ -100,16 +101,23 @@ struct ReproductionParams {
 /// The carry's pace from the interaction force: rate -> clamp(1 + f_along / force_ref, 0, rate_max), first-order
 /// with time constant tau; f_along is the measured force along the learned direction (the partner pulling ahead
 /// > 0, holding back < 0).
+/// With an integral time ti > 0 the pace also integrates the force (a PI law on the interaction force):
+///   base <- clamp(base + dt f_along / (force_ref ti), 0, rate_max),   target = clamp(base + f_along / force_ref, ...)
+/// so a partner who keeps their own pace is matched with no steady force (the proportional law alone keeps
+/// force_ref (1 - pace) on them), and one who stops and holds back brings the pace to zero.
 class PhaseEstimator {
  public:
-  PhaseEstimator(double force_ref, double rate_max, double tau, double dt);
+  PhaseEstimator(double force_ref, double rate_max, double tau, double dt, double ti = 0.0);
   double update(double f_along);
   double rate() const { return rate_; }
-  void reset(double rate = 1.0) { rate_ = rate; }
+  void reset(double rate = 1.0) {
+    rate_ = rate;
+    base_ = rate;
+  }
 
  private:
-  double force_ref_, rate_max_, alpha_;
-  double rate_ = 1.0;
+  double force_ref_, rate_max_, alpha_, dt_, ti_;
+  double rate_ = 1.0, base_ = 1.0;
 };
 
 /// Partner events (task_status_t EVENT_*), named by partnerEventName.
