@@ -65,6 +65,20 @@ void BM_FkAndArmJacobian(benchmark::State& st) {
 }
 BENCHMARK(BM_FkAndArmJacobian);
 
+// The fast path (ArmKinematics::flangePoseAndJacobian): flange pose and Jacobian only, no link poses.
+void BM_FkAndArmJacobianFast(benchmark::State& st) {
+  const ArmKinematics arm(model());
+  Eigen::Isometry3d f;
+  Matrix6x7d j;
+  size_t i = 0;
+  for (auto _ : st) {
+    arm.flangePoseAndJacobian(configs()[i++ & 255], f, j);
+    benchmark::DoNotOptimize(j.data());
+    benchmark::DoNotOptimize(f.data());
+  }
+}
+BENCHMARK(BM_FkAndArmJacobianFast);
+
 void BM_GravityTorques(benchmark::State& st) {
   const ArmKinematics arm(model());
   const GravityOptions opt{true, 1.0, 9.81};

@@ -6,27 +6,47 @@
 
 namespace cocarry {
 namespace {
-inline Eigen::Matrix3d skew(const Eigen::Vector3d& k) {
-  Eigen::Matrix3d m;
-  m << 0, -k.z(), k.y(), k.z(), 0, -k.x(), -k.y(), k.x(), 0;
-  return m;
+// A rotation A with A e_z = k (k unit): the identity for k = +z exactly, otherwise the shortest rotation taking z to
+// k (a half turn about x for k = -z).
+Eigen::Matrix3d axisFrame(const Eigen::Vector3d& k) {
+  if (k == Eigen::Vector3d::UnitZ()) return Eigen::Matrix3d::Identity();
+  if (k.z() < -1.0 + 1e-12) return Eigen::Vector3d(1, -1, -1).asDiagonal();
+  return Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), k.normalized()).toRotationMatrix();
+}
+
+// One joint in axis frames: p += G d; G = (G C) Rz(q) (given sin, cos).
+inline void advance(Eigen::Matrix3d& g, Eigen::Vector3d& p, const Eigen::Matrix3d& c, const Eigen::Vector3d& d,
+                    double sn, double cs) {
+  p.noalias() += g * d;
+  const Eigen::Matrix3d m = g * c;
+  g.col(0) = cs * m.col(0) + sn * m.col(1);
+  g.col(1) = cs * m.col(1) - sn * m.col(0);
+  g.col(2) = m.col(2);
+}
+
+inline void setPose(Eigen::Isometry3d& t, const Eigen::Matrix3d& r, const Eigen::Vector3d& p) {
+  auto& m = t.matrix();
+  m.topLeftCorner<3, 3>() = r;
+  m.topRightCorner<3, 1>() = p;
+  m.row(3) << 0, 0, 0, 1;
 }
 }  // namespace
 
 ArmKinematics::ArmKinematics(const RobotModel& model) : model_(model) {
+  Eigen::Matrix3d prev_a = Eigen::Matrix3d::Identity();
   for (int i = 0; i < kNumArmJoints; ++i) {
     const Eigen::Matrix3d ro = model_.joints[i].origin.linear();
-    const Eigen::Matrix3d k = skew(model_.joints[i].axis);
-    b0_[i] = ro;
-    b1_[i] = ro * k;
-    b2_[i] = ro * k * k;
-    origin_pos_[i] = model_.joints[i].origin.translation();
-    parent_axis_[i] = ro * model_.joints[i].axis;
+    const Eigen::Matrix3d a = axisFrame(model_.joints[i].axis);
+    c_[i] = prev_a.transpose() * ro * a;
+    d_[i] = prev_a.transpose() * model_.joints[i].origin.translation();
+    a_t_[i] = a.transpose();
+    a_identity_[i] = a == Eigen::Matrix3d::Identity();
+    prev_a = a;
   }
-  flange_rot_ = model_.last_link_to_flange.linear();
-  flange_pos_ = model_.last_link_to_flange.translation();
-  tool_rot_ = model_.last_link_to_tool.linear();
-  tool_pos_ = model_.last_link_to_tool.translation();
+  flange_rot_ = prev_a.transpose() * model_.last_link_to_flange.linear();
+  flange_pos_ = prev_a.transpose() * model_.last_link_to_flange.translation();
+  tool_rot_ = prev_a.transpose() * model_.last_link_to_tool.linear();
+  tool_pos_ = prev_a.transpose() * model_.last_link_to_tool.translation();
   double m = 0;
   Eigen::Vector3d first = Eigen::Vector3d::Zero();
   for (const auto& b : model_.tool_bodies) {
@@ -38,30 +58,38 @@ ArmKinematics::ArmKinematics(const RobotModel& model) : model_(model) {
 }
 
 void ArmKinematics::forward(const Vector7d& q, ArmState& s) const {
-  Eigen::Matrix3d r = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d g = Eigen::Matrix3d::Identity();
   Eigen::Vector3d p = Eigen::Vector3d::Zero();
   double sn[kNumArmJoints], cs[kNumArmJoints];
   for (int i = 0; i < kNumArmJoints; ++i) fastSinCos(q[i], sn[i], cs[i]);  // independent: they overlap
   for (int i = 0; i < kNumArmJoints; ++i) {
-    const double vc = 1.0 - cs[i];
-    p += r * origin_pos_[i];
+    advance(g, p, c_[i], d_[i], sn[i], cs[i]);
     s.joint_pos[i] = p;
-    s.joint_axis[i] = r * parent_axis_[i];
-    const Eigen::Matrix3d local = b0_[i] + sn[i] * b1_[i] + vc * b2_[i];
-    r = (r * local).eval();
-    auto& m = s.link_pose[i].matrix();
-    m.topLeftCorner<3, 3>() = r;
-    m.topRightCorner<3, 1>() = p;
-    m.row(3) << 0, 0, 0, 1;
+    s.joint_axis[i] = g.col(2);
+    if (a_identity_[i]) {
+      setPose(s.link_pose[i], g, p);
+    } else {
+      setPose(s.link_pose[i], g * a_t_[i], p);
+    }
   }
-  auto& f = s.flange.matrix();
-  f.topLeftCorner<3, 3>() = r * flange_rot_;
-  f.topRightCorner<3, 1>() = r * flange_pos_ + p;
-  f.row(3) << 0, 0, 0, 1;
-  auto& t = s.tool.matrix();
-  t.topLeftCorner<3, 3>() = r * tool_rot_;
-  t.topRightCorner<3, 1>() = r * tool_pos_ + p;
-  t.row(3) << 0, 0, 0, 1;
+  setPose(s.flange, g * flange_rot_, g * flange_pos_ + p);
+  setPose(s.tool, g * tool_rot_, g * tool_pos_ + p);
+}
+
+void ArmKinematics::flangePoseAndJacobian(const Vector7d& q, Eigen::Isometry3d& flange, Matrix6x7d& j) const {
+  Eigen::Matrix3d g = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  double sn[kNumArmJoints], cs[kNumArmJoints];
+  for (int i = 0; i < kNumArmJoints; ++i) fastSinCos(q[i], sn[i], cs[i]);
+  Eigen::Matrix<double, 3, kNumArmJoints> pos;
+  for (int i = 0; i < kNumArmJoints; ++i) {
+    advance(g, p, c_[i], d_[i], sn[i], cs[i]);
+    pos.col(i) = p;
+    j.block<3, 1>(3, i) = g.col(2);
+  }
+  const Eigen::Vector3d pf = g * flange_pos_ + p;
+  setPose(flange, g * flange_rot_, pf);
+  for (int i = 0; i < kNumArmJoints; ++i) j.block<3, 1>(0, i) = j.block<3, 1>(3, i).cross(pf - pos.col(i));
 }
 
 Eigen::Isometry3d ArmKinematics::flangePose(const Vector7d& q) const {

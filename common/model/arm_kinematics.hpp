@@ -1,8 +1,10 @@
 #pragma once
 // Forward kinematics, geometric Jacobian and gravity torques of the 7-DOF arm, in the arm-base frame.
 // Built once from a RobotModel (the URDF); evaluations allocate nothing. At construction every joint's fixed
-// transform is folded into fixed-size 3x3 factors (origin * Rodrigues terms), so one joint of FK is a sincos, one
-// 3x3 combination and one 3x3 product.
+// transform is folded into fixed-size factors in "axis frames" (each link frame turned so that its joint axis is z:
+// G_i = R_i A_i with A_i e_z = k_i), so that one joint of FK is G_i = (G_{i-1} C_i) Rz(q_i): one 3x3 product and a
+// rotation of two columns; the joint axis in the base frame is then G_i's third column. For the URDF's z-axis joints
+// A_i = I and G_i is the link frame itself.
 #include "cocarry/model/robot_model.hpp"
 #include "cocarry/util/limits.hpp"
 
@@ -31,6 +33,10 @@ class ArmKinematics {
   Eigen::Isometry3d flangePose(const Vector7d& q) const;
   /// Geometric Jacobian of the flange (rows: linear then angular velocity, arm-base frame).
   Matrix6x7d flangeJacobian(const ArmState& s) const;
+  /// Fast path of forward() + flangeJacobian(): the flange pose and its geometric Jacobian from one pass that keeps
+  /// only what they need (no link poses, no tool frame). Equal to the full path to rounding (test:
+  /// ArmKinematics.FastFlangeJacobianEqualsTheFullPathAndTheUrdfChain).
+  void flangePoseAndJacobian(const Vector7d& q, Eigen::Isometry3d& flange, Matrix6x7d& j) const;
   /// Geometric Jacobian of a point given in the arm-base frame.
   Matrix6x7d pointJacobian(const ArmState& s, const Eigen::Vector3d& point) const;
   /// Joint torques the motors must supply to hold the arm still against gravity [N m].
@@ -44,11 +50,14 @@ class ArmKinematics {
 
  private:
   RobotModel model_;
-  // Joint i's transform from its parent link at angle q: rotation R_o Rot(k, q) = B0 + sin q B1 + (1 - cos q) B2
-  // with B0 = R_o, B1 = R_o [k]x, B2 = R_o [k]x^2 (Rodrigues), translation origin_pos_; axis in the parent frame R_o k.
-  std::array<Eigen::Matrix3d, kNumArmJoints> b0_, b1_, b2_;
-  std::array<Eigen::Vector3d, kNumArmJoints> origin_pos_;
-  std::array<Eigen::Vector3d, kNumArmJoints> parent_axis_;
+  // Joint i in axis frames (A_{-1} = I): G_i = G_{i-1} C_i Rz(q_i) with C_i = A_{i-1}^T R_o,i A_i, and the joint
+  // origin p_i = p_{i-1} + G_{i-1} d_i with d_i = A_{i-1}^T o_i. The link rotation is R_i = G_i A_i^T (A_i = I for a
+  // joint whose axis is +z, the URDF's case: then no product).
+  std::array<Eigen::Matrix3d, kNumArmJoints> c_;
+  std::array<Eigen::Vector3d, kNumArmJoints> d_;
+  std::array<Eigen::Matrix3d, kNumArmJoints> a_t_;  // A_i^T
+  std::array<bool, kNumArmJoints> a_identity_{};
+  // Flange and tool in the last axis frame: R = G_6 A_6^T R_x, p = p_6 + G_6 A_6^T o_x.
   Eigen::Matrix3d flange_rot_, tool_rot_;
   Eigen::Vector3d flange_pos_, tool_pos_;
   PointMass tool_lumped_;  // tool bodies lumped in the last link's frame

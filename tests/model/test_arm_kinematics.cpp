@@ -114,3 +114,62 @@ TEST(FastSinCos, AgreesWithLibmToAFewUlp) {
     EXPECT_NEAR(c, std::cos(x), 4 * std::numeric_limits<double>::epsilon()) << x;
   }
 }
+
+namespace {
+// The URDF chain composed directly, as the URDF states it: T_i = T_{i-1} origin_i Rot(axis_i, q_i); the flange is
+// T_6 last_link_to_flange; Jacobian columns (z_i x (p_f - p_i), z_i) with z_i, p_i the joint axes and origins.
+void urdfChain(const RobotModel& m, const Vector7d& q, Eigen::Isometry3d& flange, Matrix6x7d& j) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  std::array<Eigen::Vector3d, kNumArmJoints> z, p;
+  for (int i = 0; i < kNumArmJoints; ++i) {
+    t = t * m.joints[i].origin;
+    p[i] = t.translation();
+    z[i] = t.linear() * m.joints[i].axis;
+    t = t * Eigen::AngleAxisd(q[i], m.joints[i].axis);
+  }
+  flange = t * m.last_link_to_flange;
+  for (int i = 0; i < kNumArmJoints; ++i) {
+    j.block<3, 1>(0, i) = z[i].cross(flange.translation() - p[i]);
+    j.block<3, 1>(3, i) = z[i];
+  }
+}
+}  // namespace
+
+TEST(ArmKinematics, FastFlangeJacobianEqualsTheFullPathAndTheUrdfChain) {
+  // Both paths and the direct chain are the same products in a different order: every entry is O(1) m or O(1), the
+  // chain has 7 joints of a few products each, so the rounding differences are ~100 eps ~ 2e-14; 1e-12 bounds them.
+  // The second model turns some joint axes off z (y, -z, oblique) to exercise the general axis frames A_i != I.
+  RobotModel turned = test::model();
+  turned.joints[1].axis = Eigen::Vector3d::UnitY();
+  turned.joints[3].axis = -Eigen::Vector3d::UnitZ();
+  turned.joints[4].axis = Eigen::Vector3d(0.3, -0.5, 0.8).normalized();
+  turned.joints[6].axis = -Eigen::Vector3d::UnitX();
+  for (const RobotModel* m : std::vector<const RobotModel*>{&test::model(), &turned}) {
+    const ArmKinematics arm(*m);
+    std::mt19937_64 rng(17);
+    for (int trial = 0; trial < 500; ++trial) {
+      const Vector7d q = test::randomArm(rng);
+      Eigen::Isometry3d fast_flange, urdf_flange;
+      Matrix6x7d fast_j, urdf_j;
+      arm.flangePoseAndJacobian(q, fast_flange, fast_j);
+      ArmState s;
+      arm.forward(q, s);
+      const Matrix6x7d full_j = arm.flangeJacobian(s);
+      urdfChain(*m, q, urdf_flange, urdf_j);
+      ASSERT_LT((fast_flange.matrix() - s.flange.matrix()).cwiseAbs().maxCoeff(), 1e-12) << "trial " << trial;
+      ASSERT_LT((fast_j - full_j).cwiseAbs().maxCoeff(), 1e-12) << "trial " << trial;
+      ASSERT_LT((fast_flange.matrix() - urdf_flange.matrix()).cwiseAbs().maxCoeff(), 1e-12) << "trial " << trial;
+      ASSERT_LT((fast_j - urdf_j).cwiseAbs().maxCoeff(), 1e-12) << "trial " << trial;
+      // The full path's link frames, joint origins and axes are the URDF chain's too.
+      Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+      for (int i = 0; i < kNumArmJoints; ++i) {
+        t = t * m->joints[i].origin;
+        ASSERT_LT((s.joint_pos[i] - t.translation()).cwiseAbs().maxCoeff(), 1e-12) << "trial " << trial;
+        ASSERT_LT((s.joint_axis[i] - t.linear() * m->joints[i].axis).cwiseAbs().maxCoeff(), 1e-12);
+        t = t * Eigen::AngleAxisd(q[i], m->joints[i].axis);
+        ASSERT_LT((s.link_pose[i].matrix() - t.matrix()).cwiseAbs().maxCoeff(), 1e-12) << "trial " << trial;
+      }
+      ASSERT_LT((s.tool.matrix() - (t * m->last_link_to_tool).matrix()).cwiseAbs().maxCoeff(), 1e-12);
+    }
+  }
+}
