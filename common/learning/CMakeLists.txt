@@ -21,5 +21,8 @@ target_link_libraries(cocarry_learning
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json cocarry_util Threads::Threads
   PRIVATE cocarry_warnings)
 # -fopenmp-simd: honour `#pragma omp simd` on the E-step row loops (no OpenMP runtime involved).
-target_compile_options(cocarry_learning PRIVATE -fopenmp-simd $<$<CONFIG:Release>:-O3>)
+# -fno-trapping-math: lets the vectoriser turn the selects of the E-step's exp and k-means' nearest-centre kernels into
+# blends (with trapping math GCC keeps a branch for a compare that could raise an FP exception). No value changes:
+# nothing here reads FP exception flags.
+target_compile_options(cocarry_learning PRIVATE -fopenmp-simd -fno-trapping-math $<$<CONFIG:Release>:-O3>)
 set_target_properties(cocarry_learning PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -42,32 +42,30 @@ void applyBlocks(const std::vector<int>& blocks, Eigen::MatrixXd& cov) {
   }
 }
 
-// M-step from statistics; reg (D) is added to every covariance diagonal; `blocks` as
-// GmmFitOptions::covariance_blocks. Returns N_k.
-Eigen::VectorXd mStep(const Stats& st, Eigen::Index n, const Eigen::VectorXd& reg, Params& out,
-                      const std::vector<int>& blocks = {}) {
+// M-step from statistics into `out` (storage reused: no allocation once sized); reg (D) is added to every
+// covariance diagonal; `blocks` as GmmFitOptions::covariance_blocks. N_k (plus 10 eps) into nk.
+void mStep(const Stats& st, Eigen::Index n, const Eigen::VectorXd& reg, Params& out, Eigen::VectorXd& nk,
+           const std::vector<int>& blocks = {}) {
   const Eigen::Index k = st.nk.size();
   const Eigen::Index d = st.s1.rows();
-  const Eigen::VectorXd nk = st.nk.array() + 10.0 * std::numeric_limits<double>::epsilon();
+  nk = st.nk.array() + 10.0 * std::numeric_limits<double>::epsilon();
   out.priors = nk / static_cast<double>(n);
   out.priors /= out.priors.sum();
   out.means.resize(d, k);
   out.covs.resize(static_cast<size_t>(k));
   for (Eigen::Index c = 0; c < k; ++c) {
-    const Eigen::VectorXd mu = st.s1.col(c) / nk(c);
-    out.means.col(c) = mu;
-    Eigen::MatrixXd cov(d, d);
+    out.means.col(c) = st.s1.col(c) / nk(c);
+    Eigen::MatrixXd& cov = out.covs[static_cast<size_t>(c)];
+    cov.resize(d, d);
     Eigen::Index q = 0;
     for (Eigen::Index j = 0; j < d; ++j)
       for (Eigen::Index i = j; i < d; ++i, ++q) {
-        cov(i, j) = st.s2(q, c) / nk(c) - mu(i) * mu(j);
+        cov(i, j) = st.s2(q, c) / nk(c) - out.means(i, c) * out.means(j, c);
         cov(j, i) = cov(i, j);
       }
     cov.diagonal() = cov.diagonal().cwiseMax(0.0) + reg;
     applyBlocks(blocks, cov);
-    out.covs[static_cast<size_t>(c)] = cov;
   }
-  return nk;
 }
 
 // Statistics of a hard assignment (k-means labels).
@@ -83,21 +81,11 @@ Stats hardStats(const Eigen::MatrixXd& X, const Eigen::MatrixXd& feats, const st
   return st;
 }
 
-// Nearest centre (Euclidean) of every row of X (N x D); centres D x K.
+// Nearest centre (Euclidean; the lowest index among ties) of every row of X (N x D); centres D x K.
 std::vector<int> nearestLabels(const Eigen::MatrixXd& X, const Eigen::MatrixXd& centres) {
-  const Eigen::Index n = X.rows();
-  Eigen::ArrayXd best = Eigen::ArrayXd::Constant(n, std::numeric_limits<double>::infinity());
-  Eigen::ArrayXd dist(n);
-  std::vector<int> labels(static_cast<size_t>(n), 0);
-  for (Eigen::Index c = 0; c < centres.cols(); ++c) {
-    dist.setZero();
-    for (Eigen::Index j = 0; j < X.cols(); ++j) dist += (X.col(j).array() - centres(j, c)).square();
-    for (Eigen::Index i = 0; i < n; ++i)
-      if (dist(i) < best(i)) {
-        best(i) = dist(i);
-        labels[static_cast<size_t>(i)] = static_cast<int>(c);
-      }
-  }
+  std::vector<int> labels(static_cast<size_t>(X.rows()), 0);
+  Eigen::VectorXd best, lab;
+  detail::assignNearestRows(X, centres, labels, best, lab);
   return labels;
 }
 
@@ -144,15 +132,23 @@ RestartResult runEm(const Eigen::MatrixXd& X, const Eigen::MatrixXd& feats, cons
     centres = std::move(km.centers);
     labels = std::move(km.labels);
   }
-  mStep(hardStats(X, feats, labels, k), n, reg, r.params, opt.covariance_blocks);
+  Eigen::VectorXd nk(k);
+  mStep(hardStats(X, feats, labels, k), n, reg, r.params, nk, opt.covariance_blocks);
 
+  // Everything the iterations use is sized here: an EM iteration then allocates nothing (the reseed aside).
   Eigen::VectorXd ll(n);
-  Eigen::MatrixXd resp(n, k);  // kept across iterations: the E-step then allocates no large workspace
+  Eigen::MatrixXd resp(n, k);
   Stats st;
+  st.reset(k, d);
+  Prepared prepared;
+  Params next = r.params;
+  const detail::EStepWorkspacePtr ws = detail::makeEStepWorkspace();
+  r.history.reserve(static_cast<size_t>(opt.max_iterations) + 2);
   int reseeds_done = 0;
   bool reseeded_last = false;
   for (int it = 0;; ++it) {
-    eStep(X, &feats, prepare(r.params.priors, r.params.means, r.params.covs), threads, ll, &resp, &st);
+    detail::prepareInto(r.params.priors, r.params.means, r.params.covs, prepared);
+    eStep(X, &feats, prepared, threads, ll, &resp, &st, ws.get());
     r.history.push_back(ll.mean());
     if (it > 0 && !reseeded_last &&
         std::abs(r.history[static_cast<size_t>(it)] - r.history[static_cast<size_t>(it - 1)]) < opt.tol) {
@@ -160,8 +156,7 @@ RestartResult runEm(const Eigen::MatrixXd& X, const Eigen::MatrixXd& feats, cons
       break;
     }
     if (it >= opt.max_iterations) break;
-    Params next;
-    const Eigen::VectorXd nk = mStep(st, n, reg, next, opt.covariance_blocks);
+    mStep(st, n, reg, next, nk, opt.covariance_blocks);
     reseeded_last = false;
     if (reseeds_done < opt.max_reseeds && (nk.array() < opt.collapse_min_points).any()) {
       // Samples ordered by how badly the current mixture explains them.
@@ -196,7 +191,7 @@ RestartResult runEm(const Eigen::MatrixXd& X, const Eigen::MatrixXd& feats, cons
       next.priors /= next.priors.sum();
       if (reseeded_last) r.reseeds.push_back(it + 1);
     }
-    r.params = std::move(next);
+    std::swap(r.params, next);
     r.iterations = it + 1;
   }
   return r;

@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <string>
 #include <utility>
@@ -15,23 +18,29 @@ namespace {
 
 constexpr double kLog2Pi = 1.8378770664093454835606594728112;
 
-// Lower Cholesky factor of a covariance; if the factorisation fails (numerically indefinite), adds a
-// growing diagonal jitter relative to the mean diagonal. Throws ModelError if that does not help.
-Eigen::MatrixXd choleskyLower(const Eigen::MatrixXd& cov, const std::string& what) {
-  Eigen::LLT<Eigen::MatrixXd> llt(cov);
+// Lower Cholesky factor of a covariance into `out` (storage reused); if the factorisation fails (numerically
+// indefinite), adds a growing diagonal jitter relative to the mean diagonal. Throws ModelError if that does not help.
+void choleskyLower(const Eigen::MatrixXd& cov, Eigen::LLT<Eigen::MatrixXd>& llt, Eigen::MatrixXd& jittered,
+                   Eigen::MatrixXd& out, Eigen::Index c) {
+  llt.compute(cov);
   auto ok = [&]() {
     return llt.info() == Eigen::Success && llt.matrixLLT().diagonal().allFinite() &&
            (llt.matrixLLT().diagonal().array() > 0.0).all();
   };
-  if (ok()) return llt.matrixL();
-  const double base = std::max(cov.diagonal().cwiseAbs().mean(), std::numeric_limits<double>::min());
-  for (int i = 0; i < 12; ++i) {
-    Eigen::MatrixXd jittered = cov;
-    jittered.diagonal().array() += base * 1e-12 * std::pow(10.0, i);
-    llt.compute(jittered);
-    if (ok()) return llt.matrixL();
+  if (!ok()) {
+    const double base = std::max(cov.diagonal().cwiseAbs().mean(), std::numeric_limits<double>::min());
+    bool done = false;
+    for (int i = 0; i < 12 && !done; ++i) {
+      jittered = cov;
+      jittered.diagonal().array() += base * 1e-12 * std::pow(10.0, i);
+      llt.compute(jittered);
+      done = ok();
+    }
+    if (!done) throw ModelError("component " + std::to_string(c) + ": covariance is not positive definite");
   }
-  throw ModelError(what + ": covariance is not positive definite");
+  out.resize(cov.rows(), cov.cols());
+  out.triangularView<Eigen::Lower>() = llt.matrixL();
+  out.triangularView<Eigen::StrictlyUpper>().setZero();
 }
 
 // Rows per chunk: the unit of (deterministic, thread-count independent) parallel reduction.
@@ -53,33 +62,6 @@ struct Workspace {
         resp(chunk, k) {}
 };
 
-// log(pi_k N(x_n | mu_k, L_k L_k^T)) for rows [r0, r0 + len): fixed-dimension path, the forward substitution
-// is unrolled per row and the row loop vectorised by the compiler.
-template <int D>
-void logDensityFixed(const Eigen::MatrixXd& X, Eigen::Index r0, Eigen::Index len, const Eigen::MatrixXd& l,
-                     const double* mu, double log_norm, double* __restrict out) {
-  const double* __restrict x = X.data() + r0;
-  const Eigen::Index ld = X.rows();
-  double lc[D][D] = {};
-  double inv[D];
-  for (int i = 0; i < D; ++i) {
-    for (int j = 0; j < i; ++j) lc[i][j] = l(i, j);
-    inv[i] = 1.0 / l(i, i);
-  }
-#pragma omp simd
-  for (Eigen::Index n = 0; n < len; ++n) {
-    double y[D];
-    double m2 = 0.0;
-    for (int i = 0; i < D; ++i) {
-      double s = x[i * ld + n] - mu[i];
-      for (int j = 0; j < i; ++j) s -= lc[i][j] * y[j];
-      y[i] = s * inv[i];
-      m2 += y[i] * y[i];
-    }
-    out[n] = log_norm - 0.5 * m2;
-  }
-}
-
 // Generic-dimension path: column-wise forward substitution over the block.
 void logDensityGeneric(const Eigen::MatrixXd& X, Eigen::Index r0, Eigen::Index len, const Eigen::MatrixXd& l,
                        const double* mu, double log_norm, Workspace& ws, double* out) {
@@ -95,21 +77,247 @@ void logDensityGeneric(const Eigen::MatrixXd& X, Eigen::Index r0, Eigen::Index l
   Eigen::Map<Eigen::ArrayXd>(out, len) = log_norm - 0.5 * maha;
 }
 
-// The fixed-dimension kernels for D = 1..kMaxFixedDim, by D - 1.
+// Dimensions with an unrolled kernel (BlockView); larger D takes the generic path.
 constexpr int kMaxFixedDim = 8;
-using FixedKernel = void (*)(const Eigen::MatrixXd&, Eigen::Index, Eigen::Index, const Eigen::MatrixXd&, const double*,
-                             double, double*);
-template <std::size_t... I>
-constexpr std::array<FixedKernel, sizeof...(I)> fixedKernels(std::index_sequence<I...>) {
-  return {&logDensityFixed<static_cast<int>(I) + 1>...};
-}
-constexpr std::array<FixedKernel, kMaxFixedDim> kFixedKernels = fixedKernels(std::make_index_sequence<kMaxFixedDim>{});
 
 void logDensity(const Eigen::MatrixXd& X, Eigen::Index r0, Eigen::Index len, const Eigen::MatrixXd& l, const double* mu,
                 double log_norm, Workspace& ws, double* out) {
-  if (X.cols() >= 1 && X.cols() <= kMaxFixedDim)
-    return kFixedKernels[static_cast<std::size_t>(X.cols() - 1)](X, r0, len, l, mu, log_norm, out);
   logDensityGeneric(X, r0, len, l, mu, log_norm, ws, out);
+}
+
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+#define COCARRY_GMM_AVX2 1
+#define COCARRY_INLINE inline __attribute__((always_inline))
+#else
+#define COCARRY_GMM_AVX2 0
+#define COCARRY_INLINE inline
+#endif
+
+// exp for v <= 0: Cody-Waite reduction v = n ln2 + r, |r| <= ln2/2 (ln2 in a 32-bit head, exact times n, and its
+// tail), Taylor polynomial of degree 13 (truncation r^14/14! < 5e-18 relative), 2^n from the exponent bits (n is in
+// [-60, 0]: always a normal number). v <= -40 gives exactly 0 (the E-step's cut), v is clamped at -41 first so that
+// -inf needs no special case.
+COCARRY_INLINE double expNonPositiveInline(double v) {
+  constexpr double kLog2e = 1.44269504088896338700e+00;
+  constexpr double kLn2Hi = 6.93147180369123816490e-01;
+  constexpr double kLn2Lo = 1.90821492927058770002e-10;
+  constexpr double kShift = 6755399441055744.0;  // 1.5 * 2^52: t = x + kShift holds round(x) in its low bits
+  const double x = v > -41.0 ? v : -41.0;
+  const double t = x * kLog2e + kShift;
+  const double n = t - kShift;
+  const double r = (x - n * kLn2Hi) - n * kLn2Lo;
+  double p = 1.0 / 6227020800.0;  // 1/13!
+  p = p * r + 1.0 / 479001600.0;
+  p = p * r + 1.0 / 39916800.0;
+  p = p * r + 1.0 / 3628800.0;
+  p = p * r + 1.0 / 362880.0;
+  p = p * r + 1.0 / 40320.0;
+  p = p * r + 1.0 / 5040.0;
+  p = p * r + 1.0 / 720.0;
+  p = p * r + 1.0 / 120.0;
+  p = p * r + 1.0 / 24.0;
+  p = p * r + 1.0 / 6.0;
+  p = p * r + 0.5;
+  p = p * r + 1.0;
+  p = p * r + 1.0;
+  constexpr std::uint64_t kShiftBits = 0x4338000000000000ULL;  // bits of kShift
+  const std::uint64_t sb = (__builtin_bit_cast(std::uint64_t, t) - kShiftBits + 1023ULL) << 52;
+  const double scale = __builtin_bit_cast(double, sb);
+  const double e = p * scale;  // unconditional, so that the select below needs no branch
+  return v > -40.0 ? e : 0.0;
+}
+
+// Raw view of one block of rows for the fixed-dimension kernels.
+struct BlockView {
+  const double* x;     // first row of the block in column 0 of X
+  Eigen::Index ldx;    // rows of X
+  Eigen::Index len;    // rows in the block
+  Eigen::Index k;      // components
+  const double* chol;  // D*D x K packed lower factors
+  const double* mu;    // D x K
+  const double* log_norm;
+  double* logp;  // len x K, leading dimension ldp: log densities in, exponentials out
+  Eigen::Index ldp;
+  double* mx;   // len: row maxima
+  double* sum;  // len: sum of the exponentials
+};
+
+// Log densities of every component (forward substitution unrolled per row, the row loop vectorised), then the row
+// maxima and exp(logp - max) with their sum. Everything runs down columns of the block.
+template <int D>
+COCARRY_INLINE void blockKernel(const BlockView& b) {
+  const Eigen::Index len = b.len;
+  for (Eigen::Index c = 0; c < b.k; ++c) {
+    const double* l = b.chol + c * D * D;
+    const double* mu = b.mu + c * D;
+    double lc[D][D] = {};
+    double inv[D];
+    double m[D];
+    for (int i = 0; i < D; ++i) {
+      for (int j = 0; j < i; ++j) lc[i][j] = l[j * D + i];
+      inv[i] = 1.0 / l[i * D + i];
+      m[i] = mu[i];
+    }
+    const double ln = b.log_norm[c];
+    const double* __restrict x = b.x;
+    const Eigen::Index ld = b.ldx;
+    double* __restrict out = b.logp + c * b.ldp;
+#pragma omp simd
+    for (Eigen::Index n = 0; n < len; ++n) {
+      double y[D];
+      double m2 = 0.0;
+#pragma GCC unroll 8
+      for (int i = 0; i < D; ++i) {
+        double s = x[i * ld + n] - m[i];
+#pragma GCC unroll 8
+        for (int j = 0; j < i; ++j) s -= lc[i][j] * y[j];
+        y[i] = s * inv[i];
+        m2 += y[i] * y[i];
+      }
+      out[n] = ln - 0.5 * m2;
+    }
+  }
+  double* __restrict mx = b.mx;
+  double* __restrict sum = b.sum;
+  {
+    const double* __restrict l0 = b.logp;
+#pragma omp simd
+    for (Eigen::Index n = 0; n < len; ++n) mx[n] = l0[n];
+  }
+  for (Eigen::Index c = 1; c < b.k; ++c) {
+    const double* __restrict lp = b.logp + c * b.ldp;
+#pragma omp simd
+    for (Eigen::Index n = 0; n < len; ++n) mx[n] = lp[n] > mx[n] ? lp[n] : mx[n];
+  }
+#pragma omp simd
+  for (Eigen::Index n = 0; n < len; ++n) sum[n] = 0.0;
+  for (Eigen::Index c = 0; c < b.k; ++c) {
+    double* __restrict lp = b.logp + c * b.ldp;
+#pragma omp simd
+    for (Eigen::Index n = 0; n < len; ++n) {
+      const double e = expNonPositiveInline(lp[n] - mx[n]);
+      lp[n] = e;
+      sum[n] += e;
+    }
+  }
+}
+
+// Squared distances of every row of Xt (N x D) to every centre, nearest kept (strict <: the lowest index wins ties).
+// Labels are carried as doubles (exact for any K) so that the row loop vectorises with one element width. D > 0:
+// unrolled dimension; D = 0: d at run time.
+template <int D>
+COCARRY_INLINE void assignKernel(const double* xt, Eigen::Index n, Eigen::Index d, const double* c, Eigen::Index k,
+                                 double* __restrict best, double* __restrict lab) {
+  if constexpr (D > 0) d = D;
+#pragma omp simd
+  for (Eigen::Index i = 0; i < n; ++i) {
+    best[i] = std::numeric_limits<double>::infinity();
+    lab[i] = 0.0;
+  }
+  for (Eigen::Index cc = 0; cc < k; ++cc) {
+    const double* cp = c + cc * d;
+    const double cl = static_cast<double>(cc);
+    if constexpr (D > 0) {
+      double cv[D];
+      for (int j = 0; j < D; ++j) cv[j] = cp[j];
+#pragma omp simd
+      for (Eigen::Index i = 0; i < n; ++i) {
+        double s = 0.0;
+#pragma GCC unroll 8
+        for (int j = 0; j < D; ++j) {
+          const double t = xt[j * n + i] - cv[j];
+          s += t * t;
+        }
+        const bool closer = s < best[i];
+        lab[i] = closer ? cl : lab[i];
+        best[i] = closer ? s : best[i];
+      }
+    } else {
+      for (Eigen::Index i = 0; i < n; ++i) {
+        double s = 0.0;
+        for (Eigen::Index j = 0; j < d; ++j) {
+          const double t = xt[j * n + i] - cp[j];
+          s += t * t;
+        }
+        if (s < best[i]) {
+          best[i] = s;
+          lab[i] = cl;
+        }
+      }
+    }
+  }
+}
+
+using BlockFn = void (*)(const BlockView&);
+using AssignFn = void (*)(const double*, Eigen::Index, Eigen::Index, const double*, Eigen::Index, double*, double*);
+
+template <int D>
+void blockPortable(const BlockView& b) {
+  blockKernel<D>(b);
+}
+template <int D>
+void assignPortable(const double* xt, Eigen::Index n, Eigen::Index d, const double* c, Eigen::Index k, double* best,
+                    double* lab) {
+  assignKernel<D>(xt, n, d, c, k, best, lab);
+}
+#if COCARRY_GMM_AVX2
+// The same source compiled for AVX2 + FMA (4 doubles a vector, fused multiply-add), chosen at run time.
+template <int D>
+__attribute__((target("avx2,fma"))) void blockAvx2(const BlockView& b) {
+  blockKernel<D>(b);
+}
+template <int D>
+__attribute__((target("avx2,fma"))) void assignAvx2(const double* xt, Eigen::Index n, Eigen::Index d, const double* c,
+                                                    Eigen::Index k, double* best, double* lab) {
+  assignKernel<D>(xt, n, d, c, k, best, lab);
+}
+bool cpuHasAvx2() {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+}
+#else
+bool cpuHasAvx2() {
+  return false;
+}
+#endif
+
+template <std::size_t... I>
+constexpr std::array<BlockFn, sizeof...(I)> portableKernels(std::index_sequence<I...>) {
+  return {&blockPortable<static_cast<int>(I) + 1>...};
+}
+constexpr std::array<BlockFn, kMaxFixedDim> kPortableKernels =
+    portableKernels(std::make_index_sequence<kMaxFixedDim>{});
+#if COCARRY_GMM_AVX2
+template <std::size_t... I>
+constexpr std::array<BlockFn, sizeof...(I)> avx2Kernels(std::index_sequence<I...>) {
+  return {&blockAvx2<static_cast<int>(I) + 1>...};
+}
+constexpr std::array<BlockFn, kMaxFixedDim> kAvx2Kernels = avx2Kernels(std::make_index_sequence<kMaxFixedDim>{});
+#endif
+
+// k-means kernels for d = 0 (run time), 1..kMaxFixedDim.
+template <std::size_t... I>
+constexpr std::array<AssignFn, sizeof...(I)> portableAssign(std::index_sequence<I...>) {
+  return {&assignPortable<static_cast<int>(I)>...};
+}
+constexpr std::array<AssignFn, kMaxFixedDim + 1> kPortableAssign =
+    portableAssign(std::make_index_sequence<kMaxFixedDim + 1>{});
+#if COCARRY_GMM_AVX2
+template <std::size_t... I>
+constexpr std::array<AssignFn, sizeof...(I)> avx2Assign(std::index_sequence<I...>) {
+  return {&assignAvx2<static_cast<int>(I)>...};
+}
+constexpr std::array<AssignFn, kMaxFixedDim + 1> kAvx2Assign = avx2Assign(std::make_index_sequence<kMaxFixedDim + 1>{});
+#endif
+
+const bool kCpuHasAvx2 = cpuHasAvx2();
+std::atomic<bool> g_use_avx2{kCpuHasAvx2};
+
+BlockFn blockFn(Eigen::Index d) {
+#if COCARRY_GMM_AVX2
+  if (g_use_avx2.load(std::memory_order_relaxed)) return kAvx2Kernels[static_cast<std::size_t>(d - 1)];
+#endif
+  return kPortableKernels[static_cast<std::size_t>(d - 1)];
 }
 
 // E-step on rows [r0, r0 + len) (len <= kBlockRows): log-sum-exp over components, ll, responsibilities
@@ -118,6 +326,26 @@ void logDensity(const Eigen::MatrixXd& X, Eigen::Index r0, Eigen::Index len, con
 void processBlock(const Eigen::MatrixXd& X, Eigen::Index r0, Eigen::Index len, const Prepared& p, Workspace& ws,
                   Eigen::VectorXd& ll, Eigen::MatrixXd& resp, Eigen::Index resp_r0) {
   const Eigen::Index k = p.log_norm.size();
+  if (X.cols() >= 1 && X.cols() <= kMaxFixedDim) {
+    const BlockView b{X.data() + r0,
+                      X.rows(),
+                      len,
+                      k,
+                      p.chol_packed.data(),
+                      p.means.data(),
+                      p.log_norm.data(),
+                      ws.logp.data(),
+                      ws.logp.rows(),
+                      ws.mx.data(),
+                      ws.sum.data()};
+    blockFn(X.cols())(b);
+    auto sum = ws.sum.head(len);
+    ll.segment(r0, len).array() = ws.mx.head(len) + sum.log();
+    sum = sum.inverse();
+    for (Eigen::Index c = 0; c < k; ++c)
+      resp.col(c).segment(resp_r0, len).array() = ws.logp.col(c).head(len).array() * sum;
+    return;
+  }
   for (Eigen::Index c = 0; c < k; ++c)
     logDensity(X, r0, len, p.chol[static_cast<size_t>(c)], p.means.col(c).data(), p.log_norm(c), ws,
                ws.logp.col(c).data());
@@ -163,22 +391,64 @@ void processChunk(const Eigen::MatrixXd& X, const Eigen::MatrixXd* feats, Eigen:
 
 }  // namespace
 
-Prepared prepare(const Eigen::VectorXd& priors, const Eigen::MatrixXd& means,
-                 const std::vector<Eigen::MatrixXd>& covs) {
-  Prepared p;
+void prepareInto(const Eigen::VectorXd& priors, const Eigen::MatrixXd& means, const std::vector<Eigen::MatrixXd>& covs,
+                 Prepared& p) {
   const auto k = priors.size();
   const auto d = means.rows();
   p.means = means;
   p.chol.resize(static_cast<size_t>(k));
+  p.chol_packed.resize(d * d, k);
   p.log_norm.resize(k);
   for (Eigen::Index c = 0; c < k; ++c) {
     const auto cs = static_cast<size_t>(c);
-    p.chol[cs] = choleskyLower(covs[cs], "component " + std::to_string(c));
+    choleskyLower(covs[cs], p.llt, p.jittered, p.chol[cs], c);
+    p.chol_packed.col(c) = Eigen::Map<const Eigen::VectorXd>(p.chol[cs].data(), d * d);
     const double log_det = 2.0 * p.chol[cs].diagonal().array().log().sum();
     const double lp = priors(c) > 0.0 ? std::log(priors(c)) : -std::numeric_limits<double>::infinity();
     p.log_norm(c) = lp - 0.5 * (static_cast<double>(d) * kLog2Pi + log_det);
   }
+}
+
+Prepared prepare(const Eigen::VectorXd& priors, const Eigen::MatrixXd& means,
+                 const std::vector<Eigen::MatrixXd>& covs) {
+  Prepared p;
+  prepareInto(priors, means, covs, p);
   return p;
+}
+
+bool useAvx2() {
+  return g_use_avx2.load(std::memory_order_relaxed);
+}
+
+bool setUseAvx2(bool on) {
+  g_use_avx2.store(on && kCpuHasAvx2, std::memory_order_relaxed);
+  return useAvx2();
+}
+
+double expNonPositive(double v) {
+  return expNonPositiveInline(v);
+}
+
+bool assignNearestRows(const Eigen::MatrixXd& Xt, const Eigen::MatrixXd& C, std::vector<int>& labels,
+                       Eigen::VectorXd& min_d, Eigen::VectorXd& lab) {
+  const Eigen::Index n = Xt.rows(), d = Xt.cols(), k = C.cols();
+  min_d.resize(n);
+  lab.resize(n);
+  labels.resize(static_cast<size_t>(n));
+  const auto which = static_cast<std::size_t>(d <= kMaxFixedDim ? d : 0);
+#if COCARRY_GMM_AVX2
+  const AssignFn fn = useAvx2() ? kAvx2Assign[which] : kPortableAssign[which];
+#else
+  const AssignFn fn = kPortableAssign[which];
+#endif
+  fn(Xt.data(), n, d, C.data(), k, min_d.data(), lab.data());
+  bool changed = false;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const int l = static_cast<int>(lab(i));
+    if (labels[static_cast<size_t>(i)] != l) changed = true;
+    labels[static_cast<size_t>(i)] = l;
+  }
+  return changed;
 }
 
 Eigen::MatrixXd productFeatures(const Eigen::MatrixXd& X) {
@@ -190,32 +460,56 @@ Eigen::MatrixXd productFeatures(const Eigen::MatrixXd& X) {
   return f;
 }
 
+struct EStepWorkspace {
+  std::vector<Workspace> threads;
+  std::vector<Stats> chunk_stats;
+  Eigen::Index chunk = -1, k = -1, d = -1;
+};
+
+void EStepWorkspaceDeleter::operator()(EStepWorkspace* w) const {
+  delete w;
+}
+
+EStepWorkspacePtr makeEStepWorkspace() {
+  return EStepWorkspacePtr(new EStepWorkspace);
+}
+
 void eStep(const Eigen::MatrixXd& X, const Eigen::MatrixXd* feats, const Prepared& p, int threads, Eigen::VectorXd& ll,
-           Eigen::MatrixXd* resp_out, Stats* stats) {
+           Eigen::MatrixXd* resp_out, Stats* stats, EStepWorkspace* persistent) {
   const Eigen::Index n = X.rows();
   const Eigen::Index d = X.cols();
   const Eigen::Index k = p.log_norm.size();
   const Eigen::Index chunks = (n + kChunkRows - 1) / kChunkRows;
   ll.resize(n);
   if (resp_out) resp_out->resize(n, k);
-  std::vector<Stats> chunk_stats(static_cast<size_t>(stats ? chunks : 0));
   const Eigen::Index nt = std::max<Eigen::Index>(1, std::min<Eigen::Index>(threads, chunks));
+  EStepWorkspace local;
+  EStepWorkspace& ws = persistent ? *persistent : local;
+  const Eigen::Index chunk = resp_out ? std::min(kBlockRows, n) : std::min(kChunkRows, n);
+  if (ws.chunk != chunk || ws.k != k || ws.d != d || static_cast<Eigen::Index>(ws.threads.size()) < nt) {
+    ws.threads.clear();
+    for (Eigen::Index t = 0; t < nt; ++t) ws.threads.emplace_back(chunk, k, d);
+    ws.chunk = chunk;
+    ws.k = k;
+    ws.d = d;
+  }
+  if (stats) ws.chunk_stats.resize(static_cast<size_t>(chunks));
   auto worker = [&](int t) {
-    Workspace ws(resp_out ? std::min(kBlockRows, n) : std::min(kChunkRows, n), k, d);
+    Workspace& w = ws.threads[static_cast<size_t>(t)];
     for (Eigen::Index ch = t; ch < chunks; ch += nt) {
       const Eigen::Index r0 = ch * kChunkRows;
       Stats* st = nullptr;
       if (stats) {
-        st = &chunk_stats[static_cast<size_t>(ch)];
+        st = &ws.chunk_stats[static_cast<size_t>(ch)];
         st->reset(k, d);
       }
-      processChunk(X, feats, r0, std::min(kChunkRows, n - r0), p, ws, ll, resp_out, st);
+      processChunk(X, feats, r0, std::min(kChunkRows, n - r0), p, w, ll, resp_out, st);
     }
   };
   runOnThreads(static_cast<int>(nt), worker);
   if (stats) {
     stats->reset(k, d);
-    for (const Stats& cs : chunk_stats) stats->add(cs);
+    for (Eigen::Index ch = 0; ch < chunks; ++ch) stats->add(ws.chunk_stats[static_cast<size_t>(ch)]);
   }
 }
 

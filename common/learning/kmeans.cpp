@@ -7,38 +7,16 @@
 #include <stdexcept>
 #include <string>
 
+#include "cocarry/learning/gmm_kernels.hpp"
+
 namespace cocarry::learning {
 namespace {
 
-// Nearest centre (the lowest index among ties) of every point and its squared distance, by direct differences:
-// points and centres are columns and D is small, so one pass beats a K x N distance matrix from a product.
-// Returns whether any label changed.
-bool assignNearest(const Eigen::MatrixXd& X, const Eigen::MatrixXd& C, std::vector<int>& labels,
-                   Eigen::VectorXd& min_d) {
-  const Eigen::Index d = X.rows(), n = X.cols(), k = C.cols();
-  const double* c = C.data();
-  bool changed = false;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const double* x = X.data() + i * d;
-    double best = std::numeric_limits<double>::infinity();
-    int best_c = 0;
-    for (Eigen::Index cc = 0; cc < k; ++cc) {
-      const double* cp = c + cc * d;
-      double s = 0.0;
-      for (Eigen::Index j = 0; j < d; ++j) {
-        const double t = x[j] - cp[j];
-        s += t * t;
-      }
-      if (s < best) {
-        best = s;
-        best_c = static_cast<int>(cc);
-      }
-    }
-    min_d(i) = best;
-    if (labels[static_cast<size_t>(i)] != best_c) changed = true;
-    labels[static_cast<size_t>(i)] = best_c;
-  }
-  return changed;
+// Nearest centre (the lowest index among ties) of every point and its squared distance: the vectorised row kernel
+// of gmm_kernels on the points as rows (Xt = X^T, N x D). Returns whether any label changed.
+bool assignNearest(const Eigen::MatrixXd& Xt, const Eigen::MatrixXd& C, std::vector<int>& labels,
+                   Eigen::VectorXd& min_d, Eigen::VectorXd& lab) {
+  return detail::assignNearestRows(Xt, C, labels, min_d, lab);
 }
 
 // Index drawn with probability proportional to weights (uniform if all weights are zero).
@@ -104,17 +82,20 @@ KMeansResult kmeans(const Eigen::MatrixXd& points, int k, std::mt19937_64& rng, 
   const Eigen::VectorXd mean = points.rowwise().mean();
   const double mean_var = (points.colwise() - mean).squaredNorm() / static_cast<double>(n * d);
   const double shift_tol = options.tol * mean_var;
-  Eigen::VectorXd min_d(n);
+  Eigen::VectorXd min_d(n), lab(n);
   Eigen::MatrixXd sums(d, k);
   Eigen::VectorXd counts(k);
+  const Eigen::MatrixXd xt = points.transpose();  // rows for the assignment kernel
   for (int it = 0; it < std::max(1, options.max_iterations); ++it) {
     res.iterations = it + 1;
-    bool changed = assignNearest(points, res.centers, res.labels, min_d);
+    bool changed = assignNearest(xt, res.centers, res.labels, min_d, lab);
     sums.setZero();
     counts.setZero();
+    const double* p = points.data();
+    double* sp = sums.data();
     for (Eigen::Index i = 0; i < n; ++i) {
       const int l = res.labels[static_cast<size_t>(i)];
-      sums.col(l) += points.col(i);
+      for (Eigen::Index j = 0; j < d; ++j) sp[l * d + j] += p[i * d + j];
       counts(l) += 1.0;
     }
     // Relocate empty clusters to the points farthest from their centres.
@@ -145,7 +126,7 @@ KMeansResult kmeans(const Eigen::MatrixXd& points, int k, std::mt19937_64& rng, 
     }
   }
   // Final assignment and inertia for the final centres.
-  assignNearest(points, res.centers, res.labels, min_d);
+  assignNearest(xt, res.centers, res.labels, min_d, lab);
   res.inertia = min_d.sum();
   return res;
 }

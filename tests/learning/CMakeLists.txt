@@ -12,7 +12,7 @@ add_executable(test_learning_nomalloc test_nomalloc.cpp ${COCARRY_LEARNING_SOURC
 target_link_libraries(test_learning_nomalloc PRIVATE cocarry_include)
 target_compile_definitions(test_learning_nomalloc PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 # Eigen reports a forbidden allocation through eigen_assert: keep assertions on in every build type.
-target_compile_options(test_learning_nomalloc PRIVATE -UNDEBUG -fopenmp-simd)
+target_compile_options(test_learning_nomalloc PRIVATE -UNDEBUG -fopenmp-simd -fno-trapping-math)
 target_link_libraries(test_learning_nomalloc PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json cocarry_util Threads::Threads
   GTest::gtest_main cocarry_warnings)
 gtest_discover_tests(test_learning_nomalloc DISCOVERY_TIMEOUT 60)

@@ -6,9 +6,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
+#include <random>
 
 #include "cocarry/learning/gmm.hpp"
+#include "cocarry/learning/gmm_kernels.hpp"
 #include "test_util.hpp"
 
 namespace cocarry::learning {
@@ -311,6 +314,62 @@ TEST(GmmReseed, WhenEveryComponentCollapsesTheyGetTheRegularisedUnitCovariance) 
   std::iota(expected.begin(), expected.end(), 1);
   EXPECT_EQ(r.status.reseed_iterations, expected);
   EXPECT_NO_THROW(r.model.validate());
+}
+
+}  // namespace cocarry::learning
+
+// ---------------------------------------------------------------------------------------------------------------
+// The vectorised kernels (learning/gmm_kernels.hpp).
+
+namespace cocarry::learning {
+
+TEST(GmmKernels, ExpNonPositiveIsWithinAFewUlpOfLibmAndCutsAtMinus40) {
+  // Reduction: n ln2 with ln2's 32-bit head is exact for |n| <= 60, the tail adds ~1e-26; the degree-13 Taylor
+  // polynomial truncates at < 5e-18 relative; Horner's rounding is ~2 ulp: 4 eps relative bounds the sum, with libm's
+  // own < 1 ulp.
+  std::mt19937_64 rng(8);
+  std::uniform_real_distribution<double> u(-40.0, 0.0);
+  std::vector<double> vs{0.0, -0.0, -1e-300, -0.5 * std::log(2.0), -std::log(2.0), -1.0, -20.0, -39.999999};
+  for (int i = 0; i < 100000; ++i) vs.push_back(u(rng));
+  for (const double v : vs) {
+    if (!(v > -40.0)) continue;
+    const double ref = std::exp(v);
+    EXPECT_LE(std::abs(detail::expNonPositive(v) - ref), 4 * std::numeric_limits<double>::epsilon() * ref) << v;
+  }
+  for (const double v : {-40.0, -40.5, -700.0, -1e300, -std::numeric_limits<double>::infinity()})
+    EXPECT_EQ(detail::expNonPositive(v), 0.0) << v;
+}
+
+TEST(GmmKernels, Avx2AndPortableKernelsGiveTheSameFitToRounding) {
+  // The AVX2+FMA kernels and the portable ones evaluate the same formulas; they differ by FMA contraction (one
+  // rounding less per multiply-add) only. Per-sample log-densities are sums of O(10) terms of magnitude <= ~50 (D = 3
+  // standardised data): ~1e-14 apart. EM is a contraction near its fixed point, so a fit run the same number of
+  // iterations stays within ~1e-12 in mean log-likelihood. On a CPU without AVX2 both runs take the portable kernels.
+  const Eigen::MatrixXd x =
+      sampleMixture({Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(2, 1, -1), Eigen::Vector3d(-1, 2, 1)},
+                    {Eigen::Matrix3d::Identity(), 0.7 * Eigen::Matrix3d::Identity(), 1.3 * Eigen::Matrix3d::Identity()},
+                    {1500, 1200, 1000}, 5);
+  GmmFitOptions o;
+  o.num_components = 5;
+  o.restarts = 2;
+  o.max_iterations = 40;
+  o.tol = 0;  // always 40 iterations: the same number of steps in both runs
+  o.seed = 9;
+  const bool had = detail::useAvx2();
+  detail::setUseAvx2(true);
+  const GmmFitResult fast = fitGmm(x, o);
+  const Eigen::VectorXd ll_fast = logLikelihoods(fast.model, x);
+  detail::setUseAvx2(false);
+  EXPECT_FALSE(detail::useAvx2());
+  const GmmFitResult portable = fitGmm(x, o);
+  const Eigen::VectorXd ll_portable = logLikelihoods(fast.model, x);
+  detail::setUseAvx2(had);
+  EXPECT_EQ(fast.status.iterations, portable.status.iterations);
+  EXPECT_EQ(fast.status.best_restart, portable.status.best_restart);
+  EXPECT_NEAR(fast.status.mean_log_likelihood, portable.status.mean_log_likelihood, 1e-12);
+  EXPECT_LT((ll_fast - ll_portable).cwiseAbs().maxCoeff(), 1e-13);
+  for (size_t c = 0; c < fast.model.means.size(); ++c)
+    EXPECT_LT((fast.model.means[c] - portable.model.means[c]).cwiseAbs().maxCoeff(), 1e-9) << "component " << c;
 }
 
 }  // namespace cocarry::learning
