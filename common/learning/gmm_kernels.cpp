@@ -228,9 +228,12 @@ COCARRY_INLINE void assignKernel(const double* xt, Eigen::Index n, Eigen::Index 
           const double t = xt[j * n + i] - cv[j];
           s += t * t;
         }
-        const bool closer = s < best[i];
-        lab[i] = closer ? cl : lab[i];
-        best[i] = closer ? s : best[i];
+        // The label by arithmetic on 0/1 (exact for small integers) and the distance by the min pattern: both stores
+        // unconditional (a select here becomes a masked store, slow on some CPUs).
+        const double b0 = best[i], l0 = lab[i];
+        const double closer = static_cast<double>(s < b0);
+        lab[i] = l0 + closer * (cl - l0);
+        best[i] = s < b0 ? s : b0;
       }
     } else {
       for (Eigen::Index i = 0; i < n; ++i) {
