@@ -202,6 +202,56 @@ COCARRY_INLINE void blockKernel(const BlockView& b) {
   }
 }
 
+// Sufficient statistics of one component over rows [0, len): out[0] += sum r, out[1 + i] += sum r x_i, out[1 + D + q]
+// += sum r x_i x_j (i >= j, productFeatures' order). Four rows a step in GCC vector types (two SSE2 registers each
+// in the portable build, one AVX register in the AVX2 one), accumulators in registers, the products formed from
+// the loaded x (no feature matrix read); lanes summed in a fixed order, so deterministic.
+typedef double V4 __attribute__((vector_size(32)));
+COCARRY_INLINE void loadV4(V4& v, const double* p) {  // by reference: a V4 by value would change the portable ABI
+  std::memcpy(&v, p, sizeof v);
+}
+template <int D>
+COCARRY_INLINE void statsKernel(const double* x, Eigen::Index ld, const double* r, Eigen::Index len, double* out) {
+  constexpr int P = D * (D + 1) / 2;
+  constexpr int T = 1 + D + P;
+  V4 acc[T];
+  for (int t = 0; t < T; ++t) acc[t] = V4{0.0, 0.0, 0.0, 0.0};
+  Eigen::Index n = 0;
+  for (; n + 4 <= len; n += 4) {
+    V4 rv;
+    loadV4(rv, r + n);
+    V4 xv[D], rx[D];
+#pragma GCC unroll 8
+    for (int i = 0; i < D; ++i) loadV4(xv[i], x + i * ld + n);
+    acc[0] += rv;
+#pragma GCC unroll 8
+    for (int i = 0; i < D; ++i) {
+      rx[i] = rv * xv[i];
+      acc[1 + i] += rx[i];
+    }
+    int q = 0;
+#pragma GCC unroll 8
+    for (int j = 0; j < D; ++j) {
+#pragma GCC unroll 8
+      for (int i = j; i < D; ++i) {
+        acc[1 + D + q] += rx[i] * xv[j];
+        ++q;
+      }
+    }
+  }
+  double sum[T];
+  for (int t = 0; t < T; ++t) sum[t] = (acc[t][0] + acc[t][1]) + (acc[t][2] + acc[t][3]);
+  for (; n < len; ++n) {
+    const double rn = r[n];
+    sum[0] += rn;
+    int q = 0;
+    for (int i = 0; i < D; ++i) sum[1 + i] += rn * x[i * ld + n];
+    for (int j = 0; j < D; ++j)
+      for (int i = j; i < D; ++i, ++q) sum[1 + D + q] += rn * x[i * ld + n] * x[j * ld + n];
+  }
+  for (int t = 0; t < T; ++t) out[t] += sum[t];
+}
+
 // Squared distances of every row of Xt (N x D) to every centre, nearest kept (strict <: the lowest index wins ties).
 // Labels are carried as doubles (exact for any K) so that the row loop vectorises with one element width. D > 0:
 // unrolled dimension; D = 0: d at run time.
@@ -252,11 +302,16 @@ COCARRY_INLINE void assignKernel(const double* xt, Eigen::Index n, Eigen::Index 
 }
 
 using BlockFn = void (*)(const BlockView&);
+using StatsFn = void (*)(const double*, Eigen::Index, const double*, Eigen::Index, double*);
 using AssignFn = void (*)(const double*, Eigen::Index, Eigen::Index, const double*, Eigen::Index, double*, double*);
 
 template <int D>
 void blockPortable(const BlockView& b) {
   blockKernel<D>(b);
+}
+template <int D>
+void statsPortable(const double* x, Eigen::Index ld, const double* r, Eigen::Index len, double* out) {
+  statsKernel<D>(x, ld, r, len, out);
 }
 template <int D>
 void assignPortable(const double* xt, Eigen::Index n, Eigen::Index d, const double* c, Eigen::Index k, double* best,
@@ -268,6 +323,11 @@ void assignPortable(const double* xt, Eigen::Index n, Eigen::Index d, const doub
 template <int D>
 __attribute__((target("avx2,fma"))) void blockAvx2(const BlockView& b) {
   blockKernel<D>(b);
+}
+template <int D>
+__attribute__((target("avx2,fma"))) void statsAvx2(const double* x, Eigen::Index ld, const double* r, Eigen::Index len,
+                                                   double* out) {
+  statsKernel<D>(x, ld, r, len, out);
 }
 template <int D>
 __attribute__((target("avx2,fma"))) void assignAvx2(const double* xt, Eigen::Index n, Eigen::Index d, const double* c,
@@ -298,6 +358,19 @@ constexpr std::array<BlockFn, sizeof...(I)> avx2Kernels(std::index_sequence<I...
 constexpr std::array<BlockFn, kMaxFixedDim> kAvx2Kernels = avx2Kernels(std::make_index_sequence<kMaxFixedDim>{});
 #endif
 
+template <std::size_t... I>
+constexpr std::array<StatsFn, sizeof...(I)> portableStats(std::index_sequence<I...>) {
+  return {&statsPortable<static_cast<int>(I) + 1>...};
+}
+constexpr std::array<StatsFn, kMaxFixedDim> kPortableStats = portableStats(std::make_index_sequence<kMaxFixedDim>{});
+#if COCARRY_GMM_AVX2
+template <std::size_t... I>
+constexpr std::array<StatsFn, sizeof...(I)> avx2Stats(std::index_sequence<I...>) {
+  return {&statsAvx2<static_cast<int>(I) + 1>...};
+}
+constexpr std::array<StatsFn, kMaxFixedDim> kAvx2Stats = avx2Stats(std::make_index_sequence<kMaxFixedDim>{});
+#endif
+
 // k-means kernels for d = 0 (run time), 1..kMaxFixedDim.
 template <std::size_t... I>
 constexpr std::array<AssignFn, sizeof...(I)> portableAssign(std::index_sequence<I...>) {
@@ -315,6 +388,13 @@ constexpr std::array<AssignFn, kMaxFixedDim + 1> kAvx2Assign = avx2Assign(std::m
 
 const bool kCpuHasAvx2 = cpuHasAvx2();
 std::atomic<bool> g_use_avx2{kCpuHasAvx2};
+
+StatsFn statsFn(Eigen::Index d) {
+#if COCARRY_GMM_AVX2
+  if (g_use_avx2.load(std::memory_order_relaxed)) return kAvx2Stats[static_cast<std::size_t>(d - 1)];
+#endif
+  return kPortableStats[static_cast<std::size_t>(d - 1)];
+}
 
 BlockFn blockFn(Eigen::Index d) {
 #if COCARRY_GMM_AVX2
@@ -386,10 +466,26 @@ void processChunk(const Eigen::MatrixXd& X, const Eigen::MatrixXd* feats, Eigen:
   for (Eigen::Index b = 0; b < len; b += kBlockRows)
     processBlock(X, r0 + b, std::min(kBlockRows, len - b), p, ws, ll, resp, base + b);
   if (!stats) return;
+  const Eigen::Index d = X.cols(), k = p.log_norm.size();
+  if (d <= kMaxFixedDim) {
+    const Eigen::Index per = 1 + d + d * (d + 1) / 2;
+    const StatsFn fn = statsFn(d);
+    double out[1 + kMaxFixedDim + kMaxFixedDim * (kMaxFixedDim + 1) / 2];
+    for (Eigen::Index c = 0; c < k; ++c) {
+      std::fill(out, out + per, 0.0);
+      fn(X.data() + r0, X.rows(), resp.col(c).data() + base, len, out);
+      stats->nk(c) = out[0];
+      for (Eigen::Index i = 0; i < d; ++i) stats->s1(i, c) = out[1 + i];
+      for (Eigen::Index q = 0; q < d * (d + 1) / 2; ++q) stats->s2(q, c) = out[1 + d + q];
+    }
+    return;
+  }
   const auto r = resp.middleRows(base, len);
   stats->nk = r.colwise().sum().transpose();
-  stats->s1.noalias() = X.middleRows(r0, len).transpose() * r;
-  stats->s2.noalias() = feats->middleRows(r0, len).transpose() * r;
+  // Coefficient-wise products (each entry one contiguous dot product of two columns): no blocking buffers, so no
+  // allocation, and for these shapes (D(D+1)/2 x len x K) as fast as the blocked product.
+  stats->s1.noalias() = X.middleRows(r0, len).transpose().lazyProduct(r);
+  stats->s2.noalias() = feats->middleRows(r0, len).transpose().lazyProduct(r);
 }
 
 }  // namespace

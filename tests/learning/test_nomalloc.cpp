@@ -6,6 +6,7 @@
 #include <random>
 
 #include "cocarry/learning/gmm.hpp"
+#include "cocarry/learning/gmm_kernels.hpp"
 #include "cocarry/learning/gmr.hpp"
 #include "cocarry/learning/stiffness.hpp"
 
@@ -47,6 +48,42 @@ TEST(NoMalloc, GmrQueryAndImpedanceForceDoNotAllocate) {
   Eigen::internal::set_is_malloc_allowed(true);
   EXPECT_TRUE(std::isfinite(acc));
   EXPECT_TRUE(fb);
+}
+
+TEST(NoMalloc, EmIterationKernelsDoNotAllocateOnceSized) {
+  // What an EM iteration runs on (gmm.cpp's runEm): prepareInto (Cholesky factors), the E-step with responsibilities
+  // and statistics into a persistent workspace. The first call sizes everything; the next ones must not allocate.
+  // 5000 rows: more than one E-step chunk; D = 4 takes the fixed-dimension kernels, D = 10 the generic path.
+  for (const int d : {4, 10}) {
+    std::mt19937_64 rng(2);
+    std::normal_distribution<double> g;
+    Eigen::MatrixXd x(5000, d);
+    for (int i = 0; i < x.size(); ++i) x(i) = g(rng);
+    GmmFitOptions o;
+    o.num_components = 6;
+    o.restarts = 1;
+    o.standardise = false;
+    const GmmModel m = fitGmm(x, o).model;
+    Eigen::MatrixXd means(d, 6);
+    for (int c = 0; c < 6; ++c) means.col(c) = m.means[static_cast<size_t>(c)];
+    const Eigen::MatrixXd feats = detail::productFeatures(x);
+    detail::Prepared p;
+    Eigen::VectorXd ll;
+    Eigen::MatrixXd resp;
+    detail::Stats st;
+    const detail::EStepWorkspacePtr ws = detail::makeEStepWorkspace();
+    detail::prepareInto(m.priors, means, m.covariances, p);
+    detail::eStep(x, &feats, p, 1, ll, &resp, &st, ws.get());
+    const double first = ll.sum();
+    Eigen::internal::set_is_malloc_allowed(false);
+    for (int it = 0; it < 3; ++it) {
+      detail::prepareInto(m.priors, means, m.covariances, p);
+      detail::eStep(x, &feats, p, 1, ll, &resp, &st, ws.get());
+    }
+    Eigen::internal::set_is_malloc_allowed(true);
+    EXPECT_EQ(ll.sum(), first) << "d " << d;
+    EXPECT_NEAR(st.nk.sum(), 5000.0, 1e-9) << "d " << d;  // responsibilities sum to 1 per row
+  }
 }
 
 }  // namespace
