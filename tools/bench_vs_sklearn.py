@@ -91,6 +91,8 @@ def main():
         sk = {(n, t): run_sklearn(csv, reps, n, t) for n in (1, 3) for t in (False, True)}
         second = run_ours(bench, csv, reps)
     print(f"load average at end:   {os.getloadavg()[0]:.2f}")
+    print("iterations: 'sk it' is sklearn's n_iter_ (E-steps, the last one the converged check); 'our it' counts "
+          "M-steps (our E-steps = it + 1); both stop at |change of mean log-likelihood| < tol = 1e-3 (sklearn's default)")
     print(f"{'variant':<34} {'sklearn wall':>12} {'sk CPU':>8} {'ours wall':>10} {'our CPU':>8} {'wall ratio':>10} "
           f"{'CPU ratio':>9} {'sk it':>5} {'our it':>6} {'sk ll':>8} {'our ll':>8}")
     for n_init in (1, 3):

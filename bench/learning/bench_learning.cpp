@@ -9,6 +9,7 @@
 
 #include "cocarry/learning/csv.hpp"
 #include "cocarry/learning/gmm.hpp"
+#include "cocarry/learning/gmm_kernels.hpp"
 #include "cocarry/learning/gmr.hpp"
 #include "cocarry/learning/stiffness.hpp"
 
@@ -53,9 +54,23 @@ void BM_FitGmm_4000x4_K12(benchmark::State& state) {
     benchmark::DoNotOptimize(r.status.mean_log_likelihood);
   }
   state.counters["em_iters"] = iterations;
-  state.counters["mean_ll"] = ll;  // [nats/sample], for tools/bench_vs_sklearn.py
+  state.counters["mean_ll"] = ll;                      // [nats/sample], for tools/bench_vs_sklearn.py
+  state.counters["avx2"] = detail::useAvx2() ? 1 : 0;  // which E-step/k-means kernels ran
 }
 BENCHMARK(BM_FitGmm_4000x4_K12)->ArgName("restarts")->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The same fit on the portable (SSE2) kernels, as on a CPU without AVX2.
+void BM_PortableKernelsFitGmm_4000x4_K12(benchmark::State& state) {
+  const bool had = detail::useAvx2();
+  detail::setUseAvx2(false);
+  BM_FitGmm_4000x4_K12(state);
+  detail::setUseAvx2(had);
+}
+BENCHMARK(BM_PortableKernelsFitGmm_4000x4_K12)
+    ->ArgName("restarts")
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 void BM_GmrQuery_2in2out_K12(benchmark::State& state) {
   const Eigen::MatrixXd x = blobs4000();
