@@ -4,6 +4,14 @@
 
 #include "cocarry/model/fast_trig.hpp"
 
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+#define COCARRY_ARM_AVX2 1
+#define COCARRY_ARM_INLINE inline __attribute__((always_inline))
+#else
+#define COCARRY_ARM_AVX2 0
+#define COCARRY_ARM_INLINE inline
+#endif
+
 namespace cocarry {
 namespace {
 // A rotation A with A e_z = k (k unit): the identity for k = +z exactly, otherwise the shortest rotation taking z to
@@ -15,8 +23,8 @@ Eigen::Matrix3d axisFrame(const Eigen::Vector3d& k) {
 }
 
 // One joint in axis frames: p += G d; G = (G C) Rz(q) (given sin, cos).
-inline void advance(Eigen::Matrix3d& g, Eigen::Vector3d& p, const Eigen::Matrix3d& c, const Eigen::Vector3d& d,
-                    double sn, double cs) {
+COCARRY_ARM_INLINE void advance(Eigen::Matrix3d& g, Eigen::Vector3d& p, const Eigen::Matrix3d& c,
+                                const Eigen::Vector3d& d, double sn, double cs) {
   p.noalias() += g * d;
   const Eigen::Matrix3d m = g * c;
   g.col(0) = cs * m.col(0) + sn * m.col(1);
@@ -24,7 +32,7 @@ inline void advance(Eigen::Matrix3d& g, Eigen::Vector3d& p, const Eigen::Matrix3
   g.col(2) = m.col(2);
 }
 
-inline void setPose(Eigen::Isometry3d& t, const Eigen::Matrix3d& r, const Eigen::Vector3d& p) {
+COCARRY_ARM_INLINE void setPose(Eigen::Isometry3d& t, const Eigen::Matrix3d& r, const Eigen::Vector3d& p) {
   auto& m = t.matrix();
   m.topLeftCorner<3, 3>() = r;
   m.topRightCorner<3, 1>() = p;
@@ -57,39 +65,84 @@ ArmKinematics::ArmKinematics(const RobotModel& model) : model_(model) {
   tool_lumped_.com = m > 0 ? Eigen::Vector3d(first / m) : Eigen::Vector3d::Zero();
 }
 
-void ArmKinematics::forward(const Vector7d& q, ArmState& s) const {
-  Eigen::Matrix3d g = Eigen::Matrix3d::Identity();
-  Eigen::Vector3d p = Eigen::Vector3d::Zero();
-  double sn[kNumArmJoints], cs[kNumArmJoints];
-  for (int i = 0; i < kNumArmJoints; ++i) fastSinCos(q[i], sn[i], cs[i]);  // independent: they overlap
-  for (int i = 0; i < kNumArmJoints; ++i) {
-    advance(g, p, c_[i], d_[i], sn[i], cs[i]);
-    s.joint_pos[i] = p;
-    s.joint_axis[i] = g.col(2);
-    if (a_identity_[i]) {
-      setPose(s.link_pose[i], g, p);
-    } else {
-      setPose(s.link_pose[i], g * a_t_[i], p);
+// The FK passes, compiled twice: portable (SSE2) and for AVX2 + FMA (fused multiply-adds in the 3x3 products), the
+// latter chosen at run time when the CPU has it. The two differ by FMA rounding only (~1e-16; the URDF-chain test
+// holds both to 1e-12).
+struct ArmKernels {
+  static COCARRY_ARM_INLINE void forward(const ArmKinematics& a, const Vector7d& q, ArmState& s) {
+    Eigen::Matrix3d g = Eigen::Matrix3d::Identity();
+    Eigen::Vector3d p = Eigen::Vector3d::Zero();
+    double sn[kNumArmJoints], cs[kNumArmJoints];
+    for (int i = 0; i < kNumArmJoints; ++i) fastSinCos(q[i], sn[i], cs[i]);  // independent: they overlap
+    for (int i = 0; i < kNumArmJoints; ++i) {
+      advance(g, p, a.c_[i], a.d_[i], sn[i], cs[i]);
+      s.joint_pos[i] = p;
+      s.joint_axis[i] = g.col(2);
+      if (a.a_identity_[i]) {
+        setPose(s.link_pose[i], g, p);
+      } else {
+        setPose(s.link_pose[i], g * a.a_t_[i], p);
+      }
     }
+    setPose(s.flange, g * a.flange_rot_, g * a.flange_pos_ + p);
+    setPose(s.tool, g * a.tool_rot_, g * a.tool_pos_ + p);
   }
-  setPose(s.flange, g * flange_rot_, g * flange_pos_ + p);
-  setPose(s.tool, g * tool_rot_, g * tool_pos_ + p);
+
+  static COCARRY_ARM_INLINE void flangeJacobian(const ArmKinematics& a, const Vector7d& q, Eigen::Isometry3d& flange,
+                                                Matrix6x7d& j) {
+    Eigen::Matrix3d g = Eigen::Matrix3d::Identity();
+    Eigen::Vector3d p = Eigen::Vector3d::Zero();
+    double sn[kNumArmJoints], cs[kNumArmJoints];
+    for (int i = 0; i < kNumArmJoints; ++i) fastSinCos(q[i], sn[i], cs[i]);
+    Eigen::Matrix<double, 3, kNumArmJoints> pos;
+    for (int i = 0; i < kNumArmJoints; ++i) {
+      advance(g, p, a.c_[i], a.d_[i], sn[i], cs[i]);
+      pos.col(i) = p;
+      j.block<3, 1>(3, i) = g.col(2);
+    }
+    const Eigen::Vector3d pf = g * a.flange_pos_ + p;
+    setPose(flange, g * a.flange_rot_, pf);
+    for (int i = 0; i < kNumArmJoints; ++i) j.block<3, 1>(0, i) = j.block<3, 1>(3, i).cross(pf - pos.col(i));
+  }
+
+  static void forwardPortable(const ArmKinematics& a, const Vector7d& q, ArmState& s) { forward(a, q, s); }
+  static void flangeJacobianPortable(const ArmKinematics& a, const Vector7d& q, Eigen::Isometry3d& f, Matrix6x7d& j) {
+    flangeJacobian(a, q, f, j);
+  }
+#if COCARRY_ARM_AVX2
+  __attribute__((target("avx2,fma"))) static void forwardAvx2(const ArmKinematics& a, const Vector7d& q, ArmState& s) {
+    forward(a, q, s);
+  }
+  __attribute__((target("avx2,fma"))) static void flangeJacobianAvx2(const ArmKinematics& a, const Vector7d& q,
+                                                                     Eigen::Isometry3d& f, Matrix6x7d& j) {
+    flangeJacobian(a, q, f, j);
+  }
+#endif
+};
+
+namespace {
+#if COCARRY_ARM_AVX2
+bool cpuHasAvx2() {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+}
+// Zero (portable) until dynamic initialisation: a call from another static initialiser takes the portable path.
+const bool kArmAvx2 = cpuHasAvx2();
+#endif
+}  // namespace
+
+void ArmKinematics::forward(const Vector7d& q, ArmState& s) const {
+#if COCARRY_ARM_AVX2
+  if (kArmAvx2) return ArmKernels::forwardAvx2(*this, q, s);
+#endif
+  ArmKernels::forwardPortable(*this, q, s);
 }
 
 void ArmKinematics::flangePoseAndJacobian(const Vector7d& q, Eigen::Isometry3d& flange, Matrix6x7d& j) const {
-  Eigen::Matrix3d g = Eigen::Matrix3d::Identity();
-  Eigen::Vector3d p = Eigen::Vector3d::Zero();
-  double sn[kNumArmJoints], cs[kNumArmJoints];
-  for (int i = 0; i < kNumArmJoints; ++i) fastSinCos(q[i], sn[i], cs[i]);
-  Eigen::Matrix<double, 3, kNumArmJoints> pos;
-  for (int i = 0; i < kNumArmJoints; ++i) {
-    advance(g, p, c_[i], d_[i], sn[i], cs[i]);
-    pos.col(i) = p;
-    j.block<3, 1>(3, i) = g.col(2);
-  }
-  const Eigen::Vector3d pf = g * flange_pos_ + p;
-  setPose(flange, g * flange_rot_, pf);
-  for (int i = 0; i < kNumArmJoints; ++i) j.block<3, 1>(0, i) = j.block<3, 1>(3, i).cross(pf - pos.col(i));
+#if COCARRY_ARM_AVX2
+  if (kArmAvx2) return ArmKernels::flangeJacobianAvx2(*this, q, flange, j);
+#endif
+  ArmKernels::flangeJacobianPortable(*this, q, flange, j);
 }
 
 Eigen::Isometry3d ArmKinematics::flangePose(const Vector7d& q) const {

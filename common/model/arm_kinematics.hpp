@@ -49,6 +49,7 @@ class ArmKinematics {
   const RobotModel& model() const { return model_; }
 
  private:
+  friend struct ArmKernels;  // the FK passes (portable and AVX2 builds), arm_kinematics.cpp
   RobotModel model_;
   // Joint i in axis frames (A_{-1} = I): G_i = G_{i-1} C_i Rz(q_i) with C_i = A_{i-1}^T R_o,i A_i, and the joint
   // origin p_i = p_{i-1} + G_{i-1} d_i with d_i = A_{i-1}^T o_i. The link rotation is R_i = G_i A_i^T (A_i = I for a
