@@ -404,8 +404,9 @@ BlockFn blockFn(Eigen::Index d) {
 }
 
 // E-step on rows [r0, r0 + len) (len <= kBlockRows): log-sum-exp over components, ll, responsibilities
-// written to resp rows [resp_r0, resp_r0 + len). Every pass runs down a component's column of the block (Eigen's
-// packet exp and log), so the exponentials are vectorised, not one libm call per row and component.
+// written to resp rows [resp_r0, resp_r0 + len). D <= kMaxFixedDim: the dispatched block kernel (log densities, maxima,
+// exponentials and their sum), then Eigen's packet log and the scaling. Larger D: the generic column-wise path with
+// Eigen's packet exp. Every pass runs down a component's column of the block.
 void processBlock(const Eigen::MatrixXd& X, Eigen::Index r0, Eigen::Index len, const Prepared& p, Workspace& ws,
                   Eigen::VectorXd& ll, Eigen::MatrixXd& resp, Eigen::Index resp_r0) {
   const Eigen::Index k = p.log_norm.size();
@@ -458,7 +459,8 @@ void processBlock(const Eigen::MatrixXd& X, Eigen::Index r0, Eigen::Index len, c
     resp.col(c).segment(resp_r0, len).array() = ws.logp.col(c).head(len).array() * sum;
 }
 
-// One chunk: blocks of E-step, then the chunk's statistics by three small matrix products.
+// One chunk: blocks of E-step, then the chunk's statistics: the dispatched per-component kernel for D <= kMaxFixedDim,
+// else coefficient-wise products.
 void processChunk(const Eigen::MatrixXd& X, const Eigen::MatrixXd* feats, Eigen::Index r0, Eigen::Index len,
                   const Prepared& p, Workspace& ws, Eigen::VectorXd& ll, Eigen::MatrixXd* resp_out, Stats* stats) {
   Eigen::MatrixXd& resp = resp_out ? *resp_out : ws.resp;
