@@ -1,7 +1,8 @@
 #pragma once
-// E-step kernels of the GMM (internal to cocarry_learning): component factors, the blocked log-density and
-// log-sum-exp over rows (vectorised with `#pragma omp simd`), and the per-chunk sufficient statistics, reduced in a
-// fixed chunk order so that results do not depend on the number of threads.
+// E-step and k-means kernels of the GMM (internal to cocarry_learning): component factors, the blocked log-density and
+// log-sum-exp over rows (vectorised with `#pragma omp simd`), the per-chunk sufficient statistics, reduced in a fixed
+// chunk order so that results do not depend on the number of threads, and the nearest-centre assignment. The hot
+// kernels exist as portable (SSE2) and AVX2+FMA builds of one source, chosen at run time.
 #include <Eigen/Dense>
 #include <memory>
 #include <vector>
@@ -71,14 +72,15 @@ Eigen::MatrixXd productFeatures(const Eigen::MatrixXd& X);
 
 /// E-step over all rows of X (working coordinates, N x D) in chunks on up to `threads` threads: the per-row mixture
 /// log-likelihood `ll` (N) and, when asked, the responsibilities (N x K) and the statistics. Statistics are reduced
-/// in chunk order, so the result does not depend on the number of threads. feats (productFeatures(X)) is needed
-/// only with stats.
+/// in chunk order, so the result does not depend on the number of threads. feats (productFeatures(X)) is read only
+/// with stats and D > 8 (the fixed-dimension kernels form the products from X). `ws` (optional) keeps the
+/// workspaces across calls: with it, a repeated E-step on data of the same shape allocates nothing.
 void eStep(const Eigen::MatrixXd& X, const Eigen::MatrixXd* feats, const Prepared& p, int threads, Eigen::VectorXd& ll,
            Eigen::MatrixXd* resp_out, Stats* stats, EStepWorkspace* ws = nullptr);
 
 /// k-means assignment kernel: for every point (row of Xt, N x D column-major) the nearest centre of C (D x K; lowest
-/// index among ties) into labels and its squared distance into min_d; returns whether any label changed. dist and
-/// lab are N-sized scratch.
+/// index among ties) into labels and its squared distance into min_d; returns whether any label changed. lab
+/// is N-sized scratch (resized if needed).
 bool assignNearestRows(const Eigen::MatrixXd& Xt, const Eigen::MatrixXd& C, std::vector<int>& labels,
                        Eigen::VectorXd& min_d, Eigen::VectorXd& lab);
 
