@@ -30,8 +30,8 @@ case "$BEH" in
   *) fail "unknown behaviour $BEH" ;;
 esac
 # The plant runs this long after the script's end: the reproduction ends ~2 s after it (lockstep, pace 1.0), a
-# partner leading at pace 1.5 stretches the carry by half of its 25 s.
-case "$BEH" in lead*) after=20 ;; *) after=6 ;; esac
+# partner leading at pace 1.5 stretches the carry by half of its 25 s, a stop by its duration and the resume.
+case "$BEH" in lead* | stop) after=20 ;; *) after=6 ;; esac
 LOG="$WORK/run.lcmlog"
 start logger lcm-logger -q -c 'TASK_STATUS|GROUND_TRUTH|FAULT|WRENCH_ESTIMATE' "$LOG"
 start learner "$BIN/cocarry-learner" --models "$MODELS" --publish --republish-s 0.5
