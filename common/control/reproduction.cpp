@@ -112,6 +112,7 @@ void ReproductionParams::validate() const {
   pos(stop_rate, "stop_rate");
   pos(stop_detect_s, "stop_detect_s");
   pos(stop_speed, "stop_speed");
+  pos(stop_force_n, "stop_force_n");
   pos(impulse_force_n, "impulse_force_n");
   pos(impulse_max_s, "impulse_max_s");
   pos(capacity_ratio, "capacity_ratio");
@@ -367,7 +368,7 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
     const Eigen::Vector2d d = m.target.head<2>() - m.start.head<2>();
     const Eigen::Vector2d dir = d.norm() > 0 ? Eigen::Vector2d(d.normalized()) : Eigen::Vector2d::Zero();
     mi.stopped = phase_ ? out.phase_rate < p_.stop_rate
-                        : in.xdot.head<2>().norm() < p_.stop_speed && in.force.head<2>().dot(dir) < 0;
+                        : in.xdot.head<2>().norm() < p_.stop_speed && in.force.head<2>().dot(dir) <= -p_.stop_force_n;
   }
   const int ev = monitor_->update(mi);
   out.event = ev;

@@ -73,9 +73,13 @@ struct ReproductionParams {
   /// reached 4.5 sigma against the calibrated 4 (the reproduction lifts slower than the demonstrations at the same
   /// height and the admittance's inertia term is not in the support model), a false partner_released.
   bool monitor_lift = false, monitor_carry = true, monitor_lower = false;
-  double stop_rate = 0.2;             ///< following: pace below this mid-carry for stop_detect_s is partner_stopped [-]
-  double stop_detect_s = 0.1;         ///< [s]
-  double stop_speed = 0.02;           ///< fixed timetable: flange slower than this against the partner's force [m/s]
+  double stop_rate = 0.2;      ///< following: pace below this mid-carry for stop_detect_s is partner_stopped [-]
+  double stop_detect_s = 0.1;  ///< [s]
+  double stop_speed = 0.02;    ///< fixed timetable: flange slower than this against the partner's force [m/s]
+  /// ... of at least this along the path [N]: a partner following the robot holds back with under 0.8 N (normal
+  /// reproductions, RELIABILITY.md), a stopped one with 4-6 N through the pivot grasp. Without it the stop rule held
+  /// on the robot's own stillness after its stop reaction, a deadlock.
+  double stop_force_n = 3.0;
   double impulse_force_n = 40.0;      ///< horizontal force at or above this is an impulse, below it a push [N]
   double impulse_max_s = 0.5;         ///< an impulse lasting longer is a push [s]
   double capacity_ratio = 0.95;       ///< |tau| / limit at or above this is capacity_exceeded [-]

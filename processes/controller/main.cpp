@@ -105,6 +105,8 @@ int main(int argc, char** argv) {
                  "Psi_z of the support force -f_z + Psi_z z' (the admittance's) [N s/m]");
   app.add_option("--repro-stop-rate", repro.stop_rate, "following: pace below this mid-carry is a stop");
   app.add_option("--repro-stop-speed", repro.stop_speed, "fixed pace: flange speed below this is a stop [m/s]");
+  app.add_option("--repro-stop-force", repro.stop_force_n,
+                 "fixed timetable: the partner holds back with at least this along the path to count as stopped [N]");
   app.add_option("--repro-impulse-force", repro.impulse_force_n, "horizontal force of an impulse (else a push) [N]");
   app.add_option("--repro-impulse-max-s", repro.impulse_max_s, "an impulse lasting longer is a push [s]");
   app.add_option("--repro-capacity-ratio", repro.capacity_ratio, "|tau| / limit that is capacity_exceeded");
