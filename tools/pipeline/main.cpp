@@ -59,6 +59,9 @@ int main(int argc, char** argv) {
                  "partner suite (behaviours, payloads, times; 'default': config/partner_suite.yaml): after the "
                  "normal reproduction of each of its payloads, one reproduction per behaviour; report section "
                  "'partner'");
+  app.add_option("--reproduction-controller-arg", o.reproduction_controller_args,
+                 "controller arguments of the normal reproductions (repeatable; replaces the default)")
+      ->capture_default_str();
   app.add_option("--partner-controller-arg", o.partner_controller_args,
                  "controller arguments of the partner suite's reproductions (repeatable; replaces the default)")
       ->capture_default_str();

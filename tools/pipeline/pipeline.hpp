@@ -49,6 +49,9 @@ struct PipelineOptions {
   // The partner suite's reproductions run with these controller arguments added (following the partner, the
   // anomaly monitor and its reactions: docs/partner.md).
   std::vector<std::string> partner_controller_args{"--repro-follow", "--repro-monitor"};
+  // The normal reproductions' added controller arguments: the paper's fixed timetable, with the anomaly monitor on,
+  // so that the report's false alarms of the normal reproductions are counted, not zero by construction.
+  std::vector<std::string> reproduction_controller_args{"--repro-monitor"};
   // Payloads at once, each in its own private network namespace (demonstrations, training, reproduction); 0: one
   // per core. More lockstep loops than cores starve each other: measured with 3 on 2 cores under heavy load, the
   // plants' 0.5 s lockstep timeout fired (a demonstration free-running at real time is a broken one).

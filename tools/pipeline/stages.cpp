@@ -465,7 +465,7 @@ nlohmann::json runReproduction(const StageContext& ctx, const RunPlan& plan, con
 }  // namespace
 
 nlohmann::json reproduce(const StageContext& ctx, const RunPlan& plan, const PayloadRun& run) {
-  return runReproduction(ctx, plan, run, "reproduction", "reproduction");
+  return runReproduction(ctx, plan, run, "reproduction", "reproduction", 0, ctx.opt.reproduction_controller_args);
 }
 
 nlohmann::json reproducePartner(const StageContext& ctx, const RunPlan& plan, const PayloadRun& run) {
