@@ -51,6 +51,15 @@ PartnerMonitor::PartnerMonitor(const ReproductionParams& p, double dt)
 int PartnerMonitor::update(const MonitorInput& in) {
   const bool cap = capacity_.update(in.torque_ratio / p_.capacity_ratio);
   const bool anomalous = score_.update(in.ratio);
+  // The horizontal force's rise while the score went over (from the tick before it did): how sudden it was.
+  if (in.ratio >= 1.0) {
+    if (over_ticks_ == 0) rise_from_f_ = last_f_;
+    ++over_ticks_;
+  } else {
+    over_ticks_ = 0;
+  }
+  last_f_ = in.horizontal_force;
+  const double rise_rate = over_ticks_ > 0 ? (in.horizontal_force - rise_from_f_) / (over_ticks_ * dt_) : 0.0;
   stop_t_ = in.stopped ? stop_t_ + dt_ : 0.0;
   stop_clear_ = in.stopped ? 0 : stop_clear_ + 1;  // ticks since the stop rule last held
   const int before = event_;
@@ -70,7 +79,8 @@ int PartnerMonitor::update(const MonitorInput& in) {
         else if (event_ == kEventStopped)
           event_ = kEventStopped;  // holding back against a stopped robot: still the stop
         else
-          event_ = in.horizontal_force >= p_.impulse_force_n ? kEventImpulse : kEventPushing;
+          event_ = in.horizontal_force >= p_.impulse_force_n || rise_rate >= p_.impulse_rate_n_s ? kEventImpulse
+                                                                                                 : kEventPushing;
       } else if (event_ == kEventImpulse && event_t_ + dt_ > p_.impulse_max_s) {
         event_ = kEventPushing;  // an impulse that lasts is a push
       }
@@ -115,6 +125,7 @@ void ReproductionParams::validate() const {
   pos(stop_force_n, "stop_force_n");
   pos(impulse_force_n, "impulse_force_n");
   pos(impulse_max_s, "impulse_max_s");
+  pos(impulse_rate_n_s, "impulse_rate_n_s");
   pos(capacity_ratio, "capacity_ratio");
   pos(capacity_clear_ratio, "capacity_clear_ratio");
   if (capacity_clear_ratio >= capacity_ratio)

@@ -80,7 +80,11 @@ struct ReproductionParams {
   /// reproductions, RELIABILITY.md), a stopped one with 4-6 N through the pivot grasp. Without it the stop rule held
   /// on the robot's own stillness after its stop reaction, a deadlock.
   double stop_force_n = 3.0;
-  double impulse_force_n = 40.0;      ///< horizontal force at or above this is an impulse, below it a push [N]
+  double impulse_force_n = 40.0;  ///< horizontal force at or above this is an impulse, below it a push [N]
+  /// ... or one that rose at least this fast while the score went over (a stumble is sudden; through the pivot
+  /// grasp only a third of a 60 N stumble reaches the flange, in ~20 ms: ~450 N/s; a push ramped in 0.2 s to the
+  /// same force rises ten times slower) [N/s]
+  double impulse_rate_n_s = 200.0;
   double impulse_max_s = 0.5;         ///< an impulse lasting longer is a push [s]
   double capacity_ratio = 0.95;       ///< |tau| / limit at or above this is capacity_exceeded [-]
   double capacity_clear_ratio = 0.9;  ///< ... and below this for hysteresis.off_ticks clears it [-]
@@ -161,6 +165,9 @@ class PartnerMonitor {
   int event_ = kEventNone;
   double event_t_ = 0, stop_t_ = 0;
   int stop_clear_ = 0;
+  int over_ticks_ = 0;        // consecutive ticks with the ratio at or over 1
+  double rise_from_f_ = 0.0;  // |f_xy| on the tick before those [N]
+  double last_f_ = 0.0;
 };
 
 /// The learned models of the three stages (any may be missing; the policy then refuses to start that stage).

@@ -108,6 +108,8 @@ int main(int argc, char** argv) {
   app.add_option("--repro-stop-force", repro.stop_force_n,
                  "fixed timetable: the partner holds back with at least this along the path to count as stopped [N]");
   app.add_option("--repro-impulse-force", repro.impulse_force_n, "horizontal force of an impulse (else a push) [N]");
+  app.add_option("--repro-impulse-rate", repro.impulse_rate_n_s,
+                 "... or a horizontal force that rose at least this fast as the score went over is an impulse [N/s]");
   app.add_option("--repro-impulse-max-s", repro.impulse_max_s, "an impulse lasting longer is a push [s]");
   app.add_option("--repro-capacity-ratio", repro.capacity_ratio, "|tau| / limit that is capacity_exceeded");
   app.add_option("--repro-capacity-clear-ratio", repro.capacity_clear_ratio, "... cleared below this");

@@ -88,10 +88,20 @@ TEST(PartnerMonitor, LargeHorizontalForceIsAnImpulseThatBecomesAPushIfItLasts) {
   EXPECT_EQ(runUntil(m, imp, 1000, kEventPushing), 500);
   MonitorInput quiet;
   EXPECT_EQ(runUntil(m, quiet, 1000, kEventNone), 200);
-  // A smaller sustained force is a push from the start.
+  // A smaller force ramped in over 0.2 s (125 N/s, under impulse_rate_n_s) is a push from the start.
   MonitorInput push = imp;
-  push.horizontal_force = 25.0;
-  EXPECT_EQ(runUntil(m, push, 100, kEventPushing), 20);
+  int raised_push = 0;
+  for (int i = 1; i <= 100 && !raised_push; ++i) {
+    push.horizontal_force = 25.0 * std::min(1.0, i * kDt / 0.2);
+    if (m.update(push) == kEventPushing) raised_push = i;
+  }
+  EXPECT_EQ(raised_push, 20);
+  EXPECT_EQ(runUntil(m, quiet, 1000, kEventNone), 200);
+  // The same 20 N arriving in one tick (a stumble through the pivot grasp: a third of it reaches the flange) is an
+  // impulse although it is under impulse_force_n: it rose faster than impulse_rate_n_s.
+  MonitorInput stumble = imp;
+  stumble.horizontal_force = 20.0;
+  EXPECT_EQ(runUntil(m, stumble, 100, kEventImpulse), 20);
 }
 
 TEST(PartnerMonitor, StopRuleRaisesAfterStopDetectAndClearsWhenThePartnerWalksOn) {

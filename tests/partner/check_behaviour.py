@@ -8,10 +8,11 @@ object attached throughout, the carry's end error (change of the flange -> far e
 Bounds asserted (each from the issue), for every behaviour: no event before the behaviour began (none of any kind in a
 normal run), the object attached throughout. Per behaviour:
 - release: partner_released detected within 0.3 s, grasp-point drop <= 3 cm and grasp speed <= 0.1 m/s;
+- impulse: partner_impulse detected within 0.3 s;
 - stop: horizontal partner force < 20 N during the stop; the task completed;
 - impulse, push: horizontal force at the robot's flange (WRENCH_ESTIMATE) <= 30 N; the task completed;
 - lead: the task completed.
-Detection of stop, impulse and push, and the robot's stop within 0.5 s, are printed (FIGURES) but NOT asserted: with
+Detection of stop and push, and the robot's stop within 0.5 s, are printed (FIGURES) but NOT asserted: with
 the pivot grasp the box turns about the robot's grasp, so a partner who stops or pushes sideways reaches the robot
 only along the box (about 4 N of a stop, 2.5 N of a 30 N push, 10 N of a 60 N stumble, all under the calibrated
 4-sigma horizontal threshold): not met, docs/partner.md "Measured". TASK_STATUS comes at 50 Hz: latencies are
@@ -50,7 +51,7 @@ out["max_score_ratio_before"] = max(
      if r["anomaly_threshold"] > 0 and (t0 is None or r["utime"] * 1e-6 < t0)), default=0.0)
 before = [(t, e) for t, e in events if t0 is None or t < t0]
 out["false_alarms"] = len({(round(t, 1), e) for t, e in before})
-ASSERT_DETECTION = {"release"}
+ASSERT_DETECTION = {"release", "impulse"}
 if beh == "none":
     if before:
         fails.append(f"events raised in a normal run: {sorted({NAMES[e] for _, e in before})}")
