@@ -157,6 +157,9 @@ ReproductionPolicy::ReproductionPolicy(const StageModels& models, const Reproduc
     if (models_.carry_tp->dim() != 4 || models_.carry_tp->numFrames() != 2 || models_.carry_tp->inputs.size() != 2 ||
         models_.carry_tp->outputs.size() != 2)
       throw learning::ModelError("carry TP-GMM: expected x, y, dx, dy in 2 frames (start, goal), 2 inputs, 2 outputs");
+    learning::WeightOptions wo;
+    wo.input_noise_std = p_.carry_input_noise;
+    tp_gmr_.emplace(*models_.carry_tp, wo);
   }
   if (models_.lower) {
     requireShape(*models_.lower, 1, 1, true, "lower");
@@ -175,12 +178,23 @@ void ReproductionPolicy::enter(int stage, const PolicyInput& in) {
   z_shift_ = 0;
   const learning::GmmModel* m = stage == kReproLift ? &*models_.lift : stage == kReproLower ? &*models_.lower : nullptr;
   if (m && p_.vertical_stage_frame) z_shift_ = in.x.z() - m->start.z();
+  z_entry_ = in.x.z();
+  z_scale_ = 1.0;
+  // Lowering onto the goal's placing height (a TP carry to a goal seen at run time): the demonstrated lowering is
+  // stretched onto the drop from here to the goal's height, stage height = entry + (z - entry) * scale with scale =
+  // demonstrated drop / drop to the goal, so it starts where the model starts (no force step) and its end (the
+  // model's target, the stage's end condition) is the goal's height (docs/goals.md).
+  if (stage == kReproLower && tp_active_ && has_goal_ && p_.vertical_stage_frame) {
+    const double demo_drop = m->start.z() - m->target.z(), drop = in.x.z() - goal_.z();
+    if (demo_drop > p_.tolerance_z && drop > p_.tolerance_z) z_scale_ = demo_drop / drop;
+  }
   xy_shift_.setZero();
   if (stage == kReproCarry && usesTpCarry()) {
     tp_start_ = in.x.head<2>();
     rebuildTpCarry();
+    tp_active_ = true;
   } else if (stage == kReproCarry) {
-    tp_gmr_.reset();
+    tp_active_ = false;
     if (p_.carry_stage_frame) xy_shift_ = in.x.head<2>() - models_.carry->start.head<2>();
   }
 }
@@ -199,11 +213,7 @@ void ReproductionPolicy::rebuildTpCarry() {
   // The goal frame's heading: the final heading if the detector gives it, else the direction of approach (what
   // the demonstrations' goal frames were given; learning/tpgmm.hpp).
   const double h = heading_known_ ? heading_ : std::atan2(d.y(), d.x());
-  const learning::GmmModel prod = learning::tpGmmProduct(
-      *models_.carry_tp, {learning::planarPoseFrame(tp_start_, 0.0), learning::planarPoseFrame(g, h)});
-  learning::WeightOptions wo;
-  wo.input_noise_std = p_.carry_input_noise;
-  tp_gmr_.emplace(prod, prod.inputs, prod.outputs, wo);
+  tp_gmr_->setFrames(tp_start_, 0.0, g, h);
   tp_built_for_ = g;
 }
 
@@ -230,12 +240,12 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
   switch (stage_) {
     case kReproLift: {
       const auto& m = *models_.lift;
-      if ((in.x.z() - z_shift_ >= m.target.z() - p_.tolerance_z && z_rest) || t >= p_.timeout_factor * m.duration_s)
+      if ((stageZ(in.x.z()) >= m.target.z() - p_.tolerance_z && z_rest) || t >= p_.timeout_factor * m.duration_s)
         enter((carry_gmr_ || usesTpCarry()) ? kReproCarry : lower_force_ ? kReproLower : kReproDone, in);
       break;
     }
     case kReproCarry: {
-      if (tp_gmr_) {
+      if (tp_active_) {
         // TP carry: reached at the goal (or past it along start -> goal), at rest; time-out as the single-frame's.
         const Eigen::Vector2d d = goal_.head<2>() - tp_start_;
         const Eigen::Vector2d xy = in.x.head<2>();
@@ -258,7 +268,7 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
     }
     case kReproLower: {
       const auto& m = *models_.lower;
-      if ((in.x.z() - z_shift_ <= m.target.z() + p_.tolerance_z && z_rest) || t >= p_.timeout_factor * m.duration_s)
+      if ((stageZ(in.x.z()) <= m.target.z() + p_.tolerance_z && z_rest) || t >= p_.timeout_factor * m.duration_s)
         enter(kReproDone, in);
       break;
     }
@@ -273,24 +283,25 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
       const bool lift = stage_ == kReproLift;
       auto& model = lift ? *lift_force_ : *lower_force_;
       const auto& m = lift ? *models_.lift : *models_.lower;
-      in1_[0] = in.x.z() - z_shift_;
+      in1_[0] = stageZ(in.x.z());
       const learning::QueryInfo qi = model.force(in1_, out1_);
       out.compliant = {false, false, true};
       out.force_offset.z() = out1_[0];
       out.fallback = qi.fallback;
       out.stage_max = p_.timeout_factor * m.duration_s;
-      out.target = m.target + Eigen::Vector3d(0, 0, z_shift_);
+      out.target = m.target;
+      out.target.z() = z_entry_ + (m.target.z() - stageZ(z_entry_)) / z_scale_;
       break;
     }
     case kReproCarry: {
-      if (tp_gmr_) {
+      if (tp_active_) {
         if ((goal_.head<2>() - tp_built_for_).norm() > p_.tp_rebuild_m) {
           tp_start_ = reanchorStart(tp_start_, tp_built_for_, goal_.head<2>(), in.x.head<2>());
           rebuildTpCarry();
         }
-        in2_ = in.x.head<2>();
-        const learning::QueryInfo qi = tp_gmr_->queryMean(in2_, out2_);
-        out.xdot_ff.head<2>() = out2_;
+        Eigen::Vector2d v;
+        const learning::QueryInfo qi = tp_gmr_->queryMean(in.x.head<2>(), v);
+        out.xdot_ff.head<2>() = v;
         out.compliant = {p_.carry_compliant, p_.carry_compliant, false};
         out.fallback = qi.fallback;
         out.stage_max = models_.carry ? p_.timeout_factor * models_.carry->duration_s : p_.tp_carry_timeout_s;
@@ -324,7 +335,7 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
   if (stage_ == kReproLift || stage_ == kReproLower) {
     const auto& m = stage_ == kReproLift ? *models_.lift : *models_.lower;
     const double dz = m.target.z() - m.start.z();
-    out.phase = std::abs(dz) > 0 ? (in.x.z() - z_shift_ - m.start.z()) / dz : 1.0;
+    out.phase = std::abs(dz) > 0 ? (stageZ(in.x.z()) - m.start.z()) / dz : 1.0;
   }
   if (monitor_ && stage_ >= kReproLift && stage_ <= kReproLower) react(in, out);
   return out;
@@ -333,7 +344,8 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
 void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
   learning::TaskSample ts;
   ts.stage = stage_;
-  ts.x = in.x - Eigen::Vector3d(xy_shift_.x(), xy_shift_.y(), z_shift_);
+  ts.x = in.x - Eigen::Vector3d(xy_shift_.x(), xy_shift_.y(), 0.0);
+  ts.x.z() = stageZ(in.x.z());
   // The force the robot's partner role supplies, as the demonstrator's force was in the demonstrations: there the
   // demonstrator drove the compliant flange, f_demo = Psi_z z' - f_object (quasi-static); here the learned force
   // drives it the same way while z is compliant (lift, lower), and the position hold supplies it in the carry.

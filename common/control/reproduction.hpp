@@ -18,6 +18,7 @@
 #include "cocarry/learning/anomaly.hpp"
 #include "cocarry/learning/gmr.hpp"
 #include "cocarry/learning/stiffness.hpp"
+#include "cocarry/learning/tp_carry_gmr.hpp"
 #include "cocarry/learning/tpgmm.hpp"
 
 namespace cocarry {
@@ -157,7 +158,7 @@ class ReproductionPolicy : public TaskPolicy {
   /// The carry's goal (placing point, task frame [m]; final heading [rad] if known, else the direction of approach
   /// from the carry's start). With a TP carry model the carry heads there: the goal frame follows every call (the
   /// caller smooths a moving goal: control/goal_tracker.hpp), the product of the frames' Gaussians is rebuilt when
-  /// the goal has moved more than tp_rebuild_m (an allocation, at most once per call).
+  /// the goal has moved more than tp_rebuild_m (learning/tp_carry_gmr.hpp: no allocation).
   void setGoal(const Eigen::Vector3d& goal, double heading, bool heading_known);
   void clearGoal() { has_goal_ = false; }
   bool usesTpCarry() const { return models_.carry_tp.has_value() && has_goal_; }
@@ -171,7 +172,10 @@ class ReproductionPolicy : public TaskPolicy {
   std::optional<learning::Gmr> carry_gmr_;
   int stage_ = kReproNone;
   double stage_start_t_ = 0;
-  double z_shift_ = 0;                                  // lift/lower: stage-frame height = z - z_shift_ [m]
+  double z_shift_ = 0;  // lift/lower: stage-frame height = z - z_shift_ [m] (scale 1)
+  double z_entry_ = 0;  // height at the stage's entry [m]
+  double z_scale_ = 1;  // lowering onto a goal's height: stage height = stageZ(z) (enter()) [-]
+  double stageZ(double z) const { return z_entry_ - z_shift_ + z_scale_ * (z - z_entry_); }
   Eigen::Vector2d xy_shift_ = Eigen::Vector2d::Zero();  // carry: stage-frame position = (x, y) - xy_shift_ [m]
   Eigen::VectorXd in1_, out1_, in2_, out2_;
   Eigen::MatrixXd cov2_;
@@ -188,7 +192,8 @@ class ReproductionPolicy : public TaskPolicy {
   Eigen::Vector3d goal_ = Eigen::Vector3d::Zero();
   double heading_ = 0.0;
   Eigen::Vector2d tp_start_ = Eigen::Vector2d::Zero(), tp_built_for_ = Eigen::Vector2d::Constant(1e300);
-  std::optional<learning::Gmr> tp_gmr_;
+  std::optional<learning::TpCarryGmr> tp_gmr_;  // built with the policy; rebuilt in place under moved frames
+  bool tp_active_ = false;                      // the carry in progress is the TP carry
 };
 
 }  // namespace cocarry

@@ -11,7 +11,8 @@ set(COCARRY_LEARNING_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/metrics.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/model_io.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/anomaly.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/tpgmm.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/tpgmm.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/tp_carry_gmr.cpp)
 # Exported so a test can rebuild the sources with EIGEN_RUNTIME_NO_MALLOC (allocation-free query check).
 set(COCARRY_LEARNING_SOURCES ${COCARRY_LEARNING_SOURCES} CACHE INTERNAL "cocarry_learning sources")
 

@@ -6,7 +6,8 @@ add_library(cocarry_lfd STATIC
   segmentation.cpp
   training.cpp
   report.cpp
-  anomaly_calibration.cpp)
+  anomaly_calibration.cpp
+  tp_training.cpp)
 target_link_libraries(cocarry_lfd PUBLIC cocarry_include)
 target_link_libraries(cocarry_lfd
   PUBLIC cocarry_learning cocarry_model cocarry_util Eigen3::Eigen nlohmann_json::nlohmann_json

@@ -168,7 +168,7 @@ void ControllerNode::onGoal(const goal_t& m) {
   g.valid = true;
   // Reachability from where the flange is now (before any state: not judged yet).
   GoalRefusalKind kind = GoalRefusalKind::kNone;
-  const std::string why = have_x_ ? goalRefusal(last_x_, g.position, opt_.payload_kg, opt_.goal, &kind) : "";
+  const std::string why = have_x_ ? goalRefusal(task_start_x_, g.position, opt_.payload_kg, opt_.goal, &kind) : "";
   if (kind != GoalRefusalKind::kNone) {
     if (refusal_ == GoalRefusalKind::kNone) std::cerr << "cocarry-controller: goal refused: " << why << std::endl;
     refusal_ = kind;
@@ -259,6 +259,9 @@ void ControllerNode::answer(const robot_state_t& m, int64_t now_us) {
   const ControllerOutput& out = controller_.tick(in);
   last_x_ = out.x;
   have_x_ = out.x.allFinite();
+  // Reachability is judged from where the task started (the placing height is about the start height, not about
+  // the lifted flange): the flange while no reproduction stage has begun.
+  if (out.mode != ControlMode::Reproduce || out.policy.stage <= kStageIdle) task_start_x_ = out.x;
   robot_command_t cmd{};
   cmd.utime = m.utime;
   cmd.seq = ++cmd_seq_;

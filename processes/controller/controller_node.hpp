@@ -106,6 +106,7 @@ class ControllerNode final : public bus::Node {
   Eigen::Vector3d refused_goal_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d last_x_ = Eigen::Vector3d::Zero();  // flange position of the last state answered [m]
   bool have_x_ = false;
+  Eigen::Vector3d task_start_x_ = Eigen::Vector3d::Zero();  // flange position before the reproduction's lift [m]
   int64_t tp_version_ = -1;  // TP carry model version in use (-1: none, or the --carry-tp-model file's)
   int64_t cmd_seq_ = 0;
   int64_t states_seen_ = 0;

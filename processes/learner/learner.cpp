@@ -13,6 +13,7 @@
 #include "cocarry/bus/cli.hpp"
 #include "cocarry/bus/convert.hpp"
 #include "cocarry/bus/gmm_convert.hpp"
+#include "cocarry/bus/tpgmm_convert.hpp"
 #include "cocarry/bus/health.hpp"
 #include "cocarry/bus/inbox.hpp"
 #include "cocarry/bus/run_loop.hpp"
@@ -119,6 +120,18 @@ StageModelSet loadModelSet(const std::string& dir) {
   if (s.lift.version != s.carry.version || s.lift.version != s.lower.version)
     throw InputError(dir + ": the three models have different versions (" + std::to_string(s.lift.version) + ", " +
                      std::to_string(s.carry.version) + ", " + std::to_string(s.lower.version) + ")");
+  const std::string tp = (std::filesystem::path(dir) / "carry_tp.json").string();
+  if (std::filesystem::exists(tp)) {
+    learning::TpGmmModel m = learning::loadTpModel(tp);
+    m.validate();
+    if (m.stage != learning::kStageCarry || m.dim() != 4 || m.numFrames() != 2 || m.inputs != std::vector<int>{0, 1} ||
+        m.outputs != std::vector<int>{2, 3})
+      throw learning::ModelError(tp + ": not a carry TP model (stage carry, x y dx dy, 2 frames, inputs x y)");
+    if (m.version != s.lift.version)
+      throw InputError(tp + ": version " + std::to_string(m.version) + " differs from the stage models' " +
+                       std::to_string(s.lift.version));
+    s.carry_tp = std::move(m);
+  }
   return s;
 }
 
@@ -162,6 +175,7 @@ void ModelPublisherNode::onTime(int64_t now_us) {
     bus_.publish(channel, bus::toMessage(models_.lift, ut));
     bus_.publish(channel, bus::toMessage(models_.carry, ut));
     bus_.publish(channel, bus::toMessage(models_.lower, ut));
+    if (models_.carry_tp) bus_.publish(bus_.channels().tpgmm_model, bus::toMessage(*models_.carry_tp, ut));
     ++rounds_;
     next_us_ += period_us_;
     if (next_us_ < now_us) next_us_ = now_us + period_us_;
@@ -188,7 +202,8 @@ int publishModels(const StageModelSet& models, const LearnerOptions& o, std::ost
   if (bus.publishFailures() > 0)
     throw InputError(bus.channels().gmm_model + " publication failed " + std::to_string(bus.publishFailures()) +
                      " times");
-  log << "cocarry-learner: published " << node.rounds() << " rounds of 3 models\n";
+  log << "cocarry-learner: published " << node.rounds() << " rounds of " << (models.carry_tp ? "4" : "3")
+      << " models\n";
   return node.rounds();
 }
 
@@ -309,7 +324,8 @@ std::vector<lfd::Demonstration> collectLive(const LearnerOptions& o, std::ostrea
 
 int runLearner(const LearnerOptions& o, std::ostream& log) {
   if (!o.models_dir.empty()) {
-    const StageModelSet m = loadModelSet(o.models_dir);
+    StageModelSet m = loadModelSet(o.models_dir);
+    if (!o.tp_carry) m.carry_tp.reset();  // the TP carry is shipped only when asked for (--tp-carry)
     log << "cocarry-learner: loaded models version " << m.lift.version << " from " << o.models_dir << "\n";
     publishModels(m, o, log);
     return 0;
@@ -341,7 +357,21 @@ int runLearner(const LearnerOptions& o, std::ostream& log) {
     log << "cocarry-learner: wrote lift.json, carry.json, lower.json, training_report.json, segments.csv to "
         << o.out_dir << "\n";
   }
-  if (o.publish) publishModels(StageModelSet{r.lift, r.carry, r.lower}, o, log);
+  StageModelSet set{r.lift, r.carry, r.lower, std::nullopt};
+  if (o.tp_carry) {
+    lfd::TpCarryOptions tpo = o.tp;
+    tpo.version = o.train.version;
+    tpo.seed = o.train.seed + 7;  // its own stream (the stage fits use seed + stage)
+    set.carry_tp = lfd::trainTpCarry(demos, segs, tpo);
+    log << "cocarry-learner: TP carry (frames start, goal): K " << set.carry_tp->numComponents() << ", "
+        << set.carry_tp->num_demonstrations << " demonstrations, mean log-likelihood " << std::setprecision(3)
+        << set.carry_tp->mean_log_likelihood << " nats/sample\n";
+    if (!o.out_dir.empty()) {
+      learning::saveTpModel(*set.carry_tp, (std::filesystem::path(o.out_dir) / "carry_tp.json").string());
+      log << "cocarry-learner: wrote carry_tp.json to " << o.out_dir << "\n";
+    }
+  }
+  if (o.publish) publishModels(set, o, log);
   return 0;
 }
 

@@ -19,6 +19,7 @@
 #include "cocarry/learning/gmm.hpp"
 #include "cocarry/lfd/anomaly_calibration.hpp"
 #include "cocarry/lfd/segmentation.hpp"
+#include "cocarry/lfd/tp_training.hpp"
 #include "cocarry/lfd/training.hpp"
 #include "cocarry/processes/learner/log_loader.hpp"
 #include "cocarry/util/limits.hpp"
@@ -41,6 +42,10 @@ struct LearnerOptions {
   double publish_for_s = 0.0;  ///< 0: until SIGINT/SIGTERM
   std::string urdf;
   lfd::TrainOptions train;
+  /// --tp-carry: also fit the carry as a TP-GMM (frames: start, goal; lfd/tp_training.hpp) from demonstrations to
+  /// several goals, saved as carry_tp.json and published on TPGMM_MODEL with the other models.
+  bool tp_carry = false;
+  lfd::TpCarryOptions tp;
   bool calibrate_anomaly = true;  ///< calibrate the partner-monitoring thresholds (lfd/anomaly_calibration.hpp)
   lfd::AnomalyCalibrationOptions anomaly;
   lfd::SegmentOptions segment;
@@ -50,9 +55,10 @@ struct LearnerOptions {
 
 struct StageModelSet {
   learning::GmmModel lift, carry, lower;
+  std::optional<learning::TpGmmModel> carry_tp = std::nullopt;  ///< the TP carry (--tp-carry; carry_tp.json), same version
 };
 
-/// Ships the three models on GMM_MODEL now and every `republish_s` (a controller keeps the newest version, so
+/// Ships the three models on GMM_MODEL (and the TP carry, if any, on TPGMM_MODEL) now and every `republish_s` (a controller keeps the newest version, so
 /// re-publication only helps a late or restarted controller), until `publish_for_s` has passed (0: never).
 class ModelPublisherNode final : public bus::Node {
  public:
@@ -122,7 +128,7 @@ std::vector<lfd::Segments> segmentAll(const std::vector<lfd::Demonstration>& dem
 /// A table of the segments, one row per demonstration.
 std::string segmentsTable(const std::vector<lfd::Demonstration>& demos, const std::vector<lfd::Segments>& segs);
 
-/// Loads lift.json / carry.json / lower.json from a folder and checks each is the stage's model (stage code, dims,
+/// Loads lift.json / carry.json / lower.json (and carry_tp.json if present) from a folder and checks each is the stage's model (stage code, dims,
 /// inputs/outputs, stiffness, duration). Throws learning::ModelError / InputError naming the file.
 StageModelSet loadModelSet(const std::string& dir);
 /// Checks a stage model's shape; `what` names it in the error.

@@ -33,6 +33,12 @@ int main(int argc, char** argv) {
   app.add_option("--k-lift", o.train.k_lift, "GMM components, lift")->capture_default_str();
   app.add_option("--k-carry", o.train.k_carry, "GMM components, carry")->capture_default_str();
   app.add_option("--k-lower", o.train.k_lower, "GMM components, lower")->capture_default_str();
+  app.add_flag("--tp-carry", o.tp_carry,
+               "also fit the carry as a TP-GMM (frames: start, goal) from demonstrations to several goals: "
+               "carry_tp.json, published on TPGMM_MODEL; with --models: also publish the folder's carry_tp.json");
+  app.add_option("--k-tp", o.tp.k, "TP-GMM components, carry (--tp-carry)")->capture_default_str();
+  app.add_option("--tp-sample-rate-hz", o.tp.sample_rate_hz, "TP carry training data rate [Hz]")
+      ->capture_default_str();
   app.add_flag("--bic", o.train.use_bic, "choose K per stage by BIC (see --bic-range)");
   app.add_option("--bic-range", bic_range,
                  "K range for --bic, KMIN:KMAX (default " + std::to_string(o.train.bic_k_min) + ":" +
@@ -108,6 +114,7 @@ int main(int argc, char** argv) {
     o.load.assemble.velocity = velocity == "fd" ? lfd::VelocitySource::FiniteDifference : lfd::VelocitySource::Jacobian;
     o.train.version = version >= 0 ? version : bus::wallTimeUs();
     o.train.validate();
+    o.tp.validate();
     o.anomaly.validate();
     o.segment.validate();
     bus::installStopSignals();

@@ -16,6 +16,9 @@ namespace {
 void fmt(std::string& s, int64_t v) {
   s += std::to_string(v);
 }
+void fmt(std::string& s, int32_t v) {
+  s += std::to_string(v);
+}
 void fmt(std::string& s, int8_t v) {
   s += std::to_string(static_cast<int>(v));
 }
@@ -90,6 +93,7 @@ const std::vector<TypeOps>& registry() {
       makeOps<wrench_estimate_t>("wrench_estimate_t"), makeOps<ft_sensor_t>("ft_sensor_t"),
       makeOps<ground_truth_t>("ground_truth_t"),       makeOps<task_status_t>("task_status_t"),
       makeOps<controller_mode_t>("controller_mode_t"), makeOps<sim_control_t>("sim_control_t"),
+      makeOps<goal_t>("goal_t"),
   };
   return r;
 }
@@ -125,6 +129,7 @@ std::string typeForChannel(const std::string& channel) {
       {ch.ground_truth, "ground_truth_t"},
       {ch.task_status, "task_status_t"},
       {ch.sim_control, "sim_control_t"},
+      {ch.goal, "goal_t"},
       {ch.ft_sensor, "ft_sensor_t"},
       {ch.command, "robot_command_t"},
       {ch.state, "robot_state_t"},

@@ -6,6 +6,7 @@
 #include <cocarry/ground_truth_t.hpp>
 #include <cocarry/robot_command_t.hpp>
 #include <cocarry/robot_state_t.hpp>
+#include <cocarry/goal_t.hpp>
 #include <cocarry/sim_control_t.hpp>
 #include <cocarry/task_status_t.hpp>
 #include <cocarry/wrench_estimate_t.hpp>
@@ -131,6 +132,18 @@ void visit(const sim_control_t& m, V& v) {
   v("curvature", m.curvature);
   v("regrasp_after_s", m.regrasp_after_s);
   v("force_n", m.force_n);
+}
+
+template <class V>
+void visit(const goal_t& m, V& v) {
+  v("utime", m.utime);
+  v("seq", m.seq);
+  v("position", m.position);
+  v("covariance", m.covariance);
+  v("heading", m.heading);
+  v("heading_known", m.heading_known);
+  v("source_id", m.source_id);
+  v("valid", m.valid);
 }
 
 }  // namespace cocarry::logger

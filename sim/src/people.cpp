@@ -86,6 +86,10 @@ void ScriptConfig::validate() const {
   requireRange(lift_height, 0.0, 1.0, "script.lift_height");
   requireRange(carry_dx, -10.0, 10.0, "script.carry_dx");
   requireRange(carry_dy, -10.0, 10.0, "script.carry_dy");
+  requireRange(place_dz, -0.1, 0.1, "script.place_dz");
+  if (!(place_dz < lift_height))
+    throw InputError("script.place_dz: " + std::to_string(place_dz) + " m must be below script.lift_height (" +
+                     std::to_string(lift_height) + " m): the object is lowered onto the placing surface");
   requirePositive(lift_duration, "script.lift_duration");
   requirePositive(carry_duration, "script.carry_duration");
   requirePositive(lower_duration, "script.lower_duration");
@@ -302,9 +306,11 @@ ScriptTarget CarryScript::at(double t) const {
   const double T = cfg_.lower_duration * k;
   const double tau = (t - stageStart(kStageLower)) / T;
   out.stage = t < stageStart(kStageDone) ? kStageLower : kStageDone;
+  // Lowered from the carry height h onto the placing surface place_dz (the start height when 0).
+  const double drop = h - cfg_.place_dz;
   out.offset = carry;
-  out.offset.z() = h * (1.0 - minimumJerk(tau));
-  out.velocity.z() = -h * minimumJerkRate(tau) / T;
+  out.offset.z() = cfg_.place_dz + drop * (1.0 - minimumJerk(tau));
+  out.velocity.z() = -drop * minimumJerkRate(tau) / T;
   return out;
 }
 

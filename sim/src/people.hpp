@@ -48,6 +48,7 @@ struct ScriptConfig {
   double lift_height = 0.16;     // [m]
   double carry_dx = 0.9;         // [m] task frame
   double carry_dy = -1.35;       // [m]
+  double place_dz = 0.0;         // [m] placing surface above (+) / below (-) the start height: the lowering ends there
   double lift_duration = 4.0;    // [s]
   double carry_duration = 25.0;  // [s]
   double lower_duration = 4.0;   // [s]

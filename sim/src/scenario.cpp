@@ -145,6 +145,7 @@ Scenario parseNode(const YAML::Node& root, const std::string& base_dir) {
       {"lift_height", num(sc.lift_height)},
       {"carry_dx", num(sc.carry_dx)},
       {"carry_dy", num(sc.carry_dy)},
+      {"place_dz", num(sc.place_dz)},
       {"lift_duration", num(sc.lift_duration)},
       {"carry_duration", num(sc.carry_duration)},
       {"lower_duration", num(sc.lower_duration)},
@@ -168,6 +169,16 @@ Scenario parseNode(const YAML::Node& root, const std::string& base_dir) {
       {"demonstrations",
        [&](const YAML::Node& n, const std::string& k) { ex.demonstrations = integer(n, k, 1, 1000); }},
       {"demonstration_seed", [&](const YAML::Node& n, const std::string& k) { ex.demonstration_seed = seed(n, k); }},
+      {"demonstration_goals",
+       [&](const YAML::Node& n, const std::string& k) {
+         ex.demonstration_goals.clear();
+         if (n.IsNull()) return;
+         if (!n.IsSequence()) throw InputError(k + ": expected a list of [dx, dy, dz], got '" + show(n) + "'");
+         for (std::size_t i = 0; i < n.size(); ++i) {
+           const auto v = numbers(n[i], k + "[" + std::to_string(i) + "]", 3);
+           ex.demonstration_goals.push_back({v[0], v[1], v[2]});
+         }
+       }},
   };
   const auto section = [](const std::map<std::string, Setter>& keys) {
     return Setter([&keys](const YAML::Node& n, const std::string& k) { readMap(n, k, keys); });
@@ -241,6 +252,26 @@ void ExperimentConfig::validate() const {
   }
   if (demonstrations < 1 || demonstrations > 1000)
     throw InputError("experiment.demonstrations: " + std::to_string(demonstrations) + " must be in [1, 1000]");
+  for (std::size_t i = 0; i < demonstration_goals.size(); ++i) {
+    const auto& g = demonstration_goals[i];
+    const std::string key = "experiment.demonstration_goals[" + std::to_string(i) + "]";
+    // The same ranges as the script's carry_dx, carry_dy and place_dz, which each goal becomes.
+    if (!std::isfinite(g[0]) || !std::isfinite(g[1]) || std::abs(g[0]) > 10 || std::abs(g[1]) > 10)
+      throw InputError(key + ": dx, dy must be finite and within +-10 m");
+    if (!std::isfinite(g[2]) || std::abs(g[2]) > 0.1)
+      throw InputError(key + ": dz " + std::to_string(g[2]) + " m must be within +-0.1 m of the start height");
+  }
+}
+
+ScriptConfig ExperimentConfig::scriptToGoal(const ScriptConfig& script, int demo) const {
+  ScriptConfig s = script;
+  if (demonstration_goals.empty()) return s;
+  const auto& g = demonstration_goals[static_cast<std::size_t>(demo - 1) % demonstration_goals.size()];
+  s.carry_dx = g[0];
+  s.carry_dy = g[1];
+  s.place_dz = g[2];
+  s.validate();
+  return s;
 }
 
 void Scenario::validate() const {
@@ -308,6 +339,7 @@ std::string dumpScenario(const Scenario& s) {
   e << YAML::Key << "lift_height" << YAML::Value << sc.lift_height;
   e << YAML::Key << "carry_dx" << YAML::Value << sc.carry_dx;
   e << YAML::Key << "carry_dy" << YAML::Value << sc.carry_dy;
+  e << YAML::Key << "place_dz" << YAML::Value << sc.place_dz;
   e << YAML::Key << "lift_duration" << YAML::Value << sc.lift_duration;
   e << YAML::Key << "carry_duration" << YAML::Value << sc.carry_duration;
   e << YAML::Key << "lower_duration" << YAML::Value << sc.lower_duration;
@@ -349,6 +381,9 @@ std::string dumpScenario(const Scenario& s) {
   e << YAML::Key << "payloads_kg" << YAML::Value << YAML::Flow << s.experiment.payloads_kg;
   e << YAML::Key << "demonstrations" << YAML::Value << s.experiment.demonstrations;
   e << YAML::Key << "demonstration_seed" << YAML::Value << s.experiment.demonstration_seed;
+  e << YAML::Key << "demonstration_goals" << YAML::Value << YAML::BeginSeq;
+  for (const auto& g : s.experiment.demonstration_goals) e << YAML::Flow << YAML::BeginSeq << g[0] << g[1] << g[2] << YAML::EndSeq;
+  e << YAML::EndSeq;
   e << YAML::EndMap;
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";

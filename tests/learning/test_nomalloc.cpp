@@ -8,6 +8,8 @@
 #include "cocarry/learning/gmm.hpp"
 #include "cocarry/learning/gmr.hpp"
 #include "cocarry/learning/stiffness.hpp"
+#include "cocarry/learning/tp_carry_gmr.hpp"
+#include "cocarry/learning/tpgmm.hpp"
 
 namespace cocarry::learning {
 namespace {
@@ -44,6 +46,42 @@ TEST(NoMalloc, GmrQueryAndImpedanceForceDoNotAllocate) {
   }
   in << 1e6, 1e6;
   const bool fb = gmr.query(in, mean, cov).fallback;
+  Eigen::internal::set_is_malloc_allowed(true);
+  EXPECT_TRUE(std::isfinite(acc));
+  EXPECT_TRUE(fb);
+}
+
+// The TP carry rebuilt under moved frames on every control tick (a moving goal) and queried: no allocation.
+TEST(NoMalloc, TpCarryRebuildAndQueryDoNotAllocate) {
+  std::vector<TpDemo> demos;
+  for (const Eigen::Vector2d& g : {Eigen::Vector2d(0.9, -1.35), Eigen::Vector2d(0.7, -1.15), Eigen::Vector2d(1.1, -1.55)}) {
+    TpDemo d;
+    d.data.resize(201, 4);
+    for (int i = 0; i <= 200; ++i) {
+      const double s = i / 200.0;
+      d.data.row(i) << (s * g).transpose(), (std::sin(M_PI * s) * g).transpose();
+    }
+    d.frames = {planarPoseFrame({0, 0}, 0.0), planarPoseFrame(g, std::atan2(g.y(), g.x()))};
+    demos.push_back(d);
+  }
+  TpGmmFitOptions o;
+  o.gmm.num_components = 6;
+  o.gmm.restarts = 1;
+  TpGmmModel m = fitTpGmm(demos, o).model;
+  m.inputs = {0, 1};
+  m.outputs = {2, 3};
+  WeightOptions wo;
+  wo.input_noise_std = 0.02;
+  TpCarryGmr tp(m, wo);
+  Eigen::Vector2d v, x(0.3, -0.4);
+  double acc = 0.0;
+  Eigen::internal::set_is_malloc_allowed(false);
+  for (int i = 0; i < 1000; ++i) {
+    const Eigen::Vector2d goal(0.9 + 3e-4 * i, -1.35);
+    tp.setFrames(Eigen::Vector2d(0.01 * std::sin(i), 0), 0.0, goal, std::atan2(goal.y(), goal.x()));
+    acc += tp.queryMean(x, v).min_mahalanobis + v.x();
+  }
+  const bool fb = tp.queryMean(Eigen::Vector2d(1e6, 1e6), v).fallback;
   Eigen::internal::set_is_malloc_allowed(true);
   EXPECT_TRUE(std::isfinite(acc));
   EXPECT_TRUE(fb);

@@ -5,6 +5,7 @@
 
 #include "cocarry/learning/gmm.hpp"
 #include "cocarry/learning/gmr.hpp"
+#include "cocarry/learning/tp_carry_gmr.hpp"
 #include "cocarry/learning/tpgmm.hpp"
 
 namespace cocarry::learning {
@@ -236,6 +237,54 @@ TEST(TpGmm, OutsideTheDemonstratedRegionSideBySide) {
     EXPECT_TRUE(r_tp.end.allFinite());
     EXPECT_NEAR((mean_end - Eigen::Vector2d(0.9, -1.35)).norm(), 0.0, 1e-9);  // the mean goal, whatever the goal
   }
+}
+
+
+// The allocation-free rebuild (TpCarryGmr) is the same mathematics as tpGmmProduct + Gmr: same velocity at every
+// query under several frame pairs, to rounding (the two differ only in the order of operations: 4x4 inverses of
+// SPD matrices with condition numbers of order 1e6 here, so 1e-9 m/s on velocities of order 0.5 m/s).
+TEST(TpGmm, AllocationFreeRebuildEqualsProductThenGmr) {
+  std::vector<TpDemo> demos;
+  for (const auto& goal : demoGoals()) {
+    const Synthetic s = demoTo(goal);
+    demos.push_back({s.data, s.frames});
+  }
+  TpGmmFitOptions o;
+  o.gmm.num_components = 6;
+  o.gmm.seed = 5;
+  TpGmmModel m = fitTpGmm(demos, o).model;
+  m.inputs = {0, 1};
+  m.outputs = {2, 3};
+  WeightOptions wo;
+  wo.input_noise_std = 0.01;
+  TpCarryGmr fast(m, wo);
+  const std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> frames = {
+      {{0, 0}, {1.0, -1.25}}, {{0.1, -0.05}, {0.8, -1.45}}, {{-0.2, 0.3}, {1.3, -1.0}}};
+  for (const auto& [s, g] : frames) {
+    const Eigen::Vector2d d = g - s;
+    const double h = std::atan2(d.y(), d.x());
+    const GmmModel prod = tpGmmProduct(m, {planarPoseFrame(s, 0.0), planarPoseFrame(g, h)});
+    Gmr ref(prod, {0, 1}, {2, 3}, wo);
+    fast.setFrames(s, 0.0, g, h);
+    for (int q = 0; q <= 20; ++q) {
+      const Eigen::Vector2d x = s + (q / 20.0) * d + Eigen::Vector2d(0.01 * (q % 3), -0.01 * (q % 2));
+      Eigen::VectorXd vr(2);
+      Eigen::Vector2d vf;
+      const QueryInfo ir = ref.queryMean(x, vr);
+      const QueryInfo iff = fast.queryMean(x, vf);
+      EXPECT_LT((vr - vf).norm(), 1e-9) << "query " << q;
+      EXPECT_EQ(ir.fallback, iff.fallback);
+      EXPECT_EQ(ir.nearest, iff.nearest);
+    }
+    // Far from every component: the same fallback on the nearest component.
+    Eigen::VectorXd vr(2);
+    Eigen::Vector2d vf;
+    EXPECT_TRUE(ref.queryMean(Eigen::Vector2d(50, 50), vr).fallback);
+    EXPECT_TRUE(fast.queryMean(Eigen::Vector2d(50, 50), vf).fallback);
+    EXPECT_LT((vr - vf).norm(), 1e-6 * (1 + vr.norm()));
+  }
+  m.outputs = {3, 2};
+  EXPECT_THROW(TpCarryGmr(m, wo), ModelError);
 }
 
 }  // namespace

@@ -59,6 +59,15 @@ int main(int argc, char** argv) {
                  "partner suite (behaviours, payloads, times; 'default': config/partner_suite.yaml): after the "
                  "normal reproduction of each of its payloads, one reproduction per behaviour; report section "
                  "'partner'");
+  app.add_option("--goals", o.goals_file,
+                 "goal set (demonstration goals, test goals; 'default': config/goals_default.yaml): demonstrations to "
+                 "several goals, a TP carry, and per test goal a reproduction with cocarry-perception in the loop "
+                 "beside a reference demonstration; report section 'goals' (docs/goals.md)");
+  app.add_option("--goal-fov-half-angle-rad", o.goal_fov_half_angle_rad,
+                 "--goals: the goal camera's half field of view about the platform heading (cocarry-perception; "
+                 "the base turns during a carry: default pi, all round) [rad]")
+      ->check(CLI::Range(1e-3, M_PI + 1e-9))
+      ->capture_default_str();
   app.add_option("--jobs", o.jobs,
                  "payloads run at once, each in its own private network namespace (0: one per core; 1: one after "
                  "another, in this namespace)")

@@ -38,6 +38,7 @@ nlohmann::json runPayload(const StageContext& ctx, const RunPlan& plan, double m
   train(ctx.opt, plan, run);
   nlohmann::json entry = reproduce(ctx, plan, run);
   if (plan.with_partner) entry["partner"] = reproducePartner(ctx, plan, run);
+  if (plan.with_goals) entry["goals"] = reproduceGoals(ctx, plan, run);
   return entry;
 }
 

@@ -1,6 +1,7 @@
 #pragma once
 // The project's main job: demonstrate, learn, reproduce (the paper's experiment IV-C), every step as separate
 // processes on the bus, everything of a run in one folder.
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -46,6 +47,15 @@ struct PipelineOptions {
   // --partner: a partner suite file (tools/pipeline/partner_suite.hpp; "default": config/partner_suite.yaml),
   // reproduced against after each of its payloads' normal reproduction. Empty: none.
   std::string partner_suite;
+  // --goals: a goal set (tools/pipeline/goal_set.hpp; "default": config/goals_default.yaml): demonstrations to its
+  // demonstration goals (the learner then also fits the TP carry), and after the normal reproduction of its payload
+  // one reference demonstration and one reproduction with cocarry-perception in the loop per test goal. Empty: none.
+  std::string goals_file;
+  // The goal camera's half field of view about the platform heading (cocarry-perception --fov-half-angle-rad): the
+  // whole-body controller's null space turns the base by up to ~4 rad during a carry (measured), so a camera fixed to
+  // the platform with the perception default 1.2 rad loses the goal for seconds and the carry holds (goal lost);
+  // the default pi is an all-round view (a mast or room camera) [rad].
+  double goal_fov_half_angle_rad = M_PI;
   // Payloads at once, each in its own private network namespace (demonstrations, training, reproduction); 0: one
   // per core. More lockstep loops than cores starve each other: measured with 3 on 2 cores under heavy load, the
   // plants' 0.5 s lockstep timeout fired (a demonstration free-running at real time is a broken one).

@@ -4,9 +4,11 @@
 #include <cmath>
 #include <cocarry/fault_t.hpp>
 #include <cocarry/ground_truth_t.hpp>
+#include <cocarry/sim_control_t.hpp>
 #include <cocarry/task_status_t.hpp>
 #include <csignal>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -179,16 +181,16 @@ std::vector<std::string> observerArgv(const PipelineOptions& opt) {
   return argv;
 }
 
-/// One demonstration (number i of plan.demos), recorded to `log`.
-void recordDemonstration(const StageContext& ctx, const RunPlan& plan, const PayloadRun& run, int i,
-                         const std::string& log) {
+/// One demonstration with the script's variation `seed`, recorded to `log` (`label` names it in the progress).
+void recordDemonstration(const StageContext& ctx, const PayloadRun& run, const std::string& log, int64_t seed,
+                         const std::string& label) {
   const PipelineOptions& opt = ctx.opt;
   const auto t0 = std::chrono::steady_clock::now();
   session::Session s(ctx.bus, ctx.mon, 10.0, kLoggerStop);
   s.add({"lcm-logger", loggerArgv(ctx.logger_url, log), false});
   s.add(onRobot(opt, {"cocarry-controller", controllerArgv(opt, {"--mode", "admittance"})}));
   s.add(onRobot(opt, {"cocarry-observer", observerArgv(opt)}));
-  s.add(onRobot(opt, {"cocarry-plant", plantArgv(opt, run, "demo", plan.seed0 + i, opt.demo_settle_s), true, true}));
+  s.add(onRobot(opt, {"cocarry-plant", plantArgv(opt, run, "demo", seed, opt.demo_settle_s), true, true}));
   int stage = -1;
   double sim_t = 0;
   bus::Inbox<ground_truth_t> gt(
@@ -196,18 +198,46 @@ void recordDemonstration(const StageContext& ctx, const RunPlan& plan, const Pay
         sim_t = g.utime * 1e-6;
         if (g.script_stage != stage) {
           stage = g.script_stage;
-          std::cout << "  [" << run.tag << "] demonstration " << i << "/" << plan.demos << ": " << stageName(stage)
+          std::cout << "  [" << run.tag << "] " << label << ": " << stageName(stage)
                     << " at " << fmt(sim_t, 4) << " s" << std::endl;
         }
       });
   s.start();
   if (!s.runUntil([] { return false; }, opt.stage_wall_timeout_s, "cocarry-plant"))
-    throw std::runtime_error("demonstration " + std::to_string(i) + " (" + run.tag + ") did not finish in " +
+    throw std::runtime_error(label + " (" + run.tag + ") did not finish in " +
                              fmt(opt.stage_wall_timeout_s) + " s");
   checkLogger(s.stop(), log);
   for (const auto& f : s.faults()) std::cout << "    fault: " << f << std::endl;
-  std::cout << "  [" << run.tag << "] demonstration " << i << "/" << plan.demos << " done: " << fmt(sim_t, 4)
+  std::cout << "  [" << run.tag << "] " << label << " done: " << fmt(sim_t, 4)
             << " s simulated in " << fmt(wallSince(t0), 3) << " s -> " << log << std::endl;
+}
+
+/// --goals: the goal set's demonstration goals become the scenario's (one demonstration per goal unless
+/// --demonstrations says otherwise) and its payload is checked against the run's.
+void resolveGoals(const PipelineOptions& opt, RunPlan& plan) {
+  if (opt.goals_file.empty()) return;
+  plan.with_goals = true;
+  plan.goals = loadGoalSet(opt.goals_file);
+  plan.scenario.experiment.demonstration_goals = plan.goals.demonstrate;
+  if (opt.demonstrations <= 0) plan.demos = static_cast<int>(plan.goals.demonstrate.size());
+  for (int i = 1; i <= static_cast<int>(plan.goals.demonstrate.size()); ++i)
+    plan.scenario.experiment.scriptToGoal(plan.scenario.plant.script, i);  // each fits the script (place_dz)
+  if (plan.goals.payload_kg < 0) plan.goals.payload_kg = opt.payloads.empty() ? plan.payloads.front() : opt.payloads.front();
+  bool found = false;
+  for (double p : plan.payloads) found = found || std::abs(p - plan.goals.payload_kg) < 1e-9;
+  if (!found)
+    throw std::runtime_error("--goals: " + plan.goals.source + " asks for " + fmt(plan.goals.payload_kg) +
+                             " kg, which this run does not train");
+}
+
+/// A scenario file under the run folder: `base` with `script`.
+std::string scenarioWithScript(const PipelineOptions& opt, const std::string& base, const sim::ScriptConfig& script,
+                               const std::string& name) {
+  sim::Scenario sc = sim::loadScenario(base);
+  sc.plant.script = script;
+  const std::string file = fs::absolute(opt.out_dir + "/" + name).string();
+  std::ofstream(file) << sim::dumpScenario(sc);
+  return file;
 }
 
 }  // namespace
@@ -219,6 +249,7 @@ RunPlan planRun(const PipelineOptions& opt) {
   plan.payloads = opt.payloads.empty() ? sc.experiment.payloads_kg : opt.payloads;
   plan.demos = opt.demonstrations > 0 ? opt.demonstrations : sc.experiment.demonstrations;
   plan.seed0 = opt.seed >= 0 ? opt.seed : static_cast<int64_t>(sc.experiment.demonstration_seed);
+  resolveGoals(opt, plan);
   if (!(opt.prepare == "auto" || opt.prepare == "always" || opt.prepare == "never"))
     throw std::runtime_error("prepare must be auto, always or never, not " + opt.prepare);
   checkReach(sc);
@@ -259,6 +290,7 @@ RunPlan workerPlan(const PipelineOptions& opt) {
   plan.demos = opt.demonstrations > 0 ? opt.demonstrations : plan.scenario.experiment.demonstrations;
   plan.seed0 = opt.seed >= 0 ? opt.seed : static_cast<int64_t>(plan.scenario.experiment.demonstration_seed);
   plan.scenario_file = fs::absolute(opt.out_dir + "/scenario.yaml").string();
+  resolveGoals(opt, plan);
   if (!opt.partner_suite.empty()) {  // checked by the parent's planRun; the same default payload as there
     plan.with_partner = true;
     plan.partner = loadPartnerSuite(opt.partner_suite);
@@ -347,7 +379,16 @@ void demonstrate(const StageContext& ctx, const RunPlan& plan, const PayloadRun&
       std::cout << "  [" << run.tag << "] demonstration " << i << "/" << plan.demos << ": kept " << log << std::endl;
       continue;
     }
-    recordDemonstration(ctx, plan, run, i, log);
+    PayloadRun dr = run;
+    const sim::Scenario& sc = plan.scenario;
+    if (!sc.experiment.demonstration_goals.empty()) {  // to its goal (experiment.demonstration_goals)
+      const sim::ScriptConfig script = sc.experiment.scriptToGoal(sim::loadScenario(run.scenario).plant.script, i);
+      dr.scenario = scenarioWithScript(ctx.opt, run.scenario, script, "scenario_demo_" + std::to_string(i) + "_" + run.tag + ".yaml");
+      std::cout << "  [" << run.tag << "] demonstration " << i << " to goal (" << fmt(script.carry_dx) << ", "
+                << fmt(script.carry_dy) << ", " << fmt(script.place_dz) << ") m" << std::endl;
+    }
+    recordDemonstration(ctx, dr, log, plan.seed0 + i,
+                        "demonstration " + std::to_string(i) + "/" + std::to_string(plan.demos));
     exportChannels(log, run.csv, "demo_" + std::to_string(i),
                    {bus::Channels().state, bus::Channels().demo_handle_ft, bus::Channels().ground_truth});
   }
@@ -370,6 +411,7 @@ void train(const PipelineOptions& opt, const RunPlan& plan, const PayloadRun& ru
                                    run.models,
                                    "--seed",
                                    std::to_string(plan.seed0)};
+  if (plan.scenario.experiment.demonstration_goals.size() >= 2) argv.push_back("--tp-carry");
   if (opt.bic) {
     argv.push_back("--bic");
   } else {
@@ -390,8 +432,12 @@ namespace {
 /// One reproduction of `run` (its scenario file may carry a partner: block): log to logs/<stem>_<m>kg.lcmlog, CSV
 /// csv/<m>kg/<stem>_*.csv, and the FAULT events seen, each with the plant time of the GROUND_TRUTH last seen before
 /// it (the fault's own utime is its sender's wall clock), to csv/<m>kg/<stem>_events.json.
+/// With `perception` (argv of cocarry-perception, without bus arguments): the learner also publishes the TP carry and
+/// the perception process runs on the robot's side; `on_status` sees every TASK_STATUS (the goal jump).
 nlohmann::json runReproduction(const StageContext& ctx, const RunPlan& plan, const PayloadRun& run,
-                               const std::string& stem, const std::string& label, double after_fault_s = 0) {
+                               const std::string& stem, const std::string& label, double after_fault_s = 0,
+                               const std::vector<std::string>& perception = {},
+                               const std::function<void(const task_status_t&)>& on_status = {}) {
   const PipelineOptions& opt = ctx.opt;
   const auto t0 = std::chrono::steady_clock::now();
   const std::string log = run.logs + "/" + stem + ".lcmlog.repro";
@@ -399,8 +445,14 @@ nlohmann::json runReproduction(const StageContext& ctx, const RunPlan& plan, con
   s.add({"lcm-logger", loggerArgv(ctx.logger_url, log), false});
   s.add(onRobot(opt, {"cocarry-controller", controllerArgv(opt, {"--mode", "reproduce", "--wait-for-models"})}));
   std::vector<std::string> learner = {"cocarry-learner", "--models", run.models, "--publish", "--republish-s", "0.5"};
+  if (!perception.empty()) learner.push_back("--tp-carry");
   for (const auto& a : busArgs(opt)) learner.push_back(a);
   s.add({"cocarry-learner", learner});
+  if (!perception.empty()) {
+    std::vector<std::string> pa = perception;
+    for (const auto& a : busArgs(opt)) pa.push_back(a);
+    s.add(onRobot(opt, {"cocarry-perception", pa}));
+  }
   s.add(onRobot(opt, {"cocarry-observer", observerArgv(opt)}));
   s.add(onRobot(opt, {"cocarry-plant", plantArgv(opt, run, opt.reproduction_user, plan.seed0, 20), true, true}));
   int stage = -1;
@@ -409,6 +461,7 @@ nlohmann::json runReproduction(const StageContext& ctx, const RunPlan& plan, con
   double fault_at = -1;
   bus::Inbox<task_status_t> ts(ctx.bus, ctx.mon, bus::Channels().task_status, bus::InboxOptions{1, false},
                                [&](const task_status_t& t) {
+                                 if (on_status) on_status(t);
                                  sim_t = t.utime * 1e-6;
                                  if (t.faulted && !faulted) fault_at = sim_t;
                                  faulted = faulted || t.faulted;
@@ -448,9 +501,10 @@ nlohmann::json runReproduction(const StageContext& ctx, const RunPlan& plan, con
   // Renamed so that the learner's --logs folder never mistakes it for a demonstration.
   const std::string kept = run.logs + "/../" + stem + "_" + run.tag + ".lcmlog";
   fs::rename(log, kept);
-  exportChannels(kept, run.csv, stem,
-                 {bus::Channels().state, bus::Channels().task_status, bus::Channels().wrench_estimate,
-                  bus::Channels().ground_truth});
+  std::vector<std::string> channels = {bus::Channels().state, bus::Channels().task_status,
+                                       bus::Channels().wrench_estimate, bus::Channels().ground_truth};
+  if (!perception.empty()) channels.push_back(bus::Channels().goal);
+  exportChannels(kept, run.csv, stem, channels);
   std::ofstream(run.csv + "/" + stem + "_events.json") << events.dump(2) << "\n";
   return {{"payload_kg", run.m},
           {"completed", done_at >= 0},
@@ -495,6 +549,114 @@ nlohmann::json reproducePartner(const StageContext& ctx, const RunPlan& plan, co
     e["name"] = c.name;
     e["csv_stem"] = "partner_" + c.name;
     e["behaviours"] = behaviours;
+    out.push_back(e);
+  }
+  return out;
+}
+
+namespace {
+
+/// The flange's position at the start of the first demonstration (the STATE CSV's first row) [m]: the goal set's
+/// displacements are from there, as the script's carry_dx, carry_dy and place_dz.
+Eigen::Vector3d flangeStart(const PayloadRun& run) {
+  const std::string path = run.csv + "/demo_1_STATE.csv";
+  std::ifstream in(path);
+  std::string head, row;
+  if (!std::getline(in, head) || !std::getline(in, row))
+    throw std::runtime_error("--goals: " + path + " holds no state (the flange's start)");
+  const auto split = [](const std::string& l) {
+    std::vector<std::string> f;
+    std::stringstream ss(l);
+    for (std::string c; std::getline(ss, c, ',');) f.push_back(c);
+    return f;
+  };
+  const auto h = split(head), r = split(row);
+  Eigen::Vector3d p;
+  for (int a = 0; a < 3; ++a) {
+    const std::string col = "ee_pose_task_" + std::to_string(a);
+    std::size_t k = 0;
+    while (k < h.size() && h[k] != col) ++k;
+    if (k >= h.size() || k >= r.size()) throw std::runtime_error("--goals: " + path + " has no column " + col);
+    p[a] = std::stod(r[k]);
+  }
+  return p;
+}
+
+nlohmann::json vec(const Eigen::Vector3d& v) {
+  return {v.x(), v.y(), v.z()};
+}
+
+}  // namespace
+
+nlohmann::json reproduceGoals(const StageContext& ctx, const RunPlan& plan, const PayloadRun& run) {
+  nlohmann::json out = nlohmann::json::array();
+  if (!plan.with_goals || std::abs(plan.goals.payload_kg - run.m) > 1e-9) return out;
+  const PipelineOptions& opt = ctx.opt;
+  const Eigen::Vector3d start = flangeStart(run);
+  const sim::ScriptConfig base = sim::loadScenario(run.scenario).plant.script;
+  for (std::size_t j = 0; j < plan.goals.test.size(); ++j) {
+    const auto& g = plan.goals.test[j];
+    const Eigen::Vector3d goal = start + Eigen::Vector3d(g[0], g[1], g[2]);
+    const std::string js = std::to_string(j + 1);
+    nlohmann::json e = {{"index", j + 1},
+                        {"goal_offset", {g[0], g[1], g[2]}},
+                        {"goal", vec(goal)},
+                        {"flange_start", vec(start)},
+                        {"csv_stem", "goal_" + js}};
+    // The reference: the simulated demonstrator carrying to this goal (its own seed), for the evaluation only.
+    sim::ScriptConfig ref = base;
+    ref.carry_dx = g[0];
+    ref.carry_dy = g[1];
+    ref.place_dz = g[2];
+    bool ref_ok = true;
+    try {
+      ref.validate();
+    } catch (const InputError& err) {
+      ref_ok = false;  // a goal the demonstrator cannot place at (beyond the script's ranges): no reference
+      e["reference_skipped"] = err.what();
+    }
+    const GoalJump& jump = plan.goals.jumps[j];
+    if (ref_ok && jump.at_s < 0) {
+      PayloadRun rr = run;
+      rr.scenario = scenarioWithScript(opt, run.scenario, ref, "scenario_goal_ref_" + js + "_" + run.tag + ".yaml");
+      const std::string log = run.logs + "/../goal_ref_" + js + "_" + run.tag + ".lcmlog";
+      recordDemonstration(ctx, rr, log, plan.seed0 + 1000 + static_cast<int64_t>(j),
+                          "reference demonstration to test goal " + js);
+      exportChannels(log, run.csv, "goal_ref_" + js, {bus::Channels().state, bus::Channels().ground_truth});
+      e["reference_stem"] = "goal_ref_" + js;
+    }
+    // The reproduction: TP carry, the goal seen by cocarry-perception.
+    std::ostringstream marker;
+    marker << std::setprecision(9) << goal.x() << "," << goal.y() << "," << goal.z();
+    const std::vector<std::string> perception = {"cocarry-perception",
+                                                 "--marker",
+                                                 marker.str(),
+                                                 "--fov-half-angle-rad",
+                                                 fmt(opt.goal_fov_half_angle_rad, 9),
+                                                 "--seed",
+                                                 std::to_string(plan.seed0 + 2000 + static_cast<int64_t>(j))};
+    bool jumped = false;
+    Eigen::Vector3d moved = goal;
+    std::function<void(const task_status_t&)> on_status;
+    if (jump.at_s >= 0) {
+      moved = start + Eigen::Vector3d(jump.to[0], jump.to[1], jump.to[2]);
+      e["jump"] = {{"at_s", jump.at_s}, {"goal_offset", {jump.to[0], jump.to[1], jump.to[2]}}, {"goal", vec(moved)}};
+      on_status = [&](const task_status_t& t) {
+        if (jumped || t.stage != kStageCarry || t.stage_time_s < jump.at_s) return;
+        sim_control_t c{};
+        c.utime = bus::wallTimeUs();
+        c.seq = 1;
+        c.action = sim_control_t::ACTION_MOVE_GOAL;
+        for (int a = 0; a < 3; ++a) c.goal_position[a] = moved[a];
+        ctx.bus.publish(ctx.bus.channels().sim_control, c);
+        jumped = true;
+        std::cout << "  [" << run.tag << "] test goal " << js << ": marker moved at carry time " << fmt(t.stage_time_s, 4)
+                  << " s" << std::endl;
+      };
+    }
+    nlohmann::json r = runReproduction(ctx, plan, run, "goal_" + js, "test goal " + js, 0, perception, on_status);
+    if (jump.at_s >= 0) e["jump"]["done"] = jumped;
+    for (const auto& [k, v] : r.items()) e[k] = v;
     out.push_back(e);
   }
   return out;

@@ -12,6 +12,7 @@
 #include "cocarry/bus/bus.hpp"
 #include "cocarry/bus/health.hpp"
 #include "cocarry/sim/scenario.hpp"
+#include "cocarry/tools/pipeline/goal_set.hpp"
 #include "cocarry/tools/pipeline/partner_suite.hpp"
 #include "cocarry/tools/pipeline/pipeline.hpp"
 
@@ -26,6 +27,8 @@ struct RunPlan {
   std::string scenario_file;  // absolute path of the run folder's scenario.yaml
   bool with_partner = false;  // --partner given
   PartnerSuite partner;       // its suite (payloads resolved: each among `payloads`)
+  bool with_goals = false;    // --goals given
+  GoalSet goals;              // its goal set (payload resolved: among `payloads`)
 };
 
 /// Validation: the options against the scenario (--prepare, lift height within reach, each payload within the
@@ -77,6 +80,13 @@ nlohmann::json reproduce(const StageContext& ctx, const RunPlan& plan, const Pay
 /// and csv/<m>kg/partner_<case>_*.csv. Returns the entries of run_status.json's "partner" list (none when `run` is
 /// not one of the suite's payloads).
 nlohmann::json reproducePartner(const StageContext& ctx, const RunPlan& plan, const PayloadRun& run);
+
+/// Goals (--goals): for each test goal of plan.goals, when `run` is the goal set's payload: a reference
+/// demonstration to it (evaluation only: logs/goal_ref_<j>_<m>kg.lcmlog, never trained on; csv stem goal_ref_<j>)
+/// and a reproduction with the TP carry published and cocarry-perception observing a marker at the flange's start
+/// plus the goal (csv stem goal_<j>; a jump moves the marker by SIM_CONTROL during the carry). Returns the entries of
+/// run_status.json's "goals" list (none when `run` is not the goal set's payload).
+nlohmann::json reproduceGoals(const StageContext& ctx, const RunPlan& plan, const PayloadRun& run);
 
 /// Report: writes run_status.json and runs tools/plots/report.py on the run folder. Returns its exit code (0 every
 /// target met, 3 a target missed); throws if it could not run or was killed.

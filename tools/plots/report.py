@@ -93,7 +93,11 @@ def at(t, y, when):
 def scenario_targets(run):
     """Lift height and carry displacement of this run's scenario (the run folder keeps the effective scenario)."""
     import yaml  # Debian's python3-yaml (a dependency of python3-matplotlib's stack)
-    sc = yaml.safe_load(open(os.path.join(run, "scenario.yaml")))["script"]
+    full = yaml.safe_load(open(os.path.join(run, "scenario.yaml")))
+    sc = full["script"]
+    goals = (full.get("experiment") or {}).get("demonstration_goals") or []
+    if goals:  # demonstrations to several goals: the single-frame carry learns their mean displacement
+        return float(sc["lift_height"]), float(np.mean([g[0] for g in goals])), float(np.mean([g[1] for g in goals]))
     return float(sc["lift_height"]), float(sc["carry_dx"]), float(sc["carry_dy"])
 
 
@@ -277,6 +281,11 @@ def main():
     out = {"payloads": clean, "paper": PAPER, "targets": TARGET, "all_targets_met": all_met}
     if partner_json:
         out["partner"] = partner_json
+    # The goals section (cocarry-run --goals): measured, not (yet) a target of the exit status.
+    import goals_report
+    goals_json, goals_lines = goals_report.section(run, do_plots)
+    if goals_json:
+        out.update(goals_json)
     json.dump(out, open(os.path.join(run, "report.json"), "w"), indent=2, default=float)
     lines = ["# cocarry reproduction report (paper experiment IV-C, simulated)", "",
              "| payload | lift [cm] (paper) | dx [m] (paper) | dy [m] (paper) | force MAE lift / lower [N] (%) | vel MAE [cm/s] (%) | support force [N] (paper) | min torque margin [N m] (joint) | targets |",
@@ -301,6 +310,7 @@ def main():
             r["payload_kg"], 100 * r["demo_lift_height_m"], r["demo_dx_m"], r["demo_dy_m"], ", ".join(r["stages_reached"]),
             "; ended in a SAFE STOP" if r["safe_stop"] else ""))
     lines += partner_lines
+    lines += goals_lines
     open(os.path.join(run, "report.md"), "w").write("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0 if all_met else 3

@@ -1,0 +1,209 @@
+"""The report's `goals` section (cocarry-run --goals FILE; docs/goals.md): for each test goal in run_status.json, the
+reproduction with the TP carry and cocarry-perception in the loop against the goal (the jump's new goal when the
+marker moved), side by side with the single-frame GMR (the run's normal reproduction: its carry cannot use the goal,
+so it goes where it goes for every goal) and the plain demonstration mean (the mean of the demonstrations' carry end
+points); the velocity MAE against a reference demonstration recorded to that goal by the simulated demonstrator
+(evaluation only, never trained on); the task time; whether the robot refused the goal and why (TASK_STATUS
+goal_state / goal_reason). A top-view figure: demonstrations in grey, test goals, each reproduction. Used by
+report.py."""
+import csv
+import json
+import os
+
+import numpy as np
+
+N_PHASE = 200
+PLACE_TOL_M = 0.05      # issue 13: placing error at most 5 cm
+VEL_MAE_PCT = 12.1      # issue 13: the paper's worst velocity MAE
+GOAL_REFUSED = 4        # task_status_t GOAL_REFUSED
+REASONS = {0: "none", 1: "not finite", 2: "beyond the base's travel", 3: "placing height beyond the arm's range",
+           4: "payload beyond the arm's capability", 5: "behind an obstacle"}  # task_status_t GOAL_REASON_*
+STAGE_CARRY = 2
+
+
+def load_csv(path):
+    if not os.path.exists(path):
+        return {}
+    with open(path) as f:
+        rows = list(csv.reader(f))
+    if len(rows) < 2:
+        return {}
+    conv = lambda x: 1.0 if x == "true" else 0.0 if x == "false" else float(x)
+    data = np.array([[conv(x) for x in r] for r in rows[1:]])
+    return {k: data[:, i] for i, k in enumerate(rows[0])}
+
+
+def phase(t, y, t0, t1, n=N_PHASE):
+    return np.interp(t0 + np.linspace(0, 1, n) * (t1 - t0), t, y)
+
+
+def smoothed_velocity(t, p):
+    dt = np.gradient(t)
+    dt[dt <= 0] = 1e-3
+    k = 25  # 25 ms moving average of the finite-difference velocity (as report.py's demonstrations)
+    return np.convolve(np.gradient(p) / dt, np.ones(k) / k, mode="same")
+
+
+def stage_interval(t, stage, code):
+    idx = np.nonzero(stage == code)[0]
+    return (float(t[idx[0]]), float(t[idx[-1]])) if len(idx) > 1 else None
+
+
+def reproduction(csv_dir, stem):
+    st = load_csv(os.path.join(csv_dir, stem + "_STATE.csv"))
+    ts = load_csv(os.path.join(csv_dir, stem + "_TASK_STATUS.csv"))
+    if not st or not ts:
+        return None
+    t0 = st["utime"][0] * 1e-6
+    r = {"t": st["utime"] * 1e-6 - t0, "x": st["ee_pose_task_0"], "y": st["ee_pose_task_1"], "z": st["ee_pose_task_2"],
+         "ts": ts["utime"] * 1e-6 - t0, "stage": ts["stage"], "vx": ts["ee_velocity_0"], "vy": ts["ee_velocity_1"],
+         "goal_state": ts.get("goal_state"), "goal_reason": ts.get("goal_reason")}
+    r["carry"] = stage_interval(r["ts"], r["stage"], STAGE_CARRY)
+    done = np.nonzero(r["stage"] >= 4)[0]
+    r["done_t"] = float(r["ts"][done[0]]) if len(done) else None
+    return r
+
+
+def reference(csv_dir, stem):
+    st = load_csv(os.path.join(csv_dir, stem + "_STATE.csv"))
+    gt = load_csv(os.path.join(csv_dir, stem + "_GROUND_TRUTH.csv"))
+    if not st or not gt:
+        return None
+    t0 = st["utime"][0] * 1e-6
+    d = {"t": st["utime"] * 1e-6 - t0, "x": st["ee_pose_task_0"], "y": st["ee_pose_task_1"]}
+    d["vx"], d["vy"] = smoothed_velocity(d["t"], d["x"]), smoothed_velocity(d["t"], d["y"])
+    d["carry"] = stage_interval(gt["utime"] * 1e-6 - t0, gt["script_stage"], STAGE_CARRY)
+    return d
+
+
+def speed_profile(d, t_key, interval):
+    return np.stack([phase(d[t_key], d["vx"], *interval), phase(d[t_key], d["vy"], *interval)], 1)
+
+
+def vel_mae_pct(rep, ref):
+    """Horizontal velocity of the reproduction against the reference on normalised carry time, % of its peak."""
+    if rep is None or ref is None or rep["carry"] is None or ref["carry"] is None:
+        return None
+    a = speed_profile(rep, "ts", rep["carry"])
+    b = speed_profile(ref, "t", ref["carry"])
+    return 100 * float(np.mean(np.linalg.norm(a - b, axis=1))) / float(np.max(np.linalg.norm(b, axis=1)))
+
+
+def demos_of(csv_dir):
+    out, i = [], 1
+    while os.path.exists(os.path.join(csv_dir, "demo_%d_STATE.csv" % i)):
+        st = load_csv(os.path.join(csv_dir, "demo_%d_STATE.csv" % i))
+        out.append({"x": st["ee_pose_task_0"], "y": st["ee_pose_task_1"], "z": st["ee_pose_task_2"]})
+        i += 1
+    return out
+
+
+def fmt(v, p=3, scale=1.0):
+    return "n/a" if v is None else ("%." + str(p) + "f") % (scale * v)
+
+
+def section(run, do_plots):
+    """Returns (json, markdown lines); ({}, []) when the run has no goal set."""
+    path = os.path.join(run, "run_status.json")
+    status = json.load(open(path)) if os.path.exists(path) else []
+    payloads = [p for p in status if p.get("goals")]
+    if not payloads:
+        return {}, []
+    results, series = [], []
+    for p in payloads:
+        tag = "%gkg" % p["payload_kg"]
+        csv_dir = os.path.join(run, "csv", tag)
+        demos = demos_of(csv_dir)
+        single = reproduction(csv_dir, "reproduction")
+        start = np.array(p["goals"][0]["flange_start"])
+        # The demonstration mean: the mean carry end point of the demonstrations (relative to their start).
+        demo_ends = np.array([[d["x"][-1] - d["x"][0], d["y"][-1] - d["y"][0]] for d in demos]) if demos else None
+        for e in p["goals"]:
+            goal = np.array(e["jump"]["goal"] if "jump" in e else e["goal"])
+            rep = reproduction(csv_dir, e["csv_stem"])
+            ref = reference(csv_dir, e["reference_stem"]) if "reference_stem" in e else None
+            res = {"payload_kg": p["payload_kg"], "index": e["index"], "goal": goal.tolist(),
+                   "goal_offset": e["jump"]["goal_offset"] if "jump" in e else e["goal_offset"],
+                   "initial_goal": e["goal"], "jump": e.get("jump"), "completed": bool(e.get("completed")), "safe_stop": bool(e.get("safe_stop"))}
+            if rep is not None:
+                end = np.array([rep["x"][-1], rep["y"][-1], rep["z"][-1]])
+                res["placing_error_m"] = float(np.linalg.norm(end[:2] - goal[:2]))
+                res["placing_height_error_m"] = float(end[2] - goal[2])
+                res["task_time_s"] = rep["done_t"]
+                res["carry_time_s"] = None if rep["carry"] is None else rep["carry"][1] - rep["carry"][0]
+                refused = rep["goal_state"] is not None and bool(np.any(rep["goal_state"] == GOAL_REFUSED))
+                res["refused"] = refused
+                if refused:
+                    k = int(rep["goal_reason"][np.nonzero(rep["goal_state"] == GOAL_REFUSED)[0][-1]])
+                    res["refusal_reason"] = REASONS.get(k, str(k))
+                res["vel_mae_pct"] = vel_mae_pct(rep, ref)
+            if single is not None:
+                send = np.array([single["x"][-1] - single["x"][0] + start[0], single["y"][-1] - single["y"][0] + start[1]])
+                res["single_frame_placing_error_m"] = float(np.linalg.norm(send - goal[:2]))
+                res["single_frame_vel_mae_pct"] = vel_mae_pct(single, ref)
+            if demo_ends is not None:
+                res["demo_mean_placing_error_m"] = float(np.linalg.norm(demo_ends.mean(0) + start[:2] - goal[:2]))
+            if ref is None and "reference_skipped" in e:
+                res["reference"] = "none: " + e["reference_skipped"]
+            results.append(res)
+            series.append((tag, demos, rep, ref, single, goal, res))
+    if do_plots:
+        plot(run, series)
+    lines = ["", "## Goals seen at run time (TP-GMM carry, perception in the loop)", "",
+             "| goal | [dx, dy, dz] from the start [m] | refused (reason) | placing error TP-GMM [cm] | height error [cm] | "
+             "velocity MAE vs reference [%] | task / carry time [s] | single-frame GMR placing [cm] (MAE %) | "
+             "demonstration mean placing [cm] | within 5 cm |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in results:
+        name = "%d%s" % (r["index"], " (jump at %.0f s)" % r["jump"]["at_s"] if r.get("jump") else "")
+        off = "[%.2f, %.2f, %.2f]" % tuple(r["goal_offset"])
+        ref = "yes (%s)" % r["refusal_reason"] if r.get("refused") else "no"
+        ok = r.get("placing_error_m") is not None and r["placing_error_m"] <= PLACE_TOL_M and not r.get("refused")
+        lines.append("| %s | %s | %s | %s | %s | %s | %s / %s | %s (%s) | %s | %s |" % (
+            name, off, ref, fmt(r.get("placing_error_m"), 1, 100), fmt(r.get("placing_height_error_m"), 1, 100),
+            fmt(r.get("vel_mae_pct"), 1), fmt(r.get("task_time_s"), 1), fmt(r.get("carry_time_s"), 1),
+            fmt(r.get("single_frame_placing_error_m"), 1, 100), fmt(r.get("single_frame_vel_mae_pct"), 1),
+            fmt(r.get("demo_mean_placing_error_m"), 1, 100), "refused" if r.get("refused") else "yes" if ok else "no"))
+    lines += ["", "Placing error: the flange's final horizontal position against the goal (the jump's new goal when "
+              "the marker moved); height error: its final height against the goal's. Velocity MAE: horizontal "
+              "velocity on normalised carry time against a reference demonstration to the same goal (simulated "
+              "demonstrator, evaluation only), % of its peak speed (paper: 12.1 %). Single-frame GMR: the run's "
+              "normal reproduction (it cannot use the goal). Demonstration mean: the mean of the demonstrations' "
+              "carry end points.", ""]
+    return {"goals": results}, lines
+
+
+def plot(run, series):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    figdir = os.path.join(run, "figures")
+    os.makedirs(figdir, exist_ok=True)
+    for tag in sorted({s[0] for s in series}):
+        fig, ax = plt.subplots(figsize=(8, 7))
+        items = [s for s in series if s[0] == tag]
+        for k, d in enumerate(items[0][1]):
+            ax.plot(d["x"], d["y"], color="0.7", lw=1.5, label="demonstrations" if k == 0 else None)
+        single = items[0][4]
+        if single is not None:
+            ax.plot(single["x"], single["y"], color="0.35", ls=":", lw=1.5, label="single-frame GMR (normal reproduction)")
+        colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+        for i, (_, _, rep, ref, _, goal, res) in enumerate(items):
+            c = colors[i % len(colors)]
+            lab = "goal %d" % res["index"]
+            if res.get("jump"):  # the goal before the jump: a hollow star
+                ax.plot(res["initial_goal"][0], res["initial_goal"][1], marker="*", ms=14, mfc="none", color=c, ls="none")
+            ax.plot(goal[0], goal[1], marker="*", ms=14, color=c, ls="none",
+                    label=lab + (" (refused)" if res.get("refused") else ""))
+            ax.add_patch(plt.Circle((goal[0], goal[1]), PLACE_TOL_M, color=c, fill=False, ls="--", lw=0.8))
+            if rep is not None:
+                ax.plot(rep["x"], rep["y"], color=c, lw=2,
+                        label="%s TP-GMM: %s cm" % (lab, fmt(res.get("placing_error_m"), 1, 100)))
+            if ref is not None:
+                ax.plot(ref["x"], ref["y"], color=c, lw=1, ls="--", label="%s reference demonstration" % lab)
+        ax.set_xlabel("x [m]"); ax.set_ylabel("y [m]"); ax.axis("equal"); ax.grid(alpha=.3)
+        ax.set_title("Carrying to goals seen at run time, %s (dashed circles: 5 cm)" % tag)
+        ax.legend(fontsize=7, loc="best")
+        fig.tight_layout()
+        fig.savefig(os.path.join(figdir, "goals_%s.png" % tag), dpi=100)
+        plt.close(fig)
