@@ -45,8 +45,7 @@ TpCarryGmr::TpCarryGmr(const TpGmmModel& model, const WeightOptions& options) {
       l.precision = llt.solve(Eigen::Matrix4d::Identity());
       l.mean = model.means[is][static_cast<size_t>(j)];
     }
-    comp_[is].log_prior =
-        model.priors(i) > 0.0 ? std::log(model.priors(i)) : -std::numeric_limits<double>::infinity();
+    comp_[is].log_prior = model.priors(i) > 0.0 ? std::log(model.priors(i)) : -std::numeric_limits<double>::infinity();
   }
   noise_var_ = options.input_noise_std * options.input_noise_std;
   fallback_log_ = -0.5 * options.fallback_sigma * options.fallback_sigma;
@@ -88,7 +87,8 @@ QueryInfo TpCarryGmr::queryMean(const Eigen::Vector2d& x, Eigen::Vector2d& v) co
   // As MixtureWeights::compute (learning/gmr.cpp): log-domain weights, the fallback on the nearest component when
   // every component is beyond fallback_sigma.
   QueryInfo info;
-  double best = -std::numeric_limits<double>::infinity(), max_adj = best, min_m2 = std::numeric_limits<double>::infinity();
+  double best = -std::numeric_limits<double>::infinity(), max_adj = best,
+         min_m2 = std::numeric_limits<double>::infinity();
   constexpr int kMax = 64;  // weights on the stack (the constructor refuses more components)
   double lw[kMax];
   const int k = static_cast<int>(comp_.size());

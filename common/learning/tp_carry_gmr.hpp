@@ -23,8 +23,7 @@ class TpCarryGmr {
   TpCarryGmr(const TpGmmModel& model, const WeightOptions& options = {});
   /// Rebuilds the product under the frames (start pose, goal pose). No allocation. Throws ModelError on non-finite
   /// frames (the product of SPD matrices is SPD: never otherwise).
-  void setFrames(const Eigen::Vector2d& start, double start_heading, const Eigen::Vector2d& goal,
-                 double goal_heading);
+  void setFrames(const Eigen::Vector2d& start, double start_heading, const Eigen::Vector2d& goal, double goal_heading);
   /// Conditional mean velocity at position x [m] -> v [m/s]. No allocation.
   QueryInfo queryMean(const Eigen::Vector2d& x, Eigen::Vector2d& v) const;
   int numComponents() const { return static_cast<int>(comp_.size()); }

@@ -13,10 +13,10 @@
 #include "cocarry/bus/cli.hpp"
 #include "cocarry/bus/convert.hpp"
 #include "cocarry/bus/gmm_convert.hpp"
-#include "cocarry/bus/tpgmm_convert.hpp"
 #include "cocarry/bus/health.hpp"
 #include "cocarry/bus/inbox.hpp"
 #include "cocarry/bus/run_loop.hpp"
+#include "cocarry/bus/tpgmm_convert.hpp"
 #include "cocarry/learning/model_io.hpp"
 #include "cocarry/lfd/report.hpp"
 
@@ -172,10 +172,12 @@ void ModelPublisherNode::onTime(int64_t now_us) {
   if (now_us >= next_us_) {
     const int64_t ut = bus_.clock().wallUs();
     const std::string& channel = bus_.channels().gmm_model;
+    // The TP carry first: a controller installs its policy when the three stage models are complete and never
+    // swaps models under a running reproduction, so a TP carry arriving after them would wait for the next one.
+    if (models_.carry_tp) bus_.publish(bus_.channels().tpgmm_model, bus::toMessage(*models_.carry_tp, ut));
     bus_.publish(channel, bus::toMessage(models_.lift, ut));
     bus_.publish(channel, bus::toMessage(models_.carry, ut));
     bus_.publish(channel, bus::toMessage(models_.lower, ut));
-    if (models_.carry_tp) bus_.publish(bus_.channels().tpgmm_model, bus::toMessage(*models_.carry_tp, ut));
     ++rounds_;
     next_us_ += period_us_;
     if (next_us_ < now_us) next_us_ = now_us + period_us_;

@@ -55,11 +55,13 @@ struct LearnerOptions {
 
 struct StageModelSet {
   learning::GmmModel lift, carry, lower;
-  std::optional<learning::TpGmmModel> carry_tp = std::nullopt;  ///< the TP carry (--tp-carry; carry_tp.json), same version
+  std::optional<learning::TpGmmModel> carry_tp =
+      std::nullopt;  ///< the TP carry (--tp-carry; carry_tp.json), same version
 };
 
-/// Ships the three models on GMM_MODEL (and the TP carry, if any, on TPGMM_MODEL) now and every `republish_s` (a controller keeps the newest version, so
-/// re-publication only helps a late or restarted controller), until `publish_for_s` has passed (0: never).
+/// Ships the three models on GMM_MODEL (and the TP carry, if any, on TPGMM_MODEL) now and every `republish_s` (a
+/// controller keeps the newest version, so re-publication only helps a late or restarted controller), until
+/// `publish_for_s` has passed (0: never).
 class ModelPublisherNode final : public bus::Node {
  public:
   ModelPublisherNode(bus::Bus& bus, bus::ProcessMonitor& monitor, const StageModelSet& models, double republish_s,
@@ -128,8 +130,9 @@ std::vector<lfd::Segments> segmentAll(const std::vector<lfd::Demonstration>& dem
 /// A table of the segments, one row per demonstration.
 std::string segmentsTable(const std::vector<lfd::Demonstration>& demos, const std::vector<lfd::Segments>& segs);
 
-/// Loads lift.json / carry.json / lower.json (and carry_tp.json if present) from a folder and checks each is the stage's model (stage code, dims,
-/// inputs/outputs, stiffness, duration). Throws learning::ModelError / InputError naming the file.
+/// Loads lift.json / carry.json / lower.json (and carry_tp.json if present) from a folder and checks each is the
+/// stage's model (stage code, dims, inputs/outputs, stiffness, duration). Throws learning::ModelError / InputError
+/// naming the file.
 StageModelSet loadModelSet(const std::string& dir);
 /// Checks a stage model's shape; `what` names it in the error.
 void checkStageModel(const learning::GmmModel& m, int stage, const std::string& what);

@@ -37,8 +37,7 @@ int main(int argc, char** argv) {
                "also fit the carry as a TP-GMM (frames: start, goal) from demonstrations to several goals: "
                "carry_tp.json, published on TPGMM_MODEL; with --models: also publish the folder's carry_tp.json");
   app.add_option("--k-tp", o.tp.k, "TP-GMM components, carry (--tp-carry)")->capture_default_str();
-  app.add_option("--tp-sample-rate-hz", o.tp.sample_rate_hz, "TP carry training data rate [Hz]")
-      ->capture_default_str();
+  app.add_option("--tp-sample-rate-hz", o.tp.sample_rate_hz, "TP carry training data rate [Hz]")->capture_default_str();
   app.add_flag("--bic", o.train.use_bic, "choose K per stage by BIC (see --bic-range)");
   app.add_option("--bic-range", bic_range,
                  "K range for --bic, KMIN:KMAX (default " + std::to_string(o.train.bic_k_min) + ":" +

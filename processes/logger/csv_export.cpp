@@ -89,10 +89,14 @@ TypeOps makeOps(const char* name) {
 
 const std::vector<TypeOps>& registry() {
   static const std::vector<TypeOps> r = {
-      makeOps<robot_state_t>("robot_state_t"),         makeOps<robot_command_t>("robot_command_t"),
-      makeOps<wrench_estimate_t>("wrench_estimate_t"), makeOps<ft_sensor_t>("ft_sensor_t"),
-      makeOps<ground_truth_t>("ground_truth_t"),       makeOps<task_status_t>("task_status_t"),
-      makeOps<controller_mode_t>("controller_mode_t"), makeOps<sim_control_t>("sim_control_t"),
+      makeOps<robot_state_t>("robot_state_t"),
+      makeOps<robot_command_t>("robot_command_t"),
+      makeOps<wrench_estimate_t>("wrench_estimate_t"),
+      makeOps<ft_sensor_t>("ft_sensor_t"),
+      makeOps<ground_truth_t>("ground_truth_t"),
+      makeOps<task_status_t>("task_status_t"),
+      makeOps<controller_mode_t>("controller_mode_t"),
+      makeOps<sim_control_t>("sim_control_t"),
       makeOps<goal_t>("goal_t"),
   };
   return r;

@@ -3,10 +3,10 @@
 // field in .lcm order. Arrays are expanded by the visitor as name_0..name_n.
 #include <cocarry/controller_mode_t.hpp>
 #include <cocarry/ft_sensor_t.hpp>
+#include <cocarry/goal_t.hpp>
 #include <cocarry/ground_truth_t.hpp>
 #include <cocarry/robot_command_t.hpp>
 #include <cocarry/robot_state_t.hpp>
-#include <cocarry/goal_t.hpp>
 #include <cocarry/sim_control_t.hpp>
 #include <cocarry/task_status_t.hpp>
 #include <cocarry/wrench_estimate_t.hpp>

@@ -382,7 +382,8 @@ std::string dumpScenario(const Scenario& s) {
   e << YAML::Key << "demonstrations" << YAML::Value << s.experiment.demonstrations;
   e << YAML::Key << "demonstration_seed" << YAML::Value << s.experiment.demonstration_seed;
   e << YAML::Key << "demonstration_goals" << YAML::Value << YAML::BeginSeq;
-  for (const auto& g : s.experiment.demonstration_goals) e << YAML::Flow << YAML::BeginSeq << g[0] << g[1] << g[2] << YAML::EndSeq;
+  for (const auto& g : s.experiment.demonstration_goals)
+    e << YAML::Flow << YAML::BeginSeq << g[0] << g[1] << g[2] << YAML::EndSeq;
   e << YAML::EndSeq;
   e << YAML::EndMap;
   e << YAML::EndMap;

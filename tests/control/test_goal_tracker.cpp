@@ -1,4 +1,3 @@
-#include <cstdlib>
 // GoalTracker: the silence rules, the refusals, and a TP-GMM carry re-targeted by a 30 cm goal jump mid-carry.
 #include <gtest/gtest.h>
 
@@ -93,16 +92,11 @@ TEST(GoalTracker, ReproductionPolicyCarriesToTheGoalSetAtRunTime) {
   // keeps the components' velocity near the goal.
   p.carry_input_noise = 0.005;
   double steady_max_dv = 0.0;
-  const double rb = std::getenv("RB") ? std::atof(std::getenv("RB")) : 1e-3;
-  const double tau = std::getenv("TAU") ? std::atof(std::getenv("TAU")) : 0.4;
-  p.tp_rebuild_m = rb;
   for (const bool jump : {false, true}) {
     ReproductionPolicy policy(models, p);
     double max_dv = 0.0;  // largest per-tick change of the commanded velocity [m/s]
     Eigen::Vector3d v_prev = Eigen::Vector3d::Zero();
-    GoalTrackerOptions gto;
-    gto.tau_s = tau;
-    GoalTracker tracker{gto};
+    GoalTracker tracker{GoalTrackerOptions{}};
     const Eigen::Vector2d g0(0.8, -1.25), g1(1.1, -1.25);
     tracker.observe(at(g0.x(), g0.y(), 0.8), 0);
     tracker.update(0);

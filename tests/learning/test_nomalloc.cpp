@@ -54,7 +54,8 @@ TEST(NoMalloc, GmrQueryAndImpedanceForceDoNotAllocate) {
 // The TP carry rebuilt under moved frames on every control tick (a moving goal) and queried: no allocation.
 TEST(NoMalloc, TpCarryRebuildAndQueryDoNotAllocate) {
   std::vector<TpDemo> demos;
-  for (const Eigen::Vector2d& g : {Eigen::Vector2d(0.9, -1.35), Eigen::Vector2d(0.7, -1.15), Eigen::Vector2d(1.1, -1.55)}) {
+  for (const Eigen::Vector2d& g :
+       {Eigen::Vector2d(0.9, -1.35), Eigen::Vector2d(0.7, -1.15), Eigen::Vector2d(1.1, -1.55)}) {
     TpDemo d;
     d.data.resize(201, 4);
     for (int i = 0; i <= 200; ++i) {

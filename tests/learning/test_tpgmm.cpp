@@ -239,7 +239,6 @@ TEST(TpGmm, OutsideTheDemonstratedRegionSideBySide) {
   }
 }
 
-
 // The allocation-free rebuild (TpCarryGmr) is the same mathematics as tpGmmProduct + Gmr: same velocity at every
 // query under several frame pairs, to rounding (the two differ only in the order of operations: 4x4 inverses of
 // SPD matrices with condition numbers of order 1e6 here, so 1e-9 m/s on velocities of order 0.5 m/s).

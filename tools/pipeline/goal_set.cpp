@@ -83,7 +83,8 @@ GoalSet parseNode(const YAML::Node& root, const std::string& source) {
         s.jumps.push_back(g);
       }
     } else {
-      throw InputError("unknown key '" + key + "' (value '" + flow(kv.second) + "'): payload_kg, demonstrate, test or "
+      throw InputError("unknown key '" + key + "' (value '" + flow(kv.second) +
+                       "'): payload_kg, demonstrate, test or "
                        "jumps");
     }
   }

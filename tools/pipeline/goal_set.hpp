@@ -14,7 +14,7 @@
 namespace cocarry::pipeline {
 
 struct GoalJump {
-  double at_s = -1;                 // carry time of the jump [s] (< 0: none)
+  double at_s = -1;                   // carry time of the jump [s] (< 0: none)
   std::array<double, 3> to{0, 0, 0};  // the new goal, as the test goals [m]
 };
 

@@ -8,8 +8,8 @@
 #include <cocarry/task_status_t.hpp>
 #include <csignal>
 #include <filesystem>
-#include <functional>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <iostream>
 #include <optional>
@@ -193,23 +193,22 @@ void recordDemonstration(const StageContext& ctx, const PayloadRun& run, const s
   s.add(onRobot(opt, {"cocarry-plant", plantArgv(opt, run, "demo", seed, opt.demo_settle_s), true, true}));
   int stage = -1;
   double sim_t = 0;
-  bus::Inbox<ground_truth_t> gt(
-      ctx.bus, ctx.mon, bus::Channels().ground_truth, bus::InboxOptions{1, false}, [&](const ground_truth_t& g) {
-        sim_t = g.utime * 1e-6;
-        if (g.script_stage != stage) {
-          stage = g.script_stage;
-          std::cout << "  [" << run.tag << "] " << label << ": " << stageName(stage)
-                    << " at " << fmt(sim_t, 4) << " s" << std::endl;
-        }
-      });
+  bus::Inbox<ground_truth_t> gt(ctx.bus, ctx.mon, bus::Channels().ground_truth, bus::InboxOptions{1, false},
+                                [&](const ground_truth_t& g) {
+                                  sim_t = g.utime * 1e-6;
+                                  if (g.script_stage != stage) {
+                                    stage = g.script_stage;
+                                    std::cout << "  [" << run.tag << "] " << label << ": " << stageName(stage) << " at "
+                                              << fmt(sim_t, 4) << " s" << std::endl;
+                                  }
+                                });
   s.start();
   if (!s.runUntil([] { return false; }, opt.stage_wall_timeout_s, "cocarry-plant"))
-    throw std::runtime_error(label + " (" + run.tag + ") did not finish in " +
-                             fmt(opt.stage_wall_timeout_s) + " s");
+    throw std::runtime_error(label + " (" + run.tag + ") did not finish in " + fmt(opt.stage_wall_timeout_s) + " s");
   checkLogger(s.stop(), log);
   for (const auto& f : s.faults()) std::cout << "    fault: " << f << std::endl;
-  std::cout << "  [" << run.tag << "] " << label << " done: " << fmt(sim_t, 4)
-            << " s simulated in " << fmt(wallSince(t0), 3) << " s -> " << log << std::endl;
+  std::cout << "  [" << run.tag << "] " << label << " done: " << fmt(sim_t, 4) << " s simulated in "
+            << fmt(wallSince(t0), 3) << " s -> " << log << std::endl;
 }
 
 /// --goals: the goal set's demonstration goals become the scenario's (one demonstration per goal unless
@@ -222,7 +221,8 @@ void resolveGoals(const PipelineOptions& opt, RunPlan& plan) {
   if (opt.demonstrations <= 0) plan.demos = static_cast<int>(plan.goals.demonstrate.size());
   for (int i = 1; i <= static_cast<int>(plan.goals.demonstrate.size()); ++i)
     plan.scenario.experiment.scriptToGoal(plan.scenario.plant.script, i);  // each fits the script (place_dz)
-  if (plan.goals.payload_kg < 0) plan.goals.payload_kg = opt.payloads.empty() ? plan.payloads.front() : opt.payloads.front();
+  if (plan.goals.payload_kg < 0)
+    plan.goals.payload_kg = opt.payloads.empty() ? plan.payloads.front() : opt.payloads.front();
   bool found = false;
   for (double p : plan.payloads) found = found || std::abs(p - plan.goals.payload_kg) < 1e-9;
   if (!found)
@@ -383,7 +383,8 @@ void demonstrate(const StageContext& ctx, const RunPlan& plan, const PayloadRun&
     const sim::Scenario& sc = plan.scenario;
     if (!sc.experiment.demonstration_goals.empty()) {  // to its goal (experiment.demonstration_goals)
       const sim::ScriptConfig script = sc.experiment.scriptToGoal(sim::loadScenario(run.scenario).plant.script, i);
-      dr.scenario = scenarioWithScript(ctx.opt, run.scenario, script, "scenario_demo_" + std::to_string(i) + "_" + run.tag + ".yaml");
+      dr.scenario = scenarioWithScript(ctx.opt, run.scenario, script,
+                                       "scenario_demo_" + std::to_string(i) + "_" + run.tag + ".yaml");
       std::cout << "  [" << run.tag << "] demonstration " << i << " to goal (" << fmt(script.carry_dx) << ", "
                 << fmt(script.carry_dy) << ", " << fmt(script.place_dz) << ") m" << std::endl;
     }
@@ -650,8 +651,8 @@ nlohmann::json reproduceGoals(const StageContext& ctx, const RunPlan& plan, cons
         for (int a = 0; a < 3; ++a) c.goal_position[a] = moved[a];
         ctx.bus.publish(ctx.bus.channels().sim_control, c);
         jumped = true;
-        std::cout << "  [" << run.tag << "] test goal " << js << ": marker moved at carry time " << fmt(t.stage_time_s, 4)
-                  << " s" << std::endl;
+        std::cout << "  [" << run.tag << "] test goal " << js << ": marker moved at carry time "
+                  << fmt(t.stage_time_s, 4) << " s" << std::endl;
       };
     }
     nlohmann::json r = runReproduction(ctx, plan, run, "goal_" + js, "test goal " + js, 0, perception, on_status);

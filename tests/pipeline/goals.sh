@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# pipeline.goals_lockstep / pipeline.goals_realtime (inside a private network namespace, see CocarryNetnsTest.cmake):
+# cocarry-run --goals: demonstrations to the goal set's four goals, the TP carry trained by cocarry-learner and
+# published on TPGMM_MODEL, and per test goal a reproduction with cocarry-perception observing the goal marker (GOAL at
+# 15 Hz, 50-100 ms latency, 1 cm noise, 5 % dropouts) beside a reference demonstration; cocarry-fault-probe watches the
+# commands throughout (--check-steps: no velocity step, ratio <= 1). Then check_goals.py: every test goal placed
+# within 5 cm (the jump's: of the new goal), none refused.
+#   goals.sh lockstep SCENARIO GOALS RUN_DIR        records the demonstrations into RUN_DIR (kept for the next)
+#   goals.sh realtime SCENARIO GOALS RUN_DIR        a copy of RUN_DIR's demonstrations (--reuse-demos), real time
+set -uo pipefail
+CLOCK=${1:?usage: goals.sh lockstep|realtime SCENARIO GOALS RUN_DIR}
+SCENARIO=${2:?usage}
+GOALS=${3:?usage}
+RUN=${4:?usage}
+HERE=$(cd "$(dirname "$0")" && pwd)
+fail() { echo "FAIL: $*" >&2; exit 1; }
+[[ "${COCARRY_NETNS:-}" == 1 ]] || fail "not inside a cocarry-netns namespace"
+WORK=$(mktemp -d /tmp/cocarry-pipeline-goals.XXXXXX)
+trap '[[ -n "${KEEP:-}" ]] || rm -rf "$WORK"' EXIT
+echo "work: $WORK"
+args=(--scenario "$SCENARIO" --goals "$GOALS" --payloads 3 --jobs 1 --stage-timeout-s 400 --no-plots)
+if [[ "$CLOCK" == lockstep ]]; then
+  rm -rf "$RUN"
+  OUT=$RUN
+elif [[ "$CLOCK" == realtime ]]; then
+  [[ -d "$RUN/logs" ]] || fail "no run folder at $RUN (pipeline.goals_lockstep must run first)"
+  OUT=$WORK/run
+  mkdir -p "$OUT" && cp -a "$RUN/." "$OUT/" || fail "could not copy $RUN"
+  rm -rf "$OUT/models" "$OUT/report.json" "$OUT/report.md" "$OUT/run_status.json" "$OUT/logs"/*.lcmlog \
+    "$OUT"/csv/*/reproduction_* "$OUT"/csv/*/goal_*
+  args+=(--reuse-demos --clock realtime)
+else
+  fail "clock must be lockstep or realtime, not $CLOCK"
+fi
+# The probe on the same bus for the whole run; the controller's default rate limits (arm 5 rad/s^2, wheels 40).
+cocarry-fault-probe --duration-s 3000 --stop-file "$WORK/stop" --check-steps >"$WORK/probe.txt" 2>&1 &
+probe=$!
+cocarry-run "${args[@]}" --out "$OUT" 2>&1 | tee "$WORK/run.txt"
+rc=${PIPESTATUS[0]}
+touch "$WORK/stop"
+wait $probe
+prc=$?
+cat "$WORK/probe.txt"
+[[ -f "$OUT/report.json" ]] || fail "cocarry-run exited $rc and wrote no report.json"
+/usr/bin/python3 "$HERE/check_goals.py" "$OUT" || fail "the report's goals section (see above)"
+[[ $prc -eq 0 ]] || fail "cocarry-fault-probe: exit $prc (a velocity step or a failed check, see above)"
+# 0 or 3 (a normal-reproduction target missed is pipeline.reduced's business); 1 means a stage failed.
+[[ $rc -eq 0 || $rc -eq 3 ]] || fail "cocarry-run exited $rc"
+echo PASS
