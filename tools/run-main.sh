@@ -7,12 +7,22 @@
 # whole run: both experiments then run in one private namespace, which the viewer joins after opening its port on
 # the host (docs/viewer.md).
 # IV-C's payloads run in parallel private namespaces of their own (cocarry-run --jobs, one per core by default).
+# --goals[=FILE]: also the generalisation run (issue 13, docs/goals.md): cocarry-run --goals FILE (default:
+# config/goals_default.yaml) at the goal set's one payload, demonstrations to its goals and a reproduction per test
+# goal with cocarry-perception in the loop, into runs/<time>/goals/ (report.md's goals section, figures/goals_*.png).
+# About 6 min more on the 2-core machine with the default goal set (5 demonstrations + 4 test goals of 50 s carries).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 viewer=0
+goals=""
 args=()
 for a in "$@"; do
-  if [[ $a == --viewer ]]; then viewer=1; else args+=("$a"); fi
+  case $a in
+    --viewer) viewer=1 ;;
+    --goals) goals=default ;;
+    --goals=*) goals=${a#--goals=} ;;
+    *) args+=("$a") ;;
+  esac
 done
 # The viewer joins one namespace: the payloads then run there one after another (cocarry-run --jobs 1), not in
 # namespaces of their own it could not see.
@@ -31,6 +41,13 @@ experiments() {
   local partner=(--partner default) a
   for a in "$@"; do [[ $a == --partner* ]] && partner=(); done
   build/bin/cocarry-run --out "runs/$stamp/carry" "${partner[@]}" "$@" || { s=$?; [ $status -eq 0 ] && status=$s; }
+  if [[ -n $goals ]]; then
+    # The goal set names its payload (payload_kg); cocarry-run trains that one only.
+    local gp
+    gp=$(/usr/bin/python3 -c 'import sys, yaml; f = sys.argv[1]; f = "config/goals_default.yaml" if f == "default" else f; print(yaml.safe_load(open(f)).get("payload_kg", 3))' "$goals")
+    build/bin/cocarry-run --out "runs/$stamp/goals" --goals "$goals" --payloads "$gp" --jobs 1 ||
+      { s=$?; [ $status -eq 0 ] && status=$s; }
+  fi
   return $status
 }
 mkdir -p runs
@@ -41,7 +58,7 @@ if [[ $viewer -eq 1 ]]; then
   echo "viewer: http://127.0.0.1:$port/ (live for the whole run)"
   # One namespace for both experiments: cocarry-netns execs in place, so the background pid is the namespace's.
   export -f experiments
-  export stamp
+  export stamp goals
   build/bin/cocarry-netns -- bash -c 'experiments "$@"' run-main ${args[@]+"${args[@]}"} &
   inner=$!
   build/bin/cocarry-viewer --port "$port" --netns "/proc/$inner/ns/net" --netns-wait-s 30 &

@@ -89,3 +89,35 @@ TEST(Scenario, ErrorsNameTheKeyAndTheValue) {
   EXPECT_NE(e.find("empty"), std::string::npos) << e;
   EXPECT_THROW(loadScenario("/nonexistent/scenario.yaml"), InputError);
 }
+
+// Demonstrations to several goals (docs/goals.md): experiment.demonstration_goals [dx, dy, dz] become each
+// demonstration's script (carry_dx, carry_dy, place_dz), cycling; the lowering ends on the placing surface.
+TEST(Scenario, DemonstrationGoalsBecomeEachDemonstrationsScript) {
+  const std::string base = "experiment: {demonstration_goals: [[0.7, -1.15, 0.05], [1.1, -1.55, -0.05]]}\n";
+  const Scenario s = parseScenario(base, "goals");
+  ASSERT_EQ(s.experiment.demonstration_goals.size(), 2u);
+  const ScriptConfig s1 = s.experiment.scriptToGoal(s.plant.script, 1);
+  const ScriptConfig s3 = s.experiment.scriptToGoal(s.plant.script, 3);  // (3 - 1) mod 2 = goal 0 again
+  EXPECT_DOUBLE_EQ(s1.carry_dx, 0.7);
+  EXPECT_DOUBLE_EQ(s1.place_dz, 0.05);
+  EXPECT_DOUBLE_EQ(s3.carry_dy, -1.15);
+  EXPECT_DOUBLE_EQ(s.experiment.scriptToGoal(s.plant.script, 2).place_dz, -0.05);
+  // The dump keeps them (a --reuse-demos run compares dumps).
+  EXPECT_EQ(dumpScenario(parseScenario(dumpScenario(s), "dump")), dumpScenario(s));
+  // The lowering ends at place_dz (exactly: minimum jerk reaches 1), from the carry height lift_height.
+  const CarryScript script(s1, ScriptVariation());
+  EXPECT_NEAR(script.at(1000).offset.z(), 0.05, 1e-12);
+  EXPECT_NEAR(script.at(script.stageStart(kStageLower)).offset.z(), s1.lift_height, 1e-12);
+  // No goals: the script as it is.
+  const Scenario none = parseScenario("script: {carry_dx: 0.5}\n", "none");
+  EXPECT_DOUBLE_EQ(none.experiment.scriptToGoal(none.plant.script, 4).carry_dx, 0.5);
+  EXPECT_NE(errorOf("experiment: {demonstration_goals: [[0.7, -1.15]]}\n").find("demonstration_goals[0]"),
+            std::string::npos);
+  EXPECT_NE(errorOf("experiment: {demonstration_goals: [[0.7, -1.15, 0.2]]}\n").find("within +-0.1 m"),
+            std::string::npos);
+  EXPECT_NE(errorOf("experiment: {demonstration_goals: [[0.7, .nan, 0]]}\n").find("demonstration_goals"),
+            std::string::npos);
+  EXPECT_NE(errorOf("script: {place_dz: 0.12}\n").find("script.place_dz"), std::string::npos);
+  EXPECT_NE(errorOf("script: {lift_height: 0.05, place_dz: 0.06}\n").find("below script.lift_height"),
+            std::string::npos);
+}
