@@ -199,6 +199,17 @@ void ReproductionPolicy::enter(int stage, const PolicyInput& in) {
   }
 }
 
+double ReproductionPolicy::tpCarryTimeout() const {
+  if (!models_.carry) return p_.tp_carry_timeout_s;
+  // The single-frame carry's time-out, for the carry's length now: a goal farther than the demonstrations' mean
+  // displacement (or one that moved: the re-anchored start lengthens the path) takes proportionally longer at the
+  // demonstrated speeds; the time-out is there for a stuck carry, not for a long one.
+  const double demo_len = (models_.carry->target.head<2>() - models_.carry->start.head<2>()).norm();
+  const double len = (goal_.head<2>() - tp_start_).norm();
+  const double scale = demo_len > p_.tolerance_xy ? std::max(1.0, len / demo_len) : 1.0;
+  return p_.timeout_factor * models_.carry->duration_s * scale;
+}
+
 void ReproductionPolicy::setGoal(const Eigen::Vector3d& goal, double heading, bool heading_known) {
   if (!goal.allFinite() || !std::isfinite(heading)) throw InputError("reproduction: non-finite goal");
   goal_ = goal;
@@ -250,7 +261,7 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
         const Eigen::Vector2d d = goal_.head<2>() - tp_start_;
         const Eigen::Vector2d xy = in.x.head<2>();
         const double progress = d.squaredNorm() > 0 ? (xy - tp_start_).dot(d) / d.squaredNorm() : 1.0;
-        const double t_max = models_.carry ? p_.timeout_factor * models_.carry->duration_s : p_.tp_carry_timeout_s;
+        const double t_max = tpCarryTimeout();
         if ((((xy - goal_.head<2>()).norm() <= p_.tolerance_xy || progress >= 1.0) && xy_rest) || t >= t_max)
           enter(lower_force_ ? kReproLower : kReproDone, in);
         break;
@@ -304,7 +315,7 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
         out.xdot_ff.head<2>() = v;
         out.compliant = {p_.carry_compliant, p_.carry_compliant, false};
         out.fallback = qi.fallback;
-        out.stage_max = models_.carry ? p_.timeout_factor * models_.carry->duration_s : p_.tp_carry_timeout_s;
+        out.stage_max = tpCarryTimeout();
         out.target = Eigen::Vector3d(goal_.x(), goal_.y(), in.x.z());
         break;
       }

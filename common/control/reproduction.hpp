@@ -165,6 +165,7 @@ class ReproductionPolicy : public TaskPolicy {
 
  private:
   void rebuildTpCarry();
+  double tpCarryTimeout() const;  // TP carry stage time-out [s]
   void enter(int stage, const PolicyInput& in);
   StageModels models_;
   ReproductionParams p_;

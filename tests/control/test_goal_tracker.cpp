@@ -143,6 +143,51 @@ TEST(GoalTracker, ReproductionPolicyCarriesToTheGoalSetAtRunTime) {
 }  // namespace
 
 namespace {
+
+// The TP carry's stage time-out is the single-frame carry's (the longest demonstration) for the carry's length: a goal
+// twice as far as the demonstrations' mean displacement (or a start re-anchored behind by a moved goal) gets twice
+// the time, a nearer one never less than the demonstrations'.
+TEST(GoalTracker, TpCarryTimeOutScalesWithTheCarryLength) {
+  std::vector<learning::TpDemo> demos;
+  Eigen::MatrixXd all(0, 4);
+  for (const Eigen::Vector2d& g :
+       {Eigen::Vector2d(0.9, -1.35), Eigen::Vector2d(0.7, -1.15), Eigen::Vector2d(1.1, -1.55)}) {
+    demos.push_back(demoTo(g));
+    all.conservativeResize(all.rows() + demos.back().data.rows(), 4);
+    all.bottomRows(demos.back().data.rows()) = demos.back().data;
+  }
+  learning::TpGmmFitOptions o;
+  o.gmm.num_components = 4;
+  o.gmm.seed = 3;
+  StageModels models;
+  models.carry_tp = learning::fitTpGmm(demos, o).model;
+  models.carry_tp->inputs = {0, 1};
+  models.carry_tp->outputs = {2, 3};
+  learning::GmmFitOptions go;
+  go.num_components = 4;
+  models.carry = learning::fitGmm(all, go).model;
+  models.carry->inputs = {0, 1};
+  models.carry->outputs = {2, 3};
+  models.carry->stage = kStageCarry;
+  models.carry->start = Eigen::Vector3d(0, 0, 0.8);
+  models.carry->target = Eigen::Vector3d(0.9, -1.35, 0.8);  // mean displacement 1.622 m
+  models.carry->duration_s = 4.4;
+  ReproductionParams p;
+  for (const double f : {0.5, 1.0, 2.0}) {
+    ReproductionPolicy policy(models, p);
+    policy.setGoal(Eigen::Vector3d(0.9 * f, -1.35 * f, 0.8), 0.0, false);
+    PolicyInput in;
+    in.x = Eigen::Vector3d(0, 0, 0.8);
+    policy.start(in);
+    ASSERT_EQ(policy.stage(), kReproCarry);
+    const PolicyOutput out = policy.update(in);
+    EXPECT_NEAR(out.stage_max, 4.4 * std::max(1.0, f), 1e-9) << "goal at " << f << " x the mean displacement";
+  }
+}
+
+}  // namespace
+
+namespace {
 /// A carry at constant velocity that reports its stage time, to observe what GoalHoldPolicy does to it.
 struct ConstantCarry : TaskPolicy {
   double t0 = 0;
