@@ -8,6 +8,7 @@
 #include "cocarry/learning/gmr.hpp"
 #include "cocarry/learning/tpgmm.hpp"
 #include "cocarry/util/error.hpp"
+#include "sample_models.hpp"
 
 using namespace cocarry;
 
@@ -182,6 +183,60 @@ TEST(GoalTracker, TpCarryTimeOutScalesWithTheCarryLength) {
     ASSERT_EQ(policy.stage(), kReproCarry);
     const PolicyOutput out = policy.update(in);
     EXPECT_NEAR(out.stage_max, 4.4 * std::max(1.0, f), 1e-9) << "goal at " << f << " x the mean displacement";
+  }
+}
+
+}  // namespace
+
+namespace {
+
+// Lowering onto the goal's height (docs/goals.md): with a TP carry to a goal the demonstrated lowering (0.56 -> 0.40 m,
+// 16 cm) is stretched onto the drop to the goal's height (0.56 -> 0.45 m): the stage's target is 0.45 m and it ends
+// within tolerance_z in the stretched frame, z <= 0.56 - (0.16 - 0.003) * 0.11 / 0.16 = 0.45206 m.
+TEST(GoalTracker, LoweringEndsOnTheGoalsPlacingHeight) {
+  std::vector<learning::TpDemo> demos;
+  for (const Eigen::Vector2d& g :
+       {Eigen::Vector2d(0.9, -1.35), Eigen::Vector2d(0.7, -1.15), Eigen::Vector2d(1.1, -1.55)})
+    demos.push_back(demoTo(g));
+  learning::TpGmmFitOptions o;
+  o.gmm.num_components = 4;
+  o.gmm.seed = 3;
+  StageModels models;
+  models.carry_tp = learning::fitTpGmm(demos, o).model;
+  models.carry_tp->inputs = {0, 1};
+  models.carry_tp->outputs = {2, 3};
+  models.lift = test::impedanceModel(kStageLift, 0.40, 0.56, 15);
+  models.lower = test::impedanceModel(kStageLower, 0.56, 0.40, 15);
+  ReproductionParams p;
+  p.monitor = false;
+  for (const bool with_goal_height : {true, false}) {
+    ReproductionPolicy policy(models, p);
+    const double zg = with_goal_height ? 0.45 : 0.40;  // a goal at the start height: the demonstrated lowering
+    policy.setGoal(Eigen::Vector3d(0.9, -1.35, zg), 0.0, false);
+    PolicyInput in;
+    in.x = Eigen::Vector3d(0, 0, 0.40);
+    policy.start(in);
+    ASSERT_EQ(policy.stage(), kReproLift);
+    in.t = 1;
+    in.x.z() = 0.56;
+    policy.update(in);
+    ASSERT_EQ(policy.stage(), kReproCarry);
+    in.t = 2;
+    in.x.head<2>() = Eigen::Vector2d(0.9, -1.35);
+    policy.update(in);
+    ASSERT_EQ(policy.stage(), kReproLower);
+    in.t = 3;
+    const PolicyOutput first = policy.update(in);
+    EXPECT_NEAR(first.target.z(), zg, 1e-9);
+    const double end = 0.56 - (0.16 - p.tolerance_z) * (0.56 - zg) / 0.16;
+    in.t = 4;
+    in.x.z() = end + 1e-4;
+    policy.update(in);
+    EXPECT_EQ(policy.stage(), kReproLower) << "z " << in.x.z();
+    in.t = 5;
+    in.x.z() = end - 1e-4;
+    policy.update(in);
+    EXPECT_EQ(policy.stage(), kReproDone) << "z " << in.x.z();
   }
 }
 
