@@ -213,7 +213,7 @@ void recordDemonstration(const StageContext& ctx, const PayloadRun& run, const s
 
 /// --goals: the goal set's demonstration goals become the scenario's (one demonstration per goal unless
 /// --demonstrations says otherwise) and its payload is checked against the run's.
-void resolveGoals(const PipelineOptions& opt, RunPlan& plan) {
+void resolveGoals(const PipelineOptions& opt, RunPlan& plan, bool check_payload) {
   if (opt.goals_file.empty()) return;
   plan.with_goals = true;
   plan.goals = loadGoalSet(opt.goals_file);
@@ -221,8 +221,10 @@ void resolveGoals(const PipelineOptions& opt, RunPlan& plan) {
   if (opt.demonstrations <= 0) plan.demos = static_cast<int>(plan.goals.demonstrate.size());
   for (int i = 1; i <= static_cast<int>(plan.goals.demonstrate.size()); ++i)
     plan.scenario.experiment.scriptToGoal(plan.scenario.plant.script, i);  // each fits the script (place_dz)
+  // Default: the run's first payload (a worker's plan holds only its own: the scenario's or --payloads' first).
   if (plan.goals.payload_kg < 0)
-    plan.goals.payload_kg = opt.payloads.empty() ? plan.payloads.front() : opt.payloads.front();
+    plan.goals.payload_kg = opt.payloads.empty() ? plan.scenario.experiment.payloads_kg.front() : opt.payloads.front();
+  if (!check_payload) return;
   bool found = false;
   for (double p : plan.payloads) found = found || std::abs(p - plan.goals.payload_kg) < 1e-9;
   if (!found)
@@ -249,7 +251,7 @@ RunPlan planRun(const PipelineOptions& opt) {
   plan.payloads = opt.payloads.empty() ? sc.experiment.payloads_kg : opt.payloads;
   plan.demos = opt.demonstrations > 0 ? opt.demonstrations : sc.experiment.demonstrations;
   plan.seed0 = opt.seed >= 0 ? opt.seed : static_cast<int64_t>(sc.experiment.demonstration_seed);
-  resolveGoals(opt, plan);
+  resolveGoals(opt, plan, true);
   if (!(opt.prepare == "auto" || opt.prepare == "always" || opt.prepare == "never"))
     throw std::runtime_error("prepare must be auto, always or never, not " + opt.prepare);
   checkReach(sc);
@@ -290,7 +292,7 @@ RunPlan workerPlan(const PipelineOptions& opt) {
   plan.demos = opt.demonstrations > 0 ? opt.demonstrations : plan.scenario.experiment.demonstrations;
   plan.seed0 = opt.seed >= 0 ? opt.seed : static_cast<int64_t>(plan.scenario.experiment.demonstration_seed);
   plan.scenario_file = fs::absolute(opt.out_dir + "/scenario.yaml").string();
-  resolveGoals(opt, plan);
+  resolveGoals(opt, plan, false);  // checked by the parent's planRun
   if (!opt.partner_suite.empty()) {  // checked by the parent's planRun; the same default payload as there
     plan.with_partner = true;
     plan.partner = loadPartnerSuite(opt.partner_suite);
