@@ -292,7 +292,7 @@ RunPlan workerPlan(const PipelineOptions& opt) {
   plan.demos = opt.demonstrations > 0 ? opt.demonstrations : plan.scenario.experiment.demonstrations;
   plan.seed0 = opt.seed >= 0 ? opt.seed : static_cast<int64_t>(plan.scenario.experiment.demonstration_seed);
   plan.scenario_file = fs::absolute(opt.out_dir + "/scenario.yaml").string();
-  resolveGoals(opt, plan, false);  // checked by the parent's planRun
+  resolveGoals(opt, plan, false);    // checked by the parent's planRun
   if (!opt.partner_suite.empty()) {  // checked by the parent's planRun; the same default payload as there
     plan.with_partner = true;
     plan.partner = loadPartnerSuite(opt.partner_suite);
