@@ -1,9 +1,8 @@
 #!/usr/bin/python3
 """Checks the report's goals section (pipeline.goals_*): every test goal of the run is reported, was reached (the
-task completed, no safe stop), was not refused, and a goal that stays put was placed within 5 cm horizontally
-(issue 13's target). A goal whose marker jumps during the carry: the marker moved and the task completed (its
-velocity steps are the fault probe's, goals.sh); its placing error against the new goal is printed, NOT asserted:
-issue 13's 5 cm are not met there (measured 6.5 cm in lockstep, docs/goals.md). The 5 cm are the issue's: the perception noise (1 cm per axis, low-passed by
+task completed, no safe stop), was not refused, and was placed within 5 cm horizontally (issue 13's target; for a
+marker that jumps during the carry: the marker moved, and the placing is against the new goal; its velocity steps
+are the fault probe's, goals.sh). The 5 cm are the issue's: the perception noise (1 cm per axis, low-passed by
 the goal filter) and the reproduction's placing error (~1-2 cm on synthetic demonstrations, learning/test_tpgmm.cpp)
 leave that margin. Usage: check_goals.py RUN_DIR"""
 import json
@@ -31,9 +30,7 @@ def main():
             bad.append("%s refused (%s)" % (name, g.get("refusal_reason")))
         if not g.get("completed") or g.get("safe_stop"):
             bad.append("%s: the task did not complete (completed %s, safe stop %s)" % (name, g.get("completed"), g.get("safe_stop")))
-        if g.get("jump"):
-            print("%s: placing error against the new goal %s m (not asserted: docs/goals.md)" % (name, err))
-        elif err is None or not err <= PLACE_TOL_M:
+        if err is None or not err <= PLACE_TOL_M:
             bad.append("%s: placed %s m from the goal (> %.2f m)" % (name, err, PLACE_TOL_M))
         if g.get("jump") and not g["jump"].get("done", True):
             bad.append("%s: the marker never moved" % name)
