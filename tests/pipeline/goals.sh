@@ -4,7 +4,7 @@
 # published on TPGMM_MODEL, and per test goal a reproduction with cocarry-perception observing the goal marker (GOAL at
 # 15 Hz, 50-100 ms latency, 1 cm noise, 5 % dropouts) beside a reference demonstration; cocarry-fault-probe watches the
 # commands throughout (--check-steps: no velocity step, ratio <= 1). Then check_goals.py: none refused, every task
-# completed, the steady goal placed within 5 cm (the jumping goal's placing error is printed, not asserted: not met).
+# completed, every test goal placed within 5 cm (the jumping one: of its new goal).
 # A goal set the run cannot use is refused before anything moves (lockstep only).
 #   goals.sh lockstep SCENARIO GOALS RUN_DIR        records the demonstrations into RUN_DIR (kept for the next)
 #   goals.sh realtime SCENARIO GOALS RUN_DIR        a copy of RUN_DIR's demonstrations (--reuse-demos), real time
