@@ -21,8 +21,8 @@ struct Set {
 Set demosToCorners() {
   Set s;
   std::uint64_t seed = 1;
-  for (const Eigen::Vector2d& g : {Eigen::Vector2d(0.7, -1.15), Eigen::Vector2d(1.1, -1.15), Eigen::Vector2d(0.7, -1.55),
-                                   Eigen::Vector2d(1.1, -1.55)}) {
+  for (const Eigen::Vector2d& g : {Eigen::Vector2d(0.7, -1.15), Eigen::Vector2d(1.1, -1.15),
+                                   Eigen::Vector2d(0.7, -1.55), Eigen::Vector2d(1.1, -1.55)}) {
     test::SynthOptions o;
     o.seed = seed++;
     o.rate_hz = 200.0;
@@ -70,8 +70,8 @@ TEST(TpTraining, TrainsACarryModelThatReachesAGoalBetweenTheDemonstrations) {
   EXPECT_EQ(m.inputs, (std::vector<int>{0, 1}));
   EXPECT_EQ(m.outputs, (std::vector<int>{2, 3}));
   // Rollout (Euler, 20 ms) of the GMR velocity under the frames of an undemonstrated goal, from 1 cm along the way
-  // (the partner's first pull): placed within the 5 cm (measured ~1-2 cm: the position-driven GMR slows to
-  // rest just short of the goal; learning/test_tpgmm.cpp).
+  // (the partner's first pull): placed within the 5 cm (measured 2-3 cm: the position-driven GMR passes
+  // 1.3 cm from the goal still moving at 9 mm/s and comes to rest just past it).
   const Eigen::Vector2d start = test::SynthOptions().start.head<2>();
   const Eigen::Vector2d goal = start + Eigen::Vector2d(1.0, -1.25);
   learning::WeightOptions wo;
@@ -80,10 +80,13 @@ TEST(TpTraining, TrainsACarryModelThatReachesAGoalBetweenTheDemonstrations) {
   const Eigen::Vector2d d = goal - start;
   gmr.setFrames(start, 0.0, goal, std::atan2(d.y(), d.x()));
   Eigen::Vector2d x = start + 0.01 * d.normalized(), v;
+  // The reproduction's end rule (control/reproduction.cpp): within tolerance_xy (2 cm) of the goal or past it along
+  // start -> goal, at rest (settle_speed 5 mm/s).
   for (int i = 0; i < 3000; ++i) {
     gmr.queryMean(x, v);
     x += 0.02 * v;
-    if (v.norm() < 1e-3 && (x - start).norm() > 0.5) break;
+    const double progress = (x - start).dot(d) / d.squaredNorm();
+    if (((x - goal).norm() <= 0.02 || progress >= 1.0) && v.norm() <= 0.005) break;
   }
   std::printf("TP carry rollout to the undemonstrated goal: placed %.4f m away\n", (x - goal).norm());
   EXPECT_LT((x - goal).norm(), 0.05) << "ended at " << x.transpose();
