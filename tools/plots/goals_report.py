@@ -194,7 +194,8 @@ def plot(run, series):
             if res.get("jump"):  # the goal before the jump: a hollow star
                 ax.plot(res["initial_goal"][0], res["initial_goal"][1], marker="*", ms=14, mfc="none", color=c, ls="none")
             ax.plot(goal[0], goal[1], marker="*", ms=14, color=c, ls="none",
-                    label=lab + (" (refused)" if res.get("refused") else ""))
+                    label=lab + (" (refused)" if res.get("refused") else "") +
+                    (" (jumped at %g s from the hollow star)" % res["jump"]["at_s"] if res.get("jump") else ""))
             ax.add_patch(plt.Circle((goal[0], goal[1]), PLACE_TOL_M, color=c, fill=False, ls="--", lw=0.8))
             if rep is not None:
                 ax.plot(rep["x"], rep["y"], color=c, lw=2,
