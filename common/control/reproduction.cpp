@@ -26,15 +26,17 @@ const char* partnerEventName(int event) {
   }
 }
 
-PhaseEstimator::PhaseEstimator(double force_ref, double rate_max, double tau, double dt)
-    : force_ref_(force_ref), rate_max_(rate_max), alpha_(1.0 - std::exp(-dt / tau)) {
-  if (!(force_ref > 0) || !(rate_max >= 1) || !(tau > 0) || !(dt > 0) || !std::isfinite(force_ref + rate_max + tau))
-    throw InputError("phase estimator: force_ref > 0, rate_max >= 1, tau > 0 and dt > 0 required");
+PhaseEstimator::PhaseEstimator(double force_ref, double rate_max, double tau, double dt, double ti)
+    : force_ref_(force_ref), rate_max_(rate_max), alpha_(1.0 - std::exp(-dt / tau)), dt_(dt), ti_(ti) {
+  if (!(force_ref > 0) || !(rate_max >= 1) || !(tau > 0) || !(dt > 0) || !(ti >= 0) ||
+      !std::isfinite(force_ref + rate_max + tau + ti))
+    throw InputError("phase estimator: force_ref > 0, rate_max >= 1, tau > 0, dt > 0 and ti >= 0 required");
 }
 
 double PhaseEstimator::update(double f_along) {
   if (!std::isfinite(f_along)) f_along = 0;
-  const double target = std::clamp(1.0 + f_along / force_ref_, 0.0, rate_max_);
+  if (ti_ > 0) base_ = std::clamp(base_ + dt_ * f_along / (force_ref_ * ti_), 0.0, rate_max_);
+  const double target = std::clamp(base_ + f_along / force_ref_, 0.0, rate_max_);
   rate_ += alpha_ * (target - rate_);
   return rate_;
 }
@@ -60,8 +62,10 @@ int PartnerMonitor::update(const MonitorInput& in) {
   if (event_ != kEventCapacity) {
     if (anomalous) {
       if (event_ == kEventNone || event_ == kEventStopped) {
-        // Classified when raised: the part of the residual that dominates says what the partner did.
-        if (in.support_residual > 0 && in.support_residual >= in.horizontal_residual)
+        // Classified when raised: the part of the residual that dominates says what the partner did. A release
+        // moves the vertical load either way at first: with a pivot grasp the box swings down and unloads the
+        // grasp before it loads it, so the support residual's size, not its sign, marks it.
+        if (std::abs(in.support_residual) >= in.horizontal_residual)
           event_ = kEventReleased;
         else if (event_ == kEventStopped)
           event_ = kEventStopped;  // holding back against a stopped robot: still the stop
@@ -102,6 +106,7 @@ void ReproductionParams::validate() const {
   };
   pos(follow_force_ref, "follow_force_ref");
   pos(follow_tau, "follow_tau");
+  if (!(follow_ti >= 0) || !std::isfinite(follow_ti)) throw InputError("reproduction follow_ti must be >= 0 [s]");
   if (!(follow_rate_max >= 1) || !std::isfinite(follow_rate_max))
     throw InputError("reproduction follow_rate_max must be >= 1");
   pos(stop_rate, "stop_rate");
@@ -119,6 +124,7 @@ void ReproductionParams::validate() const {
   pos(return_stiffness, "return_stiffness");
   pos(force_bound, "force_bound");
   pos(descent_speed, "descent_speed");
+  pos(resume_s, "resume_s");
   if (!(safe_height >= 0) || !std::isfinite(safe_height)) throw InputError("reproduction safe_height must be >= 0");
   hysteresis.validate();
   scorer.validate();
@@ -165,7 +171,7 @@ ReproductionPolicy::ReproductionPolicy(const StageModels& models, const Reproduc
     requireShape(*models_.lower, 1, 1, true, "lower");
     lower_force_.emplace(*models_.lower);
   }
-  if (p_.follow) phase_.emplace(p_.follow_force_ref, p_.follow_rate_max, p_.follow_tau, kControlDt);
+  if (p_.follow) phase_.emplace(p_.follow_force_ref, p_.follow_rate_max, p_.follow_tau, kControlDt, p_.follow_ti);
   if (p_.monitor && models_.complete()) {
     scorer_.emplace(*models_.lift, *models_.carry, *models_.lower, p_.scorer);
     monitor_.emplace(p_, kControlDt);
@@ -370,7 +376,11 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
   MonitorInput mi;
   if (out.anomaly_threshold > 0) mi.ratio = v.residual / out.anomaly_threshold;
   // The NLL counts in nats over its threshold: one nat above it is as far over as the residual at its threshold.
-  if (out.anomaly_nll_threshold != 0) mi.ratio = std::max(mi.ratio, 1.0 + (v.nll - out.anomaly_nll_threshold));
+  if (p_.nll_events && out.anomaly_nll_threshold != 0)
+    mi.ratio = std::max(mi.ratio, 1.0 + (v.nll - out.anomaly_nll_threshold));
+  const bool scored_stage = (stage_ == kReproLift && p_.monitor_lift) || (stage_ == kReproCarry && p_.monitor_carry) ||
+                            (stage_ == kReproLower && p_.monitor_lower);
+  if (!scored_stage) mi.ratio = 0;
   mi.support_residual = scorer_->supportResidual();
   mi.horizontal_residual = scorer_->horizontalResidual();
   mi.horizontal_force = ts.horizontal.norm();
@@ -390,6 +400,12 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
   const auto descend = [&] {
     if (hold_.z() > safe_z) hold_.z() = std::max(safe_z, hold_.z() - p_.descent_speed * kControlDt);
   };
+  // Resume ramp: 0 while an event lasts, then back to 1 over resume_s (minimum jerk, so no velocity step).
+  resume_ = ev != kEventNone ? 0.0 : std::min(1.0, resume_ + kControlDt / p_.resume_s);
+  if (ev == kEventNone && resume_ < 1.0) {
+    const double r = resume_;
+    out.xdot_ff *= r * r * r * (10.0 - 15.0 * r + 6.0 * r * r);
+  }
   switch (ev) {
     case kEventStopped:
       // The partner stands still: so does the task (following: the pace estimate is already near 0).

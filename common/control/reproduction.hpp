@@ -59,10 +59,21 @@ struct ReproductionParams {
   double follow_force_ref = 10.0;  ///< force along the path that doubles (or stops) the carry's pace [N]
   double follow_rate_max = 2.0;    ///< pace bound relative to the demonstrations [-]
   double follow_tau = 0.1;         ///< pace estimate's time constant [s]
+  double follow_ti = 0.0;          ///< integral time of the pace law [s]; 0: proportional only
   // Detection and reactions.
   bool monitor = false;  ///< score, classify and react (calibrated models); off until measured end to end
   learning::HysteresisParams hysteresis;
   learning::TaskAnomalyOptions scorer;
+  /// Also raise events on the NLL of (position, force) under the stage GMM (ratio 1 + NLL - nll_threshold). Off by
+  /// default: the joint density of a few demonstrations is a few newtons wide in force, and the reproduction's
+  /// support (the admittance's, not the demonstrator's hand) sits tens of nats outside it on a normal lift while the
+  /// GMR residual stays near 1.5 sigma (docs/partner.md, "Measured"). The NLL is published either way.
+  bool nll_events = false;
+  /// Stages whose score raises events (the score is published in every stage; capacity_exceeded is a torque rule
+  /// and acts in every stage). Default the carry only: on the lift the support residual of a normal reproduction
+  /// reached 4.5 sigma against the calibrated 4 (the reproduction lifts slower than the demonstrations at the same
+  /// height and the admittance's inertia term is not in the support model), a false partner_released.
+  bool monitor_lift = false, monitor_carry = true, monitor_lower = false;
   double stop_rate = 0.2;             ///< following: pace below this mid-carry for stop_detect_s is partner_stopped [-]
   double stop_detect_s = 0.1;         ///< [s]
   double stop_speed = 0.02;           ///< fixed timetable: flange slower than this against the partner's force [m/s]
@@ -77,6 +88,10 @@ struct ReproductionParams {
   double force_bound = 30.0;        ///< push / impulse: horizontal force passed to the admittance [N]
   double descent_speed = 0.05;      ///< controlled descent (released without margin, capacity) [m/s]
   double safe_height = 0.05;        ///< descent ends this far above the lift's start height [m]
+  /// After an event clears, the stage's feed-forward comes back over this time (minimum jerk from 0): restarting
+  /// at full speed at once shook the object enough (its inertia at the flange, about 9 N) to raise the event
+  /// again, a stop-go cycle [s].
+  double resume_s = 1.5;
   /// TP carry: the product is rebuilt when the goal has moved more than this since the last build [m].
   double tp_rebuild_m = 1e-3;
   /// TP carry time-out when there is no single-frame carry model to take the duration from [s].
@@ -87,16 +102,23 @@ struct ReproductionParams {
 /// The carry's pace from the interaction force: rate -> clamp(1 + f_along / force_ref, 0, rate_max), first-order
 /// with time constant tau; f_along is the measured force along the learned direction (the partner pulling ahead
 /// > 0, holding back < 0).
+/// With an integral time ti > 0 the pace also integrates the force (a PI law on the interaction force):
+///   base <- clamp(base + dt f_along / (force_ref ti), 0, rate_max),   target = clamp(base + f_along / force_ref, ...)
+/// so a partner who keeps their own pace is matched with no steady force (the proportional law alone keeps
+/// force_ref (1 - pace) on them), and one who stops and holds back brings the pace to zero.
 class PhaseEstimator {
  public:
-  PhaseEstimator(double force_ref, double rate_max, double tau, double dt);
+  PhaseEstimator(double force_ref, double rate_max, double tau, double dt, double ti = 0.0);
   double update(double f_along);
   double rate() const { return rate_; }
-  void reset(double rate = 1.0) { rate_ = rate; }
+  void reset(double rate = 1.0) {
+    rate_ = rate;
+    base_ = rate;
+  }
 
  private:
-  double force_ref_, rate_max_, alpha_;
-  double rate_ = 1.0;
+  double force_ref_, rate_max_, alpha_, dt_, ti_;
+  double rate_ = 1.0, base_ = 1.0;
 };
 
 /// Partner events (task_status_t EVENT_*), named by partnerEventName.
@@ -185,6 +207,7 @@ class ReproductionPolicy : public TaskPolicy {
   std::optional<learning::TaskAnomalyScorer> scorer_;
   std::optional<PartnerMonitor> monitor_;
   int last_event_ = kEventNone;
+  double resume_ = 1.0;                             // 0 .. 1: progress of the resume ramp since the last event cleared
   double z0_ = 0;                                   // flange height when the reproduction started [m]
   Eigen::Vector3d hold_ = Eigen::Vector3d::Zero();  // reaction's held / returned-to position [m]
   void react(const PolicyInput& in, PolicyOutput& out);

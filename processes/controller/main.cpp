@@ -63,6 +63,12 @@ int main(int argc, char** argv) {
   app.add_option("--stale-state-s", p.stale_state_s, "state age limit [s]");
   app.add_option("--stale-wrench-s", p.stale_wrench_s, "wrench estimate age limit [s]");
   app.add_option("--saturation-ratio", p.saturation_ratio, "|tau| >= ratio*limit is saturation");
+  app.add_option(
+      "--saturation-descent", p.saturation_descent,
+      "on torque saturation, fold the load down the gravity-torque gradient before holding (0: zero command)");
+  app.add_option("--saturation-descent-speed", p.descent_speed, "commanded flange speed bound of that descent [m/s]");
+  app.add_option("--saturation-descent-clear-ratio", p.descent_clear_ratio,
+                 "the descent ends when every arm |tau|/limit is below this");
   app.add_option("--status-every", node_opt.status_every, "TASK_STATUS every N states")->check(CLI::PositiveNumber);
   app.add_option("--repro-tolerance-z", repro.tolerance_z, "lift/lower target reached within [m]");
   app.add_option("--repro-tolerance-xy", repro.tolerance_xy, "carry target reached within [m]");
@@ -81,7 +87,16 @@ int main(int argc, char** argv) {
   app.add_option("--repro-follow-force-ref", repro.follow_force_ref, "force along the path that doubles the pace [N]");
   app.add_option("--repro-follow-rate-max", repro.follow_rate_max, "pace bound relative to the demonstrations");
   app.add_option("--repro-follow-tau", repro.follow_tau, "pace estimate time constant [s]");
+  app.add_option("--repro-follow-ti", repro.follow_ti, "integral time of the pace law [s] (0: proportional only)");
   app.add_flag("--repro-monitor", repro.monitor, "anomaly score, partner events and reactions (docs/partner.md)");
+  app.add_option("--repro-monitor-lift", repro.monitor_lift, "the score raises events in the lift (1/0)")
+      ->capture_default_str();
+  app.add_option("--repro-monitor-carry", repro.monitor_carry, "the score raises events in the carry (1/0)")
+      ->capture_default_str();
+  app.add_option("--repro-monitor-lower", repro.monitor_lower, "the score raises events in the lowering (1/0)")
+      ->capture_default_str();
+  app.add_flag("--repro-anomaly-nll", repro.nll_events,
+               "also raise events when the (position, force) NLL exceeds its calibrated threshold");
   app.add_option("--repro-anomaly-on-ticks", repro.hysteresis.on_ticks, "ticks over the threshold to raise an event");
   app.add_option("--repro-anomaly-off-ticks", repro.hysteresis.off_ticks, "ticks under clear ratio to clear it");
   app.add_option("--repro-anomaly-clear-ratio", repro.hysteresis.clear_ratio, "clear below this * threshold");
@@ -99,6 +114,8 @@ int main(int argc, char** argv) {
   app.add_option("--repro-return-stiffness", repro.return_stiffness, "push: spring back to its start [N/m]");
   app.add_option("--repro-descent-speed", repro.descent_speed, "controlled descent speed [m/s]");
   app.add_option("--repro-safe-height", repro.safe_height, "descent ends this far above the start height [m]");
+  app.add_option("--repro-resume-s", repro.resume_s,
+                 "after an event clears, the feed-forward ramps back over this [s]");
   app.add_option(
       "--wrench-sync-timeout-s", node_opt.wrench_sync_timeout_s,
       "real-time plant: wait this long for the wrench of the previous state before answering (0: never) [s]");

@@ -47,6 +47,9 @@ struct PipelineOptions {
   // --partner: a partner suite file (tools/pipeline/partner_suite.hpp; "default": config/partner_suite.yaml),
   // reproduced against after each of its payloads' normal reproduction. Empty: none.
   std::string partner_suite;
+  // The partner suite's reproductions run with these controller arguments added (following the partner, the
+  // anomaly monitor and its reactions: docs/partner.md).
+  std::vector<std::string> partner_controller_args{"--repro-follow", "--repro-monitor"};
   // --goals: a goal set (tools/pipeline/goal_set.hpp; "default": config/goals_default.yaml): demonstrations to its
   // demonstration goals (the learner then also fits the TP carry), and after the normal reproduction of its payload
   // one reference demonstration and one reproduction with cocarry-perception in the loop per test goal. Empty: none.

@@ -439,14 +439,17 @@ namespace {
 /// the perception process runs on the robot's side; `on_status` sees every TASK_STATUS (the goal jump).
 nlohmann::json runReproduction(const StageContext& ctx, const RunPlan& plan, const PayloadRun& run,
                                const std::string& stem, const std::string& label, double after_fault_s = 0,
+                               const std::vector<std::string>& extra_controller_args = {},
                                const std::vector<std::string>& perception = {},
                                const std::function<void(const task_status_t&)>& on_status = {}) {
   const PipelineOptions& opt = ctx.opt;
+  std::vector<std::string> mode_args = {"--mode", "reproduce", "--wait-for-models"};
+  mode_args.insert(mode_args.end(), extra_controller_args.begin(), extra_controller_args.end());
   const auto t0 = std::chrono::steady_clock::now();
   const std::string log = run.logs + "/" + stem + ".lcmlog.repro";
   session::Session s(ctx.bus, ctx.mon, 10.0, kLoggerStop);
   s.add({"lcm-logger", loggerArgv(ctx.logger_url, log), false});
-  s.add(onRobot(opt, {"cocarry-controller", controllerArgv(opt, {"--mode", "reproduce", "--wait-for-models"})}));
+  s.add(onRobot(opt, {"cocarry-controller", controllerArgv(opt, mode_args)}));
   std::vector<std::string> learner = {"cocarry-learner", "--models", run.models, "--publish", "--republish-s", "0.5"};
   if (!perception.empty()) learner.push_back("--tp-carry");
   for (const auto& a : busArgs(opt)) learner.push_back(a);
@@ -537,7 +540,8 @@ nlohmann::json reproducePartner(const StageContext& ctx, const RunPlan& plan, co
     pr.scenario = file;
     // A safe stop is recorded for 3 s more (plant time): what the object does after it (a sink, a swing) is part of
     // the behaviour's figures.
-    nlohmann::json e = runReproduction(ctx, plan, pr, "partner_" + c.name, "partner " + c.name, 3.0);
+    nlohmann::json e =
+        runReproduction(ctx, plan, pr, "partner_" + c.name, "partner " + c.name, 3.0, ctx.opt.partner_controller_args);
     nlohmann::json behaviours = nlohmann::json::array();
     for (const sim::PartnerBehaviour& b : c.behaviours)
       behaviours.push_back({{"kind", sim::partnerKindName(b.kind)},
@@ -657,7 +661,7 @@ nlohmann::json reproduceGoals(const StageContext& ctx, const RunPlan& plan, cons
                   << fmt(t.stage_time_s, 4) << " s" << std::endl;
       };
     }
-    nlohmann::json r = runReproduction(ctx, plan, run, "goal_" + js, "test goal " + js, 0, perception, on_status);
+    nlohmann::json r = runReproduction(ctx, plan, run, "goal_" + js, "test goal " + js, 0, {}, perception, on_status);
     if (jump.at_s >= 0) e["jump"]["done"] = jumped;
     for (const auto& [k, v] : r.items()) e[k] = v;
     out.push_back(e);
