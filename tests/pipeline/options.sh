@@ -138,7 +138,7 @@ PY
     run_pipeline stage_timeout --scenario "$SCENARIO" --demos 1 --out "$WORK/st" --stage-timeout-s 2
     took=$((SECONDS - t0))
     [[ $rc -eq 1 ]] || fail "stage timeout: exit $rc, expected 1"
-    grep -Eq "FAILED: demonstration 1 \(.*\) did not finish in 2 s" "$WORK/stage_timeout.txt" ||
+    grep -Eq "FAILED: demonstration 1(/[0-9]+)? \(.*\) did not finish in 2 s" "$WORK/stage_timeout.txt" ||
       fail "stage timeout: no message naming the demonstration and the bound"
     # The bound, plus stopping the session: lcm-logger gets 30 s to write its backlog, the others their grace
     # (pipeline.cpp kLoggerStop, session stop); 60 s more is a run that did not stop at its bound.
