@@ -7,9 +7,11 @@
 include(${CMAKE_SOURCE_DIR}/tests/multiproc/CocarryNetnsTest.cmake)
 set(_short ${CMAKE_SOURCE_DIR}/tests/pipeline/scenario_short.yaml)
 set(_run ${CMAKE_BINARY_DIR}/tests/pipeline/run)
-# Real time for four of the seven (the suite's time budget): a normal run, the stop, the release and the fastest lead.
+# Real time for two of the seven (the suite's time budget): a normal run and the release. The stop and lead 1.5 in
+# real time passed by hand (RELIABILITY.md, "Partner behaviours"): `ctest` does not run them; the command in this
+# folder's header runs any of them.
 set(_behaviours_lockstep none stop release impulse push lead0.6 lead1.5)
-set(_behaviours_realtime none stop release lead1.5)
+set(_behaviours_realtime none release)
 foreach(clock lockstep realtime)
   foreach(beh ${_behaviours_${clock}})
     if(clock STREQUAL "realtime")

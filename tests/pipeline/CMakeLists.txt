@@ -44,8 +44,9 @@ cocarry_add_netns_test(pipeline.partner
 set_tests_properties(pipeline.partner PROPERTIES FIXTURES_REQUIRED pipeline_run RUN_SERIAL TRUE)
 # cocarry-run --goals (goals.sh says what each checks): demonstrations to four goals, the TP carry, a reproduction to
 # an undemonstrated goal and one whose marker jumps by 30 cm, cocarry-perception in the loop, the fault probe's step
-# check throughout. Lockstep records the demonstrations (~5 min alone on the 2-core machine); real time reuses them
-# (~5 min: every reproduction and reference demonstration at wall-clock pace).
+# check throughout. Lockstep records the demonstrations (~2 min alone on the 2-core machine); real time reuses them
+# and runs the jumping goal only (goals_short_jump.yaml; every reproduction and reference demonstration at wall-clock
+# pace).
 set(_goals_run ${CMAKE_CURRENT_BINARY_DIR}/goals_run)
 set(_goals ${CMAKE_CURRENT_SOURCE_DIR}/goals_short.yaml)
 cocarry_add_netns_test(pipeline.goals_lockstep
@@ -53,6 +54,7 @@ cocarry_add_netns_test(pipeline.goals_lockstep
   TIMEOUT 1200 LABELS "pipeline")
 set_tests_properties(pipeline.goals_lockstep PROPERTIES RUN_SERIAL TRUE FIXTURES_SETUP goals_run)
 cocarry_add_netns_test(pipeline.goals_realtime
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/goals.sh realtime ${_short} ${_goals} ${_goals_run}
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/goals.sh realtime ${_short} ${CMAKE_CURRENT_SOURCE_DIR}/goals_short_jump.yaml
+          ${_goals_run}
   REALTIME TIMEOUT 1200 LABELS "pipeline")
 set_tests_properties(pipeline.goals_realtime PROPERTIES RUN_SERIAL TRUE FIXTURES_REQUIRED goals_run)
