@@ -65,8 +65,11 @@ struct ControllerParams {
   // hangs), so the stop first moves the arm down the gradient of the gravity-torque cost sum_i (tau_i / limit_i)^4
   // (the arm's and tool's gravity plus the payload estimated from the wrench, model/arm_kinematics.hpp), which folds
   // the load towards the saturated joints' axes, with the commanded flange speed at most descent_speed, until every
-  // |tau| / limit is under descent_clear_ratio; then it holds (zero command). false: zero command at once.
-  bool saturation_descent = true;
+  // |tau| / limit is under descent_clear_ratio; then it holds (zero command). false (default): zero command at once.
+  // Off by default: in a 1 kg release the box's swing saturated joint 6 for a moment and the descent then folded the
+  // flange 14 cm up at up to 0.98 m/s next to the partner (main job, RELIABILITY.md "Torque saturation"); it helps
+  // only a load beyond a joint's capacity (3 kg at q0: 285 mm at 0.61 m/s instead of 581 mm at 1.01 m/s).
+  bool saturation_descent = false;
   double descent_speed = 0.5;         // commanded flange speed bound during the descent [m/s] (the fold must
                                       // outrun the fall: 0.1 m/s sank 612 mm, 0.5 m/s 285 mm; RELIABILITY.md)
   double descent_clear_ratio = 0.9;   // descent ends when every arm |tau| / limit is below this [-]

@@ -307,6 +307,7 @@ TEST(WholeBodyController, TorqueSaturationDescendsTheGravityTorqueGradientThenHo
   // |tau| / limit is under the clear ratio, and then holds (zero command).
   const WmmKinematics kin(test::model());
   ControllerParams p;
+  p.saturation_descent = true;
   WholeBodyController c(kin, p);
   RobotStateData s = stateAt(test::q0Arm());
   GravityOptions go;

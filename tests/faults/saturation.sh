@@ -4,7 +4,7 @@
 #  1. plant (lockstep) with a 3 kg payload attached at the paper's q0 (beyond joint 2's 40 N m at that pose) and the
 #     controller in RECONFIGURE mode -> FAULT torque_saturation from cocarry-controller, TASK_STATUS faulted,
 #     GROUND_TRUTH object_attached true throughout (the grasp is never opened); with --saturation-descent 0 every
-#     command is zero; with the default descent the arm sinks less and slower than that, then holds.
+#     command is zero; with --saturation-descent 1 the arm sinks less and slower than that, then holds.
 #  2. joint 4 past its limit (as the controller's model has it) and the controller in RECONFIGURE mode
 #     -> FAULT joint_limit from cocarry-controller naming joint 4, zero commands, safe stop.
 #
@@ -14,8 +14,8 @@ BIN=${1:?usage: saturation.sh BIN_DIR}
 source "$(dirname "$0")/lib.sh"
 
 # The plant's motors cannot hold 3 kg at q0 (joint 2 saturates on the first state), so no command can keep the arm
-# still: a zero command lets it sink until it hangs. The controller's default descent (ControllerParams::
-# saturation_descent) folds the load down the gravity-torque gradient until every torque is under 0.9 of its limit,
+# still: a zero command lets it sink until it hangs. The controller's descent (ControllerParams::
+# saturation_descent, --saturation-descent 1) folds the load down the gravity-torque gradient until every torque is under 0.9 of its limit,
 # then holds. Both run here on the same plant start, so the comparison is like for like: the descent must sink less
 # and slower than the zero command, end holding (flange at rest, last commands zero) and never drop the object.
 sat_run() {  # sat_run NAME [controller args]: one 3 kg run; the probe's figures in $WORK/probe_NAME.out
@@ -43,8 +43,8 @@ figure() {  # figure NAME max_speed|max|last
 }
 note "1a. 3 kg payload at q0, controller in reconfigure mode, zero command on saturation (--saturation-descent 0)"
 SAT_EXTRA=--expect-zero-command sat_run zero --saturation-descent 0
-note "1b. the same with the default descent"
-sat_run descent
+note "1b. the same with the descent (--saturation-descent 1)"
+sat_run descent --saturation-descent 1
 zs=$(figure zero max_speed) zm=$(figure zero max) ds=$(figure descent max_speed) dm=$(figure descent max) dl=$(figure descent last)
 echo "saturation: zero command: sink ${zm} mm, peak ${zs} m/s; descent: sink ${dm} mm (last ${dl} mm), peak ${ds} m/s"
 awk -v a="$dm" -v b="$zm" 'BEGIN { exit !(a < b) }' || fail "the descent sank ${dm} mm, not less than the zero command's ${zm} mm"
