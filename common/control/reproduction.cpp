@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include "cocarry/control/goal_tracker.hpp"
+#include "cocarry/util/minimum_jerk.hpp"
 
 #include <cmath>
 
@@ -414,10 +415,7 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
   };
   // Resume ramp: 0 while an event lasts, then back to 1 over resume_s (minimum jerk, so no velocity step).
   resume_ = ev != kEventNone ? 0.0 : std::min(1.0, resume_ + kControlDt / p_.resume_s);
-  if (ev == kEventNone && resume_ < 1.0) {
-    const double r = resume_;
-    out.xdot_ff *= r * r * r * (10.0 - 15.0 * r + 6.0 * r * r);
-  }
+  if (ev == kEventNone && resume_ < 1.0) out.xdot_ff *= minimumJerk(resume_);
   switch (ev) {
     case kEventStopped:
       // The partner stands still: so does the task (following: the pace estimate is already near 0).

@@ -101,12 +101,6 @@ void resolveOverlap(double& end_prev, double& start_next) {
 
 }  // namespace
 
-double minimumJerk(double tau) {
-  if (tau <= 0) return 0;
-  if (tau >= 1) return 1;
-  return tau * tau * tau * (10 - 15 * tau + 6 * tau * tau);
-}
-
 double inverseMinimumJerk(double u) {
   if (u <= 0) return 0;
   if (u >= 1) return 1;

@@ -31,6 +31,7 @@
 #include <vector>
 
 #include "cocarry/lfd/demonstration.hpp"
+#include "cocarry/util/minimum_jerk.hpp"
 
 namespace cocarry::lfd {
 
@@ -74,8 +75,8 @@ std::map<std::string, Segments> loadManualSegments(const std::string& path);
 /// Writes segments in the manual-segments format (so a user can edit the file and pass it back).
 void writeSegmentsCsv(const std::string& path, const std::vector<std::pair<std::string, Segments>>& segments);
 
-/// Minimum-jerk profile s(tau) (clamped to [0, 1]) and its inverse on [0, 1].
-double minimumJerk(double tau);
+/// Minimum-jerk profile s(tau) (util/minimum_jerk.hpp) and its inverse on [0, 1].
+using cocarry::minimumJerk;
 double inverseMinimumJerk(double u);
 
 }  // namespace cocarry::lfd

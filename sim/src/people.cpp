@@ -237,17 +237,6 @@ ScriptVariation ScriptVariation::draw(const PeopleConfig& cfg, std::uint64_t see
   return v;
 }
 
-double minimumJerk(double tau) {
-  if (tau <= 0) return 0;
-  if (tau >= 1) return 1;
-  return tau * tau * tau * (10 - 15 * tau + 6 * tau * tau);
-}
-
-double minimumJerkRate(double tau) {
-  if (tau <= 0 || tau >= 1) return 0;
-  return 30 * tau * tau * (1 - tau) * (1 - tau);
-}
-
 CarryScript::CarryScript(const ScriptConfig& cfg, const ScriptVariation& var) : cfg_(cfg), var_(var) {
   cfg_.validate();
 }

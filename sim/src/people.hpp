@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "cocarry/util/minimum_jerk.hpp"
 #include "cocarry/util/vocabulary.hpp"
 
 namespace cocarry::sim {
@@ -157,9 +158,9 @@ class CarryScript {
   ScriptVariation var_;
 };
 
-/// Minimum-jerk profile: s(tau) and ds/dtau for tau in [0, 1] (clamped outside).
-double minimumJerk(double tau);
-double minimumJerkRate(double tau);
+/// Minimum-jerk profile: s(tau) and ds/dtau for tau in [0, 1] (clamped outside; util/minimum_jerk.hpp).
+using cocarry::minimumJerk;
+using cocarry::minimumJerkRate;
 
 /// The spring-damper law of a person's hand (see the header comment).
 inline Eigen::Vector3d personForce(double stiffness, double damping, const Eigen::Vector3d& target_pos,

@@ -11,7 +11,7 @@ normal run), the object attached throughout. Per behaviour:
 - impulse: partner_impulse detected within 0.3 s;
 - stop: horizontal partner force < 20 N during the stop; the task completed;
 - impulse, push: horizontal force at the robot's flange (WRENCH_ESTIMATE) <= 30 N; the task completed;
-- lead: the task completed.
+- lead: no event during the lead either, the task completed.
 Detection of stop and push, and the robot's stop within 0.5 s, are printed (FIGURES) but NOT asserted: with
 the pivot grasp the box turns about the robot's grasp, so a partner who stops or pushes sideways reaches the robot
 only along the box (about 4 N of a stop, 2.5 N of a 30 N push, 10 N of a 60 N stumble, all under the calibrated
@@ -59,6 +59,8 @@ elif beh.startswith("lead"):
     if before:
         fails.append(f"events raised before the lead began: {sorted({NAMES[e] for _, e in before})}")
     out["events_during_lead"] = sorted({NAMES.get(e, str(e)) for t, e in events if t0 is not None and t >= t0})
+    if out["events_during_lead"]:  # a partner who leads is followed, not flagged
+        fails.append(f"events raised during the lead: {out['events_during_lead']}")
 else:
     if before:
         fails.append(f"false alarm before the behaviour: {sorted({NAMES[e] for _, e in before})}")
