@@ -111,7 +111,10 @@ bool validate<sim_control_t>(const sim_control_t& m, std::string& why) {
     return (why = o.str(), false);
   }
   const bool move_goal = m.action == sim_control_t::ACTION_MOVE_GOAL;
-  if (!move_goal &&
+  const bool hide_goal = m.action == sim_control_t::ACTION_HIDE_GOAL;
+  if (hide_goal && (!finite(m.duration_s, "duration_s", why) || !(m.duration_s > 0)))
+    return (why = why.empty() ? "duration_s must be > 0 to hide the goal" : why, false);
+  if (!move_goal && !hide_goal &&
       (m.action < sim_control_t::ACTION_ATTACH_PAYLOAD || m.action > sim_control_t::ACTION_PARTNER_BEHAVIOUR))
     return (why = "unknown action", false);
   if (move_goal && !finite(m.goal_position, "goal_position", why)) return false;

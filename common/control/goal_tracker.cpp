@@ -138,13 +138,28 @@ GoalHoldPolicy::GoalHoldPolicy(std::shared_ptr<TaskPolicy> inner, int hold_stage
 }
 
 void GoalHoldPolicy::start(const PolicyInput& in) {
+  begun_ = false;
+  last_t_ = in.t;
+  if (gate_) begin(in);
+}
+
+void GoalHoldPolicy::begin(const PolicyInput& in) {
   factor_ = 1.0;
   tau_ = last_t_ = in.t;
   last_stage_ = -1;
+  begun_ = true;
   inner_->start(in);
 }
 
 PolicyOutput GoalHoldPolicy::update(const PolicyInput& in) {
+  if (!begun_) {
+    if (!gate_) {
+      last_t_ = in.t;
+      PolicyOutput idle;  // stage kStageIdle, no feed-forward, no compliant axis: the flange holds
+      return idle;
+    }
+    begin(in);
+  }
   const double dt = std::max(0.0, in.t - last_t_);
   last_t_ = in.t;
   const double target = hold_ && last_stage_ == hold_stage_ ? 0.0 : 1.0;

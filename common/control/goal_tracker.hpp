@@ -71,6 +71,8 @@ class GoalTracker {
   /// An observation received at now_us [us] (receipt time on the node's clock: the silence rules are about what
   /// the controller has, not about the detector's latency). Invalid observations do not refresh the goal.
   void observe(const GoalObservation& g, int64_t now_us);
+  /// Forgets the goal: the next observation is taken as it is (as the first).
+  void reset() { has_ = false; }
   /// Advances the filter to time now_us [us] (call every control tick) and returns the freshness.
   GoalFreshness update(int64_t now_us);
   bool hasGoal() const { return has_; }
@@ -99,9 +101,15 @@ class GoalTracker {
 /// (tau' = factor), so its stage time stands still while held: a long hold does not run the carry into its time-out,
 /// and a resumed carry continues where it stopped. The force offset and compliant axes pass unchanged (the object
 /// stays supported). Other stages are not held.
+/// The start gate: while it is closed (a TP carry with no usable goal yet: none seen, or the one seen refused) the
+/// task does not begin: the output is the idle stage (no feed-forward, no compliant axis: the flange holds where it
+/// is), so a refused goal moves nothing. Once open the task has begun; closing it later does not undo that (the
+/// carry's hold does).
 class GoalHoldPolicy final : public TaskPolicy {
  public:
   GoalHoldPolicy(std::shared_ptr<TaskPolicy> inner, int hold_stage, double ramp_s);  // ramp_s > 0, else InputError
+  void setStartGate(bool open) { gate_ = open; }
+  bool begun() const { return begun_; }
   void setHold(bool hold) { hold_ = hold; }
   bool holdRequested() const { return hold_; }
   double factor() const { return factor_; }  // 1 running, 0 held [-]
@@ -112,7 +120,9 @@ class GoalHoldPolicy final : public TaskPolicy {
   std::shared_ptr<TaskPolicy> inner_;
   int hold_stage_;
   double ramp_s_;
+  void begin(const PolicyInput& in);
   bool hold_ = false;
+  bool gate_ = true, begun_ = false;
   double factor_ = 1.0, tau_ = 0.0, last_t_ = 0.0;
   int last_stage_ = -1;
 };

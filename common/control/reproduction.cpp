@@ -144,6 +144,9 @@ void ReproductionParams::validate() const {
   if (!(tp_rebuild_m >= 0) || !std::isfinite(tp_rebuild_m)) throw InputError("reproduction tp_rebuild_m must be >= 0");
   if (!(tp_carry_timeout_s > 0) || !std::isfinite(tp_carry_timeout_s))
     throw InputError("reproduction tp_carry_timeout_s must be positive");
+  if (!(tp_approach_gain >= 0) || !std::isfinite(tp_approach_gain) || !(tp_approach_speed >= 0) ||
+      !std::isfinite(tp_approach_speed) || !(tp_approach_from >= 0 && tp_approach_from < 1))
+    throw InputError("reproduction tp_approach_gain, tp_approach_speed must be >= 0, tp_approach_from in [0, 1)");
 }
 
 namespace {
@@ -229,6 +232,19 @@ double ReproductionPolicy::tpCarryTimeout() const {
   return p_.timeout_factor * models_.carry->duration_s * scale;
 }
 
+void ReproductionPolicy::approachFloor(const Eigen::Vector2d& x, Eigen::Vector2d& v) const {
+  if (p_.tp_approach_gain <= 0 || p_.tp_approach_speed <= 0) return;
+  const Eigen::Vector2d path = goal_.head<2>() - tp_start_, e = goal_.head<2>() - x;
+  const double d = e.norm();
+  if (d < 1e-9 || path.squaredNorm() < 1e-12) return;
+  const double progress = (x - tp_start_).dot(path) / path.squaredNorm();
+  const double s = std::clamp((progress - p_.tp_approach_from) / (1.0 - p_.tp_approach_from), 0.0, 1.0);
+  const double w = s * s * (3.0 - 2.0 * s);  // smoothstep: no step where the floor begins
+  const Eigen::Vector2d u = e / d;
+  const double floor = w * std::min(p_.tp_approach_gain * d, p_.tp_approach_speed), along = v.dot(u);
+  if (along < floor) v += (floor - along) * u;
+}
+
 void ReproductionPolicy::setGoal(const Eigen::Vector3d& goal, double heading, bool heading_known) {
   if (!goal.allFinite() || !std::isfinite(heading)) throw InputError("reproduction: non-finite goal");
   goal_ = goal;
@@ -298,8 +314,10 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
     }
     case kReproLower: {
       const auto& m = *models_.lower;
-      if ((stageZ(in.x.z()) <= m.target.z() + p_.tolerance_z && z_rest) || t >= p_.timeout_factor * m.duration_s)
-        enter(kReproDone, in);
+      // Stretched onto a longer drop (a goal below the start height), the lowering takes proportionally longer: its
+      // time-out too (unstretched, a 24 cm drop onto a goal 8 cm below was cut off 3.4 cm above it, measured).
+      const double t_max = p_.timeout_factor * m.duration_s * std::max(1.0, 1.0 / z_scale_);
+      if ((stageZ(in.x.z()) <= m.target.z() + p_.tolerance_z && z_rest) || t >= t_max) enter(kReproDone, in);
       break;
     }
     default:
@@ -318,7 +336,7 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
       out.compliant = {false, false, true};
       out.force_offset.z() = out1_[0];
       out.fallback = qi.fallback;
-      out.stage_max = p_.timeout_factor * m.duration_s;
+      out.stage_max = p_.timeout_factor * m.duration_s * (lift ? 1.0 : std::max(1.0, 1.0 / z_scale_));
       out.target = m.target;
       out.target.z() = z_entry_ + (m.target.z() - stageZ(z_entry_)) / z_scale_;
       break;
@@ -331,6 +349,7 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
         }
         Eigen::Vector2d v;
         const learning::QueryInfo qi = tp_gmr_->queryMean(in.x.head<2>(), v);
+        approachFloor(in.x.head<2>(), v);
         out.xdot_ff.head<2>() = v;
         out.compliant = {p_.carry_compliant, p_.carry_compliant, false};
         out.fallback = qi.fallback;

@@ -104,6 +104,14 @@ struct ReproductionParams {
   double tp_rebuild_m = 1e-3;
   /// TP carry time-out when there is no single-frame carry model to take the duration from [s].
   double tp_carry_timeout_s = 30.0;
+  /// TP carry's approach floor (docs/goals.md): from progress tp_approach_from along start -> goal on (blended in
+  /// by a smoothstep up to progress 1), the velocity's component towards the goal is raised to at least
+  /// min(tp_approach_gain * distance, tp_approach_speed) where the position-driven GMR gives less. The GMR alone
+  /// slows to a creep 15-20 cm before the goal (its components' velocity falls off faster than the demonstrations'
+  /// minimum-jerk end) and stalls off a re-targeted path (measured 5.4 cm beside a jumped goal). 0 gain: off.
+  double tp_approach_gain = 0.5;    // [1/s]
+  double tp_approach_speed = 0.02;  // [m/s]
+  double tp_approach_from = 0.5;    // [-]
   void validate() const;
 };
 
@@ -198,6 +206,8 @@ class ReproductionPolicy : public TaskPolicy {
 
  private:
   void rebuildTpCarry();
+  /// The TP carry's approach floor (ReproductionParams::tp_approach_*) applied to the GMR velocity v at x.
+  void approachFloor(const Eigen::Vector2d& x, Eigen::Vector2d& v) const;
   double tpCarryTimeout() const;  // TP carry stage time-out [s]
   void enter(int stage, const PolicyInput& in);
   StageModels models_;

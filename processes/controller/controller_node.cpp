@@ -79,6 +79,7 @@ ControllerNode::ControllerNode(bus::Bus& bus, bus::ProcessMonitor& monitor, cons
       tracker_((opt.validate(), opt.goal)) {
   store_->models.carry_tp = opt_.carry_tp;
   if (opt_.carry_tp) tp_version_ = opt_.carry_tp->version;
+  nullspace_ = controller_.params().nullspace;
   controller_.setMode(initial);
 }
 
@@ -86,6 +87,7 @@ ControllerNode::~ControllerNode() = default;
 
 void ControllerNode::onMode(const controller_mode_t& m) {
   const auto mode = static_cast<ControlMode>(m.mode);
+  nullspace_ = m.nullspace;
   controller_.setNullspace(m.nullspace);
   if (mode == ControlMode::Track)
     controller_.setTrackTarget(Eigen::Vector3d(m.x_target[0], m.x_target[1], m.x_target[2]), m.max_speed);
@@ -166,19 +168,40 @@ void ControllerNode::onGoal(const goal_t& m) {
   g.heading = m.heading;
   g.heading_known = m.heading_known;
   g.valid = true;
-  // Reachability from where the flange is now (before any state: not judged yet).
+  // Reachability from where the task starts: before any state it cannot be judged, so the goal is not taken (the
+  // detector publishes again at its frame rate).
+  if (!have_x_) return;
+  // Refused when the observation and the filtered goal (the observation itself for the first) are both beyond a
+  // limit, for the observation's reason: judged on each observation alone, a goal 8 cm above the start height was
+  // refused mid-carry whenever the 1 cm detector noise reached 2 sigma (measured); the filter passes about 1/6 of it.
+  // A reachable observation clears a refusal at once and restarts the filter there (the refused goal's trace is
+  // not carried towards).
   GoalRefusalKind kind = GoalRefusalKind::kNone;
-  const std::string why = have_x_ ? goalRefusal(task_start_x_, g.position, opt_.payload_kg, opt_.goal, &kind) : "";
-  if (kind != GoalRefusalKind::kNone) {
-    if (refusal_ == GoalRefusalKind::kNone) std::cerr << "cocarry-controller: goal refused: " << why << std::endl;
-    refusal_ = kind;
-    refused_goal_ = g.position;
-    monitor_.raise(fault_t::REASON_UNREACHABLE, "unreachable", "goal refused: " + why);
+  const std::string why = goalRefusal(task_start_x_, g.position, opt_.payload_kg, opt_.goal, &kind);
+  if (kind == GoalRefusalKind::kNone) {
+    if (refusal_ != GoalRefusalKind::kNone) {
+      monitor_.clear(fault_t::REASON_UNREACHABLE);
+      tracker_.reset();
+    }
+    refusal_ = GoalRefusalKind::kNone;
+    tracker_.observe(g, goalClockUs());
     return;
   }
-  if (refusal_ != GoalRefusalKind::kNone) monitor_.clear(fault_t::REASON_UNREACHABLE);
-  refusal_ = GoalRefusalKind::kNone;
-  tracker_.observe(g, goals_.receiptUs());
+  tracker_.observe(g, goalClockUs());
+  GoalRefusalKind filtered = GoalRefusalKind::kNone;
+  goalRefusal(task_start_x_, tracker_.goal(), opt_.payload_kg, opt_.goal, &filtered);
+  if (filtered == GoalRefusalKind::kNone) return;  // a noise excursion: the filtered goal is reachable
+  if (refusal_ == GoalRefusalKind::kNone) std::cerr << "cocarry-controller: goal refused: " << why << std::endl;
+  refusal_ = kind;
+  refused_goal_ = g.position;
+  monitor_.raise(fault_t::REASON_UNREACHABLE, "unreachable", "goal refused: " + why);
+}
+
+int64_t ControllerNode::goalClockUs() const {
+  // The goal's silence rules run on the plant's clock in lockstep (the last state's utime: the goal's 1 s and 5 s
+  // are the task's seconds; on the receipt clock a loaded machine's lockstep, at 0.5x real time, went stale after
+  // 0.56 s of plant time, measured) and on the receipt clock in real time (what the controller has now).
+  return goal_lockstep_ ? last_utime_ : goals_.receiptUs();
 }
 
 void ControllerNode::applyGoal(int64_t now_us) {
@@ -188,10 +211,13 @@ void ControllerNode::applyGoal(int64_t now_us) {
                       (freshness_ == GoalFreshness::kFresh || freshness_ == GoalFreshness::kStale);
   if (store_->models.carry_tp) {
     if (usable) active_.repro->setGoal(tracker_.goal(), tracker_.heading(), tracker_.headingKnown());
-    // Lost or refused: hold (a TP carry has no goal to head for). Before any goal the carry is held as well.
+    // Lost or refused: hold (a TP carry has no goal to head for). Before a reachable goal the task does not begin
+    // (the start gate): a refused goal moves nothing.
     active_.held->setHold(!usable);
+    active_.held->setStartGate(usable);
   } else {
     active_.held->setHold(false);  // the single-frame carry does not depend on the goal
+    active_.held->setStartGate(true);
   }
 }
 
@@ -255,7 +281,13 @@ void ControllerNode::answer(const robot_state_t& m, int64_t now_us) {
     controller_.setPolicy(active_.held);
     pending_policy_ = Policy{};
   }
-  applyGoal(now_us);
+  goal_lockstep_ = m.plant_mode == robot_state_t::PLANT_LOCKSTEP;
+  applyGoal(goal_lockstep_ ? m.utime : now_us);
+  // Before the task began (a TP carry waiting for a reachable goal) nothing moves: the null space's reconfiguration
+  // is off too (with it on, the arm reconfigured under a held flange and the base rolled 0.23 m in 3 s, measured).
+  const bool waiting = controller_.mode() == ControlMode::Reproduce && active_.held && !active_.held->begun() &&
+                       store_->models.carry_tp.has_value();
+  if (controller_.params().nullspace != (nullspace_ && !waiting)) controller_.setNullspace(nullspace_ && !waiting);
   const ControllerOutput& out = controller_.tick(in);
   last_x_ = out.x;
   have_x_ = out.x.allFinite();

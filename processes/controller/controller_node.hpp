@@ -79,6 +79,7 @@ class ControllerNode final : public bus::Node {
   void install(const StageModels& models);
   /// Goal freshness into the policy (goal, hold) and the TASK_STATUS goal fields.
   void applyGoal(int64_t now_us);
+  int64_t goalClockUs() const;
   void reportReason(const ControllerOutput& out);
   void reportEvent(const ControllerOutput& out);
 
@@ -118,6 +119,8 @@ class ControllerNode final : public bus::Node {
   int partner_event_ = kEventNone;
   bool announced_wrench_wait_ = false;  // start-up wait for the observer printed (not a fault)
   bool announced_refusal_ = false;      // a mode refused under a latched safe stop printed
+  bool goal_lockstep_ = false;          // the last state came from a lockstep plant (goal rules on its clock)
+  bool nullspace_ = true;               // the null space as the mode asked (off while a task waits for its goal)
   bool pending_ = false;
   robot_state_t pending_state_{};
   int64_t pending_since_us_ = 0;

@@ -24,7 +24,17 @@ int main(int argc, char** argv) {
   app.add_option("--heading-noise-std-rad", o.heading_noise_std_rad, "heading noise [rad]")->capture_default_str();
   app.add_option("--dropout-prob", o.dropout_prob, "probability a frame is lost [-]")->capture_default_str();
   app.add_option("--range-m", o.range_m, "detection range from the platform [m]")->capture_default_str();
-  app.add_option("--fov-half-angle-rad", o.fov_half_angle_rad, "half field of view about the heading [rad]")
+  app.add_option("--fov-half-angle-rad", o.fov_half_angle_rad, "half field of view about the camera's axis [rad]")
+      ->capture_default_str();
+  app.add_option("--pan-rate-rad-s", o.pan_rate_rad_s,
+                 "mast camera's pan unit: top rate towards the last detection (0: fixed along the platform heading) "
+                 "[rad/s]")
+      ->capture_default_str();
+  app.add_option("--pan-limit-rad", o.pan_limit_rad,
+                 "pan range about the platform heading (pi: continuous rotation) [rad]")
+      ->capture_default_str();
+  app.add_option("--near-range-m", o.near_range_m,
+                 "closer than this to the mast the marker is seen whatever its bearing (the camera tilts down) [m]")
       ->capture_default_str();
   app.add_option("--marker", marker, "goal marker x,y,z in the task frame [m]")->expected(3)->delimiter(',');
   app.add_option("--marker-heading", o.marker_heading, "goal marker heading [rad]")->capture_default_str();

@@ -21,12 +21,20 @@ void PerceptionOptions::validate() const {
   need(std::isfinite(range_m) && range_m > 0, "--range-m must be > 0");
   need(std::isfinite(fov_half_angle_rad) && fov_half_angle_rad > 0 && fov_half_angle_rad <= M_PI,
        "--fov-half-angle-rad must be in (0, pi]");
+  need(std::isfinite(pan_rate_rad_s) && pan_rate_rad_s >= 0 && pan_rate_rad_s <= 100,
+       "--pan-rate-rad-s must be in [0, 100]");
+  need(std::isfinite(near_range_m) && near_range_m >= 0 && near_range_m < range_m,
+       "--near-range-m must be in [0, --range-m)");
+  need(std::isfinite(pan_limit_rad) && pan_limit_rad >= 0 && pan_limit_rad <= M_PI,
+       "--pan-limit-rad must be in [0, pi]");
   need(marker.allFinite() && std::isfinite(marker_heading), "the marker pose must be finite");
 }
 
 bool inFieldOfView(const Eigen::Vector3d& pose, const Eigen::Vector3d& point, const PerceptionOptions& o) {
   const double dx = point.x() - pose.x(), dy = point.y() - pose.y();
-  if (std::hypot(dx, dy) > o.range_m) return false;
+  const double d = std::hypot(dx, dy);
+  if (d > o.range_m) return false;
+  if (d < o.near_range_m) return true;  // the tilted camera's footprint about the mast: the bearing does not matter
   const double bearing = std::remainder(std::atan2(dy, dx) - pose.z(), 2 * M_PI);
   return std::abs(bearing) <= o.fov_half_angle_rad;
 }
@@ -46,13 +54,31 @@ PerceptionNode::PerceptionNode(bus::Bus& bus, bus::ProcessMonitor& monitor, cons
                 [this](const sim_control_t& m) { onSimControl(m); }) {}
 
 void PerceptionNode::onSimControl(const sim_control_t& m) {
-  if (m.action != sim_control_t::ACTION_MOVE_GOAL) return;
-  marker_ = Eigen::Vector3d(m.goal_position[0], m.goal_position[1], m.goal_position[2]);
+  if (m.action == sim_control_t::ACTION_MOVE_GOAL)
+    marker_ = Eigen::Vector3d(m.goal_position[0], m.goal_position[1], m.goal_position[2]);
+  if (m.action == sim_control_t::ACTION_HIDE_GOAL)  // from the plant time now (the last state) on
+    hidden_until_us_ = std::max<int64_t>(last_state_utime_, 0) + static_cast<int64_t>(std::llround(m.duration_s * 1e6));
+}
+
+void PerceptionNode::steerPan(const robot_state_t& s) {
+  if (opt_.pan_rate_rad_s <= 0 || !has_detection_) return;
+  const double bearing = std::atan2(last_detection_.y() - s.platform_pose[1], last_detection_.x() - s.platform_pose[0]);
+  const double dt = last_state_utime_ >= 0 ? std::max<int64_t>(0, s.utime - last_state_utime_) * 1e-6 : 0.0;
+  const double step = opt_.pan_rate_rad_s * dt;
+  const double rel = std::remainder(bearing - s.platform_pose[2], 2 * M_PI);
+  if (opt_.pan_limit_rad >= M_PI) {
+    // Continuous rotation (a slip ring): the short way round. With end stops at +-pi the bearing's crossing of
+    // +-pi behind the base (the base turns by ~4 rad in a carry) sent the camera 2 pi round, 6 s without the goal.
+    pan_ = std::remainder(pan_ + std::clamp(std::remainder(rel - pan_, 2 * M_PI), -step, step), 2 * M_PI);
+  } else {
+    pan_ += std::clamp(std::clamp(rel, -opt_.pan_limit_rad, opt_.pan_limit_rad) - pan_, -step, step);
+  }
 }
 
 void PerceptionNode::takeFrame(int64_t frame_us, const robot_state_t& s) {
   ++frames_;
-  const Eigen::Vector3d pose(s.platform_pose[0], s.platform_pose[1], s.platform_pose[2]);
+  // The camera's pose: on the platform, its axis along platform heading + pan.
+  const Eigen::Vector3d pose(s.platform_pose[0], s.platform_pose[1], s.platform_pose[2] + pan_);
   goal_t g{};
   g.utime = frame_us;
   g.source_id = opt_.source_id;
@@ -66,8 +92,9 @@ void PerceptionNode::takeFrame(int64_t frame_us, const robot_state_t& s) {
   const double latency = opt_.latency_min_s + (opt_.latency_max_s - opt_.latency_min_s) * u01(rng_);
   double noise[4];
   for (double& n : noise) n = gauss(rng_);
-  if (!inFieldOfView(pose, marker_, opt_)) {
-    ++out_of_view_;
+  const bool hidden = frame_us < hidden_until_us_;
+  if (hidden || !inFieldOfView(pose, marker_, opt_)) {
+    ++(hidden ? hidden_ : out_of_view_);
     g.valid = false;
     for (int i = 0; i < 3; ++i) g.position[i] = 0.0;
     g.heading = 0.0;
@@ -77,6 +104,8 @@ void PerceptionNode::takeFrame(int64_t frame_us, const robot_state_t& s) {
   } else {
     g.valid = true;
     for (int i = 0; i < 3; ++i) g.position[i] = marker_(i) + opt_.noise_std_m * noise[i];
+    has_detection_ = true;
+    last_detection_ = Eigen::Vector2d(g.position[0], g.position[1]);
     g.heading =
         opt_.heading_known ? std::remainder(marker_heading_ + opt_.heading_noise_std_rad * noise[3], 2 * M_PI) : 0.0;
   }
@@ -90,7 +119,10 @@ void PerceptionNode::onState(const robot_state_t& m) {
   if (last_state_utime_ >= 0 && m.utime < last_state_utime_) {  // plant restarted: its clock starts again
     pending_.clear();
     next_frame_us_ = -1;
+    last_state_utime_ = -1;
+    hidden_until_us_ = -1;
   }
+  steerPan(m);  // over the plant time since the last state
   last_state_utime_ = m.utime;
   if (next_frame_us_ < 0) next_frame_us_ = m.utime;
   // At most one frame per state: a state stream slower than the camera is a degraded plant, not a burst of frames.

@@ -298,3 +298,38 @@ TEST(GoalHoldPolicy, RampsTheCarryToRestWithoutAStepFreezesItsClockAndResumes) {
   EXPECT_NEAR(largest_step, v * dt / ramp_s, 1e-12);
   EXPECT_THROW(GoalHoldPolicy(inner, kStageCarry, 0.0), InputError);
 }
+
+// The start gate: while closed (a TP carry with no reachable goal: none seen, or refused) the task does not begin:
+// the inner policy is not started and the output is the idle stage with nothing commanded (no feed-forward, no
+// compliant axis, no force offset): a refused goal moves nothing. Opened, the task begins there, with its own
+// clock from that moment; closed again later, the begun task is not undone.
+TEST(GoalHoldPolicy, StartGateKeepsTheTaskFromBeginningUntilOpened) {
+  auto inner = std::make_shared<ConstantCarry>();
+  GoalHoldPolicy hold(inner, kStageCarry, 0.5);
+  hold.setStartGate(false);
+  PolicyInput in;
+  hold.start(in);
+  EXPECT_FALSE(hold.begun());
+  PolicyOutput out;
+  for (int i = 1; i <= 3000; ++i) {  // 3 s waiting
+    in.t = i * 0.001;
+    out = hold.update(in);
+    ASSERT_EQ(out.stage, kStageIdle);
+    ASSERT_EQ(out.xdot_ff.norm(), 0.0);
+    ASSERT_EQ(out.force_offset.norm(), 0.0);
+    ASSERT_FALSE(out.compliant[0] || out.compliant[1] || out.compliant[2]);
+  }
+  EXPECT_FALSE(hold.begun());
+  hold.setStartGate(true);
+  in.t = 3.001;
+  out = hold.update(in);
+  EXPECT_TRUE(hold.begun());
+  EXPECT_EQ(out.stage, kStageCarry);
+  EXPECT_NEAR(inner->t0, 3.001, 1e-12);  // started when the gate opened
+  EXPECT_NEAR(out.stage_time, 0.0, 1e-12);
+  hold.setStartGate(false);
+  in.t = 3.002;
+  out = hold.update(in);
+  EXPECT_EQ(out.stage, kStageCarry);  // not undone
+  EXPECT_NEAR(out.stage_time, 0.001, 1e-12);
+}

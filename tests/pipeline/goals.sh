@@ -6,13 +6,17 @@
 # commands throughout (--check-steps: no velocity step, ratio <= 1). Then check_goals.py: none refused, every task
 # completed, every test goal placed within 5 cm (the jumping one: of its new goal).
 # A goal set the run cannot use is refused before anything moves (lockstep only).
-#   goals.sh lockstep SCENARIO GOALS RUN_DIR        records the demonstrations into RUN_DIR (kept for the next)
-#   goals.sh realtime SCENARIO GOALS RUN_DIR        a copy of RUN_DIR's demonstrations (--reuse-demos), real time
+#   goals.sh lockstep SCENARIO GOALS RUN_DIR [CHECK_ARGS]  records the demonstrations into RUN_DIR (kept for the next)
+#   goals.sh realtime SCENARIO GOALS RUN_DIR [CHECK_ARGS]  a copy of RUN_DIR's demonstrations (--reuse-demos), real time
+#   goals.sh reuse SCENARIO GOALS RUN_DIR [CHECK_ARGS]     the same in lockstep (pipeline.goals_limits)
+# CHECK_ARGS go to check_goals.py (--measured-only INDEX: a goal beyond the demonstrated region).
 set -uo pipefail
-CLOCK=${1:?usage: goals.sh lockstep|realtime SCENARIO GOALS RUN_DIR}
+CLOCK=${1:?usage: goals.sh lockstep|realtime|reuse SCENARIO GOALS RUN_DIR [CHECK_ARGS]}
 SCENARIO=${2:?usage}
 GOALS=${3:?usage}
 RUN=${4:?usage}
+shift 4
+CHECK_ARGS=("$@")
 HERE=$(cd "$(dirname "$0")" && pwd)
 fail() { echo "FAIL: $*" >&2; exit 1; }
 [[ "${COCARRY_NETNS:-}" == 1 ]] || fail "not inside a cocarry-netns namespace"
@@ -35,15 +39,22 @@ if [[ "$CLOCK" == lockstep ]]; then
     [[ $rc -eq 1 ]] || fail "$f: exit $rc, expected 1"
     grep -q "$pat" "$WORK/$f.txt" || fail "$f: no message matching '$pat'"
   done
-elif [[ "$CLOCK" == realtime ]]; then
+elif [[ "$CLOCK" == realtime || "$CLOCK" == reuse ]]; then
   [[ -d "$RUN/logs" ]] || fail "no run folder at $RUN (pipeline.goals_lockstep must run first)"
   OUT=$WORK/run
-  mkdir -p "$OUT" && cp -a "$RUN/." "$OUT/" || fail "could not copy $RUN"
-  rm -rf "$OUT/models" "$OUT/report.json" "$OUT/report.md" "$OUT/run_status.json" "$OUT/logs"/*.lcmlog \
-    "$OUT"/csv/*/reproduction_* "$OUT"/csv/*/goal_*
-  args+=(--reuse-demos --clock realtime)
+  # What --reuse-demos reads: the scenario, the demonstration logs (the learner trains on every log there) and their
+  # CSV (the flange's start); not the lockstep run's reproductions (about 0.8 GB of logs).
+  mkdir -p "$OUT/csv" "$OUT/logs" && cp -a "$RUN"/scenario*.yaml "$OUT/" || fail "could not copy $RUN"
+  for d in "$RUN"/logs/*/; do
+    tag=$(basename "$d")
+    mkdir -p "$OUT/logs/$tag" "$OUT/csv/$tag"
+    cp -a "$d"demo_*.lcmlog "$OUT/logs/$tag/" && cp -a "$RUN/csv/$tag"/demo_* "$OUT/csv/$tag/" ||
+      fail "could not copy the demonstrations of $tag from $RUN"
+  done
+  args+=(--reuse-demos)
+  [[ "$CLOCK" == realtime ]] && args+=(--clock realtime)
 else
-  fail "clock must be lockstep or realtime, not $CLOCK"
+  fail "clock must be lockstep, realtime or reuse, not $CLOCK"
 fi
 # The probe on the same bus for the whole run; the controller's default rate limits (arm 5 rad/s^2, wheels 40).
 cocarry-fault-probe --duration-s 3000 --stop-file "$WORK/stop" --check-steps >"$WORK/probe.txt" 2>&1 &
@@ -55,7 +66,7 @@ wait $probe
 prc=$?
 cat "$WORK/probe.txt"
 [[ -f "$OUT/report.json" ]] || fail "cocarry-run exited $rc and wrote no report.json"
-/usr/bin/python3 "$HERE/check_goals.py" "$OUT" || fail "the report's goals section (see above)"
+/usr/bin/python3 "$HERE/check_goals.py" "$OUT" "${CHECK_ARGS[@]}" || fail "the report's goals section (see above)"
 [[ $prc -eq 0 ]] || fail "cocarry-fault-probe: exit $prc (a velocity step or a failed check, see above)"
 # 0 or 3 (a normal-reproduction target missed is pipeline.reduced's business); 1 means a stage failed.
 [[ $rc -eq 0 || $rc -eq 3 ]] || fail "cocarry-run exited $rc"

@@ -393,6 +393,44 @@ TEST_F(GoalFixture, RefusedGoalIsPublishedWithItsReasonAndFaultUnreachable) {
   EXPECT_FALSE(node->goalHold()->holdRequested());
 }
 
+// Reproducing with a TP carry, the task waits for a reachable goal (the start gate): a goal refused before the task
+// began moves nothing - the idle stage on TASK_STATUS, REFUSED with its reason, every command exactly zero (no task
+// velocity, and the null space's reconfiguration off while waiting, though the mode asked for it) - and a reachable
+// goal then begins the task (the lift) with the null space back on.
+TEST_F(GoalFixture, RefusedGoalBeforeTheTaskBeganMovesNothing) {
+  controller_mode_t c{};
+  c.utime = utime;
+  c.seq = ++mode_seq;
+  c.mode = static_cast<int8_t>(ControlMode::Reproduce);
+  c.nullspace = 1;
+  io.publish(io.bus.channels().controller_mode, c);
+  io.pump(*node);
+  const Eigen::Vector3d far = flange() + Eigen::Vector3d(opt.goal.max_base_travel_m + 0.5, 0.0, 0.0);
+  double largest = 0;
+  for (int k = 0; k < 500; ++k) {  // 0.5 s at 1 kHz, the goal seen at 15 Hz
+    if (k % 66 == 0) sendGoal(far);
+    sendState();
+    sendWrench(seq);
+    if (k > 0) largest = std::max(largest, norm(commands->last()));
+  }
+  const task_status_t& st = status->last();
+  EXPECT_EQ(st.goal_state, task_status_t::GOAL_REFUSED);
+  EXPECT_EQ(st.goal_reason, task_status_t::GOAL_REASON_TRAVEL);
+  EXPECT_EQ(st.stage, kStageIdle);
+  EXPECT_EQ(st.mode, static_cast<int8_t>(ControlMode::Reproduce));
+  EXPECT_LT(largest, 1e-12);  // zero up to rounding in the solve (measured 5e-20)
+  EXPECT_FALSE(node->goalHold()->begun());
+  EXPECT_FALSE(node->controller().params().nullspace);
+  sendGoal(flange() + Eigen::Vector3d(0.5, -0.3, 0.0));  // reachable: the task begins
+  for (int k = 0; k < 20; ++k) {
+    sendState();
+    sendWrench(seq);
+  }
+  EXPECT_TRUE(node->goalHold()->begun());
+  EXPECT_EQ(status->last().stage, kStageLift);
+  EXPECT_TRUE(node->controller().params().nullspace);
+}
+
 TEST_F(GoalFixture, TpCarryModelOnTheBusReplacesOnlyWithNewerValidModels) {
   EXPECT_EQ(node->tpModelVersion(), 1);  // the option's model
   const auto publish = [&](const tpgmm_model_t& m) {

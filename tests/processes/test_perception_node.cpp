@@ -56,6 +56,9 @@ TEST(Perception, FieldOfViewHandChecked) {
   EXPECT_FALSE(inFieldOfView({0, 0, 0}, {-1, 0, 0}, o));      // behind
   EXPECT_FALSE(inFieldOfView({0, 0, 0}, {2.1, 0, 0}, o));     // beyond range
   EXPECT_TRUE(inFieldOfView({0, 0, M_PI}, {-1, 0.1, 0}, o));  // facing -x; bearing wraps across +-pi
+  EXPECT_TRUE(inFieldOfView({0, 0, 0}, {-0.3, 0.2, 0}, o));   // behind but 0.36 m < near_range_m 0.5: below the mast
+  o.near_range_m = 0;
+  EXPECT_FALSE(inFieldOfView({0, 0, 0}, {-0.3, 0.2, 0}, o));
   o.dropout_prob = 1.0;
   EXPECT_THROW(o.validate(), InputError);
   o.dropout_prob = 0.05;
@@ -136,6 +139,67 @@ TEST_F(PerceptionFixture, SameSeedSameGoals) {
   run(0, 3'000'000);
   ASSERT_EQ(goals.size(), first.size());
   for (size_t k = 0; k < first.size(); ++k) EXPECT_EQ(goals.all[k].position[1], first[k].position[1]);
+}
+
+// The mast camera's pan unit keeps the goal in view while the base turns under it by 4 rad (as in a carry, measured
+// ~4.15 rad), across the bearing's +-pi wrap behind the base; fixed to the platform (pan rate 0) the same camera
+// loses it. The base turns at 0.5 rad/s, below the pan unit's 1 rad/s, so the pan error stays at most the first
+// detection's; a 0.6 rad half field of view leaves the margin.
+TEST_F(PerceptionFixture, PanUnitKeepsTheGoalInViewWhileTheBaseTurns) {
+  opt.dropout_prob = 0;
+  opt.fov_half_angle_rad = 0.6;
+  opt.pan_rate_rad_s = 1.0;
+  opt.near_range_m = 0;
+  const double yaw0 = std::atan2(-1.35, 0.9);  // facing the marker at the start
+  const auto turn = [&] {
+    for (int64_t t = 0; t < 8'000'000; t += 1000) sendState(t, 0, 0, yaw0 + 0.5 * t * 1e-6);  // turns by 4 rad
+  };
+  make();
+  turn();
+  ASSERT_GT(goals.size(), 100u);
+  size_t invalid = 0;
+  for (const auto& g : goals.all) invalid += !g.valid;
+  EXPECT_EQ(invalid, 0u);
+  // The marker's bearing from the base ends at -4 = 2.28 rad (mod 2 pi): the pan went the short way, across +-pi.
+  EXPECT_NEAR(node->pan(), std::remainder(-4.0, 2 * M_PI), 0.01);
+  goals.all.clear();
+  seq = 0;
+  opt.pan_rate_rad_s = 0;
+  make();
+  turn();
+  invalid = 0;
+  for (const auto& g : goals.all) invalid += !g.valid;
+  EXPECT_GT(invalid, goals.size() / 2);  // out of view once turned by 0.6 rad: 3.4 of the 4 rad
+}
+
+// SIM_CONTROL ACTION_HIDE_GOAL: every frame taken within duration_s of plant time after the last state before it
+// publishes valid = false (the detector alive, the marker occluded); then the marker is seen again.
+TEST_F(PerceptionFixture, HideGoalSilencesItForTheDuration) {
+  opt.noise_std_m = 0;
+  opt.dropout_prob = 0;
+  make();
+  run(0, 1'000'000);
+  sim_control_t c{};
+  c.utime = 1;
+  c.seq = 1;
+  c.action = sim_control_t::ACTION_HIDE_GOAL;
+  c.duration_s = 2.0;
+  io.publish(io.bus.channels().sim_control, c);
+  io.pump(*node);
+  run(1'000'000, 4'000'000);
+  int hidden = 0, seen_after = 0;
+  for (const auto& g : goals.all) {
+    if (g.utime >= 1'000'000 && g.utime < 2'999'000) {
+      EXPECT_FALSE(g.valid) << g.utime;
+      ++hidden;
+    } else {
+      EXPECT_TRUE(g.valid) << g.utime;
+      seen_after += g.utime >= 2'999'000;
+    }
+  }
+  EXPECT_EQ(node->framesHidden(), hidden);
+  EXPECT_GE(hidden, 29);      // 2 s at 15 Hz: 30 frames (+-1 at the edges)
+  EXPECT_GE(seen_after, 13);  // 1 s at 15 Hz, less the last frames' latency
 }
 
 }  // namespace

@@ -82,10 +82,31 @@ GoalSet parseNode(const YAML::Node& root, const std::string& source) {
         }
         s.jumps.push_back(g);
       }
+    } else if (key == "hides") {
+      if (!kv.second.IsSequence()) throw InputError("hides: expected a list (one per test goal, null for none)");
+      for (std::size_t i = 0; i < kv.second.size(); ++i) {
+        const std::string k = "hides[" + std::to_string(i) + "]";
+        const YAML::Node j = kv.second[i];
+        GoalHide h;
+        if (!j.IsNull()) {
+          if (!j.IsMap()) throw InputError(k + ": expected {at_s: S, for_s: D} or null");
+          for (const auto& jk : j) {
+            const std::string n = jk.first.as<std::string>();
+            if (n == "at_s")
+              h.at_s = number(jk.second, k + ".at_s");
+            else if (n == "for_s")
+              h.for_s = number(jk.second, k + ".for_s");
+            else
+              throw InputError("unknown key '" + k + "." + n + "': at_s or for_s");
+          }
+          if (!(h.at_s >= 0)) throw InputError(k + ".at_s: must be >= 0 (carry time at which it is hidden [s])");
+          if (!(h.for_s > 0) || h.for_s > 60) throw InputError(k + ".for_s: must be in (0, 60] s");
+        }
+        s.hides.push_back(h);
+      }
     } else {
       throw InputError("unknown key '" + key + "' (value '" + flow(kv.second) +
-                       "'): payload_kg, demonstrate, test or "
-                       "jumps");
+                       "'): payload_kg, demonstrate, test, jumps or hides");
     }
   }
   if (s.demonstrate.size() < 2) throw InputError("demonstrate: needs >= 2 goals (the TP carry's goal frame)");
@@ -94,6 +115,8 @@ GoalSet parseNode(const YAML::Node& root, const std::string& source) {
     if (std::abs(g[2]) > 0.1) throw InputError("demonstrate: dz must be within +-0.1 m (script.place_dz)");
   if (s.jumps.size() > s.test.size()) throw InputError("jumps: more entries than test goals");
   s.jumps.resize(s.test.size());
+  if (s.hides.size() > s.test.size()) throw InputError("hides: more entries than test goals");
+  s.hides.resize(s.test.size());
   return s;
 }
 

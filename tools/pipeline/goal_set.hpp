@@ -5,7 +5,8 @@
 //   payload_kg: 3                      # optional: the run's first payload
 //   demonstrate: [[dx, dy, dz], ...]   # carry displacement from the flange's start, placing height offset [m]
 //   test: [[dx, dy, dz], ...]
-//   jump: {at_s: 8, to: [dx, dy, dz]}  # optional, per test goal list index: the marker moves during the carry
+//   jumps: [null, {at_s: 8, to: [dx, dy, dz]}]  # optional, one per test goal: the marker moves during the carry
+//   hides: [null, {at_s: 8, for_s: 6}]          # optional, one per test goal: the marker is hidden (GOAL silent)
 // Unknown keys and bad values throw InputError naming the file and the key.
 #include <array>
 #include <string>
@@ -18,11 +19,18 @@ struct GoalJump {
   std::array<double, 3> to{0, 0, 0};  // the new goal, as the test goals [m]
 };
 
+/// The marker hidden from the camera during the carry (SIM_CONTROL ACTION_HIDE_GOAL): the goal-lost rules.
+struct GoalHide {
+  double at_s = -1;  // carry time at which it is hidden [s] (< 0: never)
+  double for_s = 0;  // how long, plant time [s]
+};
+
 struct GoalSet {
   std::string source;
   double payload_kg = -1;  // < 0: the run's first payload
   std::vector<std::array<double, 3>> demonstrate, test;
   std::vector<GoalJump> jumps;  // one per test goal (at_s < 0: none)
+  std::vector<GoalHide> hides;  // one per test goal (at_s < 0: none)
 };
 
 /// config/goals_default.yaml of this source tree.

@@ -70,9 +70,18 @@ int main(int argc, char** argv) {
                  "several goals, a TP carry, and per test goal a reproduction with cocarry-perception in the loop "
                  "beside a reference demonstration; report section 'goals' (docs/goals.md)");
   app.add_option("--goal-fov-half-angle-rad", o.goal_fov_half_angle_rad,
-                 "--goals: the goal camera's half field of view about the platform heading (cocarry-perception; "
-                 "the base turns during a carry: default pi, all round) [rad]")
+                 "--goals: the goal camera's half field of view about its axis (cocarry-perception) [rad]")
       ->check(CLI::Range(1e-3, M_PI + 1e-9))
+      ->capture_default_str();
+  app.add_option("--goal-pan-rate-rad-s", o.goal_pan_rate_rad_s,
+                 "--goals: the goal camera's pan unit, top rate towards the last detection (0: fixed along the "
+                 "platform heading; the base turns by up to ~4 rad during a carry) [rad/s]")
+      ->check(CLI::Range(0.0, 100.0))
+      ->capture_default_str();
+  app.add_option("--goal-refused-observe-s", o.goal_refused_observe_s,
+                 "--goals: a reproduction whose goal is refused before the task began is observed this long after "
+                 "the refusal (nothing may move), then ended [s]")
+      ->check(CLI::Range(0.1, 60.0))
       ->capture_default_str();
   app.add_option("--jobs", o.jobs,
                  "payloads run at once, each in its own private network namespace (0: one per core; 1: one after "

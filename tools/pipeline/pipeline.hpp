@@ -57,11 +57,16 @@ struct PipelineOptions {
   // demonstration goals (the learner then also fits the TP carry), and after the normal reproduction of its payload
   // one reference demonstration and one reproduction with cocarry-perception in the loop per test goal. Empty: none.
   std::string goals_file;
-  // The goal camera's half field of view about the platform heading (cocarry-perception --fov-half-angle-rad): the
-  // whole-body controller's null space turns the base by up to ~4 rad during a carry (measured), so a camera fixed to
-  // the platform with the perception default 1.2 rad loses the goal for seconds and the carry holds (goal lost);
-  // the default pi is an all-round view (a mast or room camera) [rad].
-  double goal_fov_half_angle_rad = M_PI;
+  // The goal camera (cocarry-perception): a mast camera on a pan unit. The whole-body controller's null space turns
+  // the base by up to ~4 rad during a carry (measured), so a camera fixed along the platform heading with a 1.2 rad
+  // half field of view loses the goal for seconds and the carry holds (goal lost, measured); the pan unit turns the
+  // camera towards the last detection at up to goal_pan_rate_rad_s, which the base's yaw rate stays below
+  // (docs/goals.md).
+  double goal_fov_half_angle_rad = 1.2;  // half field of view about the camera's axis [rad]
+  double goal_pan_rate_rad_s = 1.0;      // pan unit's top rate (0: the camera is fixed to the platform) [rad/s]
+  // A reproduction whose goal the robot refuses before the task began: observed for this long (plant time) after the
+  // refusal, to show nothing moves, then ended [s].
+  double goal_refused_observe_s = 3.0;
   // Payloads at once, each in its own private network namespace (demonstrations, training, reproduction); 0: one
   // per core. More lockstep loops than cores starve each other: measured with 3 on 2 cores under heavy load, the
   // plants' 0.5 s lockstep timeout fired (a demonstration free-running at real time is a broken one).

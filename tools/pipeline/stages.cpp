@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "cocarry/bus/cli.hpp"
+#include "cocarry/control/goal_tracker.hpp"
 #include "cocarry/model/arm_kinematics.hpp"
 #include "cocarry/processes/logger/csv_export.hpp"
 #include "cocarry/tools/experiment/force_capability.hpp"
@@ -465,19 +466,29 @@ nlohmann::json runReproduction(const StageContext& ctx, const RunPlan& plan, con
   double sim_t = 0, done_at = -1;
   bool faulted = false;
   double fault_at = -1;
-  bus::Inbox<task_status_t> ts(ctx.bus, ctx.mon, bus::Channels().task_status, bus::InboxOptions{1, false},
-                               [&](const task_status_t& t) {
-                                 if (on_status) on_status(t);
-                                 sim_t = t.utime * 1e-6;
-                                 if (t.faulted && !faulted) fault_at = sim_t;
-                                 faulted = faulted || t.faulted;
-                                 if (t.stage != stage) {
-                                   stage = t.stage;
-                                   std::cout << "  [" << run.tag << "] " << label << ": " << stageName(stage) << " at "
-                                             << fmt(sim_t, 4) << " s" << std::endl;
-                                   if (stage == kStageDone) done_at = sim_t;
-                                 }
-                               });
+  // A goal refused before the task began (the controller's start gate: nothing moves): observed for
+  // goal_refused_observe_s, then the reproduction ends.
+  double refused_at = -1;
+  bus::Inbox<task_status_t> ts(
+      ctx.bus, ctx.mon, bus::Channels().task_status, bus::InboxOptions{1, false}, [&](const task_status_t& t) {
+        if (on_status) on_status(t);
+        sim_t = t.utime * 1e-6;
+        const bool refused_idle = t.goal_state == task_status_t::GOAL_REFUSED && t.stage == kStageIdle;
+        if (refused_idle && refused_at < 0) {
+          refused_at = sim_t;
+          std::cout << "  [" << run.tag << "] " << label << ": goal refused at " << fmt(sim_t, 4) << " s (reason code "
+                    << int(t.goal_reason) << ")" << std::endl;
+        }
+        if (!refused_idle) refused_at = -1;
+        if (t.faulted && !faulted) fault_at = sim_t;
+        faulted = faulted || t.faulted;
+        if (t.stage != stage) {
+          stage = t.stage;
+          std::cout << "  [" << run.tag << "] " << label << ": " << stageName(stage) << " at " << fmt(sim_t, 4) << " s"
+                    << std::endl;
+          if (stage == kStageDone) done_at = sim_t;
+        }
+      });
   double plant_t = 0;
   bus::Inbox<ground_truth_t> gt(ctx.bus, ctx.mon, bus::Channels().ground_truth, bus::InboxOptions{1, false},
                                 [&](const ground_truth_t& g) { plant_t = g.utime * 1e-6; });
@@ -496,7 +507,8 @@ nlohmann::json runReproduction(const StageContext& ctx, const RunPlan& plan, con
   const bool ok = s.runUntil(
       [&] {
         return (done_at >= 0 && sim_t > done_at + 2.0) ||
-               (faulted && std::max(sim_t, plant_t) >= fault_at + after_fault_s);
+               (faulted && std::max(sim_t, plant_t) >= fault_at + after_fault_s) ||
+               (refused_at >= 0 && sim_t >= refused_at + opt.goal_refused_observe_s);
       },
       opt.stage_wall_timeout_s, "cocarry-plant");
   checkLogger(s.stop(), log);
@@ -512,11 +524,8 @@ nlohmann::json runReproduction(const StageContext& ctx, const RunPlan& plan, con
   if (!perception.empty()) channels.push_back(bus::Channels().goal);
   exportChannels(kept, run.csv, stem, channels);
   std::ofstream(run.csv + "/" + stem + "_events.json") << events.dump(2) << "\n";
-  return {{"payload_kg", run.m},
-          {"completed", done_at >= 0},
-          {"safe_stop", faulted},
-          {"faults", s.faults()},
-          {"scenario", run.scenario}};
+  return {{"payload_kg", run.m},  {"completed", done_at >= 0}, {"refused_before_start", refused_at >= 0},
+          {"safe_stop", faulted}, {"faults", s.faults()},      {"scenario", run.scenario}};
 }
 
 }  // namespace
@@ -616,14 +625,25 @@ nlohmann::json reproduceGoals(const StageContext& ctx, const RunPlan& plan, cons
     ref.carry_dy = g[1];
     ref.place_dz = g[2];
     bool ref_ok = true;
+    // What the controller will answer with its default limits (control/goal_tracker.hpp): a goal it refuses gets no
+    // reference demonstration, and the report states the expected reason beside the one TASK_STATUS gave.
+    GoalRefusalKind expect = GoalRefusalKind::kNone;
+    const std::string expect_why = goalRefusal(start, goal, run.m, GoalTrackerOptions{}, &expect);
+    if (expect != GoalRefusalKind::kNone) {
+      e["expected_refusal"] = {{"code", static_cast<int>(expect)}, {"reason", expect_why}};
+      ref_ok = false;
+      e["reference_skipped"] = "the robot refuses the goal: " + expect_why;
+    }
     try {
-      ref.validate();
+      if (ref_ok) ref.validate();
     } catch (const InputError& err) {
       ref_ok = false;  // a goal the demonstrator cannot place at (beyond the script's ranges): no reference
       e["reference_skipped"] = err.what();
     }
     const GoalJump& jump = plan.goals.jumps[j];
-    if (ref_ok && jump.at_s < 0) {
+    const GoalHide& hide = plan.goals.hides[j];
+    // No reference for a goal that jumps or is hidden: the carry to it is not the demonstrator's to one goal.
+    if (ref_ok && jump.at_s < 0 && hide.at_s < 0) {
       PayloadRun rr = run;
       rr.scenario = scenarioWithScript(opt, run.scenario, ref, "scenario_goal_ref_" + js + "_" + run.tag + ".yaml");
       const std::string log = run.logs + "/../goal_ref_" + js + "_" + run.tag + ".lcmlog";
@@ -640,15 +660,32 @@ nlohmann::json reproduceGoals(const StageContext& ctx, const RunPlan& plan, cons
                                                  marker.str(),
                                                  "--fov-half-angle-rad",
                                                  fmt(opt.goal_fov_half_angle_rad, 9),
+                                                 "--pan-rate-rad-s",
+                                                 fmt(opt.goal_pan_rate_rad_s, 9),
                                                  "--seed",
                                                  std::to_string(plan.seed0 + 2000 + static_cast<int64_t>(j))};
-    bool jumped = false;
+    bool jumped = false, hidden = false;
     Eigen::Vector3d moved = goal;
-    std::function<void(const task_status_t&)> on_status;
+    std::vector<std::function<void(const task_status_t&)>> watchers;
+    if (hide.at_s >= 0) {
+      e["hide"] = {{"at_s", hide.at_s}, {"for_s", hide.for_s}};
+      watchers.push_back([&](const task_status_t& t) {
+        if (hidden || t.stage != kStageCarry || t.stage_time_s < hide.at_s) return;
+        sim_control_t c{};
+        c.utime = bus::wallTimeUs();
+        c.seq = 2;
+        c.action = sim_control_t::ACTION_HIDE_GOAL;
+        c.duration_s = hide.for_s;
+        ctx.bus.publish(ctx.bus.channels().sim_control, c);
+        hidden = true;
+        std::cout << "  [" << run.tag << "] test goal " << js << ": marker hidden for " << fmt(hide.for_s, 3)
+                  << " s at carry time " << fmt(t.stage_time_s, 4) << " s" << std::endl;
+      });
+    }
     if (jump.at_s >= 0) {
       moved = start + Eigen::Vector3d(jump.to[0], jump.to[1], jump.to[2]);
       e["jump"] = {{"at_s", jump.at_s}, {"goal_offset", {jump.to[0], jump.to[1], jump.to[2]}}, {"goal", vec(moved)}};
-      on_status = [&](const task_status_t& t) {
+      watchers.push_back([&](const task_status_t& t) {
         if (jumped || t.stage != kStageCarry || t.stage_time_s < jump.at_s) return;
         sim_control_t c{};
         c.utime = bus::wallTimeUs();
@@ -659,10 +696,16 @@ nlohmann::json reproduceGoals(const StageContext& ctx, const RunPlan& plan, cons
         jumped = true;
         std::cout << "  [" << run.tag << "] test goal " << js << ": marker moved at carry time "
                   << fmt(t.stage_time_s, 4) << " s" << std::endl;
-      };
+      });
     }
+    std::function<void(const task_status_t&)> on_status;
+    if (!watchers.empty())
+      on_status = [&](const task_status_t& t) {
+        for (const auto& w : watchers) w(t);
+      };
     nlohmann::json r = runReproduction(ctx, plan, run, "goal_" + js, "test goal " + js, 0, {}, perception, on_status);
     if (jump.at_s >= 0) e["jump"]["done"] = jumped;
+    if (hide.at_s >= 0) e["hide"]["done"] = hidden;
     for (const auto& [k, v] : r.items()) e[k] = v;
     out.push_back(e);
   }

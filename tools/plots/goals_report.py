@@ -15,7 +15,8 @@ import numpy as np
 N_PHASE = 200
 PLACE_TOL_M = 0.05      # issue 13: placing error at most 5 cm
 VEL_MAE_PCT = 12.1      # issue 13: the paper's worst velocity MAE
-GOAL_REFUSED = 4        # task_status_t GOAL_REFUSED
+GOAL_FRESH, GOAL_STALE, GOAL_LOST, GOAL_REFUSED = 1, 2, 3, 4  # task_status_t GOAL_*
+HOLD_RAMP_S = 0.5       # the controller's --goal-hold-ramp-s: the carry is at rest this long after the goal is lost
 REASONS = {0: "none", 1: "not finite", 2: "beyond the base's travel", 3: "placing height beyond the arm's range",
            4: "payload beyond the arm's capability", 5: "behind an obstacle"}  # task_status_t GOAL_REASON_*
 STAGE_CARRY = 2
@@ -56,8 +57,13 @@ def reproduction(csv_dir, stem):
         return None
     t0 = st["utime"][0] * 1e-6
     r = {"t": st["utime"] * 1e-6 - t0, "x": st["ee_pose_task_0"], "y": st["ee_pose_task_1"], "z": st["ee_pose_task_2"],
+         "bx": st.get("platform_pose_0"), "by": st.get("platform_pose_1"), "byaw": st.get("platform_pose_2"),
          "ts": ts["utime"] * 1e-6 - t0, "stage": ts["stage"], "vx": ts["ee_velocity_0"], "vy": ts["ee_velocity_1"],
-         "goal_state": ts.get("goal_state"), "goal_reason": ts.get("goal_reason")}
+         "stage_time": ts["stage_time_s"], "goal_state": ts.get("goal_state"), "goal_reason": ts.get("goal_reason"),
+         "gx": ts.get("goal_position_0"), "gy": ts.get("goal_position_1")}
+    gl = load_csv(os.path.join(csv_dir, stem + "_GOAL.csv"))
+    r["goal_t"] = gl["utime"] * 1e-6 - t0 if gl else None
+    r["goal_valid"] = gl["valid"] if gl else None
     r["carry"] = stage_interval(r["ts"], r["stage"], STAGE_CARRY)
     done = np.nonzero(r["stage"] >= 4)[0]
     r["done_t"] = float(r["ts"][done[0]]) if len(done) else None
@@ -87,6 +93,62 @@ def vel_mae_pct(rep, ref):
     a = speed_profile(rep, "ts", rep["carry"])
     b = speed_profile(ref, "t", ref["carry"])
     return 100 * float(np.mean(np.linalg.norm(a - b, axis=1))) / float(np.max(np.linalg.norm(b, axis=1)))
+
+
+def after_refusal(rep):
+    """What moved after the first TASK_STATUS that said REFUSED: the flange [m], the platform (position [m], yaw
+    [rad]), and the furthest stage reached (0: the task never began)."""
+    k = np.nonzero(rep["goal_state"] == GOAL_REFUSED)[0][0]
+    t_ref = float(rep["ts"][k])
+    i = np.searchsorted(rep["t"], t_ref)
+    p = np.stack([rep["x"], rep["y"], rep["z"]], 1)[i:]
+    out = {"refused_at_s": t_ref, "observed_after_refusal_s": float(rep["t"][-1] - t_ref),
+           "moved_after_refusal_m": float(np.max(np.linalg.norm(p - p[0], axis=1))),
+           "stage_after_refusal": int(np.max(rep["stage"][k:]))}
+    if rep["bx"] is not None:
+        b = np.stack([rep["bx"], rep["by"]], 1)[i:]
+        out["base_moved_after_refusal_m"] = float(np.max(np.linalg.norm(b - b[0], axis=1)))
+        out["base_turned_after_refusal_rad"] = float(np.max(np.abs(rep["byaw"][i:] - rep["byaw"][i])))
+    return out
+
+
+def goal_lost(rep, hide):
+    """The goal-lost rules with the marker hidden (GOAL valid = false from the hide on): when TASK_STATUS went STALE
+    and LOST after the first hidden frame [s], how far the goal in use drifted while silent [m], the flange's top
+    horizontal speed while lost after the hold ramp [m/s], how far the carry's stage clock ran then [s], and when the
+    goal was FRESH again."""
+    out = {}
+    if rep["goal_t"] is None or rep["carry"] is None:
+        return out
+    c0 = rep["carry"][0]
+    hid = np.nonzero((rep["goal_valid"] == 0) & (rep["goal_t"] >= c0 + hide["at_s"] - 0.5))[0]
+    if not len(hid):
+        return out
+    t_hide = float(rep["goal_t"][hid[0]])
+    out["hidden_at_s"] = t_hide
+    ts, gs = rep["ts"], rep["goal_state"]
+    after = ts >= t_hide
+    stale = np.nonzero(after & (gs == GOAL_STALE))[0]
+    lost = np.nonzero(after & (gs == GOAL_LOST))[0]
+    if len(stale):
+        out["stale_after_s"] = float(ts[stale[0]] - t_hide)
+    if len(lost):
+        t_lost = float(ts[lost[0]])
+        out["lost_after_s"] = t_lost - t_hide
+        fresh = np.nonzero((ts > t_lost) & (gs == GOAL_FRESH))[0]
+        t_back = float(ts[fresh[0]]) if len(fresh) else float(ts[-1])
+        out["fresh_again_after_s"] = t_back - t_hide if len(fresh) else None
+        held = (ts >= t_lost + HOLD_RAMP_S) & (ts < t_back)
+        if np.any(held):
+            out["held_s"] = float(np.sum(np.diff(ts)[held[:-1]])) if len(ts) > 1 else 0.0
+            out["max_speed_held_mps"] = float(np.max(np.hypot(rep["vx"][held], rep["vy"][held])))
+            st = rep["stage_time"][held]
+            out["stage_clock_ran_held_s"] = float(st.max() - st.min())
+        silent = after & (ts < t_back) & (gs != GOAL_FRESH) & (gs != 0)
+        if np.any(silent) and rep["gx"] is not None:
+            g = np.stack([rep["gx"][silent], rep["gy"][silent]], 1)
+            out["goal_drift_silent_m"] = float(np.max(np.linalg.norm(g - g[0], axis=1)))
+    return out
 
 
 def demos_of(csv_dir):
@@ -137,6 +199,14 @@ def section(run, do_plots):
                     k = int(rep["goal_reason"][np.nonzero(rep["goal_state"] == GOAL_REFUSED)[0][-1]])
                     res["refusal_reason"] = REASONS.get(k, str(k))
                 res["vel_mae_pct"] = vel_mae_pct(rep, ref)
+                res["placing_error_3d_m"] = float(np.linalg.norm(end - goal))
+                res["refused_before_start"] = bool(e.get("refused_before_start"))
+                if refused:
+                    res.update(after_refusal(rep))
+                if "hide" in e:
+                    res["hide"] = dict(e["hide"], **goal_lost(rep, e["hide"]))
+            if "expected_refusal" in e:
+                res["expected_refusal"] = e["expected_refusal"]
             if single is not None:
                 send = np.array([single["x"][-1] - single["x"][0] + start[0], single["y"][-1] - single["y"][0] + start[1]])
                 res["single_frame_placing_error_m"] = float(np.linalg.norm(send - goal[:2]))
@@ -150,7 +220,7 @@ def section(run, do_plots):
     if do_plots:
         plot(run, series)
     lines = ["", "## Goals seen at run time (TP-GMM carry, perception in the loop)", "",
-             "| goal | [dx, dy, dz] from the start [m] | refused (reason) | placing error TP-GMM [cm] | height error [cm] | "
+             "| goal | [dx, dy, dz] from the start [m] | refused (reason) | placing error TP-GMM [cm] | height / 3-D error [cm] | "
              "velocity MAE vs reference [%] | task / carry time [s] | single-frame GMR placing [cm] (MAE %) | "
              "demonstration mean placing [cm] | within 5 cm |",
              "|---|---|---|---|---|---|---|---|---|---|"]
@@ -160,10 +230,33 @@ def section(run, do_plots):
         ref = "yes (%s)" % r["refusal_reason"] if r.get("refused") else "no"
         ok = r.get("placing_error_m") is not None and r["placing_error_m"] <= PLACE_TOL_M and not r.get("refused")
         lines.append("| %s | %s | %s | %s | %s | %s | %s / %s | %s (%s) | %s | %s |" % (
-            name, off, ref, fmt(r.get("placing_error_m"), 1, 100), fmt(r.get("placing_height_error_m"), 1, 100),
+            name, off, ref, fmt(r.get("placing_error_m"), 1, 100),
+            fmt(r.get("placing_height_error_m"), 1, 100) + " / " + fmt(r.get("placing_error_3d_m"), 1, 100),
             fmt(r.get("vel_mae_pct"), 1), fmt(r.get("task_time_s"), 1), fmt(r.get("carry_time_s"), 1),
             fmt(r.get("single_frame_placing_error_m"), 1, 100), fmt(r.get("single_frame_vel_mae_pct"), 1),
             fmt(r.get("demo_mean_placing_error_m"), 1, 100), "refused" if r.get("refused") else "yes" if ok else "no"))
+    for r in results:
+        if r.get("refused") and "moved_after_refusal_m" in r:
+            exp = r.get("expected_refusal")
+            lines.append("- Goal %d refused (%s%s) at %.2f s, %s the task began; in the %.1f s observed after it the "
+                         "flange moved %.1f mm, the base %s mm and %s rad, furthest stage %d." % (
+                             r["index"], r["refusal_reason"],
+                             "; expected: " + exp["reason"] if exp else "; not expected", r["refused_at_s"],
+                             "before" if r.get("refused_before_start") else "after",
+                             r["observed_after_refusal_s"], 1000 * r["moved_after_refusal_m"],
+                             fmt(r.get("base_moved_after_refusal_m"), 1, 1000),
+                             fmt(r.get("base_turned_after_refusal_rad"), 4), r["stage_after_refusal"]))
+        elif r.get("expected_refusal"):
+            lines.append("- Goal %d: expected to be refused (%s), and it was not." % (r["index"], r["expected_refusal"]["reason"]))
+        h = r.get("hide")
+        if h:
+            lines.append("- Goal %d: marker hidden for %g s at carry time %g s: STALE after %s s, LOST after %s s, "
+                         "held %s s at <= %s m/s (stage clock ran %s s), goal in use drifted %s cm while silent, FRESH "
+                         "again after %s s; placed %s cm (3-D) from the goal." % (
+                             r["index"], h["for_s"], h["at_s"], fmt(h.get("stale_after_s"), 2),
+                             fmt(h.get("lost_after_s"), 2), fmt(h.get("held_s"), 1), fmt(h.get("max_speed_held_mps"), 4),
+                             fmt(h.get("stage_clock_ran_held_s"), 3), fmt(h.get("goal_drift_silent_m"), 1, 100),
+                             fmt(h.get("fresh_again_after_s"), 2), fmt(r.get("placing_error_3d_m"), 1, 100)))
     lines += ["", "Placing error: the flange's final horizontal position against the goal (the jump's new goal when "
               "the marker moved); height error: its final height against the goal's. Velocity MAE: horizontal "
               "velocity on normalised carry time against a reference demonstration to the same goal (simulated "
