@@ -8,9 +8,10 @@
 # the host (docs/viewer.md).
 # IV-C's payloads run in parallel private namespaces of their own (cocarry-run --jobs, one per core by default).
 # --goals[=FILE]: also the generalisation run (issue 13, docs/goals.md): cocarry-run --goals FILE (default:
-# config/goals_default.yaml) at the goal set's one payload, demonstrations to its goals and a reproduction per test
+# config/goals_main.yaml, the smallest set that measures the issue's figures: 4 demonstrations, 2 test goals with
+# references and 1 refused) at the goal set's one payload, demonstrations to its goals and a reproduction per test
 # goal with cocarry-perception in the loop, into runs/<time>/goals/ (report.md's goals section, figures/goals_*.png).
-# About 6 min more on the 2-core machine with the default goal set (5 demonstrations + 4 test goals of 50 s carries).
+# Its wall time is printed (docs/goals.md "Main job": measured there); --goals=default is config/goals_default.yaml.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 viewer=0
@@ -19,7 +20,7 @@ args=()
 for a in "$@"; do
   case $a in
     --viewer) viewer=1 ;;
-    --goals) goals=default ;;
+    --goals) goals=config/goals_main.yaml ;;
     --goals=*) goals=${a#--goals=} ;;
     *) args+=("$a") ;;
   esac
@@ -45,8 +46,10 @@ experiments() {
     # The goal set names its payload (payload_kg); cocarry-run trains that one only.
     local gp
     gp=$(/usr/bin/python3 -c 'import sys, yaml; f = sys.argv[1]; f = "config/goals_default.yaml" if f == "default" else f; print(yaml.safe_load(open(f)).get("payload_kg", 3))' "$goals")
+    local g0=$SECONDS
     build/bin/cocarry-run --out "runs/$stamp/goals" --goals "$goals" --payloads "$gp" --jobs 1 ||
       { s=$?; [ $status -eq 0 ] && status=$s; }
+    echo "run-main: the generalisation run (--goals $goals) took $((SECONDS - g0)) s"
   fi
   return $status
 }

@@ -75,6 +75,14 @@ int main(int argc, char** argv) {
   app.add_option("--repro-settle-speed", repro.settle_speed,
                  "a stage ends at its target once its motion is slower than this [m/s] (0: at once)");
   app.add_option("--repro-timeout-factor", repro.timeout_factor, "stage time-out / longest demonstration");
+  app.add_option("--repro-tp-approach-gain", repro.tp_approach_gain,
+                 "TP carry's approach floor: speed towards the goal at least gain x distance (0: off) [1/s]")
+      ->capture_default_str();
+  app.add_option("--repro-tp-approach-speed", repro.tp_approach_speed, "TP carry's approach floor's top speed [m/s]")
+      ->capture_default_str();
+  app.add_option("--repro-tp-approach-from", repro.tp_approach_from,
+                 "TP carry's approach floor: blended in from this progress along start -> goal to 1 [-]")
+      ->capture_default_str();
   app.add_option("--repro-carry-input-noise", repro.carry_input_noise,
                  "carry GMR query-input noise [m] (bounds the sideways gain of thin components; 0: plain GMR)");
   app.add_flag("!--repro-absolute-height", repro.vertical_stage_frame,

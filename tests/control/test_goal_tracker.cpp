@@ -133,8 +133,12 @@ TEST(GoalTracker, ReproductionPolicyCarriesToTheGoalSetAtRunTime) {
       EXPECT_LT((in.x.head<2>() - goal).norm(), 0.05);  // the placing target
       steady_max_dv = max_dv;
     } else {
-      // The 30 cm jump is measured, not asserted: the targets (within 5 cm, step ratio <= 1 against the
-      // steady carry) are NOT met yet (measured 5.5 cm and 2.8; docs/goals.md).
+      // Placed within the 5 cm of the new goal: the approach floor (ReproductionParams::tp_approach_*)
+      // carries the flange off the re-targeted path, where the GMR alone stalled 5.5 cm away (measured 1.0 cm).
+      EXPECT_LT((in.x.head<2>() - goal).norm(), 0.05);
+      // The step ratio against the steady carry is measured, not asserted: NOT met (2.37, was 2.8; docs/goals.md):
+      // the re-targeted flange reaches the goal frame's decelerating components faster than a steady carry does.
+      // In the system the controller's rate limits bound every change (the fault probe's ratio 1.0).
       std::printf("jump: step ratio against the steady carry %.2f\n", max_dv / steady_max_dv);
       EXPECT_TRUE(in.x.allFinite());
     }

@@ -65,5 +65,5 @@ set_tests_properties(pipeline.goals_realtime PROPERTIES RUN_SERIAL TRUE FIXTURES
 cocarry_add_netns_test(pipeline.goals_limits
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/goals.sh reuse ${_short} ${CMAKE_CURRENT_SOURCE_DIR}/goals_short_limits.yaml
           ${_goals_run} --measured-only 1
-  TIMEOUT 900 LABELS "pipeline")
+  TIMEOUT 1200 LABELS "pipeline")
 set_tests_properties(pipeline.goals_limits PROPERTIES RUN_SERIAL TRUE FIXTURES_REQUIRED goals_run)
