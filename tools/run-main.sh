@@ -11,14 +11,23 @@
 # config/goals_default.yaml) at the goal set's one payload, demonstrations to its goals and a reproduction per test
 # goal with cocarry-perception in the loop, into runs/<time>/goals/ (report.md's goals section, figures/goals_*.png).
 # About 6 min more on the 2-core machine with the default goal set (5 demonstrations + 4 test goals of 50 s carries).
+# --no-build: use the existing build/bin (a test that already built); --runs-dir DIR: results under DIR/<time>/
+# instead of runs/<time>/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 viewer=0
 goals=""
+build=1
+runs=runs
 args=()
+want_runs=0
 for a in "$@"; do
+  if [[ $want_runs -eq 1 ]]; then runs=$a; want_runs=0; continue; fi
   case $a in
     --viewer) viewer=1 ;;
+    --no-build) build=0 ;;
+    --runs-dir) want_runs=1 ;;
+    --runs-dir=*) runs=${a#--runs-dir=} ;;
     --goals) goals=default ;;
     --goals=*) goals=${a#--goals=} ;;
     *) args+=("$a") ;;
@@ -31,26 +40,29 @@ if [[ $viewer -eq 1 ]]; then
   for a in ${args[@]+"${args[@]}"}; do [[ $a == --jobs* ]] && jobs_given=1; done
   [[ $jobs_given -eq 0 ]] && args+=(--jobs 1)
 fi
-tools/build.sh
+[[ $want_runs -eq 0 ]] || { echo "run-main.sh: --runs-dir needs a directory" >&2; exit 2; }
+[[ $build -eq 0 ]] || tools/build.sh
 stamp=$(date +%Y%m%d-%H%M%S)
+# The binaries: this tree's build, or COCARRY_BIN (the tests' build dir).
+bin=${COCARRY_BIN:-build/bin}
 experiments() {
   local status=0
-  build/bin/cocarry-experiment force-capability --out "runs/$stamp/force-capability" || status=$?
+  "$bin"/cocarry-experiment force-capability --out "$runs/$stamp/force-capability" || status=$?
   # The default partner suite (config/partner_suite.yaml: its behaviours at the run's first payload) unless the
   # arguments name one.
   local partner=(--partner default) a
   for a in "$@"; do [[ $a == --partner* ]] && partner=(); done
-  build/bin/cocarry-run --out "runs/$stamp/carry" "${partner[@]}" "$@" || { s=$?; [ $status -eq 0 ] && status=$s; }
+  "$bin"/cocarry-run --out "$runs/$stamp/carry" "${partner[@]}" "$@" || { s=$?; [ $status -eq 0 ] && status=$s; }
   if [[ -n $goals ]]; then
     # The goal set names its payload (payload_kg); cocarry-run trains that one only.
     local gp
     gp=$(/usr/bin/python3 -c 'import sys, yaml; f = sys.argv[1]; f = "config/goals_default.yaml" if f == "default" else f; print(yaml.safe_load(open(f)).get("payload_kg", 3))' "$goals")
-    build/bin/cocarry-run --out "runs/$stamp/goals" --goals "$goals" --payloads "$gp" --jobs 1 ||
+    "$bin"/cocarry-run --out "$runs/$stamp/goals" --goals "$goals" --payloads "$gp" --jobs 1 ||
       { s=$?; [ $status -eq 0 ] && status=$s; }
   fi
   return $status
 }
-mkdir -p runs
+mkdir -p "$runs"
 t0=$(date +%s.%N)
 status=0
 if [[ $viewer -eq 1 ]]; then
@@ -58,17 +70,25 @@ if [[ $viewer -eq 1 ]]; then
   echo "viewer: http://127.0.0.1:$port/ (live for the whole run)"
   # One namespace for both experiments: cocarry-netns execs in place, so the background pid is the namespace's.
   export -f experiments
-  export stamp goals
-  build/bin/cocarry-netns -- bash -c 'experiments "$@"' run-main ${args[@]+"${args[@]}"} &
+  export stamp goals runs bin
+  # --fresh: a namespace of its own even inside one already (a test's), which the viewer then joins.
+  "$bin"/cocarry-netns --fresh -- bash -c 'experiments "$@"' run-main ${args[@]+"${args[@]}"} &
   inner=$!
-  build/bin/cocarry-viewer --port "$port" --netns "/proc/$inner/ns/net" --netns-wait-s 30 &
+  "$bin"/cocarry-viewer --port "$port" --netns "/proc/$inner/ns/net" --netns-wait-s 30 &
   vpid=$!
   wait $inner || status=$?
-  kill -INT $vpid 2>/dev/null || true
-  wait $vpid 2>/dev/null || true
+  if kill -0 $vpid 2>/dev/null; then
+    kill -INT $vpid 2>/dev/null || true
+    wait $vpid 2>/dev/null || true
+  else
+    # The page was not updated through the whole run: the job's results stand, but --viewer did not do its part.
+    wait $vpid 2>/dev/null || true
+    echo "run-main.sh: cocarry-viewer stopped before the job ended (its message is above)" >&2
+    [[ $status -ne 0 ]] || status=1
+  fi
 else
   experiments ${args[@]+"${args[@]}"} || status=$?
 fi
-echo "results: runs/$stamp (force-capability/report.md, carry/report.md; logs/ keeps every run's .lcmlog for cocarry-viewer --log)"
+echo "results: $runs/$stamp (force-capability/report.md, carry/report.md; logs/ keeps every run's .lcmlog for cocarry-viewer --log)"
 awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN { s = b - a; printf "main job wall time (IV-B and IV-C, after the build): %d min %.1f s\n", int(s / 60), s - 60 * int(s / 60) }'
 exit $status

@@ -19,3 +19,9 @@ cocarry_add_netns_test(NAME viewer.foxglove_client REALTIME
   COMMAND ${_V}/foxglove_client.sh ${_BIN} ${COCARRY_VIEWER_NODE_MODULES} TIMEOUT 90 LABELS viewer multiproc)
 cocarry_add_netns_test(NAME viewer.bad_input REALTIME
   COMMAND ${_V}/bad_input.sh ${_BIN} ${COCARRY_VIEWER_NODE_MODULES} TIMEOUT 150 LABELS viewer multiproc)
+# The main job with the viewer, at reduced size, watched by a Foxglove client and the page for the whole job
+# (run_main.sh says what it checks). RUN_SERIAL: a lockstep pipeline takes both cores. ~2 min alone.
+cocarry_add_netns_test(NAME viewer.run_main
+  COMMAND ${_V}/run_main.sh ${CMAKE_SOURCE_DIR} ${_BIN} ${COCARRY_VIEWER_NODE_MODULES} ${_ART}
+  TIMEOUT 900 LABELS viewer multiproc pipeline)
+set_tests_properties(viewer.run_main PROPERTIES RUN_SERIAL TRUE)
