@@ -32,13 +32,13 @@ if(TARGET cocarry-plant AND TARGET cocarry-controller AND TARGET cocarry-observe
   _fault_test(prefix_isolation prefix_isolation.sh 45)  # two robots, two prefixes, no crosstalk
   # Every test that runs a plant (real-time ones need their CPU on time; lockstep ones take all they can get).
   set_tests_properties(faults.junk faults.stall_realtime faults.stall_lockstep faults.prefix_isolation
-                       faults.saturation faults.model_ingest PROPERTIES RESOURCE_LOCK ${_rt_lock})
+                       faults.saturation faults.model_ingest PROPERTIES RESOURCE_LOCK "${_rt_lock}")
   # A NaN or negative link mass in the URDF: every process must refuse to start naming the link (common/model
   # validates the arm links' inertials since this test found that it did not).
   _fault_test(bad_urdf_mass bad_urdf_mass.sh 90)
   if(TARGET cocarry-launch)
     _fault_test(kill_restart kill_restart.sh 60)        # kill -9 of each process, restarted by cocarry-launch
-    set_tests_properties(faults.kill_restart PROPERTIES RESOURCE_LOCK ${_rt_lock})
+    set_tests_properties(faults.kill_restart PROPERTIES RESOURCE_LOCK "${_rt_lock}")
   endif()
 endif()
 if(TARGET cocarry-learner)

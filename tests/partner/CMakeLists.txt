@@ -23,6 +23,11 @@ foreach(clock lockstep realtime)
       COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/behaviour.sh ${CMAKE_BINARY_DIR}/bin ${_short} ${_run} ${beh} ${clock}
               --repro-follow --repro-monitor
       TIMEOUT 300 LABELS "partner")
-    set_tests_properties(partner.${beh}_${clock} PROPERTIES FIXTURES_REQUIRED pipeline_run RUN_SERIAL TRUE)
+    set_tests_properties(partner.${beh}_${clock} PROPERTIES FIXTURES_REQUIRED pipeline_run)
+    if(clock STREQUAL "realtime")
+      set_tests_properties(partner.${beh}_${clock} PROPERTIES RUN_SERIAL TRUE)
+    else()
+      cocarry_lockstep_tests(partner.${beh}_${clock})
+    endif()
   endforeach()
 endforeach()

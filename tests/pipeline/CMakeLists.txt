@@ -2,7 +2,8 @@
 # reproduction, report, with lcm-spy's decoder on the bus throughout; then the reproduction's targets and the
 # learned force are checked. lcm-logger, lcm-logplayer and Java are installed by tools/install-deps.sh: the tests are
 # always defined, and fail (never vanish or skip) when a tool is missing.
-# Every test here is RUN_SERIAL: a lockstep pipeline takes both cores. Time on the 2-core machine, alone (ctest
+# Every lockstep test here keeps about one core busy: two of them share the machine (cocarry_lockstep_tests), never
+# beside a real-time test; the real-time one is RUN_SERIAL. Time on the 2-core machine, alone (ctest
 # --timeout bounds): reduced ~1 min, replay_learner ~40 s, refusals ~1 min, reuse_demos ~50 s, bic ~1 min,
 # logger_fails ~20 s, stage_timeout ~10 s, prepare_auto ~1.5 min.
 include(${CMAKE_SOURCE_DIR}/tests/multiproc/CocarryNetnsTest.cmake)
@@ -11,37 +12,41 @@ set(_run ${CMAKE_CURRENT_BINARY_DIR}/run)
 cocarry_add_netns_test(pipeline.reduced
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_reduced.sh ${_short} ${CMAKE_BINARY_DIR}/cocarry_types.jar
   TIMEOUT 900 LABELS "pipeline")
-set_tests_properties(pipeline.reduced PROPERTIES RUN_SERIAL TRUE FIXTURES_SETUP pipeline_run)
+set_tests_properties(pipeline.reduced PROPERTIES FIXTURES_SETUP pipeline_run)
+cocarry_lockstep_tests(pipeline.reduced)
 # The captured demonstration logs, trained again offline and replayed through LCM's file:// provider to a live
 # learner: the same models as cocarry-run's, always compared.
 cocarry_add_netns_test(pipeline.replay_learner
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/replay_learner.sh ${_run} 100
   TIMEOUT 600 LABELS "pipeline")
-set_tests_properties(pipeline.replay_learner PROPERTIES FIXTURES_REQUIRED pipeline_run RUN_SERIAL TRUE)
+set_tests_properties(pipeline.replay_learner PROPERTIES FIXTURES_REQUIRED pipeline_run)
+cocarry_lockstep_tests(pipeline.replay_learner)
 # Scenarios the robot cannot do: a clear message, exit 1, nothing recorded.
 cocarry_add_netns_test(pipeline.refusals
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/refusals.sh ${CMAKE_SOURCE_DIR}
   TIMEOUT 300 LABELS "pipeline")
-set_tests_properties(pipeline.refusals PROPERTIES RUN_SERIAL TRUE)
+cocarry_lockstep_tests(pipeline.refusals)
 # cocarry-run's options and failure paths (options.sh says what each checks).
 foreach(case reuse bic)
   cocarry_add_netns_test(pipeline.${case}
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/options.sh ${case} ${_short} ${_run}
     TIMEOUT 600 LABELS "pipeline")
-  set_tests_properties(pipeline.${case} PROPERTIES FIXTURES_REQUIRED pipeline_run RUN_SERIAL TRUE)
+  set_tests_properties(pipeline.${case} PROPERTIES FIXTURES_REQUIRED pipeline_run)
+  cocarry_lockstep_tests(pipeline.${case})
 endforeach()
 foreach(case logger_fails stage_timeout prepare)
   cocarry_add_netns_test(pipeline.${case}
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/options.sh ${case} ${_short}
     TIMEOUT 900 LABELS "pipeline")
-  set_tests_properties(pipeline.${case} PROPERTIES RUN_SERIAL TRUE)
+  cocarry_lockstep_tests(pipeline.${case})
 endforeach()
 # cocarry-run --partner on a copy of pipeline.reduced's run: two behaviours at one payload, the report's partner
 # section (partner.sh says what it checks). ~2.5 min alone.
 cocarry_add_netns_test(pipeline.partner
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/partner.sh ${_short} ${_run} ${CMAKE_CURRENT_SOURCE_DIR}/partner_suite_short.yaml
   TIMEOUT 900 LABELS "pipeline")
-set_tests_properties(pipeline.partner PROPERTIES FIXTURES_REQUIRED pipeline_run RUN_SERIAL TRUE)
+set_tests_properties(pipeline.partner PROPERTIES FIXTURES_REQUIRED pipeline_run)
+cocarry_lockstep_tests(pipeline.partner)
 # cocarry-run --goals (goals.sh says what each checks): demonstrations to four goals, the TP carry, a reproduction to
 # an undemonstrated goal and one whose marker jumps by 30 cm, cocarry-perception in the loop, the fault probe's step
 # check throughout. Lockstep records the demonstrations (~2 min alone on the 2-core machine); real time reuses them
@@ -52,7 +57,8 @@ set(_goals ${CMAKE_CURRENT_SOURCE_DIR}/goals_short.yaml)
 cocarry_add_netns_test(pipeline.goals_lockstep
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/goals.sh lockstep ${_short} ${_goals} ${_goals_run}
   TIMEOUT 1200 LABELS "pipeline")
-set_tests_properties(pipeline.goals_lockstep PROPERTIES RUN_SERIAL TRUE FIXTURES_SETUP goals_run)
+set_tests_properties(pipeline.goals_lockstep PROPERTIES FIXTURES_SETUP goals_run)
+cocarry_lockstep_tests(pipeline.goals_lockstep)
 cocarry_add_netns_test(pipeline.goals_realtime
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/goals.sh realtime ${_short} ${CMAKE_CURRENT_SOURCE_DIR}/goals_short_jump.yaml
           ${_goals_run}
