@@ -31,16 +31,36 @@ if [[ $viewer -eq 1 ]]; then
   for a in ${args[@]+"${args[@]}"}; do [[ $a == --jobs* ]] && jobs_given=1; done
   [[ $jobs_given -eq 0 ]] && args+=(--jobs 1)
 fi
+# The main job's transport and recorder (BENCHMARKS.md, "Session 7"): IV-C's workers run in private namespaces of
+# their own, which lcm-spy on the host cannot watch anyway, so they use mpudpm (each process wakes only for the
+# channels it subscribes) and cocarry-logger record (lcm-logger's format; it does not drop for a full queue).
+# --lcm-url or --recorder among the arguments overrides either; --viewer keeps udpm (the viewer watches the run).
+has() { local a; for a in ${args[@]+"${args[@]}"}; do [[ $a == "$1"* ]] && return 0; done; return 1; }
+if [[ $viewer -eq 0 ]]; then
+  has --lcm-url || args+=(--lcm-url 'mpudpm://239.255.76.67:7668?ttl=0')
+  has --recorder || args+=(--recorder cocarry-logger)
+fi
 tools/build.sh
 stamp=$(date +%Y%m%d-%H%M%S)
 experiments() {
-  local status=0
-  build/bin/cocarry-experiment force-capability --out "runs/$stamp/force-capability" || status=$?
+  local status=0 fc=""
+  # IV-B beside IV-C (each binary makes its own private namespace), except in the viewer's one namespace, where
+  # the two would share one bus.
+  if [[ ${COCARRY_NETNS:-0} == 1 ]]; then
+    build/bin/cocarry-experiment force-capability --out "runs/$stamp/force-capability" || status=$?
+  else
+    build/bin/cocarry-experiment force-capability --out "runs/$stamp/force-capability" > "runs/$stamp.iv-b.log" 2>&1 &
+    fc=$!
+  fi
   # The default partner suite (config/partner_suite.yaml: its behaviours at the run's first payload) unless the
   # arguments name one.
   local partner=(--partner default) a
   for a in "$@"; do [[ $a == --partner* ]] && partner=(); done
   build/bin/cocarry-run --out "runs/$stamp/carry" "${partner[@]}" "$@" || { s=$?; [ $status -eq 0 ] && status=$s; }
+  if [[ -n $fc ]]; then
+    wait "$fc" || { s=$?; [ $status -eq 0 ] && status=$s; }
+    cat "runs/$stamp.iv-b.log" && rm -f "runs/$stamp.iv-b.log"
+  fi
   if [[ -n $goals ]]; then
     # The goal set names its payload (payload_kg); cocarry-run trains that one only.
     local gp

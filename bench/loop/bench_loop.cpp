@@ -189,6 +189,9 @@ struct Options {
   int pings = 10000;  // raw ping-pong round trips per run
 };
 
+/// --plant-arg: added to every cocarry-plant command line (e.g. --monitor-every 10).
+std::vector<std::string> g_plant_args;
+
 struct Config {
   std::string name;
   bool lockstep;
@@ -203,28 +206,34 @@ std::vector<std::string> cmd(const Config& c, const std::string& exe, std::vecto
   if (c.fifo > 0) v = {"chrt", "-f", std::to_string(c.fifo)};
   v.push_back(session::binDir() + "/" + exe);
   v.insert(v.end(), args.begin(), args.end());
+  if (exe == "cocarry-plant") v.insert(v.end(), g_plant_args.begin(), g_plant_args.end());
   return v;
 }
 
 /// The loop processes of the no-listener runs go under GNU time, which reports the rusage of the child and all its
 /// threads when it ends: voluntary context switches (%w: every blocking wait that was woken, LCM's receive thread
-/// included) and involuntary ones (%c: preemptions).
+/// included), involuntary ones (%c: preemptions) and the CPU time (%U user + %S system, 10 ms resolution).
 const char* const kGnuTime = "/usr/bin/time";
 std::vector<std::string> timed(const std::string& file, std::vector<std::string> argv) {
-  std::vector<std::string> v = {kGnuTime, "-f", "%w %c", "-o", file};
+  std::vector<std::string> v = {kGnuTime, "-f", "%w %c %U %S", "-o", file};
   v.insert(v.end(), argv.begin(), argv.end());
   return v;
 }
-/// {voluntary, involuntary} context switches from a GNU time output file; {-1, -1} if unreadable.
-std::pair<double, double> readCtx(const std::string& file) {
+/// {voluntary, involuntary} context switches and CPU seconds (user + system) from a GNU time output file; -1 if
+/// unreadable.
+struct Rusage {
+  double first = -1, second = -1, cpu_s = -1;
+};
+Rusage readCtx(const std::string& file) {
   std::ifstream f(file);
   std::string line, last;
   while (std::getline(f, line))
     if (!line.empty() && std::isdigit(static_cast<unsigned char>(line[0]))) last = line;
   std::istringstream is(last);
-  double w = -1, c = -1;
-  if (!(is >> w >> c)) return {-1, -1};
-  return {w, c};
+  double w = -1, c = -1, u = 0, k = 0;
+  if (!(is >> w >> c)) return {};
+  if (!(is >> u >> k)) return {w, c, -1};
+  return {w, c, u + k};
 }
 
 std::string loadavg() {
@@ -363,7 +372,7 @@ json runNoListener(const Config& c, const Options& o) {
   j["client"] = c.controller ? "cocarry-controller --mode reconfigure --no-nullspace" : "echo";
   j["loadavg_before"] = loadavg();
   double wall[2] = {0, 0};
-  std::map<std::string, std::pair<double, double>> ctx[2];
+  std::map<std::string, Rusage> ctx[2];
   const bool count = access(kGnuTime, X_OK) == 0;
   const std::string dir = "/tmp/cocarry-bench-loop." + std::to_string(getpid());
   if (count) std::filesystem::create_directories(dir);
@@ -414,6 +423,7 @@ json runNoListener(const Config& c, const Options& o) {
     if (v1.first < 0 || v0.first < 0) continue;
     j["wakeups_per_tick"][name] = (v1.first - v0.first) / ticks;
     j["preemptions_per_tick"][name] = (v1.second - v0.second) / ticks;
+    if (v1.cpu_s >= 0 && v0.cpu_s >= 0) j["cpu_us_per_tick"][name] = (v1.cpu_s - v0.cpu_s) * 1e6 / ticks;
   }
   if (count) std::filesystem::remove_all(dir);
   j["faults"] = json::array();
@@ -500,6 +510,8 @@ int main(int argc, char** argv) {
                  "also run the listener configurations with every process under SCHED_FIFO "
                  "at this priority (chrt -f; needs root or CAP_SYS_NICE)");
   app.add_flag("--no-realtime", no_realtime, "skip the real-time configurations");
+  app.add_option("--plant-arg", g_plant_args, "add this argument to every cocarry-plant (repeatable)")
+      ->allow_extra_args(false);
   CLI11_PARSE(app, argc, argv);
   if (echo) return runEcho(bo);
   if (pong) return runPong(bo);
@@ -585,6 +597,15 @@ int main(int argc, char** argv) {
           std::cout << " " << name << " " << std::setprecision(2) << v.get<double>() << " ("
                     << r["preemptions_per_tick"][name].get<double>() << ")";
         std::cout << std::fixed << "\n";
+      }
+      if (r.contains("cpu_us_per_tick")) {
+        std::cout << "    per tick, CPU [us]:";
+        double sum = 0;
+        for (const auto& [name, v] : r["cpu_us_per_tick"].items()) {
+          std::cout << " " << name << " " << std::setprecision(0) << v.get<double>();
+          sum += v.get<double>();
+        }
+        std::cout << "; sum " << sum << "\n";
       }
       std::cout << "    load average " << r["loadavg_before"].get<std::string>() << " -> "
                 << r["loadavg_after"].get<std::string>() << "\n";

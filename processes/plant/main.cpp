@@ -42,6 +42,10 @@ int main(int argc, char** argv) {
   app.add_flag("--deg", deg, "--q-init in degrees");
   app.add_option("--noise-seed", noise_seed, "sensor noise seed (default: the scenario's)");
   app.add_option("--realtime-factor", opt.realtime_factor, "real-time mode speed-up (1 = wall clock)");
+  app.add_option("--monitor-every", opt.monitor_every,
+                 "publish FT_SENSOR and GROUND_TRUTH with every N-th STATE (and whenever the script stage, the "
+                 "attachment or the partner behaviour changes); 1: every STATE")
+      ->check(CLI::Range(1, 1000));
   app.add_flag("--dump-scenario", dump, "print the effective scenario and exit");
   CLI11_PARSE(app, argc, argv);
   try {

@@ -91,6 +91,10 @@ void PlantNode::publishState() {
   const int8_t mode = opt_.clock == ClockMode::Lockstep ? robot_state_t::PLANT_LOCKSTEP : robot_state_t::PLANT_REALTIME;
   bus_.publish(bus_.channels().state, bus::toMessage(d, s.flange_world, mode, applied_cmd_seq_));
 
+  const int64_t key = (static_cast<int64_t>(s.truth.stage) + 128) * 1024 +
+                      (static_cast<int64_t>(s.truth.partner_behaviour) + 128) * 2 + (s.truth.attached ? 1 : 0);
+  const bool monitor = seq_ % opt_.monitor_every == 0 || key != monitor_key_;
+  monitor_key_ = key;
   ft_sensor_t ft{};
   ft.utime = utime;
   ft.seq = seq_;
@@ -100,7 +104,7 @@ void PlantNode::publishState() {
     ft.torque[i] = s.ft_wrist[3 + i];
   }
   ft.force_noise_std = plant_.config().ft_force_noise;
-  bus_.publish(bus_.channels().ft_sensor, ft);
+  if (monitor) bus_.publish(bus_.channels().ft_sensor, ft);
   if (s.truth.demonstrator_active) {
     ft_sensor_t h{};
     h.utime = utime;
@@ -137,7 +141,7 @@ void PlantNode::publishState() {
                                         ? 0
                                         : static_cast<int64_t>(std::llround(s.truth.partner_behaviour_start * 1e6));
   g.partner_grasping = s.truth.partner_grasping;
-  bus_.publish(bus_.channels().ground_truth, g);
+  if (monitor) bus_.publish(bus_.channels().ground_truth, g);
 }
 
 bool PlantNode::commandFresh(int64_t now_us) const {

@@ -35,6 +35,11 @@ struct PlantNodeOptions {
   double payload_at_s = -1;         // >= 0: attach `payload_kg` (compact, no user) at this sim time instead
   double exit_after_script_s = -1;  // exit this long after the script is done (< 0: never)
   double realtime_factor = 1.0;     // real-time mode pacing (1 = wall clock)
+  // FT_SENSOR and GROUND_TRUTH (the monitoring channels: no loop process reads them) go out with every
+  // `monitor_every`-th STATE, and with any STATE at which the script stage, the attachment or the partner behaviour
+  // changed (so an event is never late in them); 1: with every STATE. Each message on the bus costs every receiving
+  // process a wake-up, so a recorded lockstep run is cheaper with fewer (BENCHMARKS.md, "Session 7").
+  int monitor_every = 1;
 };
 
 /// The plant as a clocked state machine (bus::Node): commands and SIM_CONTROL arrive through its Inboxes, time only
@@ -73,6 +78,7 @@ class PlantNode final : public bus::Node {
   bus::Inbox<sim_control_t> controls_;
   int64_t seq_ = -1;  // last published state
   int64_t applied_cmd_seq_ = -1;
+  int64_t monitor_key_ = -1;  // script stage, attachment and partner behaviour at the last monitoring publication
   bool holding_ = false;        // the watchdog holds the robot (see stepOnce)
   int64_t hold_since_seq_ = 0;  // first state published while holding
   robot_command_t cmd_{};       // last valid command

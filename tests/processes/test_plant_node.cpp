@@ -3,6 +3,7 @@
 // state not yet published, older than the watchdog period, or from before a hold), the lockstep clock and its
 // timeout, real-time pacing (realtime_factor, no catching up after a stall), and SIM_CONTROL.
 #include <gtest/gtest.h>
+#include <cocarry/ft_sensor_t.hpp>
 #include <cocarry/ground_truth_t.hpp>
 #include <cocarry/robot_command_t.hpp>
 #include <cocarry/robot_state_t.hpp>
@@ -252,6 +253,37 @@ TEST_F(PlantFixture, SimControlPartnerBehaviourStartsAtReceiptAndGroundTruthRepo
   io.advance(*node, kMs);
   EXPECT_TRUE(io.monitor.active(fault_t::REASON_BAD_INPUT));
   EXPECT_EQ(truth->last().partner_behaviour, sim_control_t::PARTNER_IMPULSE);
+}
+
+TEST_F(PlantFixture, MonitorEveryPublishesGroundTruthAndFtSensorWithEveryNthStateAndAtEveryChange) {
+  opt.monitor_every = 10;
+  test::Capture<ft_sensor_t> ft(io.bus, io.bus.channels().ft_sensor);
+  make(ClockMode::Lockstep);
+  for (int k = 0; k < 100; ++k) answerLatest();
+  // States 0..100 (101 of them): the monitoring channels with seq 0, 10, ..., 100 only, each with its state's seq
+  // and plant time.
+  ASSERT_EQ(states->last().seq, 100);
+  ASSERT_EQ(truth->size(), 11u);
+  ASSERT_EQ(ft.size(), 11u);
+  for (size_t i = 0; i < truth->size(); ++i) {
+    EXPECT_EQ(truth->all[i].state_seq, static_cast<int64_t>(10 * i));
+    EXPECT_EQ(ft.all[i].seq, static_cast<int64_t>(10 * i));
+    EXPECT_EQ(ft.all[i].utime, truth->all[i].utime);
+  }
+  // A change of the attachment goes out with the very next state, off the 10-state grid.
+  sim_control_t m{};
+  m.utime = 1;
+  m.seq = 1;
+  m.action = sim_control_t::ACTION_ATTACH_PAYLOAD;
+  m.payload_kg = 2.0;
+  io.publish(io.bus.channels().sim_control, m);
+  io.pump(*node);
+  answerLatest();  // state 101
+  ASSERT_EQ(states->last().seq, 101);
+  EXPECT_EQ(truth->last().state_seq, 101);
+  EXPECT_TRUE(truth->last().object_attached);
+  answerLatest();  // state 102: nothing changed, off the grid
+  EXPECT_EQ(truth->last().state_seq, 101);
 }
 
 }  // namespace

@@ -74,6 +74,16 @@ int main(int argc, char** argv) {
                  "the base turns during a carry: default pi, all round) [rad]")
       ->check(CLI::Range(1e-3, M_PI + 1e-9))
       ->capture_default_str();
+  app.add_option("--recorder", o.recorder,
+                 "recorder of every run: lcm-logger (the stock tool) or cocarry-logger (cocarry-logger record: same "
+                 "format, cheaper, never drops for a full queue)")
+      ->check(CLI::IsMember({"lcm-logger", "cocarry-logger"}))
+      ->capture_default_str();
+  app.add_option("--monitor-every", o.monitor_every,
+                 "demonstrations and normal reproductions: the plant publishes FT_SENSOR and GROUND_TRUTH with every "
+                 "N-th state (and at every stage change; the partner suite and goals always with every state)")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
   app.add_option("--jobs", o.jobs,
                  "payloads run at once, each in its own private network namespace (0: one per core; 1: one after "
                  "another, in this namespace)")

@@ -82,7 +82,9 @@ void checkReach(const sim::Scenario& sc) {
 /// change: descheduled for ~1 ms under a lockstep run's ~30 000 messages/s, it drops. So it runs at a higher
 /// priority (nice -10; as root, else GNU nice warns and runs it unchanged) and with a 4 MB socket buffer. The learner
 /// counts what is missing anyway. (Debian's lcm-logger 1.3.1 lists -l but refuses it: --lcm-url= works.)
-std::vector<std::string> loggerArgv(const std::string& url, const std::string& file) {
+std::vector<std::string> loggerArgv(const PipelineOptions& opt, const std::string& url, const std::string& file) {
+  if (opt.recorder == "cocarry-logger")
+    return {"nice", "-n", "-10", session::binDir() + "/cocarry-logger", "record", "--url", url, "--out", file, "--force"};
   return {"nice", "-n", "-10", "lcm-logger", "--quiet", "--lcm-url=" + url, "-f", file};
 }
 
@@ -91,8 +93,8 @@ std::vector<std::string> loggerArgv(const std::string& url, const std::string& f
 const launch::StopPolicy kLoggerStop{30.0, 5.0};
 void checkLogger(const std::vector<launch::ExitEvent>& ended, const std::string& log) {
   for (const auto& e : ended)
-    if (e.name == "lcm-logger" && !e.status.success() && !(e.status.signaled && e.status.signal == SIGINT))
-      throw std::runtime_error("lcm-logger did not finish writing " + log + ": " + e.status.describe());
+    if (e.name == "recorder" && !e.status.success() && !(e.status.signaled && e.status.signal == SIGINT))
+      throw std::runtime_error("the recorder did not finish writing " + log + ": " + e.status.describe());
 }
 
 /// Each channel of `log` to <dir>/<stem>_<channel>.csv, through the logger library's guarded decode path.
@@ -146,8 +148,10 @@ std::vector<std::string> controllerArgv(const PipelineOptions& opt, const std::v
 /// The run's cocarry-plant for one trial of `run`: the script from t = 0 with `seed`, `people` mode, ending
 /// `exit_after_s` after the script.
 std::vector<std::string> plantScriptArgv(const PipelineOptions& opt, const PayloadRun& run, const std::string& people,
-                                         int64_t seed, double exit_after_s) {
+                                         int64_t seed, double exit_after_s, int monitor_every) {
   return {"cocarry-plant",
+          "--monitor-every",
+          std::to_string(monitor_every),
           "--scenario",
           run.scenario,
           "--clock",
@@ -166,8 +170,8 @@ std::vector<std::string> plantScriptArgv(const PipelineOptions& opt, const Paylo
 
 /// The same on the run's bus.
 std::vector<std::string> plantArgv(const PipelineOptions& opt, const PayloadRun& run, const std::string& people,
-                                   int64_t seed, double exit_after_s) {
-  std::vector<std::string> argv = plantScriptArgv(opt, run, people, seed, exit_after_s);
+                                   int64_t seed, double exit_after_s, int monitor_every) {
+  std::vector<std::string> argv = plantScriptArgv(opt, run, people, seed, exit_after_s, monitor_every);
   const std::vector<std::string> b = busArgs(opt);
   argv.insert(argv.end(), b.begin(), b.end());
   return argv;
@@ -182,15 +186,16 @@ std::vector<std::string> observerArgv(const PipelineOptions& opt) {
 }
 
 /// One demonstration with the script's variation `seed`, recorded to `log` (`label` names it in the progress).
+/// `monitor_every`: the plant's --monitor-every (1 where a report reads GROUND_TRUTH).
 void recordDemonstration(const StageContext& ctx, const PayloadRun& run, const std::string& log, int64_t seed,
-                         const std::string& label) {
+                         const std::string& label, int monitor_every) {
   const PipelineOptions& opt = ctx.opt;
   const auto t0 = std::chrono::steady_clock::now();
   session::Session s(ctx.bus, ctx.mon, 10.0, kLoggerStop);
-  s.add({"lcm-logger", loggerArgv(ctx.logger_url, log), false});
+  s.add({"recorder", loggerArgv(opt, ctx.logger_url, log), false});
   s.add(onRobot(opt, {"cocarry-controller", controllerArgv(opt, {"--mode", "admittance"})}));
   s.add(onRobot(opt, {"cocarry-observer", observerArgv(opt)}));
-  s.add(onRobot(opt, {"cocarry-plant", plantArgv(opt, run, "demo", seed, opt.demo_settle_s), true, true}));
+  s.add(onRobot(opt, {"cocarry-plant", plantArgv(opt, run, "demo", seed, opt.demo_settle_s, monitor_every), true, true}));
   int stage = -1;
   double sim_t = 0;
   bus::Inbox<ground_truth_t> gt(ctx.bus, ctx.mon, bus::Channels().ground_truth, bus::InboxOptions{1, false},
@@ -391,7 +396,8 @@ void demonstrate(const StageContext& ctx, const RunPlan& plan, const PayloadRun&
                 << fmt(script.carry_dy) << ", " << fmt(script.place_dz) << ") m" << std::endl;
     }
     recordDemonstration(ctx, dr, log, plan.seed0 + i,
-                        "demonstration " + std::to_string(i) + "/" + std::to_string(plan.demos));
+                        "demonstration " + std::to_string(i) + "/" + std::to_string(plan.demos),
+                        sc.experiment.demonstration_goals.empty() ? ctx.opt.monitor_every : 1);
     exportChannels(log, run.csv, "demo_" + std::to_string(i),
                    {bus::Channels().state, bus::Channels().demo_handle_ft, bus::Channels().ground_truth});
   }
@@ -441,14 +447,14 @@ nlohmann::json runReproduction(const StageContext& ctx, const RunPlan& plan, con
                                const std::string& stem, const std::string& label, double after_fault_s = 0,
                                const std::vector<std::string>& extra_controller_args = {},
                                const std::vector<std::string>& perception = {},
-                               const std::function<void(const task_status_t&)>& on_status = {}) {
+                               const std::function<void(const task_status_t&)>& on_status = {}, int monitor_every = 1) {
   const PipelineOptions& opt = ctx.opt;
   std::vector<std::string> mode_args = {"--mode", "reproduce", "--wait-for-models"};
   mode_args.insert(mode_args.end(), extra_controller_args.begin(), extra_controller_args.end());
   const auto t0 = std::chrono::steady_clock::now();
   const std::string log = run.logs + "/" + stem + ".lcmlog.repro";
   session::Session s(ctx.bus, ctx.mon, 10.0, kLoggerStop);
-  s.add({"lcm-logger", loggerArgv(ctx.logger_url, log), false});
+  s.add({"recorder", loggerArgv(opt, ctx.logger_url, log), false});
   s.add(onRobot(opt, {"cocarry-controller", controllerArgv(opt, mode_args)}));
   std::vector<std::string> learner = {"cocarry-learner", "--models", run.models, "--publish", "--republish-s", "0.5"};
   if (!perception.empty()) learner.push_back("--tp-carry");
@@ -460,7 +466,7 @@ nlohmann::json runReproduction(const StageContext& ctx, const RunPlan& plan, con
     s.add(onRobot(opt, {"cocarry-perception", pa}));
   }
   s.add(onRobot(opt, {"cocarry-observer", observerArgv(opt)}));
-  s.add(onRobot(opt, {"cocarry-plant", plantArgv(opt, run, opt.reproduction_user, plan.seed0, 20), true, true}));
+  s.add(onRobot(opt, {"cocarry-plant", plantArgv(opt, run, opt.reproduction_user, plan.seed0, 20, monitor_every), true, true}));
   int stage = -1;
   double sim_t = 0, done_at = -1;
   bool faulted = false;
@@ -522,7 +528,8 @@ nlohmann::json runReproduction(const StageContext& ctx, const RunPlan& plan, con
 }  // namespace
 
 nlohmann::json reproduce(const StageContext& ctx, const RunPlan& plan, const PayloadRun& run) {
-  return runReproduction(ctx, plan, run, "reproduction", "reproduction", 0, ctx.opt.reproduction_controller_args);
+  return runReproduction(ctx, plan, run, "reproduction", "reproduction", 0, ctx.opt.reproduction_controller_args, {},
+                         {}, plan.with_goals ? 1 : ctx.opt.monitor_every);
 }
 
 nlohmann::json reproducePartner(const StageContext& ctx, const RunPlan& plan, const PayloadRun& run) {
@@ -628,7 +635,7 @@ nlohmann::json reproduceGoals(const StageContext& ctx, const RunPlan& plan, cons
       rr.scenario = scenarioWithScript(opt, run.scenario, ref, "scenario_goal_ref_" + js + "_" + run.tag + ".yaml");
       const std::string log = run.logs + "/../goal_ref_" + js + "_" + run.tag + ".lcmlog";
       recordDemonstration(ctx, rr, log, plan.seed0 + 1000 + static_cast<int64_t>(j),
-                          "reference demonstration to test goal " + js);
+                          "reference demonstration to test goal " + js, 1);
       exportChannels(log, run.csv, "goal_ref_" + js, {bus::Channels().state, bus::Channels().ground_truth});
       e["reference_stem"] = "goal_ref_" + js;
     }

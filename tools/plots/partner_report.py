@@ -25,7 +25,16 @@ def load_raw(path):
     if not os.path.exists(path):
         return {}
     with open(path) as f:
-        rows = list(csv.reader(f))
+        head = next(csv.reader([f.readline()]), [])
+        body = f.read()
+    # All numeric (the 1 kHz STATE and GROUND_TRUTH exports): numpy's C parser gives the same floats ~3x faster.
+    n = body.count("\n") + (0 if body.endswith("\n") else 1)
+    flat = np.fromstring(body.replace("true", "1").replace("false", "0").replace("\n", ","), sep=",") \
+        if head and body.strip() and '"' not in body else np.zeros(0)
+    if n >= 1 and flat.size == n * len(head):
+        data = flat.reshape(n, len(head))
+        return {k: data[:, i] for i, k in enumerate(head)}
+    rows = [head] + list(csv.reader(body.splitlines()))
     if len(rows) < 2:
         return {}
     out = {}
