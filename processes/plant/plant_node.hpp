@@ -78,7 +78,7 @@ class PlantNode final : public bus::Node {
   bus::Inbox<sim_control_t> controls_;
   int64_t seq_ = -1;  // last published state
   int64_t applied_cmd_seq_ = -1;
-  int64_t monitor_key_ = -1;  // script stage, attachment and partner behaviour at the last monitoring publication
+  int64_t monitor_key_ = -1;    // script stage, attachment and partner behaviour at the last monitoring publication
   bool holding_ = false;        // the watchdog holds the robot (see stepOnce)
   int64_t hold_since_seq_ = 0;  // first state published while holding
   robot_command_t cmd_{};       // last valid command

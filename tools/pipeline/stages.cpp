@@ -84,7 +84,8 @@ void checkReach(const sim::Scenario& sc) {
 /// counts what is missing anyway. (Debian's lcm-logger 1.3.1 lists -l but refuses it: --lcm-url= works.)
 std::vector<std::string> loggerArgv(const PipelineOptions& opt, const std::string& url, const std::string& file) {
   if (opt.recorder == "cocarry-logger")
-    return {"nice", "-n", "-10", session::binDir() + "/cocarry-logger", "record", "--url", url, "--out", file, "--force"};
+    return {"nice",  "-n", "-10",    session::binDir() + "/cocarry-logger", "record", "--url", url,
+            "--out", file, "--force"};
   return {"nice", "-n", "-10", "lcm-logger", "--quiet", "--lcm-url=" + url, "-f", file};
 }
 
@@ -195,7 +196,8 @@ void recordDemonstration(const StageContext& ctx, const PayloadRun& run, const s
   s.add({"recorder", loggerArgv(opt, ctx.logger_url, log), false});
   s.add(onRobot(opt, {"cocarry-controller", controllerArgv(opt, {"--mode", "admittance"})}));
   s.add(onRobot(opt, {"cocarry-observer", observerArgv(opt)}));
-  s.add(onRobot(opt, {"cocarry-plant", plantArgv(opt, run, "demo", seed, opt.demo_settle_s, monitor_every), true, true}));
+  s.add(
+      onRobot(opt, {"cocarry-plant", plantArgv(opt, run, "demo", seed, opt.demo_settle_s, monitor_every), true, true}));
   int stage = -1;
   double sim_t = 0;
   bus::Inbox<ground_truth_t> gt(ctx.bus, ctx.mon, bus::Channels().ground_truth, bus::InboxOptions{1, false},
@@ -466,7 +468,8 @@ nlohmann::json runReproduction(const StageContext& ctx, const RunPlan& plan, con
     s.add(onRobot(opt, {"cocarry-perception", pa}));
   }
   s.add(onRobot(opt, {"cocarry-observer", observerArgv(opt)}));
-  s.add(onRobot(opt, {"cocarry-plant", plantArgv(opt, run, opt.reproduction_user, plan.seed0, 20, monitor_every), true, true}));
+  s.add(onRobot(
+      opt, {"cocarry-plant", plantArgv(opt, run, opt.reproduction_user, plan.seed0, 20, monitor_every), true, true}));
   int stage = -1;
   double sim_t = 0, done_at = -1;
   bool faulted = false;
