@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# CPU per lockstep tick of each process of a recorded demonstration loop, as cocarry-run runs one: cocarry-plant
+# (--people demo, 1 kg) + cocarry-observer + cocarry-controller --mode admittance + a recorder, in a private
+# namespace, each under GNU time (user + system CPU, voluntary + involuntary context switches, all threads).
+# Configurations alternate within each round (same minute): compare them round by round.
+#   bench/loop/run-demo-cpu.sh BIN_DIR [SIM_S] [ROUNDS]
+# Each configuration is "RECORDER URL MONITOR_EVERY": RECORDER lcm-logger | cocarry-logger | none.
+# Override the list with COCARRY_DEMO_CPU_CONFIGS (';'-separated).
+set -euo pipefail
+BIN=$(cd "${1:?usage: run-demo-cpu.sh BIN_DIR [SIM_S] [ROUNDS]}" && pwd)
+SIM=${2:-5}
+ROUNDS=${3:-2}
+U='udpm://239.255.76.67:7667?ttl=0'
+M='mpudpm://239.255.76.67:7668?ttl=0'
+CONFIGS=${COCARRY_DEMO_CPU_CONFIGS:-"lcm-logger $U 1;lcm-logger $U 10;cocarry-logger $U 10;lcm-logger $M 1;cocarry-logger $M 10"}
+if [[ ${COCARRY_NETNS:-0} != 1 ]]; then
+  exec "$(dirname "$0")/../../tools/netns/cocarry-netns" --fresh -- "$0" "$@"
+fi
+one() {  # RECORDER URL MONITOR_EVERY
+  local rec=$1 url=$2 every=$3 d pids=() t0 t1
+  d=$(mktemp -d /tmp/cocarry-demo-cpu.XXXXXX)
+  export LCM_DEFAULT_URL=$url
+  local T=(/usr/bin/time -f "%U %S %w %c" -o)
+  case $rec in
+    lcm-logger) "${T[@]}" "$d/rec" nice -n -10 lcm-logger --quiet "--lcm-url=$url" -f "$d/log.lcmlog" & pids+=($!) ;;
+    cocarry-logger) "${T[@]}" "$d/rec" nice -n -10 "$BIN/cocarry-logger" record --out "$d/log.lcmlog" --force > /dev/null 2>&1 & pids+=($!) ;;
+  esac
+  "${T[@]}" "$d/ctl" "$BIN/cocarry-controller" --mode admittance --kn 0.7 2> /dev/null & pids+=($!)
+  "${T[@]}" "$d/obs" "$BIN/cocarry-observer" 2> /dev/null & pids+=($!)
+  sleep 0.5
+  t0=$(date +%s.%N)
+  "${T[@]}" "$d/plant" "$BIN/cocarry-plant" --clock lockstep --people demo --payload 1 --script-start-s 0 \
+    --duration-s "$SIM" --monitor-every "$every" 2> /dev/null
+  t1=$(date +%s.%N)
+  # GNU time ignores SIGINT while it waits: the signal goes to its child.
+  for p in "${pids[@]}"; do pkill -INT -P "$p" || true; done
+  wait
+  awk -v rec="$rec" -v url="${url%%:*}" -v every="$every" -v sim="$SIM" -v w="$(echo "$t1 - $t0" | bc -l)" \
+    -v la="$(cut -d' ' -f1-3 /proc/loadavg)" -v d="$d" 'BEGIN {
+      printf "%-14s %-6s every %-3s rtf %5.2f |", rec, url, every, sim / w
+      n = split("plant ctl obs rec", ps, " "); sum = 0; sw = 0
+      for (i = 1; i <= n; i++) {
+        f = d "/" ps[i]; if ((getline line < f) <= 0) continue
+        while ((getline l2 < f) > 0) line = l2
+        split(line, v, " "); us = (v[1] + v[2]) * 1e6 / (sim * 1000); s = (v[3] + v[4]) / (sim * 1000)
+        printf " %s %3.0f us (%4.1f sw)", ps[i], us, s; sum += us; sw += s
+      }
+      printf " | sum %3.0f us/tick, %4.1f switches/tick | load %s\n", sum, sw, la }'
+  rm -rf "$d"
+}
+echo "CPU per tick (user + system), context switches per tick; sim ${SIM} s per run (includes start-up: compare runs)"
+for ((r = 1; r <= ROUNDS; r++)); do
+  IFS=';' read -ra cs <<< "$CONFIGS"
+  for c in "${cs[@]}"; do
+    read -r rec url every <<< "$c"
+    one "$rec" "$url" "$every"
+  done
+done
