@@ -92,10 +92,10 @@ std::vector<std::string> loggerArgv(const PipelineOptions& opt, const std::strin
 /// lcm-logger writes its backlog after SIGINT, which under load takes seconds: it gets 30 s, and a log whose writer
 /// did not end cleanly is an error, not a silently short file.
 const launch::StopPolicy kLoggerStop{30.0, 5.0};
-void checkLogger(const std::vector<launch::ExitEvent>& ended, const std::string& log) {
+void checkLogger(const std::vector<launch::ExitEvent>& ended, const std::string& log, const std::string& recorder) {
   for (const auto& e : ended)
-    if (e.name == "recorder" && !e.status.success() && !(e.status.signaled && e.status.signal == SIGINT))
-      throw std::runtime_error("the recorder did not finish writing " + log + ": " + e.status.describe());
+    if (e.name == recorder && !e.status.success() && !(e.status.signaled && e.status.signal == SIGINT))
+      throw std::runtime_error(recorder + " did not finish writing " + log + ": " + e.status.describe());
 }
 
 /// Each channel of `log` to <dir>/<stem>_<channel>.csv, through the logger library's guarded decode path.
@@ -193,7 +193,7 @@ void recordDemonstration(const StageContext& ctx, const PayloadRun& run, const s
   const PipelineOptions& opt = ctx.opt;
   const auto t0 = std::chrono::steady_clock::now();
   session::Session s(ctx.bus, ctx.mon, 10.0, kLoggerStop);
-  s.add({"recorder", loggerArgv(opt, ctx.logger_url, log), false});
+  s.add({opt.recorder, loggerArgv(opt, ctx.logger_url, log), false});
   s.add(onRobot(opt, {"cocarry-controller", controllerArgv(opt, {"--mode", "admittance"})}));
   s.add(onRobot(opt, {"cocarry-observer", observerArgv(opt)}));
   s.add(
@@ -212,7 +212,7 @@ void recordDemonstration(const StageContext& ctx, const PayloadRun& run, const s
   s.start();
   if (!s.runUntil([] { return false; }, opt.stage_wall_timeout_s, "cocarry-plant"))
     throw std::runtime_error(label + " (" + run.tag + ") did not finish in " + fmt(opt.stage_wall_timeout_s) + " s");
-  checkLogger(s.stop(), log);
+  checkLogger(s.stop(), log, opt.recorder);
   for (const auto& f : s.faults()) std::cout << "    fault: " << f << std::endl;
   std::cout << "  [" << run.tag << "] " << label << " done: " << fmt(sim_t, 4) << " s simulated in "
             << fmt(wallSince(t0), 3) << " s -> " << log << std::endl;
@@ -456,7 +456,7 @@ nlohmann::json runReproduction(const StageContext& ctx, const RunPlan& plan, con
   const auto t0 = std::chrono::steady_clock::now();
   const std::string log = run.logs + "/" + stem + ".lcmlog.repro";
   session::Session s(ctx.bus, ctx.mon, 10.0, kLoggerStop);
-  s.add({"recorder", loggerArgv(opt, ctx.logger_url, log), false});
+  s.add({opt.recorder, loggerArgv(opt, ctx.logger_url, log), false});
   s.add(onRobot(opt, {"cocarry-controller", controllerArgv(opt, mode_args)}));
   std::vector<std::string> learner = {"cocarry-learner", "--models", run.models, "--publish", "--republish-s", "0.5"};
   if (!perception.empty()) learner.push_back("--tp-carry");
@@ -508,7 +508,7 @@ nlohmann::json runReproduction(const StageContext& ctx, const RunPlan& plan, con
                (faulted && std::max(sim_t, plant_t) >= fault_at + after_fault_s);
       },
       opt.stage_wall_timeout_s, "cocarry-plant");
-  checkLogger(s.stop(), log);
+  checkLogger(s.stop(), log, opt.recorder);
   if (!ok) throw std::runtime_error(label + " (" + run.tag + ") did not finish in time");
   for (const auto& f : s.faults()) std::cout << "    fault: " << f << std::endl;
   std::cout << "  [" << run.tag << "] " << label << " " << (done_at >= 0 ? "completed" : "ended before completion")
