@@ -18,6 +18,8 @@ RobotStateData fromMessage(const robot_state_t& m) {
     s.saturated[i] = m.saturated[i];
   }
   s.holding = m.holding;
+  s.pivot_encoder = Eigen::Vector2d(m.pivot_encoder[0], m.pivot_encoder[1]);
+  s.pivot_encoder_valid = m.pivot_encoder_valid;
   return s;
 }
 
@@ -46,6 +48,9 @@ robot_state_t toMessage(const RobotStateData& s, const Eigen::Isometry3d& flange
   m.ee_pose_task[4] = q.x();
   m.ee_pose_task[5] = q.y();
   m.ee_pose_task[6] = q.z();
+  m.pivot_encoder[0] = s.pivot_encoder.x();
+  m.pivot_encoder[1] = s.pivot_encoder.y();
+  m.pivot_encoder_valid = s.pivot_encoder_valid;
   return m;
 }
 

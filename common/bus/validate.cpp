@@ -50,7 +50,8 @@ bool validate<robot_state_t>(const robot_state_t& m, std::string& why) {
   if (m.seq < 0) return (why = "negative seq", false);
   if (!finite(m.q, "q", why) || !finite(m.qd, "qd", why) || !finite(m.platform_pose, "platform_pose", why) ||
       !finite(m.platform_twist, "platform_twist", why) || !finite(m.tau_measured, "tau_measured", why) ||
-      !finite(m.tau_limit, "tau_limit", why) || !finite(m.ee_pose_task, "ee_pose_task", why))
+      !finite(m.tau_limit, "tau_limit", why) || !finite(m.ee_pose_task, "ee_pose_task", why) ||
+      !finite(m.pivot_encoder, "pivot_encoder", why))
     return false;
   for (double l : m.tau_limit)
     if (!(l > 0)) return (why = "tau_limit must be positive", false);

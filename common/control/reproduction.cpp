@@ -47,11 +47,16 @@ PartnerMonitor::PartnerMonitor(const ReproductionParams& p, double dt)
         learning::HysteresisParams h = p.hysteresis;
         h.clear_ratio = p.capacity_clear_ratio / p.capacity_ratio;
         return h;
-      }()) {}
+      }()),
+      falling_(p.hysteresis),
+      swinging_(p.hysteresis) {}
 
 int PartnerMonitor::update(const MonitorInput& in) {
   const bool cap = capacity_.update(in.torque_ratio / p_.capacity_ratio);
   const bool anomalous = score_.update(in.ratio);
+  // The encoder's rules, through the same hysteresis as the score (raised after on_ticks, cleared after off_ticks).
+  const bool falling = falling_.update(in.far_end_falling ? 1.0 : 0.0);
+  const bool swinging = swinging_.update(in.far_end_swinging ? 1.0 : 0.0);
   // The horizontal force's rise while the score went over (from the tick before it did): how sudden it was.
   if (in.ratio >= 1.0) {
     if (over_ticks_ == 0) rise_from_f_ = last_f_;
@@ -70,8 +75,14 @@ int PartnerMonitor::update(const MonitorInput& in) {
     event_ = kEventNone;
   }
   if (event_ != kEventCapacity) {
-    if (anomalous) {
-      if (event_ == kEventNone || event_ == kEventStopped) {
+    if (falling) {
+      event_ = kEventReleased;  // the far end falls: let go, whatever the force says (it depends on the payload)
+      by_encoder_ = false;
+    } else if (event_ == kEventReleased && (anomalous || !in.far_end_level)) {
+      // Released until the partner has the far end back up and the score has cleared.
+    } else if (anomalous) {
+      if (event_ == kEventNone || event_ == kEventStopped || (event_ == kEventPushing && by_encoder_)) {
+        by_encoder_ = false;
         // Classified when raised: the part of the residual that dominates says what the partner did. A release
         // moves the vertical load either way at first: with a pivot grasp the box swings down and unloads the
         // grasp before it loads it, so the support residual's size, not its sign, marks it.
@@ -84,6 +95,11 @@ int PartnerMonitor::update(const MonitorInput& in) {
                                                                                                  : kEventPushing;
       } else if (event_ == kEventImpulse && event_t_ + dt_ > p_.impulse_max_s) {
         event_ = kEventPushing;  // an impulse that lasts is a push
+      }
+    } else if (swinging) {
+      if (event_ == kEventNone || event_ == kEventStopped) {
+        event_ = kEventPushing;  // the object turns fast about the grasp: the far end is pushed (or pulled) aside
+        by_encoder_ = true;
       }
     } else if (event_ == kEventStopped) {
       // The stop ends when the partner walks on: the stop rule has failed for the clearing time (and the score,
@@ -139,6 +155,16 @@ void ReproductionParams::validate() const {
   pos(descent_speed, "descent_speed");
   pos(resume_s, "resume_s");
   if (!(safe_height >= 0) || !std::isfinite(safe_height)) throw InputError("reproduction safe_height must be >= 0");
+  if (!(object_length >= 0) || !std::isfinite(object_length))
+    throw InputError("reproduction object_length must be >= 0 [m] (0: no pivot encoder rules)");
+  pos(encoder_tau, "encoder_tau");
+  pos(encoder_window_s, "encoder_window_s");
+  if (!(stop_far_ratio > 0 && stop_far_ratio < 1)) throw InputError("reproduction stop_far_ratio must be in (0, 1)");
+  pos(stop_expect_speed, "stop_expect_speed");
+  pos(stop_decel, "stop_decel");
+  pos(push_swing_speed, "push_swing_speed");
+  pos(release_fall_speed, "release_fall_speed");
+  pos(release_level_m, "release_level_m");
   hysteresis.validate();
   scorer.validate();
   if (!(tp_rebuild_m >= 0) || !std::isfinite(tp_rebuild_m)) throw InputError("reproduction tp_rebuild_m must be >= 0");
@@ -188,6 +214,10 @@ ReproductionPolicy::ReproductionPolicy(const StageModels& models, const Reproduc
   if (p_.monitor && models_.complete()) {
     scorer_.emplace(*models_.lift, *models_.carry, *models_.lower, p_.scorer);
     monitor_.emplace(p_, kControlDt);
+    // Two windows: the far end's velocity now and one window before (its deceleration).
+    const size_t n = 2 * static_cast<size_t>(std::max(1.0, std::round(p_.encoder_window_s / kControlDt))) + 1;
+    far_ring_.assign(n, Eigen::Vector3d::Zero());
+    grasp_ring_.assign(n, Eigen::Vector3d::Zero());
   }
 }
 
@@ -260,6 +290,7 @@ void ReproductionPolicy::start(const PolicyInput& in) {
 
 PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
   PolicyOutput out;
+  gmr_v_.setZero();
   // A stage's time-out does not run while the partner holds the task up (stopped, released, pushing): the task
   // resumes where it was.
   if (event() != kEventNone) stage_start_t_ += kControlDt;
@@ -332,6 +363,7 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
         Eigen::Vector2d v;
         const learning::QueryInfo qi = tp_gmr_->queryMean(in.x.head<2>(), v);
         out.xdot_ff.head<2>() = v;
+        gmr_v_ = v;
         out.compliant = {p_.carry_compliant, p_.carry_compliant, false};
         out.fallback = qi.fallback;
         out.stage_max = tpCarryTimeout();
@@ -342,6 +374,7 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
       in2_ = in.x.head<2>() - xy_shift_;
       const learning::QueryInfo qi = carry_gmr_->queryMean(in2_, out2_);
       out.xdot_ff.head<2>() = out2_;
+      gmr_v_ = out2_;
       out.compliant = {p_.carry_compliant, p_.carry_compliant, false};
       out.fallback = qi.fallback;
       out.stage_max = p_.timeout_factor * m.duration_s;
@@ -371,6 +404,55 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
   return out;
 }
 
+void ReproductionPolicy::farEnd(const PolicyInput& in, bool mid_carry, MonitorInput& mi) {
+  // The axis low-passed (encoder noise), the far end p_far = x + L a, and the velocities of the far end and of it
+  // relative to the grasp as differences over the window (allocation-free ring).
+  const double alpha = 1.0 - std::exp(-kControlDt / p_.encoder_tau);
+  if (!axis_init_) axis_f_ = in.object_axis;
+  axis_init_ = true;
+  axis_f_ += alpha * (in.object_axis - axis_f_);
+  const Eigen::Vector3d a = axis_f_.norm() > 1e-9 ? Eigen::Vector3d(axis_f_.normalized()) : in.object_axis;
+  const Eigen::Vector3d rel = p_.object_length * a;
+  const size_t n = far_ring_.size(), half = (n - 1) / 2;
+  const size_t oldest = ring_count_ >= n ? ring_head_ : 0, middle = (ring_head_ + half) % n;
+  const Eigen::Vector3d far_old = far_ring_[middle], rel_old = grasp_ring_[middle], far_older = far_ring_[oldest];
+  const double w = ring_count_ >= n ? half * kControlDt : 0.0;
+  far_ring_[ring_head_] = in.x + rel;
+  grasp_ring_[ring_head_] = rel;
+  ring_head_ = (ring_head_ + 1) % n;
+  if (ring_count_ < n) ++ring_count_;
+  if (stage_ != kReproCarry) level_set_ = false;
+  if (stage_ == kReproCarry && !level_set_ && w > 0) {
+    level_ref_ = rel.z();
+    level_set_ = true;
+  }
+  mi.far_end_level = !level_set_ || std::abs(rel.z() - level_ref_) <= p_.release_level_m;
+  if (!(w > 0)) return;
+  const Eigen::Vector3d v_far = (in.x + rel - far_old) / w, v_rel = (rel - rel_old) / w;
+  const Eigen::Vector3d v_far_before = (far_old - far_older) / w;
+  mi.far_end_falling = v_rel.z() <= -p_.release_fall_speed;
+  // Stopped: the learned motion expects progress, the grasp moves across the object and the far end stands (the
+  // object turns about the far end; a far end pushed aside moves fast, the other way or not). Along the object the rigid object pushes the far end on with the
+  // grasp, against the partner's hand: that part is in the force (the pace law, the score).
+  const Eigen::Vector2d a_h = a.head<2>();
+  bool stopped = false;
+  if (mid_carry && gmr_v_.norm() >= p_.stop_expect_speed && a_h.norm() > 0.5) {
+    const Eigen::Vector2d across_dir = Eigen::Vector2d(-a_h.y(), a_h.x()) / a_h.norm();
+    const double across = (v_far - v_rel).head<2>().dot(across_dir);  // the grasp's speed across the object
+    const double far_across = std::abs(v_far.head<2>().dot(across_dir));
+    const double decel = (std::abs(v_far_before.head<2>().dot(across_dir)) - far_across) / w;
+    if (decel >= p_.stop_decel) stop_armed_ = true;
+    if (far_across >= 0.5 * p_.stop_expect_speed && far_across >= p_.stop_far_ratio * std::abs(across))
+      stop_armed_ = false;  // the far end moves across the object: walking (on)
+    if (std::abs(across) >= p_.stop_expect_speed)
+      stopped = stop_armed_ && far_across < p_.stop_far_ratio * std::abs(across);
+  } else if (stage_ != kReproCarry) {
+    stop_armed_ = false;
+  }
+  mi.stopped = stopped;
+  mi.far_end_swinging = !stopped && v_rel.head<2>().norm() >= p_.push_swing_speed;
+}
+
 void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
   learning::TaskSample ts;
   ts.stage = stage_;
@@ -398,7 +480,10 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
   mi.horizontal_residual = scorer_->horizontalResidual();
   mi.horizontal_force = ts.horizontal.norm();
   mi.torque_ratio = in.torque_ratio;
-  if (stage_ == kReproCarry && out.phase > 0.02 && out.phase < 0.95) {
+  const bool encoder = in.object_axis_valid && p_.object_length > 0;
+  if (encoder) farEnd(in, stage_ == kReproCarry && out.phase > 0.02 && out.phase < 0.95, mi);
+  if (!scored_stage) mi.far_end_falling = mi.far_end_swinging = false;
+  if (!encoder && stage_ == kReproCarry && out.phase > 0.02 && out.phase < 0.95 && models_.carry) {
     const auto& m = *models_.carry;
     const Eigen::Vector2d d = m.target.head<2>() - m.start.head<2>();
     const Eigen::Vector2d dir = d.norm() > 0 ? Eigen::Vector2d(d.normalized()) : Eigen::Vector2d::Zero();

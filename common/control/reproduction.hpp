@@ -13,6 +13,7 @@
 //    demonstrations' segments end where their motion settles), or when
 //    the stage has run as long as the longest demonstration of it (times `timeout_factor`).
 #include <optional>
+#include <vector>
 
 #include "cocarry/control/whole_body_controller.hpp"
 #include "cocarry/learning/anomaly.hpp"
@@ -100,6 +101,33 @@ struct ReproductionParams {
   /// at full speed at once shook the object enough (its inertia at the flange, about 9 N) to raise the event
   /// again, a stop-go cycle [s].
   double resume_s = 1.5;
+  // Pivot encoder rules (docs/partner.md, "Pivot encoder"): with the encoder fitted and the object's length given,
+  // the far end's motion is known, p_far = x + L a (a: the object's axis from the encoder). Through the pivot
+  // grasp a stopped or pushing partner turns the object about the grasp and the force hardly changes; the far end's
+  // motion shows it at once.
+  /// Grasp -> far end (where the partner holds) [m]; 0: the encoder rules are off.
+  double object_length = 0.0;
+  double encoder_tau = 0.02;     ///< low-pass time constant of the encoder's axis [s]
+  double encoder_window_s = 0.05;  ///< far-end velocity: difference over this window [s]
+  /// Stopped: mid-carry the far end's speed across the object below this fraction of the grasp's ...
+  double stop_far_ratio = 0.25;
+  /// ... while the grasp moves across it and GMR expects at least this speed [m/s] (GMR expects none at the
+  /// demonstrations' resting ends).
+  double stop_expect_speed = 0.02;
+  /// ... and only after the far end stopped abruptly: its speed across the object fell by this much per second
+  /// (a stop: ~1 m/s^2; a partner arriving at their goal slows over seconds, ~0.02 m/s^2) [m/s^2]. The stop then
+  /// lasts until the far end moves across the object at stop_expect_speed / 2 again (the partner walks on).
+  double stop_decel = 0.3;
+  /// Pushing: the far end's horizontal speed relative to the grasp at or above this (the object turned about the
+  /// grasp) [m/s]: a stopped partner turns it at the robot's speed across the object (<= 0.05 m/s here), a 30 N push
+  /// at ~0.3 m/s.
+  double push_swing_speed = 0.1;
+  /// Released: the far end falling relative to the grasp at this speed or faster [m/s] (a partner lowering their
+  /// end walks at <= 0.05 m/s; a released end falls at ~1.5 g) ...
+  double release_fall_speed = 0.25;
+  /// ... and the release lasts until the far end is back within this of its height relative to the grasp at the
+  /// carry's start (the partner has re-grasped and lifted it) and the score has cleared [m].
+  double release_level_m = 0.03;
   /// TP carry: the product is rebuilt when the goal has moved more than this since the last build [m].
   double tp_rebuild_m = 1e-3;
   /// TP carry time-out when there is no single-frame carry model to take the duration from [s].
@@ -147,7 +175,10 @@ struct MonitorInput {
   double horizontal_residual = 0;  ///< [sigma]
   double horizontal_force = 0;     ///< |f_xy| [N]
   double torque_ratio = 0;         ///< [-]
-  bool stopped = false;            ///< the stop rule holds (pace or speed against force) this tick
+  bool stopped = false;            ///< the stop rule holds (far end, or pace or speed against force) this tick
+  bool far_end_falling = false;    ///< encoder: the far end falls (a release)
+  bool far_end_swinging = false;   ///< encoder: the object turns fast about the grasp (a push)
+  bool far_end_level = true;       ///< encoder: the far end is at its carry height (true without an encoder)
 };
 
 /// The event state machine: the score's hysteresis raises and clears; the event is classified when raised (and an
@@ -162,8 +193,9 @@ class PartnerMonitor {
  private:
   ReproductionParams p_;
   double dt_;
-  learning::HysteresisDetector score_, capacity_;
+  learning::HysteresisDetector score_, capacity_, falling_, swinging_;
   int event_ = kEventNone;
+  bool by_encoder_ = false;  // the current pushing event was raised by the encoder rule (a score may rename it)
   double event_t_ = 0, stop_t_ = 0;
   int stop_clear_ = 0;
   int over_ticks_ = 0;        // consecutive ticks with the ratio at or over 1
@@ -222,6 +254,16 @@ class ReproductionPolicy : public TaskPolicy {
   double z0_ = 0;                                   // flange height when the reproduction started [m]
   Eigen::Vector3d hold_ = Eigen::Vector3d::Zero();  // reaction's held / returned-to position [m]
   void react(const PolicyInput& in, PolicyOutput& out);
+  // Pivot encoder: filtered axis, and (grasp, far end) positions over the last encoder_window_s (ring).
+  void farEnd(const PolicyInput& in, bool mid_carry, MonitorInput& mi);
+  Eigen::Vector3d axis_f_ = Eigen::Vector3d::UnitX();
+  bool axis_init_ = false;
+  std::vector<Eigen::Vector3d> far_ring_, grasp_ring_;
+  size_t ring_head_ = 0, ring_count_ = 0;
+  double level_ref_ = 0;  // far end height over the grasp at the carry's start [m]
+  bool stop_armed_ = false;  // the far end stopped abruptly and has not walked on since
+  bool level_set_ = false;
+  Eigen::Vector2d gmr_v_ = Eigen::Vector2d::Zero();  // this tick's GMR velocity before the pace and reactions [m/s]
   // TP carry: the goal, the carry's start (stage entry), the goal the current product was built for.
   bool has_goal_ = false, heading_known_ = false;
   Eigen::Vector3d goal_ = Eigen::Vector3d::Zero();

@@ -380,7 +380,17 @@ bool WholeBodyController::referenceVelocity(const ControllerInput& in, Eigen::Ve
       for (int i = 0; i < kNumArmJoints; ++i)
         if (in.state.tau_limit[i] > 0)
           torque_ratio = std::max(torque_ratio, std::abs(in.state.tau_measured[i]) / in.state.tau_limit[i]);
-      out_.policy = policy_->update(PolicyInput{policy_t_, out_.x, out_.xdot, f_meas, torque_ratio});
+      PolicyInput pin{policy_t_, out_.x, out_.xdot, f_meas, torque_ratio};
+      if (in.state.pivot_encoder_valid && in.state.pivot_encoder.allFinite()) {
+        // The encoder reads the axis in the tool frame: turned into the task frame by the tool's rotation.
+        const double az = in.state.pivot_encoder.x(), el = in.state.pivot_encoder.y();
+        const Eigen::Matrix3d flange_to_tool =
+            (kin_.model().last_link_to_flange.inverse() * kin_.model().last_link_to_tool).linear();
+        pin.object_axis = ws_.flange_world.linear() * flange_to_tool *
+                          Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+        pin.object_axis_valid = true;
+      }
+      out_.policy = policy_->update(pin);
       policy_t_ += p_.dt;
       Eigen::Vector3d f = Eigen::Vector3d::Zero();
       for (int a = 0; a < 3; ++a)

@@ -102,6 +102,10 @@ struct PolicyInput {
   Eigen::Vector3d xdot = Eigen::Vector3d::Zero();   // flange velocity (J qd) [m/s]
   Eigen::Vector3d force = Eigen::Vector3d::Zero();  // measured external force [N]
   double torque_ratio = 0;                          // largest arm |tau_measured| / tau_limit [-]
+  /// Pivot encoder, when fitted (RobotStateData::pivot_encoder): the held object's long axis (grasp -> far end), a
+  /// unit vector in the task frame [-].
+  Eigen::Vector3d object_axis = Eigen::Vector3d::UnitX();
+  bool object_axis_valid = false;
 };
 
 class TaskPolicy {

@@ -17,6 +17,8 @@ struct RobotStateData {
   Vector7d tau_limit = Vector7d::Zero();            // [N m]
   std::array<bool, kNumArmJoints> saturated{};
   bool holding = false;
+  Eigen::Vector2d pivot_encoder = Eigen::Vector2d::Zero();  // object axis azimuth, elevation in the tool frame [rad]
+  bool pivot_encoder_valid = false;
 
   Vector7d qArm() const { return q.tail<kNumArmJoints>(); }
   Vector7d qdArm() const { return qd.tail<kNumArmJoints>(); }

@@ -120,6 +120,23 @@ int main(int argc, char** argv) {
   app.add_option("--repro-safe-height", repro.safe_height, "descent ends this far above the start height [m]");
   app.add_option("--repro-resume-s", repro.resume_s,
                  "after an event clears, the feed-forward ramps back over this [s]");
+  // Pivot encoder rules (STATE.pivot_encoder, docs/partner.md): on when the encoder is there and the length is given.
+  app.add_option("--repro-object-length", repro.object_length,
+                 "grasp -> far end of the held object, for the pivot encoder's rules [m] (0: off)");
+  app.add_option("--repro-encoder-tau", repro.encoder_tau, "pivot encoder axis low-pass time constant [s]");
+  app.add_option("--repro-encoder-window", repro.encoder_window_s, "far-end velocity difference window [s]");
+  app.add_option("--repro-stop-far-ratio", repro.stop_far_ratio,
+                 "stopped: far end's speed along the path below this fraction of GMR's [-]");
+  app.add_option("--repro-stop-expect-speed", repro.stop_expect_speed,
+                 "... while the grasp moves across the object and GMR expects at least this [m/s]");
+  app.add_option("--repro-stop-decel", repro.stop_decel,
+                 "... after the far end's speed across the object fell at least this fast [m/s^2]");
+  app.add_option("--repro-push-swing-speed", repro.push_swing_speed,
+                 "pushing: far end's horizontal speed relative to the grasp at or above this [m/s]");
+  app.add_option("--repro-release-fall-speed", repro.release_fall_speed,
+                 "released: far end falling relative to the grasp at this speed or faster [m/s]");
+  app.add_option("--repro-release-level", repro.release_level_m,
+                 "released until the far end is back within this of its carry height [m]");
   app.add_option(
       "--wrench-sync-timeout-s", node_opt.wrench_sync_timeout_s,
       "real-time plant: wait this long for the wrench of the previous state before answering (0: never) [s]");

@@ -28,6 +28,8 @@ void visit(const robot_state_t& m, V& v) {
   v("plant_mode", m.plant_mode);
   v("holding", m.holding);
   v("ee_pose_task", m.ee_pose_task);
+  v("pivot_encoder", m.pivot_encoder);
+  v("pivot_encoder_valid", m.pivot_encoder_valid);
 }
 
 template <class V>

@@ -88,6 +88,8 @@ void PlantNode::publishState() {
   d.tau_limit = s.tau_limit;
   d.saturated = s.saturated;
   d.holding = s.hold_active;
+  d.pivot_encoder = s.pivot_encoder;
+  d.pivot_encoder_valid = s.pivot_encoder_valid;
   const int8_t mode = opt_.clock == ClockMode::Lockstep ? robot_state_t::PLANT_LOCKSTEP : robot_state_t::PLANT_REALTIME;
   bus_.publish(bus_.channels().state, bus::toMessage(d, s.flange_world, mode, applied_cmd_seq_));
 

@@ -87,6 +87,7 @@ void PlantConfig::validate() const {
   requireRange(ft_force_noise, 0.0, 100.0, "plant.ft_force_noise");
   requireRange(ft_torque_noise, 0.0, 10.0, "plant.ft_torque_noise");
   requireRange(handle_force_noise, 0.0, 100.0, "plant.handle_force_noise");
+  requireRange(pivot_encoder_noise, 0.0, 1.0, "plant.pivot_encoder_noise");
   requirePositive(platform_motor_force, 1e9, "plant.platform_motor_force");
   requireRange(gravity, 0.0, 20.0, "plant.gravity");
   requirePositive(contact_stiffness, 1e9, "plant.contact_stiffness");
@@ -99,7 +100,7 @@ void PlantConfig::validate() const {
 // ---- Impl: construction, objects, stepping ---------------------------------------------------------------
 
 Plant::Impl::Impl(const PlantConfig& c)
-    : cfg(c), model((c.validate(), RobotModel::load(c.urdf))), kin(model), noise(c.seed) {
+    : cfg(c), model((c.validate(), RobotModel::load(c.urdf))), kin(model), noise(c.seed), encoder_noise(c.seed ^ 0x9e3779b97f4a7c15ULL) {
   build();
   readState(Vector3d::Zero());
 }

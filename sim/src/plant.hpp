@@ -72,6 +72,9 @@ struct PlantConfig {
   double ft_force_noise = 0.05;       // [N]
   double ft_torque_noise = 0.002;     // [N m]
   double handle_force_noise = 0.05;   // [N] demonstrator handle sensor
+  // Pivot encoder (a two-axis angle sensor on the handle's ball joint: hardware the user fits, docs/partner.md):
+  // std per angle [rad]. A 12-bit encoder's quantisation (2 pi / 4096 / sqrt(12)) is 4.4e-4 rad.
+  double pivot_encoder_noise = 5e-4;  // [rad]
   std::uint64_t seed = 1;             // sensor noise seed
   double platform_motor_force = 1e5;  // [N, N m] max force / torque of the virtual base motors ("strong")
   double gravity = kGravity;          // [m/s^2] along -z
@@ -137,6 +140,10 @@ struct PlantSample {
   std::array<bool, kNumArmJoints> saturated{};    // |tau| >= 0.999 limit
   Vector6d ft_wrist = Vector6d::Zero();           // Axia80 reading at the sensor origin, task frame, noisy
   Vector3d demo_handle_force = Vector3d::Zero();  // demonstrator handle sensor, task frame, noisy
+  // Pivot encoder: azimuth atan2(a_y, a_x) and elevation asin(a_z) [rad] of the held box's long axis a (near end ->
+  // far end) in the tool frame, noisy; valid while a box hangs on the pivot grasp.
+  Eigen::Vector2d pivot_encoder = Eigen::Vector2d::Zero();
+  bool pivot_encoder_valid = false;
   Eigen::Isometry3d flange_world = Eigen::Isometry3d::Identity();  // from the simulated bodies
   Eigen::Isometry3d tool_world = Eigen::Isometry3d::Identity();
   bool hold_active = false;

@@ -76,6 +76,7 @@ struct Plant::Impl {
   RobotModel model;
   WmmKinematics kin;
   Rng noise;
+  Rng encoder_noise;  // its own stream: the other sensors' noise is the same with or without the encoder
 
   // Bullet world (declaration order = construction order; the destructor tears down explicitly).
   std::unique_ptr<btDefaultCollisionConfiguration> collision_config;

@@ -121,6 +121,14 @@ void Plant::Impl::readState(const Eigen::Vector3d& rate) {
   for (int i = 3; i < 6; ++i) o.ft_wrist[i] += cfg.ft_torque_noise * noise.gaussian();
   o.demo_handle_force = demo_force;
   for (int i = 0; i < 3; ++i) o.demo_handle_force[i] += cfg.handle_force_noise * noise.gaussian();
+  o.pivot_encoder_valid = object && object_is_box && grasp && !grasp_fixed;
+  if (o.pivot_encoder_valid) {
+    const Vector3d a = o.tool_world.linear().transpose() * eig(objectWorld().getBasis() * btVector3(1, 0, 0));
+    o.pivot_encoder = Eigen::Vector2d(std::atan2(a.y(), a.x()), std::asin(std::clamp(a.z(), -1.0, 1.0)));
+    for (int i = 0; i < 2; ++i) o.pivot_encoder[i] += cfg.pivot_encoder_noise * encoder_noise.gaussian();
+  } else {
+    o.pivot_encoder.setZero();
+  }
 }
 
 }  // namespace cocarry::sim

@@ -119,6 +119,7 @@ Scenario parseNode(const YAML::Node& root, const std::string& base_dir) {
       {"ft_force_noise", num(p.ft_force_noise)},
       {"ft_torque_noise", num(p.ft_torque_noise)},
       {"handle_force_noise", num(p.handle_force_noise)},
+      {"pivot_encoder_noise", num(p.pivot_encoder_noise)},
       {"noise_seed", [&](const YAML::Node& n, const std::string& k) { p.seed = seed(n, k); }},
       {"platform_motor_force", num(p.platform_motor_force)},
       {"gravity", num(p.gravity)},
@@ -322,6 +323,7 @@ std::string dumpScenario(const Scenario& s) {
   e << YAML::Key << "ft_force_noise" << YAML::Value << p.ft_force_noise;
   e << YAML::Key << "ft_torque_noise" << YAML::Value << p.ft_torque_noise;
   e << YAML::Key << "handle_force_noise" << YAML::Value << p.handle_force_noise;
+  e << YAML::Key << "pivot_encoder_noise" << YAML::Value << p.pivot_encoder_noise;
   e << YAML::Key << "noise_seed" << YAML::Value << p.seed;
   e << YAML::Key << "platform_motor_force" << YAML::Value << p.platform_motor_force;
   e << YAML::Key << "gravity" << YAML::Value << p.gravity;

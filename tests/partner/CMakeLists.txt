@@ -2,7 +2,7 @@
 # docs/partner.md): behaviour.sh runs one on the models of pipeline.reduced's run (fixture pipeline_run), with the
 # controller following the partner and the monitor on, and check_behaviour.py asserts the issue's figures on the
 # logged TASK_STATUS / GROUND_TRUTH / WRENCH_ESTIMATE (its docstring lists what is asserted and what is only
-# printed: detection of stop / impulse / push is not met with the pivot grasp and is reported, not asserted).
+# printed).
 # Time alone on the 2-core machine: ~12 s each in lockstep, ~45 s each in real time (the script's 37 s + 6 s; 60 s for lead1.5).
 include(${CMAKE_SOURCE_DIR}/tests/multiproc/CocarryNetnsTest.cmake)
 set(_short ${CMAKE_SOURCE_DIR}/tests/pipeline/scenario_short.yaml)

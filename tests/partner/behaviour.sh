@@ -32,11 +32,15 @@ esac
 # The plant runs this long after the script's end: the reproduction ends ~2 s after it (lockstep, pace 1.0), a
 # partner leading at pace 1.5 stretches the carry by half of its 25 s, a stop by its duration and the resume.
 case "$BEH" in lead* | stop) after=20 ;; *) after=6 ;; esac
+# The held object's length (the scenario's object.length): the controller's pivot-encoder rules need where the
+# partner holds (docs/partner.md, "Pivot encoder").
+LENGTH=$(awk '/^object:/{o=1; next} /^[^ #]/{o=0} o && $1=="length:"{print $2; exit}' "$S")
+[[ -n "$LENGTH" ]] || fail "no object.length in $S"
 LOG="$WORK/run.lcmlog"
 start logger lcm-logger -q -c 'TASK_STATUS|GROUND_TRUTH|FAULT|WRENCH_ESTIMATE' "$LOG"
 start learner "$BIN/cocarry-learner" --models "$MODELS" --publish --republish-s 0.5
 start observer "$BIN/cocarry-observer"
-start controller "$BIN/cocarry-controller" --mode reproduce --wait-for-models --kn 0.7 "$@"
+start controller "$BIN/cocarry-controller" --mode reproduce --wait-for-models --kn 0.7 --repro-object-length "$LENGTH" "$@"
 note "reproduction ($CLOCK) against partner behaviour $BEH, $PAYLOAD kg, controller args: $*"
 timeout 600 "$BIN/cocarry-plant" --scenario "$S" --clock "$CLOCK" --people follow --payload "$PAYLOAD" \
   --script-start-s 0 --script-seed 1 --exit-after-script-s "$after" >"$WORK/plant.log" 2>&1 || fail "plant failed: $(tail -5 "$WORK/plant.log")"

@@ -9,14 +9,14 @@ Bounds asserted (each from the issue), for every behaviour: no event before the 
 normal run), the object attached throughout. Per behaviour:
 - release: partner_released detected within 0.3 s, grasp-point drop <= 3 cm and grasp speed <= 0.1 m/s;
 - impulse: partner_impulse detected within 0.3 s;
-- stop: horizontal partner force < 20 N during the stop; the task completed;
+- stop: partner_stopped detected within 0.3 s, the robot's flange under 0.01 m/s within 0.5 s, horizontal partner
+  force < 20 N during the stop; the task completed;
+- push: partner_pushing detected within 0.3 s;
 - impulse, push: horizontal force at the robot's flange (WRENCH_ESTIMATE) <= 30 N; the task completed;
 - lead: no event during the lead either, the task completed.
-Detection of stop and push, and the robot's stop within 0.5 s, are printed (FIGURES) but NOT asserted: with
-the pivot grasp the box turns about the robot's grasp, so a partner who stops or pushes sideways reaches the robot
-only along the box (about 4 N of a stop, 2.5 N of a 30 N push, 10 N of a 60 N stumble, all under the calibrated
-4-sigma horizontal threshold): not met, docs/partner.md "Measured". TASK_STATUS comes at 50 Hz: latencies are
-measured to 20 ms.
+Stop and push are detected from the pivot encoder (the far end's motion, docs/partner.md "Pivot encoder"): with the
+pivot grasp the box turns about the robot's grasp and the force hardly changes. TASK_STATUS comes at 50 Hz:
+latencies are measured to 20 ms (the 0.02 s added to the 0.3 s bound below).
 """
 import csv
 import json
@@ -51,7 +51,7 @@ out["max_score_ratio_before"] = max(
      if r["anomaly_threshold"] > 0 and (t0 is None or r["utime"] * 1e-6 < t0)), default=0.0)
 before = [(t, e) for t, e in events if t0 is None or t < t0]
 out["false_alarms"] = len({(round(t, 1), e) for t, e in before})
-ASSERT_DETECTION = {"release", "impulse"}
+ASSERT_DETECTION = {"release", "impulse", "stop", "push"}
 if beh == "none":
     if before:
         fails.append(f"events raised in a normal run: {sorted({NAMES[e] for _, e in before})}")
@@ -128,8 +128,8 @@ if t0 is not None and beh in ("stop", "release", "impulse", "push"):
     if beh == "stop":
         stopped = [r["utime"] * 1e-6 for r, s in zip(window, sp) if s < 0.01]
         out["robot_stop_after_s"] = round(stopped[0] - t0, 3) if stopped else None
-        if not stopped or stopped[0] - t0 > 0.5:
-            print(f"NOT MET (reported only): robot not stopped (< 0.01 m/s) within 0.5 s: {out['robot_stop_after_s']}")
+        if not stopped or stopped[0] - t0 > 0.5 + 0.02:
+            fails.append(f"robot not stopped (< 0.01 m/s) within 0.5 s: {out['robot_stop_after_s']}")
         if out["partner_hforce_peak_after_n"] >= 20:
             fails.append(f"horizontal partner force {out['partner_hforce_peak_after_n']} N during the stop (bound 20)")
     if beh == "release":
