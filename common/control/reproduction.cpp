@@ -43,7 +43,10 @@ double PhaseEstimator::update(double f_along) {
 }
 
 PartnerMonitor::PartnerMonitor(const ReproductionParams& p, double dt)
-    : p_(p), dt_(dt), score_(p.hysteresis), capacity_([&] {
+    : p_(p),
+      dt_(dt),
+      score_(p.hysteresis),
+      capacity_([&] {
         learning::HysteresisParams h = p.hysteresis;
         h.clear_ratio = p.capacity_clear_ratio / p.capacity_ratio;
         return h;
@@ -432,8 +435,9 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, bool mid_carry, MonitorIn
   const Eigen::Vector3d v_far_before = (far_old - far_older) / w;
   mi.far_end_falling = v_rel.z() <= -p_.release_fall_speed;
   // Stopped: the learned motion expects progress, the grasp moves across the object and the far end stands (the
-  // object turns about the far end; a far end pushed aside moves fast, the other way or not). Along the object the rigid object pushes the far end on with the
-  // grasp, against the partner's hand: that part is in the force (the pace law, the score).
+  // object turns about the far end; a far end pushed aside moves fast, the other way or not). Along the object the
+  // rigid object pushes the far end on with the grasp, against the partner's hand: that part is in the force (the pace
+  // law, the score).
   const Eigen::Vector2d a_h = a.head<2>();
   bool stopped = false;
   if (mid_carry && gmr_v_.norm() >= p_.stop_expect_speed && a_h.norm() > 0.5) {

@@ -107,7 +107,7 @@ struct ReproductionParams {
   // motion shows it at once.
   /// Grasp -> far end (where the partner holds) [m]; 0: the encoder rules are off.
   double object_length = 0.0;
-  double encoder_tau = 0.02;     ///< low-pass time constant of the encoder's axis [s]
+  double encoder_tau = 0.02;       ///< low-pass time constant of the encoder's axis [s]
   double encoder_window_s = 0.05;  ///< far-end velocity: difference over this window [s]
   /// Stopped: mid-carry the far end's speed across the object below this fraction of the grasp's ...
   double stop_far_ratio = 0.25;
@@ -260,7 +260,7 @@ class ReproductionPolicy : public TaskPolicy {
   bool axis_init_ = false;
   std::vector<Eigen::Vector3d> far_ring_, grasp_ring_;
   size_t ring_head_ = 0, ring_count_ = 0;
-  double level_ref_ = 0;  // far end height over the grasp at the carry's start [m]
+  double level_ref_ = 0;     // far end height over the grasp at the carry's start [m]
   bool stop_armed_ = false;  // the far end stopped abruptly and has not walked on since
   bool level_set_ = false;
   Eigen::Vector2d gmr_v_ = Eigen::Vector2d::Zero();  // this tick's GMR velocity before the pace and reactions [m/s]

@@ -100,7 +100,11 @@ void PlantConfig::validate() const {
 // ---- Impl: construction, objects, stepping ---------------------------------------------------------------
 
 Plant::Impl::Impl(const PlantConfig& c)
-    : cfg(c), model((c.validate(), RobotModel::load(c.urdf))), kin(model), noise(c.seed), encoder_noise(c.seed ^ 0x9e3779b97f4a7c15ULL) {
+    : cfg(c),
+      model((c.validate(), RobotModel::load(c.urdf))),
+      kin(model),
+      noise(c.seed),
+      encoder_noise(c.seed ^ 0x9e3779b97f4a7c15ULL) {
   build();
   readState(Vector3d::Zero());
 }

@@ -69,9 +69,9 @@ struct PlantConfig {
                                    // from task speed (~1 rad/s) a watchdog hold stops the wheels within 50 + 10 ms
   // Axia80 noise (std per axis). Order of the sensor's published resolution (~0.1 N, ~0.005 N m class);
   // not a datasheet value.
-  double ft_force_noise = 0.05;       // [N]
-  double ft_torque_noise = 0.002;     // [N m]
-  double handle_force_noise = 0.05;   // [N] demonstrator handle sensor
+  double ft_force_noise = 0.05;      // [N]
+  double ft_torque_noise = 0.002;    // [N m]
+  double handle_force_noise = 0.05;  // [N] demonstrator handle sensor
   // Pivot encoder (a two-axis angle sensor on the handle's ball joint: hardware the user fits, docs/partner.md):
   // std per angle [rad]. A 12-bit encoder's quantisation (2 pi / 4096 / sqrt(12)) is 4.4e-4 rad.
   double pivot_encoder_noise = 5e-4;  // [rad]

@@ -1,6 +1,7 @@
 #include "cocarry/tools/pipeline/stages.hpp"
 
 #include <unistd.h>
+#include <algorithm>
 #include <cmath>
 #include <cocarry/fault_t.hpp>
 #include <cocarry/ground_truth_t.hpp>
@@ -540,8 +541,13 @@ nlohmann::json reproducePartner(const StageContext& ctx, const RunPlan& plan, co
     pr.scenario = file;
     // A safe stop is recorded for 3 s more (plant time): what the object does after it (a sink, a swing) is part of
     // the behaviour's figures.
-    nlohmann::json e =
-        runReproduction(ctx, plan, pr, "partner_" + c.name, "partner " + c.name, 3.0, ctx.opt.partner_controller_args);
+    // The held object's length for the controller's pivot-encoder rules (docs/partner.md), unless given.
+    std::vector<std::string> args = ctx.opt.partner_controller_args;
+    if (std::find(args.begin(), args.end(), "--repro-object-length") == args.end()) {
+      args.push_back("--repro-object-length");
+      args.push_back(std::to_string(sc.plant.object.length));
+    }
+    nlohmann::json e = runReproduction(ctx, plan, pr, "partner_" + c.name, "partner " + c.name, 3.0, args);
     nlohmann::json behaviours = nlohmann::json::array();
     for (const sim::PartnerBehaviour& b : c.behaviours)
       behaviours.push_back({{"kind", sim::partnerKindName(b.kind)},
