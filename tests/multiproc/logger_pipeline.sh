@@ -31,7 +31,7 @@ echo "--- 2. export STATE to CSV"
 rows=$(($(wc -l <"$WORK/state.csv") - 1))
 [[ $rows -eq $N ]] || fail "CSV has $rows rows, expected $N"
 head -1 "$WORK/state.csv" | grep -q '^log_utime_us,utime,seq,last_command_seq,q_0,' || fail "bad CSV header"
-head -1 "$WORK/state.csv" | grep -q ',ee_pose_task_6$' || fail "CSV header does not end with ee_pose_task_6"
+head -1 "$WORK/state.csv" | grep -q ',ee_pose_task_6,pivot_encoder_0,pivot_encoder_1,pivot_encoder_valid$' || fail "CSV header does not end with ee_pose_task_6 and the pivot encoder"
 grep -q "$JUNK events rejected" "$WORK/export.txt" || fail "export did not report $JUNK rejected events"
 # seq column (3rd) must be 0..N-1 in order: nothing lost, nothing reordered.
 awk -F, -v n="$N" 'NR>1 { if ($3 != NR-2) { print "seq " $3 " at row " NR-1; bad=1 } } END { exit bad }' \
