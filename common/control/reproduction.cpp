@@ -157,6 +157,7 @@ void ReproductionParams::validate() const {
   pos(force_bound, "force_bound");
   pos(descent_speed, "descent_speed");
   pos(resume_s, "resume_s");
+  pos(stop_ramp_s, "stop_ramp_s");
   if (!(safe_height >= 0) || !std::isfinite(safe_height)) throw InputError("reproduction safe_height must be >= 0");
   if (!(object_length >= 0) || !std::isfinite(object_length))
     throw InputError("reproduction object_length must be >= 0 [m] (0: no pivot encoder rules)");
@@ -496,7 +497,11 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
   }
   const int ev = monitor_->update(mi);
   out.event = ev;
-  if (ev != last_event_) hold_ = in.x;  // where the reaction begins
+  if (ev != last_event_) {
+    hold_ = in.x;  // where the reaction begins
+    // A stop ramps down from the feed-forward's scale when it began (mid resume ramp after an earlier event).
+    stop_from_ = last_event_ == kEventNone ? (resume_ < 1.0 ? minimumJerk(resume_) : 1.0) : 0.0;
+  }
   last_event_ = ev;
   const double safe_z = z0_ + p_.safe_height;
   const auto descend = [&] {
@@ -507,8 +512,8 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
   if (ev == kEventNone && resume_ < 1.0) out.xdot_ff *= minimumJerk(resume_);
   switch (ev) {
     case kEventStopped:
-      // The partner stands still: so does the task (following: the pace estimate is already near 0).
-      out.xdot_ff.head<2>().setZero();
+      // The partner stands still: so does the task, within stop_ramp_s (no velocity step).
+      out.xdot_ff.head<2>() *= stop_from_ * (1.0 - minimumJerk(std::min(1.0, monitor_->eventTime() / p_.stop_ramp_s)));
       break;
     case kEventReleased:
       // The whole load on the robot: hold where the release began (a virtual spring in the admittance, so the

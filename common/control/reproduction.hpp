@@ -101,6 +101,9 @@ struct ReproductionParams {
   /// at full speed at once shook the object enough (its inertia at the flange, about 9 N) to raise the event
   /// again, a stop-go cycle [s].
   double resume_s = 1.5;
+  /// A stop's feed-forward goes to zero over this (minimum jerk): zeroed at once, the box's inertia at the flange
+  /// (1 kg: a 5-sigma support residual) was named a release [s].
+  double stop_ramp_s = 0.2;
   // Pivot encoder rules (docs/partner.md, "Pivot encoder"): with the encoder fitted and the object's length given,
   // the far end's motion is known, p_far = x + L a (a: the object's axis from the encoder). Through the pivot
   // grasp a stopped or pushing partner turns the object about the grasp and the force hardly changes; the far end's
@@ -250,8 +253,10 @@ class ReproductionPolicy : public TaskPolicy {
   std::optional<learning::TaskAnomalyScorer> scorer_;
   std::optional<PartnerMonitor> monitor_;
   int last_event_ = kEventNone;
-  double resume_ = 1.0;                             // 0 .. 1: progress of the resume ramp since the last event cleared
-  double z0_ = 0;                                   // flange height when the reproduction started [m]
+  double resume_ = 1.0;
+  double stop_from_ = 1.0;  // feed-forward scale when the current stop began [-]                             // 0 .. 1:
+                            // progress of the resume ramp since the last event cleared
+  double z0_ = 0;           // flange height when the reproduction started [m]
   Eigen::Vector3d hold_ = Eigen::Vector3d::Zero();  // reaction's held / returned-to position [m]
   void react(const PolicyInput& in, PolicyOutput& out);
   // Pivot encoder: filtered axis, and (grasp, far end) positions over the last encoder_window_s (ring).

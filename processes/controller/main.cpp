@@ -120,6 +120,7 @@ int main(int argc, char** argv) {
   app.add_option("--repro-safe-height", repro.safe_height, "descent ends this far above the start height [m]");
   app.add_option("--repro-resume-s", repro.resume_s,
                  "after an event clears, the feed-forward ramps back over this [s]");
+  app.add_option("--repro-stop-ramp-s", repro.stop_ramp_s, "a stop's feed-forward goes to zero over this [s]");
   // Pivot encoder rules (STATE.pivot_encoder, docs/partner.md): on when the encoder is there and the length is given.
   app.add_option("--repro-object-length", repro.object_length,
                  "grasp -> far end of the held object, for the pivot encoder's rules [m] (0: off)");

@@ -26,3 +26,18 @@ foreach(clock lockstep realtime)
     set_tests_properties(partner.${beh}_${clock} PROPERTIES FIXTURES_REQUIRED pipeline_run RUN_SERIAL TRUE)
   endforeach()
 endforeach()
+# Another payload: the models of 1 kg (a lighter box swings faster and puts less force on the flange, so naming
+# depended on the payload: docs/partner.md). partner.train_1kg trains them (~1 min); three behaviours run on them in
+# lockstep (~10 s each).
+set(_run_1kg ${CMAKE_CURRENT_BINARY_DIR}/run_1kg)
+cocarry_add_netns_test(partner.train_1kg
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/train_payload.sh ${CMAKE_BINARY_DIR}/bin ${_short} ${_run_1kg} 1
+  TIMEOUT 900 LABELS "partner")
+set_tests_properties(partner.train_1kg PROPERTIES RUN_SERIAL TRUE FIXTURES_SETUP partner_run_1kg)
+foreach(beh stop release impulse)
+  cocarry_add_netns_test(partner.${beh}_1kg_lockstep
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/behaviour.sh ${CMAKE_BINARY_DIR}/bin ${_short} ${_run_1kg} ${beh} lockstep
+            --repro-follow --repro-monitor
+    TIMEOUT 300 LABELS "partner")
+  set_tests_properties(partner.${beh}_1kg_lockstep PROPERTIES FIXTURES_REQUIRED partner_run_1kg RUN_SERIAL TRUE)
+endforeach()
