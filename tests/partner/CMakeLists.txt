@@ -2,7 +2,7 @@
 # docs/partner.md): behaviour.sh runs one on the models of pipeline.reduced's run (fixture pipeline_run), with the
 # controller following the partner and the monitor on, and check_behaviour.py asserts the issue's figures on the
 # logged TASK_STATUS / GROUND_TRUTH / WRENCH_ESTIMATE (its docstring lists what is asserted and what is only
-# printed: detection of stop / impulse / push is not met with the pivot grasp and is reported, not asserted).
+# printed).
 # Time alone on the 2-core machine: ~12 s each in lockstep, ~45 s each in real time (the script's 37 s + 6 s; 60 s for lead1.5).
 include(${CMAKE_SOURCE_DIR}/tests/multiproc/CocarryNetnsTest.cmake)
 set(_short ${CMAKE_SOURCE_DIR}/tests/pipeline/scenario_short.yaml)
@@ -30,4 +30,19 @@ foreach(clock lockstep realtime)
       cocarry_lockstep_tests(partner.${beh}_${clock})
     endif()
   endforeach()
+endforeach()
+# Another payload: the models of 1 kg (a lighter box swings faster and puts less force on the flange, so naming
+# depended on the payload: docs/partner.md). partner.train_1kg trains them (~1 min); three behaviours run on them in
+# lockstep (~10 s each).
+set(_run_1kg ${CMAKE_CURRENT_BINARY_DIR}/run_1kg)
+cocarry_add_netns_test(partner.train_1kg
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/train_payload.sh ${CMAKE_BINARY_DIR}/bin ${_short} ${_run_1kg} 1
+  TIMEOUT 900 LABELS "partner")
+set_tests_properties(partner.train_1kg PROPERTIES RUN_SERIAL TRUE FIXTURES_SETUP partner_run_1kg)
+foreach(beh stop release impulse)
+  cocarry_add_netns_test(partner.${beh}_1kg_lockstep
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/behaviour.sh ${CMAKE_BINARY_DIR}/bin ${_short} ${_run_1kg} ${beh} lockstep
+            --repro-follow --repro-monitor
+    TIMEOUT 300 LABELS "partner")
+  set_tests_properties(partner.${beh}_1kg_lockstep PROPERTIES FIXTURES_REQUIRED partner_run_1kg RUN_SERIAL TRUE)
 endforeach()
