@@ -38,11 +38,13 @@ set(_run_1kg ${CMAKE_CURRENT_BINARY_DIR}/run_1kg)
 cocarry_add_netns_test(partner.train_1kg
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/train_payload.sh ${CMAKE_BINARY_DIR}/bin ${_short} ${_run_1kg} 1
   TIMEOUT 900 LABELS "partner")
-set_tests_properties(partner.train_1kg PROPERTIES RUN_SERIAL TRUE FIXTURES_SETUP partner_run_1kg)
+set_tests_properties(partner.train_1kg PROPERTIES FIXTURES_SETUP partner_run_1kg)
+cocarry_lockstep_tests(partner.train_1kg)
 foreach(beh stop release impulse)
   cocarry_add_netns_test(partner.${beh}_1kg_lockstep
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/behaviour.sh ${CMAKE_BINARY_DIR}/bin ${_short} ${_run_1kg} ${beh} lockstep
             --repro-follow --repro-monitor
     TIMEOUT 300 LABELS "partner")
-  set_tests_properties(partner.${beh}_1kg_lockstep PROPERTIES FIXTURES_REQUIRED partner_run_1kg RUN_SERIAL TRUE)
+  set_tests_properties(partner.${beh}_1kg_lockstep PROPERTIES FIXTURES_REQUIRED partner_run_1kg)
+  cocarry_lockstep_tests(partner.${beh}_1kg_lockstep)
 endforeach()
