@@ -4,7 +4,9 @@
 #  1. a goal inside the square, not demonstrated, on a placing surface 5 cm above the start height (placing error
 #     3-D, velocity MAE against a reference demonstration, beside the single-frame GMR and the demonstration mean);
 #  2. a goal 30 % of the square (0.12 m) beyond it in x (measured and reported);
-#  3. a goal beyond the base's travel (|(3.0, -2.0)| = 3.6 m > 3 m): refused before the task begins, 3 s observed.
+#  3. a goal beyond the base's travel (|(3.2, -0.6)| = 3.26 m > 3 m) but within the camera's 4 m range of the
+#     platform (the marker is 3.89 m away: the goal is offset from the flange, 0.64 m ahead of the platform):
+#     refused before the task begins, 3 s observed. A marker beyond the range is never seen, so never judged.
 # The goal jump, the goal lost and the placing surface below the start are pipeline.goals_* tests (short scenario).
 # config/goals_default.yaml is the fuller set (five demonstrations, four test goals and a jump).
 payload_kg: 3
@@ -16,4 +18,4 @@ demonstrate:
 test:
   - [1.00, -1.25, 0.05]
   - [1.22, -1.35, 0.00]
-  - [3.00, -2.00, 0.00]
+  - [3.20, -0.60, 0.00]
