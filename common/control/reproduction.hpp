@@ -263,9 +263,9 @@ class ReproductionPolicy : public TaskPolicy {
   std::optional<learning::TaskAnomalyScorer> scorer_;
   std::optional<PartnerMonitor> monitor_;
   int last_event_ = kEventNone;
-  double resume_ = 1.0;     // 0 .. 1: progress of the resume ramp since the last event cleared
-  double stop_from_ = 1.0;  // feed-forward scale when the current stop began [-]
-  double z0_ = 0;           // flange height when the reproduction started [m]
+  double resume_ = 1.0;                             // 0 .. 1: progress of the resume ramp since the last event cleared
+  double stop_from_ = 1.0;                          // feed-forward scale when the current stop began [-]
+  double z0_ = 0;                                   // flange height when the reproduction started [m]
   Eigen::Vector3d hold_ = Eigen::Vector3d::Zero();  // reaction's held / returned-to position [m]
   void react(const PolicyInput& in, PolicyOutput& out);
   // Pivot encoder: filtered axis, and (grasp, far end) positions over the last encoder_window_s (ring).
