@@ -65,12 +65,12 @@ cocarry_add_netns_test(pipeline.goals_realtime
   REALTIME TIMEOUT 1200 LABELS "pipeline")
 set_tests_properties(pipeline.goals_realtime PROPERTIES RUN_SERIAL TRUE FIXTURES_REQUIRED goals_run)
 # The limits, on pipeline.goals_lockstep's demonstrations in lockstep (goals_short_limits.yaml says which goal is
-# which): a goal 30 % beyond the demonstrated region (measured), placing surfaces 8 cm above and below the start
+# which): placing surfaces 8 cm above and below the start
 # height (3-D within 5 cm), the marker hidden for 7 s (the goal-lost rules with the perception in the loop), goals
 # beyond the base's travel and the arm's height range (refused on TASK_STATUS, nothing moves).
 cocarry_add_netns_test(pipeline.goals_limits
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/goals.sh reuse ${_short} ${CMAKE_CURRENT_SOURCE_DIR}/goals_short_limits.yaml
-          ${_goals_run} --measured-only 1
+          ${_goals_run}
   TIMEOUT 1200 LABELS "pipeline")
 set_tests_properties(pipeline.goals_limits PROPERTIES FIXTURES_REQUIRED goals_run)
 cocarry_lockstep_tests(pipeline.goals_limits)
