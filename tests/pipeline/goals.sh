@@ -23,7 +23,13 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 WORK=$(mktemp -d /tmp/cocarry-pipeline-goals.XXXXXX)
 trap '[[ -n "${KEEP:-}" ]] || rm -rf "$WORK"' EXIT
 echo "work: $WORK"
-args=(--scenario "$SCENARIO" --goals "$GOALS" --payloads 3 --jobs 1 --stage-timeout-s 400 --no-plots)
+# The main job's transport and recorder (tools/run-main.sh): mpudpm wakes each process only for its channels and
+# cocarry-logger never drops for a full queue; about a third less CPU per lockstep tick than udpm + lcm-logger
+# (BENCHMARKS.md, "Session 7"). The stock tools on udpm are pipeline.reduced's. LCM_DEFAULT_URL reaches the fault
+# probe and every process cocarry-run starts.
+export LCM_DEFAULT_URL='mpudpm://239.255.76.67:7668?ttl=0'
+args=(--scenario "$SCENARIO" --goals "$GOALS" --payloads 3 --jobs 1 --stage-timeout-s 400 --no-plots
+      --recorder cocarry-logger)
 if [[ "$CLOCK" == lockstep ]]; then
   rm -rf "$RUN"
   OUT=$RUN
