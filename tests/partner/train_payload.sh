@@ -11,7 +11,10 @@ PAYLOAD=${4:?}
 fail() { echo "FAIL: $*" >&2; exit 1; }
 [[ "${COCARRY_NETNS:-}" == 1 ]] || fail "not inside a cocarry-netns namespace"
 rm -rf "$OUT"
-PATH="$BIN:$PATH" cocarry-run --lcm-url 'udpm://239.255.76.67:7667?ttl=0' --scenario "$SCENARIO" --payloads "$PAYLOAD" \
-  --out "$OUT" --no-plots --stage-timeout-s 300 || fail "cocarry-run failed at $PAYLOAD kg"
+# The main job's transport and recorder (mpudpm, cocarry-logger: about a third less CPU per lockstep tick,
+# BENCHMARKS.md "Session 7"); the models are files, read by the behaviours' runs on any bus.
+PATH="$BIN:$PATH" cocarry-run --lcm-url 'mpudpm://239.255.76.67:7668?ttl=0' --recorder cocarry-logger \
+  --scenario "$SCENARIO" --payloads "$PAYLOAD" --out "$OUT" --no-plots --stage-timeout-s 300 ||
+  fail "cocarry-run failed at $PAYLOAD kg"
 ls "$OUT"/models/*kg/lift.json >/dev/null 2>&1 || fail "no models in $OUT/models"
 echo PASS
