@@ -6,7 +6,9 @@
 #  2. a goal 30 % of the square (0.12 m) beyond it in x (measured and reported);
 #  3. a goal beyond the base's travel (|(3.2, -0.6)| = 3.26 m > 3 m) but within the camera's 4 m range of the
 #     platform (the marker is 3.89 m away: the goal is offset from the flange, 0.64 m ahead of the platform):
-#     refused before the task begins, 3 s observed. A marker beyond the range is never seen, so never judged.
+#     refused before the task begins, 3 s observed;
+#  4. a goal whose marker stands beyond the camera's 4 m range of the platform (about 4.4 m): never seen, so
+#     neither judged nor refused; the robot waits at the start gate and nothing moves (3 s observed).
 # The goal jump, the goal lost and the placing surface below the start are pipeline.goals_* tests (short scenario).
 # config/goals_default.yaml is the fuller set (five demonstrations, four test goals and a jump).
 payload_kg: 3
@@ -19,3 +21,4 @@ test:
   - [1.00, -1.25, 0.05]
   - [1.22, -1.35, 0.00]
   - [3.20, -0.60, 0.00]
+  - [3.80, -0.60, 0.00]

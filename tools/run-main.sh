@@ -7,17 +7,18 @@
 # whole run: both experiments then run in one private namespace, which the viewer joins after opening its port on
 # the host (docs/viewer.md).
 # IV-C's payloads run in parallel private namespaces of their own (cocarry-run --jobs, one per core by default).
-# --goals[=FILE]: also the generalisation run (issue 13, docs/goals.md): cocarry-run --goals FILE (default:
-# config/goals_main.yaml, the smallest set that measures the issue's figures: 4 demonstrations, 2 test goals with
-# references and 1 refused) at the goal set's one payload, demonstrations to its goals and a reproduction per test
-# goal with cocarry-perception in the loop, into runs/<time>/goals/ (report.md's goals section, figures/goals_*.png).
-# Its wall time is printed (docs/goals.md "Main job"); --goals=default is config/goals_default.yaml.
+# The generalisation run (issue 13, docs/goals.md) follows IV-C: cocarry-run --goals config/goals_main.yaml (the
+# smallest set that measures the issue's figures: 4 demonstrations, 2 test goals with references, 1 refused, 1 out
+# of the camera's range) at the goal set's one payload, demonstrations to its goals and a reproduction per test goal
+# with cocarry-perception in the loop, into runs/<time>/goals/ (report.md's goals section, figures/goals_*.png), on
+# the same transport and recorder as IV-C. Its wall time is printed. --goals=FILE runs another goal set
+# (--goals=default: config/goals_default.yaml); --no-goals skips it.
 # --no-build: use the existing build/bin (a test that already built); --runs-dir DIR: results under DIR/<time>/
 # instead of runs/<time>/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 viewer=0
-goals=""
+goals=config/goals_main.yaml
 build=1
 runs=runs
 args=()
@@ -31,6 +32,7 @@ for a in "$@"; do
     --runs-dir=*) runs=${a#--runs-dir=} ;;
     --goals) goals=config/goals_main.yaml ;;
     --goals=*) goals=${a#--goals=} ;;
+    --no-goals) goals="" ;;
     *) args+=("$a") ;;
   esac
 done
@@ -79,7 +81,17 @@ experiments() {
     local gp
     gp=$(/usr/bin/python3 -c 'import sys, yaml; f = sys.argv[1]; f = "config/goals_default.yaml" if f == "default" else f; print(yaml.safe_load(open(f)).get("payload_kg", 3))' "$goals")
     local g0=$SECONDS
-    "$bin"/cocarry-run --out "$runs/$stamp/goals" --goals "$goals" --payloads "$gp" --jobs 1 ||
+    # IV-C's transport and recorder (the arguments' --lcm-url / --recorder, else cocarry-run's defaults).
+    local transport=() next=""
+    for a in "$@"; do
+      if [[ -n $next ]]; then transport+=("$next" "$a"); next=""; continue; fi
+      case $a in
+        --lcm-url | --recorder) next=$a ;;
+        --lcm-url=* | --recorder=*) transport+=("$a") ;;
+      esac
+    done
+    "$bin"/cocarry-run --out "$runs/$stamp/goals" --goals "$goals" --payloads "$gp" --jobs 1 \
+      ${transport[@]+"${transport[@]}"} ||
       { s=$?; [ $status -eq 0 ] && status=$s; }
     echo "run-main: the generalisation run (--goals $goals) took $((SECONDS - g0)) s"
   fi
@@ -112,6 +124,6 @@ if [[ $viewer -eq 1 ]]; then
 else
   experiments ${args[@]+"${args[@]}"} || status=$?
 fi
-echo "results: $runs/$stamp (force-capability/report.md, carry/report.md; logs/ keeps every run's .lcmlog for cocarry-viewer --log)"
-awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN { s = b - a; printf "main job wall time (IV-B and IV-C, after the build): %d min %.1f s\n", int(s / 60), s - 60 * int(s / 60) }'
+echo "results: $runs/$stamp (force-capability/report.md, carry/report.md${goals:+, goals/report.md}; logs/ keeps every run's .lcmlog for cocarry-viewer --log)"
+awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN { s = b - a; printf "main job wall time (IV-B, IV-C and the goals run, after the build): %d min %.1f s\n", int(s / 60), s - 60 * int(s / 60) }'
 exit $status

@@ -18,6 +18,8 @@ void GoalTrackerOptions::validate() const {
   need(std::isfinite(max_base_travel_m) && max_base_travel_m > 0, "max_base_travel_m must be > 0");
   need(std::isfinite(max_height_offset_m) && max_height_offset_m >= 0, "max_height_offset_m must be >= 0");
   need(std::isfinite(max_payload_kg) && max_payload_kg >= 0, "max_payload_kg must be >= 0");
+  need(std::isfinite(max_torque_ratio) && max_torque_ratio > 0, "max_torque_ratio must be > 0");
+  need(payload_share > 0 && payload_share <= 1, "payload_share must be in (0, 1]");
   for (const auto& c : obstacles) need(c.centre.allFinite() && std::isfinite(c.radius) && c.radius > 0, "obstacle");
 }
 
@@ -35,7 +37,38 @@ const char* goalFreshnessName(GoalFreshness f) {
   return "?";
 }
 
-std::string goalRefusal(const Eigen::Vector3d& start, const Eigen::Vector3d& goal, double payload_kg,
+HoldTorque holdTorqueAtHeight(const ArmKinematics& arm, const Vector7d& q0, double load_kg, double dz, double damping) {
+  if (!(load_kg >= 0) || !std::isfinite(dz) || !q0.allFinite())
+    throw InputError("holdTorqueAtHeight: load_kg must be >= 0, dz and q finite");
+  constexpr double kMaxStep = 0.02;  // [m]: the first-order step's error is second order in it
+  const int steps = std::max(1, static_cast<int>(std::ceil(std::abs(dz) / kMaxStep)));
+  Vector7d q = q0;
+  const double z0 = arm.flangePose(q0).translation().z();
+  for (int k = 1; k <= steps; ++k) {
+    for (int it = 0; it < 3; ++it) {  // Newton on the height, the horizontal position held
+      Eigen::Isometry3d f;
+      Matrix6x7d j;
+      arm.flangePoseAndJacobian(q, f, j);
+      const Eigen::Vector3d err(0.0, 0.0, z0 + dz * k / steps - f.translation().z());
+      const Eigen::Matrix<double, 3, 7> jv = j.topRows<3>();
+      const Eigen::Matrix3d a = jv * jv.transpose() + damping * damping * Eigen::Matrix3d::Identity();
+      q += jv.transpose() * a.ldlt().solve(err);
+    }
+  }
+  GravityOptions g;
+  g.include_tool = true;
+  g.payload_kg = load_kg;
+  const Vector7d tau = arm.gravityTorques(q, g);
+  const Vector7d lim = arm.model().effortLimits();
+  HoldTorque h;
+  for (int i = 0; i < kNumArmJoints; ++i) {
+    const double r = lim[i] > 0 ? std::abs(tau[i]) / lim[i] : 0.0;
+    if (r > h.ratio) h = HoldTorque{r, i};
+  }
+  return h;
+}
+
+std::string goalRefusal(const Eigen::Vector3d& start, const Eigen::Vector3d& goal, const GoalLoad& load,
                         const GoalTrackerOptions& o, GoalRefusalKind* kind) {
   const auto refuse = [&](GoalRefusalKind k, std::string why) {
     if (kind) *kind = k;
@@ -57,9 +90,17 @@ std::string goalRefusal(const Eigen::Vector3d& start, const Eigen::Vector3d& goa
         << o.max_height_offset_m << " m";
     return refuse(GoalRefusalKind::kHeight, why.str());
   }
-  if (payload_kg > o.max_payload_kg) {
-    why << "payload " << payload_kg << " kg beyond the arm's capability " << o.max_payload_kg << " kg";
+  if (load.payload_kg > o.max_payload_kg) {
+    why << "payload " << load.payload_kg << " kg beyond the system's limit " << o.max_payload_kg << " kg";
     return refuse(GoalRefusalKind::kPayload, why.str());
+  }
+  if (load.hold) {
+    const HoldTorque h = load.hold(dz);
+    if (h.ratio > o.max_torque_ratio) {
+      why << "payload beyond the arm's capability at the placing height: holding it needs " << 100 * h.ratio
+          << " % of joint " << h.joint + 1 << "'s torque limit > " << 100 * o.max_torque_ratio << " %";
+      return refuse(GoalRefusalKind::kPayload, why.str());
+    }
   }
   for (size_t i = 0; i < o.obstacles.size(); ++i) {
     const CircleObstacle& c = o.obstacles[i];

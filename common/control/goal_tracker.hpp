@@ -14,11 +14,13 @@
 // Library code: no LCM (the controller converts goal_t into GoalObservation).
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "cocarry/control/whole_body_controller.hpp"
+#include "cocarry/model/arm_kinematics.hpp"
 
 namespace cocarry {
 
@@ -36,12 +38,19 @@ struct CircleObstacle {
 };
 
 struct GoalTrackerOptions {
-  double stale_s = 1.0;                   // no valid observation for this long: keep the last goal, flag it [s]
-  double lost_s = 5.0;                    // no valid observation for this long: stop the carry and hold [s]
-  double tau_s = 0.4;                     // re-targeting filter time constant (critically damped) [s]
-  double max_base_travel_m = 3.0;         // farthest planar goal from the carry start [m]
-  double max_height_offset_m = 0.10;      // placing surface at most this above/below the start height [m]
-  double max_payload_kg = 8.0;            // arm capability with the payload (util/limits.hpp kMaxObjectMass) [kg]
+  double stale_s = 1.0;                    // no valid observation for this long: keep the last goal, flag it [s]
+  double lost_s = 5.0;                     // no valid observation for this long: stop the carry and hold [s]
+  double tau_s = 0.4;                      // re-targeting filter time constant (critically damped) [s]
+  double max_base_travel_m = 3.0;          // farthest planar goal from the carry start [m]
+  double max_height_offset_m = 0.10;       // placing surface at most this above/below the start height [m]
+  double max_payload_kg = kMaxObjectMass;  // heaviest payload the system takes at all (util/limits.hpp) [kg]
+  // Arm capability with the payload at the goal: refused when holding the robot's share of it at the placing height
+  // needs a joint torque beyond this fraction of its limit (GoalLoad::hold). The margin is the reproduction's
+  // capacity rule's (--repro-capacity-ratio 0.95): a goal that would raise capacity_exceeded at rest is refused.
+  double max_torque_ratio = 0.95;  // [-]
+  // Fraction of the payload's weight the robot holds (the partner holds the rest): 0.5 for a box carried by its two
+  // ends with its centre of mass between them [-].
+  double payload_share = 0.5;
   std::vector<CircleObstacle> obstacles;  // modelled obstacles
   void validate() const;                  // throws InputError naming the option
 };
@@ -52,8 +61,29 @@ const char* goalFreshnessName(GoalFreshness f);  // "none", "fresh", "stale", "l
 /// The kind of a refusal (codes as task_status_t GOAL_REASON_*).
 enum class GoalRefusalKind : int { kNone = 0, kNotFinite = 1, kTravel = 2, kHeight = 3, kPayload = 4, kObstacle = 5 };
 
+/// The largest |tau_i| / limit_i of the arm holding itself, its tool and a load at the tool, and that joint.
+struct HoldTorque {
+  double ratio = 0.0;  // [-]
+  int joint = -1;      // arm joint index 0..6
+};
+
+/// What the arm must supply to hold still (gravity of the arm, the tool and `load_kg` at the tool frame) with the
+/// flange moved `dz` along the arm base's vertical from configuration q: q is moved by damped least squares on the
+/// flange's linear Jacobian (orientation free) in steps of at most 2 cm, so a placing height within the tracker's
+/// +-10 cm is reached to millimetres. `damping` [m] regularises the step near a singularity.
+HoldTorque holdTorqueAtHeight(const ArmKinematics& arm, const Vector7d& q, double load_kg, double dz,
+                              double damping = 1e-3);
+
+/// What the goal check knows of the load: the payload mass (for the system's mass limit) and, where the caller has
+/// the robot's configuration and model, the hold torque at a placing height dz above the start [m] (empty: the
+/// capability is not judged).
+struct GoalLoad {
+  double payload_kg = 0.0;  // [kg]
+  std::function<HoldTorque(double dz)> hold;
+};
+
 /// Why a goal is refused; empty if it is reachable. `kind` (if given) receives the kind.
-std::string goalRefusal(const Eigen::Vector3d& start, const Eigen::Vector3d& goal, double payload_kg,
+std::string goalRefusal(const Eigen::Vector3d& start, const Eigen::Vector3d& goal, const GoalLoad& load,
                         const GoalTrackerOptions& o, GoalRefusalKind* kind = nullptr);
 
 /// Re-targeting a position-driven TP carry: the start frame that puts the current position x on the straight

@@ -177,7 +177,8 @@ void ControllerNode::onGoal(const goal_t& m) {
   // A reachable observation clears a refusal at once and restarts the filter there (the refused goal's trace is
   // not carried towards).
   GoalRefusalKind kind = GoalRefusalKind::kNone;
-  const std::string why = goalRefusal(task_start_x_, g.position, opt_.payload_kg, opt_.goal, &kind);
+  const GoalLoad load = goalLoad();
+  const std::string why = goalRefusal(task_start_x_, g.position, load, opt_.goal, &kind);
   if (kind == GoalRefusalKind::kNone) {
     if (refusal_ != GoalRefusalKind::kNone) {
       monitor_.clear(fault_t::REASON_UNREACHABLE);
@@ -189,12 +190,22 @@ void ControllerNode::onGoal(const goal_t& m) {
   }
   tracker_.observe(g, goalClockUs());
   GoalRefusalKind filtered = GoalRefusalKind::kNone;
-  goalRefusal(task_start_x_, tracker_.goal(), opt_.payload_kg, opt_.goal, &filtered);
+  goalRefusal(task_start_x_, tracker_.goal(), load, opt_.goal, &filtered);
   if (filtered == GoalRefusalKind::kNone) return;  // a noise excursion: the filtered goal is reachable
   if (refusal_ == GoalRefusalKind::kNone) std::cerr << "cocarry-controller: goal refused: " << why << std::endl;
   refusal_ = kind;
   refused_goal_ = g.position;
   monitor_.raise(fault_t::REASON_UNREACHABLE, "unreachable", "goal refused: " + why);
+}
+
+GoalLoad ControllerNode::goalLoad() const {
+  GoalLoad load;
+  load.payload_kg = opt_.payload_kg;
+  if (opt_.payload_kg > 0)
+    load.hold = [this](double dz) {
+      return holdTorqueAtHeight(kin_.arm(), task_start_q_, opt_.goal.payload_share * opt_.payload_kg, dz);
+    };
+  return load;
 }
 
 int64_t ControllerNode::goalClockUs() const {
@@ -293,7 +304,10 @@ void ControllerNode::answer(const robot_state_t& m, int64_t now_us) {
   have_x_ = out.x.allFinite();
   // Reachability is judged from where the task started (the placing height is about the start height, not about
   // the lifted flange): the flange while no reproduction stage has begun.
-  if (out.mode != ControlMode::Reproduce || out.policy.stage <= kStageIdle) task_start_x_ = out.x;
+  if (out.mode != ControlMode::Reproduce || out.policy.stage <= kStageIdle) {
+    task_start_x_ = out.x;
+    task_start_q_ = in.state.qArm();
+  }
   robot_command_t cmd{};
   cmd.utime = m.utime;
   cmd.seq = ++cmd_seq_;

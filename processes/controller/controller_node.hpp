@@ -108,6 +108,9 @@ class ControllerNode final : public bus::Node {
   Eigen::Vector3d last_x_ = Eigen::Vector3d::Zero();  // flange position of the last state answered [m]
   bool have_x_ = false;
   Eigen::Vector3d task_start_x_ = Eigen::Vector3d::Zero();  // flange position before the reproduction's lift [m]
+  Vector7d task_start_q_ = Vector7d::Zero();                // arm configuration then [rad]
+  /// What the goal check knows of the load: the payload, and its hold torque from the task's start configuration.
+  GoalLoad goalLoad() const;
   int64_t tp_version_ = -1;  // TP carry model version in use (-1: none, or the --carry-tp-model file's)
   int64_t cmd_seq_ = 0;
   int64_t states_seen_ = 0;

@@ -163,7 +163,16 @@ int main(int argc, char** argv) {
   app.add_option("--goal-max-height-offset-m", node_opt.goal.max_height_offset_m,
                  "placing height at most this above/below the flange [m]");
   app.add_option("--goal-hold-ramp-s", node_opt.goal_hold_ramp_s, "lost goal: carry ramped to rest over [s]");
-  app.add_option("--payload-kg", node_opt.payload_kg, "payload assumed by the goal reachability check [kg]");
+  app.add_option("--payload-kg", node_opt.payload_kg,
+                 "payload assumed by the goal reachability check (0: its capability is not judged) [kg]")
+      ->capture_default_str();
+  app.add_option("--payload-share", node_opt.goal.payload_share,
+                 "fraction of the payload's weight the robot holds (the partner the rest) [-]")
+      ->capture_default_str();
+  app.add_option("--goal-max-torque-ratio", node_opt.goal.max_torque_ratio,
+                 "a goal whose placing height needs more than this fraction of a joint's torque limit to hold the "
+                 "payload's share is refused (payload beyond the arm's capability) [-]")
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {
     p.admittance.lambda = Eigen::Vector3d(lambda[0], lambda[1], lambda[2]);

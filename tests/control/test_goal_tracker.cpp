@@ -7,6 +7,7 @@
 #include "cocarry/control/reproduction.hpp"
 #include "cocarry/learning/gmr.hpp"
 #include "cocarry/learning/tpgmm.hpp"
+#include "cocarry/model/robot_model.hpp"
 #include "cocarry/util/error.hpp"
 #include "sample_models.hpp"
 
@@ -43,14 +44,68 @@ TEST(GoalTracker, RefusesUnreachableGoalsWithTheReason) {
   o.obstacles.push_back({Eigen::Vector2d(0.8, -0.3), 0.2});
   const Eigen::Vector3d start(0, 0, 0.8);
   // (0.9, -1.35) is 1.62 m away; the obstacle is 0.50 m from the segment (0, 0)-(0.9, -1.35): clear.
-  EXPECT_EQ(goalRefusal(start, {0.9, -1.35, 0.8}, 3.0, o), "");
-  EXPECT_NE(goalRefusal(start, {1.5, -1.5, 0.8}, 3.0, o).find("base's travel"), std::string::npos);  // 2.12 m
-  EXPECT_NE(goalRefusal(start, {0.9, -1.35, 0.95}, 3.0, o).find("placing height"), std::string::npos);
-  EXPECT_NE(goalRefusal(start, {0.9, -1.35, 0.8}, 9.0, o).find("payload"), std::string::npos);
+  const GoalLoad load{3.0, {}};
+  EXPECT_EQ(goalRefusal(start, {0.9, -1.35, 0.8}, load, o), "");
+  EXPECT_NE(goalRefusal(start, {1.5, -1.5, 0.8}, load, o).find("base's travel"), std::string::npos);  // 2.12 m
+  EXPECT_NE(goalRefusal(start, {0.9, -1.35, 0.95}, load, o).find("placing height"), std::string::npos);
+  EXPECT_NE(goalRefusal(start, {0.9, -1.35, 0.8}, GoalLoad{9.0, {}}, o).find("payload"), std::string::npos);
   // (0.8, -0.3) is 0.001 m from the segment (0, 0)-(1.2, -0.45) (collinear up to rounding of the numbers): the carry
   // would cross the 0.2 m obstacle; (1.2, -0.45) itself is 0.43 m from its centre.
-  EXPECT_NE(goalRefusal(start, {1.2, -0.45, 0.8}, 3.0, o).find("behind obstacle 0"), std::string::npos);
-  EXPECT_NE(goalRefusal(start, {0.85, -0.35, 0.8}, 3.0, o).find("inside obstacle 0"), std::string::npos);
+  EXPECT_NE(goalRefusal(start, {1.2, -0.45, 0.8}, load, o).find("behind obstacle 0"), std::string::npos);
+  EXPECT_NE(goalRefusal(start, {0.85, -0.35, 0.8}, load, o).find("inside obstacle 0"), std::string::npos);
+  // The capability rule asks the hold torque at the goal's placing height, and refuses above the margin.
+  double asked_dz = -1;
+  const GoalLoad heavy{3.0, [&](double dz) {
+                         asked_dz = dz;
+                         return HoldTorque{0.96, 1};
+                       }};
+  GoalRefusalKind kind = GoalRefusalKind::kNone;
+  EXPECT_NE(goalRefusal(start, {0.9, -1.35, 0.85}, heavy, o, &kind).find("joint 2"), std::string::npos);
+  EXPECT_EQ(kind, GoalRefusalKind::kPayload);
+  EXPECT_NEAR(asked_dz, 0.05, 1e-12);
+  const GoalLoad light{3.0, [](double) { return HoldTorque{0.94, 1}; }};
+  EXPECT_EQ(goalRefusal(start, {0.9, -1.35, 0.85}, light, o), "");
+}
+
+// The hold torque of the model arm (the URDF) at the paper's q0: the README's figure, 42.7 N m at joint 2 for the
+// robot's share of 5 kg (2.5 kg at the tool) against its 40 N m limit (refused at the 0.95 margin), 1.5 kg of 3 kg
+// within it; moving the flange up or down changes it smoothly (the arm folds or stretches), and dz = 0 is the
+// configuration's own gravity torque.
+TEST(GoalTracker, HoldTorqueAtThePlacingHeightFromTheModel) {
+  const RobotModel model = RobotModel::load(defaultUrdfPath());
+  const ArmKinematics arm(model);
+  const double deg = M_PI / 180;
+  Vector7d q0;
+  q0 << 0, 44 * deg, 0, 101 * deg, 0, -55 * deg, 0;
+  const Vector7d lim = model.effortLimits();
+  GravityOptions g;
+  g.payload_kg = 2.5;
+  const Vector7d tau = arm.gravityTorques(q0, g);
+  const HoldTorque at0 = holdTorqueAtHeight(arm, q0, 2.5, 0.0);
+  EXPECT_EQ(at0.joint, 1);
+  EXPECT_NEAR(at0.ratio, std::abs(tau[1]) / lim[1], 1e-9);
+  EXPECT_NEAR(std::abs(tau[1]), 42.7, 0.05);
+  GoalTrackerOptions o;
+  const Eigen::Vector3d start(0, 0, 0.8);
+  const auto loadOf = [&](double kg) {
+    return GoalLoad{kg / o.payload_share, [&arm, q0, kg](double dz) { return holdTorqueAtHeight(arm, q0, kg, dz); }};
+  };
+  GoalRefusalKind kind = GoalRefusalKind::kNone;
+  goalRefusal(start, {0.9, -1.35, 0.8}, loadOf(2.5), o, &kind);
+  EXPECT_EQ(kind, GoalRefusalKind::kPayload);
+  EXPECT_EQ(goalRefusal(start, {0.9, -1.35, 0.8}, loadOf(1.5), o), "");
+  // +-10 cm: finite, different, and within 15 % of the start's (the arm is far from a singularity at q0).
+  const HoldTorque up = holdTorqueAtHeight(arm, q0, 2.5, 0.1), down = holdTorqueAtHeight(arm, q0, 2.5, -0.1);
+  for (const double kg : {0.5, 1.5, 2.5})
+    for (const double dz : {-0.1, 0.0, 0.1}) {
+      const HoldTorque h = holdTorqueAtHeight(arm, q0, kg, dz);
+      std::printf("hold %.1f kg at q0 %+.2f m: %.3f of joint %d's limit\n", kg, dz, h.ratio, h.joint + 1);
+    }
+  EXPECT_TRUE(std::isfinite(up.ratio) && std::isfinite(down.ratio));
+  EXPECT_GT(std::abs(up.ratio - down.ratio), 1e-3);
+  EXPECT_LT(std::abs(up.ratio - at0.ratio), 0.15 * at0.ratio);
+  EXPECT_LT(std::abs(down.ratio - at0.ratio), 0.15 * at0.ratio);
+  EXPECT_THROW(holdTorqueAtHeight(arm, q0, -1.0, 0.0), InputError);
 }
 
 // Synthetic straight minimum-jerk carries from (0, 0) (as tests/learning/test_tpgmm.cpp).

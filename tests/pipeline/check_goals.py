@@ -3,6 +3,9 @@
 - A goal the controller's limits refuse (cocarry-run's expected_refusal: beyond the base's travel, a placing height
   beyond +-10 cm): refused on TASK_STATUS with that reason, before the task began, and nothing moved in the
   observed time after the refusal (flange and base within MOVE_TOL_M, base yaw within TURN_TOL_RAD).
+- A goal whose marker is out of the camera's view from where the robot waits (cocarry-run's expected_not_seen:
+  beyond the camera's range): never seen, the task never began, nothing moved while the robot waited (same
+  tolerances). A goal seen when it should not be, or not seen when it should, fails.
 - Any other goal: the task completed (no safe stop), not refused, placed within 5 cm in 3-D (issue 13's target,
   horizontal and the placing surface's height; for a marker that jumps during the carry: of its new goal, and the
   marker moved; its velocity steps are the fault probe's, goals.sh), unless listed with --measured-only (a goal
@@ -61,6 +64,27 @@ def main():
         print("%s %s: placing error %s m (3-D %s m), height error %s m, velocity MAE %s %%, refused %s (%s), "
               "completed %s" % (name, g.get("goal_offset"), err, err3, g.get("placing_height_error_m"),
                                 g.get("vel_mae_pct"), g.get("refused"), g.get("refusal_reason"), g.get("completed")))
+        unseen = g.get("expected_not_seen")
+        if unseen:
+            print("  expected not seen: %s; seen %s; while waiting (%s s): flange %s m, base %s m, %s rad, furthest "
+                  "stage %s" % (unseen["reason"], g.get("goal_seen"), g.get("observed_while_unseen_s"),
+                                g.get("moved_while_unseen_m"), g.get("base_moved_while_unseen_m"),
+                                g.get("base_turned_while_unseen_rad"), g.get("stage_while_unseen")))
+            if g.get("goal_seen", True):
+                bad.append("%s: seen (expected not: %s)" % (name, unseen["reason"]))
+                continue
+            if g.get("stage_while_unseen", 1) != 0:
+                bad.append("%s: the task began without a goal (stage %s)" % (name, g.get("stage_while_unseen")))
+            if not g.get("observed_while_unseen_s", 0) >= 2.0:
+                bad.append("%s: observed only %s s while waiting" % (name, g.get("observed_while_unseen_s")))
+            for k, tol in (("moved_while_unseen_m", MOVE_TOL_M), ("base_moved_while_unseen_m", MOVE_TOL_M),
+                           ("base_turned_while_unseen_rad", TURN_TOL_RAD)):
+                if g.get(k) is None or not g[k] <= tol:
+                    bad.append("%s: %s = %s while waiting for the goal (> %g)" % (name, k, g.get(k), tol))
+            continue
+        if not g.get("goal_seen", True):
+            bad.append("%s: the goal was never seen (not expected: the marker was in the camera's view)" % name)
+            continue
         exp = g.get("expected_refusal")
         if exp:
             print("  expected refusal: %s; refused at %s s, before the task began %s; after it (%s s): flange %s m, "

@@ -7,8 +7,10 @@
 #  2. one 8 cm below, whose marker is hidden for 7 s 6 s into the carry (the goal-lost rules: stale at 1 s, lost
 #     and held at 5 s, resumed when seen again);
 #  3. beyond the base's travel (|(3.1, -0.5)| = 3.14 m > --goal-max-travel-m 3 m; the marker 3.77 m from the platform,
-#     inside the camera's 4 m range: a marker beyond it is never seen, so never judged): refused, nothing moves;
-#  4. a placing surface 15 cm above (beyond --goal-max-height-offset-m 0.1 m): refused, nothing moves.
+#     inside the camera's 4 m range): refused, nothing moves;
+#  4. a placing surface 15 cm above (beyond --goal-max-height-offset-m 0.1 m): refused, nothing moves;
+#  5. a marker beyond the camera's 4 m range of the platform (about 4.4 m; also beyond the travel): never seen, so
+#     never judged; the robot waits at the start gate and nothing moves.
 payload_kg: 3
 demonstrate:
   - [0.30, -0.525, 0.0]
@@ -20,4 +22,5 @@ test:
   - [0.40, -0.72, -0.08]
   - [3.10, -0.50, 0.0]
   - [0.45, -0.675, 0.15]
+  - [3.80, -0.50, 0.0]
 hides: [null, {at_s: 6, for_s: 7}]

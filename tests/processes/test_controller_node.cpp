@@ -393,6 +393,35 @@ TEST_F(GoalFixture, RefusedGoalIsPublishedWithItsReasonAndFaultUnreachable) {
   EXPECT_FALSE(node->goalHold()->holdRequested());
 }
 
+// A payload beyond the arm's capability: the robot's share of 5 kg (2.5 kg at the tool) needs 107 % of joint 2's
+// limit at q0 (tests/control: GoalTracker.HoldTorqueAtThePlacingHeightFromTheModel), so a goal on the start height
+// is refused with reason PAYLOAD; 3 kg (88 %) is taken. Judged from the arm's configuration on the node's states.
+struct PayloadGoalFixture : GoalFixture {
+  void SetUp() override {}
+  void makeWith(double payload_kg) {
+    opt.payload_kg = payload_kg;
+    GoalFixture::SetUp();
+  }
+};
+
+TEST_F(PayloadGoalFixture, GoalIsRefusedWhenTheArmCannotHoldThePayloadThere) {
+  makeWith(5.0);
+  sendGoal(flange() + Eigen::Vector3d(0.5, -0.5, 0.0));
+  const task_status_t& refused = statusNow();
+  EXPECT_EQ(refused.goal_state, task_status_t::GOAL_REFUSED);
+  EXPECT_EQ(refused.goal_reason, task_status_t::GOAL_REASON_PAYLOAD);
+  EXPECT_TRUE(io.faultRaised("unreachable"));
+  EXPECT_TRUE(node->goalHold()->holdRequested());
+}
+
+TEST_F(PayloadGoalFixture, GoalIsTakenWhenTheArmCanHoldThePayloadThere) {
+  makeWith(3.0);
+  sendGoal(flange() + Eigen::Vector3d(0.5, -0.5, 0.0));
+  const task_status_t& taken = statusNow();
+  EXPECT_EQ(taken.goal_state, task_status_t::GOAL_FRESH);
+  EXPECT_EQ(taken.goal_reason, task_status_t::GOAL_REASON_NONE);
+}
+
 // Reproducing with a TP carry, the task waits for a reachable goal (the start gate): a goal refused before the task
 // began moves nothing - the idle stage on TASK_STATUS, REFUSED with its reason, every command exactly zero (no task
 // velocity, and the null space's reconfiguration off while waiting, though the mode asked for it) - and a reachable

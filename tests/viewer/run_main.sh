@@ -29,7 +29,7 @@ mkdir -p "$WORK" "$ART"
 node "$HERE/run_main_watch.js" --url "ws://127.0.0.1:$PORT" --out "$WORK/watch.json" --connect-s 120 >"$WORK/watch.txt" 2>&1 &
 watch=$!
 "$SRC/tools/run-main.sh" --viewer --no-build --runs-dir "$WORK/runs" --scenario "$SRC/tests/pipeline/scenario_short.yaml" \
-  --demos 1 --partner "$HERE/partner_one.yaml" --no-plots --stage-timeout-s 300 >"$WORK/main.txt" 2>&1 &
+  --no-goals --demos 1 --partner "$HERE/partner_one.yaml" --no-plots --stage-timeout-s 300 >"$WORK/main.txt" 2>&1 &
 job=$!
 # The page, once the reproduction runs (its log appears in the run folder).
 probe_rc=

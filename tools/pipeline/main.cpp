@@ -69,11 +69,15 @@ int main(int argc, char** argv) {
                  "goal set (demonstration goals, test goals; 'default': config/goals_default.yaml): demonstrations to "
                  "several goals, a TP carry, and per test goal a reproduction with cocarry-perception in the loop "
                  "beside a reference demonstration; report section 'goals' (docs/goals.md)");
-  app.add_option("--goal-fov-half-angle-rad", o.goal_fov_half_angle_rad,
+  app.add_option("--goal-range-m", o.goal_camera.range_m,
+                 "--goals: the goal camera's detection range from the platform (cocarry-perception) [m]")
+      ->check(CLI::Range(0.1, 100.0))
+      ->capture_default_str();
+  app.add_option("--goal-fov-half-angle-rad", o.goal_camera.fov_half_angle_rad,
                  "--goals: the goal camera's half field of view about its axis (cocarry-perception) [rad]")
       ->check(CLI::Range(1e-3, M_PI + 1e-9))
       ->capture_default_str();
-  app.add_option("--goal-pan-rate-rad-s", o.goal_pan_rate_rad_s,
+  app.add_option("--goal-pan-rate-rad-s", o.goal_camera.pan_rate_rad_s,
                  "--goals: the goal camera's pan unit, top rate towards the last detection (0: fixed along the "
                  "platform heading; the base turns by up to ~4 rad during a carry) [rad/s]")
       ->check(CLI::Range(0.0, 100.0))
@@ -82,6 +86,11 @@ int main(int argc, char** argv) {
                  "--goals: a reproduction whose goal is refused before the task began is observed this long after "
                  "the refusal (nothing may move), then ended [s]")
       ->check(CLI::Range(0.1, 60.0))
+      ->capture_default_str();
+  app.add_option("--goal-unseen-observe-s", o.goal_unseen_observe_s,
+                 "--goals: a reproduction whose goal has not been seen this long after the start (plant time; the "
+                 "robot waits, nothing may move) is ended and reported as not seen [s]")
+      ->check(CLI::Range(0.5, 60.0))
       ->capture_default_str();
   app.add_option("--recorder", o.recorder,
                  "recorder of every run: lcm-logger (the stock tool) or cocarry-logger (cocarry-logger record: same "

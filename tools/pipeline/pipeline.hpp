@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "cocarry/bus/bus.hpp"
+#include "cocarry/processes/perception/perception_node.hpp"
 #include "cocarry/util/limits.hpp"
 
 namespace cocarry::pipeline {
@@ -66,16 +67,20 @@ struct PipelineOptions {
   // demonstration goals (the learner then also fits the TP carry), and after the normal reproduction of its payload
   // one reference demonstration and one reproduction with cocarry-perception in the loop per test goal. Empty: none.
   std::string goals_file;
-  // The goal camera (cocarry-perception): a mast camera on a pan unit. The whole-body controller's null space turns
-  // the base by up to ~4 rad during a carry (measured), so a camera fixed along the platform heading with a 1.2 rad
-  // half field of view loses the goal for seconds and the carry holds (goal lost, measured); the pan unit turns the
-  // camera towards the last detection at up to goal_pan_rate_rad_s, which the base's yaw rate stays below
-  // (docs/goals.md).
-  double goal_fov_half_angle_rad = 1.2;  // half field of view about the camera's axis [rad]
-  double goal_pan_rate_rad_s = 1.0;      // pan unit's top rate (0: the camera is fixed to the platform) [rad/s]
+  // The goal camera (cocarry-perception; its defaults are PerceptionOptions'): a mast camera on a pan unit. The
+  // whole-body controller's null space turns the base by up to ~4 rad during a carry (measured), so a camera fixed
+  // along the platform heading with a 1.2 rad half field of view loses the goal for seconds and the carry holds (goal
+  // lost, measured); the pan unit turns the camera towards the last detection, faster than the base's yaw rate
+  // (docs/goals.md). cocarry-run passes range_m, fov_half_angle_rad and pan_rate_rad_s to the process, and predicts
+  // from them which test goal the robot cannot see from where it waits (inFieldOfView at the platform's start).
+  PerceptionOptions goal_camera;
   // A reproduction whose goal the robot refuses before the task began: observed for this long (plant time) after the
   // refusal, to show nothing moves, then ended [s].
   double goal_refused_observe_s = 3.0;
+  // A reproduction with perception whose goal has not been seen this long (plant time) after the plant started: the
+  // robot waits at the start gate (nothing moves); ended, reported as not seen [s]. A marker in view is seen within
+  // a few frames (15 Hz, 5 % dropouts, <= 0.1 s latency).
+  double goal_unseen_observe_s = 3.0;
   // Payloads at once, each in its own private network namespace (demonstrations, training, reproduction); 0: one
   // per core. More lockstep loops than cores starve each other: measured with 3 on 2 cores under heavy load, the
   // plants' 0.5 s lockstep timeout fired (a demonstration free-running at real time is a broken one).

@@ -479,10 +479,15 @@ nlohmann::json runReproduction(const StageContext& ctx, const RunPlan& plan, con
   // A goal refused before the task began (the controller's start gate: nothing moves): observed for
   // goal_refused_observe_s, then the reproduction ends.
   double refused_at = -1;
+  // With perception: whether TASK_STATUS ever had a goal (fresh, stale, lost or refused); a goal never seen ends the
+  // reproduction goal_unseen_observe_s after the start (the robot waits at the start gate).
+  bool goal_seen = false;
+  double first_t = -1;  // the first TASK_STATUS's time (plant time; the wall clock's in real time) [s]
   bus::Inbox<task_status_t> ts(
       ctx.bus, ctx.mon, bus::Channels().task_status, bus::InboxOptions{1, false}, [&](const task_status_t& t) {
         if (on_status) on_status(t);
         sim_t = t.utime * 1e-6;
+        if (first_t < 0) first_t = sim_t;
         const bool refused_idle = t.goal_state == task_status_t::GOAL_REFUSED && t.stage == kStageIdle;
         if (refused_idle && refused_at < 0) {
           refused_at = sim_t;
@@ -490,6 +495,7 @@ nlohmann::json runReproduction(const StageContext& ctx, const RunPlan& plan, con
                     << int(t.goal_reason) << ")" << std::endl;
         }
         if (!refused_idle) refused_at = -1;
+        goal_seen = goal_seen || t.goal_state != task_status_t::GOAL_NONE;
         if (t.faulted && !faulted) fault_at = sim_t;
         faulted = faulted || t.faulted;
         if (t.stage != stage) {
@@ -518,7 +524,9 @@ nlohmann::json runReproduction(const StageContext& ctx, const RunPlan& plan, con
       [&] {
         return (done_at >= 0 && sim_t > done_at + 2.0) ||
                (faulted && std::max(sim_t, plant_t) >= fault_at + after_fault_s) ||
-               (refused_at >= 0 && sim_t >= refused_at + opt.goal_refused_observe_s);
+               (refused_at >= 0 && sim_t >= refused_at + opt.goal_refused_observe_s) ||
+               (!perception.empty() && !goal_seen && stage == kStageIdle && first_t >= 0 &&
+                sim_t >= first_t + opt.goal_unseen_observe_s);
       },
       opt.stage_wall_timeout_s, "cocarry-plant");
   checkLogger(s.stop(), log, opt.recorder);
@@ -534,8 +542,15 @@ nlohmann::json runReproduction(const StageContext& ctx, const RunPlan& plan, con
   if (!perception.empty()) channels.push_back(bus::Channels().goal);
   exportChannels(kept, run.csv, stem, channels);
   std::ofstream(run.csv + "/" + stem + "_events.json") << events.dump(2) << "\n";
-  return {{"payload_kg", run.m},  {"completed", done_at >= 0}, {"refused_before_start", refused_at >= 0},
-          {"safe_stop", faulted}, {"faults", s.faults()},      {"scenario", run.scenario}};
+  nlohmann::json out = {{"payload_kg", run.m},  {"completed", done_at >= 0}, {"refused_before_start", refused_at >= 0},
+                        {"safe_stop", faulted}, {"faults", s.faults()},      {"scenario", run.scenario}};
+  if (!perception.empty()) {
+    out["goal_seen"] = goal_seen;
+    if (!goal_seen)
+      std::cout << "  [" << run.tag << "] " << label << ": the goal was never seen in " << fmt(sim_t - first_t, 4)
+                << " s" << std::endl;
+  }
+  return out;
 }
 
 }  // namespace
@@ -590,12 +605,13 @@ namespace {
 
 /// The flange's position at the start of the first demonstration (the STATE CSV's first row) [m]: the goal set's
 /// displacements are from there, as the script's carry_dx, carry_dy and place_dz.
-Eigen::Vector3d flangeStart(const PayloadRun& run) {
+/// Column `col` of the first state of the run's first demonstration (where every reproduction starts).
+double firstColumn(const PayloadRun& run, const std::string& col) {
   const std::string path = run.csv + "/demo_1_STATE.csv";
   std::ifstream in(path);
   std::string head, row;
   if (!std::getline(in, head) || !std::getline(in, row))
-    throw std::runtime_error("--goals: " + path + " holds no state (the flange's start)");
+    throw std::runtime_error("--goals: " + path + " holds no state (the robot's start)");
   const auto split = [](const std::string& l) {
     std::vector<std::string> f;
     std::stringstream ss(l);
@@ -603,14 +619,16 @@ Eigen::Vector3d flangeStart(const PayloadRun& run) {
     return f;
   };
   const auto h = split(head), r = split(row);
+  std::size_t k = 0;
+  while (k < h.size() && h[k] != col) ++k;
+  if (k >= h.size() || k >= r.size()) throw std::runtime_error("--goals: " + path + " has no column " + col);
+  return std::stod(r[k]);
+}
+
+/// Columns prefix_0..2 of that first state.
+Eigen::Vector3d firstState(const PayloadRun& run, const std::string& prefix) {
   Eigen::Vector3d p;
-  for (int a = 0; a < 3; ++a) {
-    const std::string col = "ee_pose_task_" + std::to_string(a);
-    std::size_t k = 0;
-    while (k < h.size() && h[k] != col) ++k;
-    if (k >= h.size() || k >= r.size()) throw std::runtime_error("--goals: " + path + " has no column " + col);
-    p[a] = std::stod(r[k]);
-  }
+  for (int a = 0; a < 3; ++a) p[a] = firstColumn(run, prefix + "_" + std::to_string(a));
   return p;
 }
 
@@ -624,8 +642,21 @@ nlohmann::json reproduceGoals(const StageContext& ctx, const RunPlan& plan, cons
   nlohmann::json out = nlohmann::json::array();
   if (!plan.with_goals || std::abs(plan.goals.payload_kg - run.m) > 1e-9) return out;
   const PipelineOptions& opt = ctx.opt;
-  const Eigen::Vector3d start = flangeStart(run);
-  const sim::ScriptConfig base = sim::loadScenario(run.scenario).plant.script;
+  const Eigen::Vector3d start = firstState(run, "ee_pose_task");
+  // The platform (x, y, yaw) where the robot waits for its goal: it moves nothing before one is seen, and the pan
+  // unit turns only towards a detection, so a marker outside the camera's view from there is never seen.
+  const Eigen::Vector3d platform = firstState(run, "platform_pose");
+  const sim::Scenario scenario = sim::loadScenario(run.scenario);
+  const sim::ScriptConfig base = scenario.plant.script;
+  // The controller's reachability check (its defaults; cocarry-run passes it the payload): the hold torque from the
+  // arm's start configuration, the robot's share of the payload at the placing height.
+  const GoalTrackerOptions goal_limits;
+  const ArmKinematics arm(scenarioModel(scenario));
+  Vector7d q_start;
+  for (int i = 0; i < kNumArmJoints; ++i) q_start[i] = firstColumn(run, "q_" + std::to_string(kNumWheels + i));
+  GoalLoad load;
+  load.payload_kg = run.m;
+  load.hold = [&](double dz) { return holdTorqueAtHeight(arm, q_start, goal_limits.payload_share * run.m, dz); };
   for (std::size_t j = 0; j < plan.goals.test.size(); ++j) {
     const auto& g = plan.goals.test[j];
     const Eigen::Vector3d goal = start + Eigen::Vector3d(g[0], g[1], g[2]);
@@ -644,11 +675,23 @@ nlohmann::json reproduceGoals(const StageContext& ctx, const RunPlan& plan, cons
     // What the controller will answer with its default limits (control/goal_tracker.hpp): a goal it refuses gets no
     // reference demonstration, and the report states the expected reason beside the one TASK_STATUS gave.
     GoalRefusalKind expect = GoalRefusalKind::kNone;
-    const std::string expect_why = goalRefusal(start, goal, run.m, GoalTrackerOptions{}, &expect);
+    const std::string expect_why = goalRefusal(start, goal, load, goal_limits, &expect);
     if (expect != GoalRefusalKind::kNone) {
       e["expected_refusal"] = {{"code", static_cast<int>(expect)}, {"reason", expect_why}};
       ref_ok = false;
       e["reference_skipped"] = "the robot refuses the goal: " + expect_why;
+    }
+    if (!inFieldOfView(platform, goal, opt.goal_camera)) {
+      const double d = std::hypot(goal.x() - platform.x(), goal.y() - platform.y());
+      const std::string why = d > opt.goal_camera.range_m
+                                  ? "the marker is " + fmt(d, 3) +
+                                        " m from the platform, beyond the camera's range of " +
+                                        fmt(opt.goal_camera.range_m, 3) + " m"
+                                  : "the marker is outside the camera's field of view (half angle " +
+                                        fmt(opt.goal_camera.fov_half_angle_rad, 3) + " rad) from where the robot waits";
+      e["expected_not_seen"] = {{"reason", why}, {"distance_m", d}};
+      ref_ok = false;
+      e["reference_skipped"] = "the robot cannot see the goal: " + why;
     }
     try {
       if (ref_ok) ref.validate();
@@ -675,9 +718,11 @@ nlohmann::json reproduceGoals(const StageContext& ctx, const RunPlan& plan, cons
                                                  "--marker",
                                                  marker.str(),
                                                  "--fov-half-angle-rad",
-                                                 fmt(opt.goal_fov_half_angle_rad, 9),
+                                                 fmt(opt.goal_camera.fov_half_angle_rad, 9),
                                                  "--pan-rate-rad-s",
-                                                 fmt(opt.goal_pan_rate_rad_s, 9),
+                                                 fmt(opt.goal_camera.pan_rate_rad_s, 9),
+                                                 "--range-m",
+                                                 fmt(opt.goal_camera.range_m, 9),
                                                  "--seed",
                                                  std::to_string(plan.seed0 + 2000 + static_cast<int64_t>(j))};
     bool jumped = false, hidden = false;
@@ -719,7 +764,8 @@ nlohmann::json reproduceGoals(const StageContext& ctx, const RunPlan& plan, cons
       on_status = [&](const task_status_t& t) {
         for (const auto& w : watchers) w(t);
       };
-    nlohmann::json r = runReproduction(ctx, plan, run, "goal_" + js, "test goal " + js, 0, {}, perception, on_status);
+    nlohmann::json r = runReproduction(ctx, plan, run, "goal_" + js, "test goal " + js, 0,
+                                       {"--payload-kg", fmt(run.m, 9)}, perception, on_status);
     if (jump.at_s >= 0) e["jump"]["done"] = jumped;
     if (hide.at_s >= 0) e["hide"]["done"] = hidden;
     for (const auto& [k, v] : r.items()) e[k] = v;

@@ -95,21 +95,31 @@ def vel_mae_pct(rep, ref):
     return 100 * float(np.mean(np.linalg.norm(a - b, axis=1))) / float(np.max(np.linalg.norm(b, axis=1)))
 
 
-def after_refusal(rep):
-    """What moved after the first TASK_STATUS that said REFUSED: the flange [m], the platform (position [m], yaw
-    [rad]), and the furthest stage reached (0: the task never began)."""
-    k = np.nonzero(rep["goal_state"] == GOAL_REFUSED)[0][0]
+def moved_since(rep, k, key):
+    """What moved from TASK_STATUS row k on: the flange [m], the platform (position [m], yaw [rad]), the furthest
+    stage reached (0: the task never began), and the time observed [s]; keys <what>_<key>."""
     t_ref = float(rep["ts"][k])
     i = np.searchsorted(rep["t"], t_ref)
     p = np.stack([rep["x"], rep["y"], rep["z"]], 1)[i:]
-    out = {"refused_at_s": t_ref, "observed_after_refusal_s": float(rep["t"][-1] - t_ref),
-           "moved_after_refusal_m": float(np.max(np.linalg.norm(p - p[0], axis=1))),
-           "stage_after_refusal": int(np.max(rep["stage"][k:]))}
+    out = {"observed_%s_s" % key: float(rep["t"][-1] - t_ref),
+           "moved_%s_m" % key: float(np.max(np.linalg.norm(p - p[0], axis=1))),
+           "stage_%s" % key: int(np.max(rep["stage"][k:]))}
     if rep["bx"] is not None:
         b = np.stack([rep["bx"], rep["by"]], 1)[i:]
-        out["base_moved_after_refusal_m"] = float(np.max(np.linalg.norm(b - b[0], axis=1)))
-        out["base_turned_after_refusal_rad"] = float(np.max(np.abs(rep["byaw"][i:] - rep["byaw"][i])))
+        out["base_moved_%s_m" % key] = float(np.max(np.linalg.norm(b - b[0], axis=1)))
+        out["base_turned_%s_rad" % key] = float(np.max(np.abs(rep["byaw"][i:] - rep["byaw"][i])))
     return out
+
+
+def after_refusal(rep):
+    """What moved after the first TASK_STATUS that said REFUSED (moved_since), and when that was."""
+    k = int(np.nonzero(rep["goal_state"] == GOAL_REFUSED)[0][0])
+    return dict(moved_since(rep, k, "after_refusal"), refused_at_s=float(rep["ts"][k]))
+
+
+def while_unseen(rep):
+    """A goal never seen: what moved from the first TASK_STATUS on (the robot waits at the start gate)."""
+    return moved_since(rep, 0, "while_unseen")
 
 
 def goal_lost(rep, hide):
@@ -201,12 +211,17 @@ def section(run, do_plots):
                 res["vel_mae_pct"] = vel_mae_pct(rep, ref)
                 res["placing_error_3d_m"] = float(np.linalg.norm(end - goal))
                 res["refused_before_start"] = bool(e.get("refused_before_start"))
+                res["goal_seen"] = bool(e.get("goal_seen", True))
                 if refused:
                     res.update(after_refusal(rep))
+                if not res["goal_seen"]:
+                    res.update(while_unseen(rep))
                 if "hide" in e:
                     res["hide"] = dict(e["hide"], **goal_lost(rep, e["hide"]))
             if "expected_refusal" in e:
                 res["expected_refusal"] = e["expected_refusal"]
+            if "expected_not_seen" in e:
+                res["expected_not_seen"] = e["expected_not_seen"]
             if single is not None:
                 send = np.array([single["x"][-1] - single["x"][0] + start[0], single["y"][-1] - single["y"][0] + start[1]])
                 res["single_frame_placing_error_m"] = float(np.linalg.norm(send - goal[:2]))
@@ -227,14 +242,15 @@ def section(run, do_plots):
     for r in results:
         name = "%d%s" % (r["index"], " (jump at %.0f s)" % r["jump"]["at_s"] if r.get("jump") else "")
         off = "[%.2f, %.2f, %.2f]" % tuple(r["goal_offset"])
-        ref = "yes (%s)" % r["refusal_reason"] if r.get("refused") else "no"
+        ref = "yes (%s)" % r["refusal_reason"] if r.get("refused") else "never seen" if not r.get("goal_seen", True) else "no"
         ok = r.get("placing_error_m") is not None and r["placing_error_m"] <= PLACE_TOL_M and not r.get("refused")
         lines.append("| %s | %s | %s | %s | %s | %s | %s / %s | %s (%s) | %s | %s |" % (
             name, off, ref, fmt(r.get("placing_error_m"), 1, 100),
             fmt(r.get("placing_height_error_m"), 1, 100) + " / " + fmt(r.get("placing_error_3d_m"), 1, 100),
             fmt(r.get("vel_mae_pct"), 1), fmt(r.get("task_time_s"), 1), fmt(r.get("carry_time_s"), 1),
             fmt(r.get("single_frame_placing_error_m"), 1, 100), fmt(r.get("single_frame_vel_mae_pct"), 1),
-            fmt(r.get("demo_mean_placing_error_m"), 1, 100), "refused" if r.get("refused") else "yes" if ok else "no"))
+            fmt(r.get("demo_mean_placing_error_m"), 1, 100),
+            "refused" if r.get("refused") else "not seen" if not r.get("goal_seen", True) else "yes" if ok else "no"))
     for r in results:
         if r.get("refused") and "moved_after_refusal_m" in r:
             exp = r.get("expected_refusal")
@@ -246,8 +262,18 @@ def section(run, do_plots):
                              r["observed_after_refusal_s"], 1000 * r["moved_after_refusal_m"],
                              fmt(r.get("base_moved_after_refusal_m"), 1, 1000),
                              fmt(r.get("base_turned_after_refusal_rad"), 4), r["stage_after_refusal"]))
-        elif r.get("expected_refusal"):
+        elif r.get("expected_refusal") and r.get("goal_seen", True):
             lines.append("- Goal %d: expected to be refused (%s), and it was not." % (r["index"], r["expected_refusal"]["reason"]))
+        if not r.get("goal_seen", True):
+            exp = r.get("expected_not_seen")
+            lines.append("- Goal %d never seen (%s); the robot waited %.1f s at the start gate: the flange moved %.1f mm, "
+                         "the base %s mm and %s rad, furthest stage %d." % (
+                             r["index"], "expected: " + exp["reason"] if exp else "NOT expected: the marker was in view",
+                             r["observed_while_unseen_s"], 1000 * r["moved_while_unseen_m"],
+                             fmt(r.get("base_moved_while_unseen_m"), 1, 1000),
+                             fmt(r.get("base_turned_while_unseen_rad"), 4), r["stage_while_unseen"]))
+        elif r.get("expected_not_seen"):
+            lines.append("- Goal %d: expected not to be seen (%s), and it was seen." % (r["index"], r["expected_not_seen"]["reason"]))
         h = r.get("hide")
         if h:
             lines.append("- Goal %d: marker hidden for %g s at carry time %g s: STALE after %s s, LOST after %s s, "
