@@ -23,6 +23,16 @@ void GoalTrackerOptions::validate() const {
   for (const auto& c : obstacles) need(c.centre.allFinite() && std::isfinite(c.radius) && c.radius > 0, "obstacle");
 }
 
+CircleObstacle parseObstacle(const std::string& text) {
+  std::stringstream ss(text);
+  double v[3];
+  char sep = 0;
+  if (!(ss >> v[0] >> sep) || sep != ',' || !(ss >> v[1] >> sep) || sep != ',' || !(ss >> v[2]) || !ss.eof() ||
+      !std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2]) || !(v[2] > 0))
+    throw InputError("obstacle '" + text + "': expected x,y,r in metres with r > 0");
+  return CircleObstacle{Eigen::Vector2d(v[0], v[1]), v[2]};
+}
+
 const char* goalFreshnessName(GoalFreshness f) {
   switch (f) {
     case GoalFreshness::kNone:

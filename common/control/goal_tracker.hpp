@@ -37,6 +37,9 @@ struct CircleObstacle {
   double radius = 0.0;                               // including the robot's and the object's clearance [m]
 };
 
+/// "x,y,r" [m] (a command-line option's text) -> obstacle; InputError naming the text if malformed or r <= 0.
+CircleObstacle parseObstacle(const std::string& text);
+
 struct GoalTrackerOptions {
   double stale_s = 1.0;                    // no valid observation for this long: keep the last goal, flag it [s]
   double lost_s = 5.0;                     // no valid observation for this long: stop the carry and hold [s]

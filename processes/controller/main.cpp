@@ -169,6 +169,10 @@ int main(int argc, char** argv) {
   app.add_option("--payload-share", node_opt.goal.payload_share,
                  "fraction of the payload's weight the robot holds (the partner the rest) [-]")
       ->capture_default_str();
+  std::vector<std::string> obstacles;
+  app.add_option("--goal-obstacle", obstacles,
+                 "a modelled obstacle x,y,r in the task frame, radius including the robot's and the object's "
+                 "clearance (repeatable): a goal inside or behind one is refused [m]");
   app.add_option("--goal-max-torque-ratio", node_opt.goal.max_torque_ratio,
                  "a goal whose placing height needs more than this fraction of a joint's torque limit to hold the "
                  "payload's share is refused (payload beyond the arm's capability) [-]")
@@ -184,6 +188,7 @@ int main(int argc, char** argv) {
     p.capability.u = Eigen::Vector3d(u[0], u[1], u[2]);
     if (!(p.capability.u.norm() > 0)) throw InputError("--u must be a non-zero direction");
     p.nullspace = !no_nullspace;
+    for (const auto& o : obstacles) node_opt.goal.obstacles.push_back(parseObstacle(o));
     p.validate();
     if (app.count("--repro-support-damping") == 0) repro.support_damping = p.admittance.psi.z();
     repro.validate();

@@ -67,6 +67,21 @@ TEST(GoalTracker, RefusesUnreachableGoalsWithTheReason) {
   EXPECT_EQ(goalRefusal(start, {0.9, -1.35, 0.85}, light, o), "");
 }
 
+TEST(GoalTracker, ObstacleOptionTextIsParsedOrRefusedByName) {
+  const CircleObstacle c = parseObstacle("1.25,-0.5,0.2");
+  EXPECT_DOUBLE_EQ(c.centre.x(), 1.25);
+  EXPECT_DOUBLE_EQ(c.centre.y(), -0.5);
+  EXPECT_DOUBLE_EQ(c.radius, 0.2);
+  for (const char* bad : {"", "1,2", "1,2,0", "1,2,-1", "1;2;3", "1,2,3,4", "a,2,3", "nan,2,3", "1,2,3x"}) {
+    try {
+      parseObstacle(bad);
+      ADD_FAILURE() << "accepted '" << bad << "'";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(std::string("'") + bad + "'"), std::string::npos) << e.what();
+    }
+  }
+}
+
 // The hold torque of the model arm (the URDF) at the paper's q0: the README's figure, 42.7 N m at joint 2 for the
 // robot's share of 5 kg (2.5 kg at the tool) against its 40 N m limit (refused at the 0.95 margin), 1.5 kg of 3 kg
 // within it; moving the flange up or down changes it smoothly (the arm folds or stretches), and dz = 0 is the
@@ -191,9 +206,10 @@ TEST(GoalTracker, ReproductionPolicyCarriesToTheGoalSetAtRunTime) {
       // Placed within the 5 cm of the new goal: the approach floor (ReproductionParams::tp_approach_*)
       // carries the flange off the re-targeted path, where the GMR alone stalled 5.5 cm away (measured 1.0 cm).
       EXPECT_LT((in.x.head<2>() - goal).norm(), 0.05);
-      // The step ratio against the steady carry is measured, not asserted: NOT met (2.37, was 2.8; docs/goals.md):
-      // the re-targeted flange reaches the goal frame's decelerating components faster than a steady carry does.
-      // In the system the controller's rate limits bound every change (the fault probe's ratio 1.0).
+      // The "no velocity step" is the fault probe's ratio against the controller's rate limits (<= 1),
+      // asserted on the system in pipeline.goals_lockstep's jump. Against the steady carry's own largest change, a
+      // stricter measure, the policy alone is 2.37x (docs/goals.md "Not done"): the re-targeted flange reaches the
+      // goal frame's decelerating components faster than a steady carry does. Printed, not asserted.
       std::printf("jump: step ratio against the steady carry %.2f\n", max_dv / steady_max_dv);
       EXPECT_TRUE(in.x.allFinite());
     }

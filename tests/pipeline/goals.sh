@@ -36,7 +36,9 @@ if [[ "$CLOCK" == lockstep ]]; then
   printf 'demonstrate: [[0.3, -0.5, 0]]\ntest: [[0.4, -0.6, 0]]\n' >"$WORK/one_demo.yaml"
   printf 'demonstrate: [[0.3, -0.5, 0], [0.5, -0.5, 0]]\ntest: [[0.4, -0.6, 0]]\ngoal: 1\n' >"$WORK/bad_key.yaml"
   printf 'payload_kg: 5\ndemonstrate: [[0.3, -0.5, 0], [0.5, -0.5, 0]]\ntest: [[0.4, -0.6, 0]]\n' >"$WORK/bad_payload.yaml"
-  for bad in one_demo:"needs >= 2 goals" bad_key:"unknown key 'goal'" bad_payload:"asks for 5 kg"; do
+  printf 'demonstrate: [[0.3, -0.5, 0], [0.5, -0.5, 0]]\ntest: [[0.4, -0.6, 0]]\nobstacles: [[0.5, 0.1, 0]]\n' >"$WORK/bad_obstacle.yaml"
+  for bad in one_demo:"needs >= 2 goals" bad_key:"unknown key 'goal'" bad_payload:"asks for 5 kg" \
+             bad_obstacle:"obstacles\[0\]: r must be in"; do
     f=${bad%%:*}
     pat=${bad#*:}
     cocarry-run --scenario "$SCENARIO" --goals "$WORK/$f.yaml" --payloads 3 --out "$WORK/bad" >"$WORK/$f.txt" 2>&1

@@ -10,7 +10,9 @@
 #     inside the camera's 4 m range): refused, nothing moves;
 #  4. a placing surface 15 cm above (beyond --goal-max-height-offset-m 0.1 m): refused, nothing moves;
 #  5. a marker beyond the camera's 4 m range of the platform (about 4.4 m; also beyond the travel): never seen, so
-#     never judged; the robot waits at the start gate and nothing moves.
+#     never judged; the robot waits at the start gate and nothing moves;
+#  6. a goal behind the modelled obstacle (centre 0.52 m from the flange's start, halfway along the straight carry,
+#     radius 0.15 m; 0.5 m from goals 1 and 2's carries): refused, nothing moves.
 payload_kg: 3
 demonstrate:
   - [0.30, -0.525, 0.0]
@@ -23,4 +25,7 @@ test:
   - [3.10, -0.50, 0.0]
   - [0.45, -0.675, 0.15]
   - [3.80, -0.50, 0.0]
+  - [1.00, 0.30, 0.0]
+obstacles:
+  - [0.50, 0.15, 0.15]
 hides: [null, {at_s: 6, for_s: 7}]

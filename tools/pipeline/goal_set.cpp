@@ -104,9 +104,21 @@ GoalSet parseNode(const YAML::Node& root, const std::string& source) {
         }
         s.hides.push_back(h);
       }
+    } else if (key == "obstacles") {
+      if (!kv.second.IsSequence()) throw InputError("obstacles: expected a list of [dx, dy, r]");
+      for (std::size_t i = 0; i < kv.second.size(); ++i) {
+        const std::string k = "obstacles[" + std::to_string(i) + "]";
+        const YAML::Node& n = kv.second[i];
+        if (!n.IsSequence() || n.size() != 3) throw InputError(k + ": expected [dx, dy, r], got '" + flow(n) + "'");
+        std::array<double, 3> o{};
+        for (int j = 0; j < 3; ++j) o[j] = number(n[j], k + "[" + std::to_string(j) + "]");
+        if (std::abs(o[0]) > 10 || std::abs(o[1]) > 10) throw InputError(k + ": dx, dy must be within +-10 m");
+        if (!(o[2] > 0) || o[2] > 10) throw InputError(k + ": r must be in (0, 10] m");
+        s.obstacles.push_back(o);
+      }
     } else {
       throw InputError("unknown key '" + key + "' (value '" + flow(kv.second) +
-                       "'): payload_kg, demonstrate, test, jumps or hides");
+                       "'): payload_kg, demonstrate, test, jumps, hides or obstacles");
     }
   }
   if (s.demonstrate.size() < 2) throw InputError("demonstrate: needs >= 2 goals (the TP carry's goal frame)");

@@ -7,6 +7,9 @@
 //   test: [[dx, dy, dz], ...]
 //   jumps: [null, {at_s: 8, to: [dx, dy, dz]}]  # optional, one per test goal: the marker moves during the carry
 //   hides: [null, {at_s: 8, for_s: 6}]          # optional, one per test goal: the marker is hidden (GOAL silent)
+//   obstacles: [[dx, dy, r], ...]      # optional: circular obstacles the robot's map holds, centre from the flange's
+//                                      # start and radius with clearance [m]; a test goal inside or behind one is
+//                                      # refused (the controller's --goal-obstacle)
 // Unknown keys and bad values throw InputError naming the file and the key.
 #include <array>
 #include <string>
@@ -29,8 +32,9 @@ struct GoalSet {
   std::string source;
   double payload_kg = -1;  // < 0: the run's first payload
   std::vector<std::array<double, 3>> demonstrate, test;
-  std::vector<GoalJump> jumps;  // one per test goal (at_s < 0: none)
-  std::vector<GoalHide> hides;  // one per test goal (at_s < 0: none)
+  std::vector<GoalJump> jumps;                   // one per test goal (at_s < 0: none)
+  std::vector<GoalHide> hides;                   // one per test goal (at_s < 0: none)
+  std::vector<std::array<double, 3>> obstacles;  // [dx, dy, r] [m]
 };
 
 /// config/goals_default.yaml of this source tree.

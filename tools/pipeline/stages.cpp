@@ -650,7 +650,15 @@ nlohmann::json reproduceGoals(const StageContext& ctx, const RunPlan& plan, cons
   const sim::ScriptConfig base = scenario.plant.script;
   // The controller's reachability check (its defaults; cocarry-run passes it the payload): the hold torque from the
   // arm's start configuration, the robot's share of the payload at the placing height.
-  const GoalTrackerOptions goal_limits;
+  GoalTrackerOptions goal_limits;
+  std::vector<std::string> controller_args = {"--payload-kg", fmt(run.m, 9)};
+  for (const auto& o : plan.goals.obstacles) {
+    const CircleObstacle c{start.head<2>() + Eigen::Vector2d(o[0], o[1]), o[2]};
+    goal_limits.obstacles.push_back(c);
+    controller_args.insert(
+        controller_args.end(),
+        {"--goal-obstacle", fmt(c.centre.x(), 9) + "," + fmt(c.centre.y(), 9) + "," + fmt(c.radius, 9)});
+  }
   const ArmKinematics arm(scenarioModel(scenario));
   Vector7d q_start;
   for (int i = 0; i < kNumArmJoints; ++i) q_start[i] = firstColumn(run, "q_" + std::to_string(kNumWheels + i));
@@ -764,8 +772,8 @@ nlohmann::json reproduceGoals(const StageContext& ctx, const RunPlan& plan, cons
       on_status = [&](const task_status_t& t) {
         for (const auto& w : watchers) w(t);
       };
-    nlohmann::json r = runReproduction(ctx, plan, run, "goal_" + js, "test goal " + js, 0,
-                                       {"--payload-kg", fmt(run.m, 9)}, perception, on_status);
+    nlohmann::json r =
+        runReproduction(ctx, plan, run, "goal_" + js, "test goal " + js, 0, controller_args, perception, on_status);
     if (jump.at_s >= 0) e["jump"]["done"] = jumped;
     if (hide.at_s >= 0) e["hide"]["done"] = hidden;
     for (const auto& [k, v] : r.items()) e[k] = v;

@@ -244,6 +244,10 @@ def section(run, do_plots):
         off = "[%.2f, %.2f, %.2f]" % tuple(r["goal_offset"])
         ref = "yes (%s)" % r["refusal_reason"] if r.get("refused") else "never seen" if not r.get("goal_seen", True) else "no"
         ok = r.get("placing_error_m") is not None and r["placing_error_m"] <= PLACE_TOL_M and not r.get("refused")
+        if r.get("refused") or not r.get("goal_seen", True):  # the robot never carried there: nothing was placed
+            lines.append("| %s | %s | %s | - | - | - | - | - | - | %s |" % (
+                name, off, ref, "refused" if r.get("refused") else "not seen"))
+            continue
         lines.append("| %s | %s | %s | %s | %s | %s | %s / %s | %s (%s) | %s | %s |" % (
             name, off, ref, fmt(r.get("placing_error_m"), 1, 100),
             fmt(r.get("placing_height_error_m"), 1, 100) + " / " + fmt(r.get("placing_error_3d_m"), 1, 100),
