@@ -8,7 +8,8 @@
   tolerances). A goal seen when it should not be, or not seen when it should, fails.
 - Any other goal: the task completed (no safe stop), not refused, placed within 5 cm in 3-D (issue 13's target,
   horizontal and the placing surface's height; for a marker that jumps during the carry: of its new goal, and the
-  marker moved; its velocity steps are the fault probe's, goals.sh), unless listed with --measured-only (a goal
+  marker moved; its velocity steps are the fault probe's, goals.sh) and, where a reference demonstration to the goal
+  was recorded, its velocity MAE against it within the paper's 12.1 %; unless listed with --measured-only (a goal
   beyond the demonstrated region: measured and printed, the task must only complete).
 - A goal whose marker is hidden during the carry: STALE about 1 s and LOST about 5 s after the first hidden frame
   (the controller's --goal-stale-s / --goal-lost-s; window below), the carry at rest while lost (after the 0.5 s
@@ -22,6 +23,7 @@ import os
 import sys
 
 PLACE_TOL_M = 0.05
+VEL_MAE_PCT = 12.1  # issue 13: a goal inside the region within the paper's worst velocity MAE of its reference
 # Nothing moves after a refusal: the task never began, the controller commands zero task velocity and holds the
 # flange's reference (k_x on x_ref - x). What remains is the hold's tracking of the object's and the following
 # user's forces at a stiff velocity loop: sub-millimetre. 5 mm is the smallest displacement that would be seen as a
@@ -115,8 +117,12 @@ def main():
             bad.append("%s: the task did not complete (completed %s, safe stop %s)" % (name, g.get("completed"), g.get("safe_stop")))
         if g["index"] in measured_only:
             print("  measured only (beyond the demonstrated region)")
-        elif err3 is None or not err3 <= PLACE_TOL_M:
-            bad.append("%s: placed %s m (3-D) from the goal (> %.2f m)" % (name, err3, PLACE_TOL_M))
+        else:
+            if err3 is None or not err3 <= PLACE_TOL_M:
+                bad.append("%s: placed %s m (3-D) from the goal (> %.2f m)" % (name, err3, PLACE_TOL_M))
+            mae = g.get("vel_mae_pct")
+            if mae is not None and not mae <= VEL_MAE_PCT:
+                bad.append("%s: velocity MAE %.1f %% against the reference demonstration (> %.1f %%)" % (name, mae, VEL_MAE_PCT))
         if g.get("jump") and not g["jump"].get("done", True):
             bad.append("%s: the marker never moved" % name)
         h = g.get("hide")

@@ -124,7 +124,9 @@ int runPipeline(const PipelineOptions& opt) {
             << " demonstration(s) each, clock " << opt.clock << ", bus " << url << ", "
             << (opt.jobs == 1 || plan.payloads.size() == 1
                     ? std::string("one payload at a time")
-                    : (opt.jobs == 0 ? std::string("all payloads") : std::to_string(opt.jobs)) +
+                    : (opt.jobs == 0
+                           ? std::to_string(std::max(1u, std::thread::hardware_concurrency())) + " (one per core)"
+                           : std::to_string(opt.jobs)) +
                           " payload(s) at once, each in its own network namespace")
             << ", run folder " << opt.out_dir << std::endl;
   nlohmann::json summary = nlohmann::json::array();

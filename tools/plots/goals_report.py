@@ -20,6 +20,8 @@ HOLD_RAMP_S = 0.5       # the controller's --goal-hold-ramp-s: the carry is at r
 REASONS = {0: "none", 1: "not finite", 2: "beyond the base's travel", 3: "placing height beyond the arm's range",
            4: "payload beyond the arm's capability", 5: "behind an obstacle"}  # task_status_t GOAL_REASON_*
 STAGE_CARRY = 2
+MOVE_TOL_M = 0.005      # nothing moved (a refused or unseen goal): 5 mm (tests/pipeline/check_goals.py says why)
+REGION_TOL_M = 0.01     # inside the demonstrated region: within 1 cm of the hull of the demonstrations' end points
 
 
 def load_csv(path):
@@ -170,8 +172,72 @@ def demos_of(csv_dir):
     return out
 
 
+def convex_hull(points):
+    """Counter-clockwise hull of 2-D points (Andrew's monotone chain)."""
+    pts = sorted(set(map(tuple, points)))
+    if len(pts) <= 2:
+        return pts
+    cross = lambda o, a, b: (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    lower, upper = [], []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
+            lower.pop()
+        lower.append(p)
+    for p in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
+            upper.pop()
+        upper.append(p)
+    return lower[:-1] + upper[:-1]
+
+
+def inside_region(hull, p, tol=REGION_TOL_M):
+    """Whether p lies in the hull of the demonstrations' carry end points, grown by tol [m]."""
+    if len(hull) < 3:
+        return False
+    for a, b in zip(hull, hull[1:] + hull[:1]):
+        edge = np.array(b) - np.array(a)
+        n = np.array([edge[1], -edge[0]]) / np.linalg.norm(edge)  # outward normal of a counter-clockwise hull
+        if np.dot(np.array(p) - np.array(a), n) > tol:
+            return False
+    return True
+
+
+def judge(r):
+    """The issue's target for one test goal: (met, why). A goal expected not to be seen: not seen and nothing moved;
+    expected to be refused: refused for that reason before the task began, nothing moved; inside the demonstrated
+    region: completed, placed within 5 cm in 3-D, velocity MAE within 12.1 % of its reference (if recorded); beyond
+    the region: measured only (None)."""
+    moved = lambda key: max(r.get("moved_%s_m" % key, np.inf), r.get("base_moved_%s_m" % key, 0.0)) <= MOVE_TOL_M
+    if r.get("expected_not_seen"):
+        ok = not r.get("goal_seen", True) and r.get("stage_while_unseen", 1) == 0 and moved("while_unseen")
+        return ok, "never seen, nothing moved" if ok else "expected never seen and still"
+    if r.get("expected_refusal"):
+        ok = (r.get("refused") and r.get("refusal_reason") == REASONS.get(r["expected_refusal"]["code"]) and
+              r.get("refused_before_start") and r.get("stage_after_refusal", 1) == 0 and moved("after_refusal"))
+        return ok, "refused as expected, nothing moved" if ok else "expected refused (%s) before the task, nothing moving" % (
+            r["expected_refusal"]["reason"])
+    if not r.get("inside_region"):
+        return None, "beyond the demonstrated region"
+    why = []
+    if r.get("refused") or not r.get("goal_seen", True):
+        why.append("refused or not seen")
+    if not r.get("completed") or r.get("safe_stop"):
+        why.append("not completed")
+    if not (r.get("placing_error_3d_m") is not None and r["placing_error_3d_m"] <= PLACE_TOL_M):
+        why.append("placed > 5 cm")
+    if r.get("vel_mae_pct") is not None and not r["vel_mae_pct"] <= VEL_MAE_PCT:
+        why.append("velocity MAE > 12.1 %")
+    return not why, "; ".join(why) if why else "placed within 5 cm" + (
+        ", velocity MAE within 12.1 %" if r.get("vel_mae_pct") is not None else "")
+
+
 def fmt(v, p=3, scale=1.0):
     return "n/a" if v is None else ("%." + str(p) + "f") % (scale * v)
+
+
+def target_cell(r):
+    met = r.get("target_met")
+    return ("met" if met else "MISSED" if met is not None else "measured") + ": " + r["target"]
 
 
 def section(run, do_plots):
@@ -190,6 +256,7 @@ def section(run, do_plots):
         start = np.array(p["goals"][0]["flange_start"])
         # The demonstration mean: the mean carry end point of the demonstrations (relative to their start).
         demo_ends = np.array([[d["x"][-1] - d["x"][0], d["y"][-1] - d["y"][0]] for d in demos]) if demos else None
+        hull = convex_hull(demo_ends) if demo_ends is not None else []
         for e in p["goals"]:
             goal = np.array(e["jump"]["goal"] if "jump" in e else e["goal"])
             rep = reproduction(csv_dir, e["csv_stem"])
@@ -230,6 +297,8 @@ def section(run, do_plots):
                 res["demo_mean_placing_error_m"] = float(np.linalg.norm(demo_ends.mean(0) + start[:2] - goal[:2]))
             if ref is None and "reference_skipped" in e:
                 res["reference"] = "none: " + e["reference_skipped"]
+            res["inside_region"] = bool(inside_region(hull, goal[:2] - start[:2]))
+            res["target_met"], res["target"] = judge(res)
             results.append(res)
             series.append((tag, demos, rep, ref, single, goal, res))
     if do_plots:
@@ -237,24 +306,25 @@ def section(run, do_plots):
     lines = ["", "## Goals seen at run time (TP-GMM carry, perception in the loop)", "",
              "| goal | [dx, dy, dz] from the start [m] | refused (reason) | placing error TP-GMM [cm] | height / 3-D error [cm] | "
              "velocity MAE vs reference [%] | task / carry time [s] | single-frame GMR placing [cm] (MAE %) | "
-             "demonstration mean placing [cm] | within 5 cm |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "demonstration mean placing [cm] | within 5 cm | target |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in results:
         name = "%d%s" % (r["index"], " (jump at %.0f s)" % r["jump"]["at_s"] if r.get("jump") else "")
         off = "[%.2f, %.2f, %.2f]" % tuple(r["goal_offset"])
         ref = "yes (%s)" % r["refusal_reason"] if r.get("refused") else "never seen" if not r.get("goal_seen", True) else "no"
         ok = r.get("placing_error_m") is not None and r["placing_error_m"] <= PLACE_TOL_M and not r.get("refused")
         if r.get("refused") or not r.get("goal_seen", True):  # the robot never carried there: nothing was placed
-            lines.append("| %s | %s | %s | - | - | - | - | - | - | %s |" % (
-                name, off, ref, "refused" if r.get("refused") else "not seen"))
+            lines.append("| %s | %s | %s | - | - | - | - | - | - | %s | %s |" % (
+                name, off, ref, "refused" if r.get("refused") else "not seen", target_cell(r)))
             continue
-        lines.append("| %s | %s | %s | %s | %s | %s | %s / %s | %s (%s) | %s | %s |" % (
+        lines.append("| %s | %s | %s | %s | %s | %s | %s / %s | %s (%s) | %s | %s | %s |" % (
             name, off, ref, fmt(r.get("placing_error_m"), 1, 100),
             fmt(r.get("placing_height_error_m"), 1, 100) + " / " + fmt(r.get("placing_error_3d_m"), 1, 100),
             fmt(r.get("vel_mae_pct"), 1), fmt(r.get("task_time_s"), 1), fmt(r.get("carry_time_s"), 1),
             fmt(r.get("single_frame_placing_error_m"), 1, 100), fmt(r.get("single_frame_vel_mae_pct"), 1),
             fmt(r.get("demo_mean_placing_error_m"), 1, 100),
-            "refused" if r.get("refused") else "not seen" if not r.get("goal_seen", True) else "yes" if ok else "no"))
+            "refused" if r.get("refused") else "not seen" if not r.get("goal_seen", True) else "yes" if ok else "no",
+            target_cell(r)))
     for r in results:
         if r.get("refused") and "moved_after_refusal_m" in r:
             exp = r.get("expected_refusal")
@@ -293,7 +363,11 @@ def section(run, do_plots):
               "demonstrator, evaluation only), % of its peak speed (paper: 12.1 %). Single-frame GMR: the run's "
               "normal reproduction (it cannot use the goal). Demonstration mean: the mean of the demonstrations' "
               "carry end points.", ""]
-    return {"goals": results}, lines
+    judged = [r for r in results if r.get("target_met") is not None]
+    lines.insert(3, "Targets (issue 13): %d of %d judged test goals met; %d beyond the demonstrated region measured "
+                 "only." % (sum(bool(r["target_met"]) for r in judged), len(judged), len(results) - len(judged)))
+    lines.insert(4, "")
+    return {"goals": results, "goals_all_met": all(r["target_met"] for r in judged)}, lines
 
 
 def plot(run, series):

@@ -289,11 +289,20 @@ def main():
     out = {"payloads": clean, "paper": PAPER, "targets": TARGET, "all_targets_met": all_met}
     if partner_json:
         out["partner"] = partner_json
-    # The goals section (cocarry-run --goals): measured, not (yet) a target of the exit status.
+    # The goals section (cocarry-run --goals): its targets decide the exit status of a goal run.
     import goals_report
     goals_json, goals_lines = goals_report.section(run, do_plots)
     if goals_json:
         out.update(goals_json)
+        # A goal run's demonstrations go to several goals: its normal reproduction is the single-frame comparison,
+        # whose IV-C targets (the demonstrations' one carry) do not apply; the goals' targets decide instead.
+        goal_payloads = {g["payload_kg"] for g in goals_json["goals"]}
+        for r in clean:
+            if r["payload_kg"] in goal_payloads:
+                r["targets_apply"] = False
+        all_met = all(all(r["targets"].values()) for r in clean if r.get("targets_apply", True)) and \
+            goals_json["goals_all_met"]
+        out["all_targets_met"] = all_met
     json.dump(out, open(os.path.join(run, "report.json"), "w"), indent=2, default=float)
     lines = ["# cocarry reproduction report (paper experiment IV-C, simulated)", "",
              "| payload | lift [cm] (paper) | dx [m] (paper) | dy [m] (paper) | force MAE lift / lower [N] (%) | vel MAE [cm/s] (%) | support force [N] (paper) | min torque margin [N m] (joint) | targets |",
@@ -308,7 +317,8 @@ def main():
             fmt(100 * r.get("vel_mae_m_s", float("nan")), 2), fmt(r.get("vel_mae_pct"), 1),
             fmt(r.get("support_force_N"), 2), fmt(p("support_force_N"), 2) if p("support_force_N") else "n/a",
             fmt(r["torque_margin_Nm"], 1), r["torque_margin_joint"],
-            "all met" if all(r["targets"].values()) else "missed: " + ", ".join(k for k, v in r["targets"].items() if not v)))
+            ("all met" if all(r["targets"].values()) else "missed: " + ", ".join(k for k, v in r["targets"].items() if not v)) +
+            ("" if r.get("targets_apply", True) else " (not judged: the goal run's single-frame comparison)")))
     lines += ["", "Paper worst cases: force MAE 2.84 N (8.35 %), velocity MAE 0.57 cm/s (12.1 %).",
               "Targets: lift within 1 cm of the scenario's height (paper: 16 cm); x and y within 5 cm of its carry displacement (paper: (0.9, -1.35) m); force MAE <= 8.35 %; velocity MAE <= 12.1 %.",
               "Force MAE: the learned demonstrator force applied in the reproduction against the demonstrations' mean, on normalised stage time, in % of the mean's maximum. "
