@@ -42,6 +42,18 @@ HELD_CLOCK_S = 0.02       # the stage clock advances at the hold factor: 0 while
 GOAL_DRIFT_M = 0.01       # the goal in use while silent: the filter settles on the last observation (tau 0.4 s)
 
 
+def still(g, name, key, when):
+    """Nothing moved over the observed span (goals_report.py's moved_since fields <what>_<key>), observed >= 2 s."""
+    bad = []
+    if not g.get("observed_%s_s" % key, 0) >= 2.0:
+        bad.append("%s: observed only %s s %s" % (name, g.get("observed_%s_s" % key), when))
+    for k, tol in (("moved_%s_m" % key, MOVE_TOL_M), ("base_moved_%s_m" % key, MOVE_TOL_M),
+                   ("base_turned_%s_rad" % key, TURN_TOL_RAD)):
+        if g.get(k) is None or not g[k] <= tol:
+            bad.append("%s: %s = %s %s (> %g)" % (name, k, g.get(k), when, tol))
+    return bad
+
+
 def main():
     run = sys.argv[1]
     measured_only = set()
@@ -77,12 +89,7 @@ def main():
                 continue
             if g.get("stage_while_unseen", 1) != 0:
                 bad.append("%s: the task began without a goal (stage %s)" % (name, g.get("stage_while_unseen")))
-            if not g.get("observed_while_unseen_s", 0) >= 2.0:
-                bad.append("%s: observed only %s s while waiting" % (name, g.get("observed_while_unseen_s")))
-            for k, tol in (("moved_while_unseen_m", MOVE_TOL_M), ("base_moved_while_unseen_m", MOVE_TOL_M),
-                           ("base_turned_while_unseen_rad", TURN_TOL_RAD)):
-                if g.get(k) is None or not g[k] <= tol:
-                    bad.append("%s: %s = %s while waiting for the goal (> %g)" % (name, k, g.get(k), tol))
+            bad += still(g, name, "while_unseen", "while waiting for the goal")
             continue
         if not g.get("goal_seen", True):
             bad.append("%s: the goal was never seen (not expected: the marker was in the camera's view)" % name)
@@ -104,12 +111,7 @@ def main():
                 bad.append("%s: refused for '%s', expected '%s'" % (name, g.get("refusal_reason"), from_status))
             if not g.get("refused_before_start") or g.get("stage_after_refusal", 1) != 0:
                 bad.append("%s: the task began (stage %s)" % (name, g.get("stage_after_refusal")))
-            if not g.get("observed_after_refusal_s", 0) >= 2.0:
-                bad.append("%s: observed only %s s after the refusal" % (name, g.get("observed_after_refusal_s")))
-            for k, tol in (("moved_after_refusal_m", MOVE_TOL_M), ("base_moved_after_refusal_m", MOVE_TOL_M),
-                           ("base_turned_after_refusal_rad", TURN_TOL_RAD)):
-                if g.get(k) is None or not g[k] <= tol:
-                    bad.append("%s: %s = %s after the refusal (> %g)" % (name, k, g.get(k), tol))
+            bad += still(g, name, "after_refusal", "after the refusal")
             continue
         if g.get("refused"):
             bad.append("%s refused (%s)" % (name, g.get("refusal_reason")))
