@@ -125,5 +125,7 @@ else
   experiments ${args[@]+"${args[@]}"} || status=$?
 fi
 echo "results: $runs/$stamp (force-capability/report.md, carry/report.md${goals:+, goals/report.md}; logs/ keeps every run's .lcmlog for cocarry-viewer --log)"
-awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN { s = b - a; printf "main job wall time (IV-B, IV-C and the goals run, after the build): %d min %.1f s\n", int(s / 60), s - 60 * int(s / 60) }'
+parts="IV-B and IV-C"
+[[ -z $goals ]] || parts="IV-B, IV-C and the goals run"
+awk -v a="$t0" -v b="$(date +%s.%N)" -v parts="$parts" 'BEGIN { s = b - a; printf "main job wall time (%s, after the build): %d min %.1f s\n", parts, int(s / 60), s - 60 * int(s / 60) }'
 exit $status
