@@ -69,6 +69,8 @@ int PartnerMonitor::update(const MonitorInput& in) {
   }
   last_f_ = in.horizontal_force;
   const double rise_rate = over_ticks_ > 0 ? (in.horizontal_force - rise_from_f_) / (over_ticks_ * dt_) : 0.0;
+  // The encoder's witness of a stumble: the swing accelerates as only a force step at the far end makes it.
+  const bool stumble = in.swing_accel >= p_.impulse_swing_accel;
   stop_t_ = in.stopped ? stop_t_ + dt_ : 0.0;
   stop_clear_ = in.stopped ? 0 : stop_clear_ + 1;  // ticks since the stop rule last held
   const int before = event_;
@@ -85,24 +87,35 @@ int PartnerMonitor::update(const MonitorInput& in) {
       // Released until the partner has the far end back up and the score has cleared.
     } else if (anomalous) {
       if (event_ == kEventNone || event_ == kEventStopped || (event_ == kEventPushing && by_encoder_)) {
-        by_encoder_ = false;
         // Classified when raised: the part of the residual that dominates says what the partner did. A release
         // moves the vertical load either way at first: with a pivot grasp the box swings down and unloads the
         // grasp before it loads it, so the support residual's size, not its sign, marks it.
+        const bool swung = event_ == kEventPushing && by_encoder_;
+        by_encoder_ = false;
         if (std::abs(in.support_residual) >= in.horizontal_residual)
           event_ = kEventReleased;
         else if (event_ == kEventStopped)
           event_ = kEventStopped;  // holding back against a stopped robot: still the stop
+        else if (in.horizontal_force >= p_.impulse_force_n || stumble)
+          event_ = kEventImpulse;
+        else if (!swung && rise_rate >= p_.impulse_rate_n_s)
+          event_ = kEventImpulse;  // sudden at the flange, the object not swinging (along it, or no encoder)
         else
-          event_ = in.horizontal_force >= p_.impulse_force_n || rise_rate >= p_.impulse_rate_n_s ? kEventImpulse
-                                                                                                 : kEventPushing;
+          event_ = kEventPushing;
       } else if (event_ == kEventImpulse && event_t_ + dt_ > p_.impulse_max_s) {
         event_ = kEventPushing;  // an impulse that lasts is a push
+      } else if (event_ == kEventPushing && stumble) {
+        event_ = kEventImpulse;
       }
     } else if (swinging) {
       if (event_ == kEventNone || event_ == kEventStopped) {
-        event_ = kEventPushing;  // the object turns fast about the grasp: the far end is pushed (or pulled) aside
-        by_encoder_ = true;
+        // The object turns fast about the grasp: the far end is pushed (or pulled) aside, suddenly (a stumble) or
+        // not (a push, until its swing accelerates at impulse_swing_accel).
+        event_ = stumble ? kEventImpulse : kEventPushing;
+        by_encoder_ = event_ == kEventPushing;
+      } else if (event_ == kEventPushing && by_encoder_ && stumble) {
+        event_ = kEventImpulse;
+        by_encoder_ = false;
       }
     } else if (event_ == kEventStopped) {
       // The stop ends when the partner walks on: the stop rule has failed for the clearing time (and the score,
@@ -146,6 +159,7 @@ void ReproductionParams::validate() const {
   pos(impulse_force_n, "impulse_force_n");
   pos(impulse_max_s, "impulse_max_s");
   pos(impulse_rate_n_s, "impulse_rate_n_s");
+  pos(impulse_swing_accel, "impulse_swing_accel");
   pos(capacity_ratio, "capacity_ratio");
   pos(capacity_clear_ratio, "capacity_clear_ratio");
   if (capacity_clear_ratio >= capacity_ratio)
@@ -438,7 +452,8 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, bool mid_carry, MonitorIn
   const Eigen::Vector3d rel = p_.object_length * a;
   const size_t n = far_ring_.size(), half = (n - 1) / 2;
   const size_t oldest = ring_count_ >= n ? ring_head_ : 0, middle = (ring_head_ + half) % n;
-  const Eigen::Vector3d far_old = far_ring_[middle], rel_old = grasp_ring_[middle], far_older = far_ring_[oldest];
+  const Eigen::Vector3d far_old = far_ring_[middle], rel_old = grasp_ring_[middle], far_older = far_ring_[oldest],
+                        rel_older = grasp_ring_[oldest];
   const double w = ring_count_ >= n ? half * kControlDt : 0.0;
   far_ring_[ring_head_] = in.x + rel;
   grasp_ring_[ring_head_] = rel;
@@ -452,7 +467,8 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, bool mid_carry, MonitorIn
   mi.far_end_level = !level_set_ || std::abs(rel.z() - level_ref_) <= p_.release_level_m;
   if (!(w > 0)) return;
   const Eigen::Vector3d v_far = (in.x + rel - far_old) / w, v_rel = (rel - rel_old) / w;
-  const Eigen::Vector3d v_far_before = (far_old - far_older) / w;
+  const Eigen::Vector3d v_far_before = (far_old - far_older) / w, v_rel_before = (rel_old - rel_older) / w;
+  mi.swing_accel = (v_rel - v_rel_before).head<2>().norm() / w;
   mi.far_end_falling = v_rel.z() <= -p_.release_fall_speed;
   // Stopped: the learned motion expects progress, the grasp moves across the object and the far end stands (the
   // object turns about the far end; a far end pushed aside moves fast, the other way or not). Along the object the
@@ -506,7 +522,10 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
   mi.torque_ratio = in.torque_ratio;
   const bool encoder = in.object_axis_valid && p_.object_length > 0;
   if (encoder) farEnd(in, stage_ == kReproCarry && out.phase > 0.02 && out.phase < 0.95, mi);
-  if (!scored_stage) mi.far_end_falling = mi.far_end_swinging = false;
+  if (!scored_stage) {
+    mi.far_end_falling = mi.far_end_swinging = false;
+    mi.swing_accel = 0;
+  }
   if (!encoder && stage_ == kReproCarry && out.phase > 0.02 && out.phase < 0.95 && models_.carry) {
     const auto& m = *models_.carry;
     const Eigen::Vector2d d = m.target.head<2>() - m.start.head<2>();

@@ -87,7 +87,17 @@ struct ReproductionParams {
   /// grasp only a third of a 60 N stumble reaches the flange, in ~20 ms: ~450 N/s; a push ramped in 0.2 s to the
   /// same force rises ten times slower) [N/s]
   double impulse_rate_n_s = 200.0;
-  double impulse_max_s = 0.5;         ///< an impulse lasting longer is a push [s]
+  double impulse_max_s = 0.5;  ///< an impulse lasting longer is a push [s]
+  /// Pivot encoder: a swing (the far end moving relative to the grasp) that accelerates at this or more is a
+  /// stumble, partner_impulse, whatever the force at the flange [m/s^2]. The partner's hand is overdamped (D / K
+  /// ~0.13 s, m_far / D <= 0.04 s up to 5 kg), so the far end moves at about (F - K x) / D: a force step F (a
+  /// stumble) takes the swing to ~F / D within the encoder's filter and window (~0.07 s), 60 N: 18.5 / 15.3 / 12.4
+  /// m/s^2 measured at 1 / 3 / 5 kg; a push ramped in over ramp_s accelerates it at most F / (D ramp_s), 30 N over
+  /// 0.2 s: 2.4-2.7 m/s^2. The geometric middle (tests/control/test_partner.cpp checks the margin on the model over
+  /// payloads and hand gains). Through the pivot grasp the flange force is no such witness: it carries
+  /// the object's inertia (its peak falls with the payload) and the robot's own reaction, so with the encoder a
+  /// push raised by the swing is renamed an impulse by this rule or by impulse_force_n, not by impulse_rate_n_s.
+  double impulse_swing_accel = 6.0;
   double capacity_ratio = 0.95;       ///< |tau| / limit at or above this is capacity_exceeded [-]
   double capacity_clear_ratio = 0.9;  ///< ... and below this for hysteresis.off_ticks clears it [-]
   /// The vertical admittance damping Psi_z (AdmittanceParams::psi.z()): support = -f_z + Psi_z z' [N s/m].
@@ -189,6 +199,7 @@ struct MonitorInput {
   bool stopped = false;            ///< the stop rule holds (far end, or pace or speed against force) this tick
   bool far_end_falling = false;    ///< encoder: the far end falls (a release)
   bool far_end_swinging = false;   ///< encoder: the object turns fast about the grasp (a push)
+  double swing_accel = 0;          ///< encoder: the far end's horizontal acceleration relative to the grasp [m/s^2]
   bool far_end_level = true;       ///< encoder: the far end is at its carry height (true without an encoder)
 };
 

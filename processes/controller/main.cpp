@@ -119,6 +119,8 @@ int main(int argc, char** argv) {
   app.add_option("--repro-impulse-rate", repro.impulse_rate_n_s,
                  "... or a horizontal force that rose at least this fast as the score went over is an impulse [N/s]");
   app.add_option("--repro-impulse-max-s", repro.impulse_max_s, "an impulse lasting longer is a push [s]");
+  app.add_option("--repro-impulse-swing-accel", repro.impulse_swing_accel,
+                 "pivot encoder: a swing accelerating at this or more is an impulse (a stumble) [m/s^2]");
   app.add_option("--repro-capacity-ratio", repro.capacity_ratio, "|tau| / limit that is capacity_exceeded");
   app.add_option("--repro-capacity-clear-ratio", repro.capacity_clear_ratio, "... cleared below this");
   app.add_option("--repro-force-bound", repro.force_bound, "push / impulse: horizontal force yielded to [N]");

@@ -1,7 +1,9 @@
 // The partner-following pace estimate and the partner event state machine (control/reproduction.hpp), without a bus.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "cocarry/control/reproduction.hpp"
 
@@ -102,6 +104,99 @@ TEST(PartnerMonitor, LargeHorizontalForceIsAnImpulseThatBecomesAPushIfItLasts) {
   MonitorInput stumble = imp;
   stumble.horizontal_force = 20.0;
   EXPECT_EQ(runUntil(m, stumble, 100, kEventImpulse), 20);
+}
+
+TEST(PartnerMonitor, EncoderSwingIsAPushUntilItAcceleratesLikeAStumble) {
+  ReproductionParams p = monitorParams();
+  p.impulse_swing_accel = 6.0;
+  p.impulse_rate_n_s = 200.0;
+  p.impulse_force_n = 40.0;
+  PartnerMonitor m(p, kDt);
+  // The object turns about the grasp (the swing rule holds) at a push's acceleration: pushing after on_ticks.
+  MonitorInput push;
+  push.far_end_swinging = true;
+  push.swing_accel = 2.7;
+  EXPECT_EQ(runUntil(m, push, 100, kEventPushing), 20);
+  // The robot's own reaction shakes the flange (12 N in 20 ms, 600 N/s) and raises the score: the swing, not the
+  // flange force, witnesses what the partner did, so still a push.
+  MonitorInput shake = push;
+  shake.ratio = 1.5;
+  shake.horizontal_residual = 5.0;
+  shake.horizontal_force = 12.0;
+  m.update(push);  // the tick before the score goes over: 0 N at the flange
+  EXPECT_EQ(runUntil(m, shake, 200, kEventImpulse), 0);
+  EXPECT_EQ(m.event(), kEventPushing);
+  MonitorInput quiet;
+  EXPECT_EQ(runUntil(m, quiet, 1000, kEventNone), 200);
+  // A swing that accelerates at impulse_swing_accel within the push's first ticks is renamed an impulse at once.
+  EXPECT_EQ(runUntil(m, push, 100, kEventPushing), 20);
+  MonitorInput step = push;
+  step.swing_accel = 15.0;
+  EXPECT_EQ(runUntil(m, step, 10, kEventImpulse), 1);
+  EXPECT_EQ(runUntil(m, quiet, 1000, kEventNone), 200);
+  // Accelerating so from its first tick: raised as an impulse.
+  EXPECT_EQ(runUntil(m, step, 100, kEventImpulse), 20);
+  EXPECT_EQ(runUntil(m, quiet, 1000, kEventNone), 200);
+  // A score raised with the object not swinging (a push along it, or no encoder) keeps the flange's rise-rate rule.
+  MonitorInput along;
+  along.ratio = 2.0;
+  along.horizontal_residual = 6.0;
+  along.horizontal_force = 20.0;
+  EXPECT_EQ(runUntil(m, along, 100, kEventImpulse), 20);
+  EXPECT_THROW(
+      [] {
+        ReproductionParams bad;
+        bad.impulse_swing_accel = 0;
+        bad.validate();
+      }(),
+      InputError);
+}
+
+// The far end in the partner's overdamped hand, m x'' + D x' + K x = F(t), seen as the pivot encoder rules see it
+// (ReproductionPolicy::farEnd: position low-passed with encoder_tau, velocity and its change as differences over
+// encoder_window_s). F: `force` from t = 0 for `duration` s, ramped in and out over `ramp` (0: a step), after 0.2 s
+// at rest (the rules' windows filled). Returns the largest swing acceleration until `span` [m/s^2].
+double peakSwingAccel(double m, double k, double d, double force, double ramp, double duration, double span,
+                      const ReproductionParams& p) {
+  const double alpha = 1.0 - std::exp(-kDt / p.encoder_tau);
+  const int w = static_cast<int>(std::round(p.encoder_window_s / kDt)), rest = 200;
+  std::vector<double> xf;
+  double x = 0, v = 0, f_x = 0, peak = 0;
+  for (int i = 0; (i - rest) * kDt <= span; ++i) {
+    const double t = (i - rest) * kDt;
+    double f = 0;
+    if (t >= 0 && t < duration) f = ramp > 0 ? force * std::clamp(std::min(t, duration - t) / ramp, 0.0, 1.0) : force;
+    // Semi-implicit Euler at 1 kHz: stable for the stiffest case here (d / m = 132 / s, k / m = 990 / s^2).
+    v += kDt * (f - d * v - k * x) / m;
+    x += kDt * v;
+    f_x += alpha * (x - f_x);
+    xf.push_back(f_x);
+    if (i >= 2 * w) {
+      const size_t j = static_cast<size_t>(i), n = static_cast<size_t>(w);
+      const double v_now = (xf[j] - xf[j - n]) / (w * kDt), v_before = (xf[j - n] - xf[j - 2 * n]) / (w * kDt);
+      peak = std::max(peak, std::abs(v_now - v_before) / (w * kDt));
+    }
+  }
+  return peak;
+}
+
+TEST(PartnerMonitor, SwingAccelerationThresholdSeparatesAStumbleFromAPushForPayloadsAndHandGains) {
+  // The default threshold against the stumble (60 N for 0.3 s, a step) and push (30 N for 3 s, ramped in
+  // and out over 0.2 s) at the far end of a uniform 0.6 m box on the pivot (the far end's effective mass m / 3) for
+  // 1 to 5 kg, the partner's hand K = 300 N/m, D = 40 N s/m within the scenario's +-10 % gain variation. The
+  // stumble's swing peaks within 0.1 s of its start (the rename comes that early); the push's, over its whole
+  // profile, never reaches the threshold. A margin of 1.5 on either side: the model leaves out the robot's compliant
+  // grasp (end to end, tests/partner: 18.5 / 15.3 m/s^2 for the stumble at 1 / 3 kg, 2.7 / 2.6 for the push; the
+  // model: 18.1 / 15.5 and 2.6).
+  const ReproductionParams p;
+  for (double mass : {1.0, 3.0, 5.0})
+    for (double g : {0.9, 1.0, 1.1}) {
+      const double m = mass / 3.0, k = 300.0 * g, d = 40.0 * g;
+      const double stumble = peakSwingAccel(m, k, d, 60.0, 0.0, 0.3, 0.1, p);
+      const double push = peakSwingAccel(m, k, d, 30.0, 0.2, 3.0, 3.5, p);
+      EXPECT_GE(stumble, 1.5 * p.impulse_swing_accel) << mass << " kg, gains x" << g;
+      EXPECT_LE(push, p.impulse_swing_accel / 1.5) << mass << " kg, gains x" << g;
+    }
 }
 
 TEST(PartnerMonitor, StopRuleRaisesAfterStopDetectAndClearsWhenThePartnerWalksOn) {

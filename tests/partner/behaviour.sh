@@ -18,7 +18,14 @@ MODELS=$(ls -d "$RUN"/models/*kg | head -1)
 [[ -f "$MODELS/lift.json" ]] || fail "no models in $RUN/models (pipeline.reduced's run folder)"
 PAYLOAD=$(basename "$MODELS" | sed 's/kg//')
 S="$WORK/scenario.yaml"
-cp "$SCENARIO" "$S"
+# A payload the start configuration cannot hold (5 kg) was trained from the null-space optimum (cocarry-run
+# --prepare auto, the default): its run folder has scenario_prepared.yaml, the start the models were learned from.
+# Its dump lists the partner block (empty), replaced below.
+if [[ -f "$RUN/scenario_prepared.yaml" ]]; then
+  awk '/^partner:/{skip=1; next} skip && /^[^ ]/{skip=0} !skip' "$RUN/scenario_prepared.yaml" >"$S"
+else
+  cp "$SCENARIO" "$S"
+fi
 # Times count from the script stage's start in the script's timetable (sim/src/people.hpp PartnerBehaviour).
 case "$BEH" in
   none) ;;
@@ -40,7 +47,10 @@ LOG="$WORK/run.lcmlog"
 start logger lcm-logger -q -c 'TASK_STATUS|GROUND_TRUTH|FAULT|WRENCH_ESTIMATE' "$LOG"
 start learner "$BIN/cocarry-learner" --models "$MODELS" --publish --republish-s 0.5
 start observer "$BIN/cocarry-observer"
-start controller "$BIN/cocarry-controller" --mode reproduce --wait-for-models --kn 0.7 --repro-object-length "$LENGTH" "$@"
+# Without the encoder's rules: --repro-object-length 0 among the controller args (given once: CLI11 refuses a repeat).
+length_arg=(--repro-object-length "$LENGTH")
+for a in "$@"; do [[ $a == --repro-object-length* ]] && length_arg=(); done
+start controller "$BIN/cocarry-controller" --mode reproduce --wait-for-models --kn 0.7 "${length_arg[@]}" "$@"
 note "reproduction ($CLOCK) against partner behaviour $BEH, $PAYLOAD kg, controller args: $*"
 timeout 600 "$BIN/cocarry-plant" --scenario "$S" --clock "$CLOCK" --people follow --payload "$PAYLOAD" \
   --script-start-s 0 --script-seed 1 --exit-after-script-s "$after" >"$WORK/plant.log" 2>&1 || fail "plant failed: $(tail -5 "$WORK/plant.log")"
