@@ -3,15 +3,17 @@
 # controller following the partner and the monitor on, and check_behaviour.py asserts the issue's figures on the
 # logged TASK_STATUS / GROUND_TRUTH / WRENCH_ESTIMATE (its docstring lists what is asserted and what is only
 # printed).
-# Time alone on the 2-core machine: ~12 s each in lockstep, ~45 s each in real time (the script's 37 s + 6 s; 60 s for lead1.5).
+# Time alone on the 2-core machine: ~12 s each in lockstep, ~45 s each in real time (the script's 37 s + 6 s; 60 s for
+# lead1.5, SEQUENCE_S for the sequence, LEAD06_S for lead0.6).
 include(${CMAKE_SOURCE_DIR}/tests/multiproc/CocarryNetnsTest.cmake)
 set(_short ${CMAKE_SOURCE_DIR}/tests/pipeline/scenario_short.yaml)
 set(_run ${CMAKE_BINARY_DIR}/tests/pipeline/run)
-# Real time for two of the seven (the suite's time budget): a normal run and the release. The stop and lead 1.5 in
-# real time passed by hand (RELIABILITY.md, "Partner behaviours"): `ctest` does not run them; the command in this
-# folder's header runs any of them.
+# Real time for every behaviour in four runs (the suite's time budget): the release; the sequence, one carry in which
+# the partner stops, stumbles and pushes, each asserted as its own lockstep test asserts it (and nothing raised
+# before, between or after them: the normal reproduction's check over its lift, the carry's ends and the lowering,
+# which is why none has no real-time run of its own); the leads at pace 0.6 and 1.5 (the pace is the whole carry's).
 set(_behaviours_lockstep none stop release impulse push lead0.6 lead1.5)
-set(_behaviours_realtime none release)
+set(_behaviours_realtime release sequence lead0.6 lead1.5)
 foreach(clock lockstep realtime)
   foreach(beh ${_behaviours_${clock}})
     if(clock STREQUAL "realtime")

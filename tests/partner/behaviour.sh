@@ -3,7 +3,7 @@
 # does BEHAVIOUR (sim partner: block, docs/partner.md), on the models of pipeline.reduced's run (ctest fixture
 # pipeline_run), then check_behaviour.py asserts the issue-12 figures on the logged TASK_STATUS / GROUND_TRUTH / FAULT.
 #   behaviour.sh BIN_DIR SCENARIO RUN_DIR BEHAVIOUR CLOCK [controller args...]
-#   BEHAVIOUR: none | stop | release | impulse | push | lead0.6 | lead1.0 | lead1.5
+#   BEHAVIOUR: none | stop | release | impulse | push | lead0.6 | lead1.0 | lead1.5 | sequence (stop, impulse, push)
 set -uo pipefail
 BIN=${1:?usage: behaviour.sh BIN SCENARIO RUN_DIR BEHAVIOUR CLOCK [controller args]}
 SCENARIO=${2:?}
@@ -34,11 +34,21 @@ case "$BEH" in
   impulse) printf 'partner:\n  - {kind: impulse, stage: carry, at_s: 8, duration_s: 0.3, force_n: 60, direction: [0, 1, 0]}\n' >>"$S" ;;
   push) printf 'partner:\n  - {kind: push, stage: carry, at_s: 8, duration_s: 3, force_n: 30, direction: [0, 1, 0]}\n' >>"$S" ;;
   lead*) printf 'partner:\n  - {kind: lead, stage: carry, at_s: 0, pace: %s}\n' "${BEH#lead}" >>"$S" ;;
+  # One run, three behaviours, each detected, reacted to and cleared before the next (the real-time suite's case):
+  # the stop where the learned carry moves at >= 0.03 m/s (the stop rule wants >= stop_expect_speed 0.02), the
+  # stumble 7 s after it (the 3 s stop, the robot's probing and its 1.5 s resume ramp lengthen the robot's carry by
+  # about 5 s), the push 5 s after that (the stumble's event and resume: ~2 s). Times in the script's carry.
+  sequence)
+    printf 'partner:\n' >>"$S"
+    printf '  - {kind: stop, stage: carry, at_s: 6, duration_s: 3}\n' >>"$S"
+    printf '  - {kind: impulse, stage: carry, at_s: 13, duration_s: 0.3, force_n: 60, direction: [0, 1, 0]}\n' >>"$S"
+    printf '  - {kind: push, stage: carry, at_s: 18, duration_s: 3, force_n: 30, direction: [0, 1, 0]}\n' >>"$S"
+    ;;
   *) fail "unknown behaviour $BEH" ;;
 esac
 # The plant runs this long after the script's end: the reproduction ends ~2 s after it (lockstep, pace 1.0), a
 # partner leading at pace 1.5 stretches the carry by half of its 25 s, a stop by its duration and the resume.
-case "$BEH" in lead* | stop) after=20 ;; *) after=6 ;; esac
+case "$BEH" in lead* | stop | sequence) after=20 ;; *) after=6 ;; esac
 # The held object's length (the scenario's object.length): the controller's pivot-encoder rules need where the
 # partner holds (docs/partner.md, "Pivot encoder").
 LENGTH=$(awk '/^object:/{o=1; next} /^[^ #]/{o=0} o && $1=="length:"{print $2; exit}' "$S")
@@ -60,6 +70,7 @@ for _ in $(seq 100); do kill -0 "$(bgpid logger)" 2>/dev/null || break; sleep 0.
 for ch in TASK_STATUS GROUND_TRUTH WRENCH_ESTIMATE; do
   "$BIN/cocarry-logger" export --log "$LOG" --channel "$ch" --csv "$WORK/$ch.csv" >/dev/null || fail "export $ch"
 done
+
 grep -h "cocarry-controller" "$WORK/controller.log" | grep -iE "partner|capacity" | head -20
 /usr/bin/python3 "$HERE/check_behaviour.py" "$WORK" "$BEH" "$CLOCK" || fail "checks failed for $BEH"
 echo PASS

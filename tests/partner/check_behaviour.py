@@ -21,6 +21,7 @@ latencies are measured to 20 ms (the 0.02 s added to the 0.3 s bound below).
 import csv
 import json
 import math
+import struct
 import sys
 
 work, beh, clock = sys.argv[1], sys.argv[2], sys.argv[3]
@@ -37,12 +38,20 @@ fails = []
 EXPECT = {"stop": 1, "release": 2, "impulse": 3, "push": 4}
 NAMES = {0: "none", 1: "partner_stopped", 2: "partner_released", 3: "partner_impulse", 4: "partner_pushing",
          5: "capacity_exceeded"}
-t0 = None
+KIND = {1: "lead", 2: "stop", 3: "release", 4: "impulse", 5: "push"}  # GROUND_TRUTH partner_behaviour (PARTNER_*)
+# The behaviours in the order they began (GROUND_TRUTH partner_behaviour_start_utime): one for a single-behaviour
+# run, several for a sequence.
+segments = []
 for g in gt:
-    if g.get("partner_behaviour", 0) > 0 and g.get("partner_behaviour_start_utime", 0) > 0:
-        t0 = g["partner_behaviour_start_utime"] * 1e-6
-        break
+    k, s0 = int(g.get("partner_behaviour", 0)), g.get("partner_behaviour_start_utime", 0) * 1e-6
+    if k > 0 and s0 > 0 and (not segments or s0 > segments[-1][0] + 1e-6):
+        segments.append((s0, KIND.get(k, str(k))))
+t0 = segments[0][0] if segments else None
 out = {"behaviour": beh, "clock": clock, "behaviour_start_s": t0}
+if beh == "sequence":
+    out["sequence"] = [k for _, k in segments]
+elif segments and segments[0][1] != ("lead" if beh.startswith("lead") else beh):
+    fails.append(f"the partner did {segments[0][1]}, not {beh}")
 repro = [r for r in ts if r["mode"] == 4]  # MODE_REPRODUCE
 events = [(r["utime"] * 1e-6, int(r["event"])) for r in repro if int(r["event"]) != 0]
 out["events"] = sorted({NAMES.get(e, str(e)) for _, e in events})
@@ -51,35 +60,50 @@ out["max_score_ratio_before"] = max(
      if r["anomaly_threshold"] > 0 and (t0 is None or r["utime"] * 1e-6 < t0)), default=0.0)
 before = [(t, e) for t, e in events if t0 is None or t < t0]
 out["false_alarms"] = len({(round(t, 1), e) for t, e in before})
-ASSERT_DETECTION = {"release", "impulse", "stop", "push"}
+
+
+def stale_faults():
+    """stale_* faults raised during the reproduction (FAULT in run.lcmlog, from the first reproducing TASK_STATUS to the
+    last GROUND_TRUTH; the processes' start-up and the plant's exit raise some): real-time figures hold only without
+    them (a loaded machine). The lcm-logger event format and fault_t's encoding, read directly: cocarry-logger does
+    not export fault_t."""
+    try:
+        data = open(f"{work}/run.lcmlog", "rb").read()
+    except FileNotFoundError:
+        return None
+    end = max((g["log_utime_us"] for g in gt), default=0)
+    begin = min((r["log_utime_us"] for r in repro), default=end)
+    n, i = 0, 0
+    while i + 28 <= len(data):
+        sync, _, stamp, clen, dlen = struct.unpack_from(">IqqII", data, i)
+        if sync != 0xEDA1DA01:
+            break
+        channel = data[i + 28:i + 28 + clen].decode(errors="replace")
+        body = data[i + 28 + clen:i + 28 + clen + dlen]
+        i += 28 + clen + dlen
+        if channel != "FAULT" or not begin <= stamp < end:
+            continue
+        j = 16  # fingerprint, utime
+        (slen,) = struct.unpack_from(">i", body, j)
+        j += 4 + slen + 4  # source, code
+        (rlen,) = struct.unpack_from(">i", body, j)
+        reason = body[j + 4:j + 4 + rlen - 1].decode(errors="replace")
+        j += 4 + rlen
+        (dlen2,) = struct.unpack_from(">i", body, j)
+        active = body[j + 4 + dlen2] != 0
+        n += reason.startswith("stale") and active
+    return n
+
+
+out["stale_faults"] = stale_faults()
 if beh == "none":
     if before:
         fails.append(f"events raised in a normal run: {sorted({NAMES[e] for _, e in before})}")
-elif beh.startswith("lead"):
-    if before:
-        fails.append(f"events raised before the lead began: {sorted({NAMES[e] for _, e in before})}")
-    out["events_during_lead"] = sorted({NAMES.get(e, str(e)) for t, e in events if t0 is not None and t >= t0})
-    if out["events_during_lead"]:  # a partner who leads is followed, not flagged
-        fails.append(f"events raised during the lead: {out['events_during_lead']}")
-else:
-    if before:
-        fails.append(f"false alarm before the behaviour: {sorted({NAMES[e] for _, e in before})}")
-    want = EXPECT[beh]
-    hit = [t for t, e in events if e == want and t >= t0]
-    if not hit:
-        out["detection_latency_s"] = None
-    else:
-        out["detection_latency_s"] = round(hit[0] - t0, 3)
-    det = out["detection_latency_s"]
-    if det is None or det > 0.3 + 0.02:
-        msg = f"{NAMES[want]} " + ("never raised" if det is None else f"raised {det:.3f} s after the behaviour began") + " (bound 0.3 s)"
-        if beh in ASSERT_DETECTION:
-            fails.append(msg)
-        else:
-            print("NOT MET (reported only): " + msg)
-    first = [(t, e) for t, e in events if t >= t0]
-    out["first_event"] = NAMES.get(first[0][1], "?") if first else None
-    out["first_event_latency_s"] = round(first[0][0] - t0, 3) if first else None  # whatever its name
+elif before:
+    fails.append(f"events raised before the {segments[0][1] if segments else beh} began: "
+                 f"{sorted({NAMES[e] for _, e in before})}")
+elif not segments:
+    fails.append(f"the partner's {beh} never began (GROUND_TRUTH partner_behaviour)")
 attached = all(g["object_attached"] > 0.5 for g in gt)
 out["object_attached"] = attached
 if not attached:
@@ -106,41 +130,77 @@ def offset(r):
 if repro and gt and "far_end_position_0" in gt[0]:
     a, b = offset(repro[0]), offset(repro[-1])
     out["end_offset_change_m"] = round(math.hypot(b[0] - a[0], b[1] - a[1]), 4)
-if t0 is not None and beh in ("stop", "release", "impulse", "push"):
-    after = [r for r in repro if r["utime"] * 1e-6 >= t0]
+we_all = rows("WRENCH_ESTIMATE")
+
+
+def check_segment(kind, s0, s1):
+    """The figures and bounds of one behaviour that began at s0 (the next began at s1, or None); returns its dict."""
+    o = {"start_s": round(s0, 3)}
+    tag = f"{kind} at {s0:.2f} s: " if beh == "sequence" else ""
+    seg = [(t, e) for t, e in events if t >= s0 and (s1 is None or t < s1)]
+    if kind == "lead":
+        o["events_during_lead"] = sorted({NAMES.get(e, str(e)) for _, e in seg})
+        if o["events_during_lead"]:  # a partner who leads is followed, not flagged
+            fails.append(f"{tag}events raised during the lead: {o['events_during_lead']}")
+        return o
+    want = EXPECT[kind]
+    hit = [t for t, e in seg if e == want]
+    o["detection_latency_s"] = round(hit[0] - s0, 3) if hit else None
+    det = o["detection_latency_s"]
+    if det is None or det > 0.3 + 0.02:
+        fails.append(f"{tag}{NAMES[want]} " + ("never raised" if det is None else
+                                               f"raised {det:.3f} s after the behaviour began") + " (bound 0.3 s)")
+    o["first_event"] = NAMES.get(seg[0][1], "?") if seg else None
+    o["first_event_latency_s"] = round(seg[0][0] - s0, 3) if seg else None  # whatever its name
+    o["events"] = sorted({NAMES.get(e, str(e)) for _, e in seg})
+    end = s0 + 4.0 if s1 is None else min(s0 + 4.0, s1)
+    after = [r for r in repro if r["utime"] * 1e-6 >= s0]
     z0 = after[0]["ee_position_2"] if after else 0
-    window = [r for r in after if r["utime"] * 1e-6 <= t0 + 4.0]
+    window = [r for r in after if r["utime"] * 1e-6 <= end]
     sp = [math.sqrt(r["ee_velocity_0"] ** 2 + r["ee_velocity_1"] ** 2 + r["ee_velocity_2"] ** 2) for r in window]
-    out["grasp_peak_speed_mps"] = round(max(sp), 4) if sp else None
-    out["grasp_drop_m"] = round(z0 - min(r["ee_position_2"] for r in window), 4) if window else None
-    gw = [g for g in gt if t0 <= g["utime"] * 1e-6 <= t0 + 4.0]
+    o["grasp_peak_speed_mps"] = round(max(sp), 4) if sp else None
+    o["grasp_drop_m"] = round(z0 - min(r["ee_position_2"] for r in window), 4) if window else None
+    gw = [g for g in gt if s0 <= g["utime"] * 1e-6 <= end]
     if gw and "far_end_velocity_0" in gw[0]:
-        out["far_end_peak_speed_mps"] = round(max(
+        o["far_end_peak_speed_mps"] = round(max(
             math.sqrt(g["far_end_velocity_0"] ** 2 + g["far_end_velocity_1"] ** 2 + g["far_end_velocity_2"] ** 2)
             for g in gw), 4)
     if gw:
-        out["partner_hforce_peak_after_n"] = round(max(hforce(g) for g in gw), 2)
-    we = [w for w in rows("WRENCH_ESTIMATE") if t0 <= w["utime"] * 1e-6 <= t0 + 4.0 and w.get("valid", 1) > 0.5]
+        o["partner_hforce_peak_after_n"] = round(max(hforce(g) for g in gw), 2)
+    we = [w for w in we_all if s0 <= w["utime"] * 1e-6 <= end and w.get("valid", 1) > 0.5]
     if we:
-        out["robot_hforce_peak_after_n"] = round(max(math.hypot(w["force_0"], w["force_1"]) for w in we), 2)
-    if beh in ("impulse", "push") and out.get("robot_hforce_peak_after_n", 0) > 30:
-        fails.append(f"horizontal force at the flange {out['robot_hforce_peak_after_n']} N (bound 30)")
-    if beh == "stop":
-        stopped = [r["utime"] * 1e-6 for r, s in zip(window, sp) if s < 0.01]
-        out["robot_stop_after_s"] = round(stopped[0] - t0, 3) if stopped else None
-        if not stopped or stopped[0] - t0 > 0.5 + 0.02:
-            fails.append(f"robot not stopped (< 0.01 m/s) within 0.5 s: {out['robot_stop_after_s']}")
-        if out["partner_hforce_peak_after_n"] >= 20:
-            fails.append(f"horizontal partner force {out['partner_hforce_peak_after_n']} N during the stop (bound 20)")
-    if beh == "release":
-        if out["grasp_drop_m"] > 0.03:
-            fails.append(f"grasp point dropped {out['grasp_drop_m']} m (bound 0.03)")
-        if out["grasp_peak_speed_mps"] > 0.1:
-            fails.append(f"grasp point speed {out['grasp_peak_speed_mps']} m/s (bound 0.1)")
+        o["robot_hforce_peak_after_n"] = round(max(math.hypot(w["force_0"], w["force_1"]) for w in we), 2)
+    if kind in ("impulse", "push") and o.get("robot_hforce_peak_after_n", 0) > 30:
+        fails.append(f"{tag}horizontal force at the flange {o['robot_hforce_peak_after_n']} N (bound 30)")
+    if kind == "stop":
+        stopped = [r["utime"] * 1e-6 for r, v in zip(window, sp) if v < 0.01]
+        o["robot_stop_after_s"] = round(stopped[0] - s0, 3) if stopped else None
+        if not stopped or stopped[0] - s0 > 0.5 + 0.02:
+            fails.append(f"{tag}robot not stopped (< 0.01 m/s) within 0.5 s: {o['robot_stop_after_s']}")
+        if o.get("partner_hforce_peak_after_n", 0) >= 20:
+            fails.append(f"{tag}horizontal partner force {o['partner_hforce_peak_after_n']} N during the stop (bound 20)")
+    if kind == "release":
+        if o["grasp_drop_m"] > 0.03:
+            fails.append(f"{tag}grasp point dropped {o['grasp_drop_m']} m (bound 0.03)")
+        if o["grasp_peak_speed_mps"] > 0.1:
+            fails.append(f"{tag}grasp point speed {o['grasp_peak_speed_mps']} m/s (bound 0.1)")
+    if s1 is not None:
+        # Detected, reacted to and cleared before the next behaviour began.
+        last = [r for r in repro if r["utime"] * 1e-6 < s1]
+        if last and int(last[-1]["event"]) != 0:
+            fails.append(f"{tag}{NAMES.get(int(last[-1]['event']), '?')} still raised when the next behaviour began")
+    return o
+
+
+seg_out = [check_segment(k, s0, segments[i + 1][0] if i + 1 < len(segments) else None)
+           for i, (s0, k) in enumerate(segments)]
+if beh == "sequence":
+    out["behaviours"] = {f"{k}@{s0:.1f}": o for (s0, k), o in zip(segments, seg_out)}
+elif seg_out:
+    out.update({k: v for k, v in seg_out[0].items() if k != "start_s"})
 out["completed"] = any(r["stage"] == 4 for r in ts)
-if beh in ("stop", "impulse", "push") or beh.startswith("lead") or beh == "none":
-    if not out["completed"]:
-        fails.append("the task did not complete")
+if beh != "release" and not out["completed"]:
+    fails.append("the task did not complete")
 print("FIGURES " + json.dumps(out))
 for f in fails:
     print("FAIL: " + f)
