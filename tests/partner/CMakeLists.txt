@@ -3,8 +3,8 @@
 # controller following the partner and the monitor on, and check_behaviour.py asserts the issue's figures on the
 # logged TASK_STATUS / GROUND_TRUTH / WRENCH_ESTIMATE (its docstring lists what is asserted and what is only
 # printed).
-# Time alone on the 2-core machine: ~12 s each in lockstep, ~45 s each in real time (the script's 37 s + 6 s; 60 s for
-# lead1.5, SEQUENCE_S for the sequence, LEAD06_S for lead0.6).
+# Time alone on the 2-core machine: ~12 s each in lockstep, ~45 s each in real time (the script's 37 s, 6 s after it
+# and the processes' start; the sequence's 14 s after it: ~57 s).
 include(${CMAKE_SOURCE_DIR}/tests/multiproc/CocarryNetnsTest.cmake)
 set(_short ${CMAKE_SOURCE_DIR}/tests/pipeline/scenario_short.yaml)
 set(_run ${CMAKE_BINARY_DIR}/tests/pipeline/run)

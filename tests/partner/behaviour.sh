@@ -46,9 +46,11 @@ case "$BEH" in
     ;;
   *) fail "unknown behaviour $BEH" ;;
 esac
-# The plant runs this long after the script's end: the reproduction ends ~2 s after it (lockstep, pace 1.0), a
-# partner leading at pace 1.5 stretches the carry by half of its 25 s, a stop by its duration and the resume.
-case "$BEH" in lead* | stop | sequence) after=20 ;; *) after=6 ;; esac
+# The plant runs this long after the script's end: the reproduction ends ~2 s after it (lockstep, pace 1.0), a stop
+# lengthens it by its duration and the resume. The leads end 1.7 s (pace 0.6) and 2.0 s (1.5) after it (the carry's
+# stage time-out, not the partner, ends a slow carry; measured); the sequence 4.3 s (lockstep) to 9.1 s (real time:
+# the stop's probing cycles differ) after it.
+case "$BEH" in stop) after=20 ;; sequence) after=14 ;; *) after=6 ;; esac
 # The held object's length (the scenario's object.length): the controller's pivot-encoder rules need where the
 # partner holds (docs/partner.md, "Pivot encoder").
 LENGTH=$(awk '/^object:/{o=1; next} /^[^ #]/{o=0} o && $1=="length:"{print $2; exit}' "$S")
