@@ -1,6 +1,7 @@
 add_library(cocarry_control STATIC
   admittance.cpp
   whole_body_controller.cpp
+  saturation.cpp
   reproduction.cpp
   goal_tracker.cpp)
 target_link_libraries(cocarry_control PUBLIC cocarry_include)

@@ -66,7 +66,12 @@ void ControllerParams::validate() const {
   requirePositive(stale_state_s, "stale_state_s");
   requirePositive(stale_wrench_s, "stale_wrench_s");
   requirePositive(saturation_ratio, "saturation_ratio");
+  saturation.validate();
+  requirePositive(payload_filter_s, "payload_filter_s");
   requirePositive(descent_speed, "descent_speed");
+  requireNonNegative(descent_lead, "descent_lead");
+  requirePositive(descent_joint_speed, "descent_joint_speed");
+  requirePositive(descent_weight, "descent_weight");
   requirePositive(descent_clear_ratio, "descent_clear_ratio");
   if (descent_clear_ratio >= saturation_ratio)
     throw InputError("controller descent_clear_ratio must be below saturation_ratio");
@@ -77,7 +82,12 @@ void ControllerParams::validate() const {
 }
 
 WholeBodyController::WholeBodyController(const WmmKinematics& kin, const ControllerParams& p)
-    : kin_(kin), p_(p), capability_(kin.arm(), p.capability), admittance_(p.admittance) {
+    : kin_(kin),
+      p_(p),
+      capability_(kin.arm(), p.capability),
+      admittance_(p.admittance),
+      saturation_(p.saturation, p.dt),
+      payload_filter_(p.payload_filter_s, p.dt) {
   p_.validate();
   const RobotModel& m = kin_.model();
   for (int i = 0; i < kNumWheels; ++i) vmax_[i] = m.wheels.velocity_limit * p_.velocity_fraction;
@@ -183,7 +193,7 @@ const ControllerOutput& WholeBodyController::tick(const ControllerInput& in) {
   if (!referenceVelocity(in, xdot_d)) return out_;
   const Vector6d xr = taskVelocity(xdot_d);
   const Vector11d vn = nullSpaceVelocity();
-  const Vector11d v = solveWithLimits(in.state, xr, vn);
+  const Vector11d v = solveWithLimits(in.state, xr, vn, p_.w);
   // Command rate limit: no step in commanded velocity (also when resuming).
   v_prev_ = rateLimited(v, 1.0);
   out_.v = v_prev_;
@@ -201,11 +211,15 @@ bool WholeBodyController::safeToMove(const ControllerInput& in) {
   out_.x = ws_.flange_world.translation();
   out_.xdot = ws_.jacobian.topRows<3>() * s.qd;
 
-  if (in.wrench_valid && in.wrench.allFinite())
+  if (in.wrench_valid && in.wrench.allFinite()) {
     last_payload_kg_ = std::clamp(-in.wrench.z() / kGravity, 0.0, p_.descent_max_payload);
+    payload_filter_.update(last_payload_kg_);
+  }
+  judgeSaturation(in);
   if (latchSafeStop(s)) {
     if (latched_reason_ == StopReason::TorqueSaturation && p_.saturation_descent) {
       descent_done_ = false;
+      descent_seeded_ = false;
       descent_payload_kg_ = last_payload_kg_;
       if (!descend(in)) zero(latched_reason_, latched_joint_);
     }
@@ -239,13 +253,18 @@ bool WholeBodyController::safeToMove(const ControllerInput& in) {
 bool WholeBodyController::descend(const ControllerInput& in) {
   const RobotStateData& s = in.state;
   double worst = 0;
-  for (int i = 0; i < kNumArmJoints; ++i)
-    if (s.tau_limit[i] > 0) worst = std::max(worst, std::abs(s.tau_measured[i]) / s.tau_limit[i]);
+  std::array<bool, kNumArmJoints> loaded{};  // at or over the clear ratio: the solve must not lean on these
+  for (int i = 0; i < kNumArmJoints; ++i) {
+    if (!(s.tau_limit[i] > 0)) continue;
+    const double r = std::abs(s.tau_measured[i]) / s.tau_limit[i];
+    worst = std::max(worst, r);
+    loaded[i] = r >= p_.descent_clear_ratio;
+  }
   if (worst >= p_.saturation_ratio) descent_done_ = false;  // saturated again while holding: descend again
   if (worst < p_.descent_clear_ratio) descent_done_ = true;
   if (descent_done_) return false;
   // Cost c(q) = sum_i (tau_i(q) / limit_i)^4: the fourth power weighs the saturated joints most; the gradient by
-  // central differences (7 x 2 gravity passes, only while the stop lasts).
+  // central differences (7 x 2 gravity passes, only while the descent lasts).
   GravityOptions go;
   go.include_tool = true;
   go.payload_kg = descent_payload_kg_;
@@ -268,26 +287,36 @@ bool WholeBodyController::descend(const ControllerInput& in) {
     qm[i] -= kEps;
     grad[i] = (cost(qp) - cost(qm)) / (2 * kEps);
   }
-  Vector11d target = Vector11d::Zero();
-  if (grad.norm() > 1e-12) {
-    target.tail<kNumArmJoints>() = -grad.normalized();
-    // As fast as the joint bounds and the flange speed bound allow, along the steepest descent of the cost.
-    Vector11d lo, hi;
-    inputBounds(s, lo, hi);
-    for (int i = 0; i < kNumWheels; ++i) lo[i] = hi[i] = 0;
-    double scale = 1e9;
-    for (int i = kNumWheels; i < kNumInputs; ++i) {
-      const double d = target[i];
-      if (d > 1e-12) scale = std::min(scale, hi[i] / d);
-      if (d < -1e-12) scale = std::min(scale, lo[i] / d);
+  // A loaded joint cannot follow a command (its motor is at its limit): it takes no part in the direction, and a
+  // weight descent_weight times its own keeps the task solve off it.
+  Vector11d w = p_.w;
+  for (int i = 0; i < kNumArmJoints; ++i)
+    if (loaded[i]) {
+      grad[i] = 0;
+      w[kNumWheels + i] *= p_.descent_weight;
     }
-    const double ee = (ws_.jacobian.topRows<3>() * target).norm();
-    if (ee > 1e-12) scale = std::min(scale, p_.descent_speed / ee);
-    target *= std::max(0.0, scale);
+  // Whole body: the flange held where the descent began (the reference never more than descent_lead above the
+  // flange, so a sag is not pulled back up), orientation held, and the arm moved down the cost in the null space,
+  // the platform carrying the arm's shoulder under the load: the load's lever about the loaded joints shortens while
+  // the load itself stays put. Without the null space (or with no gradient), the hold alone.
+  if (!descent_seeded_) {
+    x_ref_ = out_.x;
+    r_ref_ = ws_.flange_world.linear();
+    descent_seeded_ = true;
   }
+  x_ref_.z() = std::min(x_ref_.z(), out_.x.z() + p_.descent_lead);
+  Vector6d xr;
+  Eigen::Vector3d lin = p_.k_x * (x_ref_ - out_.x);
+  if (lin.norm() > p_.descent_speed) lin *= p_.descent_speed / lin.norm();
+  xr.head<3>() = lin;
+  const Eigen::AngleAxisd err(r_ref_ * ws_.flange_world.linear().transpose());
+  xr.tail<3>() = p_.k_o * err.angle() * err.axis();
+  Vector11d vn = Vector11d::Zero();
+  if (grad.norm() > 1e-12) vn.tail<kNumArmJoints>() = -grad.normalized() * p_.descent_joint_speed;
+  const Vector11d target = solveWithLimits(s, xr, vn, w);
   out_.v = rateLimited(target, 1.0);
-  // The last command was bounded with the last state's Jacobian: bound the ramped one with this one's (a scale-down
-  // is a deceleration, within the rate limit).
+  // The flange bound on the command, with this state's Jacobian (a scale-down is a deceleration, within the rate
+  // limit).
   const double ee_cmd = (ws_.jacobian.topRows<3>() * out_.v).norm();
   if (ee_cmd > p_.descent_speed) out_.v *= p_.descent_speed / ee_cmd;
   v_prev_ = out_.v;
@@ -296,27 +325,61 @@ bool WholeBodyController::descend(const ControllerInput& in) {
   return true;
 }
 
-bool WholeBodyController::latchSafeStop(const RobotStateData& s) {
-  // Latched conditions first: torque saturation and joint limits end in a safe stop.
-  if (mode_ == ControlMode::Idle || mode_ == ControlMode::SafeStop) return false;
+void WholeBodyController::judgeSaturation(const ControllerInput& in) {
+  // Judged while moving only: in IDLE and SAFE_STOP nothing is commanded that a saturation could interrupt (the
+  // descent has its own test on the torques), and the next motion starts a new episode.
+  out_.saturation = SaturationVerdict{};
+  if (mode_ == ControlMode::Idle || mode_ == ControlMode::SafeStop) {
+    saturation_.reset();
+    return;
+  }
+  const RobotStateData& s = in.state;
+  std::array<bool, kNumArmJoints> sat{};
+  bool any = false;
   for (int i = 0; i < kNumArmJoints; ++i) {
-    const bool sat = s.saturated[i] || std::abs(s.tau_measured[i]) >= p_.saturation_ratio * s.tau_limit[i];
+    sat[i] = s.saturated[i] || std::abs(s.tau_measured[i]) >= p_.saturation_ratio * s.tau_limit[i];
+    any = any || sat[i];
+  }
+  Vector7d static_ratio = Vector7d::Zero();
+  if (any) {
+    // The load at rest in this configuration: the arm's and the tool's gravity and the low-passed payload (one
+    // gravity pass, only while a joint is saturated).
+    GravityOptions go;
+    go.include_tool = true;
+    go.payload_kg = payload_filter_.value();
+    const Vector7d tau = kin_.arm().gravityTorques(ws_.arm, go);
+    for (int i = 0; i < kNumArmJoints; ++i) {
+      const double lim = s.tau_limit[i] > 0 ? s.tau_limit[i] : kin_.model().joints[i].effort_limit;
+      static_ratio[i] = std::abs(tau[i]) / lim;
+    }
+  }
+  out_.saturation = saturation_.update(sat, static_ratio);
+}
+
+bool WholeBodyController::latchSafeStop(const RobotStateData& s) {
+  // Latched conditions first: a sustained torque saturation and joint limits end in a safe stop.
+  if (mode_ == ControlMode::Idle || mode_ == ControlMode::SafeStop) return false;
+  StopReason r = StopReason::None;
+  int joint = -1;
+  if (p_.stop_on_saturation && out_.saturation.kind == SaturationKind::Sustained) {
+    r = StopReason::TorqueSaturation;
+    joint = out_.saturation.joint;
+  }
+  for (int i = 0; i < kNumArmJoints && r == StopReason::None; ++i) {
     const ArmJoint& j = kin_.model().joints[i];
     const double q = s.q[kNumWheels + i];
-    StopReason r = StopReason::None;
-    if (sat && p_.stop_on_saturation)
-      r = StopReason::TorqueSaturation;
-    else if (!j.continuous && (q > j.upper || q < j.lower))
+    if (!j.continuous && (q > j.upper || q < j.lower)) {
       r = StopReason::JointLimit;
-    if (r == StopReason::None) continue;
-    mode_ = ControlMode::SafeStop;
-    latched_reason_ = r;
-    latched_joint_ = i;
-    if (!(r == StopReason::TorqueSaturation && p_.saturation_descent)) zero(r, i);  // else the caller descends
-    out_.mode = mode_;
-    return true;
+      joint = i;
+    }
   }
-  return false;
+  if (r == StopReason::None) return false;
+  mode_ = ControlMode::SafeStop;
+  latched_reason_ = r;
+  latched_joint_ = joint;
+  if (!(r == StopReason::TorqueSaturation && p_.saturation_descent)) zero(r, joint);  // else the caller descends
+  out_.mode = mode_;
+  return true;
 }
 
 bool WholeBodyController::inputsFresh(const ControllerInput& in) {
@@ -436,7 +499,8 @@ Vector11d WholeBodyController::nullSpaceVelocity() {
   return vn;
 }
 
-Vector11d WholeBodyController::solveWithLimits(const RobotStateData& s, const Vector6d& xr, const Vector11d& vn) {
+Vector11d WholeBodyController::solveWithLimits(const RobotStateData& s, const Vector6d& xr, const Vector11d& vn,
+                                               const Vector11d& w) {
   // Limits by saturation in the null space: solve; if an input leaves its bounds, pin it at the bound, take its
   // column out of J and solve again for the rest (so the task is still met exactly when it can be). Only when that
   // fails is the task scaled, as a whole, which keeps its direction; the null-space part is scaled first.
@@ -448,7 +512,7 @@ Vector11d WholeBodyController::solveWithLimits(const RobotStateData& s, const Ve
   Vector11d v_task, v_null, v_task_free;
   Eigen::Matrix<double, 11, 6> jp;
   for (int iter = 0; iter <= kNumInputs; ++iter) {
-    const PinvResult pr = weightedPinv<6, 11>(j, p_.w, p_.pinv, jp);
+    const PinvResult pr = weightedPinv<6, 11>(j, w, p_.pinv, jp);
     if (iter == 0) out_.sigma_min = pr.sigma_min;
     v_task = pinned + jp * (xr - ws_.jacobian * pinned);
     if (iter == 0) v_task_free = v_task;

@@ -15,6 +15,7 @@
 #include <string>
 
 #include "cocarry/control/admittance.hpp"
+#include "cocarry/control/saturation.hpp"
 #include "cocarry/model/force_capability.hpp"
 #include "cocarry/model/pseudoinverse.hpp"
 #include "cocarry/model/robot_state.hpp"
@@ -60,18 +61,27 @@ struct ControllerParams {
   double stale_state_s = 0.02;       // state older than this by receipt -> zero command [s]
   double stale_wrench_s = 0.02;      // wrench estimate older than this (receipt or state clock) -> zero [s]
   double saturation_ratio = 0.999;   // |tau| >= ratio * limit counts as saturated
-  bool stop_on_saturation = true;
-  // Torque saturation's safe stop: a zero command cannot hold a load beyond a motor's torque (the arm sinks until it
-  // hangs), so the stop first moves the arm down the gradient of the gravity-torque cost sum_i (tau_i / limit_i)^4
-  // (the arm's and tool's gravity plus the payload estimated from the wrench, model/arm_kinematics.hpp), which folds
-  // the load towards the saturated joints' axes, with the commanded flange speed at most descent_speed, until every
-  // |tau| / limit is under descent_clear_ratio; then it holds (zero command). false (default): zero command at once.
-  // Off by default: in a 1 kg release the box's swing saturated joint 6 for a moment and the descent then folded the
-  // flange 14 cm up at up to 0.98 m/s next to the partner (main job, RELIABILITY.md "Torque saturation"); it helps
-  // only a load beyond a joint's capacity (3 kg at q0: 285 mm at 0.61 m/s instead of 581 mm at 1.01 m/s).
+  bool stop_on_saturation = true;    // a sustained saturation latches the safe stop
+  // Momentary or sustained (control/saturation.hpp): only a sustained saturation (the static load beyond a joint's
+  // limit, or a saturation lasting saturation.sustain_s) latches the safe stop; a momentary one (a dynamic peak: the
+  // swing of a released box) is ridden out, the mode's commands continue, and it is reported (ControllerOutput::
+  // saturation; the node raises FAULT torque_peak while it lasts).
+  SaturationParams saturation;
+  double payload_filter_s = 0.5;  // low-pass time constant of the payload the static estimate uses [s]
+  // Torque saturation's safe stop (a sustained one): a zero command cannot hold a load beyond a motor's torque (the
+  // arm sinks until it hangs), so with saturation_descent the stop first reconfigures: the flange is held where the
+  // stop began (commanded flange speed at most descent_speed, never pulled back up more than descent_lead) while the
+  // arm moves down the gradient of the gravity-torque cost sum_i (tau_i / limit_i)^4 (the arm's and tool's gravity
+  // plus the payload estimated from the wrench, model/arm_kinematics.hpp) in the null space, at up to
+  // descent_joint_speed, the platform carrying the shoulder under the load; the loaded joints (|tau| / limit >=
+  // descent_clear_ratio) are weighted descent_weight times heavier in that solve, since their motors cannot follow.
+  // When every |tau| / limit is under descent_clear_ratio it holds (zero command), and descends again if a joint
+  // saturates again. false: zero command at once.
   bool saturation_descent = false;
-  double descent_speed = 0.5;         // commanded flange speed bound during the descent [m/s] (the fold must
-                                      // outrun the fall: 0.1 m/s sank 612 mm, 0.5 m/s 285 mm; RELIABILITY.md)
+  double descent_speed = 0.1;         // commanded flange speed bound during the descent [m/s]
+  double descent_lead = 0.01;         // the held height never more than this above the sinking flange [m]
+  double descent_joint_speed = 1.0;   // null-space speed of the reconfiguration down the cost [rad/s]
+  double descent_weight = 1e4;        // pseudoinverse weight factor of the loaded joints in the descent [-]
   double descent_clear_ratio = 0.9;   // descent ends when every arm |tau| / limit is below this [-]
   double descent_max_payload = 20.0;  // payload estimate bound [kg] (the wrench estimate in a fall is rough)
   double track_tolerance = 1e-3;      // TRACK: target reached [m]
@@ -132,8 +142,9 @@ struct ControllerOutput {
   Eigen::Vector3d x = Eigen::Vector3d::Zero(), xdot = Eigen::Vector3d::Zero(), x_ref = Eigen::Vector3d::Zero();
   CapabilityValue capability;
   double task_scale = 1, null_scale = 1;
-  int pinned = 0;        // inputs held at a bound by the limit handling this tick
-  double sigma_min = 0;  // smallest singular value of J W^-1/2 when below pinv.epsilon (it damps), else epsilon
+  int pinned = 0;                // inputs held at a bound by the limit handling this tick
+  double sigma_min = 0;          // smallest singular value of J W^-1/2 when below pinv.epsilon (it damps), else epsilon
+  SaturationVerdict saturation;  // this tick's torque saturation (a momentary one is ridden out, not a stop)
   PolicyOutput policy;
 };
 
@@ -175,8 +186,10 @@ class WholeBodyController {
   // command and its reason).
   /// Safety: finite input (then the kinematics of the state), latched stops, idle, a holding plant, stale inputs.
   bool safeToMove(const ControllerInput& in);
-  /// Torque saturation or a joint past its limit, while moving: latches the safe stop (returns true).
+  /// A sustained torque saturation or a joint past its limit, while moving: latches the safe stop (returns true).
   bool latchSafeStop(const RobotStateData& s);
+  /// This tick's saturation verdict (out_.saturation): saturated joints and their static torque estimates.
+  void judgeSaturation(const ControllerInput& in);
   /// Stale state or wrench: zero now, re-seed once they are fresh again.
   bool inputsFresh(const ControllerInput& in);
   /// References: re-seeds (and starts the policy) if needed, then the mode's reference velocity x_dot_d.
@@ -186,7 +199,7 @@ class WholeBodyController {
   /// Null space: v_N = k_N [0_4; grad sigma] (and the capability value of the state), from the forward pass in ws_.
   Vector11d nullSpaceVelocity();
   /// Task solve with limits: J# x_dot_r + (I - J# J) v_N within the input bounds, pinning then scaling.
-  Vector11d solveWithLimits(const RobotStateData& s, const Vector6d& xr, const Vector11d& vn);
+  Vector11d solveWithLimits(const RobotStateData& s, const Vector6d& xr, const Vector11d& vn, const Vector11d& w);
 
   /// Torque saturation's descent (ControllerParams::saturation_descent); false once the torques are under the clear
   /// ratio (the caller then holds).
@@ -202,8 +215,11 @@ class WholeBodyController {
   std::shared_ptr<TaskPolicy> policy_;
   ControlMode mode_ = ControlMode::Idle;
   StopReason latched_reason_ = StopReason::None;
+  SaturationJudge saturation_;
+  PayloadFilter payload_filter_;
   int latched_joint_ = -1;
   bool descent_done_ = false;
+  bool descent_seeded_ = false;  // the descent's hold references set
   double descent_payload_kg_ = 0.0;
   double last_payload_kg_ = 0.0;  // from the last valid wrench estimate [kg]
   bool need_seed_ = true;

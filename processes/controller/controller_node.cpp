@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <iostream>
 
 #include "cocarry/bus/convert.hpp"
@@ -303,6 +304,7 @@ void ControllerNode::answer(const robot_state_t& m, int64_t now_us) {
   bus_.publish(bus_.channels().command, cmd);
   reportReason(out);
   reportEvent(out);
+  reportPeak(out);
 
   if (++states_seen_ % opt_.status_every == 0) {
     task_status_t st{};
@@ -353,6 +355,23 @@ void ControllerNode::reportEvent(const ControllerOutput& out) {
                        std::to_string(out.policy.anomaly_score) + " sigma (threshold " +
                        std::to_string(out.policy.anomaly_threshold) + ")");
   partner_event_ = ev;
+}
+
+void ControllerNode::reportPeak(const ControllerOutput& out) {
+  // Not latching: raised when a momentary saturation begins, cleared when it ends or becomes sustained (then the
+  // safe stop's torque_saturation reports it).
+  const bool peak = out.saturation.kind == SaturationKind::Momentary;
+  if (peak == peak_active_) return;
+  peak_active_ = peak;
+  if (!peak) {
+    monitor_.clear(fault_t::REASON_TORQUE_PEAK);
+    return;
+  }
+  char detail[160];
+  std::snprintf(detail, sizeof detail,
+                "momentary torque saturation at joint %d (static load %.2f of the limit): ridden out, no stop",
+                out.saturation.joint + 1, out.saturation.static_ratio);
+  monitor_.raise(fault_t::REASON_TORQUE_PEAK, "torque_peak", detail);
 }
 
 void ControllerNode::reportReason(const ControllerOutput& out) {

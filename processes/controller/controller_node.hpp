@@ -82,6 +82,8 @@ class ControllerNode final : public bus::Node {
   int64_t goalClockUs() const;
   void reportReason(const ControllerOutput& out);
   void reportEvent(const ControllerOutput& out);
+  /// A momentary torque saturation (ridden out, no stop): FAULT torque_peak while it lasts.
+  void reportPeak(const ControllerOutput& out);
 
   bus::Bus& bus_;
   bus::ProcessMonitor& monitor_;
@@ -116,6 +118,7 @@ class ControllerNode final : public bus::Node {
   bool have_last_utime_ = false;
   int64_t last_mode_seq_ = -1;
   StopReason last_reason_ = StopReason::None;
+  bool peak_active_ = false;
   int partner_event_ = kEventNone;
   bool announced_wrench_wait_ = false;  // start-up wait for the observer printed (not a fault)
   bool announced_refusal_ = false;      // a mode refused under a latched safe stop printed

@@ -63,12 +63,34 @@ int main(int argc, char** argv) {
   app.add_option("--stale-state-s", p.stale_state_s, "state age limit [s]");
   app.add_option("--stale-wrench-s", p.stale_wrench_s, "wrench estimate age limit [s]");
   app.add_option("--saturation-ratio", p.saturation_ratio, "|tau| >= ratio*limit is saturation");
-  app.add_option(
-      "--saturation-descent", p.saturation_descent,
-      "on torque saturation, fold the load down the gravity-torque gradient before holding (0: zero command)");
+  app.add_option("--saturation-descent", p.saturation_descent,
+                 "on a sustained torque saturation, reconfigure down the gravity-torque gradient, flange held, before "
+                 "holding (0: zero "
+                 "command)");
   app.add_option("--saturation-descent-speed", p.descent_speed, "commanded flange speed bound of that descent [m/s]");
+  app.add_option("--saturation-descent-lead", p.descent_lead,
+                 "the descent's held height never more than this above the sinking flange [m]")
+      ->capture_default_str();
+  app.add_option("--saturation-descent-joint-speed", p.descent_joint_speed,
+                 "null-space speed of the descent's reconfiguration down the gravity-torque cost [rad/s]")
+      ->capture_default_str();
+  app.add_option("--saturation-descent-weight", p.descent_weight,
+                 "pseudoinverse weight factor of the loaded joints in the descent")
+      ->capture_default_str();
   app.add_option("--saturation-descent-clear-ratio", p.descent_clear_ratio,
                  "the descent ends when every arm |tau|/limit is below this");
+  app.add_option("--saturation-static-ratio", p.saturation.static_ratio,
+                 "a saturated joint whose static torque estimate is this fraction of its limit is sustained (stop)")
+      ->capture_default_str();
+  app.add_option("--saturation-sustain-s", p.saturation.sustain_s,
+                 "a saturation lasting this long is sustained (stop); shorter ones are ridden out [s]")
+      ->capture_default_str();
+  app.add_option("--saturation-clear-s", p.saturation.clear_s,
+                 "a saturation ends after this long unsaturated (shorter gaps join the episode) [s]")
+      ->capture_default_str();
+  app.add_option("--payload-filter-s", p.payload_filter_s,
+                 "low-pass time constant of the payload in the static torque estimate [s]")
+      ->capture_default_str();
   app.add_option("--status-every", node_opt.status_every, "TASK_STATUS every N states")->check(CLI::PositiveNumber);
   app.add_option("--repro-tolerance-z", repro.tolerance_z, "lift/lower target reached within [m]");
   app.add_option("--repro-tolerance-xy", repro.tolerance_xy, "carry target reached within [m]");

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "cocarry/control/whole_body_controller.hpp"
 #include "controller_test_util.hpp"
 
@@ -238,13 +240,26 @@ TEST(WholeBodyController, StaleOrInvalidWrenchStopsAdmittance) {
 }
 
 TEST(WholeBodyController, TorqueSaturationLatchesASafeStop) {
+  // No payload at q0: the static load is well inside every limit, so a saturation is momentary (ridden out: the
+  // mode's commands go on) until it has lasted saturation.sustain_s; then it is sustained and latches the stop.
   const WmmKinematics kin(test::model());
-  WholeBodyController c(kin, ControllerParams{});
+  const ControllerParams p;
+  WholeBodyController c(kin, p);
   RobotStateData s = stateAt(test::q0Arm());
   c.setMode(ControlMode::Admittance);
   EXPECT_EQ(c.tick(input(s)).reason, StopReason::None);
   s.saturated[1] = true;
+  const int ride = static_cast<int>(std::lround(p.saturation.sustain_s / p.dt)) - 1;
+  for (int k = 0; k < ride; ++k) {
+    const ControllerOutput& o = c.tick(input(s));
+    ASSERT_EQ(o.reason, StopReason::None) << "tick " << k;
+    ASSERT_EQ(o.mode, ControlMode::Admittance) << "tick " << k;
+    ASSERT_EQ(o.saturation.kind, SaturationKind::Momentary) << "tick " << k;
+    ASSERT_EQ(o.saturation.joint, 1);
+    ASSERT_LT(o.saturation.static_ratio, p.saturation.static_ratio);
+  }
   const ControllerOutput& out = c.tick(input(s));
+  EXPECT_EQ(out.saturation.kind, SaturationKind::Sustained);
   EXPECT_EQ(out.reason, StopReason::TorqueSaturation);
   EXPECT_EQ(out.reason_joint, 1);
   EXPECT_EQ(out.mode, ControlMode::SafeStop);
@@ -260,9 +275,41 @@ TEST(WholeBodyController, TorqueSaturationLatchesASafeStop) {
   EXPECT_TRUE(c.requestMode(ControlMode::Admittance));
   EXPECT_EQ(c.tick(input(s)).reason, StopReason::None);
   EXPECT_EQ(c.tick(input(s)).mode, ControlMode::Admittance);
-  // Measured torque at the limit also counts.
+  // Measured torque at the limit also counts (sustained after the same time).
   s.tau_measured[3] = -40.0;
+  for (int k = 0; k < ride; ++k) ASSERT_EQ(c.tick(input(s)).saturation.kind, SaturationKind::Momentary);
   EXPECT_EQ(c.tick(input(s)).reason, StopReason::TorqueSaturation);
+}
+
+TEST(WholeBodyController, TorqueSaturationOfAStaticLoadBeyondTheLimitLatchesAtOnce) {
+  // 3 kg at the tool at q0 (the wrench estimate says so): joint 2's static load is beyond its limit, so its
+  // saturation is sustained on the first saturated state. The same saturation without that payload is momentary.
+  const WmmKinematics kin(test::model());
+  const ControllerParams p;
+  GravityOptions go;
+  go.payload_kg = 3.0;
+  for (const double payload : {3.0, 0.0}) {
+    WholeBodyController c(kin, p);
+    RobotStateData s = stateAt(test::q0Arm());
+    s.tau_measured = kin.arm().gravityTorques(s.qArm(), go);
+    s.tau_measured[1] = std::copysign(s.tau_limit[1], s.tau_measured[1]);  // the motor at its limit
+    c.setMode(ControlMode::Reconfigure);
+    ControllerInput in = input(s);
+    in.wrench[2] = -payload * kGravity;
+    const ControllerOutput& out = c.tick(in);
+    EXPECT_EQ(out.saturation.joint, 1) << payload << " kg";
+    if (payload > 0) {
+      EXPECT_GE(out.saturation.static_ratio, 1.0) << "3 kg at q0 is beyond joint 2";
+      EXPECT_EQ(out.saturation.kind, SaturationKind::Sustained);
+      EXPECT_EQ(out.reason, StopReason::TorqueSaturation);
+      EXPECT_EQ(out.mode, ControlMode::SafeStop);
+    } else {
+      EXPECT_LT(out.saturation.static_ratio, p.saturation.static_ratio);
+      EXPECT_EQ(out.saturation.kind, SaturationKind::Momentary);
+      EXPECT_EQ(out.reason, StopReason::None);
+      EXPECT_EQ(out.mode, ControlMode::Reconfigure);
+    }
+  }
 }
 
 TEST(WholeBodyController, JointPastItsLimitAndNonFiniteStateStop) {
@@ -302,9 +349,10 @@ TEST(WholeBodyController, AdmittanceMovesWithTheForce) {
 
 TEST(WholeBodyController, TorqueSaturationDescendsTheGravityTorqueGradientThenHolds) {
   // 3 kg at the tool at q0: joint 2 is past its limit (the plant's case in faults.saturation). The unit model moves
-  // every joint as commanded (no motor limit), so the descent is seen as the controller means it: it lowers the cost
-  // sum (tau_i / limit_i)^4 along each command, within the flange speed bound and the rate limit, until every
-  // |tau| / limit is under the clear ratio, and then holds (zero command).
+  // every joint as commanded (no motor limit), so the descent is seen as the controller means it: the flange held
+  // (commanded flange speed within descent_speed, the flange within a few mm of where the stop began) while the
+  // null space lowers the cost sum (tau_i / limit_i)^4 at every tick, within the rate limit, until every
+  // |tau| / limit is under the clear ratio, and then it holds (zero command).
   const WmmKinematics kin(test::model());
   ControllerParams p;
   p.saturation_descent = true;
@@ -327,28 +375,35 @@ TEST(WholeBodyController, TorqueSaturationDescendsTheGravityTorqueGradientThenHo
   c.setMode(ControlMode::Reconfigure);
   ControllerInput in = input(s);
   in.wrench[2] = -3.0 * kGravity;  // the payload's weight on the flange
+  const Eigen::Vector3d x0 = kin.flangeWorld(s.pose, s.qArm()).translation();
   Vector11d v_prev = Vector11d::Zero();
+  double c_prev = cost(s.qArm()), max_dev = 0, base_travel = 0;
   int k = 0;
   for (; k < 20000; ++k) {
     in.state = s;
     const ControllerOutput& out = c.tick(in);
     ASSERT_EQ(out.reason, StopReason::TorqueSaturation);
     ASSERT_EQ(out.mode, ControlMode::SafeStop);
-    EXPECT_EQ(out.v.head<4>().norm(), 0.0);  // the base holds
     // Rate limit (no step; the final stop ramps at stop_accel_factor times it, as every stop) and the flange speed
     // bound.
-    EXPECT_LE((out.v - v_prev).cwiseAbs().maxCoeff(), p.stop_accel_factor * p.max_arm_accel * p.dt + 1e-12);
+    EXPECT_LE((out.v - v_prev).cwiseAbs().maxCoeff(), p.stop_accel_factor * p.max_wheel_accel * p.dt + 1e-12);
+    EXPECT_LE((out.v - v_prev).tail<7>().cwiseAbs().maxCoeff(), p.stop_accel_factor * p.max_arm_accel * p.dt + 1e-12);
     EXPECT_LE((c.kinematics().jacobian.topRows<3>() * out.v).norm(), p.descent_speed + 1e-9);
-    const Vector7d va = out.v.tail<7>();
-    if (va.norm() > 1e-9) {
-      const Vector7d q = s.qArm();
-      EXPECT_LT(cost(q + 1e-6 * va.normalized()), cost(q)) << "tick " << k;
-    }
     v_prev = out.v;
     if (k > 10 && out.v.norm() == 0.0) break;
+    const double bx = s.pose.x, by = s.pose.y;
     integrate(kin, s, out.v, p.dt);
+    base_travel += std::hypot(s.pose.x - bx, s.pose.y - by);
     loadTorques(s);
+    const double c_now = cost(s.qArm());
+    if (k > 0) {  // k = 0: the command is still at rest
+      EXPECT_LE(c_now, c_prev + 1e-12) << "tick " << k;
+    }
+    c_prev = c_now;
+    max_dev = std::max(max_dev, (kin.flangeWorld(s.pose, s.qArm()).translation() - x0).norm());
   }
+  EXPECT_LT(max_dev, 5e-3) << "the flange is held while the arm reconfigures";
+  EXPECT_GT(base_travel, 0.01) << "the platform carries the shoulder under the load";
   ASSERT_LT(k, 20000) << "the descent never ended";
   for (int i = 0; i < kNumArmJoints; ++i)
     EXPECT_LT(std::abs(s.tau_measured[i]) / s.tau_limit[i], p.descent_clear_ratio) << "joint " << i + 1;

@@ -184,6 +184,7 @@ class Probe {
   int arrivals = 0, misses = 0, safe_stops_acknowledged = 0;
   int64_t states = 0, state_pairs = 0, plant_instances = 0, commands = 0, cmd_instances = 0;
   double max_speed = 0, max_speed_t = 0, max_displacement = 0, last_displacement = 0;
+  double max_sink = 0;  // largest fall of the flange below its first state's height [m]
   double max_cmd_ratio_arm = 0, max_cmd_ratio_wheel = 0, max_applied_ratio_arm = 0, max_applied_ratio_wheel = 0;
   std::string worst_step;
   std::vector<HoldEpisode> holds;
@@ -234,6 +235,7 @@ class Probe {
     if (have_prev_ && m.seq > prev_.seq) {
       max_displacement = std::max(max_displacement, (p - p_first_).norm());
       last_displacement = (p - p_first_).norm();
+      max_sink = std::max(max_sink, p_first_.z() - p.z());
     }
     if (!have_prev_ || m.seq <= prev_.seq) {
       p_first_ = p;
@@ -617,7 +619,8 @@ int main(int argc, char** argv) {
     std::cout << "probe: track targets reached=" << probe.arrivals << " missed=" << probe.misses << "\n";
     std::cout << "probe: max_speed=" << probe.max_speed << " m/s (at t=" << probe.max_speed_t << " s)"
               << " flange displacement from the plant's first state: max=" << probe.max_displacement * 1e3
-              << " mm last=" << probe.last_displacement * 1e3 << " mm\n";
+              << " mm last=" << probe.last_displacement * 1e3 << " mm; height: sink=" << probe.max_sink * 1e3
+              << " mm\n";
     std::cout << "probe: step ratios (|dv| / (accel*dt*ticks), <= 1 is no step): command arm="
               << probe.max_cmd_ratio_arm << " wheel=" << probe.max_cmd_ratio_wheel
               << "; applied arm=" << probe.max_applied_ratio_arm << " wheel=" << probe.max_applied_ratio_wheel << "\n";

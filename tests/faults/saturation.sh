@@ -39,6 +39,7 @@ figure() {  # figure NAME max_speed|max|last
     max_speed) sed -n 's/.*max_speed=\([0-9.]*\) m\/s.*/\1/p' "$WORK/probe_$1.out" ;;
     max) sed -n 's/.*displacement.*max=\([0-9.]*\) mm.*/\1/p' "$WORK/probe_$1.out" ;;
     last) sed -n 's/.*displacement.*last=\([0-9.]*\) mm.*/\1/p' "$WORK/probe_$1.out" ;;
+    sink) sed -n 's/.*height: sink=\([0-9.]*\) mm.*/\1/p' "$WORK/probe_$1.out" ;;
   esac
 }
 note "1a. 3 kg payload at q0, controller in reconfigure mode, zero command on saturation (--saturation-descent 0)"
