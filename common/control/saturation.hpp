@@ -12,7 +12,8 @@
 //   momentary  saturated otherwise, or in a gap shorter than clear_s of an episode;
 //   none       no joint saturated (nor in such a gap).
 // The static estimate is the caller's (it owns the kinematics); the payload it uses should be low-passed (see
-// PayloadFilter) so that a swing's dynamic force at the flange does not count as weight.
+// PayloadFilter) so that a swing's dynamic force at the flange does not count as weight, and a caller without a
+// payload estimate passes an infinite ratio (unknown load: sustained, the conservative answer).
 #include <array>
 
 #include "cocarry/model/robot_state.hpp"

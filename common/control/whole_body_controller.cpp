@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "cocarry/util/parse.hpp"
 
@@ -58,6 +59,7 @@ void ControllerParams::validate() const {
   if (velocity_fraction > 1) throw InputError("controller velocity_fraction must be <= 1");
   requireNonNegative(joint_limit_margin, "joint_limit_margin");
   requirePositive(joint_limit_gain, "joint_limit_gain");
+  requireNonNegative(joint_limit_tolerance, "joint_limit_tolerance");
   requirePositive(max_arm_accel, "max_arm_accel");
   requirePositive(max_wheel_accel, "max_wheel_accel");
   requirePositive(stop_accel_factor, "stop_accel_factor");
@@ -69,9 +71,7 @@ void ControllerParams::validate() const {
   saturation.validate();
   requirePositive(payload_filter_s, "payload_filter_s");
   requirePositive(descent_speed, "descent_speed");
-  requireNonNegative(descent_lead, "descent_lead");
-  requirePositive(descent_joint_speed, "descent_joint_speed");
-  requirePositive(descent_weight, "descent_weight");
+  requirePositive(descent_settle_speed, "descent_settle_speed");
   requirePositive(descent_clear_ratio, "descent_clear_ratio");
   if (descent_clear_ratio >= saturation_ratio)
     throw InputError("controller descent_clear_ratio must be below saturation_ratio");
@@ -193,7 +193,7 @@ const ControllerOutput& WholeBodyController::tick(const ControllerInput& in) {
   if (!referenceVelocity(in, xdot_d)) return out_;
   const Vector6d xr = taskVelocity(xdot_d);
   const Vector11d vn = nullSpaceVelocity();
-  const Vector11d v = solveWithLimits(in.state, xr, vn, p_.w);
+  const Vector11d v = solveWithLimits(in.state, xr, vn);
   // Command rate limit: no step in commanded velocity (also when resuming).
   v_prev_ = rateLimited(v, 1.0);
   out_.v = v_prev_;
@@ -219,7 +219,6 @@ bool WholeBodyController::safeToMove(const ControllerInput& in) {
   if (latchSafeStop(s)) {
     if (latched_reason_ == StopReason::TorqueSaturation && p_.saturation_descent) {
       descent_done_ = false;
-      descent_seeded_ = false;
       descent_payload_kg_ = last_payload_kg_;
       if (!descend(in)) zero(latched_reason_, latched_joint_);
     }
@@ -253,18 +252,18 @@ bool WholeBodyController::safeToMove(const ControllerInput& in) {
 bool WholeBodyController::descend(const ControllerInput& in) {
   const RobotStateData& s = in.state;
   double worst = 0;
-  std::array<bool, kNumArmJoints> loaded{};  // at or over the clear ratio: the solve must not lean on these
+  std::array<bool, kNumArmJoints> at_limit{};  // its motor cannot follow a command against the load
   for (int i = 0; i < kNumArmJoints; ++i) {
     if (!(s.tau_limit[i] > 0)) continue;
     const double r = std::abs(s.tau_measured[i]) / s.tau_limit[i];
     worst = std::max(worst, r);
-    loaded[i] = r >= p_.descent_clear_ratio;
+    at_limit[i] = s.saturated[i] || r >= p_.saturation_ratio;
   }
   if (worst >= p_.saturation_ratio) descent_done_ = false;  // saturated again while holding: descend again
   if (worst < p_.descent_clear_ratio) descent_done_ = true;
   if (descent_done_) return false;
   // Cost c(q) = sum_i (tau_i(q) / limit_i)^4: the fourth power weighs the saturated joints most; the gradient by
-  // central differences (7 x 2 gravity passes, only while the descent lasts).
+  // central differences (7 x 2 gravity passes, only while the stop lasts).
   GravityOptions go;
   go.include_tool = true;
   go.payload_kg = descent_payload_kg_;
@@ -287,36 +286,39 @@ bool WholeBodyController::descend(const ControllerInput& in) {
     qm[i] -= kEps;
     grad[i] = (cost(qp) - cost(qm)) / (2 * kEps);
   }
-  // A loaded joint cannot follow a command (its motor is at its limit): it takes no part in the direction, and a
-  // weight descent_weight times its own keeps the task solve off it.
-  Vector11d w = p_.w;
+  // A joint at its torque limit does not move as commanded: its share of the direction would only use up the flange
+  // speed bound (the first state of 3 kg at q0: most of the gradient is joint 2's), so the others fold alone.
+  bool any_at_limit = false;
   for (int i = 0; i < kNumArmJoints; ++i)
-    if (loaded[i]) {
+    if (at_limit[i]) {
       grad[i] = 0;
-      w[kNumWheels + i] *= p_.descent_weight;
+      any_at_limit = true;
     }
-  // Whole body: the flange held where the descent began (the reference never more than descent_lead above the
-  // flange, so a sag is not pulled back up), orientation held, and the arm moved down the cost in the null space,
-  // the platform carrying the arm's shoulder under the load: the load's lever about the loaded joints shortens while
-  // the load itself stays put. Without the null space (or with no gradient), the hold alone.
-  if (!descent_seeded_) {
-    x_ref_ = out_.x;
-    r_ref_ = ws_.flange_world.linear();
-    descent_seeded_ = true;
+  const Vector7d dir = -grad;
+  // Fast while a joint is at its limit (the fall lasts until the fold has shortened the lever enough: the faster the
+  // fold, the shorter the fall), then at descent_settle_speed down to the clear ratio.
+  const double bound = any_at_limit ? p_.descent_speed : std::min(p_.descent_speed, p_.descent_settle_speed);
+  Vector11d target = Vector11d::Zero();
+  if (dir.norm() > 1e-12) {
+    target.tail<kNumArmJoints>() = dir.normalized();
+    // As fast as the joint bounds and the flange speed bound allow, along that direction.
+    Vector11d lo, hi;
+    inputBounds(s, lo, hi);
+    for (int i = 0; i < kNumWheels; ++i) lo[i] = hi[i] = 0;
+    double scale = 1e9;
+    for (int i = kNumWheels; i < kNumInputs; ++i) {
+      const double d = target[i];
+      if (d > 1e-12) scale = std::min(scale, hi[i] / d);
+      if (d < -1e-12) scale = std::min(scale, lo[i] / d);
+    }
+    const double ee = (ws_.jacobian.topRows<3>() * target).norm();
+    if (ee > 1e-12) scale = std::min(scale, bound / ee);
+    target *= std::max(0.0, scale);
   }
-  x_ref_.z() = std::min(x_ref_.z(), out_.x.z() + p_.descent_lead);
-  Vector6d xr;
-  Eigen::Vector3d lin = p_.k_x * (x_ref_ - out_.x);
-  if (lin.norm() > p_.descent_speed) lin *= p_.descent_speed / lin.norm();
-  xr.head<3>() = lin;
-  const Eigen::AngleAxisd err(r_ref_ * ws_.flange_world.linear().transpose());
-  xr.tail<3>() = p_.k_o * err.angle() * err.axis();
-  Vector11d vn = Vector11d::Zero();
-  if (grad.norm() > 1e-12) vn.tail<kNumArmJoints>() = -grad.normalized() * p_.descent_joint_speed;
-  const Vector11d target = solveWithLimits(s, xr, vn, w);
   out_.v = rateLimited(target, 1.0);
-  // The flange bound on the command, with this state's Jacobian (a scale-down is a deceleration, within the rate
-  // limit).
+  // The last command was bounded with the last state's Jacobian: bound the ramped one with this one's (a scale-down
+  // is a deceleration, within the rate limit). With descent_speed: a drop of the bound to the settle speed is
+  // ramped by the rate limit, not stepped.
   const double ee_cmd = (ws_.jacobian.topRows<3>() * out_.v).norm();
   if (ee_cmd > p_.descent_speed) out_.v *= p_.descent_speed / ee_cmd;
   v_prev_ = out_.v;
@@ -340,8 +342,10 @@ void WholeBodyController::judgeSaturation(const ControllerInput& in) {
     sat[i] = s.saturated[i] || std::abs(s.tau_measured[i]) >= p_.saturation_ratio * s.tau_limit[i];
     any = any || sat[i];
   }
-  Vector7d static_ratio = Vector7d::Zero();
-  if (any) {
+  // Without a payload estimate yet (no valid wrench so far) the static load is unknown: taken as beyond every limit,
+  // so a saturation then is sustained (the stop as before the distinction; a wrench estimate is what tells a peak).
+  Vector7d static_ratio = Vector7d::Constant(std::numeric_limits<double>::infinity());
+  if (any && payload_filter_.seeded()) {
     // The load at rest in this configuration: the arm's and the tool's gravity and the low-passed payload (one
     // gravity pass, only while a joint is saturated).
     GravityOptions go;
@@ -368,7 +372,7 @@ bool WholeBodyController::latchSafeStop(const RobotStateData& s) {
   for (int i = 0; i < kNumArmJoints && r == StopReason::None; ++i) {
     const ArmJoint& j = kin_.model().joints[i];
     const double q = s.q[kNumWheels + i];
-    if (!j.continuous && (q > j.upper || q < j.lower)) {
+    if (!j.continuous && (q > j.upper + p_.joint_limit_tolerance || q < j.lower - p_.joint_limit_tolerance)) {
       r = StopReason::JointLimit;
       joint = i;
     }
@@ -499,8 +503,7 @@ Vector11d WholeBodyController::nullSpaceVelocity() {
   return vn;
 }
 
-Vector11d WholeBodyController::solveWithLimits(const RobotStateData& s, const Vector6d& xr, const Vector11d& vn,
-                                               const Vector11d& w) {
+Vector11d WholeBodyController::solveWithLimits(const RobotStateData& s, const Vector6d& xr, const Vector11d& vn) {
   // Limits by saturation in the null space: solve; if an input leaves its bounds, pin it at the bound, take its
   // column out of J and solve again for the rest (so the task is still met exactly when it can be). Only when that
   // fails is the task scaled, as a whole, which keeps its direction; the null-space part is scaled first.
@@ -512,7 +515,7 @@ Vector11d WholeBodyController::solveWithLimits(const RobotStateData& s, const Ve
   Vector11d v_task, v_null, v_task_free;
   Eigen::Matrix<double, 11, 6> jp;
   for (int iter = 0; iter <= kNumInputs; ++iter) {
-    const PinvResult pr = weightedPinv<6, 11>(j, w, p_.pinv, jp);
+    const PinvResult pr = weightedPinv<6, 11>(j, p_.w, p_.pinv, jp);
     if (iter == 0) out_.sigma_min = pr.sigma_min;
     v_task = pinned + jp * (xr - ws_.jacobian * pinned);
     if (iter == 0) v_task_free = v_task;

@@ -53,6 +53,11 @@ struct ControllerParams {
   double velocity_fraction = 1.0;    // fraction of the URDF velocity limits used (0..1]
   double joint_limit_margin = 0.05;  // keep this far from position limits [rad]
   double joint_limit_gain = 5.0;     // allowed speed towards a limit = gain * distance [1/s]
+  // A joint counts as past its limit (latched safe stop) when beyond it by more than this [rad]: a joint pressed into
+  // its hard stop by an external load sits at the limit, not past it (the plant's stop let the wrist 1.4 mrad past at
+  // the impact and 0.0 mrad after, its motor saturated at 16 N m, when the partner re-grasped and pulled the box;
+  // RELIABILITY.md "Partner behaviours"). About 3.5 times that.
+  double joint_limit_tolerance = 5e-3;
   double max_arm_accel = 5.0;        // command rate limit, arm [rad/s^2]
   double max_wheel_accel = 40.0;     // command rate limit, wheels [rad/s^2]
   double stop_accel_factor = 3.0;    // stops (faults, safe stop) ramp down this many times faster
@@ -69,19 +74,16 @@ struct ControllerParams {
   SaturationParams saturation;
   double payload_filter_s = 0.5;  // low-pass time constant of the payload the static estimate uses [s]
   // Torque saturation's safe stop (a sustained one): a zero command cannot hold a load beyond a motor's torque (the
-  // arm sinks until it hangs), so with saturation_descent the stop first reconfigures: the flange is held where the
-  // stop began (commanded flange speed at most descent_speed, never pulled back up more than descent_lead) while the
-  // arm moves down the gradient of the gravity-torque cost sum_i (tau_i / limit_i)^4 (the arm's and tool's gravity
-  // plus the payload estimated from the wrench, model/arm_kinematics.hpp) in the null space, at up to
-  // descent_joint_speed, the platform carrying the shoulder under the load; the loaded joints (|tau| / limit >=
-  // descent_clear_ratio) are weighted descent_weight times heavier in that solve, since their motors cannot follow.
-  // When every |tau| / limit is under descent_clear_ratio it holds (zero command), and descends again if a joint
-  // saturates again. false: zero command at once.
+  // arm sinks until it hangs), so with saturation_descent the stop first moves the arm down the gradient of the
+  // gravity-torque cost sum_i (tau_i / limit_i)^4 (the arm's and tool's gravity plus the payload estimated from the
+  // wrench, model/arm_kinematics.hpp), the joints at their torque limit left out (they cannot follow), which folds
+  // the load towards the saturated joints' axes, with the commanded flange speed at most descent_speed while a joint
+  // is at its limit (the fall lasts until the fold has shortened the lever) and descent_settle_speed after, until
+  // every |tau| / limit is under descent_clear_ratio; then it holds (zero command). false: zero command at once.
   bool saturation_descent = false;
-  double descent_speed = 0.1;         // commanded flange speed bound during the descent [m/s]
-  double descent_lead = 0.01;         // the held height never more than this above the sinking flange [m]
-  double descent_joint_speed = 1.0;   // null-space speed of the reconfiguration down the cost [rad/s]
-  double descent_weight = 1e4;        // pseudoinverse weight factor of the loaded joints in the descent [-]
+  double descent_speed = 0.5;  // commanded flange speed bound during the descent [m/s] (the fold must outrun the fall:
+                               // 3 kg at q0 sinks at 1.4 m/s^2 from the first state; RELIABILITY.md)
+  double descent_settle_speed = 0.1;  // ... once no joint is at its limit (the fall arrested), down to the clear ratio
   double descent_clear_ratio = 0.9;   // descent ends when every arm |tau| / limit is below this [-]
   double descent_max_payload = 20.0;  // payload estimate bound [kg] (the wrench estimate in a fall is rough)
   double track_tolerance = 1e-3;      // TRACK: target reached [m]
@@ -199,7 +201,7 @@ class WholeBodyController {
   /// Null space: v_N = k_N [0_4; grad sigma] (and the capability value of the state), from the forward pass in ws_.
   Vector11d nullSpaceVelocity();
   /// Task solve with limits: J# x_dot_r + (I - J# J) v_N within the input bounds, pinning then scaling.
-  Vector11d solveWithLimits(const RobotStateData& s, const Vector6d& xr, const Vector11d& vn, const Vector11d& w);
+  Vector11d solveWithLimits(const RobotStateData& s, const Vector6d& xr, const Vector11d& vn);
 
   /// Torque saturation's descent (ControllerParams::saturation_descent); false once the torques are under the clear
   /// ratio (the caller then holds).
@@ -219,7 +221,6 @@ class WholeBodyController {
   PayloadFilter payload_filter_;
   int latched_joint_ = -1;
   bool descent_done_ = false;
-  bool descent_seeded_ = false;  // the descent's hold references set
   double descent_payload_kg_ = 0.0;
   double last_payload_kg_ = 0.0;  // from the last valid wrench estimate [kg]
   bool need_seed_ = true;

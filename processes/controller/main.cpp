@@ -57,6 +57,9 @@ int main(int argc, char** argv) {
   app.add_option("--w2", p.capability.w2, "weight of sigma2");
   app.add_option("--velocity-fraction", p.velocity_fraction, "fraction of the URDF velocity limits used");
   app.add_option("--joint-limit-margin", p.joint_limit_margin, "distance kept from position limits [rad]");
+  app.add_option("--joint-limit-tolerance", p.joint_limit_tolerance,
+                 "a joint beyond its limit by more than this latches the safe stop [rad]")
+      ->capture_default_str();
   app.add_option("--max-arm-accel", p.max_arm_accel, "command rate limit, arm [rad/s^2]");
   app.add_option("--max-wheel-accel", p.max_wheel_accel, "command rate limit, wheels [rad/s^2]");
   app.add_option("--max-ee-speed", p.max_ee_speed, "reference speed limit [m/s]");
@@ -68,14 +71,8 @@ int main(int argc, char** argv) {
                  "holding (0: zero "
                  "command)");
   app.add_option("--saturation-descent-speed", p.descent_speed, "commanded flange speed bound of that descent [m/s]");
-  app.add_option("--saturation-descent-lead", p.descent_lead,
-                 "the descent's held height never more than this above the sinking flange [m]")
-      ->capture_default_str();
-  app.add_option("--saturation-descent-joint-speed", p.descent_joint_speed,
-                 "null-space speed of the descent's reconfiguration down the gravity-torque cost [rad/s]")
-      ->capture_default_str();
-  app.add_option("--saturation-descent-weight", p.descent_weight,
-                 "pseudoinverse weight factor of the loaded joints in the descent")
+  app.add_option("--saturation-descent-settle-speed", p.descent_settle_speed,
+                 "the descent's flange speed bound once no joint is at its torque limit [m/s]")
       ->capture_default_str();
   app.add_option("--saturation-descent-clear-ratio", p.descent_clear_ratio,
                  "the descent ends when every arm |tau|/limit is below this");

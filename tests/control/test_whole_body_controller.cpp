@@ -317,6 +317,9 @@ TEST(WholeBodyController, JointPastItsLimitAndNonFiniteStateStop) {
   WholeBodyController c(kin, ControllerParams{});
   RobotStateData s = stateAt(test::q0Arm());
   c.setMode(ControlMode::Reconfigure);
+  // Pressed into its stop (within joint_limit_tolerance of the limit) is at the limit, not past it.
+  s.q[4 + 5] = test::model().joints[5].lower - 0.5 * ControllerParams{}.joint_limit_tolerance;
+  EXPECT_EQ(c.tick(input(s)).reason, StopReason::None);
   s.q[4 + 5] = test::model().joints[5].lower - 0.01;
   EXPECT_EQ(c.tick(input(s)).reason, StopReason::JointLimit);
   WholeBodyController c2(kin, ControllerParams{});
@@ -349,10 +352,9 @@ TEST(WholeBodyController, AdmittanceMovesWithTheForce) {
 
 TEST(WholeBodyController, TorqueSaturationDescendsTheGravityTorqueGradientThenHolds) {
   // 3 kg at the tool at q0: joint 2 is past its limit (the plant's case in faults.saturation). The unit model moves
-  // every joint as commanded (no motor limit), so the descent is seen as the controller means it: the flange held
-  // (commanded flange speed within descent_speed, the flange within a few mm of where the stop began) while the
-  // null space lowers the cost sum (tau_i / limit_i)^4 at every tick, within the rate limit, until every
-  // |tau| / limit is under the clear ratio, and then it holds (zero command).
+  // every joint as commanded (no motor limit), so the descent is seen as the controller means it: it lowers the cost
+  // sum (tau_i / limit_i)^4 along each command, within the flange speed bound and the rate limit, until every
+  // |tau| / limit is under the clear ratio, and then holds (zero command).
   const WmmKinematics kin(test::model());
   ControllerParams p;
   p.saturation_descent = true;
@@ -375,35 +377,28 @@ TEST(WholeBodyController, TorqueSaturationDescendsTheGravityTorqueGradientThenHo
   c.setMode(ControlMode::Reconfigure);
   ControllerInput in = input(s);
   in.wrench[2] = -3.0 * kGravity;  // the payload's weight on the flange
-  const Eigen::Vector3d x0 = kin.flangeWorld(s.pose, s.qArm()).translation();
   Vector11d v_prev = Vector11d::Zero();
-  double c_prev = cost(s.qArm()), max_dev = 0, base_travel = 0;
   int k = 0;
   for (; k < 20000; ++k) {
     in.state = s;
     const ControllerOutput& out = c.tick(in);
     ASSERT_EQ(out.reason, StopReason::TorqueSaturation);
     ASSERT_EQ(out.mode, ControlMode::SafeStop);
+    EXPECT_EQ(out.v.head<4>().norm(), 0.0);  // the base holds
     // Rate limit (no step; the final stop ramps at stop_accel_factor times it, as every stop) and the flange speed
     // bound.
-    EXPECT_LE((out.v - v_prev).cwiseAbs().maxCoeff(), p.stop_accel_factor * p.max_wheel_accel * p.dt + 1e-12);
-    EXPECT_LE((out.v - v_prev).tail<7>().cwiseAbs().maxCoeff(), p.stop_accel_factor * p.max_arm_accel * p.dt + 1e-12);
+    EXPECT_LE((out.v - v_prev).cwiseAbs().maxCoeff(), p.stop_accel_factor * p.max_arm_accel * p.dt + 1e-12);
     EXPECT_LE((c.kinematics().jacobian.topRows<3>() * out.v).norm(), p.descent_speed + 1e-9);
+    const Vector7d va = out.v.tail<7>();
+    if (va.norm() > 1e-9) {
+      const Vector7d q = s.qArm();
+      EXPECT_LT(cost(q + 1e-6 * va.normalized()), cost(q)) << "tick " << k;
+    }
     v_prev = out.v;
     if (k > 10 && out.v.norm() == 0.0) break;
-    const double bx = s.pose.x, by = s.pose.y;
     integrate(kin, s, out.v, p.dt);
-    base_travel += std::hypot(s.pose.x - bx, s.pose.y - by);
     loadTorques(s);
-    const double c_now = cost(s.qArm());
-    if (k > 0) {  // k = 0: the command is still at rest
-      EXPECT_LE(c_now, c_prev + 1e-12) << "tick " << k;
-    }
-    c_prev = c_now;
-    max_dev = std::max(max_dev, (kin.flangeWorld(s.pose, s.qArm()).translation() - x0).norm());
   }
-  EXPECT_LT(max_dev, 5e-3) << "the flange is held while the arm reconfigures";
-  EXPECT_GT(base_travel, 0.01) << "the platform carries the shoulder under the load";
   ASSERT_LT(k, 20000) << "the descent never ended";
   for (int i = 0; i < kNumArmJoints; ++i)
     EXPECT_LT(std::abs(s.tau_measured[i]) / s.tau_limit[i], p.descent_clear_ratio) << "joint " << i + 1;

@@ -184,7 +184,7 @@ class Probe {
   int arrivals = 0, misses = 0, safe_stops_acknowledged = 0;
   int64_t states = 0, state_pairs = 0, plant_instances = 0, commands = 0, cmd_instances = 0;
   double max_speed = 0, max_speed_t = 0, max_displacement = 0, last_displacement = 0;
-  double max_sink = 0;  // largest fall of the flange below its first state's height [m]
+  double max_sink = 0, max_sink_speed = 0;  // largest fall below the first state's height [m], downward speed [m/s]
   double max_cmd_ratio_arm = 0, max_cmd_ratio_wheel = 0, max_applied_ratio_arm = 0, max_applied_ratio_wheel = 0;
   std::string worst_step;
   std::vector<HoldEpisode> holds;
@@ -266,6 +266,7 @@ class Probe {
           std::cout << std::fixed << std::setprecision(4) << "probe: t=" << now() << " state " << m.seq << " utime "
                     << m.utime << " speed " << v << " m/s holding " << int(m.holding) << " last_cmd "
                     << m.last_command_seq << std::endl;
+        max_sink_speed = std::max(max_sink_speed, (pp.z() - p.z()) / dt);
         if (v > max_speed) {
           max_speed = v;
           max_speed_t = now();
@@ -620,7 +621,7 @@ int main(int argc, char** argv) {
     std::cout << "probe: max_speed=" << probe.max_speed << " m/s (at t=" << probe.max_speed_t << " s)"
               << " flange displacement from the plant's first state: max=" << probe.max_displacement * 1e3
               << " mm last=" << probe.last_displacement * 1e3 << " mm; height: sink=" << probe.max_sink * 1e3
-              << " mm\n";
+              << " mm at up to " << probe.max_sink_speed << " m/s\n";
     std::cout << "probe: step ratios (|dv| / (accel*dt*ticks), <= 1 is no step): command arm="
               << probe.max_cmd_ratio_arm << " wheel=" << probe.max_cmd_ratio_wheel
               << "; applied arm=" << probe.max_applied_ratio_arm << " wheel=" << probe.max_applied_ratio_wheel << "\n";

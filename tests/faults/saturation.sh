@@ -40,6 +40,7 @@ figure() {  # figure NAME max_speed|max|last
     max) sed -n 's/.*displacement.*max=\([0-9.]*\) mm.*/\1/p' "$WORK/probe_$1.out" ;;
     last) sed -n 's/.*displacement.*last=\([0-9.]*\) mm.*/\1/p' "$WORK/probe_$1.out" ;;
     sink) sed -n 's/.*height: sink=\([0-9.]*\) mm.*/\1/p' "$WORK/probe_$1.out" ;;
+    sink_speed) sed -n 's/.*height: sink=.* mm at up to \([0-9.]*\) m\/s.*/\1/p' "$WORK/probe_$1.out" ;;
   esac
 }
 note "1a. 3 kg payload at q0, controller in reconfigure mode, zero command on saturation (--saturation-descent 0)"
@@ -47,8 +48,10 @@ SAT_EXTRA=--expect-zero-command sat_run zero --saturation-descent 0
 note "1b. the same with the descent (--saturation-descent 1)"
 sat_run descent --saturation-descent 1
 zs=$(figure zero max_speed) zm=$(figure zero max) ds=$(figure descent max_speed) dm=$(figure descent max) dl=$(figure descent last)
-echo "saturation: zero command: sink ${zm} mm, peak ${zs} m/s; descent: sink ${dm} mm (last ${dl} mm), peak ${ds} m/s"
-awk -v a="$dm" -v b="$zm" 'BEGIN { exit !(a < b) }' || fail "the descent sank ${dm} mm, not less than the zero command's ${zm} mm"
+zh=$(figure zero sink) zv=$(figure zero sink_speed) dh=$(figure descent sink) dv=$(figure descent sink_speed)
+echo "saturation: zero command: displacement ${zm} mm, sink ${zh} mm, peak ${zs} m/s (down ${zv} m/s); descent: displacement ${dm} mm (last ${dl} mm), sink ${dh} mm, peak ${ds} m/s (down ${dv} m/s)"
+awk -v a="$dh" -v b="$zh" 'BEGIN { exit !(a < b) }' || fail "the descent sank ${dh} mm, not less than the zero command's ${zh} mm"
+awk -v a="$dv" -v b="$zv" 'BEGIN { exit !(a < b) }' || fail "the descent fell at ${dv} m/s, not slower than the zero command's ${zv} m/s"
 awk -v a="$ds" -v b="$zs" 'BEGIN { exit !(a < b) }' || fail "the descent's peak speed ${ds} m/s is not below the zero command's ${zs} m/s"
 # Holding at the end: the last displacement within 1 mm of the largest (no sinking after the descent; 1 mm covers
 # the hold's settling under the plant's position hold).

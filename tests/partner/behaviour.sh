@@ -51,6 +51,6 @@ for _ in $(seq 100); do kill -0 "$(bgpid logger)" 2>/dev/null || break; sleep 0.
 for ch in TASK_STATUS GROUND_TRUTH WRENCH_ESTIMATE; do
   "$BIN/cocarry-logger" export --log "$LOG" --channel "$ch" --csv "$WORK/$ch.csv" >/dev/null || fail "export $ch"
 done
-grep -h "cocarry-controller" "$WORK/controller.log" | grep -iE "partner|capacity" | head -20
+grep -h "cocarry-controller" "$WORK/controller.log" | grep -iE "partner|capacity|torque|joint_limit" | head -40
 /usr/bin/python3 "$HERE/check_behaviour.py" "$WORK" "$BEH" "$CLOCK" || fail "checks failed for $BEH"
 echo PASS
