@@ -252,7 +252,7 @@ bool WholeBodyController::safeToMove(const ControllerInput& in) {
 bool WholeBodyController::descend(const ControllerInput& in) {
   const RobotStateData& s = in.state;
   double worst = 0;
-  std::array<bool, kNumArmJoints> at_limit{};  // its motor cannot follow a command against the load
+  std::array<bool, kNumArmJoints> at_limit{};  // at its torque limit: the fall goes on
   for (int i = 0; i < kNumArmJoints; ++i) {
     if (!(s.tau_limit[i] > 0)) continue;
     const double r = std::abs(s.tau_measured[i]) / s.tau_limit[i];
@@ -286,14 +286,10 @@ bool WholeBodyController::descend(const ControllerInput& in) {
     qm[i] -= kEps;
     grad[i] = (cost(qp) - cost(qm)) / (2 * kEps);
   }
-  // A joint at its torque limit does not move as commanded: its share of the direction would only use up the flange
-  // speed bound (the first state of 3 kg at q0: most of the gradient is joint 2's), so the others fold alone.
-  bool any_at_limit = false;
-  for (int i = 0; i < kNumArmJoints; ++i)
-    if (at_limit[i]) {
-      grad[i] = 0;
-      any_at_limit = true;
-    }
+  // The saturated joints keep their part of the direction: a motor at its limit does not follow it, but whenever
+  // it comes off the limit for a moment (tau2 flickers to 35-39 N m in the fold) it helps. Leaving them out was
+  // measured worse (faults.saturation: sink 191 mm against 148 mm; RELIABILITY.md "Torque saturation").
+  const bool any_at_limit = std::any_of(at_limit.begin(), at_limit.end(), [](bool b) { return b; });
   const Vector7d dir = -grad;
   // Fast while a joint is at its limit (the fall lasts until the fold has shortened the lever enough: the faster the
   // fold, the shorter the fall), then at descent_settle_speed down to the clear ratio.

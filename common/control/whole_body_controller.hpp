@@ -80,7 +80,7 @@ struct ControllerParams {
   // the load towards the saturated joints' axes, with the commanded flange speed at most descent_speed while a joint
   // is at its limit (the fall lasts until the fold has shortened the lever) and descent_settle_speed after, until
   // every |tau| / limit is under descent_clear_ratio; then it holds (zero command). false: zero command at once.
-  bool saturation_descent = false;
+  bool saturation_descent = true;
   double descent_speed = 0.5;  // commanded flange speed bound during the descent [m/s] (the fold must outrun the fall:
                                // 3 kg at q0 sinks at 1.4 m/s^2 from the first state; RELIABILITY.md)
   double descent_settle_speed = 0.1;  // ... once no joint is at its limit (the fall arrested), down to the clear ratio
