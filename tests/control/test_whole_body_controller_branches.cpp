@@ -393,6 +393,12 @@ TEST(WholeBodyControllerParams, ValidateNamesEveryBadField) {
       {"stale_state_s", [](ControllerParams& p, double v) { p.stale_state_s = v; }, {0.0, nan}},
       {"stale_wrench_s", [](ControllerParams& p, double v) { p.stale_wrench_s = v; }, {-1.0, nan}},
       {"saturation_ratio", [](ControllerParams& p, double v) { p.saturation_ratio = v; }, {0.0, nan}},
+      {"saturation static_ratio", [](ControllerParams& p, double v) { p.saturation.static_ratio = v; }, {0.0, nan}},
+      {"saturation sustain_s", [](ControllerParams& p, double v) { p.saturation.sustain_s = v; }, {-1.0, inf}},
+      {"saturation clear_s", [](ControllerParams& p, double v) { p.saturation.clear_s = v; }, {0.0, nan}},
+      {"payload_filter_s", [](ControllerParams& p, double v) { p.payload_filter_s = v; }, {0.0, nan}},
+      {"joint_limit_tolerance", [](ControllerParams& p, double v) { p.joint_limit_tolerance = v; }, {-1e-3, nan}},
+      {"descent_settle_speed", [](ControllerParams& p, double v) { p.descent_settle_speed = v; }, {0.0, nan}},
       {"capability alpha", [](ControllerParams& p, double v) { p.capability.alpha = v; }, {0.0, nan}},
       {"pinv epsilon", [](ControllerParams& p, double v) { p.pinv.epsilon = v; }, {0.0, nan}},
       {"pinv lambda_max", [](ControllerParams& p, double v) { p.pinv.lambda_max = v; }, {-1e-3, nan}},
@@ -416,7 +422,7 @@ TEST(WholeBodyControllerParams, ValidateNamesEveryBadField) {
   // Limits of the accepted range.
   ControllerParams edge;
   edge.velocity_fraction = 1.0;
-  edge.k_x = edge.k_o = edge.k_n = edge.joint_limit_margin = edge.pinv.lambda_max = 0.0;
+  edge.k_x = edge.k_o = edge.k_n = edge.joint_limit_margin = edge.joint_limit_tolerance = edge.pinv.lambda_max = 0.0;
   edge.admittance.gamma.setZero();
   edge.admittance.deadband = 0.0;
   EXPECT_NO_THROW(edge.validate());
