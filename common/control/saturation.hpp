@@ -25,10 +25,11 @@ struct SaturationParams {
   /// [-]. Below 1 by the estimate's error: the payload from the wrench estimate (F/T noise, the filter's lag) and
   /// the URDF's masses; a load 3 % inside the limit that saturates is the dynamics, not the weight.
   double static_ratio = 0.97;
-  /// A saturation that lasts this long is sustained whatever the estimate says [s]. Longer than a swing's peak
-  /// (a released 3 kg box on the pivot grasp loads the wrist for ~0.1 s at the bottom of each swing, a pendulum of
-  /// period ~1.3 s), short enough that a load the estimate misses sinks little before the stop reacts.
-  double sustain_s = 0.3;
+  /// A saturation that lasts this long is sustained whatever the estimate says [s]: twice the longest dynamic peak
+  /// measured (a released 3 kg box on the pivot grasp saturated the wrist for up to 0.29 s at the bottom of its
+  /// swings and the partner's re-grasp joint 5 for 0.28-0.31 s, static loads 0.25-0.58), so a peak is never taken
+  /// for an overload; a load the estimate misses (a partner pressing down) yields that long before the stop.
+  double sustain_s = 0.6;
   /// A saturation that stops for at least this long has ended (the timer restarts) [s]; shorter gaps are the
   /// motor's chatter at its limit.
   double clear_s = 0.05;
