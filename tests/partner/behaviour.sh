@@ -31,8 +31,9 @@ case "$BEH" in
 esac
 # The plant runs this long after the script's end: the reproduction ends ~2 s after it (lockstep, pace 1.0), a
 # partner leading at pace 1.5 stretches the carry by half of its 25 s, a stop by its duration and the resume, a
-# release by the time to the re-grasp (5 s) and the resume.
-case "$BEH" in lead* | stop | release) after=20 ;; *) after=6 ;; esac
+# release by the time to the re-grasp (5 s), the far end's return and the resume (3 kg, lockstep: completed 10.1 s
+# after the script's end; 16 s leaves 6 s).
+case "$BEH" in lead* | stop) after=20 ;; release) after=16 ;; *) after=6 ;; esac
 # The held object's length (the scenario's object.length): the controller's pivot-encoder rules need where the
 # partner holds (docs/partner.md, "Pivot encoder").
 LENGTH=$(awk '/^object:/{o=1; next} /^[^ #]/{o=0} o && $1=="length:"{print $2; exit}' "$S")
