@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "cocarry/util/parse.hpp"
 
@@ -58,6 +59,7 @@ void ControllerParams::validate() const {
   if (velocity_fraction > 1) throw InputError("controller velocity_fraction must be <= 1");
   requireNonNegative(joint_limit_margin, "joint_limit_margin");
   requirePositive(joint_limit_gain, "joint_limit_gain");
+  requireNonNegative(joint_limit_tolerance, "joint_limit_tolerance");
   requirePositive(max_arm_accel, "max_arm_accel");
   requirePositive(max_wheel_accel, "max_wheel_accel");
   requirePositive(stop_accel_factor, "stop_accel_factor");
@@ -66,7 +68,10 @@ void ControllerParams::validate() const {
   requirePositive(stale_state_s, "stale_state_s");
   requirePositive(stale_wrench_s, "stale_wrench_s");
   requirePositive(saturation_ratio, "saturation_ratio");
+  saturation.validate();
+  requirePositive(payload_filter_s, "payload_filter_s");
   requirePositive(descent_speed, "descent_speed");
+  requirePositive(descent_settle_speed, "descent_settle_speed");
   requirePositive(descent_clear_ratio, "descent_clear_ratio");
   if (descent_clear_ratio >= saturation_ratio)
     throw InputError("controller descent_clear_ratio must be below saturation_ratio");
@@ -77,7 +82,12 @@ void ControllerParams::validate() const {
 }
 
 WholeBodyController::WholeBodyController(const WmmKinematics& kin, const ControllerParams& p)
-    : kin_(kin), p_(p), capability_(kin.arm(), p.capability), admittance_(p.admittance) {
+    : kin_(kin),
+      p_(p),
+      capability_(kin.arm(), p.capability),
+      admittance_(p.admittance),
+      saturation_(p.saturation, p.dt),
+      payload_filter_(p.payload_filter_s, p.dt) {
   p_.validate();
   const RobotModel& m = kin_.model();
   for (int i = 0; i < kNumWheels; ++i) vmax_[i] = m.wheels.velocity_limit * p_.velocity_fraction;
@@ -201,8 +211,11 @@ bool WholeBodyController::safeToMove(const ControllerInput& in) {
   out_.x = ws_.flange_world.translation();
   out_.xdot = ws_.jacobian.topRows<3>() * s.qd;
 
-  if (in.wrench_valid && in.wrench.allFinite())
+  if (in.wrench_valid && in.wrench.allFinite()) {
     last_payload_kg_ = std::clamp(-in.wrench.z() / kGravity, 0.0, p_.descent_max_payload);
+    payload_filter_.update(last_payload_kg_);
+  }
+  judgeSaturation(in);
   if (latchSafeStop(s)) {
     if (latched_reason_ == StopReason::TorqueSaturation && p_.saturation_descent) {
       descent_done_ = false;
@@ -239,8 +252,13 @@ bool WholeBodyController::safeToMove(const ControllerInput& in) {
 bool WholeBodyController::descend(const ControllerInput& in) {
   const RobotStateData& s = in.state;
   double worst = 0;
-  for (int i = 0; i < kNumArmJoints; ++i)
-    if (s.tau_limit[i] > 0) worst = std::max(worst, std::abs(s.tau_measured[i]) / s.tau_limit[i]);
+  std::array<bool, kNumArmJoints> at_limit{};  // at its torque limit: the fall goes on
+  for (int i = 0; i < kNumArmJoints; ++i) {
+    if (!(s.tau_limit[i] > 0)) continue;
+    const double r = std::abs(s.tau_measured[i]) / s.tau_limit[i];
+    worst = std::max(worst, r);
+    at_limit[i] = s.saturated[i] || r >= p_.saturation_ratio;
+  }
   if (worst >= p_.saturation_ratio) descent_done_ = false;  // saturated again while holding: descend again
   if (worst < p_.descent_clear_ratio) descent_done_ = true;
   if (descent_done_) return false;
@@ -268,10 +286,18 @@ bool WholeBodyController::descend(const ControllerInput& in) {
     qm[i] -= kEps;
     grad[i] = (cost(qp) - cost(qm)) / (2 * kEps);
   }
+  // The saturated joints keep their part of the direction: a motor at its limit does not follow it, but whenever
+  // it comes off the limit for a moment (tau2 flickers to 35-39 N m in the fold) it helps. Leaving them out was
+  // measured worse (faults.saturation: sink 191 mm against 148 mm; RELIABILITY.md "Torque saturation").
+  const bool any_at_limit = std::any_of(at_limit.begin(), at_limit.end(), [](bool b) { return b; });
+  const Vector7d dir = -grad;
+  // Fast while a joint is at its limit (the fall lasts until the fold has shortened the lever enough: the faster the
+  // fold, the shorter the fall), then at descent_settle_speed down to the clear ratio.
+  const double bound = any_at_limit ? p_.descent_speed : std::min(p_.descent_speed, p_.descent_settle_speed);
   Vector11d target = Vector11d::Zero();
-  if (grad.norm() > 1e-12) {
-    target.tail<kNumArmJoints>() = -grad.normalized();
-    // As fast as the joint bounds and the flange speed bound allow, along the steepest descent of the cost.
+  if (dir.norm() > 1e-12) {
+    target.tail<kNumArmJoints>() = dir.normalized();
+    // As fast as the joint bounds and the flange speed bound allow, along that direction.
     Vector11d lo, hi;
     inputBounds(s, lo, hi);
     for (int i = 0; i < kNumWheels; ++i) lo[i] = hi[i] = 0;
@@ -282,12 +308,13 @@ bool WholeBodyController::descend(const ControllerInput& in) {
       if (d < -1e-12) scale = std::min(scale, lo[i] / d);
     }
     const double ee = (ws_.jacobian.topRows<3>() * target).norm();
-    if (ee > 1e-12) scale = std::min(scale, p_.descent_speed / ee);
+    if (ee > 1e-12) scale = std::min(scale, bound / ee);
     target *= std::max(0.0, scale);
   }
   out_.v = rateLimited(target, 1.0);
   // The last command was bounded with the last state's Jacobian: bound the ramped one with this one's (a scale-down
-  // is a deceleration, within the rate limit).
+  // is a deceleration, within the rate limit). With descent_speed: a drop of the bound to the settle speed is
+  // ramped by the rate limit, not stepped.
   const double ee_cmd = (ws_.jacobian.topRows<3>() * out_.v).norm();
   if (ee_cmd > p_.descent_speed) out_.v *= p_.descent_speed / ee_cmd;
   v_prev_ = out_.v;
@@ -296,27 +323,63 @@ bool WholeBodyController::descend(const ControllerInput& in) {
   return true;
 }
 
-bool WholeBodyController::latchSafeStop(const RobotStateData& s) {
-  // Latched conditions first: torque saturation and joint limits end in a safe stop.
-  if (mode_ == ControlMode::Idle || mode_ == ControlMode::SafeStop) return false;
+void WholeBodyController::judgeSaturation(const ControllerInput& in) {
+  // Judged while moving only: in IDLE and SAFE_STOP nothing is commanded that a saturation could interrupt (the
+  // descent has its own test on the torques), and the next motion starts a new episode.
+  out_.saturation = SaturationVerdict{};
+  if (mode_ == ControlMode::Idle || mode_ == ControlMode::SafeStop) {
+    saturation_.reset();
+    return;
+  }
+  const RobotStateData& s = in.state;
+  std::array<bool, kNumArmJoints> sat{};
+  bool any = false;
   for (int i = 0; i < kNumArmJoints; ++i) {
-    const bool sat = s.saturated[i] || std::abs(s.tau_measured[i]) >= p_.saturation_ratio * s.tau_limit[i];
+    sat[i] = s.saturated[i] || std::abs(s.tau_measured[i]) >= p_.saturation_ratio * s.tau_limit[i];
+    any = any || sat[i];
+  }
+  // Without a payload estimate yet (no valid wrench so far) the static load is unknown: taken as beyond every limit,
+  // so a saturation then is sustained (the stop as before the distinction; a wrench estimate is what tells a peak).
+  Vector7d static_ratio = Vector7d::Constant(std::numeric_limits<double>::infinity());
+  if (any && payload_filter_.seeded()) {
+    // The load at rest in this configuration: the arm's and the tool's gravity and the low-passed payload (one
+    // gravity pass, only while a joint is saturated).
+    GravityOptions go;
+    go.include_tool = true;
+    go.payload_kg = payload_filter_.value();
+    const Vector7d tau = kin_.arm().gravityTorques(ws_.arm, go);
+    for (int i = 0; i < kNumArmJoints; ++i) {
+      const double lim = s.tau_limit[i] > 0 ? s.tau_limit[i] : kin_.model().joints[i].effort_limit;
+      static_ratio[i] = std::abs(tau[i]) / lim;
+    }
+  }
+  out_.saturation = saturation_.update(sat, static_ratio);
+}
+
+bool WholeBodyController::latchSafeStop(const RobotStateData& s) {
+  // Latched conditions first: a sustained torque saturation and joint limits end in a safe stop.
+  if (mode_ == ControlMode::Idle || mode_ == ControlMode::SafeStop) return false;
+  StopReason r = StopReason::None;
+  int joint = -1;
+  if (p_.stop_on_saturation && out_.saturation.kind == SaturationKind::Sustained) {
+    r = StopReason::TorqueSaturation;
+    joint = out_.saturation.joint;
+  }
+  for (int i = 0; i < kNumArmJoints && r == StopReason::None; ++i) {
     const ArmJoint& j = kin_.model().joints[i];
     const double q = s.q[kNumWheels + i];
-    StopReason r = StopReason::None;
-    if (sat && p_.stop_on_saturation)
-      r = StopReason::TorqueSaturation;
-    else if (!j.continuous && (q > j.upper || q < j.lower))
+    if (!j.continuous && (q > j.upper + p_.joint_limit_tolerance || q < j.lower - p_.joint_limit_tolerance)) {
       r = StopReason::JointLimit;
-    if (r == StopReason::None) continue;
-    mode_ = ControlMode::SafeStop;
-    latched_reason_ = r;
-    latched_joint_ = i;
-    if (!(r == StopReason::TorqueSaturation && p_.saturation_descent)) zero(r, i);  // else the caller descends
-    out_.mode = mode_;
-    return true;
+      joint = i;
+    }
   }
-  return false;
+  if (r == StopReason::None) return false;
+  mode_ = ControlMode::SafeStop;
+  latched_reason_ = r;
+  latched_joint_ = joint;
+  if (!(r == StopReason::TorqueSaturation && p_.saturation_descent)) zero(r, joint);  // else the caller descends
+  out_.mode = mode_;
+  return true;
 }
 
 bool WholeBodyController::inputsFresh(const ControllerInput& in) {

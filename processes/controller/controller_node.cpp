@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <iostream>
 
 #include "cocarry/bus/convert.hpp"
@@ -317,6 +318,7 @@ void ControllerNode::answer(const robot_state_t& m, int64_t now_us) {
   bus_.publish(bus_.channels().command, cmd);
   reportReason(out);
   reportEvent(out);
+  reportPeak(out);
 
   if (++states_seen_ % opt_.status_every == 0) {
     task_status_t st{};
@@ -369,6 +371,23 @@ void ControllerNode::reportEvent(const ControllerOutput& out) {
   partner_event_ = ev;
 }
 
+void ControllerNode::reportPeak(const ControllerOutput& out) {
+  // Not latching: raised when a momentary saturation begins, cleared when it ends or becomes sustained (then the
+  // safe stop's torque_saturation reports it).
+  const bool peak = out.saturation.kind == SaturationKind::Momentary;
+  if (peak == peak_active_) return;
+  peak_active_ = peak;
+  if (!peak) {
+    monitor_.clear(fault_t::REASON_TORQUE_PEAK);
+    return;
+  }
+  char detail[160];
+  std::snprintf(detail, sizeof detail,
+                "momentary torque saturation at joint %d (static load %.2f of the limit): ridden out, no stop",
+                out.saturation.joint + 1, out.saturation.static_ratio);
+  monitor_.raise(fault_t::REASON_TORQUE_PEAK, "torque_peak", detail);
+}
+
 void ControllerNode::reportReason(const ControllerOutput& out) {
   // Answering a holding plant from rest is normal operation (start-up, the end of a watchdog hold), not a fault: the
   // plant reports its own hold (command_timeout).
@@ -386,6 +405,13 @@ void ControllerNode::reportReason(const ControllerOutput& out) {
   } else if (reason != StopReason::None) {
     std::string detail = std::string("controller output zero: ") + toString(reason);
     if (out.reason_joint >= 0) detail += " at joint " + std::to_string(out.reason_joint + 1);
+    if (reason == StopReason::TorqueSaturation && out.saturation.kind == SaturationKind::Sustained) {
+      // Why it is sustained: the static load (>= the static ratio) or the time it lasted (>= the sustain time).
+      char why[96];
+      std::snprintf(why, sizeof why, " (sustained: static load %.2f of the limit, saturated %.3f s)",
+                    out.saturation.static_ratio, out.saturation.saturated_s);
+      detail += why;
+    }
     monitor_.raise(faultCode(reason), toString(reason), detail);
   }
   if (last_reason_ == StopReason::TorqueSaturation || last_reason_ == StopReason::JointLimit)

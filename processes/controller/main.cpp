@@ -57,18 +57,37 @@ int main(int argc, char** argv) {
   app.add_option("--w2", p.capability.w2, "weight of sigma2");
   app.add_option("--velocity-fraction", p.velocity_fraction, "fraction of the URDF velocity limits used");
   app.add_option("--joint-limit-margin", p.joint_limit_margin, "distance kept from position limits [rad]");
+  app.add_option("--joint-limit-tolerance", p.joint_limit_tolerance,
+                 "a joint beyond its limit by more than this latches the safe stop [rad]")
+      ->capture_default_str();
   app.add_option("--max-arm-accel", p.max_arm_accel, "command rate limit, arm [rad/s^2]");
   app.add_option("--max-wheel-accel", p.max_wheel_accel, "command rate limit, wheels [rad/s^2]");
   app.add_option("--max-ee-speed", p.max_ee_speed, "reference speed limit [m/s]");
   app.add_option("--stale-state-s", p.stale_state_s, "state age limit [s]");
   app.add_option("--stale-wrench-s", p.stale_wrench_s, "wrench estimate age limit [s]");
   app.add_option("--saturation-ratio", p.saturation_ratio, "|tau| >= ratio*limit is saturation");
-  app.add_option(
-      "--saturation-descent", p.saturation_descent,
-      "on torque saturation, fold the load down the gravity-torque gradient before holding (0: zero command)");
+  app.add_option("--saturation-descent", p.saturation_descent,
+                 "on a sustained torque saturation, reconfigure down the gravity-torque gradient, flange held, before "
+                 "holding (0: zero "
+                 "command)");
   app.add_option("--saturation-descent-speed", p.descent_speed, "commanded flange speed bound of that descent [m/s]");
+  app.add_option("--saturation-descent-settle-speed", p.descent_settle_speed,
+                 "the descent's flange speed bound once no joint is at its torque limit [m/s]")
+      ->capture_default_str();
   app.add_option("--saturation-descent-clear-ratio", p.descent_clear_ratio,
                  "the descent ends when every arm |tau|/limit is below this");
+  app.add_option("--saturation-static-ratio", p.saturation.static_ratio,
+                 "a saturated joint whose static torque estimate is this fraction of its limit is sustained (stop)")
+      ->capture_default_str();
+  app.add_option("--saturation-sustain-s", p.saturation.sustain_s,
+                 "a saturation lasting this long is sustained (stop); shorter ones are ridden out [s]")
+      ->capture_default_str();
+  app.add_option("--saturation-clear-s", p.saturation.clear_s,
+                 "a saturation ends after this long unsaturated (shorter gaps join the episode) [s]")
+      ->capture_default_str();
+  app.add_option("--payload-filter-s", p.payload_filter_s,
+                 "low-pass time constant of the payload in the static torque estimate [s]")
+      ->capture_default_str();
   app.add_option("--status-every", node_opt.status_every, "TASK_STATUS every N states")->check(CLI::PositiveNumber);
   app.add_option("--repro-tolerance-z", repro.tolerance_z, "lift/lower target reached within [m]");
   app.add_option("--repro-tolerance-xy", repro.tolerance_xy, "carry target reached within [m]");

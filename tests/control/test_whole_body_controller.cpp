@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "cocarry/control/whole_body_controller.hpp"
 #include "controller_test_util.hpp"
 
@@ -238,13 +240,26 @@ TEST(WholeBodyController, StaleOrInvalidWrenchStopsAdmittance) {
 }
 
 TEST(WholeBodyController, TorqueSaturationLatchesASafeStop) {
+  // No payload at q0: the static load is well inside every limit, so a saturation is momentary (ridden out: the
+  // mode's commands go on) until it has lasted saturation.sustain_s; then it is sustained and latches the stop.
   const WmmKinematics kin(test::model());
-  WholeBodyController c(kin, ControllerParams{});
+  const ControllerParams p;
+  WholeBodyController c(kin, p);
   RobotStateData s = stateAt(test::q0Arm());
   c.setMode(ControlMode::Admittance);
   EXPECT_EQ(c.tick(input(s)).reason, StopReason::None);
   s.saturated[1] = true;
+  const int ride = static_cast<int>(std::lround(p.saturation.sustain_s / p.dt)) - 1;
+  for (int k = 0; k < ride; ++k) {
+    const ControllerOutput& o = c.tick(input(s));
+    ASSERT_EQ(o.reason, StopReason::None) << "tick " << k;
+    ASSERT_EQ(o.mode, ControlMode::Admittance) << "tick " << k;
+    ASSERT_EQ(o.saturation.kind, SaturationKind::Momentary) << "tick " << k;
+    ASSERT_EQ(o.saturation.joint, 1);
+    ASSERT_LT(o.saturation.static_ratio, p.saturation.static_ratio);
+  }
   const ControllerOutput& out = c.tick(input(s));
+  EXPECT_EQ(out.saturation.kind, SaturationKind::Sustained);
   EXPECT_EQ(out.reason, StopReason::TorqueSaturation);
   EXPECT_EQ(out.reason_joint, 1);
   EXPECT_EQ(out.mode, ControlMode::SafeStop);
@@ -260,9 +275,41 @@ TEST(WholeBodyController, TorqueSaturationLatchesASafeStop) {
   EXPECT_TRUE(c.requestMode(ControlMode::Admittance));
   EXPECT_EQ(c.tick(input(s)).reason, StopReason::None);
   EXPECT_EQ(c.tick(input(s)).mode, ControlMode::Admittance);
-  // Measured torque at the limit also counts.
+  // Measured torque at the limit also counts (sustained after the same time).
   s.tau_measured[3] = -40.0;
+  for (int k = 0; k < ride; ++k) ASSERT_EQ(c.tick(input(s)).saturation.kind, SaturationKind::Momentary);
   EXPECT_EQ(c.tick(input(s)).reason, StopReason::TorqueSaturation);
+}
+
+TEST(WholeBodyController, TorqueSaturationOfAStaticLoadBeyondTheLimitLatchesAtOnce) {
+  // 3 kg at the tool at q0 (the wrench estimate says so): joint 2's static load is beyond its limit, so its
+  // saturation is sustained on the first saturated state. The same saturation without that payload is momentary.
+  const WmmKinematics kin(test::model());
+  const ControllerParams p;
+  GravityOptions go;
+  go.payload_kg = 3.0;
+  for (const double payload : {3.0, 0.0}) {
+    WholeBodyController c(kin, p);
+    RobotStateData s = stateAt(test::q0Arm());
+    s.tau_measured = kin.arm().gravityTorques(s.qArm(), go);
+    s.tau_measured[1] = std::copysign(s.tau_limit[1], s.tau_measured[1]);  // the motor at its limit
+    c.setMode(ControlMode::Reconfigure);
+    ControllerInput in = input(s);
+    in.wrench[2] = -payload * kGravity;
+    const ControllerOutput& out = c.tick(in);
+    EXPECT_EQ(out.saturation.joint, 1) << payload << " kg";
+    if (payload > 0) {
+      EXPECT_GE(out.saturation.static_ratio, 1.0) << "3 kg at q0 is beyond joint 2";
+      EXPECT_EQ(out.saturation.kind, SaturationKind::Sustained);
+      EXPECT_EQ(out.reason, StopReason::TorqueSaturation);
+      EXPECT_EQ(out.mode, ControlMode::SafeStop);
+    } else {
+      EXPECT_LT(out.saturation.static_ratio, p.saturation.static_ratio);
+      EXPECT_EQ(out.saturation.kind, SaturationKind::Momentary);
+      EXPECT_EQ(out.reason, StopReason::None);
+      EXPECT_EQ(out.mode, ControlMode::Reconfigure);
+    }
+  }
 }
 
 TEST(WholeBodyController, JointPastItsLimitAndNonFiniteStateStop) {
@@ -270,6 +317,9 @@ TEST(WholeBodyController, JointPastItsLimitAndNonFiniteStateStop) {
   WholeBodyController c(kin, ControllerParams{});
   RobotStateData s = stateAt(test::q0Arm());
   c.setMode(ControlMode::Reconfigure);
+  // Pressed into its stop (within joint_limit_tolerance of the limit) is at the limit, not past it.
+  s.q[4 + 5] = test::model().joints[5].lower - 0.5 * ControllerParams{}.joint_limit_tolerance;
+  EXPECT_EQ(c.tick(input(s)).reason, StopReason::None);
   s.q[4 + 5] = test::model().joints[5].lower - 0.01;
   EXPECT_EQ(c.tick(input(s)).reason, StopReason::JointLimit);
   WholeBodyController c2(kin, ControllerParams{});

@@ -49,8 +49,9 @@ esac
 # The plant runs this long after the script's end: the reproduction ends ~2 s after it (lockstep, pace 1.0), a stop
 # lengthens it by its duration and the resume. The leads end 1.7 s (pace 0.6) and 2.0 s (1.5) after it (the carry's
 # stage time-out, not the partner, ends a slow carry; measured); the sequence 4.3 s (lockstep) to 9.1 s (real time:
-# the stop's probing cycles differ) after it.
-case "$BEH" in stop) after=20 ;; sequence) after=14 ;; *) after=6 ;; esac
+# the stop's probing cycles differ) after it; a release by the time to the re-grasp (5 s), the far end's return and
+# the resume (3 kg, lockstep: completed 10.1 s after the script's end; 16 s leaves 6 s).
+case "$BEH" in stop) after=20 ;; sequence) after=14 ;; release) after=16 ;; *) after=6 ;; esac
 # The held object's length (the scenario's object.length): the controller's pivot-encoder rules need where the
 # partner holds (docs/partner.md, "Pivot encoder").
 LENGTH=$(awk '/^object:/{o=1; next} /^[^ #]/{o=0} o && $1=="length:"{print $2; exit}' "$S")
@@ -73,6 +74,6 @@ for ch in TASK_STATUS GROUND_TRUTH WRENCH_ESTIMATE; do
   "$BIN/cocarry-logger" export --log "$LOG" --channel "$ch" --csv "$WORK/$ch.csv" >/dev/null || fail "export $ch"
 done
 
-grep -h "cocarry-controller" "$WORK/controller.log" | grep -iE "partner|capacity" | head -20
+grep -h "cocarry-controller" "$WORK/controller.log" | grep -iE "partner|capacity|torque|joint_limit" | head -40
 /usr/bin/python3 "$HERE/check_behaviour.py" "$WORK" "$BEH" "$CLOCK" || fail "checks failed for $BEH"
 echo PASS
