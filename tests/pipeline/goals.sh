@@ -59,7 +59,8 @@ elif [[ "$CLOCK" == realtime || "$CLOCK" == reuse ]]; then
     cp -a "$d"demo_*.lcmlog "$OUT/logs/$tag/" && cp -a "$RUN/csv/$tag"/demo_* "$OUT/csv/$tag/" ||
       fail "could not copy the demonstrations of $tag from $RUN"
   done
-  args+=(--reuse-demos)
+  # The single-frame comparison (the normal reproduction) is pipeline.goals_lockstep's: not repeated here.
+  args+=(--reuse-demos --no-single-frame)
   [[ "$CLOCK" == realtime ]] && args+=(--clock realtime)
 else
   fail "clock must be lockstep, realtime or reuse, not $CLOCK"

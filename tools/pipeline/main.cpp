@@ -92,6 +92,9 @@ int main(int argc, char** argv) {
                  "robot waits, nothing may move) is ended and reported as not seen [s]")
       ->check(CLI::Range(0.5, 60.0))
       ->capture_default_str();
+  app.add_flag("!--no-single-frame", o.single_frame,
+               "--goals: skip the payload's normal (single-frame) reproduction: the goals section then has no "
+               "single-frame comparison and the report no IV-C row for it");
   app.add_option("--recorder", o.recorder,
                  "recorder of every run: lcm-logger (the stock tool) or cocarry-logger (cocarry-logger record: same "
                  "format, cheaper, never drops for a full queue)")

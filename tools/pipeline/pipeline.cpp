@@ -36,7 +36,9 @@ nlohmann::json runPayload(const StageContext& ctx, const RunPlan& plan, double m
   const PayloadRun run = payloadRun(ctx.opt, m, scenario);
   demonstrate(ctx, plan, run);
   train(ctx.opt, plan, run);
-  nlohmann::json entry = reproduce(ctx, plan, run);
+  nlohmann::json entry = plan.with_goals && !ctx.opt.single_frame
+                             ? nlohmann::json{{"payload_kg", run.m}, {"reproduction_skipped", true}}
+                             : reproduce(ctx, plan, run);
   if (plan.with_partner) entry["partner"] = reproducePartner(ctx, plan, run);
   if (plan.with_goals) entry["goals"] = reproduceGoals(ctx, plan, run);
   return entry;

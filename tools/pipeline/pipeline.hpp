@@ -81,6 +81,9 @@ struct PipelineOptions {
   // robot waits at the start gate (nothing moves); ended, reported as not seen [s]. A marker in view is seen within
   // a few frames (15 Hz, 5 % dropouts, <= 0.1 s latency).
   double goal_unseen_observe_s = 3.0;
+  // --goals: the payload's normal reproduction (the single-frame GMR, the goals' comparison and IV-C's row). Off
+  // (--no-single-frame) where neither is wanted, e.g. a test of the goal rules that reuses a run's demonstrations.
+  bool single_frame = true;
   // Payloads at once, each in its own private network namespace (demonstrations, training, reproduction); 0: one
   // per core. More lockstep loops than cores starve each other: measured with 3 on 2 cores under heavy load, the
   // plants' 0.5 s lockstep timeout fired (a demonstration free-running at real time is a broken one).

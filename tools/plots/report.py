@@ -119,6 +119,10 @@ def payload_report(run, tag, mass):
         d["seg"] = segs["demo_%d" % i]
         demos.append(d)
         i += 1
+    if not os.path.exists(os.path.join(csv_dir, "reproduction_STATE.csv")):
+        # cocarry-run --goals --no-single-frame: no normal reproduction, so no IV-C figures and no targets.
+        return {"payload_kg": mass, "demonstrations": len(demos), "reproduction_skipped": True, "targets": {},
+                "stages_reached": [], "safe_stop": False}
     rep = repro_data(csv_dir)
     res = {"payload_kg": mass, "demonstrations": len(demos), "stages_reached": sorted(rep["stages"].keys())}
     st = rep["stages"]
@@ -196,6 +200,8 @@ def plots(run, results):
     figdir = os.path.join(run, "figures")
     os.makedirs(figdir, exist_ok=True)
     for r in results:
+        if r.get("reproduction_skipped"):
+            continue
         tag = "%gkg" % r["payload_kg"]
         demos, rep = r["_demos"], r["_repro"]
         # Fig. 6: demonstrations.
@@ -308,6 +314,9 @@ def main():
              "| payload | lift [cm] (paper) | dx [m] (paper) | dy [m] (paper) | force MAE lift / lower [N] (%) | vel MAE [cm/s] (%) | support force [N] (paper) | min torque margin [N m] (joint) | targets |",
              "|---|---|---|---|---|---|---|---|---|"]
     for r in clean:
+        if r.get("reproduction_skipped"):
+            lines.append("| %s kg | no normal reproduction (--no-single-frame) | | | | | | | - |" % fmt(r["payload_kg"], 0))
+            continue
         m = int(round(r["payload_kg"])) if abs(r["payload_kg"] - round(r["payload_kg"])) < 1e-9 else r["payload_kg"]
         p = lambda key: PAPER[key].get(m) if isinstance(PAPER[key], dict) else None
         lines.append("| %s kg | %s (%s) | %s (%s) | %s (%s) | %s / %s (%s / %s) | %s (%s) | %s (%s) | %s (J%d) | %s |" % (
@@ -324,6 +333,8 @@ def main():
               "Force MAE: the learned demonstrator force applied in the reproduction against the demonstrations' mean, on normalised stage time, in % of the mean's maximum. "
               "Velocity MAE: horizontal velocity of the reproduction against the demonstrations' mean, normalised carry time, in % of the mean's maximum speed.", ""]
     for r in clean:
+        if r.get("reproduction_skipped"):
+            continue
         lines.append("- %g kg: demonstrations lifted %.1f cm and moved (%.3f, %.3f) m; stages reached: %s%s." % (
             r["payload_kg"], 100 * r["demo_lift_height_m"], r["demo_dx_m"], r["demo_dy_m"], ", ".join(r["stages_reached"]),
             "; ended in a SAFE STOP" if r["safe_stop"] else ""))
