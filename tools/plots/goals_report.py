@@ -390,11 +390,13 @@ def plot(run, series):
             lab = "goal %d" % res["index"]
             if res.get("jump"):  # the goal before the jump: a hollow star
                 ax.plot(res["initial_goal"][0], res["initial_goal"][1], marker="*", ms=14, mfc="none", color=c, ls="none")
+            carried = not res.get("refused") and res.get("goal_seen", True)
             ax.plot(goal[0], goal[1], marker="*", ms=14, color=c, ls="none",
                     label=lab + (" (refused)" if res.get("refused") else "") +
+                    ("" if res.get("goal_seen", True) else " (never seen)") +
                     (" (jumped at %g s from the hollow star)" % res["jump"]["at_s"] if res.get("jump") else ""))
             ax.add_patch(plt.Circle((goal[0], goal[1]), PLACE_TOL_M, color=c, fill=False, ls="--", lw=0.8))
-            if rep is not None:
+            if rep is not None and carried:
                 ax.plot(rep["x"], rep["y"], color=c, lw=2,
                         label="%s TP-GMM: %s cm" % (lab, fmt(res.get("placing_error_m"), 1, 100)))
             if ref is not None:
