@@ -7,11 +7,12 @@
 # whole run: both experiments then run in one private namespace, which the viewer joins after opening its port on
 # the host (docs/viewer.md).
 # IV-C's payloads run in parallel private namespaces of their own (cocarry-run --jobs, one per core by default).
-# The generalisation run (issue 13, docs/goals.md) follows IV-C: cocarry-run --goals config/goals_main.yaml (the
+# The generalisation run (issue 13, docs/goals.md) runs beside IV-C, in a namespace of its own: cocarry-run --goals config/goals_main.yaml (the
 # smallest set that measures the issue's figures: 4 demonstrations, 2 test goals with references, 1 refused, 1 out
 # of the camera's range) at the goal set's one payload, demonstrations to its goals and a reproduction per test goal
 # with cocarry-perception in the loop, into runs/<time>/goals/ (report.md's goals section, figures/goals_*.png), on
-# the same transport and recorder as IV-C. Its wall time is printed. --goals=FILE runs another goal set
+# the same transport and recorder as IV-C (after IV-C, on its bus, inside a namespace already: --viewer, a test). Its
+# wall time is printed. --goals=FILE runs another goal set
 # (--goals=default: config/goals_default.yaml); --no-goals skips it.
 # --no-build: use the existing build/bin (a test that already built); --runs-dir DIR: results under DIR/<time>/
 # instead of runs/<time>/.
@@ -58,29 +59,22 @@ stamp=$(date +%Y%m%d-%H%M%S)
 # The binaries: this tree's build, or COCARRY_BIN (the tests' build dir).
 bin=${COCARRY_BIN:-build/bin}
 experiments() {
-  local status=0 fc=""
-  # IV-B beside IV-C (each binary makes its own private namespace), except inside a namespace already (the viewer's,
-  # or a test's), where the two would share one bus.
-  if [[ ${COCARRY_NETNS:-0} == 1 ]]; then
+  local status=0 fc="" gpid="" g0=$SECONDS gp="" a
+  # IV-B, and the goals run, beside IV-C (each in a private namespace of its own: the loops are lockstep, so sharing
+  # the cores changes their wall time, not their figures), except inside a namespace already (the viewer's, or a
+  # test's), where the viewer watches one bus: there they run one after another on it.
+  local beside=1
+  [[ ${COCARRY_NETNS:-0} == 1 ]] && beside=0
+  if [[ $beside -eq 0 ]]; then
     "$bin"/cocarry-experiment force-capability --out "$runs/$stamp/force-capability" || status=$?
   else
     "$bin"/cocarry-experiment force-capability --out "$runs/$stamp/force-capability" > "$runs/$stamp.iv-b.log" 2>&1 &
     fc=$!
   fi
-  # The default partner suite (config/partner_suite.yaml: its behaviours at the run's first payload) unless the
-  # arguments name one.
-  local partner=(--partner default) a
-  for a in "$@"; do [[ $a == --partner* ]] && partner=(); done
-  "$bin"/cocarry-run --out "$runs/$stamp/carry" "${partner[@]}" "$@" || { s=$?; [ $status -eq 0 ] && status=$s; }
-  if [[ -n $fc ]]; then
-    wait "$fc" || { s=$?; [ $status -eq 0 ] && status=$s; }
-    cat "$runs/$stamp.iv-b.log" && rm -f "$runs/$stamp.iv-b.log"
-  fi
+  local goals_run=()
   if [[ -n $goals ]]; then
     # The goal set names its payload (payload_kg); cocarry-run trains that one only.
-    local gp
     gp=$(/usr/bin/python3 -c 'import sys, yaml; f = sys.argv[1]; f = "config/goals_default.yaml" if f == "default" else f; print(yaml.safe_load(open(f)).get("payload_kg", 3))' "$goals")
-    local g0=$SECONDS
     # IV-C's transport and recorder (the arguments' --lcm-url / --recorder, else cocarry-run's defaults).
     local transport=() next=""
     for a in "$@"; do
@@ -90,10 +84,34 @@ experiments() {
         --lcm-url=* | --recorder=*) transport+=("$a") ;;
       esac
     done
-    "$bin"/cocarry-run --out "$runs/$stamp/goals" --goals "$goals" --payloads "$gp" --jobs 1 \
-      ${transport[@]+"${transport[@]}"} ||
-      { s=$?; [ $status -eq 0 ] && status=$s; }
-    echo "run-main: the generalisation run (--goals $goals) took $((SECONDS - g0)) s"
+    goals_run=("$bin"/cocarry-run --out "$runs/$stamp/goals" --goals "$goals" --payloads "$gp" --jobs 1
+               ${transport[@]+"${transport[@]}"})
+    if [[ $beside -eq 1 ]]; then
+      # One payload runs in cocarry-run's own namespace (no workers): give it a private one, never the host's.
+      "$bin"/cocarry-netns --fresh -- "${goals_run[@]}" > "$runs/$stamp.goals.log" 2>&1 &
+      gpid=$!
+    fi
+  fi
+  # The default partner suite (config/partner_suite.yaml: its behaviours at the run's first payload) unless the
+  # arguments name one.
+  local partner=(--partner default)
+  for a in "$@"; do [[ $a == --partner* ]] && partner=(); done
+  "$bin"/cocarry-run --out "$runs/$stamp/carry" "${partner[@]}" "$@" || { s=$?; [ $status -eq 0 ] && status=$s; }
+  echo "run-main: IV-C took $((SECONDS - g0)) s"
+  if [[ -n $fc ]]; then
+    wait "$fc" || { s=$?; [ $status -eq 0 ] && status=$s; }
+    cat "$runs/$stamp.iv-b.log" && rm -f "$runs/$stamp.iv-b.log"
+  fi
+  if [[ -n $goals ]]; then
+    if [[ -n $gpid ]]; then
+      wait "$gpid" || { s=$?; [ $status -eq 0 ] && status=$s; }
+      cat "$runs/$stamp.goals.log" && rm -f "$runs/$stamp.goals.log"
+      echo "run-main: the generalisation run (--goals $goals, beside IV-C) took $((SECONDS - g0)) s from the job's start"
+    else
+      local g1=$SECONDS
+      "${goals_run[@]}" || { s=$?; [ $status -eq 0 ] && status=$s; }
+      echo "run-main: the generalisation run (--goals $goals) took $((SECONDS - g1)) s"
+    fi
   fi
   return $status
 }

@@ -8,12 +8,14 @@
 include(${CMAKE_SOURCE_DIR}/tests/multiproc/CocarryNetnsTest.cmake)
 set(_short ${CMAKE_SOURCE_DIR}/tests/pipeline/scenario_short.yaml)
 set(_run ${CMAKE_BINARY_DIR}/tests/pipeline/run)
-# Real time for every behaviour in four runs (the suite's time budget): the release; the sequence, one carry in which
+# Real time for every behaviour in three runs (the suite's time budget): the release; the sequence, one carry in which
 # the partner stops, stumbles and pushes, each asserted as its own lockstep test asserts it (and nothing raised
 # before, between or after them: the normal reproduction's check over its lift, the carry's ends and the lowering,
-# which is why none has no real-time run of its own); the leads at pace 0.6 and 1.5 (the pace is the whole carry's).
+# which is why none has no real-time run of its own); the lead at pace 0.6 (the pace is the whole carry's: the fastest
+# partner, the one a late loop would fall behind). Pace 1.5 runs in lockstep only: a slower partner asks less of the
+# loop's timing, and its real-time run (~47 s alone) does not fit the suite's time budget.
 set(_behaviours_lockstep none stop release impulse push lead0.6 lead1.5)
-set(_behaviours_realtime release sequence lead0.6 lead1.5)
+set(_behaviours_realtime release sequence lead0.6)
 foreach(clock lockstep realtime)
   foreach(beh ${_behaviours_${clock}})
     if(clock STREQUAL "realtime")

@@ -3,7 +3,7 @@
 # does BEHAVIOUR (sim partner: block, docs/partner.md), on the models of pipeline.reduced's run (ctest fixture
 # pipeline_run), then check_behaviour.py asserts the issue-12 figures on the logged TASK_STATUS / GROUND_TRUTH / FAULT.
 #   behaviour.sh BIN_DIR SCENARIO RUN_DIR BEHAVIOUR CLOCK [controller args...]
-#   BEHAVIOUR: none | stop | release | impulse | push | lead0.6 | lead1.0 | lead1.5 | sequence (stop, impulse, push)
+#   BEHAVIOUR: none | stop | release | impulse | push | lead0.6 | lead1.0 | lead1.5 | sequence (impulse, stop, push)
 set -uo pipefail
 BIN=${1:?usage: behaviour.sh BIN SCENARIO RUN_DIR BEHAVIOUR CLOCK [controller args]}
 SCENARIO=${2:?}
@@ -35,14 +35,18 @@ case "$BEH" in
   push) printf 'partner:\n  - {kind: push, stage: carry, at_s: 8, duration_s: 3, force_n: 30, direction: [0, 1, 0]}\n' >>"$S" ;;
   lead*) printf 'partner:\n  - {kind: lead, stage: carry, at_s: 0, pace: %s}\n' "${BEH#lead}" >>"$S" ;;
   # One run, three behaviours, each detected, reacted to and cleared before the next (the real-time suite's case):
-  # the stop where the learned carry moves at >= 0.03 m/s (the stop rule wants >= stop_expect_speed 0.02), the
-  # stumble 7 s after it (the 3 s stop, the robot's probing and its 1.5 s resume ramp lengthen the robot's carry by
-  # about 5 s), the push 5 s after that (the stumble's event and resume: ~2 s). Times in the script's carry.
+  # the stumble first (named from the force and the swing, whatever the robot's speed), 5 s into the carry; the stop
+  # 5 s after it (the stumble's event and resume: ~2 s) at 0.4 of the carry, where the learned minimum-jerk carry
+  # moves at 1.73 times its mean speed (0.81 m / 25 s: 0.056 m/s), so that the robot still moves at >= 0.045 m/s
+  # when it runs up to 2 s behind the partner's timetable (the stop rule wants >= stop_expect_speed 0.02: a stop at
+  # 6 s, 0.032 m/s, went undetected when a loaded real-time start left the robot 1 s behind); the push 7 s after the
+  # stop's start (the 3 s stop, the robot's probing and its 1.5 s resume ramp lengthen the robot's carry by about
+  # 5 s). Times in the script's carry.
   sequence)
     printf 'partner:\n' >>"$S"
-    printf '  - {kind: stop, stage: carry, at_s: 6, duration_s: 3}\n' >>"$S"
-    printf '  - {kind: impulse, stage: carry, at_s: 13, duration_s: 0.3, force_n: 60, direction: [0, 1, 0]}\n' >>"$S"
-    printf '  - {kind: push, stage: carry, at_s: 18, duration_s: 3, force_n: 30, direction: [0, 1, 0]}\n' >>"$S"
+    printf '  - {kind: impulse, stage: carry, at_s: 5, duration_s: 0.3, force_n: 60, direction: [0, 1, 0]}\n' >>"$S"
+    printf '  - {kind: stop, stage: carry, at_s: 10, duration_s: 3}\n' >>"$S"
+    printf '  - {kind: push, stage: carry, at_s: 17, duration_s: 3, force_n: 30, direction: [0, 1, 0]}\n' >>"$S"
     ;;
   *) fail "unknown behaviour $BEH" ;;
 esac
@@ -57,6 +61,9 @@ case "$BEH" in stop) after=20 ;; sequence) after=14 ;; release) after=16 ;; *) a
 LENGTH=$(awk '/^object:/{o=1; next} /^[^ #]/{o=0} o && $1=="length:"{print $2; exit}' "$S")
 [[ -n "$LENGTH" ]] || fail "no object.length in $S"
 LOG="$WORK/run.lcmlog"
+# The main job's transport (tools/run-main.sh): on mpudpm each process wakes only for the channels it subscribes,
+# about a third less CPU per lockstep tick than udpm (BENCHMARKS.md, "Session 7"); the figures do not depend on it.
+export LCM_DEFAULT_URL='mpudpm://239.255.76.67:7668?ttl=0'
 start logger lcm-logger -q -c 'TASK_STATUS|GROUND_TRUTH|FAULT|WRENCH_ESTIMATE' "$LOG"
 start learner "$BIN/cocarry-learner" --models "$MODELS" --publish --republish-s 0.5
 start observer "$BIN/cocarry-observer"

@@ -37,11 +37,15 @@ copy_run() {
   [[ -n "$(find "$1/logs" -name 'demo_*.lcmlog')" ]] || fail "no demonstration logs in $RUN/logs"
 }
 # run_pipeline NAME ARGS...: cocarry-run, output in $WORK/NAME.txt (printed), exit status in $rc.
+# The main job's transport and recorder (tools/run-main.sh: mpudpm, cocarry-logger record; BENCHMARKS.md "Session 7"),
+# except where lcm-logger itself is the subject (logger_fails); the stock tools on udpm are pipeline.reduced's.
+transport=(--lcm-url 'mpudpm://239.255.76.67:7668?ttl=0' --recorder cocarry-logger)
+[[ $CASE == logger_fails ]] && transport=()
 run_pipeline() {
   local name=$1
   shift
   echo "--- cocarry-run $*"
-  cocarry-run --no-plots "$@" >"$WORK/$name.txt" 2>&1
+  cocarry-run --no-plots "${transport[@]}" "$@" >"$WORK/$name.txt" 2>&1
   rc=$?
   cat "$WORK/$name.txt"
   echo "--- exit status $rc"

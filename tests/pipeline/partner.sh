@@ -35,8 +35,9 @@ for bad in bad_payload:"asks for 5 kg" bad_pace:"partner\[0\]\.pace"; do
   grep -Eq "$pat" "$WORK/$f.txt" || fail "$f: no message matching '$pat'"
 done
 
+# The main job's transport and recorder (tools/run-main.sh); the stock tools on udpm are pipeline.reduced's.
 cocarry-run --scenario "$SCENARIO" --out "$WORK/run" --reuse-demos --stage-timeout-s 300 --partner "$SUITE" \
-  2>&1 | tee "$WORK/run.txt"
+  --lcm-url 'mpudpm://239.255.76.67:7668?ttl=0' --recorder cocarry-logger 2>&1 | tee "$WORK/run.txt"
 rc=${PIPESTATUS[0]}
 [[ -f "$WORK/run/report.json" ]] || fail "cocarry-run exited $rc and wrote no report.json"
 /usr/bin/python3 "$HERE/check_partner.py" "$WORK/run" "$SUITE" || fail "the report's partner section (see above)"

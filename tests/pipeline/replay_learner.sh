@@ -27,12 +27,15 @@ echo "--- 2. the logs through LCM's file:// provider -> live cocarry-learner (--
 # A replay that cannot lose a state: the file provider hands every event of the log to the learner's handlers inside
 # its own handle() call (no socket, no subscription queue in between), so the live learner must see exactly what the
 # logs hold and train exactly the same models; the comparison always happens. The logs are merged into one (the
-# learner's three channels) with a 6 s jump of the time stamps between two demonstrations: played at speed=1 (the
-# recording's own pace) the provider waits there, and that silence (> --live-gap-s 1.5 s, and > the inbox's 0.5 s
-# restarted-sender rule, each demonstration's plant numbering its states from 0) ends a live demonstration. If the
-# learner fell more than 4 s behind the recording's pace the gap would shrink: it would then merge or drop a
+# learner's three channels) with a jump of GAP_S in the time stamps between two demonstrations: the provider waits
+# there, and that silence (> --live-gap-s 1.5 s, and > the inbox's 0.5 s restarted-sender rule, each demonstration's
+# plant numbering its states from 0) ends a live demonstration. Played at SPEED times the recording's pace (the learner's three channels at 1 kHz each: 9000 messages/s at 3x, far below what
+# one learner handles), a gap of GAP_S log seconds lasts GAP_S / SPEED = 5 s of wall time. If the learner fell more
+# than 5 - 1.5 = 3.5 s behind the replay the gap would shrink below --live-gap-s: it would then merge or drop a
 # demonstration and fail (timeout, or other models), never pass silently.
-/usr/bin/python3 "$HERE/merge_logs.py" "$WORK/all.lcmlog" --gap-s 6 --channels 'STATE|DEMO_HANDLE_FT|WRENCH_ESTIMATE' \
+SPEED=3
+GAP_S=15
+/usr/bin/python3 "$HERE/merge_logs.py" "$WORK/all.lcmlog" --gap-s $GAP_S --channels 'STATE|DEMO_HANDLE_FT|WRENCH_ESTIMATE' \
   "$LOGS"/*.lcmlog || fail "could not merge the logs"
 span_s=$(/usr/bin/python3 -c "
 import struct,sys
@@ -40,9 +43,9 @@ d=open(sys.argv[1],'rb').read(); h=struct.Struct('>IqqII'); p=0; t=[]
 while p < len(d):
     s,n,u,c,l=h.unpack_from(d,p); t.append(u); p+=h.size+c+l
 print(int((t[-1]-t[0])/1e6)+1)" "$WORK/all.lcmlog")
-echo "merged log spans ${span_s} s at speed=1"
-cocarry-learner --live --live-demos "$N" --live-gap-s 1.5 --live-timeout-s $((2 * span_s + 120)) \
-  --lcm-url "file://$WORK/all.lcmlog?speed=1" --out "$WORK/live" $ARGS >"$WORK/live.txt" 2>&1 ||
+echo "merged log spans ${span_s} s, played at speed=$SPEED"
+cocarry-learner --live --live-demos "$N" --live-gap-s 1.5 --live-timeout-s $((2 * span_s / SPEED + 120)) \
+  --lcm-url "file://$WORK/all.lcmlog?speed=$SPEED" --out "$WORK/live" $ARGS >"$WORK/live.txt" 2>&1 ||
   { tail -40 "$WORK/live.txt" >&2; fail "live learner on the file:// replay failed"; }
 grep -E "^cocarry-learner: (live|warning|demonstration)" "$WORK/live.txt" || true
 live=$(grep -o 'live collection done: [0-9]*' "$WORK/live.txt" | awk '{print $4}')
