@@ -1,8 +1,8 @@
 # Two hosts (tools/netns/cocarry-twohost, docs/two-hosts.md): the link emulator's model (unit tests), the stock
 # tools and the reduced pipeline across the link, and the link's faults (RELIABILITY.md, "Two hosts"). Every
 # multi-process test runs inside its own private namespace (cocarry_add_netns_test), in which cocarry-twohost makes
-# its robot, workstation and link namespaces with unique names; all are REALTIME or RUN_SERIAL: a real-time plant
-# whose loop rate is asserted, or a lockstep pipeline that takes both cores.
+# its robot, workstation and link namespaces with unique names; every real-time one is REALTIME (its loop rate is
+# asserted); the pipeline across the link is lockstep (cocarry_lockstep_tests: its figures do not depend on its pace).
 add_executable(test_link_model test_link_model.cpp)
 target_link_libraries(test_link_model PRIVATE cocarry_link_model GTest::gtest_main cocarry_warnings)
 include(GoogleTest)
@@ -26,7 +26,8 @@ set_tests_properties(twohost.stock_tools PROPERTIES FIXTURES_REQUIRED twohost_ru
 cocarry_add_netns_test(twohost.pipeline
   COMMAND ${_here}/pipeline.sh ${CMAKE_SOURCE_DIR}/tests/pipeline/scenario_short.yaml
   TIMEOUT 600 LABELS "twohost;pipeline")
-set_tests_properties(twohost.pipeline PROPERTIES RUN_SERIAL TRUE FIXTURES_SETUP twohost_run)
+set_tests_properties(twohost.pipeline PROPERTIES FIXTURES_SETUP twohost_run)
+cocarry_lockstep_tests(twohost.pipeline)
 # Faults across the link (faults.sh says what each asserts). The reproduction cases use the models twohost.pipeline
 # trained.
 foreach(case loss_1pct loss_10pct delay_20ms)
