@@ -27,6 +27,8 @@ void SaturationParams::validate() const {
   };
   pos(static_ratio, "static_ratio");
   pos(sustain_s, "sustain_s");
+  pos(yield_speed, "yield_speed");
+  pos(recover_accel, "recover_accel");
   pos(clear_s, "clear_s");
 }
 
@@ -42,13 +44,48 @@ SaturationJudge::SaturationJudge(const SaturationParams& p, double dt) : p_(p), 
 void SaturationJudge::reset() {
   saturated_.fill(0);
   gap_.fill(clear_ticks_);  // not saturated for long: the first saturated tick starts a new episode
+  yielding_.fill(0);
+  yield_gap_.fill(clear_ticks_);
+  sign_.fill(0);
+  for (auto& h : lag_hist_) h.assign(static_cast<size_t>(clear_ticks_ + 1), 0.0);
+  hist_n_ = hist_i_ = 0;
 }
 
-SaturationVerdict SaturationJudge::update(const std::array<bool, kNumArmJoints>& saturated,
-                                          const Vector7d& static_ratio) {
+SaturationVerdict SaturationJudge::update(const SaturationInput& in) {
   SaturationVerdict v;
+  const long ring = clear_ticks_ + 1;
+  hist_n_ = std::min(ring, hist_n_ + 1);
+  const long oldest = (hist_i_ + ring - (hist_n_ - 1)) % ring;  // hist_n_ - 1 ticks before this one
   for (int i = 0; i < kNumArmJoints; ++i) {
-    if (saturated[i]) {
+    auto& hist = lag_hist_[static_cast<size_t>(i)];
+    hist[static_cast<size_t>(hist_i_)] = in.lag[i];
+    const double lag_before = hist[static_cast<size_t>(oldest)];
+    const bool sat = in.saturated[i];
+    // The yield: saturated, and behind the command in the direction the motor pushes (the load pushes the other
+    // way). A flip of the torque's sign ends it at once (a swing's alternating pull, the chatter of a motor held
+    // at its hard stop); a tick without it is a gap, and a gap of clear_s ends it.
+    const int sign = in.tau[i] > 0 ? 1 : (in.tau[i] < 0 ? -1 : 0);
+    if (sat && sign != 0 && sign_[i] != 0 && sign != sign_[i]) {
+      yielding_[i] = 0;
+      yield_gap_[i] = clear_ticks_;
+      sign_[i] = 0;
+    }
+    const bool recovering =
+        sign * (in.lag[i] - lag_before) < -p_.recover_accel * dt_ * static_cast<double>(hist_n_ - 1);
+    const bool yielding = sat && sign != 0 && sign * in.lag[i] >= p_.yield_speed && !recovering;
+    if (yielding) {
+      if (yield_gap_[i] >= clear_ticks_) yielding_[i] = 0;
+      ++yielding_[i];
+      yield_gap_[i] = 0;
+      sign_[i] = sign;
+    } else {
+      ++yield_gap_[i];
+      if (yield_gap_[i] >= clear_ticks_) {
+        yielding_[i] = 0;
+        sign_[i] = 0;
+      }
+    }
+    if (sat) {
       // A new episode after a gap of clear_s or more; a shorter gap belongs to the episode.
       if (gap_[i] >= clear_ticks_) saturated_[i] = 0;
       ++saturated_[i];
@@ -59,17 +96,19 @@ SaturationVerdict SaturationJudge::update(const std::array<bool, kNumArmJoints>&
       if (saturated_[i] == 0) continue;  // no episode; a gap shorter than clear_s is still in one (momentary)
     }
     // Only a joint saturated on this tick is sustained: the stop acts on the present.
-    const bool sustained = saturated[i] && (static_ratio[i] >= p_.static_ratio || saturated_[i] >= sustain_ticks_);
+    const bool sustained = sat && (in.static_ratio[i] >= p_.static_ratio || yielding_[i] >= sustain_ticks_);
     const SaturationKind k = sustained ? SaturationKind::Sustained : SaturationKind::Momentary;
     const double t = saturated_[i] * dt_;
     if (v.kind == SaturationKind::None || (k == SaturationKind::Sustained && v.kind != SaturationKind::Sustained) ||
         (k == v.kind && t > v.saturated_s)) {
       v.kind = k;
       v.joint = i;
-      v.static_ratio = static_ratio[i];
+      v.static_ratio = in.static_ratio[i];
       v.saturated_s = t;
+      v.yielding_s = yielding_[i] * dt_;
     }
   }
+  hist_i_ = (hist_i_ + 1) % ring;
   return v;
 }
 

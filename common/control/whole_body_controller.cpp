@@ -332,15 +332,18 @@ void WholeBodyController::judgeSaturation(const ControllerInput& in) {
     return;
   }
   const RobotStateData& s = in.state;
-  std::array<bool, kNumArmJoints> sat{};
+  SaturationInput si;
   bool any = false;
   for (int i = 0; i < kNumArmJoints; ++i) {
-    sat[i] = s.saturated[i] || std::abs(s.tau_measured[i]) >= p_.saturation_ratio * s.tau_limit[i];
-    any = any || sat[i];
+    si.saturated[i] = s.saturated[i] || std::abs(s.tau_measured[i]) >= p_.saturation_ratio * s.tau_limit[i];
+    any = any || si.saturated[i];
   }
+  si.tau = s.tau_measured;
+  // The command the plant is tracking is the last one sent (this state answers it).
+  si.lag = v_prev_.tail<kNumArmJoints>() - s.qd.tail<kNumArmJoints>();
   // Without a payload estimate yet (no valid wrench so far) the static load is unknown: taken as beyond every limit,
   // so a saturation then is sustained (the stop as before the distinction; a wrench estimate is what tells a peak).
-  Vector7d static_ratio = Vector7d::Constant(std::numeric_limits<double>::infinity());
+  si.static_ratio = Vector7d::Constant(std::numeric_limits<double>::infinity());
   if (any && payload_filter_.seeded()) {
     // The load at rest in this configuration: the arm's and the tool's gravity and the low-passed payload (one
     // gravity pass, only while a joint is saturated).
@@ -350,10 +353,10 @@ void WholeBodyController::judgeSaturation(const ControllerInput& in) {
     const Vector7d tau = kin_.arm().gravityTorques(ws_.arm, go);
     for (int i = 0; i < kNumArmJoints; ++i) {
       const double lim = s.tau_limit[i] > 0 ? s.tau_limit[i] : kin_.model().joints[i].effort_limit;
-      static_ratio[i] = std::abs(tau[i]) / lim;
+      si.static_ratio[i] = std::abs(tau[i]) / lim;
     }
   }
-  out_.saturation = saturation_.update(sat, static_ratio);
+  out_.saturation = saturation_.update(si);
 }
 
 bool WholeBodyController::latchSafeStop(const RobotStateData& s) {

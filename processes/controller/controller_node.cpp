@@ -406,10 +406,10 @@ void ControllerNode::reportReason(const ControllerOutput& out) {
     std::string detail = std::string("controller output zero: ") + toString(reason);
     if (out.reason_joint >= 0) detail += " at joint " + std::to_string(out.reason_joint + 1);
     if (reason == StopReason::TorqueSaturation && out.saturation.kind == SaturationKind::Sustained) {
-      // Why it is sustained: the static load (>= the static ratio) or the time it lasted (>= the sustain time).
-      char why[96];
-      std::snprintf(why, sizeof why, " (sustained: static load %.2f of the limit, saturated %.3f s)",
-                    out.saturation.static_ratio, out.saturation.saturated_s);
+      // Why it is sustained: the static load (>= the static ratio) or the time it yielded (>= the sustain time).
+      char why[128];
+      std::snprintf(why, sizeof why, " (sustained: static load %.2f of the limit, saturated %.3f s, yielding %.3f s)",
+                    out.saturation.static_ratio, out.saturation.saturated_s, out.saturation.yielding_s);
       detail += why;
     }
     monitor_.raise(faultCode(reason), toString(reason), detail);

@@ -80,7 +80,14 @@ int main(int argc, char** argv) {
                  "a saturated joint whose static torque estimate is this fraction of its limit is sustained (stop)")
       ->capture_default_str();
   app.add_option("--saturation-sustain-s", p.saturation.sustain_s,
-                 "a saturation lasting this long is sustained (stop); shorter ones are ridden out [s]")
+                 "a joint yielding this long (saturated, one torque sign, behind its command by the yield speed; "
+                 "control/saturation.hpp) is sustained (stop); other saturations are ridden out [s]")
+      ->capture_default_str();
+  app.add_option("--saturation-yield-speed", p.saturation.yield_speed,
+                 "a saturated joint lagging its command by this much in its torque's direction is yielding [rad/s]")
+      ->capture_default_str();
+  app.add_option("--saturation-recover-accel", p.saturation.recover_accel,
+                 "a saturated joint whose lag shrinks faster than this is recovering, not yielding [rad/s^2]")
       ->capture_default_str();
   app.add_option("--saturation-clear-s", p.saturation.clear_s,
                  "a saturation ends after this long unsaturated (shorter gaps join the episode) [s]")

@@ -241,7 +241,8 @@ TEST(WholeBodyController, StaleOrInvalidWrenchStopsAdmittance) {
 
 TEST(WholeBodyController, TorqueSaturationLatchesASafeStop) {
   // No payload at q0: the static load is well inside every limit, so a saturation is momentary (ridden out: the
-  // mode's commands go on) until it has lasted saturation.sustain_s; then it is sustained and latches the stop.
+  // mode's commands go on) until the joint has yielded for saturation.sustain_s (its motor at the limit and the
+  // joint moving against it, away from the command); then it is sustained and latches the stop.
   const WmmKinematics kin(test::model());
   const ControllerParams p;
   WholeBodyController c(kin, p);
@@ -249,6 +250,8 @@ TEST(WholeBodyController, TorqueSaturationLatchesASafeStop) {
   c.setMode(ControlMode::Admittance);
   EXPECT_EQ(c.tick(input(s)).reason, StopReason::None);
   s.saturated[1] = true;
+  s.tau_measured[1] = s.tau_limit[1];                   // the motor pushes up at its limit ...
+  s.qd[kNumWheels + 1] = -2 * p.saturation.yield_speed;  // ... and the joint goes down: it yields
   const int ride = static_cast<int>(std::lround(p.saturation.sustain_s / p.dt)) - 1;
   for (int k = 0; k < ride; ++k) {
     const ControllerOutput& o = c.tick(input(s));
@@ -264,6 +267,8 @@ TEST(WholeBodyController, TorqueSaturationLatchesASafeStop) {
   EXPECT_EQ(out.reason_joint, 1);
   EXPECT_EQ(out.mode, ControlMode::SafeStop);
   s.saturated[1] = false;
+  s.tau_measured[1] = 0;
+  s.qd[kNumWheels + 1] = 0;
   c.setMode(ControlMode::Admittance);  // a plain mode request does not clear it
   EXPECT_EQ(c.tick(input(s)).reason, StopReason::TorqueSaturation);
   // From the bus: only IDLE acknowledges the latched stop; motion needs a separate request after it.
@@ -277,6 +282,7 @@ TEST(WholeBodyController, TorqueSaturationLatchesASafeStop) {
   EXPECT_EQ(c.tick(input(s)).mode, ControlMode::Admittance);
   // Measured torque at the limit also counts (sustained after the same time).
   s.tau_measured[3] = -40.0;
+  s.qd[kNumWheels + 3] = 2 * p.saturation.yield_speed;
   for (int k = 0; k < ride; ++k) ASSERT_EQ(c.tick(input(s)).saturation.kind, SaturationKind::Momentary);
   EXPECT_EQ(c.tick(input(s)).reason, StopReason::TorqueSaturation);
 }
