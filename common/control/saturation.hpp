@@ -54,7 +54,8 @@ struct SaturationParams {
   /// changes the lag by at most the arm's command rate limit (ControllerParams::max_arm_accel, 5 rad/s^2), so a lag
   /// shrinking faster is the motor recovering (a released box's peak on the wrist: 16 N m on an effective inertia
   /// of a few 0.01 kg m^2, tens of rad/s^2). Without it the recovery after each of a swing's peaks counts: the main
-  /// job's 1 kg release, joint 4: 185 ms of yield, 128 ms with it.
+  /// job's 1 kg release, joint 4: 185 ms of yield, 128 ms with it. Keep it at least max_arm_accel (with
+  /// --max-arm-accel raised, raise it too): a command giving way faster than it would hide a yield.
   double recover_accel = 5.0;
   /// A saturation that stops for at least this long has ended (the timer restarts) [s]; shorter gaps are the
   /// motor's chatter at its limit.

@@ -250,7 +250,7 @@ TEST(WholeBodyController, TorqueSaturationLatchesASafeStop) {
   c.setMode(ControlMode::Admittance);
   EXPECT_EQ(c.tick(input(s)).reason, StopReason::None);
   s.saturated[1] = true;
-  s.tau_measured[1] = s.tau_limit[1];                   // the motor pushes up at its limit ...
+  s.tau_measured[1] = s.tau_limit[1];                    // the motor pushes up at its limit ...
   s.qd[kNumWheels + 1] = -2 * p.saturation.yield_speed;  // ... and the joint goes down: it yields
   const int ride = static_cast<int>(std::lround(p.saturation.sustain_s / p.dt)) - 1;
   for (int k = 0; k < ride; ++k) {
