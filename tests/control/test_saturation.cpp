@@ -115,9 +115,11 @@ namespace {
 constexpr double kBoxLength = 0.6;  // [m], config/scenario_default.yaml object.length
 constexpr double kG = 9.81;
 const double kSwingPeriod = 2 * M_PI * std::sqrt(2 * kBoxLength / (3 * kG));
-constexpr double kPeakS = 0.29;       // the longest dynamic peak measured (saturation.hpp)
-constexpr double kDragAccel = 3.0;    // the lag's growth while dragged [rad/s^2] (0.9 rad/s at the peak's end)
-constexpr double kRecoverAccel = 20;  // the motor's recovery: 16 N m of margin 0.3 on ~0.2 kg m^2 [rad/s^2]
+constexpr double kPeakS = 0.29;     // the longest dynamic peak measured (saturation.hpp)
+constexpr double kDragAccel = 3.0;  // the lag's growth while dragged [rad/s^2] (0.9 rad/s at the peak's end)
+// The motor's recovery [rad/s^2], assumed: e.g. 30 % of the wrist's 16 N m on 0.24 kg m^2 (the rule needs only that
+// it exceeds recover_accel, asserted below).
+constexpr double kRecoverAccel = 20;
 // The lag of a saturated joint at time t of a swing, in the motor's direction (>= 0), and the motor's sign.
 double swingLag(double t) {
   const double tau = std::fmod(t, kSwingPeriod / 2);
@@ -174,8 +176,8 @@ TEST(SaturationJudge, ASteadyYieldIsSustainedWithinABoundedTime) {
   // A load the static estimate misses (a partner pressing down; estimate 0.5 of the limit): beyond the motor's
   // limit, the joint accelerates away from its command at the excess torque over its inertia, and the command
   // (rate-limited) pushes back: the lag grows at a. Sustained once it has yielded sustain_s, i.e. at
-  // yield_speed / a + sustain_s, for any a (the slowest here: 0.5 rad/s^2, a 1 % excess on joint 2's ~0.8 kg m^2
-  // loaded inertia at 40 N m); the command's giving way at up to recover_accel does not stop the count.
+  // yield_speed / a + sustain_s, for any a (the slowest here: 0.5 rad/s^2, e.g. 1 % of joint 2's 40 N m in excess
+  // on 0.8 kg m^2, an assumed loaded inertia); the command's giving way at up to recover_accel does not stop the count.
   const SaturationParams p;
   for (const auto& [a, cmd_accel] :
        {std::pair{0.5, 0.0}, {2.0, 0.0}, {20.0, 0.0}, {2.0, -1.0}, {20.0, -0.9 * p.recover_accel}}) {
