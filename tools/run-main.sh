@@ -87,8 +87,8 @@ experiments() {
     goals_run=("$bin"/cocarry-run --out "$runs/$stamp/goals" --goals "$goals" --payloads "$gp" --jobs 1
                ${transport[@]+"${transport[@]}"})
     if [[ $beside -eq 1 ]]; then
-      # One payload runs in cocarry-run's own namespace (no workers): give it a private one, never the host's.
-      "$bin"/cocarry-netns --fresh -- "${goals_run[@]}" > "$runs/$stamp.goals.log" 2>&1 &
+      # cocarry-run makes a private namespace of its own when it is not in one (session::ensureNetns).
+      "${goals_run[@]}" > "$runs/$stamp.goals.log" 2>&1 &
       gpid=$!
     fi
   fi

@@ -2,6 +2,7 @@
 # and conversions between messages and the library types.
 add_library(cocarry_bus STATIC
   bus.cpp
+  sched.cpp
   clock.cpp
   run_loop.cpp
   wire_check.cpp

@@ -6,6 +6,7 @@
 
 #include "cocarry/bus/cli.hpp"
 #include "cocarry/bus/run_loop.hpp"
+#include "cocarry/bus/sched.hpp"
 #include "cocarry/processes/controller/controller_node.hpp"
 #include "cocarry/util/parse.hpp"
 
@@ -14,6 +15,7 @@ using namespace cocarry;
 int main(int argc, char** argv) {
   CLI::App app{"cocarry-controller: whole-body admittance control with force-capability optimisation"};
   bus::BusOptions bus_opt;
+  bus::SchedOptions sched_opt;
   ControllerParams p;
   ControllerNodeOptions node_opt;
   ReproductionParams repro;
@@ -24,6 +26,7 @@ int main(int argc, char** argv) {
                       w, w_tau = vec(p.capability.w_tau), u = vec(p.capability.u);
   bool no_nullspace = false;
   bus::addBusOptions(app, bus_opt);
+  bus::addSchedOptions(app, sched_opt);
   int64_t recv_buf_bytes = kRecvBufBytes;
   app.add_option("--recv-buf-bytes", recv_buf_bytes,
                  "socket receive buffer to ask for (udpm; capped by net.core.rmem_max; 0: the kernel's) [bytes]")
@@ -232,13 +235,14 @@ int main(int argc, char** argv) {
       bus_opt.url = (env && *env) ? env : bus::kDefaultUrl;
     }
     bus_opt.url = bus::withRecvBuffer(bus_opt.url, recv_buf_bytes);
+    const std::string sched = bus::applySched(sched_opt);
     bus::Bus bus(bus_opt);
     bus::ProcessMonitor monitor(bus, "cocarry-controller");
     ControllerNode node(bus, monitor, kin, p, static_cast<ControlMode>(modeFromName(mode_name)), node_opt, repro);
     bus::installStopSignals();
     monitor.publishHealth();
     std::cerr << "cocarry-controller: mode " << mode_name << ", null space " << (p.nullspace ? "on" : "off") << ", on "
-              << bus.url() << std::endl;
+              << bus.url() << (sched.empty() ? "" : ", " + sched) << std::endl;
     return bus::RunLoop(bus, node).run([] { return bus::stopFlag().load(); });
   } catch (const std::exception& e) {
     std::cerr << "cocarry-controller: " << e.what() << std::endl;

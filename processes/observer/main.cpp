@@ -3,6 +3,7 @@
 
 #include "cocarry/bus/cli.hpp"
 #include "cocarry/bus/run_loop.hpp"
+#include "cocarry/bus/sched.hpp"
 #include "cocarry/processes/observer/observer_node.hpp"
 
 using namespace cocarry;
@@ -10,10 +11,12 @@ using namespace cocarry;
 int main(int argc, char** argv) {
   CLI::App app{"cocarry-observer: end-effector wrench estimate from measured joint torques"};
   bus::BusOptions bus_opt;
+  bus::SchedOptions sched_opt;
   ObserverParams p;
   std::string urdf = defaultUrdfPath();
   ObserverNodeOptions node_opt;
   bus::addBusOptions(app, bus_opt);
+  bus::addSchedOptions(app, sched_opt);
   bus::addConfigOption(app);
   app.add_option("--urdf", urdf, "robot model")->check(CLI::ExistingFile);
   app.add_option("--cutoff-hz", p.cutoff_hz, "low-pass cut-off [Hz]");
@@ -26,11 +29,12 @@ int main(int argc, char** argv) {
     p.validate();
     const RobotModel model = RobotModel::load(urdf);
     const WmmKinematics kin(model);
+    const std::string sched = bus::applySched(sched_opt);
     bus::Bus bus(bus_opt);
     bus::ProcessMonitor monitor(bus, "cocarry-observer");
     ObserverNode node(bus, monitor, kin, p, node_opt);
     bus::installStopSignals();
-    std::cerr << "cocarry-observer: running on " << bus.url() << std::endl;
+    std::cerr << "cocarry-observer: running on " << bus.url() << (sched.empty() ? "" : ", " + sched) << std::endl;
     bus::RunLoop(bus, node).run([] { return bus::stopFlag().load(); });
     return 0;
   } catch (const std::exception& e) {

@@ -4,6 +4,7 @@
 
 #include "cocarry/bus/cli.hpp"
 #include "cocarry/bus/run_loop.hpp"
+#include "cocarry/bus/sched.hpp"
 #include "cocarry/processes/plant/plant_node.hpp"
 #include "cocarry/sim/scenario.hpp"
 #include "cocarry/util/parse.hpp"
@@ -13,6 +14,7 @@ using namespace cocarry;
 int main(int argc, char** argv) {
   CLI::App app{"cocarry-plant: simulated wheeled mobile manipulator (Bullet) speaking the plant contract"};
   bus::BusOptions bus_opt;
+  bus::SchedOptions sched_opt;
   PlantNodeOptions opt;
   std::string scenario_path = sim::defaultScenarioPath();
   std::string clock = "lockstep", people = "none";
@@ -22,6 +24,7 @@ int main(int argc, char** argv) {
   int64_t script_seed = 1;
   bool dump = false;
   bus::addBusOptions(app, bus_opt);
+  bus::addSchedOptions(app, sched_opt);
   app.add_option("--scenario", scenario_path, "scenario YAML (plant, object, script, people)");
   app.add_option("--clock", clock, "lockstep or realtime")->check(CLI::IsMember({"lockstep", "realtime"}));
   app.add_option("--watchdog-s", opt.watchdog_s, "command expiry from receipt [s]");
@@ -71,12 +74,13 @@ int main(int argc, char** argv) {
       throw InputError(why.str());
     }
     sim::Plant plant(sc.plant);
+    const std::string sched = bus::applySched(sched_opt);
     bus::Bus bus(bus_opt);
     bus::ProcessMonitor monitor(bus, "cocarry-plant");
     PlantNode node(bus, monitor, plant, opt);
     bus::installStopSignals();
     std::cerr << "cocarry-plant: " << clock << " clock, dt " << sc.plant.dt << " s, people " << people << ", payload "
-              << opt.payload_kg << " kg, on " << bus.url() << std::endl;
+              << opt.payload_kg << " kg, on " << bus.url() << (sched.empty() ? "" : ", " + sched) << std::endl;
     const int rc = bus::RunLoop(bus, node).run([] { return bus::stopFlag().load(); });
     monitor.publishHealth();
     return rc;

@@ -1,7 +1,7 @@
 # Unit tests of the bus library; no network (memq:// and guardedDecode only). The binary sets a 1 GB
 # address-space limit on itself (test_main.cpp) and fails if its peak RSS grows past a small bound.
 add_executable(test_bus test_main.cpp test_guarded_decode.cpp test_bus_setup.cpp test_bus_no_route.cpp
-                        test_tpgmm_convert.cpp)
+                        test_tpgmm_convert.cpp test_sched.cpp)
 target_link_libraries(test_bus PRIVATE cocarry_bus GTest::gtest cocarry_warnings)
 include(GoogleTest)
 # BusNoRoute.* only means something without a multicast route: it runs as bus.no_route below, not here.

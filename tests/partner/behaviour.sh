@@ -65,14 +65,17 @@ LOG="$WORK/run.lcmlog"
 # about a third less CPU per lockstep tick than udpm (BENCHMARKS.md, "Session 7"); the figures do not depend on it.
 export LCM_DEFAULT_URL='mpudpm://239.255.76.67:7668?ttl=0'
 start logger lcm-logger -q -c 'TASK_STATUS|GROUND_TRUTH|FAULT|WRENCH_ESTIMATE' "$LOG"
+# Real time: the loop's processes under SCHED_FIFO, as cocarry-run --clock realtime starts them (--rt-priority).
+rt=()
+[[ $CLOCK == realtime ]] && rt=(--rt-priority 20)
 start learner "$BIN/cocarry-learner" --models "$MODELS" --publish --republish-s 0.5
-start observer "$BIN/cocarry-observer"
+start observer "$BIN/cocarry-observer" "${rt[@]}"
 # Without the encoder's rules: --repro-object-length 0 among the controller args (given once: CLI11 refuses a repeat).
 length_arg=(--repro-object-length "$LENGTH")
 for a in "$@"; do [[ $a == --repro-object-length* ]] && length_arg=(); done
-start controller "$BIN/cocarry-controller" --mode reproduce --wait-for-models --kn 0.7 "${length_arg[@]}" "$@"
+start controller "$BIN/cocarry-controller" --mode reproduce --wait-for-models --kn 0.7 "${length_arg[@]}" "${rt[@]}" "$@"
 note "reproduction ($CLOCK) against partner behaviour $BEH, $PAYLOAD kg, controller args: $*"
-timeout 600 "$BIN/cocarry-plant" --scenario "$S" --clock "$CLOCK" --people follow --payload "$PAYLOAD" \
+timeout 600 "$BIN/cocarry-plant" --scenario "$S" --clock "$CLOCK" --people follow --payload "$PAYLOAD" "${rt[@]}" \
   --script-start-s 0 --script-seed 1 --exit-after-script-s "$after" >"$WORK/plant.log" 2>&1 || fail "plant failed: $(tail -5 "$WORK/plant.log")"
 sleep 1
 kill -INT "$(bgpid logger)"

@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "cocarry/bus/cli.hpp"
+#include "cocarry/bus/sched.hpp"
 #include "cocarry/tools/pipeline/pipeline.hpp"
 #include "cocarry/tools/session/session.hpp"
 
@@ -24,6 +25,12 @@ int main(int argc, char** argv) {
   app.add_option("--k-lower", o.k_lower, "GMM components, lowering");
   app.add_flag("--bic", o.bic, "choose component counts by BIC");
   app.add_option("--clock", o.clock, "plant clock")->check(CLI::IsMember({"lockstep", "realtime"}));
+  app.add_option("--rt-priority", o.rt_priority,
+                 "real-time clock: the plant, observer and controller run under SCHED_FIFO at this priority (1-99; "
+                 "0: the ordinary scheduler). When this process may not use SCHED_FIFO (not root, no CAP_SYS_NICE) "
+                 "the default falls back to 0 with a warning; a value given here is then an error")
+      ->check(CLI::Range(0, 99))
+      ->capture_default_str();
   app.add_option("--stage-timeout-s", o.stage_wall_timeout_s, "wall-clock bound of any one run [s]");
   app.add_flag("!--no-plots", o.plots, "skip the figures");
   app.add_option("--kn", o.k_n, "null-space gain k_N of the controllers (paper: 0.07, which only rescales time)");
@@ -116,6 +123,16 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   o.argv.assign(argv, argv + argc);
   try {
+    if (o.clock == "realtime" && o.rt_priority > 0 && !bus::mayUseFifo(o.rt_priority)) {
+      if (app.count("--rt-priority") > 0)
+        throw std::runtime_error("--rt-priority " + std::to_string(o.rt_priority) +
+                                 ": this process may not use SCHED_FIFO (run as root, or with CAP_SYS_NICE or an "
+                                 "RLIMIT_RTPRIO of at least the priority); --rt-priority 0 runs the loop without it");
+      std::cerr << "cocarry-run: WARNING: SCHED_FIFO not permitted here: the real-time loop runs with the ordinary "
+                   "scheduler (--rt-priority 0), and other work on this machine can delay its ticks"
+                << std::endl;
+      o.rt_priority = 0;
+    }
     session::ensureNetns(argc, argv);
     bus::installStopSignals();
     if (o.out_dir.empty()) {

@@ -20,6 +20,7 @@ struct PipelineOptions {
   int k_lift = 10, k_carry = 12, k_lower = 10;
   bool bic = false;
   std::string clock = "lockstep";     // or realtime
+  int rt_priority = 20;               // real-time clock: SCHED_FIFO priority of plant, observer, controller (0: off)
   double stage_wall_timeout_s = 600;  // any one run
   bool plots = true;
   double k_n = 0.7;  // null-space gain of the run's controllers (the paper's 0.07 is 10x slower; docs/parameters.md)

@@ -126,6 +126,14 @@ std::vector<std::string> busArgs(const PipelineOptions& opt) {
   return a;
 }
 
+/// What the control loop's processes (plant, observer, controller) get: on the real-time clock, SCHED_FIFO at
+/// opt.rt_priority (the loop's wake-ups are then not delayed by other work on the machine); nothing in lockstep,
+/// whose figures do not depend on the loop's pace.
+std::vector<std::string> loopArgs(const PipelineOptions& opt) {
+  if (opt.clock != "realtime" || opt.rt_priority <= 0) return {};
+  return {"--rt-priority", std::to_string(opt.rt_priority)};
+}
+
 /// `spec` as a process of the robot's host: in opt.robot_netns when set (`ip netns exec` execs the command in
 /// place, so the pid, the signals and the exit status are the process's own).
 session::ProcSpec onRobot(const PipelineOptions& opt, session::ProcSpec spec) {
@@ -145,6 +153,8 @@ std::vector<std::string> controllerArgv(const PipelineOptions& opt, const std::v
   ctl.insert(ctl.end(), opt.controller_args.begin(), opt.controller_args.end());
   const std::vector<std::string> b = busArgs(opt);
   ctl.insert(ctl.end(), b.begin(), b.end());
+  const std::vector<std::string> l = loopArgs(opt);
+  ctl.insert(ctl.end(), l.begin(), l.end());
   return ctl;
 }
 
@@ -177,6 +187,8 @@ std::vector<std::string> plantArgv(const PipelineOptions& opt, const PayloadRun&
   std::vector<std::string> argv = plantScriptArgv(opt, run, people, seed, exit_after_s, monitor_every);
   const std::vector<std::string> b = busArgs(opt);
   argv.insert(argv.end(), b.begin(), b.end());
+  const std::vector<std::string> l = loopArgs(opt);
+  argv.insert(argv.end(), l.begin(), l.end());
   return argv;
 }
 
@@ -185,6 +197,8 @@ std::vector<std::string> observerArgv(const PipelineOptions& opt) {
   std::vector<std::string> argv = {"cocarry-observer"};
   const std::vector<std::string> b = busArgs(opt);
   argv.insert(argv.end(), b.begin(), b.end());
+  const std::vector<std::string> l = loopArgs(opt);
+  argv.insert(argv.end(), l.begin(), l.end());
   return argv;
 }
 
