@@ -1,5 +1,5 @@
 # cocarry-logger: a thin main over the recorder / log reader / CSV export library.
-add_library(cocarry_logger STATIC recorder.cpp record_node.cpp log_reader.cpp csv_export.cpp)
+add_library(cocarry_logger STATIC recorder.cpp record_node.cpp multicast_source.cpp log_reader.cpp csv_export.cpp)
 target_link_libraries(cocarry_logger PUBLIC cocarry_include)
 target_link_libraries(cocarry_logger PUBLIC cocarry_bus cocarry_util PRIVATE cocarry_warnings)
 

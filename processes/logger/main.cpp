@@ -4,11 +4,14 @@
 #include <csignal>
 #include <iomanip>
 #include <iostream>
+#include <memory>
+#include <optional>
 
 #include "cocarry/bus/bus.hpp"
 #include "cocarry/bus/health.hpp"
 #include "cocarry/bus/run_loop.hpp"
 #include "cocarry/processes/logger/csv_export.hpp"
+#include "cocarry/processes/logger/multicast_source.hpp"
 #include "cocarry/processes/logger/record_node.hpp"
 #include "cocarry/processes/logger/recorder.hpp"
 #include "cocarry/util/limits.hpp"
@@ -29,6 +32,8 @@ struct RecordArgs {
   RecorderOptions rec;
   RecordTiming timing;
   int64_t recv_buf_bytes = kRecvBufBytes;  // Debian's default net.core.rmem_max; more needs that sysctl raised
+  MulticastSourceOptions source;
+  bool lcm_receive = false;  // udpm/mpudpm through liblcm's receive thread instead of the sockets read directly
   bool force = false, allow_network = false;
 };
 
@@ -41,7 +46,12 @@ int runRecord(const RecordArgs& a) {
   bo.channel_prefix = a.prefix;
   bus::Bus bus(bo);
   bus::ProcessMonitor monitor(bus, "cocarry-logger");
-  Recorder rec(bus, monitor, path, a.rec);
+  // udpm/mpudpm: the multicast sockets read directly, in batches (opened first: they queue from now on); other
+  // providers (tcpq, memq) through LCM.
+  const std::optional<MulticastEndpoint> ep = a.lcm_receive ? std::nullopt : multicastEndpoint(bus.url());
+  std::unique_ptr<MulticastSource> source;
+  if (ep) source = std::make_unique<MulticastSource>(*ep, a.source);
+  Recorder rec(bus, monitor, path, a.rec, ep ? Recorder::Source::kExternal : Recorder::Source::kSubscription);
 
   struct sigaction sa {};
   sa.sa_handler = onSignal;
@@ -52,11 +62,20 @@ int runRecord(const RecordArgs& a) {
   std::cout << path << std::endl;  // the log's path, for scripts
   std::cerr << "cocarry-logger: recording channels /" << a.rec.channels << "/ on " << bus.url() << " to " << path
             << std::endl;
+  if (source)
+    std::cerr << "cocarry-logger: reading " << source->sockets() << " socket(s) of " << ep->group << ":" << ep->port
+              << " directly, batches of " << a.timing.batch_s * 1e3 << " ms, kernel receive buffer "
+              << source->kernelRecvBufBytes() << " bytes per socket" << std::endl;
   RecordNode node(monitor, rec, a.timing);
-  bus::RunLoop loop(bus, node);
-  while (!node.finished()) {
-    if (g_stop) node.requestStop();
-    loop.iterate();
+  if (source) {
+    runBatched(
+        node, rec, *source, bus.clock(), [] { return g_stop != 0; }, a.timing);
+  } else {
+    bus::RunLoop loop(bus, node);
+    while (!node.finished()) {
+      if (g_stop) node.requestStop();
+      loop.iterate();
+    }
   }
   const double secs = node.elapsedUs() * 1e-6;
   const int64_t udp_drops = ownUdpDrops();
@@ -65,6 +84,9 @@ int runRecord(const RecordArgs& a) {
   for (const auto& [ch, c] : rec.counts())
     std::cerr << "  " << std::left << std::setw(24) << ch << " " << c.events << " events, " << c.bytes << " bytes"
               << std::endl;
+  if (source && (source->counts().bad > 0 || source->counts().incomplete_dropped > 0))
+    std::cerr << "  datagrams not LCM's: " << source->counts().bad
+              << ", fragmented messages never completed: " << source->counts().incomplete_dropped << std::endl;
   if (udp_drops >= 0)
     std::cerr << "  datagrams dropped by the kernel on this logger's sockets (receive buffer full): " << udp_drops
               << std::endl;
@@ -107,6 +129,18 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   rec->add_option("--max-drain", ra.timing.max_drain_s, "On stop, drain for at most this long [s]")
       ->capture_default_str();
+  rec->add_option("--batch", ra.timing.batch_s,
+                  "udpm/mpudpm: once a datagram is queued, wait this long and take all queued at once [s]")
+      ->capture_default_str();
+  rec->add_option("--reorder", ra.source.reorder_us,
+                  "mpudpm: hold a message this long past its receive stamp to merge the sockets in order [us]")
+      ->capture_default_str();
+  rec->add_option("--batch-datagrams", ra.source.batch_datagrams, "Datagrams per recvmmsg call")->capture_default_str();
+  rec->add_option("--max-partial", ra.source.max_partial_messages,
+                  "Fragmented messages reassembled at once (the oldest is dropped beyond)")
+      ->capture_default_str();
+  rec->add_flag("--lcm-receive", ra.lcm_receive,
+                "udpm/mpudpm: receive through LCM's receive thread (a message at a time) instead of the sockets");
   rec->add_option("--url", ra.url, "LCM URL (default $LCM_DEFAULT_URL, else udpm ttl=0)");
   rec->add_option("--prefix", ra.prefix, "Channel prefix (for this process's HEALTH)");
   rec->add_flag("--allow-network", ra.allow_network, "Allow an LCM URL with ttl > 0");

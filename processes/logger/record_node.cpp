@@ -53,4 +53,26 @@ int64_t RecordNode::deadlineUs() const {
   return due;
 }
 
+void runBatched(RecordNode& node, Recorder& rec, MulticastSource& source, bus::Clock& clock,
+                const std::function<bool()>& stop, const RecordTiming& timing) {
+  const auto sink = [&rec](const WireMessage& m) { rec.record(*m.channel, m.data, m.size, m.recv_utime); };
+  node.start(clock.monotonicUs());
+  for (;;) {
+    if (stop()) node.requestStop();
+    node.onTime(clock.monotonicUs());
+    if (node.finished()) break;
+    const int64_t now = clock.monotonicUs();
+    const int64_t due = node.deadlineUs();
+    const int64_t left =
+        std::min(due == bus::Node::kNever ? us(timing.max_block_s) : due - now, us(timing.max_block_s));
+    if (left > 0 && source.waitReadable(left)) {
+      // Something is queued: let more arrive, then take it all in one pass (the saving per message).
+      clock.sleepUntilUs(std::min(clock.monotonicUs() + us(timing.batch_s), due));
+    }
+    source.drain(clock.wallUs(), false, sink);
+  }
+  source.drain(clock.wallUs(), true, sink);
+  rec.flush();
+}
+
 }  // namespace cocarry::logger

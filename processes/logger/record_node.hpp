@@ -2,7 +2,11 @@
 // The recording logger as a clocked state machine (bus::Node): the Recorder takes every event of the chosen
 // channels; the node flushes periodically, ends at its duration or on a stop request, then drains what is still
 // queued (until drain_s without an event, max_drain_s in all) and finishes.
+#include <functional>
+
+#include "cocarry/bus/clock.hpp"
 #include "cocarry/bus/node.hpp"
+#include "cocarry/processes/logger/multicast_source.hpp"
 #include "cocarry/processes/logger/recorder.hpp"
 
 namespace cocarry::logger {
@@ -12,6 +16,12 @@ struct RecordTiming {
   double flush_s = 1.0;      // flush the file at this period [s]
   double drain_s = 0.2;      // on stop, keep recording until this long without an event [s]
   double max_drain_s = 5.0;  // on stop, drain for at most this long [s]
+  // Reading the sockets directly (MulticastSource): after the first datagram is queued, sleep this long and then
+  // take everything queued at once. Bounded by the socket receive buffer: batch_s * (datagrams/s) * (kernel bytes
+  // per datagram) must stay well below it (BENCHMARKS.md "Session 9": 5 ms fill about 2 % of 8 MiB at a lockstep
+  // demonstration's ~25 000 datagrams/s) [s].
+  double batch_s = 0.005;
+  double max_block_s = 0.1;  // longest single wait for a datagram, so a stop request is seen within it [s]
 };
 
 class RecordNode final : public bus::Node {
@@ -35,5 +45,12 @@ class RecordNode final : public bus::Node {
   int64_t events_seen_ = 0;
   bool stop_requested_ = false, draining_ = false, finished_ = false;
 };
+
+/// Runs `node` over `source` until it has finished: waits for a datagram (or the node's next deadline), sleeps
+/// batch_s (never past the deadline), hands every message queued to the recorder, and calls the node on time;
+/// `stop()` is polled on every wake-up (SIGINT/SIGTERM) and starts the node's drain. At the end everything still
+/// held (ordering) or queued is recorded and the file flushed.
+void runBatched(RecordNode& node, Recorder& rec, MulticastSource& source, bus::Clock& clock,
+                const std::function<bool()>& stop, const RecordTiming& timing);
 
 }  // namespace cocarry::logger

@@ -91,43 +91,77 @@ int64_t ownUdpDrops() {
   return drops;
 }
 
-Recorder::Recorder(bus::Bus& bus, bus::ProcessMonitor& monitor, const std::string& path, const RecorderOptions& opt)
+Recorder::Recorder(bus::Bus& bus, bus::ProcessMonitor& monitor, const std::string& path, const RecorderOptions& opt,
+                   Source source)
     : bus_(bus), monitor_(monitor), opt_(opt), path_(path) {
   log_ = std::make_unique<lcm::LogFile>(path_, "w");
   if (!log_->good()) throw InputError("cannot create log file '" + path_ + "': " + std::strerror(errno));
-  sub_ = bus_.lcm().subscribe(opt_.channels, &Recorder::onRaw, this);
-  if (!sub_) throw InputError("--channels '" + opt_.channels + "': LCM refused the subscription (bad regex?)");
-  sub_->setQueueCapacity(opt_.queue_capacity);
+  if (opt_.write_buffer_bytes > 0) {
+    // Before any I/O on the stream (setvbuf's rule): nothing is written until this many bytes are buffered.
+    file_buf_.reset(new char[static_cast<size_t>(opt_.write_buffer_bytes)]);
+    std::setvbuf(log_->getFilePtr(), file_buf_.get(), _IOFBF, static_cast<size_t>(opt_.write_buffer_bytes));
+  }
+  if (source == Source::kSubscription) {
+    sub_ = bus_.lcm().subscribe(opt_.channels, &Recorder::onRaw, this);
+    if (!sub_) throw InputError("--channels '" + opt_.channels + "': LCM refused the subscription (bad regex?)");
+    sub_->setQueueCapacity(opt_.queue_capacity);
+  } else {
+    // LCM's rule: the regex must match the whole channel name.
+    const std::string whole = "^(" + opt_.channels + ")$";
+    if (regcomp(&regex_, whole.c_str(), REG_EXTENDED | REG_NOSUB) != 0)
+      throw InputError("--channels '" + opt_.channels + "': not a POSIX extended regex");
+    regex_ok_ = true;
+  }
 }
 
 Recorder::~Recorder() {
   if (sub_) bus_.lcm().unsubscribe(sub_);
   flush();
+  if (regex_ok_) regfree(&regex_);
 }
 
 void Recorder::flush() {
   if (log_ && log_->getFilePtr()) std::fflush(log_->getFilePtr());
 }
 
-void Recorder::onRaw(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
+Recorder::Entry& Recorder::entry(const std::string& channel, bool matched) {
+  auto it = entries_.find(channel);
+  if (it != entries_.end()) return it->second;
+  Entry e;
+  e.match = matched || (regex_ok_ && regexec(&regex_, channel.c_str(), 0, nullptr, 0) == 0);
+  if (e.match) {
+    e.count = &counts_[channel];
+    const bool own = own_stats_ < opt_.max_stat_channels;
+    if (own) ++own_stats_;
+    e.stats = &monitor_.channel(own ? channel : "(other)");
+  }
+  return entries_.emplace(channel, e).first->second;
+}
+
+void Recorder::write(Entry& e, const std::string& channel, const uint8_t* data, size_t size, int64_t recv_utime) {
   lcm::LogEvent ev;
   ev.eventnum = 0;  // lcm numbers events itself
-  ev.timestamp = rbuf->recv_utime;
+  ev.timestamp = recv_utime;
   ev.channel = channel;
-  ev.datalen = static_cast<int32_t>(rbuf->data_size);
-  ev.data = rbuf->data;
+  ev.datalen = static_cast<int32_t>(size);
+  ev.data = const_cast<uint8_t*>(data);
   if (log_->writeEvent(&ev) != 0) ++write_errors_;
-  ChannelCount& c = counts_[channel];
-  ++c.events;
-  c.bytes += rbuf->data_size;
+  ++e.count->events;
+  e.count->bytes += static_cast<int64_t>(size);
   ++total_.events;
-  total_.bytes += rbuf->data_size;
-  auto it = stats_.find(channel);
-  if (it == stats_.end()) {
-    const bool own = static_cast<int>(stats_.size()) < opt_.max_stat_channels;
-    it = stats_.emplace(channel, &monitor_.channel(own ? channel : "(other)")).first;
-  }
-  ++it->second->accepted;
+  total_.bytes += static_cast<int64_t>(size);
+  ++e.stats->accepted;
+}
+
+bool Recorder::record(const std::string& channel, const uint8_t* data, size_t size, int64_t recv_utime) {
+  Entry& e = entry(channel, false);
+  if (!e.match) return false;
+  write(e, channel, data, size, recv_utime);
+  return true;
+}
+
+void Recorder::onRaw(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
+  write(entry(channel, true), channel, static_cast<const uint8_t*>(rbuf->data), rbuf->data_size, rbuf->recv_utime);
 }
 
 }  // namespace cocarry::logger

@@ -1,12 +1,17 @@
 #pragma once
 // Records raw LCM events of the chosen channels to a log file in lcm-logger's format (lcm::LogFile, mode "w"),
-// timestamped with the receive time [us]. Per-channel counts go to the ProcessMonitor (HEALTH).
+// timestamped with the receive time [us]. Per-channel counts go to the ProcessMonitor (HEALTH). The events come
+// from an LCM subscription (any provider), or are handed to record() by a reader of the sockets of its own
+// (multicast_source.hpp), the channel regex then applied here.
+#include <regex.h>
 #include <lcm/lcm-cpp.hpp>
 
 #include <cstdint>
 #include <map>
 #include <memory>
 #include <string>
+#include <unordered_map>
+#include <vector>
 
 #include "cocarry/bus/bus.hpp"
 #include "cocarry/bus/health.hpp"
@@ -17,6 +22,7 @@ struct RecorderOptions {
   std::string channels = ".*";   // POSIX regex, matched against the whole channel name (LCM's rule)
   int queue_capacity = 1000000;  // LCM subscription queue [messages]; drops happen when it fills
   int max_stat_channels = 200;   // channels tracked one by one on HEALTH; the rest are summed as "(other)"
+  int64_t write_buffer_bytes = int64_t{1} << 20;  // the file's stdio buffer: one write(2) per this many bytes
 };
 
 struct ChannelCount {
@@ -35,13 +41,19 @@ int64_t ownUdpDrops();
 
 class Recorder {
  public:
-  /// Throws cocarry::InputError if the file cannot be created.
-  Recorder(bus::Bus& bus, bus::ProcessMonitor& monitor, const std::string& path, const RecorderOptions& opt);
+  /// How events reach the recorder: an LCM subscription on the bus, or record() calls.
+  enum class Source { kSubscription, kExternal };
+  /// Throws cocarry::InputError if the file cannot be created or the channel regex is bad.
+  Recorder(bus::Bus& bus, bus::ProcessMonitor& monitor, const std::string& path, const RecorderOptions& opt,
+           Source source = Source::kSubscription);
   ~Recorder();
   Recorder(const Recorder&) = delete;
   Recorder& operator=(const Recorder&) = delete;
   /// Flushes buffered events to the file (call periodically and before exit).
   void flush();
+  /// Writes one event received at recv_utime [us] if its channel matches the regex (Source::kExternal; the
+  /// subscription's own events are already filtered by LCM). Returns true if recorded.
+  bool record(const std::string& channel, const uint8_t* data, size_t size, int64_t recv_utime);
   const std::map<std::string, ChannelCount>& counts() const { return counts_; }
   int64_t totalEvents() const { return total_.events; }
   int64_t totalBytes() const { return total_.bytes; }
@@ -49,15 +61,26 @@ class Recorder {
   const std::string& path() const { return path_; }
 
  private:
+  struct Entry {
+    bool match = false;
+    ChannelCount* count = nullptr;
+    bus::ChannelStats* stats = nullptr;
+  };
   void onRaw(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  Entry& entry(const std::string& channel, bool matched);
+  void write(Entry& e, const std::string& channel, const uint8_t* data, size_t size, int64_t recv_utime);
   bus::Bus& bus_;
   bus::ProcessMonitor& monitor_;
   RecorderOptions opt_;
   std::string path_;
+  std::unique_ptr<char[]> file_buf_;  // outlives log_ (declared before it): the FILE's buffer
   std::unique_ptr<lcm::LogFile> log_;
   lcm::Subscription* sub_ = nullptr;
+  regex_t regex_{};
+  bool regex_ok_ = false;
   std::map<std::string, ChannelCount> counts_;
-  std::map<std::string, bus::ChannelStats*> stats_;
+  std::unordered_map<std::string, Entry> entries_;  // every channel seen, matched or not
+  int own_stats_ = 0;
   ChannelCount total_;
   int64_t write_errors_ = 0;
 };
