@@ -87,6 +87,9 @@ int runRecord(const RecordArgs& a) {
   if (source && (source->counts().bad > 0 || source->counts().incomplete_dropped > 0))
     std::cerr << "  datagrams not LCM's: " << source->counts().bad
               << ", fragmented messages never completed: " << source->counts().incomplete_dropped << std::endl;
+  if (source)
+    std::cerr << "  fullest socket receive buffer at a drain: " << std::setprecision(1) << 100 * source->peakFill()
+              << " % of " << source->kernelRecvBufBytes() << " bytes" << std::endl;
   if (udp_drops >= 0)
     std::cerr << "  datagrams dropped by the kernel on this logger's sockets (receive buffer full): " << udp_drops
               << std::endl;
@@ -131,6 +134,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   rec->add_option("--batch", ra.timing.batch_s,
                   "udpm/mpudpm: once a datagram is queued, wait this long and take all queued at once [s]")
+      ->capture_default_str();
+  rec->add_option("--max-fill", ra.timing.max_fill,
+                  "Halve the batch interval when a drain finds a receive buffer fuller than this [0..1]")
       ->capture_default_str();
   rec->add_option("--reorder", ra.source.reorder_us,
                   "mpudpm: hold a message this long past its receive stamp to merge the sockets in order [us]")

@@ -2,6 +2,7 @@
 
 #include <arpa/inet.h>
 #include <fcntl.h>
+#include <linux/sock_diag.h>
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/epoll.h>
@@ -9,10 +10,10 @@
 #include <sys/time.h>
 #include <unistd.h>
 
+#include <time.h>
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
-#include <time.h>
 
 #include "cocarry/util/error.hpp"
 
@@ -87,9 +88,7 @@ std::optional<MulticastEndpoint> multicastEndpoint(const std::string& url) {
   return ep;
 }
 
-void LcmDefragmenter::feed(
-    const uint8_t* p, size_t n, uint64_t sender, int64_t recv_utime,
-    const std::function<void(std::string&& channel, std::vector<uint8_t>&& data, int64_t recv_utime)>& done) {
+void LcmDefragmenter::feed(const uint8_t* p, size_t n, uint64_t sender, int64_t stamp, const Done& done) {
   ++counts_.datagrams;
   if (n < kShortHeader) {
     ++counts_.bad;
@@ -109,7 +108,7 @@ void LcmDefragmenter::feed(
     }
     const uint8_t* d = p + kShortHeader + ch->size() + 1;
     ++counts_.messages;
-    done(std::move(*ch), std::vector<uint8_t>(d, p + n), recv_utime);
+    done(std::move(*ch), std::vector<uint8_t>(d, p + n), stamp);
     return;
   }
   if (magic != kMagicLong || n < kLongHeader) {
@@ -147,7 +146,7 @@ void LcmDefragmenter::feed(
   if (it == partial_.end()) {
     if (static_cast<int>(partial_.size()) >= opt_.max_partial_messages) {
       auto oldest = std::min_element(partial_.begin(), partial_.end(), [](const auto& a, const auto& b) {
-        return a.second.first_utime < b.second.first_utime;
+        return a.second.first_stamp < b.second.first_stamp;
       });
       partial_.erase(oldest);
       ++counts_.incomplete_dropped;
@@ -155,7 +154,7 @@ void LcmDefragmenter::feed(
     Partial fresh;
     fresh.data.resize(size);
     fresh.fragments = fresh.fragments_left = frags;
-    fresh.first_utime = recv_utime;
+    fresh.first_stamp = stamp;
     fresh.seen.assign(frags, false);
     it = partial_.emplace(key, std::move(fresh)).first;
   }
@@ -179,7 +178,7 @@ void LcmDefragmenter::feed(
     return;
   }
   ++counts_.messages;
-  done(std::move(channel), std::move(data), recv_utime);
+  done(std::move(channel), std::move(data), stamp);
 }
 
 MulticastSource::MulticastSource(const MulticastEndpoint& ep, const MulticastSourceOptions& opt)
@@ -205,7 +204,7 @@ MulticastSource::MulticastSource(const MulticastEndpoint& ep, const MulticastSou
       const int rb = static_cast<int>(std::min<int64_t>(ep_.recv_buf_bytes, INT32_MAX));
       if (setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &rb, sizeof rb) != 0) fail("SO_RCVBUF");
     }
-    if (setsockopt(fd, SOL_SOCKET, SO_TIMESTAMP, &one, sizeof one) != 0) fail("SO_TIMESTAMP");
+    if (setsockopt(fd, SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof one) != 0) fail("SO_TIMESTAMPNS");
     sockaddr_in addr{};
     addr.sin_family = AF_INET;
     addr.sin_addr.s_addr = htonl(INADDR_ANY);  // as LCM on Linux: the group's datagrams reach every such socket
@@ -226,7 +225,7 @@ MulticastSource::MulticastSource(const MulticastEndpoint& ep, const MulticastSou
   }
   const size_t b = static_cast<size_t>(opt_.batch_datagrams);
   bufs_.reset(new uint8_t[b * kMaxDatagram]);
-  ctrl_.resize(b * CMSG_SPACE(sizeof(timeval)));
+  ctrl_.resize(b * CMSG_SPACE(sizeof(timespec)));
   addrs_.resize(b * sizeof(sockaddr_in));
 }
 
@@ -243,8 +242,12 @@ bool MulticastSource::waitReadable(int64_t timeout_us) const {
 }
 
 void MulticastSource::readSocket(int fd, uint16_t port) {
+  uint32_t mem[SK_MEMINFO_VARS] = {};
+  socklen_t mem_len = sizeof mem;
+  if (getsockopt(fd, SOL_SOCKET, SO_MEMINFO, mem, &mem_len) == 0 && mem[SK_MEMINFO_RCVBUF] > 0)
+    last_fill_ = std::max(last_fill_, double(mem[SK_MEMINFO_RMEM_ALLOC]) / mem[SK_MEMINFO_RCVBUF]);
   const size_t b = static_cast<size_t>(opt_.batch_datagrams);
-  const size_t cs = CMSG_SPACE(sizeof(timeval));
+  const size_t cs = CMSG_SPACE(sizeof(timespec));
   std::vector<mmsghdr> msgs(b);
   std::vector<iovec> iov(b);
   for (;;) {
@@ -263,28 +266,28 @@ void MulticastSource::readSocket(int fd, uint16_t port) {
     int64_t now = -1;
     for (int k = 0; k < got; ++k) {
       msghdr& h = msgs[k].msg_hdr;
-      int64_t t = -1;
+      int64_t t = -1;  // [ns]
       for (cmsghdr* c = CMSG_FIRSTHDR(&h); c; c = CMSG_NXTHDR(&h, c)) {
-        if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMP) {
-          timeval tv{};
-          std::memcpy(&tv, CMSG_DATA(c), sizeof tv);
-          t = int64_t{tv.tv_sec} * 1000000 + tv.tv_usec;
+        if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
+          timespec ts{};
+          std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
+          t = int64_t{ts.tv_sec} * 1000000000 + ts.tv_nsec;
         }
       }
       if (t < 0) {  // no kernel stamp: the time it was read
         if (now < 0) {
-          timeval tv{};
-          gettimeofday(&tv, nullptr);
-          now = int64_t{tv.tv_sec} * 1000000 + tv.tv_usec;
+          timespec ts{};
+          clock_gettime(CLOCK_REALTIME, &ts);
+          now = int64_t{ts.tv_sec} * 1000000000 + ts.tv_nsec;
         }
         t = now;
       }
       const auto* from = static_cast<const sockaddr_in*>(h.msg_name);
-      const uint64_t sender = (uint64_t{ntohl(from->sin_addr.s_addr)} << 32) | (uint64_t{ntohs(from->sin_port)} << 16) |
-                              port;
+      const uint64_t sender =
+          (uint64_t{ntohl(from->sin_addr.s_addr)} << 32) | (uint64_t{ntohs(from->sin_port)} << 16) | port;
       defrag_.feed(static_cast<const uint8_t*>(iov[k].iov_base), msgs[k].msg_len, sender, t,
-                   [this](std::string&& ch, std::vector<uint8_t>&& data, int64_t utime) {
-                     held_.push_back(Held{utime, order_++, std::move(ch), std::move(data)});
+                   [this](std::string&& ch, std::vector<uint8_t>&& data, int64_t stamp_ns) {
+                     held_.push_back(Held{stamp_ns, order_++, std::move(ch), std::move(data)});
                    });
     }
     if (static_cast<size_t>(got) < b) return;  // fewer than asked: nothing more was queued
@@ -293,27 +296,29 @@ void MulticastSource::readSocket(int fd, uint16_t port) {
 
 size_t MulticastSource::drain(int64_t now_wall_us, bool all, const Sink& sink) {
   epoll_event evs[kMaxEpollEvents];
+  last_fill_ = 0;
   for (;;) {
     const int n = epoll_wait(epfd_, evs, kMaxEpollEvents, 0);
     if (n <= 0) break;
     for (int i = 0; i < n; ++i) readSocket(fds_[evs[i].data.u32], ports_[evs[i].data.u32]);
     if (n < kMaxEpollEvents) break;
   }
+  peak_fill_ = std::max(peak_fill_, last_fill_);
   if (held_.empty()) return 0;
-  // In receive-stamp order (arrival order among equal stamps), holding back the most recent reorder_us.
+  // In receive-stamp order (nanoseconds; arrival order among equal stamps), holding back the last reorder_us.
   std::sort(held_.begin(), held_.end(), [](const Held& a, const Held& b) {
-    return a.recv_utime < b.recv_utime || (a.recv_utime == b.recv_utime && a.order < b.order);
+    return a.stamp_ns < b.stamp_ns || (a.stamp_ns == b.stamp_ns && a.order < b.order);
   });
   size_t ready = held_.size();
   if (!all) {
-    const int64_t horizon = now_wall_us - opt_.reorder_us;
+    const int64_t horizon_ns = (now_wall_us - opt_.reorder_us) * 1000;
     ready = static_cast<size_t>(
-        std::partition_point(held_.begin(), held_.end(), [&](const Held& h) { return h.recv_utime <= horizon; }) -
+        std::partition_point(held_.begin(), held_.end(), [&](const Held& h) { return h.stamp_ns <= horizon_ns; }) -
         held_.begin());
   }
   for (size_t i = 0; i < ready; ++i) {
     const Held& h = held_[i];
-    sink(WireMessage{&h.channel, h.data.data(), h.data.size(), h.recv_utime});
+    sink(WireMessage{&h.channel, h.data.data(), h.data.size(), h.stamp_ns / 1000});
   }
   held_.erase(held_.begin(), held_.begin() + static_cast<std::ptrdiff_t>(ready));
   return ready;

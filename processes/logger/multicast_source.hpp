@@ -10,9 +10,10 @@
 // channel-map broadcast gave it, always in that range), so a receiver bound to every port of the range sees every
 // channel from its first message on, without taking part in mpudpm's channel-map protocol. Channels starting
 // with "#!" are mpudpm's internal ones (channel map, self test) and are not messages: they are skipped.
-// Receive time is the kernel's arrival stamp (SO_TIMESTAMP, CLOCK_REALTIME [us], what LCM stamps): exact however
-// long a datagram waited in the socket. Messages are handed on in receive-time order (several sockets merged; on
-// one socket, datagrams stamped on two CPUs can be queued a few microseconds out of stamp order).
+// Receive time is the kernel's arrival stamp (SO_TIMESTAMPNS, CLOCK_REALTIME; LCM stamps the same clock with
+// SO_TIMESTAMP, in microseconds as the log holds it): exact however long a datagram waited in the socket. Messages are
+// handed on in receive-time order (several sockets merged; on one socket, datagrams stamped on two CPUs can be queued a
+// few microseconds out of stamp order).
 #include <cstddef>
 #include <cstdint>
 #include <functional>
@@ -27,9 +28,9 @@ namespace cocarry::logger {
 
 /// Where LCM's udpm/mpudpm traffic of a URL arrives.
 struct MulticastEndpoint {
-  std::string group;        // IPv4 multicast address
-  uint16_t port = 0;        // udpm: the port; mpudpm: the first port of the range
-  int nports = 1;           // udpm: 1; mpudpm: ?nports= (LCM's default 500)
+  std::string group;           // IPv4 multicast address
+  uint16_t port = 0;           // udpm: the port; mpudpm: the first port of the range
+  int nports = 1;              // udpm: 1; mpudpm: ?nports= (LCM's default 500)
   int64_t recv_buf_bytes = 0;  // ?recv_buf_size= (0: the kernel's default)
 };
 
@@ -38,11 +39,11 @@ struct MulticastEndpoint {
 std::optional<MulticastEndpoint> multicastEndpoint(const std::string& url);
 
 struct MulticastSourceOptions {
-  int batch_datagrams = 64;           // datagrams per recvmmsg call
-  int64_t reorder_us = 20000;         // a message is handed on once the wall clock is this far past its receive
-                                      // stamp, so a datagram stamped earlier (on another socket, or on another
-                                      // CPU, still in the kernel's softirq path) is put before it [us]
-  int max_partial_messages = 1000;    // fragmented messages being reassembled at once; the oldest is dropped beyond
+  int batch_datagrams = 64;         // datagrams per recvmmsg call
+  int64_t reorder_us = 20000;       // a message is handed on once the wall clock is this far past its receive
+                                    // stamp, so a datagram stamped earlier (on another socket, or on another
+                                    // CPU, still in the kernel's softirq path) is put before it [us]
+  int max_partial_messages = 1000;  // fragmented messages being reassembled at once; the oldest is dropped beyond
   int64_t max_message_bytes = int64_t{1} << 28;  // LCM's own limit (LCM_MAX_MESSAGE_SIZE)
 };
 
@@ -61,10 +62,10 @@ class LcmDefragmenter {
     int64_t datagrams = 0, messages = 0, bad = 0, incomplete_dropped = 0, internal = 0;
   };
   explicit LcmDefragmenter(const MulticastSourceOptions& opt = {}) : opt_(opt) {}
-  /// One datagram from `sender` (address, port, and the destination port: a fragment key) received at
-  /// recv_utime; calls `done` with a message when one is complete.
-  void feed(const uint8_t* p, size_t n, uint64_t sender, int64_t recv_utime,
-            const std::function<void(std::string&& channel, std::vector<uint8_t>&& data, int64_t recv_utime)>& done);
+  /// One datagram from `sender` (address, port, and the destination port: a fragment key) received at `stamp`
+  /// (any unit); calls `done` with a message when one is complete, stamped with its last datagram's stamp.
+  using Done = std::function<void(std::string&& channel, std::vector<uint8_t>&& data, int64_t stamp)>;
+  void feed(const uint8_t* p, size_t n, uint64_t sender, int64_t stamp, const Done& done);
   const Counts& counts() const { return counts_; }
   size_t partialMessages() const { return partial_.size(); }
 
@@ -74,7 +75,7 @@ class LcmDefragmenter {
     std::vector<uint8_t> data;
     uint32_t fragments_left = 0;
     uint32_t fragments = 0;
-    int64_t first_utime = 0;
+    int64_t first_stamp = 0;
     std::vector<bool> seen;
   };
   MulticastSourceOptions opt_;
@@ -104,10 +105,14 @@ class MulticastSource {
   const LcmDefragmenter::Counts& counts() const { return defrag_.counts(); }
   /// Messages held for ordering.
   size_t held() const { return held_.size(); }
+  /// How full the fullest socket's receive buffer was when the last drain() began reading it, and the most over
+  /// the whole run (kernel bytes queued / SO_RCVBUF; at 1 the kernel drops) [0..1].
+  double lastFill() const { return last_fill_; }
+  double peakFill() const { return peak_fill_; }
 
  private:
   struct Held {
-    int64_t recv_utime;
+    int64_t stamp_ns;
     uint64_t order;  // arrival order of the drain, so equal stamps keep it
     std::string channel;
     std::vector<uint8_t> data;
@@ -122,6 +127,7 @@ class MulticastSource {
   LcmDefragmenter defrag_;
   std::vector<Held> held_;
   uint64_t order_ = 0;
+  double last_fill_ = 0, peak_fill_ = 0;
   // recvmmsg buffers: batch_datagrams of 64 KiB (the largest UDP datagram) with their control and address parts.
   // Not zero-filled: pages are touched only as datagrams fill them (a fast start-up).
   std::unique_ptr<uint8_t[]> bufs_;

@@ -57,6 +57,8 @@ void runBatched(RecordNode& node, Recorder& rec, MulticastSource& source, bus::C
                 const std::function<bool()>& stop, const RecordTiming& timing) {
   const auto sink = [&rec](const WireMessage& m) { rec.record(*m.channel, m.data, m.size, m.recv_utime); };
   node.start(clock.monotonicUs());
+  const int64_t max_batch_us = us(timing.batch_s);
+  int64_t batch_us = max_batch_us;
   for (;;) {
     if (stop()) node.requestStop();
     node.onTime(clock.monotonicUs());
@@ -67,9 +69,13 @@ void runBatched(RecordNode& node, Recorder& rec, MulticastSource& source, bus::C
         std::min(due == bus::Node::kNever ? us(timing.max_block_s) : due - now, us(timing.max_block_s));
     if (left > 0 && source.waitReadable(left)) {
       // Something is queued: let more arrive, then take it all in one pass (the saving per message).
-      clock.sleepUntilUs(std::min(clock.monotonicUs() + us(timing.batch_s), due));
+      if (batch_us > 0) clock.sleepUntilUs(std::min(clock.monotonicUs() + batch_us, due));
     }
     source.drain(clock.wallUs(), false, sink);
+    if (source.lastFill() > timing.max_fill)
+      batch_us /= 2;  // 1 us halves to 0: then every datagram is taken as it comes
+    else if (source.lastFill() < timing.max_fill / 4 && batch_us < max_batch_us)
+      batch_us = std::min(max_batch_us, std::max<int64_t>(2 * batch_us, 1));
   }
   source.drain(clock.wallUs(), true, sink);
   rec.flush();

@@ -18,9 +18,11 @@ struct RecordTiming {
   double max_drain_s = 5.0;  // on stop, drain for at most this long [s]
   // Reading the sockets directly (MulticastSource): after the first datagram is queued, sleep this long and then
   // take everything queued at once. Bounded by the socket receive buffer: batch_s * (datagrams/s) * (kernel bytes
-  // per datagram) must stay well below it (BENCHMARKS.md "Session 9": 5 ms fill about 2 % of 8 MiB at a lockstep
-  // demonstration's ~25 000 datagrams/s) [s].
+  // per datagram, ~1.3 KB for a 450 B STATE) must stay well below it (BENCHMARKS.md "Session 9": 5 ms fill ~3 % of
+  // 8 MiB at a lockstep demonstration's ~34 000 datagrams/s). The loop enforces it: the interval halves whenever a
+  // drain finds a buffer fuller than max_fill, and grows back (doubling, up to batch_s) below max_fill / 4 [s].
   double batch_s = 0.005;
+  double max_fill = 0.25;    // receive-buffer fill at a drain above which the batch interval is halved [0..1]
   double max_block_s = 0.1;  // longest single wait for a datagram, so a stop request is seen within it [s]
 };
 
@@ -47,7 +49,8 @@ class RecordNode final : public bus::Node {
 };
 
 /// Runs `node` over `source` until it has finished: waits for a datagram (or the node's next deadline), sleeps
-/// batch_s (never past the deadline), hands every message queued to the recorder, and calls the node on time;
+/// the batch interval (never past the deadline; adapted to the buffer fill as RecordTiming says), hands every
+/// message queued to the recorder, and calls the node on time;
 /// `stop()` is polled on every wake-up (SIGINT/SIGTERM) and starts the node's drain. At the end everything still
 /// held (ordering) or queued is recorded and the file flushed.
 void runBatched(RecordNode& node, Recorder& rec, MulticastSource& source, bus::Clock& clock,

@@ -21,6 +21,12 @@ if(TARGET cocarry-logger AND TARGET cocarry-launch)
   cocarry_add_netns_test(multiproc.logger_pipeline
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/logger_pipeline.sh ${CMAKE_BINARY_DIR}/bin
     TIMEOUT 30 LABELS multiproc)
+  # The same on mpudpm (the main job's transport): the logger reads every port of the range itself; lcm-logplayer
+  # replays on mpudpm (about 1.5 s).
+  cocarry_add_netns_test(multiproc.logger_pipeline_mpudpm
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/logger_pipeline.sh ${CMAKE_BINARY_DIR}/bin
+    ENVIRONMENT "LCM_DEFAULT_URL=mpudpm://239.255.76.67:7668?ttl=0"
+    TIMEOUT 30 LABELS multiproc)
   # Throughput: 20 000 states at 20 kHz (20x the STATE rate) must all be recorded; an unthrottled burst may lose
   # some, but the logger's drop report must equal the loss.
   # REALTIME: a publisher paced at 20 kHz and a logger that must keep up need their CPU on time.

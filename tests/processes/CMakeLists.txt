@@ -2,7 +2,7 @@
 # every timing rule is asserted deterministically, in milliseconds, without a network or a second process.
 add_executable(test_processes test_controller_node.cpp test_plant_node.cpp test_observer_node.cpp
                               test_logger_node.cpp test_learner_nodes.cpp test_run_loop.cpp
-                              test_log_loader.cpp test_perception_node.cpp)
+                              test_log_loader.cpp test_perception_node.cpp test_multicast_source.cpp)
 target_include_directories(test_processes PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/tests/model
                                               ${CMAKE_SOURCE_DIR}/tests/control)
 target_link_libraries(test_processes PRIVATE cocarry_controller_node cocarry_plant_node cocarry_observer_node
@@ -12,5 +12,12 @@ target_link_libraries(test_processes PRIVATE cocarry_controller_node cocarry_pla
 target_compile_definitions(test_processes PRIVATE COCARRY_TEST_TMPDIR="${CMAKE_CURRENT_BINARY_DIR}")
 include(GoogleTest)
 # WriteBenchLogs is a generator for the training benchmark (COCARRY_LFD_BENCH_DIR), not a test.
-gtest_discover_tests(test_processes TEST_PREFIX "processes." TEST_FILTER "-*WriteBenchLogs*" DISCOVERY_TIMEOUT 60
-                     PROPERTIES TIMEOUT 120)
+# LcmWireNetns.* needs a multicast route: it runs as multiproc.logger_wire below, in a namespace of its own.
+gtest_discover_tests(test_processes TEST_PREFIX "processes." TEST_FILTER "-*WriteBenchLogs*:*LcmWireNetns*"
+                     DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+include(${CMAKE_SOURCE_DIR}/tests/multiproc/CocarryNetnsTest.cmake)
+# liblcm publishes on udpm and mpudpm, small and fragmented messages; the recorder's reader gets each byte for byte
+# in publication order (about 0.3 s).
+cocarry_add_netns_test(multiproc.logger_wire
+  COMMAND $<TARGET_FILE:test_processes> --gtest_filter=*LcmWireNetns*
+  TIMEOUT 30 LABELS multiproc)
