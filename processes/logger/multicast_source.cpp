@@ -310,7 +310,9 @@ size_t MulticastSource::drain(int64_t now_wall_us, bool all, const Sink& sink) {
     return a.stamp_ns < b.stamp_ns || (a.stamp_ns == b.stamp_ns && a.order < b.order);
   });
   size_t ready = held_.size();
-  if (!all) {
+  // A stamp ahead of the wall clock means the clock was stepped back: waiting for it could take that long.
+  const bool stepped_back = held_.back().stamp_ns > (now_wall_us + opt_.reorder_us) * 1000;
+  if (!all && !stepped_back) {
     const int64_t horizon_ns = (now_wall_us - opt_.reorder_us) * 1000;
     ready = static_cast<size_t>(
         std::partition_point(held_.begin(), held_.end(), [&](const Held& h) { return h.stamp_ns <= horizon_ns; }) -

@@ -96,8 +96,9 @@ class MulticastSource {
   bool waitReadable(int64_t timeout_us) const;
   using Sink = std::function<void(const WireMessage&)>;
   /// Reads every datagram queued now and hands complete messages to `sink` in receive-time order: those stamped
-  /// at least reorder_us before now_wall_us (the rest wait for the next call), all of them if `all`. Returns the
-  /// number of messages handed on.
+  /// at least reorder_us before now_wall_us (the rest wait for the next call), all of them if `all` or if a stamp
+  /// is ahead of now_wall_us by more than reorder_us (the wall clock was stepped back). Returns the number of
+  /// messages handed on.
   size_t drain(int64_t now_wall_us, bool all, const Sink& sink);
   /// The socket receive buffer the kernel granted (SO_RCVBUF as read back, per socket) [bytes].
   int64_t kernelRecvBufBytes() const { return kernel_rbuf_; }

@@ -177,9 +177,9 @@ TEST(LcmDefragmenter, LostFragmentNeverCompletesAndIsDroppedWhenTheSeqnoIsReused
 
 TEST(RecorderExternal, RecordsOnlyWholeNameMatchesWithTheirStampsInLcmLoggersFormat) {
   test::InProcessBus io{"cocarry-logger"};
-  const std::string path = (std::filesystem::temp_directory_path() /
-                            ("cocarry-test-recext-" + std::to_string(::getpid()) + ".lcmlog"))
-                               .string();
+  const std::string path =
+      (std::filesystem::temp_directory_path() / ("cocarry-test-recext-" + std::to_string(::getpid()) + ".lcmlog"))
+          .string();
   {
     logger::RecorderOptions opt;
     opt.channels = "STATE|HEALTH";
@@ -233,7 +233,8 @@ TEST_P(LcmWireNetns, MessagesPublishedByLiblcmArriveWholeInOrderWithKernelStamps
   };
   const int64_t t0 = bus::wallTimeUs();
   for (int r = 0; r < kRounds; ++r) {
-    for (const auto& [ch, n] : {std::pair<std::string, size_t>{"STATE", 433}, {"GMM_MODEL", 300000}, {"COMMAND", 200}}) {
+    for (const auto& [ch, n] :
+         {std::pair<std::string, size_t>{"STATE", 433}, {"GMM_MODEL", 300000}, {"COMMAND", 200}}) {
       sent.push_back({ch, pattern(n, static_cast<uint8_t>(r))});
       ASSERT_EQ(lcm.publish(ch, sent.back().data.data(), static_cast<unsigned>(n)), 0);
     }
@@ -259,6 +260,29 @@ TEST_P(LcmWireNetns, MessagesPublishedByLiblcmArriveWholeInOrderWithKernelStamps
   }
   EXPECT_EQ(src.counts().bad, 0);
   EXPECT_EQ(src.counts().incomplete_dropped, 0);
+}
+
+TEST_P(LcmWireNetns, HoldsTheLastReorderWindowUnlessTheWallClockWasSteppedBack) {
+  const std::string url = GetParam();
+  logger::MulticastSourceOptions opt;
+  opt.reorder_us = 20000;
+  logger::MulticastSource src(*logger::multicastEndpoint(url), opt);
+  lcm::LCM lcm(url);
+  ASSERT_TRUE(lcm.good()) << "no multicast route: run inside cocarry-netns";
+  size_t n = 0;
+  const auto sink = [&](const logger::WireMessage&) { ++n; };
+  const uint8_t one[4] = {1, 2, 3, 4};
+  ASSERT_EQ(lcm.publish("STATE", one, sizeof one), 0);
+  const int64_t t_pub = bus::wallTimeUs();
+  ASSERT_TRUE(src.waitReadable(1000000));
+  EXPECT_EQ(src.drain(t_pub, false, sink), 0u) << "stamped within the last reorder_us: held";
+  EXPECT_EQ(src.held(), 1u);
+  EXPECT_EQ(src.drain(t_pub + 25000, false, sink), 1u);
+  ASSERT_EQ(lcm.publish("STATE", one, sizeof one), 0);
+  ASSERT_TRUE(src.waitReadable(1000000));
+  EXPECT_EQ(src.drain(bus::wallTimeUs() - int64_t{3600} * 1000000, false, sink), 1u)
+      << "a stamp an hour ahead of the clock: the clock was stepped back, nothing waits for it";
+  EXPECT_EQ(n, 2u);
 }
 
 INSTANTIATE_TEST_SUITE_P(Urls, LcmWireNetns,
