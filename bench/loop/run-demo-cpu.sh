@@ -50,7 +50,10 @@ one() {  # RECORDER URL MONITOR_EVERY [ARGS...]
     check=$(awk -F, -v ticks="$((SIM * 1000))" 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "seq") c = i; next }
       { n++; s = $c + 0; if (n == 1 || s < lo) lo = s; if (n == 1 || s > hi) hi = s }
       END { printf "STATE %d of %d ticks, seq gaps %d", n, ticks, (n ? hi - lo + 1 - n : 0) }' "$d/s.csv")
-    [[ -f $d/rec.txt ]] && check+=", $(grep -o 'dropped by the kernel[^:]*: [0-9]*' "$d/rec.txt" | sed 's/.*: /kernel drops /')"
+    if [[ -f $d/rec.txt ]]; then
+      check+=", $(grep -o 'dropped by the kernel[^:]*: [0-9]*' "$d/rec.txt" | sed 's/.*: /kernel drops /')"
+      check+="$(grep -o 'receive buffer at a drain: [0-9.]* %' "$d/rec.txt" | sed 's/.*: /, peak buffer fill /')"
+    fi
   fi
   local label=$rec
   [[ $rec != */* ]] || label=$(basename "$(dirname "$(dirname "$(dirname "$rec")")")")/$(basename "$rec")
