@@ -123,7 +123,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   rec->add_option("--duration", ra.timing.duration_s, "Stop after this many seconds (0: until SIGINT/SIGTERM)")
       ->capture_default_str();
-  rec->add_option("--queue", ra.rec.queue_capacity, "LCM subscription queue capacity [messages]")
+  rec->add_option(
+         "--queue", ra.rec.queue_capacity,
+         "LCM subscription queue capacity, when receiving through liblcm (tcpq, memq, --lcm-receive) [messages]")
       ->capture_default_str();
   rec->add_option("--recv-buf", ra.recv_buf_bytes, "UDP receive buffer [bytes] (added to a udpm:// URL)")
       ->capture_default_str();
@@ -139,7 +141,8 @@ int main(int argc, char** argv) {
                   "Halve the batch interval when a drain finds a receive buffer fuller than this [0..1]")
       ->capture_default_str();
   rec->add_option("--reorder", ra.source.reorder_us,
-                  "mpudpm: hold a message this long past its receive stamp to merge the sockets in order [us]")
+                  "udpm/mpudpm: write a message once this long past its receive stamp, so sockets and CPUs merge in "
+                  "stamp order [us]")
       ->capture_default_str();
   rec->add_option("--batch-datagrams", ra.source.batch_datagrams, "Datagrams per recvmmsg call")->capture_default_str();
   rec->add_option("--max-partial", ra.source.max_partial_messages,
