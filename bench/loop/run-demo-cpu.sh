@@ -52,7 +52,7 @@ one() {  # RECORDER URL MONITOR_EVERY [ARGS...]
       END { printf "STATE %d of %d ticks, seq gaps %d", n, ticks, (n ? hi - lo + 1 - n : 0) }' "$d/s.csv")
     if [[ -f $d/rec.txt ]]; then
       check+=", $(grep -o 'dropped by the kernel[^:]*: [0-9]*' "$d/rec.txt" | sed 's/.*: /kernel drops /')"
-      check+="$(grep -o 'receive buffer at a drain: [0-9.]* %' "$d/rec.txt" | sed 's/.*: /, peak buffer fill /')"
+      check+="$(grep -o 'receive buffer at a drain: [0-9.]* %' "$d/rec.txt" | sed 's/.*: /, peak buffer fill /' || true)"
     fi
   fi
   local label=$rec

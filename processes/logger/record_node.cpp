@@ -71,7 +71,9 @@ void runBatched(RecordNode& node, Recorder& rec, MulticastSource& source, bus::C
       // Something is queued: let more arrive, then take it all in one pass (the saving per message).
       if (batch_us > 0) clock.sleepUntilUs(std::min(clock.monotonicUs() + batch_us, due));
     }
-    source.drain(clock.wallUs(), false, sink);
+    // One write(2) per batch: the file is at most a batch (and the reorder window) behind the bus, so a logger
+    // killed with SIGKILL loses that much, not a stdio buffer's worth.
+    if (source.drain(clock.wallUs(), false, sink) > 0) rec.flush();
     if (source.lastFill() > timing.max_fill)
       batch_us /= 2;  // 1 us halves to 0: then every datagram is taken as it comes
     else if (source.lastFill() < timing.max_fill / 4 && batch_us < max_batch_us)

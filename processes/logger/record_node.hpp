@@ -50,7 +50,7 @@ class RecordNode final : public bus::Node {
 
 /// Runs `node` over `source` until it has finished: waits for a datagram (or the node's next deadline), sleeps
 /// the batch interval (never past the deadline; adapted to the buffer fill as RecordTiming says), hands every
-/// message queued to the recorder, and calls the node on time;
+/// message queued to the recorder (flushing the file after each batch), and calls the node on time;
 /// `stop()` is polled on every wake-up (SIGINT/SIGTERM) and starts the node's drain. At the end everything still
 /// held (ordering) or queued is recorded and the file flushed.
 void runBatched(RecordNode& node, Recorder& rec, MulticastSource& source, bus::Clock& clock,

@@ -22,7 +22,8 @@ struct RecorderOptions {
   std::string channels = ".*";   // POSIX regex, matched against the whole channel name (LCM's rule)
   int queue_capacity = 1000000;  // LCM subscription queue [messages]; drops happen when it fills
   int max_stat_channels = 200;   // channels tracked one by one on HEALTH; the rest are summed as "(other)"
-  int64_t write_buffer_bytes = int64_t{1} << 20;  // the file's stdio buffer: one write(2) per this many bytes
+  int64_t write_buffer_bytes = int64_t{1} << 20;  // the file's stdio buffer: at most one write(2) per this many
+                                                  // bytes (a batch of runBatched is one write; a flush empties it)
 };
 
 struct ChannelCount {
