@@ -148,6 +148,11 @@ int main(int argc, char** argv) {
   rec->add_option("--max-partial", ra.source.max_partial_messages,
                   "Fragmented messages reassembled at once (the oldest is dropped beyond)")
       ->capture_default_str();
+  rec->add_option("--max-block", ra.timing.max_block_s,
+                  "udpm/mpudpm: longest wait for a datagram, so a stop request is seen within it [s]")
+      ->capture_default_str();
+  rec->add_option("--write-buffer", ra.rec.write_buffer_bytes, "The log file's write buffer [bytes] (0: stdio's)")
+      ->capture_default_str();
   rec->add_flag("--lcm-receive", ra.lcm_receive,
                 "udpm/mpudpm: receive through LCM's receive thread (a message at a time) instead of the sockets");
   rec->add_option("--url", ra.url, "LCM URL (default $LCM_DEFAULT_URL, else udpm ttl=0)");
