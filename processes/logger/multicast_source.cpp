@@ -294,6 +294,12 @@ void MulticastSource::readSocket(int fd, uint16_t port) {
   }
 }
 
+int64_t MulticastSource::heldReleaseInUs(int64_t now_wall_us) const {
+  if (held_.empty()) return -1;
+  // held_ is sorted by stamp after every drain (only drain() adds to it): the front is the earliest.
+  return std::max<int64_t>(0, held_.front().stamp_ns / 1000 + opt_.reorder_us - now_wall_us);
+}
+
 size_t MulticastSource::drain(int64_t now_wall_us, bool all, const Sink& sink) {
   epoll_event evs[kMaxEpollEvents];
   last_fill_ = 0;

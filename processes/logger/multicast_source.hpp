@@ -106,6 +106,10 @@ class MulticastSource {
   const LcmDefragmenter::Counts& counts() const { return defrag_.counts(); }
   /// Messages held for ordering.
   size_t held() const { return held_.size(); }
+  /// How long until the earliest held message may be handed on, from now_wall_us [us]; -1 if none is held. A
+  /// reader waiting for datagrams waits at most this long, so the last messages before a quiet spell are not
+  /// kept until the next datagram.
+  int64_t heldReleaseInUs(int64_t now_wall_us) const;
   /// How full the fullest socket's receive buffer was when the last drain() began reading it, and the most over
   /// the whole run (kernel bytes queued / SO_RCVBUF; at 1 the kernel drops) [0..1].
   double lastFill() const { return last_fill_; }

@@ -65,8 +65,9 @@ void runBatched(RecordNode& node, Recorder& rec, MulticastSource& source, bus::C
     if (node.finished()) break;
     const int64_t now = clock.monotonicUs();
     const int64_t due = node.deadlineUs();
-    const int64_t left =
-        std::min(due == bus::Node::kNever ? us(timing.max_block_s) : due - now, us(timing.max_block_s));
+    int64_t left = std::min(due == bus::Node::kNever ? us(timing.max_block_s) : due - now, us(timing.max_block_s));
+    const int64_t release = source.heldReleaseInUs(clock.wallUs());
+    if (release >= 0) left = std::min(left, release);  // held messages are written on time, traffic or not
     if (left > 0 && source.waitReadable(left)) {
       // Something is queued: let more arrive, then take it all in one pass (the saving per message).
       if (batch_us > 0) clock.sleepUntilUs(std::min(clock.monotonicUs() + batch_us, due));

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "cocarry/processes/logger/multicast_source.hpp"
+#include "cocarry/processes/logger/record_node.hpp"
 #include "cocarry/processes/logger/recorder.hpp"
 #include "cocarry/util/error.hpp"
 #include "node_harness.hpp"
@@ -283,6 +284,60 @@ TEST_P(LcmWireNetns, HoldsTheLastReorderWindowUnlessTheWallClockWasSteppedBack) 
   EXPECT_EQ(src.drain(bus::wallTimeUs() - int64_t{3600} * 1000000, false, sink), 1u)
       << "a stamp an hour ahead of the clock: the clock was stepped back, nothing waits for it";
   EXPECT_EQ(n, 2u);
+}
+
+TEST_P(LcmWireNetns, StopDrainsWhatIsQueuedAndWhatArrivesUntilQuietThenFlushes) {
+  const std::string url = GetParam();
+  logger::MulticastSource src(*logger::multicastEndpoint(url));
+  lcm::LCM lcm(url);
+  ASSERT_TRUE(lcm.good()) << "no multicast route: run inside cocarry-netns";
+  bus::Bus mon_bus(bus::BusOptions{"memq://", false, ""});  // the logger's HEALTH, kept off the wire
+  bus::ProcessMonitor monitor(mon_bus, "cocarry-logger");
+  const std::string path =
+      (std::filesystem::temp_directory_path() / ("cocarry-test-batched-" + std::to_string(::getpid()) + ".lcmlog"))
+          .string();
+  logger::RecorderOptions opt;
+  opt.channels = "STATE";
+  int64_t total = 0;
+  int64_t elapsed_us = 0;
+  int64_t last_pub_us = 0, end_us = 0;
+  constexpr int kQueued = 50, kLater = 100;
+  {
+    logger::Recorder rec(mon_bus, monitor, path, opt, logger::Recorder::Source::kExternal);
+    logger::RecordTiming timing;
+    timing.drain_s = 0.1;
+    timing.max_drain_s = 3.0;
+    logger::RecordNode node(monitor, rec, timing);
+    const uint8_t m[8] = {0, 1, 2, 3, 4, 5, 6, 7};
+    for (int k = 0; k < kQueued; ++k) ASSERT_EQ(lcm.publish("STATE", m, sizeof m), 0);  // queued before the start
+    // Published during the drain, every 2 ms for 0.2 s: the drain goes on while they come.
+    std::thread pub([&] {
+      for (int k = 0; k < kLater; ++k) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+        lcm.publish("STATE", m, sizeof m);
+      }
+      last_pub_us = bus::monotonicUs();
+    });
+    // The stop is requested at once: everything above is recorded by the drain.
+    logger::runBatched(
+        node, rec, src, bus::systemClock(), [] { return true; }, timing);
+    end_us = bus::monotonicUs();
+    pub.join();
+    total = rec.totalEvents();
+    elapsed_us = node.elapsedUs();
+  }
+  int64_t in_file = 0;
+  {
+    lcm::LogFile log(path, "r");
+    while (log.readNextEvent()) ++in_file;
+  }
+  std::filesystem::remove(path);
+  EXPECT_EQ(total, kQueued + kLater);
+  EXPECT_EQ(in_file, kQueued + kLater) << "flushed at the end";
+  // It ends drain_s after the last message was recorded: the last publication + up to a batch and the reorder window.
+  EXPECT_GE(end_us - last_pub_us, 100000 - 2000);
+  EXPECT_LE(end_us - last_pub_us, 100000 + 5000 + 20000 + 50000) << "50 ms for this machine's scheduling";
+  EXPECT_LT(elapsed_us, 3000000) << "never the max drain: the traffic stopped";
 }
 
 INSTANTIATE_TEST_SUITE_P(Urls, LcmWireNetns,
