@@ -17,7 +17,7 @@ gtest_discover_tests(test_processes TEST_PREFIX "processes." TEST_FILTER "-*Writ
                      DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 include(${CMAKE_SOURCE_DIR}/tests/multiproc/CocarryNetnsTest.cmake)
 # liblcm publishes on udpm and mpudpm, small and fragmented messages; the recorder's reader gets each byte for byte
-# in publication order (about 0.3 s).
+# in publication order; the stop's drain over the sockets (about 1 s).
 cocarry_add_netns_test(multiproc.logger_wire
   COMMAND $<TARGET_FILE:test_processes> --gtest_filter=*LcmWireNetns*
   TIMEOUT 30 LABELS multiproc)
