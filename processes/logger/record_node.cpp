@@ -53,4 +53,35 @@ int64_t RecordNode::deadlineUs() const {
   return due;
 }
 
+void runBatched(RecordNode& node, Recorder& rec, MulticastSource& source, bus::Clock& clock,
+                const std::function<bool()>& stop, const RecordTiming& timing) {
+  const auto sink = [&rec](const WireMessage& m) { rec.record(*m.channel, m.data, m.size, m.recv_utime); };
+  node.start(clock.monotonicUs());
+  const int64_t max_batch_us = us(timing.batch_s);
+  int64_t batch_us = max_batch_us;
+  for (;;) {
+    if (stop()) node.requestStop();
+    node.onTime(clock.monotonicUs());
+    if (node.finished()) break;
+    const int64_t now = clock.monotonicUs();
+    const int64_t due = node.deadlineUs();
+    int64_t left = std::min(due == bus::Node::kNever ? us(timing.max_block_s) : due - now, us(timing.max_block_s));
+    const int64_t release = source.heldReleaseInUs(clock.wallUs());
+    if (release >= 0) left = std::min(left, release);  // held messages are written on time, traffic or not
+    if (left > 0 && source.waitReadable(left)) {
+      // Something is queued: let more arrive, then take it all in one pass (the saving per message).
+      if (batch_us > 0) clock.sleepUntilUs(std::min(clock.monotonicUs() + batch_us, due));
+    }
+    // One write(2) per batch: the file is at most a batch (and the reorder window) behind the bus, so a logger
+    // killed with SIGKILL loses that much, not a stdio buffer's worth.
+    if (source.drain(clock.wallUs(), false, sink) > 0) rec.flush();
+    if (source.lastFill() > timing.max_fill)
+      batch_us /= 2;  // 1 us halves to 0: then every datagram is taken as it comes
+    else if (source.lastFill() < timing.max_fill / 4 && batch_us < max_batch_us)
+      batch_us = std::min(max_batch_us, std::max<int64_t>(2 * batch_us, 1));
+  }
+  source.drain(clock.wallUs(), true, sink);
+  rec.flush();
+}
+
 }  // namespace cocarry::logger
