@@ -1,4 +1,4 @@
-# cocarry_add_netns_test(<name> COMMAND <cmd> [args...] [REALTIME | REALTIME_BESIDE_LOCKSTEP]
+# cocarry_add_netns_test(<name> COMMAND <cmd> [args...] [REALTIME]
 #                        [TIMEOUT <s>] [WORKING_DIRECTORY <dir>] [LABELS <l>...] [ENVIRONMENT <VAR=value>...])
 # (or NAME <name> ... as with add_test). Registers a ctest test whose command runs inside its own, fresh private
 # network namespace (tools/netns/cocarry-netns --fresh): loopback with a multicast route and nothing else, so the
@@ -7,19 +7,12 @@
 # FAILURE (netns-test.sh), unless the user sets COCARRY_ALLOW_NO_NETNS=1 (then ctest reports the test skipped;
 # never when CI is set). Generator expressions ($<TARGET_FILE:...>) work in COMMAND.
 # REALTIME: the test's checks depend on getting the CPU on time (a real-time plant, wall-clock watchdogs, a paced
-# publisher, a browser drawing at a frame rate) and it may take much of the CPU itself: it holds every lock of
-# ${COCARRY_REALTIME_LOCK} (one per core of the 2-core CI machine, and the real-time one), so `ctest -j` never runs
-# it beside another REALTIME, REALTIME_BESIDE_LOCKSTEP or lockstep test (e.g. beside the 3 kHz junk test).
-# REALTIME_BESIDE_LOCKSTEP: a real-time test whose processes need well under one core (a 1 kHz plant, observer and
-# controller with their logger: ~0.5 core): it holds only ${COCARRY_REALTIME_LIGHT_LOCK}, so it runs beside one
-# lockstep test, never beside another real-time test. This is safe because every lockstep test runs at SCHED_IDLE
-# (netns-test.sh): a waking SCHED_OTHER process preempts a SCHED_IDLE one at once and the kernel places it on a CPU
-# that runs only SCHED_IDLE work as if that CPU were idle, so the real-time loop's wake-up latency is what it is on an
-# idle machine, and the lockstep test gets the cycles the loop leaves (its figures do not depend on its pace).
-# Real-time tests run at SCHED_OTHER whatever the class ctest was started in.
+# publisher) or it takes all the CPU (a lockstep plant): it holds both locks of ${COCARRY_REALTIME_LOCK} (one per
+# core of the 2-core CI machine), so `ctest -j` never runs it beside another REALTIME or LOCKSTEP test (e.g.
+# beside the 3 kHz junk test, faults.junk).
 # cocarry_lockstep_tests(<name>...): tests whose figures do not depend on wall-clock timing (a lockstep pipeline:
-# the plant waits for every command) but that keep about one core busy: each holds one of the two core locks, in
-# turn, so two of them can share the machine while no REALTIME test runs beside either; they run at SCHED_IDLE.
+# the plant waits for every command) but that keep about one core busy: each holds one of the two locks, in turn,
+# so two of them can share the machine while no REALTIME test runs beside either.
 #
 # Other test folders: include(${CMAKE_SOURCE_DIR}/tests/multiproc/CocarryNetnsTest.cmake)
 include_guard(GLOBAL)
@@ -27,14 +20,11 @@ include_guard(GLOBAL)
 set(COCARRY_NETNS_SCRIPT "${CMAKE_SOURCE_DIR}/tools/netns/cocarry-netns" CACHE INTERNAL "cocarry-netns script")
 set(COCARRY_NETNS_TEST_DEFAULT_TIMEOUT 30 CACHE STRING "Default TIMEOUT [s] of cocarry_add_netns_test tests")
 set(COCARRY_NETNS_WRAPPER "${CMAKE_CURRENT_LIST_DIR}/netns-test.sh" CACHE INTERNAL "netns test wrapper")
-set(COCARRY_REALTIME_LOCK "cocarry_core_a;cocarry_core_b;cocarry_realtime" CACHE INTERNAL
-    "RESOURCE_LOCK of every real-time test")
-set(COCARRY_REALTIME_LIGHT_LOCK "cocarry_realtime" CACHE INTERNAL
-    "RESOURCE_LOCK of a real-time test that may run beside one lockstep test")
+set(COCARRY_REALTIME_LOCK "cocarry_core_a;cocarry_core_b" CACHE INTERNAL "RESOURCE_LOCK of every real-time test")
 set_property(GLOBAL PROPERTY COCARRY_LOCKSTEP_TURN 0)
 
 function(cocarry_add_netns_test)
-  cmake_parse_arguments(PARSE_ARGV 0 T "REALTIME;REALTIME_BESIDE_LOCKSTEP" "NAME;TIMEOUT;WORKING_DIRECTORY" "COMMAND;LABELS;ENVIRONMENT")
+  cmake_parse_arguments(PARSE_ARGV 0 T "REALTIME" "NAME;TIMEOUT;WORKING_DIRECTORY" "COMMAND;LABELS;ENVIRONMENT")
   if(NOT T_NAME)
     list(POP_FRONT T_UNPARSED_ARGUMENTS T_NAME)
   endif()
@@ -58,16 +48,8 @@ function(cocarry_add_netns_test)
     SKIP_RETURN_CODE 77
     LABELS "netns;${T_LABELS}"
     ENVIRONMENT "PATH=${CMAKE_BINARY_DIR}/bin:$ENV{PATH};COCARRY_BIN=${CMAKE_BINARY_DIR}/bin;${T_ENVIRONMENT}")
-  if(T_REALTIME AND T_REALTIME_BESIDE_LOCKSTEP)
-    message(FATAL_ERROR "cocarry_add_netns_test(${T_NAME}): REALTIME or REALTIME_BESIDE_LOCKSTEP, not both")
-  endif()
   if(T_REALTIME)
     set_tests_properties(${T_NAME} PROPERTIES RESOURCE_LOCK "${COCARRY_REALTIME_LOCK}")
-  elseif(T_REALTIME_BESIDE_LOCKSTEP)
-    set_tests_properties(${T_NAME} PROPERTIES RESOURCE_LOCK "${COCARRY_REALTIME_LIGHT_LOCK}")
-  endif()
-  if(T_REALTIME OR T_REALTIME_BESIDE_LOCKSTEP)
-    set_property(TEST ${T_NAME} APPEND PROPERTY ENVIRONMENT "COCARRY_TEST_SCHED=other")
   endif()
 endfunction()
 
@@ -76,7 +58,6 @@ function(cocarry_lockstep_tests)
     get_property(turn GLOBAL PROPERTY COCARRY_LOCKSTEP_TURN)
     list(GET COCARRY_REALTIME_LOCK ${turn} lock)
     set_tests_properties(${t} PROPERTIES RESOURCE_LOCK ${lock})
-    set_property(TEST ${t} APPEND PROPERTY ENVIRONMENT "COCARRY_TEST_SCHED=idle")
     math(EXPR turn "(${turn} + 1) % 2")
     set_property(GLOBAL PROPERTY COCARRY_LOCKSTEP_TURN ${turn})
   endforeach()

@@ -5,22 +5,9 @@
 # COCARRY_ALLOW_NO_NETNS=1 turns it into ctest's skip (77), and never when CI is set (tools/run-tests.sh then also
 # fails on any skipped test).
 #   netns-test.sh COCARRY_NETNS_SCRIPT CMD [ARGS...]
-# COCARRY_TEST_SCHED (set by CocarryNetnsTest.cmake): idle runs the test at SCHED_IDLE (a lockstep test: it takes
-# only the cycles nothing else wants), other at SCHED_OTHER (a real-time test, whatever class ctest runs in).
 NETNS=${1:?usage: netns-test.sh COCARRY_NETNS CMD...}
 shift
-sched=()
-case ${COCARRY_TEST_SCHED:-} in
-  idle) sched=(chrt --idle 0) ;;
-  other) sched=(chrt --other 0) ;;
-  "") ;;
-  *) echo "FAIL: COCARRY_TEST_SCHED=$COCARRY_TEST_SCHED: idle, other or unset" >&2; exit 1 ;;
-esac
-if [[ ${#sched[@]} -gt 0 ]] && ! "${sched[@]}" true 2>/dev/null; then
-  echo "FAIL: cannot run at ${sched[*]} (SCHED_IDLE to SCHED_OTHER needs CAP_SYS_NICE: run the tests as root)" >&2
-  exit 1
-fi
-"${sched[@]}" "$NETNS" --fresh -- "$@"
+"$NETNS" --fresh -- "$@"
 rc=$?
 if [[ $rc -eq 77 ]]; then
   if [[ "${COCARRY_ALLOW_NO_NETNS:-}" == 1 && -z "${CI:-}" ]]; then

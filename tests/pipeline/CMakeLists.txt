@@ -2,8 +2,8 @@
 # reproduction, report, with lcm-spy's decoder on the bus throughout; then the reproduction's targets and the
 # learned force are checked. lcm-logger, lcm-logplayer and Java are installed by tools/install-deps.sh: the tests are
 # always defined, and fail (never vanish or skip) when a tool is missing.
-# Every lockstep test here keeps about one core busy: two of them share the machine (cocarry_lockstep_tests), at
-# SCHED_IDLE; the real-time one (one 1 kHz loop) runs beside at most one of them (REALTIME_BESIDE_LOCKSTEP). Time on the 2-core machine, alone (ctest
+# Every lockstep test here keeps about one core busy: two of them share the machine (cocarry_lockstep_tests), never
+# beside a real-time test; the real-time one is RUN_SERIAL. Time on the 2-core machine, alone (ctest
 # --timeout bounds): reduced ~1 min, replay_learner ~40 s, refusals ~1 min, reuse_demos ~50 s, bic ~1 min,
 # logger_fails ~20 s, stage_timeout ~10 s, prepare_auto ~1.5 min.
 include(${CMAKE_SOURCE_DIR}/tests/multiproc/CocarryNetnsTest.cmake)
@@ -62,8 +62,8 @@ cocarry_lockstep_tests(pipeline.goals_lockstep)
 cocarry_add_netns_test(pipeline.goals_realtime
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/goals.sh realtime ${_short} ${CMAKE_CURRENT_SOURCE_DIR}/goals_short_jump.yaml
           ${_goals_run}
-  REALTIME_BESIDE_LOCKSTEP TIMEOUT 1200 LABELS "pipeline")
-set_tests_properties(pipeline.goals_realtime PROPERTIES FIXTURES_REQUIRED goals_run)
+  REALTIME TIMEOUT 1200 LABELS "pipeline")
+set_tests_properties(pipeline.goals_realtime PROPERTIES RUN_SERIAL TRUE FIXTURES_REQUIRED goals_run)
 # The limits, on pipeline.goals_lockstep's demonstrations in lockstep (goals_short_limits.yaml says which goal is
 # which): placing surfaces 8 cm above and below the start
 # height (3-D within 5 cm), the marker hidden for 7 s (the goal-lost rules with the perception in the loop), goals
