@@ -7,13 +7,13 @@
 # whole run: both experiments then run in one private namespace, which the viewer joins after opening its port on
 # the host (docs/viewer.md).
 # IV-C's payloads run in parallel private namespaces of their own (cocarry-run --jobs, one per core by default).
-# The generalisation run (issue 13, docs/goals.md) runs beside IV-C, in a namespace of its own: cocarry-run --goals config/goals_main.yaml (the
-# smallest set that measures the issue's figures: 4 demonstrations, 2 test goals with references, 1 refused, 1 out
-# of the camera's range) at the goal set's one payload, demonstrations to its goals and a reproduction per test goal
-# with cocarry-perception in the loop, into runs/<time>/goals/ (report.md's goals section, figures/goals_*.png), on
-# the same transport and recorder as IV-C (after IV-C, on its bus, inside a namespace already: --viewer, a test). Its
-# wall time is printed. --goals=FILE runs another goal set
-# (--goals=default: config/goals_default.yaml); --no-goals skips it.
+# The generalisation run (issue 13, docs/goals.md) runs beside IV-C, in a namespace of its own: cocarry-run --goals
+# config/goals_main.yaml (the smallest set that measures the issue's figures: 4 demonstrations, 2 test goals with
+# references, 1 refused, 1 out of the camera's range) at the goal set's one payload, demonstrations to its goals and a
+# reproduction per test goal with cocarry-perception in the loop, into runs/<time>/goals/ (report.md's goals section,
+# figures/goals_*.png), on the same transport and recorder as IV-C (after IV-C, on its bus, inside a namespace
+# already: --viewer, a test). Its wall time is printed. --goals=FILE runs another goal set (--goals=default:
+# config/goals_default.yaml); --no-goals skips it.
 # --no-build: use the existing build/bin (a test that already built); --runs-dir DIR: results under DIR/<time>/
 # instead of runs/<time>/.
 set -euo pipefail
