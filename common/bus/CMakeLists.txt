@@ -2,6 +2,8 @@
 # and conversions between messages and the library types.
 add_library(cocarry_bus STATIC
   bus.cpp
+  lcm_wire.cpp
+  direct_receiver.cpp
   sched.cpp
   clock.cpp
   run_loop.cpp

@@ -2,8 +2,12 @@
 
 #include <poll.h>
 
+#include "cocarry/bus/direct_receiver.hpp"
+#include "cocarry/bus/lcm_wire.hpp"
+
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <cstdlib>
 #include <iostream>
 #include <regex>
@@ -77,6 +81,15 @@ std::string resolveUrl(const BusOptions& opt, std::string* warning) {
   return url;
 }
 
+// A subscription through liblcm: the handler behind LCM's member-function callback.
+struct Bus::LcmSub {
+  RawHandler handler;
+  lcm::Subscription* sub = nullptr;
+  void onRaw(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
+    handler(static_cast<const uint8_t*>(rbuf->data), rbuf->data_size, channel);
+  }
+};
+
 Bus::Bus(const BusOptions& opt, Clock& clock) : clock_(clock), channels_(opt.channel_prefix) {
   std::string warning;
   url_ = resolveUrl(opt, &warning);
@@ -87,17 +100,94 @@ Bus::Bus(const BusOptions& opt, Clock& clock) : clock_(clock), channels_(opt.cha
                    "'. For udpm:// a multicast route is required, even on one host. Run inside a private network "
                    "namespace with one (tools/netns/cocarry-netns), or: ip route add 224.0.0.0/4 dev lo");
   }
+  bool via_lcm = opt.lcm_receive;
+  if (const char* env = std::getenv("COCARRY_LCM_RECEIVE"); env && *env) {
+    const std::string v = env;
+    if (v == "liblcm")
+      via_lcm = true;
+    else if (v != "direct")
+      throw BusError("COCARRY_LCM_RECEIVE='" + v + "': expected 'direct' or 'liblcm'");
+  }
+  if (!via_lcm) {
+    if (const auto ep = multicastEndpoint(url_)) direct_ = std::make_unique<DirectReceiver>(*ep);
+  }
+}
+
+Bus::~Bus() {
+  for (auto& [id, s] : lcm_subs_)
+    if (s->sub) lcm_->unsubscribe(s->sub);
+}
+
+int Bus::subscribe(const std::string& channel, int queue_capacity, RawHandler handler) {
+  if (direct_ && !isRegexChannel(channel)) return direct_->subscribe(channel, queue_capacity, std::move(handler));
+  auto s = std::make_unique<LcmSub>();
+  s->handler = std::move(handler);
+  s->sub = lcm_->subscribe(channel, &LcmSub::onRaw, s.get());
+  if (!s->sub) throw BusError("LCM could not subscribe to '" + channel + "' on '" + url_ + "'");
+  s->sub->setQueueCapacity(std::max(queue_capacity, 1));
+  lcm_used_ = true;
+  const int id = next_id_--;
+  lcm_subs_.emplace(id, std::move(s));
+  return id;
+}
+
+void Bus::unsubscribe(int id) {
+  if (id > 0) {
+    if (direct_) direct_->unsubscribe(id);
+    return;
+  }
+  auto it = lcm_subs_.find(id);
+  if (it == lcm_subs_.end()) return;
+  if (it->second->sub) lcm_->unsubscribe(it->second->sub);
+  lcm_subs_.erase(it);
+}
+
+bool Bus::pollBoth(int64_t timeout_us, bool* direct_ready, bool* lcm_ready) {
+  *direct_ready = *lcm_ready = false;
+  if (direct_ && direct_->hasPending()) {
+    *direct_ready = true;
+    return true;
+  }
+  pollfd fds[2];
+  int n = 0, di = -1, li = -1;
+  if (direct_) {
+    di = n;
+    fds[n++] = pollfd{direct_->fd(), POLLIN, 0};
+  }
+  // liblcm's descriptor only where it has subscriptions: asking for it starts its receive thread (on udpm one that
+  // wakes for every datagram of the group).
+  if (!direct_ || lcm_used_) {
+    li = n;
+    fds[n++] = pollfd{lcm_->getFileno(), POLLIN, 0};
+  }
+  const int64_t t = std::max<int64_t>(timeout_us, 0);
+  timespec ts{static_cast<time_t>(t / 1000000), static_cast<long>((t % 1000000) * 1000)};
+  if (ppoll(fds, static_cast<nfds_t>(n), &ts, nullptr) <= 0) return false;
+  if (di >= 0) *direct_ready = (fds[di].revents & POLLIN) != 0;
+  if (li >= 0) *lcm_ready = (fds[li].revents & POLLIN) != 0;
+  return *direct_ready || *lcm_ready;
 }
 
 bool Bus::handleOnce(int timeout_ms) {
-  return lcm_->handleTimeout(timeout_ms) > 0;
+  if (!direct_) return lcm_->handleTimeout(timeout_ms) > 0;
+  const int64_t deadline = clock_.monotonicUs() + int64_t{std::max(timeout_ms, 0)} * 1000;
+  for (;;) {
+    bool d = false, l = false;
+    const int64_t left = deadline - clock_.monotonicUs();
+    if (!pollBoth(std::max<int64_t>(left, 0), &d, &l)) {
+      if (left <= 0 || !clock_.advancesByItself()) return false;
+      continue;  // a signal ended the wait early
+    }
+    if (d && direct_->handleOne()) return true;
+    if (l && lcm_->handleTimeout(0) > 0) return true;
+    // Only datagrams of other channels (or fragments) were read: wait on until the deadline.
+    if (clock_.monotonicUs() >= deadline) return false;
+  }
 }
 
 bool Bus::waitReadable(int64_t timeout_us) {
-  pollfd fd{lcm_->getFileno(), POLLIN, 0};
-  const int64_t t = std::max<int64_t>(timeout_us, 0);
-  timespec ts{static_cast<time_t>(t / 1000000), static_cast<long>((t % 1000000) * 1000)};
-  return ppoll(&fd, 1, &ts, nullptr) > 0 && (fd.revents & POLLIN);
+  bool d = false, l = false;
+  return pollBoth(timeout_us, &d, &l);
 }
 
 int64_t wallTimeUs() {

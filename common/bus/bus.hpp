@@ -3,6 +3,8 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include <cstdint>
+#include <functional>
+#include <map>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -41,7 +43,12 @@ struct BusOptions {
   std::string url;             // empty: $LCM_DEFAULT_URL, else kDefaultUrl
   bool allow_network = false;  // a ttl > 0 URL needs this explicit opt-in
   std::string channel_prefix;  // e.g. "WMM1_": lets two robots share a network without crosstalk
+  // udpm/mpudpm subscriptions through liblcm's receive thread instead of the sockets read directly
+  // (bus/direct_receiver.hpp); also set by $COCARRY_LCM_RECEIVE=liblcm.
+  bool lcm_receive = false;
 };
+
+class DirectReceiver;
 
 /// Channel names (UPPER_CASE, one type per channel), with the robot prefix applied.
 struct Channels {
@@ -58,7 +65,24 @@ struct Channels {
 class Bus {
  public:
   explicit Bus(const BusOptions& opt, Clock& clock = systemClock());
-  lcm::LCM& lcm() { return *lcm_; }
+  ~Bus();
+  /// The LCM instance, for what the bus does not wrap (raw publications, regex subscriptions). A caller may
+  /// subscribe on it: from the first call on, the bus also waits on and handles liblcm's own queue.
+  lcm::LCM& lcm() {
+    lcm_used_ = true;
+    return *lcm_;
+  }
+  /// Raw bytes of every message on `channel` (one literal name; a regex goes through liblcm), at most
+  /// queue_capacity queued (the oldest dropped beyond: 1 = the latest only), handed on in handleOnce(). On
+  /// udpm/mpudpm the sockets are read directly (bus/direct_receiver.hpp) unless BusOptions::lcm_receive; otherwise,
+  /// and for a regex, through liblcm. Returns an id for unsubscribe(). Throws BusError if the socket cannot be set up.
+  using RawHandler = std::function<void(const uint8_t* data, size_t size, const std::string& channel)>;
+  int subscribe(const std::string& channel, int queue_capacity, RawHandler handler);
+  void unsubscribe(int id);
+  /// True if this bus reads the multicast sockets itself (udpm/mpudpm, not BusOptions::lcm_receive).
+  bool directReceive() const { return direct_ != nullptr; }
+  /// The direct receiver (nullptr if not directReceive()): its counts, for tests and health.
+  const DirectReceiver* directReceiver() const { return direct_.get(); }
   Clock& clock() const { return clock_; }
   const Channels& channels() const { return channels_; }
   const std::string& url() const { return url_; }
@@ -74,7 +98,13 @@ class Bus {
   long publishFailures() const { return publish_failures_; }
 
  private:
+  struct LcmSub;  // a subscription through liblcm
+  bool pollBoth(int64_t timeout_us, bool* direct_ready, bool* lcm_ready);
   std::unique_ptr<lcm::LCM> lcm_;
+  std::unique_ptr<DirectReceiver> direct_;
+  std::map<int, std::unique_ptr<LcmSub>> lcm_subs_;
+  bool lcm_used_ = false;  // liblcm has (or may have) subscriptions: its queue is waited on and handled too
+  int next_id_ = -1;       // liblcm subscriptions' ids (negative; the direct receiver's are positive)
   Clock& clock_;
   Channels channels_;
   std::string url_;

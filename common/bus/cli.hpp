@@ -13,6 +13,9 @@ inline void addBusOptions(CLI::App& app, BusOptions& opt) {
   app.add_option("--lcm-url", opt.url, "LCM URL (default: $LCM_DEFAULT_URL or udpm://239.255.76.67:7667?ttl=0)");
   app.add_option("--channel-prefix", opt.channel_prefix, "prefix of every channel name (robot name, e.g. WMM1_)");
   app.add_flag("--allow-network", opt.allow_network, "allow an LCM URL with ttl > 0 (traffic leaves the host)");
+  app.add_flag("--lcm-receive", opt.lcm_receive,
+               "udpm/mpudpm: receive through liblcm's receive thread instead of reading the sockets directly "
+               "(also $COCARRY_LCM_RECEIVE=liblcm)");
 }
 
 inline void addConfigOption(CLI::App& app) {

@@ -45,14 +45,11 @@ class Inbox {
  public:
   using Callback = std::function<void(const T&)>;
   Inbox(Bus& bus, ProcessMonitor& monitor, const std::string& channel, InboxOptions opt = {}, Callback cb = {})
-      : stats_(monitor.channel(channel)), opt_(opt), cb_(std::move(cb)), clock_(bus.clock()) {
-    sub_ = bus.lcm().subscribe(channel, &Inbox::onRaw, this);
-    sub_->setQueueCapacity(opt.queue_capacity);
-    lcm_ = &bus.lcm();
+      : stats_(monitor.channel(channel)), opt_(opt), cb_(std::move(cb)), clock_(bus.clock()), bus_(bus) {
+    sub_ = bus.subscribe(channel, opt.queue_capacity,
+                         [this](const uint8_t* data, size_t size, const std::string&) { onRaw(data, size); });
   }
-  ~Inbox() {
-    if (lcm_ && sub_) lcm_->unsubscribe(sub_);
-  }
+  ~Inbox() { bus_.unsubscribe(sub_); }
   Inbox(const Inbox&) = delete;
   Inbox& operator=(const Inbox&) = delete;
 
@@ -69,11 +66,11 @@ class Inbox {
   const ChannelStats& stats() const { return stats_; }
 
  private:
-  void onRaw(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+  void onRaw(const uint8_t* data, size_t size) {
     T msg;
     std::string why;
     bool decode_error = false;
-    if (!guardedDecode<T>(rbuf->data, rbuf->data_size, msg, why, decode_error)) {
+    if (!guardedDecode<T>(data, size, msg, why, decode_error)) {
       (decode_error ? stats_.rejected_decode : stats_.rejected_invalid)++;
       stats_.last_reject_reason = why;
       return;
@@ -123,8 +120,8 @@ class Inbox {
   InboxOptions opt_;
   Callback cb_;
   const Clock& clock_;
-  lcm::LCM* lcm_ = nullptr;
-  lcm::Subscription* sub_ = nullptr;
+  Bus& bus_;
+  int sub_ = 0;
   T latest_{};
   bool received_ = false;
   int64_t receipt_us_ = 0;

@@ -2,14 +2,9 @@
 // LCM's udpm:// and mpudpm:// traffic read straight from the multicast sockets, in batches (recvmmsg), without
 // liblcm's receive thread: the recorder sleeps a bounded interval, then takes everything queued in the kernel at
 // once. Per message that saves the two wake-ups (LCM's receive thread, then its main thread through a pipe) and
-// the per-message system calls. Pure POSIX sockets and LCM's wire format (no liblcm):
-//   short message  "LC02" seqno(u32) channel NUL payload
-//   fragment       "LC03" seqno(u32) msg_size(u32) fragment_offset(u32) fragment_no(u16) fragments_in_msg(u16),
-//                  then, in fragment 0 only, channel NUL, then payload bytes  (all big-endian)
-// udpm sends every channel to one port; mpudpm sends channel C to port base + djb2(C) % nports (or the port a
-// channel-map broadcast gave it, always in that range), so a receiver bound to every port of the range sees every
-// channel from its first message on, without taking part in mpudpm's channel-map protocol. Channels starting
-// with "#!" are mpudpm's internal ones (channel map, self test) and are not messages: they are skipped.
+// the per-message system calls. Pure POSIX sockets and LCM's wire format (bus/lcm_wire.hpp, no liblcm). A receiver
+// bound to every port of an mpudpm range sees every channel from its first message on, without taking part in
+// mpudpm's channel-map protocol; mpudpm's internal channels ("#!...") are skipped.
 // Receive time is the kernel's arrival stamp (SO_TIMESTAMPNS, CLOCK_REALTIME; LCM stamps the same clock with
 // SO_TIMESTAMP, in microseconds as the log holds it): exact however long a datagram waited in the socket. Messages are
 // handed on in receive-time order (several sockets merged; on one socket, datagrams stamped on two CPUs can be queued a
@@ -24,27 +19,19 @@
 #include <tuple>
 #include <vector>
 
+#include "cocarry/bus/lcm_wire.hpp"
+
 namespace cocarry::logger {
 
-/// Where LCM's udpm/mpudpm traffic of a URL arrives.
-struct MulticastEndpoint {
-  std::string group;           // IPv4 multicast address
-  uint16_t port = 0;           // udpm: the port; mpudpm: the first port of the range
-  int nports = 1;              // udpm: 1; mpudpm: ?nports= (LCM's default 500)
-  int64_t recv_buf_bytes = 0;  // ?recv_buf_size= (0: the kernel's default)
-};
+using bus::LcmDefragmenter;
+using bus::MulticastEndpoint;
+using bus::multicastEndpoint;
 
-/// The endpoint of a udpm:// or mpudpm:// URL (LCM's defaults for what it omits); nullopt for other providers.
-/// Throws cocarry::InputError for a malformed multicast URL.
-std::optional<MulticastEndpoint> multicastEndpoint(const std::string& url);
-
-struct MulticastSourceOptions {
-  int batch_datagrams = 64;         // datagrams per recvmmsg call
-  int64_t reorder_us = 20000;       // a message is handed on once the wall clock is this far past its receive
-                                    // stamp, so a datagram stamped earlier (on another socket, or on another
-                                    // CPU, still in the kernel's softirq path) is put before it [us]
-  int max_partial_messages = 1000;  // fragmented messages being reassembled at once; the oldest is dropped beyond
-  int64_t max_message_bytes = int64_t{1} << 28;  // LCM's own limit (LCM_MAX_MESSAGE_SIZE)
+struct MulticastSourceOptions : bus::DefragOptions {
+  int batch_datagrams = 64;    // datagrams per recvmmsg call
+  int64_t reorder_us = 20000;  // a message is handed on once the wall clock is this far past its receive
+                               // stamp, so a datagram stamped earlier (on another socket, or on another
+                               // CPU, still in the kernel's softirq path) is put before it [us]
 };
 
 /// One complete LCM message as received.
@@ -53,34 +40,6 @@ struct WireMessage {
   const uint8_t* data;
   size_t size;
   int64_t recv_utime;  // kernel arrival stamp (the last fragment's for a fragmented message) [us, CLOCK_REALTIME]
-};
-
-/// Reassembles LCM datagrams into messages (the wire format alone; testable without sockets).
-class LcmDefragmenter {
- public:
-  struct Counts {
-    int64_t datagrams = 0, messages = 0, bad = 0, incomplete_dropped = 0, internal = 0;
-  };
-  explicit LcmDefragmenter(const MulticastSourceOptions& opt = {}) : opt_(opt) {}
-  /// One datagram from `sender` (address, port, and the destination port: a fragment key) received at `stamp`
-  /// (any unit); calls `done` with a message when one is complete, stamped with its last datagram's stamp.
-  using Done = std::function<void(std::string&& channel, std::vector<uint8_t>&& data, int64_t stamp)>;
-  void feed(const uint8_t* p, size_t n, uint64_t sender, int64_t stamp, const Done& done);
-  const Counts& counts() const { return counts_; }
-  size_t partialMessages() const { return partial_.size(); }
-
- private:
-  struct Partial {
-    std::string channel;
-    std::vector<uint8_t> data;
-    uint32_t fragments_left = 0;
-    uint32_t fragments = 0;
-    int64_t first_stamp = 0;
-    std::vector<bool> seen;
-  };
-  MulticastSourceOptions opt_;
-  std::map<std::pair<uint64_t, uint32_t>, Partial> partial_;  // (sender, seqno)
-  Counts counts_;
 };
 
 class MulticastSource {

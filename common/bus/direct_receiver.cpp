@@ -1,0 +1,135 @@
+#include "cocarry/bus/direct_receiver.hpp"
+
+#include <netinet/in.h>
+#include <sys/epoll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+
+#include "cocarry/util/error.hpp"
+
+namespace cocarry::bus {
+
+namespace {
+constexpr size_t kMaxDatagram = 65536;
+constexpr int kMaxEvents = 16;
+}  // namespace
+
+DirectReceiver::DirectReceiver(const MulticastEndpoint& ep) : ep_(ep), buf_(kMaxDatagram) {
+  epfd_ = epoll_create1(EPOLL_CLOEXEC);
+  if (epfd_ < 0) throw BusError(std::string("epoll_create1: ") + std::strerror(errno));
+}
+
+DirectReceiver::~DirectReceiver() {
+  for (auto& [port, s] : sockets_) close(s.fd);
+  if (epfd_ >= 0) close(epfd_);
+}
+
+int DirectReceiver::subscribe(const std::string& channel, int queue_capacity, Handler handler) {
+  const uint16_t port = channelPort(ep_, channel);
+  auto it = sockets_.find(port);
+  if (it == sockets_.end()) {
+    const int fd = openMulticastSocket(ep_, port, /*timestamps=*/false, &kernel_rbuf_);
+    epoll_event ev{};
+    ev.events = EPOLLIN;
+    ev.data.u32 = port;
+    if (epoll_ctl(epfd_, EPOLL_CTL_ADD, fd, &ev) != 0) {
+      const int e = errno;
+      close(fd);
+      throw BusError("epoll_ctl on port " + std::to_string(port) + ": " + std::strerror(e));
+    }
+    it = sockets_.emplace(port, Socket{fd, 0}).first;
+  }
+  ++it->second.users;
+  const int id = next_id_++;
+  subs_.emplace(id, Sub{channel, port, std::max(queue_capacity, 1), std::move(handler)});
+  return id;
+}
+
+void DirectReceiver::unsubscribe(int id) {
+  auto it = subs_.find(id);
+  if (it == subs_.end()) return;
+  pending_.erase(std::remove_if(pending_.begin(), pending_.end(), [id](const Pending& p) { return p.sub == id; }),
+                 pending_.end());
+  auto s = sockets_.find(it->second.port);
+  if (s != sockets_.end() && --s->second.users == 0) {
+    epoll_ctl(epfd_, EPOLL_CTL_DEL, s->second.fd, nullptr);
+    close(s->second.fd);
+    sockets_.erase(s);
+  }
+  subs_.erase(it);
+}
+
+void DirectReceiver::enqueue(const std::string& channel, std::vector<uint8_t>&& data) {
+  std::shared_ptr<const std::vector<uint8_t>> shared;
+  for (auto& [id, sub] : subs_) {
+    if (sub.channel != channel) continue;
+    if (!shared) shared = std::make_shared<const std::vector<uint8_t>>(std::move(data));
+    if (sub.queued >= sub.capacity) {
+      // liblcm's rule: a full queue drops its oldest message.
+      const int sid = id;
+      auto old = std::find_if(pending_.begin(), pending_.end(), [sid](const Pending& p) { return p.sub == sid; });
+      if (old != pending_.end()) {
+        pending_.erase(old);
+        --sub.queued;
+        ++counts_.queue_dropped;
+      }
+    }
+    pending_.push_back(Pending{id, shared});
+    ++sub.queued;
+  }
+  if (!shared) ++counts_.other_channel;
+}
+
+void DirectReceiver::readSocket(int fd, uint16_t port) {
+  for (;;) {
+    sockaddr_in from{};
+    socklen_t from_len = sizeof from;
+    const ssize_t n = recvfrom(fd, buf_.data(), buf_.size(), MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&from),
+                               &from_len);
+    if (n < 0) return;  // EAGAIN: the socket is empty (or an error, which the next wait reports again)
+    ++counts_.datagrams;
+    const int64_t bad_before = defrag_.counts().bad;
+    const uint64_t sender =
+        (uint64_t{ntohl(from.sin_addr.s_addr)} << 32) | (uint64_t{ntohs(from.sin_port)} << 16) | port;
+    defrag_.feed(buf_.data(), static_cast<size_t>(n), sender, 0,
+                 [this](std::string&& channel, std::vector<uint8_t>&& data, int64_t) {
+                   enqueue(channel, std::move(data));
+                 });
+    counts_.bad += defrag_.counts().bad - bad_before;
+  }
+}
+
+void DirectReceiver::readAll() {
+  epoll_event evs[kMaxEvents];
+  for (;;) {
+    const int n = epoll_wait(epfd_, evs, kMaxEvents, 0);
+    if (n <= 0) return;
+    for (int i = 0; i < n; ++i) {
+      auto s = sockets_.find(static_cast<uint16_t>(evs[i].data.u32));
+      if (s != sockets_.end()) readSocket(s->second.fd, s->first);
+    }
+    if (n < kMaxEvents) return;
+  }
+}
+
+bool DirectReceiver::handleOne() {
+  readAll();
+  if (pending_.empty()) return false;
+  Pending p = std::move(pending_.front());
+  pending_.pop_front();
+  auto it = subs_.find(p.sub);
+  if (it == subs_.end()) return true;  // unsubscribed meanwhile (cannot happen: unsubscribe drops its queue)
+  --it->second.queued;
+  ++counts_.delivered;
+  // The handler may subscribe or unsubscribe (maps keep other elements valid); take what it needs first.
+  Handler h = it->second.handler;
+  const std::string channel = it->second.channel;
+  h(p.data->data(), p.data->size(), channel);
+  return true;
+}
+
+}  // namespace cocarry::bus
