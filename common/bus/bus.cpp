@@ -172,6 +172,14 @@ bool Bus::handleOnce(int timeout_ms) {
   if (!direct_) return lcm_->handleTimeout(timeout_ms) > 0;
   const int64_t deadline = clock_.monotonicUs() + int64_t{std::max(timeout_ms, 0)} * 1000;
   for (;;) {
+    if (!lcm_used_) {
+      // The direct path alone: read what is queued, else wait on its sockets (epoll_pwait2).
+      if (direct_->handleOne()) return true;
+      const int64_t left = deadline - clock_.monotonicUs();
+      if (left <= 0 || !clock_.advancesByItself()) return false;
+      direct_->wait(left);
+      continue;
+    }
     bool d = false, l = false;
     const int64_t left = deadline - clock_.monotonicUs();
     if (!pollBoth(std::max<int64_t>(left, 0), &d, &l)) {
@@ -186,8 +194,16 @@ bool Bus::handleOnce(int timeout_ms) {
 }
 
 bool Bus::waitReadable(int64_t timeout_us) {
+  if (direct_ && !lcm_used_) return direct_->wait(timeout_us);
   bool d = false, l = false;
   return pollBoth(timeout_us, &d, &l);
+}
+
+int Bus::handleReady() {
+  if (direct_ && !lcm_used_) return direct_->handleReady();
+  int n = 0;
+  while (handleOnce(0)) ++n;
+  return n;
 }
 
 int64_t wallTimeUs() {

@@ -91,6 +91,10 @@ class Bus {
   /// Waits until a message is ready to be handled or timeout_us has passed (microsecond precision, unlike LCM's
   /// millisecond timeout). Returns true if one is ready.
   bool waitReadable(int64_t timeout_us);
+  /// After waitReadable() returned true: handles every message ready now, without waiting; returns how many. On the
+  /// direct path this reads only the sockets the wait found ready (no further system call: a message arriving
+  /// meanwhile is found by the next wait).
+  int handleReady();
   template <class T>
   void publish(const std::string& channel, const T& msg) {
     if (lcm_->publish(channel, &msg) != 0) ++publish_failures_;

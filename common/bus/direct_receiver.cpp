@@ -1,6 +1,7 @@
 #include "cocarry/bus/direct_receiver.hpp"
 
 #include <netinet/in.h>
+#include <poll.h>
 #include <sys/epoll.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -16,9 +17,11 @@ namespace cocarry::bus {
 namespace {
 constexpr size_t kMaxDatagram = 65536;
 constexpr int kMaxEvents = 16;
+constexpr size_t kBatch = 8;  // datagrams per recvmmsg: a tick's few; a fragmented model takes a few calls
 }  // namespace
 
-DirectReceiver::DirectReceiver(const MulticastEndpoint& ep) : ep_(ep), buf_(kMaxDatagram) {
+DirectReceiver::DirectReceiver(const MulticastEndpoint& ep)
+    : ep_(ep), buf_(new uint8_t[kBatch * kMaxDatagram]), addrs_(kBatch * sizeof(sockaddr_in)) {
   epfd_ = epoll_create1(EPOLL_CLOEXEC);
   if (epfd_ < 0) throw BusError(std::string("epoll_create1: ") + std::strerror(errno));
 }
@@ -85,21 +88,32 @@ void DirectReceiver::enqueue(const std::string& channel, std::vector<uint8_t>&& 
 }
 
 void DirectReceiver::readSocket(int fd, uint16_t port) {
+  mmsghdr msgs[kBatch];
+  iovec iov[kBatch];
   for (;;) {
-    sockaddr_in from{};
-    socklen_t from_len = sizeof from;
-    const ssize_t n = recvfrom(fd, buf_.data(), buf_.size(), MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&from),
-                               &from_len);
-    if (n < 0) return;  // EAGAIN: the socket is empty (or an error, which the next wait reports again)
-    ++counts_.datagrams;
-    const int64_t bad_before = defrag_.counts().bad;
-    const uint64_t sender =
-        (uint64_t{ntohl(from.sin_addr.s_addr)} << 32) | (uint64_t{ntohs(from.sin_port)} << 16) | port;
-    defrag_.feed(buf_.data(), static_cast<size_t>(n), sender, 0,
-                 [this](std::string&& channel, std::vector<uint8_t>&& data, int64_t) {
-                   enqueue(channel, std::move(data));
-                 });
-    counts_.bad += defrag_.counts().bad - bad_before;
+    for (size_t k = 0; k < kBatch; ++k) {
+      iov[k] = {buf_.get() + k * kMaxDatagram, kMaxDatagram};
+      msgs[k].msg_hdr = {};
+      msgs[k].msg_hdr.msg_iov = &iov[k];
+      msgs[k].msg_hdr.msg_iovlen = 1;
+      msgs[k].msg_hdr.msg_name = addrs_.data() + k * sizeof(sockaddr_in);
+      msgs[k].msg_hdr.msg_namelen = sizeof(sockaddr_in);
+    }
+    const int got = recvmmsg(fd, msgs, static_cast<unsigned>(kBatch), MSG_DONTWAIT, nullptr);
+    if (got <= 0) return;  // EAGAIN: the socket is empty (or an error, which the next wait reports again)
+    for (int k = 0; k < got; ++k) {
+      ++counts_.datagrams;
+      const int64_t bad_before = defrag_.counts().bad;
+      sockaddr_in from{};
+      std::memcpy(&from, addrs_.data() + static_cast<size_t>(k) * sizeof(sockaddr_in), sizeof from);
+      const uint64_t sender =
+          (uint64_t{ntohl(from.sin_addr.s_addr)} << 32) | (uint64_t{ntohs(from.sin_port)} << 16) | port;
+      defrag_.feed(
+          static_cast<const uint8_t*>(iov[k].iov_base), msgs[k].msg_len, sender, 0,
+          [this](std::string&& channel, std::vector<uint8_t>&& data, int64_t) { enqueue(channel, std::move(data)); });
+      counts_.bad += defrag_.counts().bad - bad_before;
+    }
+    if (static_cast<size_t>(got) < kBatch) return;  // fewer than asked: the socket is empty now
   }
 }
 
@@ -116,8 +130,35 @@ void DirectReceiver::readAll() {
   }
 }
 
-bool DirectReceiver::handleOne() {
-  readAll();
+void DirectReceiver::readReady() {
+  for (const uint16_t port : ready_) {
+    auto s = sockets_.find(port);
+    if (s != sockets_.end()) readSocket(s->second.fd, port);
+  }
+  ready_.clear();
+}
+
+bool DirectReceiver::wait(int64_t timeout_us) {
+  if (!pending_.empty() || !ready_.empty()) return true;
+  epoll_event evs[kMaxEvents];
+  const int64_t t = std::max<int64_t>(timeout_us, 0);
+  const timespec ts{static_cast<time_t>(t / 1000000), static_cast<long>((t % 1000000) * 1000)};
+  int n = -1;
+  if (pwait2_) {
+    n = epoll_pwait2(epfd_, evs, kMaxEvents, &ts, nullptr);
+    if (n < 0 && errno == ENOSYS) pwait2_ = false;
+  }
+  if (!pwait2_) {
+    pollfd p{epfd_, POLLIN, 0};
+    if (ppoll(&p, 1, &ts, nullptr) <= 0) return false;
+    n = epoll_wait(epfd_, evs, kMaxEvents, 0);
+  }
+  if (n <= 0) return false;  // timeout, or a signal
+  for (int i = 0; i < n; ++i) ready_.push_back(static_cast<uint16_t>(evs[i].data.u32));
+  return true;
+}
+
+bool DirectReceiver::dispatchOne() {
   if (pending_.empty()) return false;
   Pending p = std::move(pending_.front());
   pending_.pop_front();
@@ -130,6 +171,21 @@ bool DirectReceiver::handleOne() {
   const std::string channel = it->second.channel;
   h(p.data->data(), p.data->size(), channel);
   return true;
+}
+
+bool DirectReceiver::handleOne() {
+  if (!ready_.empty())
+    readReady();
+  else
+    readAll();
+  return dispatchOne();
+}
+
+int DirectReceiver::handleReady() {
+  readReady();
+  int n = 0;
+  while (dispatchOne()) ++n;
+  return n;
 }
 
 }  // namespace cocarry::bus

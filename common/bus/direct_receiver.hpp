@@ -25,11 +25,11 @@ class DirectReceiver {
  public:
   using Handler = std::function<void(const uint8_t* data, size_t size, const std::string& channel)>;
   struct Counts {
-    int64_t datagrams = 0;       // read from the sockets
-    int64_t delivered = 0;       // messages handed to a subscriber
-    int64_t other_channel = 0;   // messages of a channel nobody here subscribed (a shared port, or udpm)
-    int64_t queue_dropped = 0;   // messages dropped for a full subscription queue (the oldest first)
-    int64_t bad = 0;             // datagrams that are not LCM's wire format
+    int64_t datagrams = 0;      // read from the sockets
+    int64_t delivered = 0;      // messages handed to a subscriber
+    int64_t other_channel = 0;  // messages of a channel nobody here subscribed (a shared port, or udpm)
+    int64_t queue_dropped = 0;  // messages dropped for a full subscription queue (the oldest first)
+    int64_t bad = 0;            // datagrams that are not LCM's wire format
   };
 
   /// Opens nothing yet: sockets are opened as channels are subscribed. Throws cocarry::BusError if epoll fails.
@@ -49,9 +49,16 @@ class DirectReceiver {
   int fd() const { return epfd_; }
   /// True if a message is queued for a subscriber (read from the sockets, not yet handed on).
   bool hasPending() const { return !pending_.empty(); }
-  /// Reads what the sockets hold now (without waiting) into the subscriptions' queues, then hands on the oldest
-  /// queued message. Returns true if one was handed on.
+  /// Waits until a datagram is queued on a socket or timeout_us passed (microseconds: epoll_pwait2); remembers
+  /// which sockets are ready, so the next read takes them without asking the kernel again. True if one is ready
+  /// (or a message is already pending).
+  bool wait(int64_t timeout_us);
+  /// Reads what the sockets hold now into the subscriptions' queues (the sockets the last wait() found ready, else
+  /// every ready one), then hands on the oldest queued message. Returns true if one was handed on.
   bool handleOne();
+  /// After a wait() that returned true: reads the ready sockets and hands on every queued message; returns how
+  /// many. No system call beyond one read per ready socket (a loop's tick: wait, read, handle, and back to wait).
+  int handleReady();
   const Counts& counts() const { return counts_; }
   /// Sockets bound now (one per port in use).
   size_t sockets() const { return sockets_.size(); }
@@ -75,7 +82,9 @@ class DirectReceiver {
     std::shared_ptr<const std::vector<uint8_t>> data;  // one copy for every subscriber of the channel
   };
   void readAll();
+  void readReady();
   void readSocket(int fd, uint16_t port);
+  bool dispatchOne();
   void enqueue(const std::string& channel, std::vector<uint8_t>&& data);
 
   MulticastEndpoint ep_;
@@ -85,7 +94,11 @@ class DirectReceiver {
   std::map<uint16_t, Socket> sockets_;
   std::deque<Pending> pending_;
   LcmDefragmenter defrag_;
-  std::vector<uint8_t> buf_;
+  // recvmmsg: kBatch datagrams of up to 64 KiB per call (pages are touched only as datagrams fill them).
+  std::unique_ptr<uint8_t[]> buf_;
+  std::vector<uint8_t> addrs_;
+  std::vector<uint16_t> ready_;  // ports the last wait() found readable, not yet read
+  bool pwait2_ = true;           // epoll_pwait2 available (Linux >= 5.11), else ppoll + epoll_wait
   int64_t kernel_rbuf_ = 0;
   Counts counts_;
 };

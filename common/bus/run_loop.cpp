@@ -31,9 +31,11 @@ void RunLoop::waitUntil(int64_t due_us) {
   const int64_t left_us = due_us == Node::kNever ? max_us : std::min(due_us - now, max_us);
   // Wait on the bus's socket with a microsecond timeout: a message is handled as soon as it is ready, and the node
   // is called again at its deadline to the microsecond (a real-time plant's 1 kHz tick).
-  if (left_us <= 0 || bus_.waitReadable(left_us)) {
+  if (left_us <= 0) {
     while (bus_.handleOnce(0)) {
     }
+  } else if (bus_.waitReadable(left_us)) {
+    bus_.handleReady();
   }
 }
 
