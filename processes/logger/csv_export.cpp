@@ -156,56 +156,79 @@ std::string csvHeader(const std::string& type) {
   return "log_utime_us" + opsFor(type).header();
 }
 
-ExportResult exportCsv(const ExportOptions& opt) {
-  ExportResult res;
-  res.type = opt.type.empty() ? typeForChannel(opt.channel) : opt.type;
-  if (!res.type.empty()) opsFor(res.type);  // unknown --type: fail before reading
-  LogReader reader(opt.log_path, opt.limits);
-  std::ofstream csv;
-  const TypeOps* ops = nullptr;
-  int64_t on_channel = 0;
+std::vector<ExportResult> exportCsvs(const std::vector<ExportOptions>& opts) {
+  if (opts.empty()) return {};
+  struct Out {
+    const ExportOptions* opt;
+    ExportResult res;
+    std::ofstream csv;
+    const TypeOps* ops = nullptr;
+    int64_t on_channel = 0;
+  };
+  std::vector<Out> outs(opts.size());
+  std::map<std::string, std::vector<Out*>> by_channel;
+  for (size_t i = 0; i < opts.size(); ++i) {
+    if (opts[i].log_path != opts[0].log_path) throw InputError("exportCsvs: every export must read the same log");
+    Out& o = outs[i];
+    o.opt = &opts[i];
+    o.res.type = opts[i].type.empty() ? typeForChannel(opts[i].channel) : opts[i].type;
+    if (!o.res.type.empty()) opsFor(o.res.type);  // unknown --type: fail before reading
+    by_channel[opts[i].channel].push_back(&o);
+  }
+  LogReader reader(opts[0].log_path, opts[0].limits);
+  std::map<std::string, int64_t> channels;
   RawEvent ev;
   std::string line, why;
   while (reader.next(ev)) {
-    ++res.channels[ev.channel];
-    if (ev.channel != opt.channel) continue;
-    ++on_channel;
-    if (!ops) {
-      if (res.type.empty()) res.type = typeForHash(ev.data.data(), ev.data.size());
-      if (res.type.empty()) {
-        ++res.rejected;
-        ++res.reasons["no known type: channel suffix unknown and type hash not a cocarry type"];
-        continue;
+    ++channels[ev.channel];
+    auto it = by_channel.find(ev.channel);
+    if (it == by_channel.end()) continue;
+    for (Out* o : it->second) {
+      ++o->on_channel;
+      if (!o->ops) {
+        if (o->res.type.empty()) o->res.type = typeForHash(ev.data.data(), ev.data.size());
+        if (o->res.type.empty()) {
+          ++o->res.rejected;
+          ++o->res.reasons["no known type: channel suffix unknown and type hash not a cocarry type"];
+          continue;
+        }
+        o->ops = &opsFor(o->res.type);
+        o->csv.open(o->opt->csv_path);
+        if (!o->csv) throw InputError("cannot write CSV '" + o->opt->csv_path + "'");
+        o->csv << csvHeader(o->res.type) << '\n';
       }
-      ops = &opsFor(res.type);
-      csv.open(opt.csv_path);
-      if (!csv) throw InputError("cannot write CSV '" + opt.csv_path + "'");
-      csv << csvHeader(res.type) << '\n';
-    }
-    line = std::to_string(ev.timestamp_us);
-    why.clear();
-    if (ops->row(ev.data, line, why)) {
-      csv << line << '\n';
-      ++res.rows;
-    } else {
-      ++res.rejected;
-      ++res.reasons[why];
+      line = std::to_string(ev.timestamp_us);
+      why.clear();
+      if (o->ops->row(ev.data, line, why)) {
+        o->csv << line << '\n';
+        ++o->res.rows;
+      } else {
+        ++o->res.rejected;
+        ++o->res.reasons[why];
+      }
     }
   }
-  res.corrupt_records = reader.corruptRecords();
-  if (on_channel == 0) {
-    std::string present;
-    for (const auto& [ch, n] : res.channels)
-      present += (present.empty() ? "" : ", ") + ch + " (" + std::to_string(n) + ")";
-    throw InputError("channel '" + opt.channel + "' has no events in '" + opt.log_path +
-                     "'; channels present: " + (present.empty() ? "none" : present));
+  std::vector<ExportResult> results;
+  for (Out& o : outs) {
+    o.res.corrupt_records = reader.corruptRecords();
+    o.res.channels = channels;
+    if (o.on_channel == 0) {
+      std::string present;
+      for (const auto& [ch, n] : channels)
+        present += (present.empty() ? "" : ", ") + ch + " (" + std::to_string(n) + ")";
+      throw InputError("channel '" + o.opt->channel + "' has no events in '" + o.opt->log_path +
+                       "'; channels present: " + (present.empty() ? "none" : present));
+    }
+    if (!o.ops) throw InputError("channel '" + o.opt->channel + "': no event of a known cocarry type; pass --type");
+    o.csv.flush();
+    if (!o.csv) throw InputError("writing CSV '" + o.opt->csv_path + "' failed");
+    results.push_back(std::move(o.res));
   }
-  if (!ops) {
-    throw InputError("channel '" + opt.channel + "': no event of a known cocarry type; pass --type");
-  }
-  csv.flush();
-  if (!csv) throw InputError("writing CSV '" + opt.csv_path + "' failed");
-  return res;
+  return results;
+}
+
+ExportResult exportCsv(const ExportOptions& opt) {
+  return exportCsvs({opt}).front();
 }
 
 }  // namespace cocarry::logger

@@ -38,5 +38,8 @@ std::string csvHeader(const std::string& type);
 /// Throws cocarry::InputError for a missing log, an unknown type, a channel absent from the log (listing those
 /// present), or an unwritable CSV. Bad events are counted in the result, never fatal.
 ExportResult exportCsv(const ExportOptions& opt);
+/// Several channels of one log (every option's log_path the same), each to its CSV, in one pass over the log; the
+/// same rules and errors as exportCsv, results in the options' order.
+std::vector<ExportResult> exportCsvs(const std::vector<ExportOptions>& opts);
 
 }  // namespace cocarry::logger

@@ -32,9 +32,13 @@ class LogReader {
 
  private:
   bool findSync();
+  bool readBig(int n, uint64_t& v);
+  bool readBytes(char* dst, int64_t n);
+  std::vector<char> buf_;  // the stream's buffer (1 MiB: a few reads per megabyte of log)
   std::ifstream in_;
   LogReaderLimits limits_;
   int64_t file_size_ = 0;
+  int64_t pos_ = 0;  // the read position, kept here (std::ifstream::tellg is a system call per call)
   int64_t corrupt_ = 0;
 };
 

@@ -104,16 +104,20 @@ void checkLogger(const std::vector<launch::ExitEvent>& ended, const std::string&
 // The logs hold the unprefixed channel names (the pipeline runs one robot), which name the CSV files report.py reads.
 void exportChannels(const std::string& log, const std::string& dir, const std::string& stem,
                     const std::vector<std::string>& channels) {
+  std::vector<logger::ExportOptions> opts;
+  std::string names;
   for (const auto& ch : channels) {
     logger::ExportOptions o;
     o.log_path = log;
     o.channel = ch;
     o.csv_path = dir + "/" + stem + "_" + ch + ".csv";
-    try {
-      logger::exportCsv(o);
-    } catch (const std::exception& e) {
-      throw std::runtime_error("exporting " + ch + " from " + log + " failed: " + e.what());
-    }
+    opts.push_back(o);
+    names += (names.empty() ? "" : ", ") + ch;
+  }
+  try {
+    logger::exportCsvs(opts);  // one pass over the log for every channel
+  } catch (const std::exception& e) {
+    throw std::runtime_error("exporting " + names + " from " + log + " failed: " + e.what());
   }
 }
 

@@ -12,6 +12,8 @@ import os
 
 import numpy as np
 
+import csvload
+
 N_PHASE = 200
 PLACE_TOL_M = 0.05      # issue 13: placing error at most 5 cm
 VEL_MAE_PCT = 12.1      # issue 13: the paper's worst velocity MAE
@@ -24,16 +26,7 @@ MOVE_TOL_M = 0.005      # nothing moved (a refused or unseen goal): 5 mm (tests/
 REGION_TOL_M = 0.01     # inside the demonstrated region: within 1 cm of the hull of the demonstrations' end points
 
 
-def load_csv(path):
-    if not os.path.exists(path):
-        return {}
-    with open(path) as f:
-        rows = list(csv.reader(f))
-    if len(rows) < 2:
-        return {}
-    conv = lambda x: 1.0 if x == "true" else 0.0 if x == "false" else float(x)
-    data = np.array([[conv(x) for x in r] for r in rows[1:]])
-    return {k: data[:, i] for i, k in enumerate(rows[0])}
+load_csv = csvload.load_numeric  # the reports' one loader (csvload.py)
 
 
 def phase(t, y, t0, t1, n=N_PHASE):

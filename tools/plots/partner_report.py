@@ -11,6 +11,8 @@ import re
 
 import numpy as np
 
+import csvload
+
 # The events the controller side names (issue 12); the behaviour each one classifies.
 EVENT_NAMES = ("partner_stopped", "partner_released", "partner_impulse", "partner_pushing", "capacity_exceeded")
 EXPECTED_EVENT = {"stop": ("partner_stopped",), "release": ("partner_released", "capacity_exceeded"),
@@ -20,31 +22,7 @@ WINDOW_AFTER_S = 5.0  # forces, drops and speeds: from the behaviour's start to 
 SPEED_SMOOTH_S = 0.025  # moving average of the grasp point's finite-difference speed [s] (as report.py's velocities)
 
 
-def load_raw(path):
-    """CSV as columns; numeric columns as float arrays, any other (e.g. an event name) as lists of strings."""
-    if not os.path.exists(path):
-        return {}
-    with open(path) as f:
-        head = next(csv.reader([f.readline()]), [])
-        body = f.read()
-    # All numeric (the 1 kHz STATE and GROUND_TRUTH exports): numpy's C parser gives the same floats ~3x faster.
-    n = body.count("\n") + (0 if body.endswith("\n") else 1)
-    flat = np.fromstring(body.replace("true", "1").replace("false", "0").replace("\n", ","), sep=",") \
-        if head and body.strip() and '"' not in body else np.zeros(0)
-    if n >= 1 and flat.size == n * len(head):
-        data = flat.reshape(n, len(head))
-        return {k: data[:, i] for i, k in enumerate(head)}
-    rows = [head] + list(csv.reader(body.splitlines()))
-    if len(rows) < 2:
-        return {}
-    out = {}
-    for i, k in enumerate(rows[0]):
-        col = [r[i] if i < len(r) else "" for r in rows[1:]]
-        try:
-            out[k] = np.array([1.0 if x == "true" else 0.0 if x == "false" else float(x) for x in col])
-        except ValueError:
-            out[k] = col
-    return out
+load_raw = csvload.load_raw  # the reports' one loader (csvload.py)
 
 
 def event_codes(src_dir):

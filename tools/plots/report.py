@@ -12,6 +12,8 @@ import sys
 
 import numpy as np
 
+import csvload
+
 PAPER = {
     "lift_height_m": {1: 0.16, 3: 0.16, 5: 0.156},
     "dx_m": {1: 0.9, 3: 0.9, 5: 0.848},
@@ -24,23 +26,7 @@ TARGET = {"lift_tol_m": 0.01, "xy_tol_m": 0.05, "force_pct": 8.35, "vel_pct": 12
 N_PHASE = 200
 
 
-def load_csv(path):
-    """A numeric CSV (cocarry-logger export: numbers, true/false) as columns. numpy's C parser (strtod, correctly
-    rounded like float()) on the whole file: the same values as a csv.reader + float() per field, ~3x faster on the
-    1 kHz logs; a file it cannot parse as a full numeric table falls back to that reader."""
-    with open(path) as f:
-        head = next(csv.reader([f.readline()]), [])
-        body = f.read()
-    if not head or not body.strip():
-        return {}
-    flat = np.fromstring(body.replace("true", "1").replace("false", "0").replace("\n", ","), sep=",")
-    rows = body.count("\n") + (0 if body.endswith("\n") else 1)
-    if flat.size != rows * len(head) or '"' in body:
-        conv = lambda x: 1.0 if x == "true" else 0.0 if x == "false" else float(x)
-        data = np.array([[conv(x) for x in r] for r in csv.reader(body.splitlines())])
-    else:
-        data = flat.reshape(rows, len(head))
-    return {k: data[:, i] for i, k in enumerate(head)}
+load_csv = csvload.load_numeric  # the reports' one loader (csvload.py)
 
 
 def read_segments(path):
