@@ -65,9 +65,11 @@ print(f"{'channel':18s} {'robot':>8s} {'workstation':>12s}")
 bad = 0
 for ch in sorted(set(r) | set(w)):
     print(f"{ch:18s} {r.get(ch, 0):8d} {w.get(ch, 0):12d}")
-# The robot's publishers: every channel its own logger saw must be in the workstation's log.
+# The robot's publishers: every channel its own logger saw must be in the workstation's log. LCM_SELF_TEST is
+# liblcm's own udpm route check, sent once by each process that starts liblcm's receive thread: on the robot only its
+# lcm-logger does (the cocarry processes read their sockets themselves), before the workstation's logger is up.
 for ch, n in r.items():
-    if ch not in w:
+    if ch not in w and ch != "LCM_SELF_TEST":
         print(f"FAIL: {ch} ({n} on the robot) never reached the workstation's lcm-logger"); bad = 1
 rs, ws = lcmlog.states(sys.argv[1]), lcmlog.states(sys.argv[2])
 lo, hi = max(rs[0][1], ws[0][1]), min(rs[-1][1], ws[-1][1])
