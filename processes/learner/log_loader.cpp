@@ -1,6 +1,9 @@
 #include "cocarry/processes/learner/log_loader.hpp"
 
+#include <fcntl.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
+#include <unistd.h>
 #include <lcm/lcm-cpp.hpp>
 
 #include <algorithm>
@@ -49,19 +52,39 @@ struct HeaderInfo {
 };
 
 // Checks the event header at byte `pos` of the file (the FILE* position is restored).
-HeaderInfo peekHeader(FILE* fp, std::int64_t pos, std::int64_t file_size) {
+// The log file mapped read-only: headers are checked in memory (a seek and a read of the FILE* per event were ~10
+// lseek system calls per event, most of the learner's loading time), while LCM's reader reads the events.
+class MappedLog {
+ public:
+  MappedLog(const std::string& path, std::int64_t size) : size_(static_cast<size_t>(size)) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) throw InputError(path + ": cannot open the log");
+    void* p = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE, fd, 0);
+    ::close(fd);
+    if (p == MAP_FAILED) throw InputError(path + ": cannot map the log");
+    p_ = static_cast<const std::uint8_t*>(p);
+  }
+  ~MappedLog() { ::munmap(const_cast<std::uint8_t*>(p_), size_); }
+  MappedLog(const MappedLog&) = delete;
+  MappedLog& operator=(const MappedLog&) = delete;
+  const std::uint8_t* data() const { return p_; }
+
+ private:
+  const std::uint8_t* p_ = nullptr;
+  size_t size_;
+};
+
+HeaderInfo peekHeader(const MappedLog& map, std::int64_t pos, std::int64_t file_size) {
   HeaderInfo h;
   if (pos >= file_size) return h;
-  std::uint8_t b[kHeaderBytes];
-  fseeko(fp, pos, SEEK_SET);
-  const size_t got = fread(b, 1, sizeof b, fp);
-  fseeko(fp, pos, SEEK_SET);
+  const std::uint8_t* b = map.data() + pos;
+  const size_t got = static_cast<size_t>(std::min<std::int64_t>(kHeaderBytes, file_size - pos));
   if (got >= 4 && be32(b) != kSync) {
     h.kind = Header::Bad;
     h.why = "no sync word";
     return h;
   }
-  if (got < sizeof b) {
+  if (got < static_cast<size_t>(kHeaderBytes)) {
     h.kind = got >= 4 || file_size - pos < 4 ? Header::Truncated : Header::Bad;
     h.why = "event header cut off by the end of the file";
     return h;
@@ -83,18 +106,17 @@ HeaderInfo peekHeader(FILE* fp, std::int64_t pos, std::int64_t file_size) {
 }
 
 // Next offset after `from` holding a valid event header followed by another one (or the end of the file); -1 if none.
-std::int64_t resync(FILE* fp, std::int64_t from, std::int64_t file_size) {
-  std::vector<std::uint8_t> buf(static_cast<size_t>(std::max<std::int64_t>(0, file_size - from)));
-  fseeko(fp, from, SEEK_SET);
-  const size_t n = fread(buf.data(), 1, buf.size(), fp);
+std::int64_t resync(const MappedLog& map, std::int64_t from, std::int64_t file_size) {
+  const std::uint8_t* buf = map.data() + from;
+  const size_t n = static_cast<size_t>(std::max<std::int64_t>(0, file_size - from));
   for (size_t i = 0; i + 4 <= n; ++i) {
     if (be32(&buf[i]) != kSync) continue;
     const std::int64_t pos = from + static_cast<std::int64_t>(i);
-    const HeaderInfo h = peekHeader(fp, pos, file_size);
+    const HeaderInfo h = peekHeader(map, pos, file_size);
     if (h.kind != Header::Ok) continue;
     const std::int64_t next = pos + h.size;
     if (next == file_size) return pos;
-    const HeaderInfo h2 = peekHeader(fp, next, file_size);
+    const HeaderInfo h2 = peekHeader(map, next, file_size);
     if (h2.kind == Header::Ok || h2.kind == Header::Truncated) return pos;
   }
   return -1;
@@ -122,6 +144,7 @@ LogLoadResult LogLoader::load(const std::string& path) {
   if (!log.good()) throw InputError(path + ": cannot open the log");
   FILE* fp = log.getFilePtr();
   if (!fp) throw InputError(path + ": cannot open the log (no file handle)");
+  const MappedLog map(path, r.file_size);
 
   const bus::Channels ch(opt_.channel_prefix);
   std::vector<lfd::StateRecord> states;
@@ -141,7 +164,7 @@ LogLoadResult LogLoader::load(const std::string& path) {
 
   std::int64_t pos = 0;
   while (true) {
-    const HeaderInfo h = peekHeader(fp, pos, r.file_size);
+    const HeaderInfo h = peekHeader(map, pos, r.file_size);
     if (h.kind == Header::End) break;
     if (h.kind == Header::Truncated) {
       r.damage.push_back(path + ": truncated after " + std::to_string(r.events) + " events (byte offset " +
@@ -156,11 +179,11 @@ LogLoadResult LogLoader::load(const std::string& path) {
       std::string what = h.why;
       if (h.kind == Header::Ok) {
         bad = pos + h.size;
-        const HeaderInfo hb = peekHeader(fp, bad, r.file_size);
+        const HeaderInfo hb = peekHeader(map, bad, r.file_size);
         what = (hb.kind == Header::Ok ? std::string("LCM refused the event") : hb.why) +
                "; LCM's reader also drops the intact event before it";
       }
-      const std::int64_t next = resync(fp, bad + 1, r.file_size);
+      const std::int64_t next = resync(map, bad + 1, r.file_size);
       std::string msg = path + ": corrupted after " + std::to_string(r.events) + " events (byte offset " +
                         std::to_string(bad) + ": " + what + ")";
       if (next < 0) {
