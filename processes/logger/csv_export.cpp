@@ -57,12 +57,27 @@ struct ValueVisitor {
   }
 };
 
+// The same fields as doubles (every field type is an integer or a double: exact in a double up to 2^53, which
+// microsecond times and sequence numbers are far below).
+struct NumberVisitor {
+  std::vector<double>* out;
+  template <class X>
+  void operator()(const char*, const X& v) {
+    out->push_back(static_cast<double>(v));
+  }
+  template <class X, size_t N>
+  void operator()(const char*, const X (&a)[N]) {
+    for (size_t i = 0; i < N; ++i) out->push_back(static_cast<double>(a[i]));
+  }
+};
+
 struct TypeOps {
   std::string name;
   int64_t hash;
   std::function<std::string()> header;
-  // Appends ",field,..." for one event; false with a reason if the guarded path rejects it.
-  std::function<bool(const std::vector<uint8_t>&, std::string&, std::string&)> row;
+  // Appends ",field,..." for one event (and, if `numbers`, the fields as doubles); false with a reason if the
+  // guarded path rejects it.
+  std::function<bool(const std::vector<uint8_t>&, std::string&, std::string&, std::vector<double>* numbers)> row;
 };
 
 template <class T>
@@ -75,13 +90,17 @@ TypeOps makeOps(const char* name) {
     visit(T{}, v);
     return v.out;
   };
-  o.row = [](const std::vector<uint8_t>& data, std::string& line, std::string& why) {
+  o.row = [](const std::vector<uint8_t>& data, std::string& line, std::string& why, std::vector<double>* numbers) {
     T msg;
     bool decode_error = false;
     if (!bus::guardedDecode<T>(data.data(), data.size(), msg, why, decode_error)) return false;
     ValueVisitor v;
     visit(msg, v);
     line += v.out;
+    if (numbers) {
+      NumberVisitor n{numbers};
+      visit(msg, n);
+    }
     return true;
   };
   return o;
@@ -112,6 +131,21 @@ const TypeOps& opsFor(const std::string& type) {
 
 bool endsWith(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+// NumPy's .npy format 1.0: magic, version, header length, a dict padded with spaces to a 16-byte boundary (a fixed
+// 128-byte header here, rewritten with the final row count at the end).
+constexpr size_t kNpyHeader = 128;
+std::string npyHeader(int64_t rows, int64_t cols) {
+  std::string dict = "{'descr': '<f8', 'fortran_order': False, 'shape': (" + std::to_string(rows) + ", " +
+                     std::to_string(cols) + "), }";
+  std::string h = std::string("\x93NUMPY\x01\x00", 8);
+  const size_t len = kNpyHeader - 10;
+  dict.resize(len - 1, ' ');
+  dict += '\n';
+  h += static_cast<char>(len & 0xff);
+  h += static_cast<char>(len >> 8);
+  return h + dict;
 }
 
 }  // namespace
@@ -162,6 +196,8 @@ std::vector<ExportResult> exportCsvs(const std::vector<ExportOptions>& opts) {
     const ExportOptions* opt;
     ExportResult res;
     std::ofstream csv;
+    std::ofstream npy;
+    int64_t cols = 0;
     const TypeOps* ops = nullptr;
     int64_t on_channel = 0;
   };
@@ -179,6 +215,7 @@ std::vector<ExportResult> exportCsvs(const std::vector<ExportOptions>& opts) {
   std::map<std::string, int64_t> channels;
   RawEvent ev;
   std::string line, why;
+  std::vector<double> numbers;
   while (reader.next(ev)) {
     ++channels[ev.channel];
     auto it = by_channel.find(ev.channel);
@@ -196,11 +233,23 @@ std::vector<ExportResult> exportCsvs(const std::vector<ExportOptions>& opts) {
         o->csv.open(o->opt->csv_path);
         if (!o->csv) throw InputError("cannot write CSV '" + o->opt->csv_path + "'");
         o->csv << csvHeader(o->res.type) << '\n';
+        if (!o->opt->npy_path.empty()) {
+          o->npy.open(o->opt->npy_path, std::ios::binary);
+          if (!o->npy) throw InputError("cannot write '" + o->opt->npy_path + "'");
+          o->npy << npyHeader(0, 0);
+        }
       }
       line = std::to_string(ev.timestamp_us);
       why.clear();
-      if (o->ops->row(ev.data, line, why)) {
+      numbers.clear();
+      std::vector<double>* nums = o->npy.is_open() ? &numbers : nullptr;
+      if (nums) nums->push_back(static_cast<double>(ev.timestamp_us));
+      if (o->ops->row(ev.data, line, why, nums)) {
         o->csv << line << '\n';
+        if (nums) {
+          o->cols = static_cast<int64_t>(nums->size());
+          o->npy.write(reinterpret_cast<const char*>(nums->data()), static_cast<std::streamsize>(nums->size() * 8));
+        }
         ++o->res.rows;
       } else {
         ++o->res.rejected;
@@ -220,8 +269,14 @@ std::vector<ExportResult> exportCsvs(const std::vector<ExportOptions>& opts) {
                        "'; channels present: " + (present.empty() ? "none" : present));
     }
     if (!o.ops) throw InputError("channel '" + o.opt->channel + "': no event of a known cocarry type; pass --type");
-    o.csv.flush();
+    o.csv.close();  // before the .npy is finished: csvload.py takes a .npy only if it is not older than its CSV
     if (!o.csv) throw InputError("writing CSV '" + o.opt->csv_path + "' failed");
+    if (o.npy.is_open()) {
+      o.npy.seekp(0);
+      o.npy << npyHeader(o.res.rows, o.cols);
+      o.npy.close();
+      if (!o.npy) throw InputError("writing '" + o.opt->npy_path + "' failed");
+    }
     results.push_back(std::move(o.res));
   }
   return results;

@@ -14,6 +14,9 @@ struct ExportOptions {
   std::string channel;
   std::string csv_path;
   std::string type;  // empty: from the channel's suffix, else from the first event's type hash
+  // Also the same table (every CSV column, log_utime_us first) as NumPy's .npy (float64, rows x columns): the exact
+  // values of the CSV's fields, which tools/plots/csvload.py loads ~10x faster than the text. Empty: none.
+  std::string npy_path;
   LogReaderLimits limits;
 };
 

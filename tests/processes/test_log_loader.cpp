@@ -8,6 +8,7 @@
 #include <cocarry/wrench_estimate_t.hpp>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 
@@ -16,6 +17,7 @@
 #include "cocarry/lfd/segmentation.hpp"
 #include "cocarry/processes/learner/learner.hpp"
 #include "cocarry/processes/learner/log_loader.hpp"
+#include "cocarry/processes/logger/csv_export.hpp"
 #include "synthetic.hpp"
 
 using namespace cocarry;
@@ -313,5 +315,66 @@ TEST(LogLoader, DISABLED_WriteBenchLogs) {
     char name[64];
     std::snprintf(name, sizeof name, "/demo_%02d.lcmlog", i);
     std::filesystem::rename(w.path, std::string(dir) + name);
+  }
+}
+
+// cocarry-run's export of a log's channels (logger::exportCsvs): one pass gives the same CSV files as one export per
+// channel, and the .npy beside each holds exactly the CSV's values (what tools/plots/csvload.py then loads instead).
+namespace {
+std::string readAll(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+}  // namespace
+
+TEST(ExportCsvs, OnePassMatchesOneExportPerChannelAndTheNpyHoldsTheCsvValues) {
+  static const Written w = writeLog("demo_export.lcmlog", 21);
+  const bus::Channels ch;
+  std::vector<logger::ExportOptions> opts;
+  for (const std::string& c : {ch.state, ch.demo_handle_ft, ch.wrench_estimate}) {
+    logger::ExportOptions o;
+    o.log_path = w.path;
+    o.channel = c;
+    o.csv_path = tmpPath("export_" + c + ".csv");
+    o.npy_path = tmpPath("export_" + c + ".npy");
+    opts.push_back(o);
+  }
+  const auto results = logger::exportCsvs(opts);
+  ASSERT_EQ(results.size(), opts.size());
+  for (size_t i = 0; i < opts.size(); ++i) {
+    SCOPED_TRACE(opts[i].channel);
+    logger::ExportOptions single = opts[i];
+    single.csv_path = tmpPath("single_" + opts[i].channel + ".csv");
+    single.npy_path.clear();
+    const auto r1 = logger::exportCsv(single);
+    EXPECT_EQ(r1.rows, results[i].rows);
+    EXPECT_GT(r1.rows, 100);
+    EXPECT_EQ(readAll(single.csv_path), readAll(opts[i].csv_path)) << "one pass wrote another CSV";
+    // The CSV parsed (strtod, as numpy does) against the .npy, bit for bit.
+    std::ifstream csv(opts[i].csv_path);
+    std::string line;
+    std::getline(csv, line);
+    const size_t cols = static_cast<size_t>(std::count(line.begin(), line.end(), ',')) + 1;
+    const std::string npy = readAll(opts[i].npy_path);
+    ASSERT_GE(npy.size(), 128u);
+    EXPECT_EQ(npy.substr(0, 6), "\x93NUMPY");
+    const std::string header = npy.substr(10, 118);
+    EXPECT_NE(header.find("'shape': (" + std::to_string(r1.rows) + ", " + std::to_string(cols) + ")"),
+              std::string::npos)
+        << header;
+    ASSERT_EQ(npy.size(), 128 + static_cast<size_t>(r1.rows) * cols * 8);
+    const double* v = reinterpret_cast<const double*>(npy.data() + 128);
+    size_t k = 0;
+    while (std::getline(csv, line)) {
+      const char* p = line.c_str();
+      for (size_t c = 0; c < cols; ++c) {
+        char* end = nullptr;
+        const double x = std::strtod(p, &end);
+        ASSERT_EQ(std::memcmp(&x, &v[k], sizeof x), 0) << "row " << k / cols << " column " << c;
+        ++k;
+        p = *end == ',' ? end + 1 : end;
+      }
+    }
+    EXPECT_EQ(k, static_cast<size_t>(r1.rows) * cols);
   }
 }

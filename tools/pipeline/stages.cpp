@@ -111,6 +111,7 @@ void exportChannels(const std::string& log, const std::string& dir, const std::s
     o.log_path = log;
     o.channel = ch;
     o.csv_path = dir + "/" + stem + "_" + ch + ".csv";
+    o.npy_path = dir + "/" + stem + "_" + ch + ".npy";  // what the reports read (csvload.py)
     opts.push_back(o);
     names += (names.empty() ? "" : ", ") + ch;
   }

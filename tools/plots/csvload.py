@@ -1,17 +1,36 @@
 """The reports' one CSV loader (cocarry-logger export files: a header, then numbers and true/false, or, in a few
-files, strings such as an event's name). numpy's C parser (strtod, correctly rounded like float()) on the file's
-bytes: the same values as a csv.reader + float() per field, ~10x faster on the 1 kHz exports; a file that is not a
-full numeric table falls back to that reader."""
+files, strings such as an event's name). Where cocarry-run's export wrote the same table as NumPy's .npy beside the
+CSV (<stem>.npy, float64, the CSV's columns; logger::ExportOptions::npy_path), that is loaded: the exact values of
+the CSV's fields (printed with %.17g, read back exactly), several times faster. Otherwise numpy's C parser (strtod,
+correctly rounded like float()) on the file's bytes: the same values as a csv.reader + float() per field; a file
+that is not a full numeric table falls back to that reader."""
 import csv
 import os
 
 import numpy as np
 
 
+def _npy(path, head):
+    """The .npy beside the CSV if it is at least as new and has the CSV's columns, else None."""
+    npy = os.path.splitext(path)[0] + ".npy"
+    try:
+        if os.path.getmtime(npy) < os.path.getmtime(path):
+            return None
+        data = np.load(npy)
+    except (OSError, ValueError):
+        return None
+    if data.ndim != 2 or data.shape[1] != len(head):
+        return None
+    return data
+
+
 def _fast(path):
     """(header, 2-D array) for an all-numeric file, (header, None) otherwise; ([], None) for an empty file."""
     with open(path, "rb") as f:
         head = next(csv.reader([f.readline().decode()]), [])
+        data = _npy(path, head) if head else None
+        if data is not None:
+            return (head, data) if len(data) else ([], None)
         body = f.read()
     if not head or not body or body.isspace():
         return [], None
