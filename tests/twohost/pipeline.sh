@@ -1,10 +1,14 @@
 #!/usr/bin/env bash
 # twohost.pipeline: the reduced pipeline (tests/pipeline/scenario_short.yaml) across the two-host link
-# (cocarry-twohost, 2 +- 1 ms each way). cocarry-run runs on the workstation, where lcm-logger records the
+# (cocarry-twohost, 2 +- 1 ms each way). cocarry-run runs on the workstation, where cocarry-logger records the
 # demonstrations and the learner trains and then ships the models (GMM_MODEL) over the link; the plant, observer and
 # controller run on the robot (--robot-netns); the report is written on the workstation. Every process uses
 # udpm ttl=1 with --allow-network. Then the pipeline's own checks (tests/pipeline/check_pipeline.py). Leaves the run
-# folder in ./run for the fault tests that reproduce on its models.
+# folder in ./run for the fault tests that reproduce on its models. The recorder is cocarry-logger (lcm-logger's format):
+# the stock lcm-logger, whose subscription queue is LCM's default 30 messages, missed 62-70 % of a demonstration's
+# states here once the lockstep loop reads its own sockets (11x real time, under SCHED_FIFO beside it), and the
+# models learned from what was left missed the lowering force target. lcm-logger and lcm-spy across the link are
+# twohost.stock_tools' subject (1 kHz real time, where lcm-logger keeps up).
 #   pipeline.sh SCENARIO
 set -uo pipefail
 HERE=$(cd "$(dirname "$0")" && pwd)
@@ -31,7 +35,7 @@ sampler=$!
 PRIO="chrt -f 10"
 chrt -f 10 true 2>/dev/null || PRIO="nice -n -10"
 cocarry-twohost workstation $PRIO cocarry-run --scenario "$SCENARIO" --out run --no-plots --stage-timeout-s 300 \
-  --lcm-url "$URL" --allow-network --robot-netns "$COCARRY_ROBOT_NS" 2>&1 | tee run.txt
+  --recorder cocarry-logger --lcm-url "$URL" --allow-network --robot-netns "$COCARRY_ROBOT_NS" 2>&1 | tee run.txt
 rc=${PIPESTATUS[0]}
 echo "wall: $(( ($(now_us) - t0) / 1000000 )) s"
 kill "$sampler"
@@ -41,7 +45,7 @@ for p in cocarry-plant cocarry-observer cocarry-controller; do
   grep -qx "robot $p" hosts.txt || fail "$p never ran on the robot"
   grep -qx "workstation $p" hosts.txt && fail "$p ran on the workstation"
 done
-for p in cocarry-run lcm-logger cocarry-learner; do
+for p in cocarry-run cocarry-logger cocarry-learner; do
   grep -qx "workstation $p" hosts.txt || fail "$p never ran on the workstation"
   grep -qx "robot $p" hosts.txt && fail "$p ran on the robot"
 done
@@ -51,7 +55,7 @@ done
 grep -q "WARNING: LCM traffic leaves this host (ttl=1)" run.txt || fail "cocarry-run did not use the ttl=1 URL"
 grep -E "lcmlog: .* STATE messages missing" run.txt >/dev/null || fail "the learner did not report the logs' sequence gaps"
 sed -nE 's/.*lcmlog: [0-9]+ events, ([0-9]+) samples.* ([0-9]+) STATE messages missing.*/\1 \2/p' run.txt |
-  awk '{ printf "NOTE: lcm-logger on the workstation missed %d of %d states (%.3f %%)\n", $2, $1 + $2, 100 * $2 / ($1 + $2) }'
+  awk '{ printf "NOTE: the recorder on the workstation missed %d of %d states (%.3f %%)\n", $2, $1 + $2, 100 * $2 / ($1 + $2) }'
 /usr/bin/python3 "$HERE/../pipeline/check_pipeline.py" run || fail "the report's checks failed (see above)"
 [[ $rc -eq 0 ]] || fail "cocarry-run exited $rc (3: the report says a target was missed)"
 echo PASS

@@ -85,9 +85,12 @@ void checkReach(const sim::Scenario& sc) {
 /// priority (nice -10; as root, else GNU nice warns and runs it unchanged) and with a 4 MB socket buffer. The learner
 /// counts what is missing anyway. (Debian's lcm-logger 1.3.1 lists -l but refuses it: --lcm-url= works.)
 std::vector<std::string> loggerArgv(const PipelineOptions& opt, const std::string& url, const std::string& file) {
-  if (opt.recorder == "cocarry-logger")
-    return {"nice",  "-n", "-10",    session::binDir() + "/cocarry-logger", "record", "--url", url,
-            "--out", file, "--force"};
+  if (opt.recorder == "cocarry-logger") {
+    std::vector<std::string> a = {
+        "nice", "-n", "-10", session::binDir() + "/cocarry-logger", "record", "--url", url, "--out", file, "--force"};
+    if (opt.allow_network) a.push_back("--allow-network");  // a ttl > 0 URL (two hosts), as every process gets
+    return a;
+  }
   return {"nice", "-n", "-10", "lcm-logger", "--quiet", "--lcm-url=" + url, "-f", file};
 }
 
