@@ -109,7 +109,11 @@ Bus::Bus(const BusOptions& opt, Clock& clock) : clock_(clock), channels_(opt.cha
       throw BusError("COCARRY_LCM_RECEIVE='" + v + "': expected 'direct' or 'liblcm'");
   }
   if (!via_lcm) {
-    if (const auto ep = multicastEndpoint(url_)) direct_ = std::make_unique<DirectReceiver>(*ep);
+    if (const auto ep = multicastEndpoint(url_)) {
+      DefragOptions d;
+      d.max_partial_bytes = opt.max_partial_bytes;
+      direct_ = std::make_unique<DirectReceiver>(*ep, d);
+    }
   }
 }
 

@@ -46,6 +46,8 @@ struct BusOptions {
   // udpm/mpudpm subscriptions through liblcm's receive thread instead of the sockets read directly
   // (bus/direct_receiver.hpp); also set by $COCARRY_LCM_RECEIVE=liblcm.
   bool lcm_receive = false;
+  // The direct path: bytes all fragmented messages being reassembled may hold (bus/lcm_wire.hpp, DefragOptions).
+  int64_t max_partial_bytes = int64_t{1} << 27;
 };
 
 class DirectReceiver;

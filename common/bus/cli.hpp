@@ -16,6 +16,11 @@ inline void addBusOptions(CLI::App& app, BusOptions& opt) {
   app.add_flag("--lcm-receive", opt.lcm_receive,
                "udpm/mpudpm: receive through liblcm's receive thread instead of reading the sockets directly "
                "(also $COCARRY_LCM_RECEIVE=liblcm)");
+  app.add_option("--lcm-max-partial-bytes", opt.max_partial_bytes,
+                 "udpm/mpudpm, direct receive: bytes all fragmented messages being reassembled may hold (the oldest "
+                 "are dropped for a new one; a message declaring more is refused) [bytes]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
 }
 
 inline void addConfigOption(CLI::App& app) {

@@ -20,8 +20,8 @@ constexpr int kMaxEvents = 16;
 constexpr size_t kBatch = 8;  // datagrams per recvmmsg: a tick's few; a fragmented model takes a few calls
 }  // namespace
 
-DirectReceiver::DirectReceiver(const MulticastEndpoint& ep)
-    : ep_(ep), buf_(new uint8_t[kBatch * kMaxDatagram]), addrs_(kBatch * sizeof(sockaddr_in)) {
+DirectReceiver::DirectReceiver(const MulticastEndpoint& ep, const DefragOptions& defrag)
+    : ep_(ep), defrag_(defrag), buf_(new uint8_t[kBatch * kMaxDatagram]), addrs_(kBatch * sizeof(sockaddr_in)) {
   epfd_ = epoll_create1(EPOLL_CLOEXEC);
   if (epfd_ < 0) throw BusError(std::string("epoll_create1: ") + std::strerror(errno));
 }
@@ -108,8 +108,9 @@ void DirectReceiver::readSocket(int fd, uint16_t port) {
       std::memcpy(&from, addrs_.data() + static_cast<size_t>(k) * sizeof(sockaddr_in), sizeof from);
       const uint64_t sender =
           (uint64_t{ntohl(from.sin_addr.s_addr)} << 32) | (uint64_t{ntohs(from.sin_port)} << 16) | port;
+      // The datagram count as the stamp: the oldest partial message is the first dropped when the bound is reached.
       defrag_.feed(
-          static_cast<const uint8_t*>(iov[k].iov_base), msgs[k].msg_len, sender, 0,
+          static_cast<const uint8_t*>(iov[k].iov_base), msgs[k].msg_len, sender, counts_.datagrams,
           [this](std::string&& channel, std::vector<uint8_t>&& data, int64_t) { enqueue(channel, std::move(data)); });
       counts_.bad += defrag_.counts().bad - bad_before;
     }

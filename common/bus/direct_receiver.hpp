@@ -33,7 +33,7 @@ class DirectReceiver {
   };
 
   /// Opens nothing yet: sockets are opened as channels are subscribed. Throws cocarry::BusError if epoll fails.
-  explicit DirectReceiver(const MulticastEndpoint& ep);
+  explicit DirectReceiver(const MulticastEndpoint& ep, const DefragOptions& defrag = {});
   ~DirectReceiver();
   DirectReceiver(const DirectReceiver&) = delete;
   DirectReceiver& operator=(const DirectReceiver&) = delete;

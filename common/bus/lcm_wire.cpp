@@ -135,6 +135,19 @@ int openMulticastSocket(const MulticastEndpoint& ep, uint16_t port, bool timesta
   return fd;
 }
 
+void LcmDefragmenter::erase(std::map<Key, Partial>::iterator it) {
+  partial_bytes_ -= static_cast<int64_t>(it->second.data.size());
+  partial_.erase(it);
+}
+
+void LcmDefragmenter::dropOldest() {
+  auto oldest = std::min_element(partial_.begin(), partial_.end(), [](const auto& a, const auto& b) {
+    return a.second.first_stamp < b.second.first_stamp;
+  });
+  erase(oldest);
+  ++counts_.incomplete_dropped;
+}
+
 void LcmDefragmenter::feed(const uint8_t* p, size_t n, uint64_t sender, int64_t stamp, const Done& done) {
   ++counts_.datagrams;
   if (n < kShortHeader) {
@@ -178,7 +191,7 @@ void LcmDefragmenter::feed(const uint8_t* p, size_t n, uint64_t sender, int64_t 
     d += ch->size() + 1;
     dn -= ch->size() + 1;
   }
-  if (size > opt_.max_message_bytes || frags == 0 || frag_no >= frags) {
+  if (size > opt_.max_message_bytes || int64_t{size} > opt_.max_partial_bytes || frags == 0 || frag_no >= frags) {
     ++counts_.bad;
     return;
   }
@@ -186,20 +199,17 @@ void LcmDefragmenter::feed(const uint8_t* p, size_t n, uint64_t sender, int64_t 
   auto it = partial_.find(key);
   if (it != partial_.end() && (it->second.data.size() != size || it->second.fragments != frags)) {
     // A new message reusing a sequence number (wrapped, or a restarted sender): the old one is incomplete.
-    partial_.erase(it);
+    erase(it);
     ++counts_.incomplete_dropped;
     it = partial_.end();
   }
   if (it == partial_.end()) {
-    if (static_cast<int>(partial_.size()) >= opt_.max_partial_messages) {
-      auto oldest = std::min_element(partial_.begin(), partial_.end(), [](const auto& a, const auto& b) {
-        return a.second.first_stamp < b.second.first_stamp;
-      });
-      partial_.erase(oldest);
-      ++counts_.incomplete_dropped;
-    }
+    while (!partial_.empty() && (static_cast<int>(partial_.size()) >= opt_.max_partial_messages ||
+                                 partial_bytes_ + int64_t{size} > opt_.max_partial_bytes))
+      dropOldest();
     Partial fresh;
     fresh.data.resize(size);
+    partial_bytes_ += int64_t{size};
     fresh.fragments = fresh.fragments_left = frags;
     fresh.first_stamp = stamp;
     fresh.seen.assign(frags, false);
@@ -207,7 +217,7 @@ void LcmDefragmenter::feed(const uint8_t* p, size_t n, uint64_t sender, int64_t 
   }
   Partial& m = it->second;
   if (uint64_t{offset} + dn > m.data.size()) {
-    partial_.erase(it);
+    erase(it);
     ++counts_.bad;
     ++counts_.incomplete_dropped;
     return;
@@ -218,6 +228,7 @@ void LcmDefragmenter::feed(const uint8_t* p, size_t n, uint64_t sender, int64_t 
   if (ch) m.channel = std::move(*ch);
   if (--m.fragments_left > 0) return;
   std::string channel = std::move(m.channel);
+  partial_bytes_ -= static_cast<int64_t>(m.data.size());
   std::vector<uint8_t> data = std::move(m.data);
   partial_.erase(it);
   if (internal(channel)) {

@@ -50,6 +50,10 @@ struct DefragOptions {
   int max_partial_messages = 1000;               // fragmented messages being reassembled at once; the oldest is
                                                  // dropped beyond
   int64_t max_message_bytes = int64_t{1} << 28;  // LCM's own limit (LCM_MAX_MESSAGE_SIZE)
+  // The bytes all messages being reassembled may hold at once: the oldest are dropped to make room for a new one,
+  // and a message declaring more is refused (counted bad). A junk fragment header cannot make a process allocate
+  // more than this (liblcm bounds its fragment buffers the same way).
+  int64_t max_partial_bytes = int64_t{1} << 27;
 };
 
 /// Reassembles LCM datagrams into messages (the wire format alone; testable without sockets).
@@ -65,6 +69,8 @@ class LcmDefragmenter {
   void feed(const uint8_t* p, size_t n, uint64_t sender, int64_t stamp, const Done& done);
   const Counts& counts() const { return counts_; }
   size_t partialMessages() const { return partial_.size(); }
+  /// Bytes held by the messages being reassembled.
+  int64_t partialBytes() const { return partial_bytes_; }
 
  private:
   struct Partial {
@@ -75,8 +81,12 @@ class LcmDefragmenter {
     int64_t first_stamp = 0;
     std::vector<bool> seen;
   };
+  using Key = std::pair<uint64_t, uint32_t>;  // (sender, seqno)
+  void erase(std::map<Key, Partial>::iterator it);
+  void dropOldest();
   DefragOptions opt_;
-  std::map<std::pair<uint64_t, uint32_t>, Partial> partial_;  // (sender, seqno)
+  std::map<Key, Partial> partial_;
+  int64_t partial_bytes_ = 0;
   Counts counts_;
 };
 

@@ -148,6 +148,10 @@ int main(int argc, char** argv) {
   rec->add_option("--max-partial", ra.source.max_partial_messages,
                   "Fragmented messages reassembled at once (the oldest is dropped beyond)")
       ->capture_default_str();
+  rec->add_option("--max-partial-bytes", ra.source.max_partial_bytes,
+                  "Bytes all fragmented messages being reassembled may hold (the oldest are dropped for a new one; a "
+                  "message declaring more is refused) [bytes]")
+      ->capture_default_str();
   rec->add_option("--max-block", ra.timing.max_block_s,
                   "udpm/mpudpm: longest wait for a datagram, so a stop request is seen within it [s]")
       ->capture_default_str();

@@ -150,6 +150,34 @@ TEST(LcmDefragmenter, FragmentsInAnyOrderFromTwoSendersStampedWithTheLast) {
   EXPECT_EQ(f.partialMessages(), 0u);
 }
 
+TEST(LcmDefragmenter, HeldBytesAreBoundedAndAJunkSizeAllocatesNothing) {
+  bus::DefragOptions opt;
+  opt.max_partial_bytes = 1 << 20;  // 1 MiB
+  LcmDefragmenter f(opt);
+  Collect c;
+  // A fragment header declaring 200 MB (under LCM's 256 MB limit, over the bound): refused, nothing held.
+  auto huge = fragments(1, "GMM_MODEL", pattern(200000, 1), 65423);
+  huge[0][8] = 0x0b;  // msg_size 0x0b...: ~190 MB
+  f.feed(huge[0].data(), huge[0].size(), 1, 0, c.fn());
+  EXPECT_EQ(f.counts().bad, 1);
+  EXPECT_EQ(f.partialBytes(), 0);
+  // Five 300 kB messages each missing a fragment: at most three fit in 1 MiB; the oldest are dropped for the newer.
+  for (uint32_t seq = 10; seq < 15; ++seq) {
+    auto fr = fragments(seq, "GMM_MODEL", pattern(300000, 2), 65423);
+    f.feed(fr[0].data(), fr[0].size(), 1, seq, c.fn());
+  }
+  EXPECT_EQ(f.partialMessages(), 3u);
+  EXPECT_EQ(f.partialBytes(), 3 * 300000);
+  EXPECT_EQ(f.counts().incomplete_dropped, 2);
+  // A complete message still goes through (the oldest waiting one makes room) and releases what it held.
+  auto whole = fragments(20, "GMM_MODEL", pattern(300000, 3), 65423);
+  for (auto& d : whole) f.feed(d.data(), d.size(), 1, 20, c.fn());
+  ASSERT_EQ(c.got.size(), 1u);
+  EXPECT_EQ(c.got[0].data, pattern(300000, 3));
+  EXPECT_EQ(f.partialMessages(), 2u);
+  EXPECT_EQ(f.partialBytes(), 2 * 300000);
+}
+
 TEST(LcmDefragmenter, LostFragmentNeverCompletesAndIsDroppedWhenTheSeqnoIsReusedOrTooManyWait) {
   LcmDefragmenter::Counts counts;
   {
