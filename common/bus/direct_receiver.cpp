@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
+#include <ctime>
+#include <iterator>
 
 #include "cocarry/util/error.hpp"
 
@@ -21,7 +23,11 @@ constexpr size_t kBatch = 8;  // datagrams per recvmmsg: a tick's few; a fragmen
 }  // namespace
 
 DirectReceiver::DirectReceiver(const MulticastEndpoint& ep, const DefragOptions& defrag)
-    : ep_(ep), defrag_(defrag), buf_(new uint8_t[kBatch * kMaxDatagram]), addrs_(kBatch * sizeof(sockaddr_in)) {
+    : ep_(ep),
+      defrag_(defrag),
+      buf_(new uint8_t[kBatch * kMaxDatagram]),
+      addrs_(kBatch * sizeof(sockaddr_in)),
+      ctrl_(kBatch * CMSG_SPACE(sizeof(timespec))) {
   epfd_ = epoll_create1(EPOLL_CLOEXEC);
   if (epfd_ < 0) throw BusError(std::string("epoll_create1: ") + std::strerror(errno));
 }
@@ -35,7 +41,7 @@ int DirectReceiver::subscribe(const std::string& channel, int queue_capacity, Ha
   const uint16_t port = channelPort(ep_, channel);
   auto it = sockets_.find(port);
   if (it == sockets_.end()) {
-    const int fd = openMulticastSocket(ep_, port, /*timestamps=*/false, &kernel_rbuf_);
+    const int fd = openMulticastSocket(ep_, port, /*timestamps=*/true, &kernel_rbuf_);
     epoll_event ev{};
     ev.events = EPOLLIN;
     ev.data.u32 = port;
@@ -66,7 +72,7 @@ void DirectReceiver::unsubscribe(int id) {
   subs_.erase(it);
 }
 
-void DirectReceiver::enqueue(const std::string& channel, std::vector<uint8_t>&& data) {
+void DirectReceiver::enqueue(const std::string& channel, std::vector<uint8_t>&& data, int64_t stamp_ns) {
   std::shared_ptr<const std::vector<uint8_t>> shared;
   for (auto& [id, sub] : subs_) {
     if (sub.channel != channel) continue;
@@ -81,7 +87,10 @@ void DirectReceiver::enqueue(const std::string& channel, std::vector<uint8_t>&& 
         ++counts_.queue_dropped;
       }
     }
-    pending_.push_back(Pending{id, shared});
+    // In arrival-stamp order (nearly always at the back; equal stamps keep the order they were read in).
+    auto at = pending_.end();
+    while (at != pending_.begin() && std::prev(at)->stamp_ns > stamp_ns) --at;
+    pending_.insert(at, Pending{id, stamp_ns, shared});
     ++sub.queued;
   }
   if (!shared) ++counts_.other_channel;
@@ -90,6 +99,7 @@ void DirectReceiver::enqueue(const std::string& channel, std::vector<uint8_t>&& 
 void DirectReceiver::readSocket(int fd, uint16_t port) {
   mmsghdr msgs[kBatch];
   iovec iov[kBatch];
+  const size_t cs = CMSG_SPACE(sizeof(timespec));
   for (;;) {
     for (size_t k = 0; k < kBatch; ++k) {
       iov[k] = {buf_.get() + k * kMaxDatagram, kMaxDatagram};
@@ -98,20 +108,37 @@ void DirectReceiver::readSocket(int fd, uint16_t port) {
       msgs[k].msg_hdr.msg_iovlen = 1;
       msgs[k].msg_hdr.msg_name = addrs_.data() + k * sizeof(sockaddr_in);
       msgs[k].msg_hdr.msg_namelen = sizeof(sockaddr_in);
+      msgs[k].msg_hdr.msg_control = ctrl_.data() + k * cs;
+      msgs[k].msg_hdr.msg_controllen = cs;
     }
     const int got = recvmmsg(fd, msgs, static_cast<unsigned>(kBatch), MSG_DONTWAIT, nullptr);
     if (got <= 0) return;  // EAGAIN: the socket is empty (or an error, which the next wait reports again)
     for (int k = 0; k < got; ++k) {
       ++counts_.datagrams;
+      msghdr& h = msgs[k].msg_hdr;
+      int64_t stamp = -1;  // [ns, CLOCK_REALTIME]
+      for (cmsghdr* c = CMSG_FIRSTHDR(&h); c; c = CMSG_NXTHDR(&h, c)) {
+        if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
+          timespec ts{};
+          std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
+          stamp = int64_t{ts.tv_sec} * 1000000000 + ts.tv_nsec;
+        }
+      }
+      if (stamp < 0) {  // no kernel stamp: the time it was read
+        timespec ts{};
+        clock_gettime(CLOCK_REALTIME, &ts);
+        stamp = int64_t{ts.tv_sec} * 1000000000 + ts.tv_nsec;
+      }
       const int64_t bad_before = defrag_.counts().bad;
       sockaddr_in from{};
       std::memcpy(&from, addrs_.data() + static_cast<size_t>(k) * sizeof(sockaddr_in), sizeof from);
       const uint64_t sender =
           (uint64_t{ntohl(from.sin_addr.s_addr)} << 32) | (uint64_t{ntohs(from.sin_port)} << 16) | port;
-      // The datagram count as the stamp: the oldest partial message is the first dropped when the bound is reached.
-      defrag_.feed(
-          static_cast<const uint8_t*>(iov[k].iov_base), msgs[k].msg_len, sender, counts_.datagrams,
-          [this](std::string&& channel, std::vector<uint8_t>&& data, int64_t) { enqueue(channel, std::move(data)); });
+      // The stamp also orders partial messages: the oldest is the first dropped when the bound is reached.
+      defrag_.feed(static_cast<const uint8_t*>(iov[k].iov_base), msgs[k].msg_len, sender, stamp,
+                   [this](std::string&& channel, std::vector<uint8_t>&& data, int64_t stamp_ns) {
+                     enqueue(channel, std::move(data), stamp_ns);
+                   });
       counts_.bad += defrag_.counts().bad - bad_before;
     }
     if (static_cast<size_t>(got) < kBatch) return;  // fewer than asked: the socket is empty now

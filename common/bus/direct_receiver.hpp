@@ -5,7 +5,9 @@
 // wakes once per datagram. On mpudpm only the subscribed channels' ports are bound, so the kernel still delivers
 // each process only its channels' datagrams (a port several channels share is filtered here by name); on udpm every
 // datagram of the group arrives, as with liblcm. Per subscription, messages queue up to its capacity and the oldest
-// is dropped beyond it (liblcm's setQueueCapacity); they are handed on one per handleOne() call, in arrival order.
+// is dropped beyond it (liblcm's setQueueCapacity); they are handed on one per handleOne() call, in the order the
+// kernel stamped their arrival (SO_TIMESTAMPNS), across sockets too, as liblcm's receive thread queues them: after a
+// stall, a state is not handed on before an estimate that arrived before it.
 // Publishing stays with liblcm (the wire format is the same, so lcm-spy, lcm-logger and liblcm subscribers see every
 // message): nothing changes on the wire.
 #include <cstddef>
@@ -79,13 +81,14 @@ class DirectReceiver {
   };
   struct Pending {
     int sub;
+    int64_t stamp_ns;                                  // the kernel's arrival stamp (SO_TIMESTAMPNS)
     std::shared_ptr<const std::vector<uint8_t>> data;  // one copy for every subscriber of the channel
   };
   void readAll();
   void readReady();
   void readSocket(int fd, uint16_t port);
   bool dispatchOne();
-  void enqueue(const std::string& channel, std::vector<uint8_t>&& data);
+  void enqueue(const std::string& channel, std::vector<uint8_t>&& data, int64_t stamp_ns);
 
   MulticastEndpoint ep_;
   int epfd_ = -1;
@@ -97,6 +100,7 @@ class DirectReceiver {
   // recvmmsg: kBatch datagrams of up to 64 KiB per call (pages are touched only as datagrams fill them).
   std::unique_ptr<uint8_t[]> buf_;
   std::vector<uint8_t> addrs_;
+  std::vector<uint8_t> ctrl_;
   std::vector<uint16_t> ready_;  // ports the last wait() found readable, not yet read
   bool pwait2_ = true;           // epoll_pwait2 available (Linux >= 5.11), else ppoll + epoll_wait
   int64_t kernel_rbuf_ = 0;

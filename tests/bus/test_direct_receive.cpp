@@ -184,6 +184,40 @@ TEST_P(DirectReceiveNetns, InboxKeepsTheLatestAndADeepQueueKeepsAll) {
   EXPECT_EQ(latest.latest().seq, 5);
 }
 
+// After a stall (everything queued before the first handle), the latest of each channel is handed on in arrival
+// order across sockets, as liblcm queues them: an estimate that arrived before the state comes before it.
+TEST_P(DirectReceiveNetns, AfterAStallTheLatestMessagesComeInArrivalOrder) {
+  for (const bool wrench_first : {true, false}) {
+    SCOPED_TRACE(wrench_first ? "wrench, state, ..." : "state, wrench, ...");
+    bus::BusOptions o;
+    o.url = GetParam();
+    bus::Bus b(o);
+    std::vector<std::string> order;
+    const auto rec = [&order](const uint8_t*, size_t, const std::string& c) { order.push_back(c); };
+    b.subscribe("STATE", 1, rec);
+    b.subscribe("WRENCH_ESTIMATE", 1, rec);
+    lcm::LCM pub(GetParam());
+    const std::vector<uint8_t> d(64, 1);
+    // The other channel's socket becomes readable first (one message), then the pairs: reading socket by socket in
+    // the order they became readable would hand on the latest pair the wrong way round.
+    const char* a = wrench_first ? "WRENCH_ESTIMATE" : "STATE";
+    const char* z = wrench_first ? "STATE" : "WRENCH_ESTIMATE";
+    pub.publish(z, d.data(), static_cast<unsigned>(d.size()));
+    for (int i = 0; i < 5; ++i) {
+      pub.publish(a, d.data(), static_cast<unsigned>(d.size()));
+      pub.publish(z, d.data(), static_cast<unsigned>(d.size()));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    ASSERT_TRUE(b.waitReadable(1000000));
+    b.handleReady();
+    while (b.handleOnce(20)) {
+    }
+    ASSERT_EQ(order.size(), 2u) << "the latest of each channel only";
+    EXPECT_EQ(order[0], wrench_first ? "WRENCH_ESTIMATE" : "STATE");
+    EXPECT_EQ(order[1], wrench_first ? "STATE" : "WRENCH_ESTIMATE");
+  }
+}
+
 TEST_P(DirectReceiveNetns, RegexSubscriptionThroughLiblcmBesideDirect) {
   bus::BusOptions o;
   o.url = GetParam();
