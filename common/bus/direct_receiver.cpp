@@ -17,17 +17,12 @@
 namespace cocarry::bus {
 
 namespace {
-constexpr size_t kMaxDatagram = 65536;
 constexpr int kMaxEvents = 16;
 constexpr size_t kBatch = 8;  // datagrams per recvmmsg: a tick's few; a fragmented model takes a few calls
 }  // namespace
 
 DirectReceiver::DirectReceiver(const MulticastEndpoint& ep, const DefragOptions& defrag)
-    : ep_(ep),
-      defrag_(defrag),
-      buf_(new uint8_t[kBatch * kMaxDatagram]),
-      addrs_(kBatch * sizeof(sockaddr_in)),
-      ctrl_(kBatch * CMSG_SPACE(sizeof(timespec))) {
+    : ep_(ep), defrag_(defrag), batch_(kBatch) {
   epfd_ = epoll_create1(EPOLL_CLOEXEC);
   if (epfd_ < 0) throw BusError(std::string("epoll_create1: ") + std::strerror(errno));
 }
@@ -97,51 +92,19 @@ void DirectReceiver::enqueue(const std::string& channel, std::vector<uint8_t>&& 
 }
 
 void DirectReceiver::readSocket(int fd, uint16_t port) {
-  mmsghdr msgs[kBatch];
-  iovec iov[kBatch];
-  const size_t cs = CMSG_SPACE(sizeof(timespec));
   for (;;) {
-    for (size_t k = 0; k < kBatch; ++k) {
-      iov[k] = {buf_.get() + k * kMaxDatagram, kMaxDatagram};
-      msgs[k].msg_hdr = {};
-      msgs[k].msg_hdr.msg_iov = &iov[k];
-      msgs[k].msg_hdr.msg_iovlen = 1;
-      msgs[k].msg_hdr.msg_name = addrs_.data() + k * sizeof(sockaddr_in);
-      msgs[k].msg_hdr.msg_namelen = sizeof(sockaddr_in);
-      msgs[k].msg_hdr.msg_control = ctrl_.data() + k * cs;
-      msgs[k].msg_hdr.msg_controllen = cs;
-    }
-    const int got = recvmmsg(fd, msgs, static_cast<unsigned>(kBatch), MSG_DONTWAIT, nullptr);
-    if (got <= 0) return;  // EAGAIN: the socket is empty (or an error, which the next wait reports again)
+    const int got = batch_.receive(fd);
     for (int k = 0; k < got; ++k) {
       ++counts_.datagrams;
-      msghdr& h = msgs[k].msg_hdr;
-      int64_t stamp = -1;  // [ns, CLOCK_REALTIME]
-      for (cmsghdr* c = CMSG_FIRSTHDR(&h); c; c = CMSG_NXTHDR(&h, c)) {
-        if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
-          timespec ts{};
-          std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
-          stamp = int64_t{ts.tv_sec} * 1000000000 + ts.tv_nsec;
-        }
-      }
-      if (stamp < 0) {  // no kernel stamp: the time it was read
-        timespec ts{};
-        clock_gettime(CLOCK_REALTIME, &ts);
-        stamp = int64_t{ts.tv_sec} * 1000000000 + ts.tv_nsec;
-      }
       const int64_t bad_before = defrag_.counts().bad;
-      sockaddr_in from{};
-      std::memcpy(&from, addrs_.data() + static_cast<size_t>(k) * sizeof(sockaddr_in), sizeof from);
-      const uint64_t sender =
-          (uint64_t{ntohl(from.sin_addr.s_addr)} << 32) | (uint64_t{ntohs(from.sin_port)} << 16) | port;
-      // The stamp also orders partial messages: the oldest is the first dropped when the bound is reached.
-      defrag_.feed(static_cast<const uint8_t*>(iov[k].iov_base), msgs[k].msg_len, sender, stamp,
+      // The arrival stamp also orders partial messages: the oldest is the first dropped when the bound is reached.
+      defrag_.feed(batch_.data(k), batch_.size(k), batch_.sender(k, port), batch_.stampNs(k),
                    [this](std::string&& channel, std::vector<uint8_t>&& data, int64_t stamp_ns) {
                      enqueue(channel, std::move(data), stamp_ns);
                    });
       counts_.bad += defrag_.counts().bad - bad_before;
     }
-    if (static_cast<size_t>(got) < kBatch) return;  // fewer than asked: the socket is empty now
+    if (static_cast<size_t>(got) < batch_.capacity()) return;  // fewer than asked: the socket is empty now
   }
 }
 

@@ -97,10 +97,7 @@ class DirectReceiver {
   std::map<uint16_t, Socket> sockets_;
   std::deque<Pending> pending_;
   LcmDefragmenter defrag_;
-  // recvmmsg: kBatch datagrams of up to 64 KiB per call (pages are touched only as datagrams fill them).
-  std::unique_ptr<uint8_t[]> buf_;
-  std::vector<uint8_t> addrs_;
-  std::vector<uint8_t> ctrl_;
+  DatagramBatch batch_;          // recvmmsg: a few datagrams per call
   std::vector<uint16_t> ready_;  // ports the last wait() found readable, not yet read
   bool pwait2_ = true;           // epoll_pwait2 available (Linux >= 5.11), else ppoll + epoll_wait
   int64_t kernel_rbuf_ = 0;

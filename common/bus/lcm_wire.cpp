@@ -5,6 +5,9 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <ctime>
+#include <memory>
+
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
@@ -133,6 +136,80 @@ int openMulticastSocket(const MulticastEndpoint& ep, uint16_t port, bool timesta
     *granted_rcvbuf = granted;
   }
   return fd;
+}
+
+namespace {
+constexpr size_t kMaxDatagram = 65536;
+}  // namespace
+
+struct DatagramBatch::Impl {
+  explicit Impl(size_t n)
+      : bufs(new uint8_t[n * kMaxDatagram]), msgs(n), iov(n), addrs(n), ctrl(n * CMSG_SPACE(sizeof(timespec))) {}
+  std::unique_ptr<uint8_t[]> bufs;
+  std::vector<mmsghdr> msgs;
+  std::vector<iovec> iov;
+  std::vector<sockaddr_in> addrs;
+  std::vector<uint8_t> ctrl;
+};
+
+DatagramBatch::DatagramBatch(size_t batch) : batch_(std::max<size_t>(batch, 1)), impl_(new Impl(batch_)) {
+  stamps_.resize(batch_);
+}
+
+DatagramBatch::~DatagramBatch() {
+  delete impl_;
+}
+
+int DatagramBatch::receive(int fd) {
+  const size_t cs = CMSG_SPACE(sizeof(timespec));
+  for (size_t k = 0; k < batch_; ++k) {
+    impl_->iov[k] = {impl_->bufs.get() + k * kMaxDatagram, kMaxDatagram};
+    msghdr& h = impl_->msgs[k].msg_hdr;
+    h = {};
+    h.msg_iov = &impl_->iov[k];
+    h.msg_iovlen = 1;
+    h.msg_name = &impl_->addrs[k];
+    h.msg_namelen = sizeof(sockaddr_in);
+    h.msg_control = impl_->ctrl.data() + k * cs;
+    h.msg_controllen = cs;
+  }
+  const int got = recvmmsg(fd, impl_->msgs.data(), static_cast<unsigned>(batch_), MSG_DONTWAIT, nullptr);
+  if (got <= 0) return 0;
+  int64_t now = -1;
+  for (int k = 0; k < got; ++k) {
+    msghdr& h = impl_->msgs[static_cast<size_t>(k)].msg_hdr;
+    int64_t t = -1;
+    for (cmsghdr* c = CMSG_FIRSTHDR(&h); c; c = CMSG_NXTHDR(&h, c)) {
+      if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
+        timespec ts{};
+        std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
+        t = int64_t{ts.tv_sec} * 1000000000 + ts.tv_nsec;
+      }
+    }
+    if (t < 0) {  // no kernel stamp: the time it was read
+      if (now < 0) {
+        timespec ts{};
+        clock_gettime(CLOCK_REALTIME, &ts);
+        now = int64_t{ts.tv_sec} * 1000000000 + ts.tv_nsec;
+      }
+      t = now;
+    }
+    stamps_[static_cast<size_t>(k)] = t;
+  }
+  return got;
+}
+
+const uint8_t* DatagramBatch::data(int k) const {
+  return static_cast<const uint8_t*>(impl_->iov[static_cast<size_t>(k)].iov_base);
+}
+
+size_t DatagramBatch::size(int k) const {
+  return impl_->msgs[static_cast<size_t>(k)].msg_len;
+}
+
+uint64_t DatagramBatch::sender(int k, uint16_t port) const {
+  const sockaddr_in& from = impl_->addrs[static_cast<size_t>(k)];
+  return (uint64_t{ntohl(from.sin_addr.s_addr)} << 32) | (uint64_t{ntohs(from.sin_port)} << 16) | port;
 }
 
 void LcmDefragmenter::erase(std::map<Key, Partial>::iterator it) {

@@ -46,6 +46,32 @@ bool isRegexChannel(const std::string& channel);
 /// with the reason (and the remedy for a missing multicast route). `granted_rcvbuf` gets SO_RCVBUF as read back.
 int openMulticastSocket(const MulticastEndpoint& ep, uint16_t port, bool timestamps, int64_t* granted_rcvbuf);
 
+/// recvmmsg buffers for up to `batch` datagrams of up to 64 KiB, each with its sender and the kernel's arrival stamp
+/// (the socket opened with timestamps). Pages are touched only as datagrams fill them.
+class DatagramBatch {
+ public:
+  explicit DatagramBatch(size_t batch);
+  ~DatagramBatch();
+  DatagramBatch(const DatagramBatch&) = delete;
+  DatagramBatch& operator=(const DatagramBatch&) = delete;
+  /// Reads what `fd` holds now (MSG_DONTWAIT), at most capacity() datagrams; returns how many (0: empty, or an error
+  /// the next wait reports again).
+  int receive(int fd);
+  size_t capacity() const { return batch_; }
+  const uint8_t* data(int k) const;
+  size_t size(int k) const;
+  /// The fragment key of datagram k: sender address and port, and the port it arrived on.
+  uint64_t sender(int k, uint16_t port) const;
+  /// The kernel's arrival stamp (SO_TIMESTAMPNS), else the time it was read [ns, CLOCK_REALTIME].
+  int64_t stampNs(int k) const { return stamps_[static_cast<size_t>(k)]; }
+
+ private:
+  struct Impl;
+  size_t batch_;
+  Impl* impl_;
+  std::vector<int64_t> stamps_;
+};
+
 struct DefragOptions {
   int max_partial_messages = 1000;               // fragmented messages being reassembled at once; the oldest is
                                                  // dropped beyond

@@ -20,12 +20,11 @@
 namespace cocarry::logger {
 
 namespace {
-constexpr size_t kMaxDatagram = 65536;
 constexpr int kMaxEpollEvents = 64;
 }  // namespace
 
 MulticastSource::MulticastSource(const MulticastEndpoint& ep, const MulticastSourceOptions& opt)
-    : ep_(ep), opt_(opt), defrag_(opt) {
+    : ep_(ep), opt_(opt), defrag_(opt), batch_(static_cast<size_t>(std::max(opt.batch_datagrams, 1))) {
   if (opt_.batch_datagrams < 1) throw InputError("batch_datagrams must be at least 1");
   epfd_ = epoll_create1(EPOLL_CLOEXEC);
   if (epfd_ < 0) throw BusError(std::string("epoll_create1: ") + std::strerror(errno));
@@ -40,10 +39,6 @@ MulticastSource::MulticastSource(const MulticastEndpoint& ep, const MulticastSou
     if (epoll_ctl(epfd_, EPOLL_CTL_ADD, fd, &ev) != 0)
       throw BusError("epoll_ctl on port " + std::to_string(port) + ": " + std::strerror(errno));
   }
-  const size_t b = static_cast<size_t>(opt_.batch_datagrams);
-  bufs_.reset(new uint8_t[b * kMaxDatagram]);
-  ctrl_.resize(b * CMSG_SPACE(sizeof(timespec)));
-  addrs_.resize(b * sizeof(sockaddr_in));
 }
 
 MulticastSource::~MulticastSource() {
@@ -63,51 +58,14 @@ void MulticastSource::readSocket(int fd, uint16_t port) {
   socklen_t mem_len = sizeof mem;
   if (getsockopt(fd, SOL_SOCKET, SO_MEMINFO, mem, &mem_len) == 0 && mem[SK_MEMINFO_RCVBUF] > 0)
     last_fill_ = std::max(last_fill_, double(mem[SK_MEMINFO_RMEM_ALLOC]) / mem[SK_MEMINFO_RCVBUF]);
-  const size_t b = static_cast<size_t>(opt_.batch_datagrams);
-  const size_t cs = CMSG_SPACE(sizeof(timespec));
-  std::vector<mmsghdr> msgs(b);
-  std::vector<iovec> iov(b);
   for (;;) {
-    for (size_t k = 0; k < b; ++k) {
-      iov[k] = {bufs_.get() + k * kMaxDatagram, kMaxDatagram};
-      msgs[k].msg_hdr = {};
-      msgs[k].msg_hdr.msg_iov = &iov[k];
-      msgs[k].msg_hdr.msg_iovlen = 1;
-      msgs[k].msg_hdr.msg_name = addrs_.data() + k * sizeof(sockaddr_in);
-      msgs[k].msg_hdr.msg_namelen = sizeof(sockaddr_in);
-      msgs[k].msg_hdr.msg_control = ctrl_.data() + k * cs;
-      msgs[k].msg_hdr.msg_controllen = cs;
-    }
-    const int got = recvmmsg(fd, msgs.data(), static_cast<unsigned>(b), MSG_DONTWAIT, nullptr);
-    if (got <= 0) return;  // EAGAIN: the socket is empty
-    int64_t now = -1;
-    for (int k = 0; k < got; ++k) {
-      msghdr& h = msgs[k].msg_hdr;
-      int64_t t = -1;  // [ns]
-      for (cmsghdr* c = CMSG_FIRSTHDR(&h); c; c = CMSG_NXTHDR(&h, c)) {
-        if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
-          timespec ts{};
-          std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
-          t = int64_t{ts.tv_sec} * 1000000000 + ts.tv_nsec;
-        }
-      }
-      if (t < 0) {  // no kernel stamp: the time it was read
-        if (now < 0) {
-          timespec ts{};
-          clock_gettime(CLOCK_REALTIME, &ts);
-          now = int64_t{ts.tv_sec} * 1000000000 + ts.tv_nsec;
-        }
-        t = now;
-      }
-      const auto* from = static_cast<const sockaddr_in*>(h.msg_name);
-      const uint64_t sender =
-          (uint64_t{ntohl(from->sin_addr.s_addr)} << 32) | (uint64_t{ntohs(from->sin_port)} << 16) | port;
-      defrag_.feed(static_cast<const uint8_t*>(iov[k].iov_base), msgs[k].msg_len, sender, t,
+    const int got = batch_.receive(fd);
+    for (int k = 0; k < got; ++k)
+      defrag_.feed(batch_.data(k), batch_.size(k), batch_.sender(k, port), batch_.stampNs(k),
                    [this](std::string&& ch, std::vector<uint8_t>&& data, int64_t stamp_ns) {
                      held_.push_back(Held{stamp_ns, order_++, std::move(ch), std::move(data)});
                    });
-    }
-    if (static_cast<size_t>(got) < b) return;  // fewer than asked: nothing more was queued
+    if (static_cast<size_t>(got) < batch_.capacity()) return;  // fewer than asked: nothing more was queued
   }
 }
 

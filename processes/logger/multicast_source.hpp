@@ -92,11 +92,7 @@ class MulticastSource {
   std::vector<Held> held_;
   uint64_t order_ = 0;
   double last_fill_ = 0, peak_fill_ = 0;
-  // recvmmsg buffers: batch_datagrams of 64 KiB (the largest UDP datagram) with their control and address parts.
-  // Not zero-filled: pages are touched only as datagrams fill them (a fast start-up).
-  std::unique_ptr<uint8_t[]> bufs_;
-  std::vector<uint8_t> ctrl_;
-  std::vector<uint8_t> addrs_;
+  bus::DatagramBatch batch_;  // recvmmsg: batch_datagrams of up to 64 KiB per call
 };
 
 }  // namespace cocarry::logger
