@@ -1,6 +1,6 @@
 #include "cocarry/processes/logger/csv_export.hpp"
 
-#include <cstdio>
+#include <charconv>
 #include <fstream>
 #include <functional>
 
@@ -13,19 +13,28 @@ namespace cocarry::logger {
 
 namespace {
 
+// Numbers as text with std::to_chars: integers exactly, doubles in the shortest form that reads back to the same
+// double (strtod, numpy, Python's float), without snprintf's locale and multi-precision work: the exports' largest
+// cost in the main job (BENCHMARKS.md, "Session 11").
+template <class I>
+void fmtInt(std::string& s, I v) {
+  char buf[24];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  s.append(buf, r.ptr);
+}
 void fmt(std::string& s, int64_t v) {
-  s += std::to_string(v);
+  fmtInt(s, v);
 }
 void fmt(std::string& s, int32_t v) {
-  s += std::to_string(v);
+  fmtInt(s, v);
 }
 void fmt(std::string& s, int8_t v) {
-  s += std::to_string(static_cast<int>(v));
+  fmtInt(s, static_cast<int>(v));
 }
 void fmt(std::string& s, double v) {
   char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  s += buf;
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  s.append(buf, r.ptr);
 }
 
 struct NameVisitor {
