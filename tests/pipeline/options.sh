@@ -40,7 +40,7 @@ copy_run() {
 # The main job's transport and recorder (tools/run-main.sh: mpudpm, cocarry-logger record; BENCHMARKS.md "Session 7"),
 # except where lcm-logger itself is the subject (logger_fails); the stock tools on udpm are pipeline.reduced's.
 transport=(--lcm-url 'mpudpm://239.255.76.67:7668?ttl=0' --recorder cocarry-logger)
-[[ $CASE == logger_fails ]] && transport=()
+[[ $CASE == logger_fails ]] && transport=(--recorder lcm-logger)
 run_pipeline() {
   local name=$1
   shift

@@ -26,7 +26,7 @@ spy=$!
 for _ in $(seq 300); do grep -q "listening" spy.txt 2>/dev/null && break; sleep 0.1; done
 grep -q "listening" spy.txt || fail "SpyDecode did not start: $(tail -5 spy.err)"
 # lcm-spy (Java) has no mpudpm, cocarry-run's default bus: a run it watches is on udpm, as README says a user sets it.
-cocarry-run --lcm-url 'udpm://239.255.76.67:7667?ttl=0' --scenario "$SCENARIO" --out run --no-plots --stage-timeout-s 300 2>&1 | tee run.txt
+cocarry-run --lcm-url 'udpm://239.255.76.67:7667?ttl=0' --recorder lcm-logger --scenario "$SCENARIO" --out run --no-plots --stage-timeout-s 300 2>&1 | tee run.txt
 rc=${PIPESTATUS[0]}
 kill -TERM "$spy"
 wait "$spy"

@@ -103,8 +103,9 @@ int main(int argc, char** argv) {
                "--goals: skip the payload's normal (single-frame) reproduction: the goals section then has no "
                "single-frame comparison and the report no IV-C row for it");
   app.add_option("--recorder", o.recorder,
-                 "recorder of every run: lcm-logger (the stock tool) or cocarry-logger (cocarry-logger record: same "
-                 "format, cheaper, never drops for a full queue)")
+                 "recorder of every run: cocarry-logger (cocarry-logger record: lcm-logger's format, cheaper, never "
+                 "drops for a full queue) or lcm-logger (the stock tool: loses states beside a lockstep loop faster "
+                 "than real time)")
       ->check(CLI::IsMember({"lcm-logger", "cocarry-logger"}))
       ->capture_default_str();
   app.add_option("--monitor-every", o.monitor_every,

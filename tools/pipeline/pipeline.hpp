@@ -31,10 +31,11 @@ struct PipelineOptions {
                                // segmentation takes the unsettled end as the lowering's rest level
   bool reuse_demos = false;    // keep the demonstration logs already in the run folder: retrain and reproduce only
   int64_t logger_recv_buf_bytes = kRecvBufBytes;  // lcm-logger's socket receive buffer (see loggerArgv) [bytes]
-  // The recorder of every run: "lcm-logger" (the stock tool) or "cocarry-logger" (`cocarry-logger record`: the same
-  // log format, one thread fewer per message and a 10^6-message subscription queue where lcm-logger has LCM's fixed
-  // 30, so it does not drop when descheduled; BENCHMARKS.md, "Session 7").
-  std::string recorder = "lcm-logger";
+  // The recorder of every run: "cocarry-logger" (`cocarry-logger record`: lcm-logger's log format, one thread fewer
+  // per message and a 10^6-message subscription queue, so it does not drop when descheduled; BENCHMARKS.md,
+  // "Session 7") or "lcm-logger" (the stock tool, whose fixed 30-message queue loses states beside a lockstep loop
+  // faster than real time: 62-70 % of them beside the 11x loop under SCHED_FIFO, RELIABILITY.md).
+  std::string recorder = "cocarry-logger";
   // The plant's --monitor-every in the demonstrations and the normal reproductions: FT_SENSOR and GROUND_TRUTH with
   // every N-th STATE (and at every stage change). Nothing downstream of those runs reads either channel (the learner
   // and report.py read STATE, DEMO_HANDLE_FT, TASK_STATUS); the partner suite's and the goals' runs, whose reports
