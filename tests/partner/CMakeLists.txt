@@ -38,17 +38,25 @@ endforeach()
 # Another payload: the models of 1 kg (a lighter box swings faster and puts less force on the flange, so naming
 # depended on the payload: docs/partner.md). partner.train_1kg trains them (~1 min); three behaviours run on them in
 # lockstep (~10 s each).
-set(_run_1kg ${CMAKE_CURRENT_BINARY_DIR}/run_1kg)
-cocarry_add_netns_test(partner.train_1kg
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/train_payload.sh ${CMAKE_BINARY_DIR}/bin ${_short} ${_run_1kg} 1
-  TIMEOUT 900 LABELS "partner")
-set_tests_properties(partner.train_1kg PROPERTIES FIXTURES_SETUP partner_run_1kg)
-cocarry_lockstep_tests(partner.train_1kg)
-foreach(beh stop release impulse)
-  cocarry_add_netns_test(partner.${beh}_1kg_lockstep
-    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/behaviour.sh ${CMAKE_BINARY_DIR}/bin ${_short} ${_run_1kg} ${beh} lockstep
-            --repro-follow --repro-monitor
-    TIMEOUT 300 LABELS "partner")
-  set_tests_properties(partner.${beh}_1kg_lockstep PROPERTIES FIXTURES_REQUIRED partner_run_1kg)
-  cocarry_lockstep_tests(partner.${beh}_1kg_lockstep)
+# Other payloads than pipeline.reduced's 3 kg, each trained by its own fixture (~20 s alone): 1 kg (the smallest
+# support force, where a stumble reaches the flange weakest) and 5 kg (trained from the null-space optimum, the largest
+# loads on the joints). Every behaviour with a figure met at that payload; the 5 kg release is not among them (its
+# grasp drops 5.6 cm in the swing, over the 3 cm bound: docs/partner.md "Not done").
+set(_cases_1kg none stop release impulse push)
+set(_cases_5kg none stop impulse push)
+foreach(kg 1 5)
+  set(_run_kg ${CMAKE_CURRENT_BINARY_DIR}/run_${kg}kg)
+  cocarry_add_netns_test(partner.train_${kg}kg
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/train_payload.sh ${CMAKE_BINARY_DIR}/bin ${_short} ${_run_kg} ${kg}
+    TIMEOUT 900 LABELS "partner")
+  set_tests_properties(partner.train_${kg}kg PROPERTIES FIXTURES_SETUP partner_run_${kg}kg)
+  cocarry_lockstep_tests(partner.train_${kg}kg)
+  foreach(beh ${_cases_${kg}kg})
+    cocarry_add_netns_test(partner.${beh}_${kg}kg_lockstep
+      COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/behaviour.sh ${CMAKE_BINARY_DIR}/bin ${_short} ${_run_kg} ${beh} lockstep
+              --repro-follow --repro-monitor
+      TIMEOUT 300 LABELS "partner")
+    set_tests_properties(partner.${beh}_${kg}kg_lockstep PROPERTIES FIXTURES_REQUIRED partner_run_${kg}kg)
+    cocarry_lockstep_tests(partner.${beh}_${kg}kg_lockstep)
+  endforeach()
 endforeach()
