@@ -77,7 +77,9 @@ int PartnerMonitor::update(const MonitorInput& in) {
   if (cap) {
     event_ = kEventCapacity;
   } else if (event_ == kEventCapacity) {
-    event_ = kEventNone;
+    // A release the capacity rule preempted (the swing's peaks) goes on while the object hangs (encoder) or the
+    // score is raised: a lift's stage had ended in the one tick between them (5 kg).
+    event_ = release_latched_ && (anomalous || !in.far_end_level) ? kEventReleased : kEventNone;
   }
   if (event_ != kEventCapacity) {
     if (falling) {
@@ -129,6 +131,8 @@ int PartnerMonitor::update(const MonitorInput& in) {
       stop_clear_ = 0;
     }
   }
+  if (event_ == kEventReleased) release_latched_ = true;
+  if (event_ != kEventReleased && event_ != kEventCapacity) release_latched_ = false;
   if (event_ != before && !(before == kEventImpulse && event_ == kEventPushing))
     event_t_ = 0;
   else
@@ -165,6 +169,10 @@ void ReproductionParams::validate() const {
   if (capacity_clear_ratio >= capacity_ratio)
     throw InputError("reproduction capacity_clear_ratio must be below capacity_ratio");
   pos(hold_stiffness, "hold_stiffness");
+  if (!(stop_drop_ratio > 0 && stop_drop_ratio <= 1))
+    throw InputError("reproduction: stop_drop_ratio in (0, 1] required");
+  if (!(hold_damping >= 0) || !std::isfinite(hold_damping))
+    throw InputError("reproduction: hold_damping >= 0 required");
   if (!(support_damping >= 0) || !std::isfinite(support_damping))
     throw InputError("reproduction support_damping must be >= 0 [N s/m]");
   pos(return_stiffness, "return_stiffness");
@@ -331,8 +339,10 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
   const double t = in.t - stage_start_t_;
   const bool z_rest = p_.settle_speed == 0 || std::abs(in.xdot.z()) <= p_.settle_speed;
   const bool xy_rest = p_.settle_speed == 0 || in.xdot.head<2>().norm() <= p_.settle_speed;
-  // Advance through stages whose end condition holds (at most one switch per tick).
-  switch (stage_) {
+  // Advance through stages whose end condition holds (at most one switch per tick), never while the partner holds
+  // the task up: a lift whose grasp bounced up to its target height during a release (5 kg: +6 cm while joint 4
+  // saturated and recovered) began the carry with the object hanging.
+  switch (event() != kEventNone ? kReproNone : stage_) {
     case kReproLift: {
       const auto& m = *models_.lift;
       if ((stageZ(in.x.z()) >= m.target.z() - p_.tolerance_z && z_rest) || t >= p_.timeout_factor * m.duration_s)
@@ -441,7 +451,7 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
   return out;
 }
 
-void ReproductionPolicy::farEnd(const PolicyInput& in, bool mid_carry, MonitorInput& mi) {
+void ReproductionPolicy::farEnd(const PolicyInput& in, bool mid_carry, bool mid_lower, MonitorInput& mi) {
   // The axis low-passed (encoder noise), the far end p_far = x + L a, and the velocities of the far end and of it
   // relative to the grasp as differences over the window (allocation-free ring).
   const double alpha = 1.0 - std::exp(-kControlDt / p_.encoder_tau);
@@ -459,10 +469,15 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, bool mid_carry, MonitorIn
   grasp_ring_[ring_head_] = rel;
   ring_head_ = (ring_head_ + 1) % n;
   if (ring_count_ < n) ++ring_count_;
-  if (stage_ != kReproCarry) level_set_ = false;
-  if (stage_ == kReproCarry && !level_set_ && w > 0) {
+  // The far end's level relative to the grasp, taken as each stage begins (the partner holds their end level with
+  // the robot's as they lift, carry and lower together), but not while a release lasts: a stage that ends with the
+  // object hanging (a release during the lift, its time-out paused) keeps the level the partner must restore.
+  const bool released = monitor_ && monitor_->event() == kEventReleased;
+  if (stage_ != level_stage_ && !released) level_set_ = false;
+  if (!level_set_ && w > 0 && stage_ >= kReproLift && stage_ <= kReproLower) {
     level_ref_ = rel.z();
     level_set_ = true;
+    level_stage_ = stage_;
   }
   mi.far_end_level = !level_set_ || std::abs(rel.z() - level_ref_) <= p_.release_level_m;
   if (!(w > 0)) return;
@@ -486,7 +501,25 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, bool mid_carry, MonitorIn
       stop_armed_ = false;  // the far end moves across the object: walking (on)
     if (std::abs(across) >= p_.stop_expect_speed)
       stopped = stop_armed_ && far_across < p_.stop_far_ratio * std::abs(across);
-  } else if (stage_ != kReproCarry) {
+  } else if (mid_lower) {
+    // The lowering: the same rule on the vertical motion. The grasp descends, the far end stands (the partner
+    // stopped lowering their end: the object tilts about it) after stopping abruptly; a partner lowering with the
+    // robot moves their end down with it.
+    const double down = v_far.z() - v_rel.z();  // the grasp's vertical speed
+    const double far_down = std::abs(v_far.z());
+    const double before = std::abs(v_far_before.z());
+    const double decel = (before - far_down) / w;
+    if (decel >= p_.stop_decel ||
+        (before >= 0.5 * p_.stop_expect_speed && before - far_down >= p_.stop_drop_ratio * before))
+      stop_armed_ = true;
+    if (far_down >= 0.5 * p_.stop_expect_speed && far_down >= p_.stop_far_ratio * std::abs(down))
+      stop_armed_ = false;  // the far end moves down again: lowering (on)
+    // Only with the far end level with the grasp or above it (the object's axis from the encoder: level at 0): a
+    // partner who has lowered their end ahead of the robot (a lead) stands below it, waiting for the robot to come
+    // down, and holds nothing up.
+    if (std::abs(down) >= p_.stop_expect_speed && down < 0 && rel.z() >= 0)
+      stopped = stop_armed_ && far_down < p_.stop_far_ratio * std::abs(down);
+  } else if (stage_ != kReproCarry && stage_ != kReproLower) {
     stop_armed_ = false;
   }
   mi.stopped = stopped;
@@ -521,9 +554,13 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
   mi.horizontal_force = ts.horizontal.norm();
   mi.torque_ratio = in.torque_ratio;
   const bool encoder = in.object_axis_valid && p_.object_length > 0;
-  if (encoder) farEnd(in, stage_ == kReproCarry && out.phase > 0.02 && out.phase < 0.95, mi);
+  if (encoder)
+    farEnd(in, stage_ == kReproCarry && out.phase > 0.02 && out.phase < 0.95,
+           stage_ == kReproLower && out.phase > 0.02 && out.phase < 0.95, mi);
+  // Outside the scored stages the encoder still shows a release (the far end falls: kinematics, not the learned
+  // force) and, in the lowering, a stop; its swing rules (push, stumble) are the carry's.
   if (!scored_stage) {
-    mi.far_end_falling = mi.far_end_swinging = false;
+    mi.far_end_swinging = false;
     mi.swing_accel = 0;
   }
   if (!encoder && stage_ == kReproCarry && out.phase > 0.02 && out.phase < 0.95 && models_.carry) {
@@ -547,12 +584,28 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
   };
   // Resume ramp: 0 while an event lasts, then back to 1 over resume_s (minimum jerk, so no velocity step).
   resume_ = ev != kEventNone ? 0.0 : std::min(1.0, resume_ + kControlDt / p_.resume_s);
-  if (ev == kEventNone && resume_ < 1.0) out.xdot_ff *= minimumJerk(resume_);
+  // Lift and lowering move the compliant height with the learned force, not a feed-forward velocity: there a stop
+  // and a resume blend that force with the hold's (the measured force cancelled, a spring to hold_), so the
+  // admittance's input has no step either.
+  const bool force_driven = (stage_ == kReproLift || stage_ == kReproLower) && out.compliant[2];
+  const double brake_z = force_driven ? -p_.hold_damping * in.xdot.z() : 0.0;
+  const auto blendHold = [&](double s) {
+    if (!force_driven) return;
+    const double hold_f = -in.force.z() + p_.hold_stiffness * (hold_.z() - in.x.z()) + brake_z;
+    out.force_offset.z() = s * out.force_offset.z() + (1.0 - s) * hold_f;
+  };
+  if (ev == kEventNone && resume_ < 1.0) {
+    out.xdot_ff *= minimumJerk(resume_);
+    blendHold(minimumJerk(resume_));
+  }
   switch (ev) {
-    case kEventStopped:
+    case kEventStopped: {
       // The partner stands still: so does the task, within stop_ramp_s (no velocity step).
-      out.xdot_ff.head<2>() *= stop_from_ * (1.0 - minimumJerk(std::min(1.0, monitor_->eventTime() / p_.stop_ramp_s)));
+      const double s = stop_from_ * (1.0 - minimumJerk(std::min(1.0, monitor_->eventTime() / p_.stop_ramp_s)));
+      out.xdot_ff.head<2>() *= s;
+      blendHold(s);
       break;
+    }
     case kEventReleased:
       // The whole load on the robot: hold where the release began (a virtual spring in the admittance, so the
       // reference keeps its velocity: no step), or, without torque margin, descend under control to the safe height.
@@ -560,6 +613,7 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
       out.compliant = {true, true, true};
       out.xdot_ff.setZero();
       out.force_offset = -in.force + p_.hold_stiffness * (hold_ - in.x);
+      out.force_offset.z() += brake_z;
       break;
     case kEventImpulse:
     case kEventPushing: {
@@ -577,6 +631,7 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
       out.compliant = {true, true, true};
       out.xdot_ff.setZero();
       out.force_offset = -in.force + p_.hold_stiffness * (hold_ - in.x);
+      out.force_offset.z() += brake_z;
       break;
     default:
       break;

@@ -102,7 +102,12 @@ struct ReproductionParams {
   double capacity_clear_ratio = 0.9;  ///< ... and below this for hysteresis.off_ticks clears it [-]
   /// The vertical admittance damping Psi_z (AdmittanceParams::psi.z()): support = -f_z + Psi_z z' [N s/m].
   double support_damping = 400.0;
-  double hold_stiffness = 200.0;    ///< virtual spring to the held position in the admittance [N/m]
+  double hold_stiffness = 200.0;  ///< virtual spring to the held position in the admittance [N/m]
+  /// Lift and lowering (the height compliant, moved by the learned force): a reaction's hold also brakes the
+  /// admittance's vertical velocity with this damping, added to Psi_z. Without it the hold's spring alone leaves the
+  /// velocity to decay with Lambda_z / Psi_z = 200 / 400 = 0.5 s: a robot lowering at 0.025 m/s took 0.52 s after
+  /// a detected stop to come under 0.01 m/s. With 1600: Lambda_z / (Psi_z + 1600) = 0.1 s [N s/m].
+  double hold_damping = 1600.0;
   double return_stiffness = 100.0;  ///< push / impulse: spring back to where it began [N/m]
   double force_bound = 30.0;        ///< push / impulse: horizontal force passed to the admittance [N]
   double descent_speed = 0.05;      ///< controlled descent (released without margin, capacity) [m/s]
@@ -131,6 +136,11 @@ struct ReproductionParams {
   /// (a stop: ~1 m/s^2; a partner arriving at their goal slows over seconds, ~0.02 m/s^2) [m/s^2]. The stop then
   /// lasts until the far end moves across the object at stop_expect_speed / 2 again (the partner walks on).
   double stop_decel = 0.3;
+  /// The lowering's stop rule is armed by the same deceleration or, the far end slower there (0.02-0.04 m/s
+  /// mid-lowering: its stop decelerates it at ~0.3 m/s^2), when its vertical speed fell by at least this fraction
+  /// between the encoder's two windows, from at least stop_expect_speed / 2 (a partner lowering with the robot
+  /// changes speed over seconds) [-]
+  double stop_drop_ratio = 0.5;
   /// Pushing: the far end's horizontal speed relative to the grasp at or above this (the object turned about the
   /// grasp) [m/s]: a stopped partner turns it at the robot's speed across the object (<= 0.05 m/s here), a 30 N push
   /// at ~0.3 m/s.
@@ -217,7 +227,8 @@ class PartnerMonitor {
   double dt_;
   learning::HysteresisDetector score_, capacity_, falling_, swinging_;
   int event_ = kEventNone;
-  bool by_encoder_ = false;  // the current pushing event was raised by the encoder rule (a score may rename it)
+  bool by_encoder_ = false;       // the current pushing event was raised by the encoder rule (a score may rename it)
+  bool release_latched_ = false;  // a release began and has not ended (capacity may have preempted it)
   double event_t_ = 0, stop_t_ = 0;
   int stop_clear_ = 0;
   int over_ticks_ = 0;        // consecutive ticks with the ratio at or over 1
@@ -280,12 +291,15 @@ class ReproductionPolicy : public TaskPolicy {
   Eigen::Vector3d hold_ = Eigen::Vector3d::Zero();  // reaction's held / returned-to position [m]
   void react(const PolicyInput& in, PolicyOutput& out);
   // Pivot encoder: filtered axis, and (grasp, far end) positions over the last encoder_window_s (ring).
-  void farEnd(const PolicyInput& in, bool mid_carry, MonitorInput& mi);
+  /// The pivot encoder's rules: `mid_carry` / `mid_lower` arm the stop rule (across the object in the carry, vertical
+  /// in the lowering); the release rule (the far end falling) acts in every stage.
+  void farEnd(const PolicyInput& in, bool mid_carry, bool mid_lower, MonitorInput& mi);
   Eigen::Vector3d axis_f_ = Eigen::Vector3d::UnitX();
   bool axis_init_ = false;
   std::vector<Eigen::Vector3d> far_ring_, grasp_ring_;
   size_t ring_head_ = 0, ring_count_ = 0;
-  double level_ref_ = 0;     // far end height over the grasp at the carry's start [m]
+  double level_ref_ = 0;     // far end height over the grasp at the stage's start [m]
+  int level_stage_ = -1;     // the stage level_ref_ was taken in
   bool stop_armed_ = false;  // the far end stopped abruptly and has not walked on since
   bool level_set_ = false;
   Eigen::Vector2d gmr_v_ = Eigen::Vector2d::Zero();  // this tick's GMR velocity before the pace and reactions [m/s]

@@ -154,6 +154,12 @@ int main(int argc, char** argv) {
   app.add_option("--repro-capacity-clear-ratio", repro.capacity_clear_ratio, "... cleared below this");
   app.add_option("--repro-force-bound", repro.force_bound, "push / impulse: horizontal force yielded to [N]");
   app.add_option("--repro-hold-stiffness", repro.hold_stiffness, "reaction hold spring in the admittance [N/m]");
+  app.add_option("--repro-stop-drop-ratio", repro.stop_drop_ratio,
+                 "lowering: the far end's vertical speed falling by this fraction between the encoder's windows arms "
+                 "the stop rule");
+  app.add_option(
+      "--repro-hold-damping", repro.hold_damping,
+      "lift / lowering: a reaction's hold brakes the vertical admittance velocity with this damping [N s/m]");
   app.add_option("--repro-return-stiffness", repro.return_stiffness, "push: spring back to its start [N/m]");
   app.add_option("--repro-descent-speed", repro.descent_speed, "controlled descent speed [m/s]");
   app.add_option("--repro-safe-height", repro.safe_height, "descent ends this far above the start height [m]");

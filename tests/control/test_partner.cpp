@@ -236,5 +236,33 @@ TEST(PartnerMonitor, CapacityTakesPrecedenceAndClearsBelowItsClearRatio) {
   EXPECT_EQ(runUntil(m, ok, 1000, kEventNone), 200);
 }
 
+TEST(PartnerMonitor, AReleaseThatCapacityPreemptedResumesWhileTheObjectHangs) {
+  // Encoder: the far end falls (a release), then the swing's peak takes the joints to their limit (capacity first).
+  // When the torque falls back the release goes on while the object still hangs, as the score stays low in the lift
+  // (not scored there): before, the event went to none for a tick, in which a lift at its target height ended.
+  ReproductionParams p = monitorParams();
+  PartnerMonitor m(p, kDt);
+  MonitorInput fall;
+  fall.far_end_falling = true;
+  fall.far_end_level = false;
+  EXPECT_EQ(runUntil(m, fall, 100, kEventReleased), 20);
+  MonitorInput peak = fall;
+  peak.far_end_falling = false;  // the swing's bottom: no longer falling
+  peak.torque_ratio = 0.99;
+  EXPECT_EQ(runUntil(m, peak, 100, kEventCapacity), 20);
+  MonitorInput hang = peak;
+  hang.torque_ratio = 0.3;
+  for (int i = 0; i < 1000; ++i) EXPECT_NE(m.update(hang), kEventNone) << "tick " << i;
+  EXPECT_EQ(m.event(), kEventReleased);
+  // The partner has the far end back up (the score clear): the release ends on that tick; a later capacity peak alone
+  // (no release latched) clears to none.
+  MonitorInput level;
+  EXPECT_EQ(runUntil(m, level, 10, kEventNone), 1);
+  MonitorInput cap;
+  cap.torque_ratio = 0.99;
+  EXPECT_EQ(runUntil(m, cap, 100, kEventCapacity), 20);
+  EXPECT_EQ(runUntil(m, level, 1000, kEventNone), 200);
+}
+
 }  // namespace
 }  // namespace cocarry

@@ -14,7 +14,10 @@ set(_run ${CMAKE_BINARY_DIR}/tests/pipeline/run)
 # which is why none has no real-time run of its own); the lead at pace 0.6 (the pace is the whole carry's: the fastest
 # partner, the one a late loop would fall behind). Pace 1.5 runs in lockstep only: a slower partner asks less of the
 # loop's timing, and its real-time run (~47 s alone) does not fit the suite's time budget.
-set(_behaviours_lockstep none stop release impulse push lead0.6 lead1.5)
+# stop_lower / release_lift: the partner stops during the lowering, lets go during the lift (issue 12, section 1). The
+# 3 kg release during the lift is not among them: joint 6 saturates for 0.4 s in the swing and the grasp drops 11.6 cm
+# (docs/partner.md "Not done").
+set(_behaviours_lockstep none stop release impulse push lead0.6 lead1.5 stop_lower)
 set(_behaviours_realtime release sequence lead0.6)
 foreach(clock lockstep realtime)
   foreach(beh ${_behaviours_${clock}})
@@ -42,8 +45,8 @@ endforeach()
 # support force, where a stumble reaches the flange weakest) and 5 kg (trained from the null-space optimum, the largest
 # loads on the joints). Every behaviour with a figure met at that payload; the 5 kg release is not among them (its
 # grasp drops 5.6 cm in the swing, over the 3 cm bound: docs/partner.md "Not done").
-set(_cases_1kg none stop release impulse push)
-set(_cases_5kg none stop impulse push)
+set(_cases_1kg none stop release impulse push stop_lower release_lift)
+set(_cases_5kg none stop impulse push stop_lower release_lift)
 foreach(kg 1 5)
   set(_run_kg ${CMAKE_CURRENT_BINARY_DIR}/run_${kg}kg)
   cocarry_add_netns_test(partner.train_${kg}kg

@@ -34,6 +34,10 @@ case "$BEH" in
   impulse) printf 'partner:\n  - {kind: impulse, stage: carry, at_s: 8, duration_s: 0.3, force_n: 60, direction: [0, 1, 0]}\n' >>"$S" ;;
   push) printf 'partner:\n  - {kind: push, stage: carry, at_s: 8, duration_s: 3, force_n: 30, direction: [0, 1, 0]}\n' >>"$S" ;;
   lead*) printf 'partner:\n  - {kind: lead, stage: carry, at_s: 0, pace: %s}\n' "${BEH#lead}" >>"$S" ;;
+  # The same behaviours outside the carry where they make sense (issue 12, section 1): letting go half-way up the
+  # 6 s lift (re-grasping 4 s later), stopping for 3 s a third of the way into the 6 s lowering.
+  release_lift) printf 'partner:\n  - {kind: release, stage: lift, at_s: 3, regrasp_after_s: 4}\n' >>"$S" ;;
+  stop_lower) printf 'partner:\n  - {kind: stop, stage: lower, at_s: 2, duration_s: 3}\n' >>"$S" ;;
   # One run, three behaviours, each detected, reacted to and cleared before the next (the real-time suite's case):
   # the stumble first (named from the force and the swing, whatever the robot's speed), 5 s into the carry; the stop
   # 5 s after it (the stumble's event and resume: ~2 s) at 0.4 of the carry, where the learned minimum-jerk carry
@@ -55,7 +59,7 @@ esac
 # stage time-out, not the partner, ends a slow carry; measured); the sequence 4.3 s (lockstep) to 9.1 s (real time:
 # the stop's probing cycles differ) after it; a release by the time to the re-grasp (5 s), the far end's return and
 # the resume (3 kg, lockstep: completed 10.1 s after the script's end; 16 s leaves 6 s).
-case "$BEH" in stop) after=20 ;; sequence) after=14 ;; release) after=16 ;; *) after=6 ;; esac
+case "$BEH" in stop | stop_lower) after=20 ;; sequence) after=14 ;; release | release_lift) after=16 ;; *) after=6 ;; esac
 # The held object's length (the scenario's object.length): the controller's pivot-encoder rules need where the
 # partner holds (docs/partner.md, "Pivot encoder").
 LENGTH=$(awk '/^object:/{o=1; next} /^[^ #]/{o=0} o && $1=="length:"{print $2; exit}' "$S")
@@ -85,5 +89,6 @@ for ch in TASK_STATUS GROUND_TRUTH WRENCH_ESTIMATE; do
 done
 
 grep -h "cocarry-controller" "$WORK/controller.log" | grep -iE "partner|capacity|torque|joint_limit" | head -40
-/usr/bin/python3 "$HERE/check_behaviour.py" "$WORK" "$BEH" "$CLOCK" || fail "checks failed for $BEH"
+# The checks are by kind (release_lift is a release, stop_lower a stop).
+/usr/bin/python3 "$HERE/check_behaviour.py" "$WORK" "$(echo "$BEH" | sed -E 's/_(lift|lower)$//')" "$CLOCK" || fail "checks failed for $BEH"
 echo PASS
