@@ -17,3 +17,9 @@ cases:
     partner: {kind: push, stage: carry, at_s: 10, duration_s: 3, force_n: 25, direction: [-1, 0, 0]}
   - name: lead_fast           # leads the carry at 0.6 of the demonstrations' duration, 5 cm to the left
     partner: {kind: lead, stage: carry, at_s: 0, pace: 0.6, curvature: 0.05}
+  # A stop during the lowering is not here: behaviours are timed by the script's timetable, and in the default
+  # scenario the reproduction runs ahead of it (at 1 kg the robot's lowering ended 6 s before the script's began),
+  # so the stop never happened; the ctest cases partner.stop_lower_* run it on the reduced scenario, where the two
+  # agree (docs/partner.md "Outside the carry").
+  - name: release_lift        # lets go half-way up the lift (weight share to 0 in 0.1 s), grasps again after 4 s
+    partner: {kind: release, stage: lift, at_s: 3, regrasp_after_s: 4}

@@ -5,7 +5,7 @@
 # Arguments go to cocarry-run (e.g. --payloads 1 --demos 2). Results: runs/<time>/ (report.md, figures/, logs/).
 # --viewer: also serve the live 3D view (cocarry-viewer) on http://127.0.0.1:${COCARRY_VIEWER_PORT:-8765}/ for the
 # whole run: both experiments then run in one private namespace, which the viewer joins after opening its port on
-# the host (docs/viewer.md).
+# the host (docs/viewer.md); the job then runs at nice COCARRY_VIEWER_JOB_NICE (5), so that the page keeps its frame rate.
 # IV-C's payloads run in parallel private namespaces of their own (cocarry-run --jobs, one per core by default).
 # The generalisation run (issue 13, docs/goals.md) runs beside IV-C, in a namespace of its own: cocarry-run --goals
 # config/goals_main.yaml (the smallest set that measures the issue's figures: 4 demonstrations, 2 test goals with
@@ -125,7 +125,11 @@ if [[ $viewer -eq 1 ]]; then
   export -f experiments
   export stamp goals runs bin
   # --fresh: a namespace of its own even inside one already (a test's), which the viewer then joins.
-  "$bin"/cocarry-netns --fresh -- bash -c 'experiments "$@"' run-main ${args[@]+"${args[@]}"} &
+  # The job yields the CPU to the viewer and the user's browser (nice COCARRY_VIEWER_JOB_NICE, default 5): a lockstep
+  # job takes both cores, and beside it the page drew 19.4 frames/s in one full suite (29.9 in a rerun; the page's
+  # bound is 20). Lockstep results do not depend on the job's speed; real-time loops run under SCHED_FIFO, which
+  # nice does not touch.
+  nice -n "${COCARRY_VIEWER_JOB_NICE:-5}" "$bin"/cocarry-netns --fresh -- bash -c 'experiments "$@"' run-main ${args[@]+"${args[@]}"} &
   inner=$!
   "$bin"/cocarry-viewer --port "$port" --netns "/proc/$inner/ns/net" --netns-wait-s 30 &
   vpid=$!
