@@ -16,7 +16,7 @@ set(_run ${CMAKE_BINARY_DIR}/tests/pipeline/run)
 # loop's timing, and its real-time run (~47 s alone) does not fit the suite's time budget.
 # stop_lower / release_lift: the partner stops during the lowering, lets go during the lift (issue 12, section 1). The
 # 3 kg release during the lift is not among them: joint 6 saturates for 0.4 s in the swing and the grasp drops 11.6 cm
-# (docs/partner.md "Not done").
+# (docs/partner.md "Outside the carry").
 set(_behaviours_lockstep none stop release impulse push lead0.6 lead1.5 stop_lower)
 set(_behaviours_realtime release sequence lead0.6)
 foreach(clock lockstep realtime)
@@ -38,12 +38,10 @@ foreach(clock lockstep realtime)
     endif()
   endforeach()
 endforeach()
-# Another payload: the models of 1 kg (a lighter box swings faster and puts less force on the flange, so naming
-# depended on the payload: docs/partner.md). partner.train_1kg trains them (~1 min); three behaviours run on them in
-# lockstep (~10 s each).
 # Other payloads than pipeline.reduced's 3 kg, each trained by its own fixture (~20 s alone): 1 kg (the smallest
 # support force, where a stumble reaches the flange weakest) and 5 kg (trained from the null-space optimum, the largest
-# loads on the joints). Every behaviour with a figure met at that payload; the 5 kg release is not among them (its
+# loads on the joints; a lighter box swings faster and puts less force on the flange, so naming depended on the
+# payload). Every behaviour with its figures met at that payload runs; the 5 kg release is not among them (its
 # grasp drops 5.6 cm in the swing, over the 3 cm bound: docs/partner.md "Not done").
 set(_cases_1kg none stop release impulse push stop_lower release_lift)
 set(_cases_5kg none stop impulse push stop_lower release_lift)
