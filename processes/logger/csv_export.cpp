@@ -84,9 +84,9 @@ struct TypeOps {
   std::string name;
   int64_t hash;
   std::function<std::string()> header;
-  // Appends ",field,..." for one event (and, if `numbers`, the fields as doubles); false with a reason if the
-  // guarded path rejects it.
-  std::function<bool(const std::vector<uint8_t>&, std::string&, std::string&, std::vector<double>* numbers)> row;
+  // Appends ",field,..." for one event to `line` if given, and the fields as doubles to `numbers` if given; false
+  // with a reason if the guarded path rejects it.
+  std::function<bool(const std::vector<uint8_t>&, std::string* line, std::string&, std::vector<double>* numbers)> row;
 };
 
 template <class T>
@@ -99,13 +99,15 @@ TypeOps makeOps(const char* name) {
     visit(T{}, v);
     return v.out;
   };
-  o.row = [](const std::vector<uint8_t>& data, std::string& line, std::string& why, std::vector<double>* numbers) {
+  o.row = [](const std::vector<uint8_t>& data, std::string* line, std::string& why, std::vector<double>* numbers) {
     T msg;
     bool decode_error = false;
     if (!bus::guardedDecode<T>(data.data(), data.size(), msg, why, decode_error)) return false;
-    ValueVisitor v;
-    visit(msg, v);
-    line += v.out;
+    if (line) {
+      ValueVisitor v;
+      visit(msg, v);
+      *line += v.out;
+    }
     if (numbers) {
       NumberVisitor n{numbers};
       visit(msg, n);
@@ -142,19 +144,41 @@ bool endsWith(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
-// NumPy's .npy format 1.0: magic, version, header length, a dict padded with spaces to a 16-byte boundary (a fixed
-// 128-byte header here, rewritten with the final row count at the end).
-constexpr size_t kNpyHeader = 128;
-std::string npyHeader(int64_t rows, int64_t cols) {
-  std::string dict = "{'descr': '<f8', 'fortran_order': False, 'shape': (" + std::to_string(rows) + ", " +
-                     std::to_string(cols) + "), }";
-  std::string h = std::string("\x93NUMPY\x01\x00", 8);
-  const size_t len = kNpyHeader - 10;
+// NumPy's .npy format 1.0: magic, version, header length, then a Python dict literal padded with spaces to a 64-byte
+// boundary. The table is a structured array, one float64 field per CSV column under the column's name, so that a
+// .npy describes itself: np.load(f)["q_0"], or np.load(f).view("<f8").reshape(rows, -1) for the plain matrix.
+// The header is written with room for any row count and rewritten with the final one, at the same length.
+std::string npyDescr(const std::vector<std::string>& names) {
+  std::string d = "[";
+  for (const auto& n : names) d += "('" + n + "', '<f8'), ";
+  return d + "]";
+}
+std::string npyDict(const std::string& descr, int64_t rows) {
+  return "{'descr': " + descr + ", 'fortran_order': False, 'shape': (" + std::to_string(rows) + ",), }";
+}
+/// The header's total length for this descr: room for a 20-digit row count, a multiple of 64.
+size_t npyHeaderSize(const std::string& descr) {
+  const size_t need = 10 + npyDict(descr, 0).size() + 20 + 1;
+  return (need + 63) / 64 * 64;
+}
+std::string npyHeader(const std::string& descr, int64_t rows, size_t total) {
+  std::string dict = npyDict(descr, rows);
+  const size_t len = total - 10;
+  if (len > 0xffff || dict.size() + 1 > len)
+    throw InputError("npy header too long for " + std::to_string(rows) + " rows");
   dict.resize(len - 1, ' ');
   dict += '\n';
+  std::string h = std::string("\x93NUMPY\x01\x00", 8);
   h += static_cast<char>(len & 0xff);
   h += static_cast<char>(len >> 8);
   return h + dict;
+}
+std::vector<std::string> splitCommas(const std::string& s) {
+  std::vector<std::string> out;
+  size_t b = 0;
+  for (size_t e; (e = s.find(',', b)) != std::string::npos; b = e + 1) out.push_back(s.substr(b, e - b));
+  out.push_back(s.substr(b));
+  return out;
 }
 
 }  // namespace
@@ -206,7 +230,9 @@ std::vector<ExportResult> exportCsvs(const std::vector<ExportOptions>& opts) {
     ExportResult res;
     std::ofstream csv;
     std::ofstream npy;
-    int64_t cols = 0;
+    int64_t cols = 0;   // columns of the type (the CSV header's)
+    std::string descr;  // the .npy's fields
+    size_t npy_header = 0;
     const TypeOps* ops = nullptr;
     int64_t on_channel = 0;
   };
@@ -214,6 +240,8 @@ std::vector<ExportResult> exportCsvs(const std::vector<ExportOptions>& opts) {
   std::map<std::string, std::vector<Out*>> by_channel;
   for (size_t i = 0; i < opts.size(); ++i) {
     if (opts[i].log_path != opts[0].log_path) throw InputError("exportCsvs: every export must read the same log");
+    if (opts[i].csv_path.empty() && opts[i].npy_path.empty())
+      throw InputError("export of '" + opts[i].channel + "': neither a CSV nor a .npy to write");
     Out& o = outs[i];
     o.opt = &opts[i];
     o.res.type = opts[i].type.empty() ? typeForChannel(opts[i].channel) : opts[i].type;
@@ -239,24 +267,33 @@ std::vector<ExportResult> exportCsvs(const std::vector<ExportOptions>& opts) {
           continue;
         }
         o->ops = &opsFor(o->res.type);
-        o->csv.open(o->opt->csv_path);
-        if (!o->csv) throw InputError("cannot write CSV '" + o->opt->csv_path + "'");
-        o->csv << csvHeader(o->res.type) << '\n';
+        const std::string header = csvHeader(o->res.type);
+        o->cols = static_cast<int64_t>(splitCommas(header).size());
+        if (!o->opt->csv_path.empty()) {
+          o->csv.open(o->opt->csv_path);
+          if (!o->csv) throw InputError("cannot write CSV '" + o->opt->csv_path + "'");
+          o->csv << header << '\n';
+        }
         if (!o->opt->npy_path.empty()) {
+          o->descr = npyDescr(splitCommas(header));
+          o->npy_header = npyHeaderSize(o->descr);
           o->npy.open(o->opt->npy_path, std::ios::binary);
           if (!o->npy) throw InputError("cannot write '" + o->opt->npy_path + "'");
-          o->npy << npyHeader(0, 0);
+          o->npy << npyHeader(o->descr, 0, o->npy_header);
         }
       }
-      line = std::to_string(ev.timestamp_us);
+      std::string* text = o->csv.is_open() ? &line : nullptr;
+      if (text) line = std::to_string(ev.timestamp_us);
       why.clear();
       numbers.clear();
       std::vector<double>* nums = o->npy.is_open() ? &numbers : nullptr;
       if (nums) nums->push_back(static_cast<double>(ev.timestamp_us));
-      if (o->ops->row(ev.data, line, why, nums)) {
-        o->csv << line << '\n';
+      if (o->ops->row(ev.data, text, why, nums)) {
+        if (o->csv.is_open()) o->csv << line << '\n';
         if (nums) {
-          o->cols = static_cast<int64_t>(nums->size());
+          if (static_cast<int64_t>(nums->size()) != o->cols)
+            throw std::logic_error("export: " + o->res.type + " gave " + std::to_string(nums->size()) +
+                                   " numbers for " + std::to_string(o->cols) + " columns");
           o->npy.write(reinterpret_cast<const char*>(nums->data()), static_cast<std::streamsize>(nums->size() * 8));
         }
         ++o->res.rows;
@@ -278,17 +315,63 @@ std::vector<ExportResult> exportCsvs(const std::vector<ExportOptions>& opts) {
                        "'; channels present: " + (present.empty() ? "none" : present));
     }
     if (!o.ops) throw InputError("channel '" + o.opt->channel + "': no event of a known cocarry type; pass --type");
-    o.csv.close();  // before the .npy is finished: csvload.py takes a .npy only if it is not older than its CSV
-    if (!o.csv) throw InputError("writing CSV '" + o.opt->csv_path + "' failed");
+    if (o.csv.is_open()) {
+      o.csv.close();  // before the .npy is finished: csvload.py takes a .npy only if it is not older than its CSV
+      if (!o.csv) throw InputError("writing CSV '" + o.opt->csv_path + "' failed");
+    }
     if (o.npy.is_open()) {
       o.npy.seekp(0);
-      o.npy << npyHeader(o.res.rows, o.cols);
+      o.npy << npyHeader(o.descr, o.res.rows, o.npy_header);
       o.npy.close();
       if (!o.npy) throw InputError("writing '" + o.opt->npy_path + "' failed");
     }
     results.push_back(std::move(o.res));
   }
   return results;
+}
+
+size_t NpyTable::column(const std::string& name) const {
+  for (size_t i = 0; i < columns.size(); ++i)
+    if (columns[i] == name) return i;
+  throw InputError("'" + path + "' has no column '" + name + "'");
+}
+
+NpyTable readNpyTable(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError("cannot read '" + path + "'");
+  char pre[10];
+  if (!in.read(pre, sizeof pre) || std::string(pre, 6) != "\x93NUMPY" || pre[6] != 1 || pre[7] != 0)
+    throw InputError("'" + path + "' is not a .npy file of format 1.0");
+  const size_t len =
+      static_cast<unsigned char>(pre[8]) | (static_cast<size_t>(static_cast<unsigned char>(pre[9])) << 8);
+  std::string dict(len, '\0');
+  if (!in.read(dict.data(), static_cast<std::streamsize>(len))) throw InputError("'" + path + "': truncated header");
+  NpyTable t;
+  t.path = path;
+  const auto bad = [&](const std::string& why) {
+    return InputError("'" + path + "': " + why + " (header " + dict + ")");
+  };
+  if (dict.find("'fortran_order': False") == std::string::npos) throw bad("not C order");
+  const size_t d0 = dict.find("'descr': [");
+  const size_t d1 = d0 == std::string::npos ? d0 : dict.find(']', d0);
+  if (d1 == std::string::npos) throw bad("not a structured array");
+  for (size_t p = dict.find("('", d0); p != std::string::npos && p < d1; p = dict.find("('", p + 1)) {
+    const size_t q = dict.find("', '", p + 2);
+    if (q == std::string::npos || dict.compare(q, 9, "', '<f8')") != 0) throw bad("a field that is not '<f8'");
+    t.columns.push_back(dict.substr(p + 2, q - p - 2));
+  }
+  if (t.columns.empty()) throw bad("no fields");
+  const size_t s0 = dict.find("'shape': (");
+  if (s0 == std::string::npos) throw bad("no shape");
+  const std::string shape = dict.substr(s0 + 10, dict.find(')', s0) - s0 - 10);
+  t.rows = parseInt(shape.substr(0, shape.find(',')), "shape");
+  if (t.rows < 0 || shape.find(',') == std::string::npos ||
+      shape.find_first_not_of(" ", shape.find(',') + 1) != std::string::npos)
+    throw bad("not a one-dimensional shape");
+  t.values.resize(static_cast<size_t>(t.rows) * t.columns.size());
+  if (!in.read(reinterpret_cast<char*>(t.values.data()), static_cast<std::streamsize>(t.values.size() * 8)))
+    throw InputError("'" + path + "': truncated: the header says " + std::to_string(t.rows) + " rows");
+  return t;
 }
 
 ExportResult exportCsv(const ExportOptions& opt) {

@@ -12,10 +12,11 @@ namespace cocarry::logger {
 struct ExportOptions {
   std::string log_path;
   std::string channel;
-  std::string csv_path;
-  std::string type;  // empty: from the channel's suffix, else from the first event's type hash
-  // Also the same table (every CSV column, log_utime_us first) as NumPy's .npy (float64, rows x columns): the exact
-  // values of the CSV's fields, which tools/plots/csvload.py loads ~10x faster than the text. Empty: none.
+  std::string csv_path;  // empty: no CSV (npy_path then must be set)
+  std::string type;      // empty: from the channel's suffix, else from the first event's type hash
+  // The same table (every CSV column, log_utime_us first) as NumPy's .npy: a structured array of one float64 field
+  // per column, named as the CSV's header (np.load(f)["q_0"]); the exact values of the CSV's fields, which
+  // tools/plots/csvload.py loads ~10x faster than the text. Empty: none.
   std::string npy_path;
   LogReaderLimits limits;
 };
@@ -44,5 +45,18 @@ ExportResult exportCsv(const ExportOptions& opt);
 /// Several channels of one log (every option's log_path the same), each to its CSV, in one pass over the log; the
 /// same rules and errors as exportCsv, results in the options' order.
 std::vector<ExportResult> exportCsvs(const std::vector<ExportOptions>& opts);
+
+/// A table that exportCsvs wrote as .npy: column names and the values row by row.
+struct NpyTable {
+  std::vector<std::string> columns;
+  int64_t rows = 0;
+  std::vector<double> values;  // rows x columns, row-major
+  /// Index of a column; throws InputError naming the file if absent.
+  size_t column(const std::string& name) const;
+  std::string path;
+};
+/// Reads an export's .npy (format 1.0, a structured array of '<f8' fields). Throws InputError for a missing file,
+/// another layout or a truncated body.
+NpyTable readNpyTable(const std::string& path);
 
 }  // namespace cocarry::logger

@@ -102,7 +102,9 @@ int runRecord(const RecordArgs& a) {
 
 int runExport(const ExportOptions& o) {
   const ExportResult r = exportCsv(o);
-  std::cerr << "cocarry-logger: " << o.channel << " (" << r.type << "): " << r.rows << " rows to " << o.csv_path << ", "
+  std::string to = o.csv_path;
+  if (!o.npy_path.empty()) to += (to.empty() ? "" : " and ") + o.npy_path;
+  std::cerr << "cocarry-logger: " << o.channel << " (" << r.type << "): " << r.rows << " rows to " << to << ", "
             << r.rejected << " events rejected";
   if (r.corrupt_records) std::cerr << ", " << r.corrupt_records << " corrupt log records skipped";
   std::cerr << std::endl;
@@ -168,7 +170,10 @@ int main(int argc, char** argv) {
   auto* exp = app.add_subcommand("export", "Decode one channel of a log to CSV (guarded decode; bad events counted)");
   exp->add_option("--log", eo.log_path, "LCM log file")->required();
   exp->add_option("--channel", eo.channel, "Channel to export")->required();
-  exp->add_option("--csv", eo.csv_path, "Output CSV")->required();
+  exp->add_option("--csv", eo.csv_path, "Output CSV");
+  exp->add_option("--npy", eo.npy_path,
+                  "Output .npy: a structured array, one float64 field per CSV column under its name (at least one of "
+                  "--csv and --npy)");
   exp->add_option("--type", eo.type, "Message type (default: from the channel suffix, else the type hash)");
   exp->add_option("--max-event-bytes", eo.limits.max_event_bytes, "Larger log records are treated as corrupt")
       ->capture_default_str();

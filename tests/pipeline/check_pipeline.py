@@ -5,13 +5,17 @@ velocity MAE within the paper's worst cases, 8.35 % and 12.1 %: read from the re
 every target the report itself lists must be met), and the learned demonstrator force has the right sign and magnitude
 (the robot side's share of the weight, m g (1 - user share) = m g / 2, as the stable support force, within 30 %:
 the demonstrator's lead and the observer's lag make it differ, the sign and order of magnitude must not).
-Usage: check_pipeline.py RUN_DIR"""
+With --csv (the run was made with cocarry-run --csv): every table the run exported as .npy has its CSV beside it, with
+the .npy's column names as its header and the same values, bit for bit (the .npy is what the reports read).
+Usage: check_pipeline.py RUN_DIR [--csv]"""
+import glob
 import json
 import math
 import os
 import sys
 
 run = sys.argv[1]
+with_csv = "--csv" in sys.argv[2:]
 rep = json.load(open(os.path.join(run, "report.json")))
 FORCE_PCT, VEL_PCT = 8.35, 12.1  # the paper's worst cases (Xing et al. 2020, Sec. IV-C), as tools/plots/report.py
 ok = bool(rep["payloads"])
@@ -48,6 +52,30 @@ for p in rep["payloads"]:
     for name, good in checks.items():
         print("  %s %s" % ("PASS" if good else "FAIL", name))
         ok = ok and good
+if with_csv:
+    import numpy as np
+    tables = sorted(glob.glob(os.path.join(run, "csv", "*", "*.npy")))
+    good = bool(tables)
+    for npy in tables:
+        data = np.load(npy)
+        names = list(data.dtype.names or [])
+        path = npy[:-4] + ".csv"
+        if not os.path.exists(path):
+            print("  FAIL %s has no CSV beside it" % npy)
+            good = False
+            continue
+        with open(path) as f:
+            head = f.readline().strip().split(",")
+            body = f.read().replace("true", "1").replace("false", "0")
+        text = np.array([[float(x) for x in line.split(",")] for line in body.splitlines()]).reshape(-1, len(head))
+        same = head == names and text.shape == (len(data), len(names)) and np.array_equal(
+            text.view(np.uint64), data.view(np.float64).reshape(len(data), -1).view(np.uint64))
+        if not same:
+            print("  FAIL %s: the CSV and the .npy differ (columns %d / %d, rows %d / %d)" % (
+                path, len(head), len(names), len(text), len(data)))
+        good = good and same
+    print("  %s --csv: %d tables as .npy, each with its CSV, the same names and values" % ("PASS" if good else "FAIL", len(tables)))
+    ok = ok and good
 if not rep.get("all_targets_met", False):
     print("  FAIL the report says a target was missed (all_targets_met false)")
     ok = False

@@ -33,7 +33,7 @@ copy_run() {
   mkdir -p "$1"
   cp -a "$RUN/." "$1/" || fail "could not copy $RUN"
   rm -rf "$1/models" "$1/report.json" "$1/report.md" "$1/run_status.json" "$1/figures" "$1"/logs/reproduction_*.lcmlog \
-    "$1"/csv/*/reproduction_*.csv
+    "$1"/csv/*/reproduction_*
   [[ -n "$(find "$1/logs" -name 'demo_*.lcmlog')" ]] || fail "no demonstration logs in $RUN/logs"
 }
 # run_pipeline NAME ARGS...: cocarry-run, output in $WORK/NAME.txt (printed), exit status in $rc.

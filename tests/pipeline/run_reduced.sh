@@ -2,7 +2,8 @@
 # pipeline.reduced (inside a private network namespace, see CocarryNetnsTest.cmake): cocarry-run at reduced size
 # (tests/pipeline/scenario_short.yaml: one payload, two demonstrations, short carry), with lcm-spy's decoder
 # (SpyDecode.java: lcm.spy.LCMTypeDatabase and the types jar, as cocarry-spy) listening on the bus throughout; then
-# check_pipeline.py on the run folder. Leaves the run folder in ./run for pipeline.replay_learner.
+# check_pipeline.py on the run folder (with --csv: every table also as CSV, the same values as its .npy). Leaves
+# the run folder in ./run for pipeline.replay_learner.
 #   run_reduced.sh SCENARIO TYPES_JAR
 set -uo pipefail
 SCENARIO=${1:?usage: run_reduced.sh SCENARIO TYPES_JAR}
@@ -26,7 +27,7 @@ spy=$!
 for _ in $(seq 300); do grep -q "listening" spy.txt 2>/dev/null && break; sleep 0.1; done
 grep -q "listening" spy.txt || fail "SpyDecode did not start: $(tail -5 spy.err)"
 # lcm-spy (Java) has no mpudpm, cocarry-run's default bus: a run it watches is on udpm, as README says a user sets it.
-cocarry-run --lcm-url 'udpm://239.255.76.67:7667?ttl=0' --recorder lcm-logger --scenario "$SCENARIO" --out run --no-plots --stage-timeout-s 300 2>&1 | tee run.txt
+cocarry-run --lcm-url 'udpm://239.255.76.67:7667?ttl=0' --recorder lcm-logger --scenario "$SCENARIO" --out run --no-plots --csv --stage-timeout-s 300 2>&1 | tee run.txt
 rc=${PIPESTATUS[0]}
 kill -TERM "$spy"
 wait "$spy"
@@ -44,6 +45,6 @@ cat spy.txt
 grep -E "lcmlog: .* STATE messages missing" run.txt >/dev/null || fail "the learner did not report the logs' sequence gaps"
 sed -nE 's/.*lcmlog: [0-9]+ events, ([0-9]+) samples.* ([0-9]+) STATE messages missing.*/\1 \2/p' run.txt |
   awk '{ printf "NOTE: lcm-logger missed %d of %d states (%.3f %%)\n", $2, $1 + $2, 100 * $2 / ($1 + $2) }'
-/usr/bin/python3 "$HERE/check_pipeline.py" run || fail "the report's checks failed (see above)"
+/usr/bin/python3 "$HERE/check_pipeline.py" run --csv || fail "the report's checks failed (see above)"
 [[ $rc -eq 0 ]] || fail "cocarry-run exited $rc (3: the report says a target was missed)"
 echo PASS

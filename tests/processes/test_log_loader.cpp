@@ -355,15 +355,19 @@ TEST(ExportCsvs, OnePassMatchesOneExportPerChannelAndTheNpyHoldsTheCsvValues) {
     std::string line;
     std::getline(csv, line);
     const size_t cols = static_cast<size_t>(std::count(line.begin(), line.end(), ',')) + 1;
+    // The .npy names the CSV's columns, and holds its rows.
+    const logger::NpyTable t = logger::readNpyTable(opts[i].npy_path);
+    std::string names = t.columns.front();
+    for (size_t c = 1; c < t.columns.size(); ++c) names += "," + t.columns[c];
+    EXPECT_EQ(names, line);
+    ASSERT_EQ(t.columns.size(), cols);
+    ASSERT_EQ(t.rows, r1.rows);
     const std::string npy = readAll(opts[i].npy_path);
-    ASSERT_GE(npy.size(), 128u);
     EXPECT_EQ(npy.substr(0, 6), "\x93NUMPY");
-    const std::string header = npy.substr(10, 118);
-    EXPECT_NE(header.find("'shape': (" + std::to_string(r1.rows) + ", " + std::to_string(cols) + ")"),
-              std::string::npos)
-        << header;
-    ASSERT_EQ(npy.size(), 128 + static_cast<size_t>(r1.rows) * cols * 8);
-    const double* v = reinterpret_cast<const double*>(npy.data() + 128);
+    const size_t header = 10 + (static_cast<unsigned char>(npy[8]) | static_cast<unsigned char>(npy[9]) << 8);
+    EXPECT_EQ(header % 64, 0u) << "NumPy aligns the data to 64 bytes";
+    ASSERT_EQ(npy.size(), header + static_cast<size_t>(r1.rows) * cols * 8);
+    const double* v = t.values.data();
     size_t k = 0;
     while (std::getline(csv, line)) {
       const char* p = line.c_str();
@@ -377,4 +381,37 @@ TEST(ExportCsvs, OnePassMatchesOneExportPerChannelAndTheNpyHoldsTheCsvValues) {
     }
     EXPECT_EQ(k, static_cast<size_t>(r1.rows) * cols);
   }
+}
+
+// Without a CSV path the export writes the .npy alone, the same table as with one; with neither it refuses, and a
+// file that is not an export's .npy is an error naming it.
+TEST(ExportCsvs, TheNpyAloneIsTheSameTableAndBadNpyFilesAreErrors) {
+  static const Written w = writeLog("demo_export_npy.lcmlog", 22);
+  logger::ExportOptions both, alone;
+  both.log_path = alone.log_path = w.path;
+  both.channel = alone.channel = bus::Channels().state;
+  both.csv_path = tmpPath("both_STATE.csv");
+  both.npy_path = tmpPath("both_STATE.npy");
+  alone.npy_path = tmpPath("alone_STATE.npy");
+  const auto rb = logger::exportCsv(both);
+  const auto ra = logger::exportCsv(alone);
+  EXPECT_EQ(ra.rows, rb.rows);
+  EXPECT_EQ(readAll(alone.npy_path), readAll(both.npy_path));
+  const logger::NpyTable t = logger::readNpyTable(alone.npy_path);
+  std::ifstream csv(both.csv_path);
+  std::string line;
+  std::getline(csv, line);
+  std::getline(csv, line);
+  EXPECT_EQ(t.values[t.column("log_utime_us")], std::stod(line.substr(0, line.find(','))));
+  EXPECT_THROW(t.column("no_such_column"), InputError);
+
+  logger::ExportOptions none = alone;
+  none.npy_path.clear();
+  EXPECT_THROW(logger::exportCsv(none), InputError);
+  EXPECT_THROW(logger::readNpyTable(tmpPath("missing.npy")), InputError);
+  std::string bytes = readAll(alone.npy_path);
+  std::ofstream(tmpPath("short.npy"), std::ios::binary) << bytes.substr(0, bytes.size() - 8);
+  EXPECT_THROW(logger::readNpyTable(tmpPath("short.npy")), InputError) << "a truncated body";
+  std::ofstream(tmpPath("text.npy"), std::ios::binary) << "log_utime_us,seq\n1,2\n";
+  EXPECT_THROW(logger::readNpyTable(tmpPath("text.npy")), InputError) << "not a .npy";
 }

@@ -33,6 +33,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--stage-timeout-s", o.stage_wall_timeout_s, "wall-clock bound of any one run [s]");
   app.add_flag("!--no-plots", o.plots, "skip the figures");
+  app.add_flag("--csv", o.csv,
+               "also write every exported table as CSV beside its .npy in csv/<payload>/ (the reports read the .npy; "
+               "cocarry-logger export makes either from any log later)");
   app.add_option("--kn", o.k_n, "null-space gain k_N of the controllers (paper: 0.07, which only rescales time)");
   app.add_option("--controller-arg", o.controller_args, "extra cocarry-controller argument (repeatable)")
       ->allow_extra_args(false);

@@ -23,6 +23,7 @@ struct PipelineOptions {
   int rt_priority = 20;               // real-time clock: SCHED_FIFO priority of plant, observer, controller (0: off)
   double stage_wall_timeout_s = 600;  // any one run
   bool plots = true;
+  bool csv = false;  // also export every table as CSV beside its .npy (csv/<payload>/)
   double k_n = 0.7;  // null-space gain of the run's controllers (the paper's 0.07 is 10x slower; docs/parameters.md)
   std::vector<std::string> controller_args;  // extra arguments for every cocarry-controller of the run
   double demo_settle_s = 5.0;  // a demonstration is recorded this long after the script's lowering ends [s]: the

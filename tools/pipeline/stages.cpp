@@ -103,9 +103,10 @@ void checkLogger(const std::vector<launch::ExitEvent>& ended, const std::string&
       throw std::runtime_error(recorder + " did not finish writing " + log + ": " + e.status.describe());
 }
 
-/// Each channel of `log` to <dir>/<stem>_<channel>.csv, through the logger library's guarded decode path.
-// The logs hold the unprefixed channel names (the pipeline runs one robot), which name the CSV files report.py reads.
-void exportChannels(const std::string& log, const std::string& dir, const std::string& stem,
+/// Each channel of `log` to <dir>/<stem>_<channel>.npy (named float64 columns, what the reports read) and, with
+/// --csv, the same table as <stem>_<channel>.csv, through the logger library's guarded decode path.
+// The logs hold the unprefixed channel names (the pipeline runs one robot), which name the files report.py reads.
+void exportChannels(const PipelineOptions& opt, const std::string& log, const std::string& dir, const std::string& stem,
                     const std::vector<std::string>& channels) {
   std::vector<logger::ExportOptions> opts;
   std::string names;
@@ -113,7 +114,7 @@ void exportChannels(const std::string& log, const std::string& dir, const std::s
     logger::ExportOptions o;
     o.log_path = log;
     o.channel = ch;
-    o.csv_path = dir + "/" + stem + "_" + ch + ".csv";
+    if (opt.csv) o.csv_path = dir + "/" + stem + "_" + ch + ".csv";
     o.npy_path = dir + "/" + stem + "_" + ch + ".npy";  // what the reports read (csvload.py)
     opts.push_back(o);
     names += (names.empty() ? "" : ", ") + ch;
@@ -424,7 +425,7 @@ void demonstrate(const StageContext& ctx, const RunPlan& plan, const PayloadRun&
     recordDemonstration(ctx, dr, log, plan.seed0 + i,
                         "demonstration " + std::to_string(i) + "/" + std::to_string(plan.demos),
                         sc.experiment.demonstration_goals.empty() ? ctx.opt.monitor_every : 1);
-    exportChannels(log, run.csv, "demo_" + std::to_string(i),
+    exportChannels(ctx.opt, log, run.csv, "demo_" + std::to_string(i),
                    {bus::Channels().state, bus::Channels().demo_handle_ft, bus::Channels().ground_truth});
   }
 }
@@ -562,7 +563,7 @@ nlohmann::json runReproduction(const StageContext& ctx, const RunPlan& plan, con
   std::vector<std::string> channels = {bus::Channels().state, bus::Channels().task_status,
                                        bus::Channels().wrench_estimate, bus::Channels().ground_truth};
   if (!perception.empty()) channels.push_back(bus::Channels().goal);
-  exportChannels(kept, run.csv, stem, channels);
+  exportChannels(ctx.opt, kept, run.csv, stem, channels);
   std::ofstream(run.csv + "/" + stem + "_events.json") << events.dump(2) << "\n";
   nlohmann::json out = {{"payload_kg", run.m},  {"completed", done_at >= 0}, {"refused_before_start", refused_at >= 0},
                         {"safe_stop", faulted}, {"faults", s.faults()},      {"scenario", run.scenario}};
@@ -625,26 +626,12 @@ nlohmann::json reproducePartner(const StageContext& ctx, const RunPlan& plan, co
 
 namespace {
 
-/// The flange's position at the start of the first demonstration (the STATE CSV's first row) [m]: the goal set's
-/// displacements are from there, as the script's carry_dx, carry_dy and place_dz.
-/// Column `col` of the first state of the run's first demonstration (where every reproduction starts).
+/// Column `col` of the first state of the run's first demonstration (where every reproduction starts): the flange's
+/// position there is where the goal set's displacements start, as the script's carry_dx, carry_dy and place_dz.
 double firstColumn(const PayloadRun& run, const std::string& col) {
-  const std::string path = run.csv + "/demo_1_STATE.csv";
-  std::ifstream in(path);
-  std::string head, row;
-  if (!std::getline(in, head) || !std::getline(in, row))
-    throw std::runtime_error("--goals: " + path + " holds no state (the robot's start)");
-  const auto split = [](const std::string& l) {
-    std::vector<std::string> f;
-    std::stringstream ss(l);
-    for (std::string c; std::getline(ss, c, ',');) f.push_back(c);
-    return f;
-  };
-  const auto h = split(head), r = split(row);
-  std::size_t k = 0;
-  while (k < h.size() && h[k] != col) ++k;
-  if (k >= h.size() || k >= r.size()) throw std::runtime_error("--goals: " + path + " has no column " + col);
-  return std::stod(r[k]);
+  const logger::NpyTable t = logger::readNpyTable(run.csv + "/demo_1_STATE.npy");
+  if (t.rows < 1) throw std::runtime_error("--goals: " + t.path + " holds no state (the robot's start)");
+  return t.values[t.column(col)];
 }
 
 /// Columns prefix_0..2 of that first state.
@@ -738,7 +725,7 @@ nlohmann::json reproduceGoals(const StageContext& ctx, const RunPlan& plan, cons
       const std::string log = run.logs + "/../goal_ref_" + js + "_" + run.tag + ".lcmlog";
       recordDemonstration(ctx, rr, log, plan.seed0 + 1000 + static_cast<int64_t>(j),
                           "reference demonstration to test goal " + js, 1);
-      exportChannels(log, run.csv, "goal_ref_" + js, {bus::Channels().state, bus::Channels().ground_truth});
+      exportChannels(opt, log, run.csv, "goal_ref_" + js, {bus::Channels().state, bus::Channels().ground_truth});
       e["reference_stem"] = "goal_ref_" + js;
     }
     // The reproduction: TP carry, the goal seen by cocarry-perception.

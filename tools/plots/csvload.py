@@ -1,24 +1,46 @@
-"""The reports' one CSV loader (cocarry-logger export files: a header, then numbers and true/false, or, in a few
-files, strings such as an event's name). Where cocarry-run's export wrote the same table as NumPy's .npy beside the
-CSV (<stem>.npy, float64, the CSV's columns; logger::ExportOptions::npy_path), that is loaded: the exact values of
-the CSV's fields (printed with %.17g, read back exactly), several times faster. Otherwise numpy's C parser (strtod,
-correctly rounded like float()) on the file's bytes: the same values as a csv.reader + float() per field; a file
-that is not a full numeric table falls back to that reader."""
+"""The reports' one table loader. A table is named by its CSV path (<stem>.csv, a cocarry-logger export: a header,
+then numbers and true/false, or, in a few files, strings such as an event's name). cocarry-run writes each table as
+NumPy's .npy (<stem>.npy: a structured array, one float64 field per CSV column under its name;
+logger::ExportOptions::npy_path), and the CSV beside it only with --csv. The .npy is loaded where it exists and is
+not older than a CSV beside it: the exact values of the CSV's fields, several times faster. Otherwise the CSV with
+numpy's C parser (strtod, correctly rounded like float()) on the file's bytes: the same values as a csv.reader +
+float() per field; a file that is not a full numeric table falls back to that reader. Runs of before session 12
+have a plain float64 (rows, columns) .npy beside every CSV: that is taken with the CSV's header."""
 import csv
 import os
 
 import numpy as np
 
 
+def _npy_path(path):
+    return os.path.splitext(path)[0] + ".npy"
+
+
+def exists(path):
+    """Whether the table named by this CSV path was written (as CSV or as .npy)."""
+    return os.path.exists(path) or os.path.exists(_npy_path(path))
+
+
+def _structured(data):
+    """(names, 2-D float array) of an export's structured .npy; None for another layout."""
+    names = data.dtype.names
+    if not names or data.ndim != 1 or any(data.dtype[n] != np.float64 for n in names):
+        return None
+    return list(names), data.view(np.float64).reshape(len(data), len(names))
+
+
 def _npy(path, head):
     """The .npy beside the CSV if it is at least as new and has the CSV's columns, else None."""
-    npy = os.path.splitext(path)[0] + ".npy"
+    npy = _npy_path(path)
     try:
         if os.path.getmtime(npy) < os.path.getmtime(path):
             return None
         data = np.load(npy)
     except (OSError, ValueError):
         return None
+    named = _structured(data)
+    if named is not None:
+        return named[1] if named[0] == head else None
     if data.ndim != 2 or data.shape[1] != len(head):
         return None
     return data
@@ -26,6 +48,12 @@ def _npy(path, head):
 
 def _fast(path):
     """(header, 2-D array) for an all-numeric file, (header, None) otherwise; ([], None) for an empty file."""
+    if not os.path.exists(path):
+        # The .npy alone (cocarry-run without --csv): it names its columns.
+        named = _structured(np.load(_npy_path(path)))
+        if named is None:
+            raise ValueError("%s: not a table of named float64 columns (and no CSV beside it)" % _npy_path(path))
+        return (named[0], named[1]) if len(named[1]) else ([], None)
     with open(path, "rb") as f:
         head = next(csv.reader([f.readline().decode()]), [])
         data = _npy(path, head) if head else None
@@ -51,8 +79,8 @@ def _rows(path):
 
 
 def load_numeric(path):
-    """A numeric CSV as {column: float array}; {} for a missing or empty file."""
-    if not os.path.exists(path):
+    """A numeric table as {column: float array}; {} for a missing or empty file."""
+    if not exists(path):
         return {}
     head, data = _fast(path)
     if not head:
@@ -64,8 +92,8 @@ def load_numeric(path):
 
 
 def load_raw(path):
-    """A CSV as columns: numeric columns as float arrays, any other (e.g. an event name) as lists of strings."""
-    if not os.path.exists(path):
+    """A table as columns: numeric columns as float arrays, any other (e.g. an event name) as lists of strings."""
+    if not exists(path):
         return {}
     head, data = _fast(path)
     if data is not None:

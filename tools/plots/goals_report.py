@@ -158,7 +158,7 @@ def goal_lost(rep, hide):
 
 def demos_of(csv_dir):
     out, i = [], 1
-    while os.path.exists(os.path.join(csv_dir, "demo_%d_STATE.csv" % i)):
+    while csvload.exists(os.path.join(csv_dir, "demo_%d_STATE.csv" % i)):
         st = load_csv(os.path.join(csv_dir, "demo_%d_STATE.csv" % i))
         out.append({"x": st["ee_pose_task_0"], "y": st["ee_pose_task_1"], "z": st["ee_pose_task_2"]})
         i += 1

@@ -174,7 +174,7 @@ def case_metrics(run, entry, tag, codes):
 
 def false_alarms(run, tag, codes):
     csv_dir = os.path.join(run, "csv", tag)
-    if not os.path.exists(os.path.join(csv_dir, "reproduction_TASK_STATUS.csv")):
+    if not csvload.exists(os.path.join(csv_dir, "reproduction_TASK_STATUS.csv")):
         return None
     events, ts = run_events(csv_dir, "reproduction", codes)
     return {"payload_kg": float(tag[:-2]), "count": len(events), "events": [n for _, n in events],

@@ -100,12 +100,12 @@ def payload_report(run, tag, mass):
     segs = read_segments(os.path.join(run, "models", tag, "segments.csv"))
     demos = []
     i = 1
-    while os.path.exists(os.path.join(csv_dir, "demo_%d_STATE.csv" % i)):
+    while csvload.exists(os.path.join(csv_dir, "demo_%d_STATE.csv" % i)):
         d = demo_data(csv_dir, i)
         d["seg"] = segs["demo_%d" % i]
         demos.append(d)
         i += 1
-    if not os.path.exists(os.path.join(csv_dir, "reproduction_STATE.csv")):
+    if not csvload.exists(os.path.join(csv_dir, "reproduction_STATE.csv")):
         # cocarry-run --goals --no-single-frame: no normal reproduction, so no IV-C figures and no targets.
         return {"payload_kg": mass, "demonstrations": len(demos), "reproduction_skipped": True, "targets": {},
                 "stages_reached": [], "safe_stop": False}
