@@ -3,8 +3,11 @@
 # payloads; empty or absent: the run's first). Loaded by tools/pipeline/partner_suite.hpp; each case's `partner` is
 # a scenario partner: block (sim/src/people.hpp PartnerBehaviour; keys kind, stage, at_s, duration_s, pace,
 # curvature, regrasp_after_s, force_n, direction, ramp_s, resume_s, jitter_s, seed), validated the same way.
-# Times count from the start of the named stage in the script's timetable (default scenario: lift 6 s, pause 1.5 s,
-# carry 50 s, pause 1.5 s, lower 6 s, each scaled by the reproduction seed's timing variation).
+# Times count from the start of the named stage as the partner sees the robot begin it (`timing: auto`, the
+# default: in a reproduction the partner follows the robot's lead; the lift is seen when the robot's end of the
+# object has risen 1 cm, the carry when it has moved 5 cm, the lowering when it has come 1 cm down; people.seen_*).
+# `timing: script` counts from the script's timetable instead (default scenario: lift 6 s, pause 1.5 s, carry 50 s,
+# pause 1.5 s, lower 6 s, each scaled by the reproduction seed's timing variation), which the robot does not follow.
 # payloads_kg: [1]         # absent: the run's first payload (1 kg in the default scenario)
 cases:
   - name: stop_carry          # the partner stops mid-carry for 3 s, then walks on
@@ -17,9 +20,7 @@ cases:
     partner: {kind: push, stage: carry, at_s: 10, duration_s: 3, force_n: 25, direction: [-1, 0, 0]}
   - name: lead_fast           # leads the carry at 0.6 of the demonstrations' duration, 5 cm to the left
     partner: {kind: lead, stage: carry, at_s: 0, pace: 0.6, curvature: 0.05}
-  # A stop during the lowering is not here: behaviours are timed by the script's timetable, and in the default
-  # scenario the reproduction runs ahead of it (at 1 kg the robot's lowering ended 6 s before the script's began),
-  # so the stop never happened; the ctest cases partner.stop_lower_* run it on the reduced scenario, where the two
-  # agree (docs/partner.md "Outside the carry").
+  - name: stop_lower          # stops 1.5 s into the lowering for 3 s, then lowers on
+    partner: {kind: stop, stage: lower, at_s: 1.5, duration_s: 3}
   - name: release_lift        # lets go half-way up the lift (weight share to 0 in 0.1 s), grasps again after 4 s
     partner: {kind: release, stage: lift, at_s: 3, regrasp_after_s: 4}

@@ -187,6 +187,7 @@ void ReproductionParams::validate() const {
   pos(encoder_window_s, "encoder_window_s");
   if (!(stop_far_ratio > 0 && stop_far_ratio < 1)) throw InputError("reproduction stop_far_ratio must be in (0, 1)");
   pos(stop_expect_speed, "stop_expect_speed");
+  pos(stop_walk_on_m, "stop_walk_on_m");
   pos(stop_decel, "stop_decel");
   pos(push_swing_speed, "push_swing_speed");
   pos(release_fall_speed, "release_fall_speed");
@@ -499,8 +500,15 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, bool mid_carry, bool mid_
     if (decel >= p_.stop_decel) stop_armed_ = true;
     if (far_across >= 0.5 * p_.stop_expect_speed && far_across >= p_.stop_far_ratio * std::abs(across))
       stop_armed_ = false;  // the far end moves across the object: walking (on)
-    if (std::abs(across) >= p_.stop_expect_speed)
+    if (std::abs(across) >= p_.stop_expect_speed) {
       stopped = stop_armed_ && far_across < p_.stop_far_ratio * std::abs(across);
+    } else if (monitor_ && monitor_->event() == kEventStopped) {
+      // The robot stands for the stopped partner (the grasp no longer moves across the object): the stop lasts until
+      // the partner walks on, their end moving in any direction (along the object too, which the rule above cannot
+      // see). Failing as soon as the robot stood, the rule let the robot creep on in a stop-go cycle (3 kg, reduced
+      // scenario: 3 cm during a 4 s stop).
+      stopped = standingFor(in.x + rel);
+    }
   } else if (mid_lower) {
     // The lowering: the same rule on the vertical motion. The grasp descends, the far end stands (the partner
     // stopped lowering their end: the object tilts about it) after stopping abruptly; a partner lowering with the
@@ -519,11 +527,28 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, bool mid_carry, bool mid_
     // down, and holds nothing up.
     if (std::abs(down) >= p_.stop_expect_speed && down < 0 && rel.z() >= 0)
       stopped = stop_armed_ && far_down < p_.stop_far_ratio * std::abs(down);
+    else if (monitor_ && monitor_->event() == kEventStopped)
+      // The robot stands for the stopped partner: the stop lasts until they lower their end on. This rule alone,
+      // failing as soon as the robot stood, let the robot lower on in a stop-go cycle (1 kg, default scenario:
+      // 2.4 cm more in each of 2 cycles during a 3 s stop).
+      stopped = standingFor(in.x + rel);
   } else if (stage_ != kReproCarry && stage_ != kReproLower) {
     stop_armed_ = false;
   }
+  if (!stopped) stand_set_ = false;
   mi.stopped = stopped;
   mi.far_end_swinging = !stopped && v_rel.head<2>().norm() >= p_.push_swing_speed;
+}
+
+bool ReproductionPolicy::standingFor(const Eigen::Vector3d& far) {
+  if (!stand_set_) {
+    stand_from_ = far;
+    stand_set_ = true;
+  }
+  // Walked on: the far end has come stop_walk_on_m from where it stood when the robot stopped for it (its swing as
+  // the robot stops moves it a few mm against the partner's hand; their walking, steadily away).
+  if ((far - stand_from_).norm() >= p_.stop_walk_on_m) stop_armed_ = false;
+  return stop_armed_;
 }
 
 void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {

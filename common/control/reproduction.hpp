@@ -141,6 +141,9 @@ struct ReproductionParams {
   /// between the encoder's two windows, from at least stop_expect_speed / 2 (a partner lowering with the robot
   /// changes speed over seconds) [-]
   double stop_drop_ratio = 0.5;
+  /// Once the robot stands for a stopped partner (the grasp no longer moving, so the rules above cannot hold), the
+  /// stop lasts until the far end has come this far from where it stood: the partner walks (or lowers) on [m].
+  double stop_walk_on_m = 0.02;
   /// Pushing: the far end's horizontal speed relative to the grasp at or above this (the object turned about the
   /// grasp) [m/s]: a stopped partner turns it at the robot's speed across the object (<= 0.05 m/s here), a 30 N push
   /// at ~0.3 m/s.
@@ -298,9 +301,13 @@ class ReproductionPolicy : public TaskPolicy {
   bool axis_init_ = false;
   std::vector<Eigen::Vector3d> far_ring_, grasp_ring_;
   size_t ring_head_ = 0, ring_count_ = 0;
-  double level_ref_ = 0;     // far end height over the grasp at the stage's start [m]
-  int level_stage_ = -1;     // the stage level_ref_ was taken in
-  bool stop_armed_ = false;  // the far end stopped abruptly and has not walked on since
+  double level_ref_ = 0;  // far end height over the grasp at the stage's start [m]
+  int level_stage_ = -1;  // the stage level_ref_ was taken in
+  bool stop_armed_ = false;
+  /// Standing for a stopped partner: whether they walked on (far end stop_walk_on_m from stand_from_).
+  bool standingFor(const Eigen::Vector3d& far);
+  bool stand_set_ = false;
+  Eigen::Vector3d stand_from_ = Eigen::Vector3d::Zero();  // the far end stopped abruptly and has not walked on since
   bool level_set_ = false;
   Eigen::Vector2d gmr_v_ = Eigen::Vector2d::Zero();  // this tick's GMR velocity before the pace and reactions [m/s]
   // TP carry: the goal, the carry's start (stage entry), the goal the current product was built for.

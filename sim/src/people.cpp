@@ -106,6 +106,10 @@ void PeopleConfig::validate() const {
   requireRange(path_variation, 0.0, 0.2, "people.path_variation");
   requireRange(gain_variation, 0.0, 0.5, "people.gain_variation");
   requireRange(user_follow_delay, 0.0, 1.0, "people.user_follow_delay");
+  requireRange(regrasp_peak_rate, 0.05, 20.0, "people.regrasp_peak_rate");
+  requireRange(seen_rise_m, 1e-4, 1.0, "people.seen_rise_m");
+  requireRange(seen_move_m, 1e-4, 5.0, "people.seen_move_m");
+  requireRange(seen_drop_m, 1e-4, 1.0, "people.seen_drop_m");
 }
 
 const char* partnerKindName(PartnerKind k) {
@@ -137,6 +141,24 @@ PartnerKind partnerKindFromCode(int code) {
   if (code < static_cast<int>(PartnerKind::Lead) || code > static_cast<int>(PartnerKind::Push))
     throw InputError("partner behaviour code " + std::to_string(code) + " is not one of sim_control_t PARTNER_*");
   return static_cast<PartnerKind>(code);
+}
+
+const char* partnerTimingName(PartnerTiming t) {
+  switch (t) {
+    case PartnerTiming::Script:
+      return "script";
+    case PartnerTiming::Seen:
+      return "seen";
+    case PartnerTiming::Auto:
+      break;
+  }
+  return "auto";
+}
+
+PartnerTiming partnerTimingFromName(const std::string& name, const std::string& key) {
+  for (PartnerTiming t : {PartnerTiming::Auto, PartnerTiming::Script, PartnerTiming::Seen})
+    if (name == partnerTimingName(t)) return t;
+  throw InputError(key + ": '" + name + "' is not a timing (auto, script or seen)");
 }
 
 void PartnerBehaviour::validate(const std::string& key) const {

@@ -73,6 +73,19 @@ struct PeopleConfig {
   // person following a partner's lead through the object reacts to haptic cues in ~0.1-0.2 s and predicts the
   // motion (ballpark of reaction times to force perturbations); the same K, D and weight share as the scripted user.
   double user_follow_delay = 0.15;  // [s]
+  // What the partner sees of the robot's task (a behaviour's `timing: seen`): the stage they see begin when the
+  // robot's end of the object (the tool) has risen `seen_rise_m` above its start (lift), then moved `seen_move_m`
+  // horizontally from its start (carry), then fallen `seen_drop_m` below the highest it reached since (lower).
+  double seen_rise_m = 0.01;  // [m]
+  double seen_move_m = 0.05;  // [m]
+  double seen_drop_m = 0.01;  // [m]
+  // A re-grasp (PartnerBehaviour release with regrasp_after_s) swings the partner's end back up about the robot's
+  // end of the object, as a person picks up a hanging end: the hand's target turns on the arc of the object's length
+  // from where the end hangs to where the partner holds it when following (level), in minimum jerk over
+  // max(resume_s, 1.875 angle / regrasp_peak_rate), so that it turns at most this fast. Pulling the hanging end
+  // straight up instead pulls along the object, through the grasp, on the robot: a compliant robot yields upward and
+  // a following partner's target rises with it (measured before: the flange 23-36 cm up at up to 1.8 m/s).
+  double regrasp_peak_rate = 1.5;  // [rad/s]
   void validate() const;
 };
 
@@ -91,9 +104,18 @@ struct PeopleConfig {
 /// - Impulse (stumble): F_b = force for duration_s (rectangular pulse when ramp_s = 0).
 /// - Push (push / pull): F_b = force for duration_s, ramped in and out (linear, ramp_s = 0.2 s by default).
 enum class PartnerKind : int { None = 0, Lead = 1, Stop = 2, Release = 3, Impulse = 4, Push = 5 };
-/// A behaviour starts at its stage's start + at_s in the script's timetable (the plant does not know the robot's
-/// stages), or at once when a SIM_CONTROL PARTNER_BEHAVIOUR triggers it. Nothing in it is random except the start
-/// jitter (seeded), so a scenario with jitter_s = 0 is exactly repeatable.
+/// A behaviour starts at its stage's start + at_s, or at once when a SIM_CONTROL PARTNER_BEHAVIOUR triggers it. The
+/// stage's start is on the partner's own clock (`timing`): `script`, the script's timetable (the scripted user's own
+/// plan); `seen`, the moment the partner sees the robot begin the stage (PeopleConfig seen_*: the robot's end of the
+/// object 1 cm up, 5 cm along, 1 cm down), which is what a partner who follows the robot's lead goes by; `auto`
+/// (the default), `seen` for the user who follows the robot (People::UserFollowing: the reproductions), `script`
+/// otherwise. Nothing in it is random except the start jitter (seeded), so a scenario with jitter_s = 0 is exactly
+/// repeatable.
+enum class PartnerTiming : int { Auto = 0, Script = 1, Seen = 2 };
+/// "auto", "script", "seen".
+const char* partnerTimingName(PartnerTiming t);
+/// The timing named `name`; throws InputError naming `key` for another name.
+PartnerTiming partnerTimingFromName(const std::string& name, const std::string& key);
 /// "none", "lead", "stop", "release", "impulse", "push".
 const char* partnerKindName(PartnerKind k);
 /// The kind named `name`; throws InputError naming `key` for another name (or "none").
@@ -103,8 +125,9 @@ PartnerKind partnerKindFromCode(int code);
 
 struct PartnerBehaviour {
   PartnerKind kind = PartnerKind::None;
-  int stage = kStageCarry;      // the script stage whose start at_s counts from: lift, carry or lower
-  double at_s = 0.0;            // [s] after that stage's start in the script's timetable (ignored when triggered)
+  int stage = kStageCarry;  // the script stage whose start at_s counts from: lift, carry or lower
+  double at_s = 0.0;        // [s] after that stage's start on the `timing` clock (ignored when triggered)
+  PartnerTiming timing = PartnerTiming::Auto;  // the clock of the stage's start (above)
   double duration_s = 1.0;      // [s] stop, impulse, push; lead: <= 0 (or any value) the whole remaining carry
   double pace = 1.0;            // lead: partner's carry duration / the demonstrations' [-], 0.6 .. 1.5
   double curvature = 0.0;       // lead: lateral bump at mid-carry, + left of travel [m], -0.5 .. 0.5

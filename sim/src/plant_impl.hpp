@@ -214,6 +214,9 @@ struct Plant::Impl {
     Vector3d lead_end = Vector3d::Zero();  // lead: end of the carry motion
     double lead_carry_s = 0, lead_pause_s = 0, lead_lower_s = 0, lead_drop = 0;
     bool regrasped = false;
+    // release with re-grasp: the swing back up (PeopleConfig::regrasp_peak_rate) from the angle the end hung at
+    Vector3d regrasp_axis = Vector3d::UnitY();
+    double regrasp_angle = 0, regrasp_s = 0;
   };
   std::vector<PartnerState> partner;
   bool partner_lead_hold = false;  // a lead finished: the partner stays at its end point
@@ -223,6 +226,14 @@ struct Plant::Impl {
   /// The partner's behaviours applied to the hand's base target: target and its velocity, the grip scale g, the
   /// added force; also the reported behaviour.
   void partnerModify(Vector3d& target, Vector3d& target_vel, double& grip, Vector3d& extra);
+  /// What the partner sees of the robot's task (PeopleConfig seen_*): the plant time each stage was seen to begin
+  /// (index kStageLift..kStageLower; < 0 not yet), from the tool's position since the script started.
+  double seen_start[kStageDone + 1] = {-1, -1, -1, -1, -1};
+  Vector3d seen_origin = Vector3d::Zero();
+  double seen_peak_z = 0;
+  void updateSeen();
+  /// The plant time at which a scheduled behaviour's stage begins on its clock; < 0 not yet.
+  double stageStartFor(const PartnerBehaviour& b) const;
   PartnerKind partner_now = PartnerKind::None;
   double partner_now_start = -1;
   bool partner_grasping = true;

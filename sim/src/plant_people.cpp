@@ -30,6 +30,34 @@ void Plant::Impl::start(People mode, std::uint64_t seed) {
   partner_now = PartnerKind::None;
   partner_now_start = -1;
   partner_grasping = true;
+  for (double& t : seen_start) t = -1;
+  seen_origin = s.truth.tool_pos;
+  seen_peak_z = seen_origin.z();
+}
+
+void Plant::Impl::updateSeen() {
+  // Only while no behaviour acts: a partner busy stopping, letting go or stumbling does not take the robot's
+  // sagging under the load for its lowering.
+  if (!script_running || partner_now != PartnerKind::None) return;
+  const PeopleConfig& pc = cfg.people;
+  const Vector3d p = s.truth.tool_pos;
+  if (seen_start[kStageLift] < 0) {
+    if (p.z() - seen_origin.z() >= pc.seen_rise_m) seen_start[kStageLift] = time;
+    return;
+  }
+  seen_peak_z = std::max(seen_peak_z, p.z());
+  if (seen_start[kStageCarry] < 0) {
+    if ((p - seen_origin).head<2>().norm() >= pc.seen_move_m) seen_start[kStageCarry] = time;
+    return;
+  }
+  if (seen_start[kStageLower] < 0 && seen_peak_z - p.z() >= pc.seen_drop_m) seen_start[kStageLower] = time;
+}
+
+double Plant::Impl::stageStartFor(const PartnerBehaviour& b) const {
+  PartnerTiming t = b.timing;
+  if (t == PartnerTiming::Auto) t = people == People::UserFollowing ? PartnerTiming::Seen : PartnerTiming::Script;
+  if (t == PartnerTiming::Seen) return seen_start[b.stage];
+  return script_start + script.stageStart(b.stage);
 }
 
 void Plant::Impl::startPartner(const PartnerBehaviour& b) {
@@ -67,12 +95,11 @@ void Plant::Impl::partnerModify(Vector3d& target, Vector3d& target_vel, double& 
   partner_now = PartnerKind::None;
   partner_now_start = -1;
   partner_grasping = true;
-  const double t_script = time - script_start;
   for (PartnerState& ps : partner) {
+    if (ps.start >= 0 || !ps.scheduled || !script_running) continue;
+    const double t0 = stageStartFor(ps.b);
     // 1e-9: a start time on a step boundary is not taken a step late by rounding.
-    if (ps.start < 0 && ps.scheduled && script_running &&
-        t_script + 1e-9 >= script.stageStart(ps.b.stage) + ps.b.startDelay())
-      activatePartner(ps);
+    if (t0 >= 0 && time + 1e-9 >= t0 + ps.b.startDelay()) activatePartner(ps);
   }
   if (partner_lead_hold) {
     target = partner_hold;
@@ -139,14 +166,25 @@ void Plant::Impl::partnerModify(Vector3d& target, Vector3d& target_vel, double& 
         if (!ps.regrasped) {
           ps.regrasped = true;
           ps.from = objectFarEnd();
+          // The arm of the swing: from the robot's end of the object to the far end now, and to where the partner
+          // holds it (follow_offset: level, the object's pose at the start relative to the tool).
+          const Vector3d r0 = ps.from - s.truth.tool_pos;
+          const Vector3d axis = follow_offset.cross(r0);
+          ps.regrasp_angle = std::atan2(axis.norm(), follow_offset.dot(r0));
+          ps.regrasp_axis = axis.norm() > 1e-12 ? Vector3d(axis.normalized()) : Vector3d::UnitY();
+          ps.regrasp_s = std::max(b.resume_s, 1.875 * ps.regrasp_angle / cfg.people.regrasp_peak_rate);
         }
         const double v = u - b.regrasp_after_s;
         grip *= r > 0 ? std::clamp(v / r, 0.0, 1.0) : 1.0;
-        if (v < b.resume_s) {
-          const double tau = v / b.resume_s;
-          const Vector3d own = target;
-          target = ps.from + (own - ps.from) * minimumJerk(tau);
-          target_vel = target_vel * minimumJerk(tau) + (own - ps.from) * minimumJerkRate(tau) / b.resume_s;
+        if (v < ps.regrasp_s) {
+          // Around the robot's end as the partner's own target carries it (own - follow_offset), the arm turned from
+          // the hanging angle back to level: the angle left is regrasp_angle (1 - s(tau)).
+          const double tau = v / ps.regrasp_s;
+          const double left = ps.regrasp_angle * (1.0 - minimumJerk(tau));
+          const double rate = -ps.regrasp_angle * minimumJerkRate(tau) / ps.regrasp_s;
+          const Vector3d arm = Eigen::AngleAxisd(left, ps.regrasp_axis) * follow_offset;
+          target = target - follow_offset + arm;
+          target_vel = target_vel + rate * ps.regrasp_axis.cross(arm);
         }
         if (v < r) report(ps);
         break;
@@ -213,6 +251,7 @@ void Plant::Impl::applyPeople() {
     }
     double grip = 1.0;
     Vector3d extra = Vector3d::Zero();
+    updateSeen();
     partnerModify(user_target, user_target_vel, grip, extra);
     const double k = script_running ? var.user_gain_scale : 1.0;
     user_force =

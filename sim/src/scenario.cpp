@@ -163,6 +163,10 @@ Scenario parseNode(const YAML::Node& root, const std::string& base_dir) {
       {"path_variation", num(pc.path_variation)},
       {"gain_variation", num(pc.gain_variation)},
       {"user_follow_delay", num(pc.user_follow_delay)},
+      {"regrasp_peak_rate", num(pc.regrasp_peak_rate)},
+      {"seen_rise_m", num(pc.seen_rise_m)},
+      {"seen_move_m", num(pc.seen_move_m)},
+      {"seen_drop_m", num(pc.seen_drop_m)},
   };
   ExperimentConfig& ex = s.experiment;
   const std::map<std::string, Setter> experiment_keys = {
@@ -207,6 +211,8 @@ Scenario parseNode(const YAML::Node& root, const std::string& base_dir) {
                   b.stage = st;
                 }},
                {"at_s", num(b.at_s)},
+               {"timing", [&](const YAML::Node& v,
+                              const std::string& kk) { b.timing = partnerTimingFromName(trim(scalar(v, kk)), kk); }},
                {"duration_s", num(b.duration_s)},
                {"pace", num(b.pace)},
                {"curvature", num(b.curvature)},
@@ -358,6 +364,10 @@ std::string dumpScenario(const Scenario& s) {
   e << YAML::Key << "path_variation" << YAML::Value << pc.path_variation;
   e << YAML::Key << "gain_variation" << YAML::Value << pc.gain_variation;
   e << YAML::Key << "user_follow_delay" << YAML::Value << pc.user_follow_delay;
+  e << YAML::Key << "regrasp_peak_rate" << YAML::Value << pc.regrasp_peak_rate;
+  e << YAML::Key << "seen_rise_m" << YAML::Value << pc.seen_rise_m;
+  e << YAML::Key << "seen_move_m" << YAML::Value << pc.seen_move_m;
+  e << YAML::Key << "seen_drop_m" << YAML::Value << pc.seen_drop_m;
   e << YAML::EndMap;
   e << YAML::Key << "partner" << YAML::Value << YAML::BeginSeq;
   for (const PartnerBehaviour& b : p.partner.behaviours) {
@@ -365,6 +375,7 @@ std::string dumpScenario(const Scenario& s) {
     e << YAML::Key << "kind" << YAML::Value << partnerKindName(b.kind);
     e << YAML::Key << "stage" << YAML::Value << stageName(b.stage);
     e << YAML::Key << "at_s" << YAML::Value << b.at_s;
+    e << YAML::Key << "timing" << YAML::Value << partnerTimingName(b.timing);
     e << YAML::Key << "duration_s" << YAML::Value << b.duration_s;
     e << YAML::Key << "pace" << YAML::Value << b.pace;
     e << YAML::Key << "curvature" << YAML::Value << b.curvature;

@@ -26,7 +26,8 @@ if [[ -f "$RUN/scenario_prepared.yaml" ]]; then
 else
   cp "$SCENARIO" "$S"
 fi
-# Times count from the script stage's start in the script's timetable (sim/src/people.hpp PartnerBehaviour).
+# Times count from the stage's start as the partner sees the robot begin it (timing auto: the following user of a
+# reproduction; sim/src/people.hpp PartnerBehaviour).
 case "$BEH" in
   none) ;;
   stop) printf 'partner:\n  - {kind: stop, stage: carry, at_s: 8, duration_s: 4}\n' >>"$S" ;;

@@ -13,7 +13,8 @@ normal run), the object attached throughout. Per behaviour:
   (NOT MET above 0.1 m/s: the 3 kg box's swing bounces the grasp, RELIABILITY.md);
 - impulse: partner_impulse detected within 0.3 s;
 - stop: partner_stopped detected within 0.3 s, the robot's flange under 0.01 m/s within 0.5 s, horizontal partner
-  force < 20 N during the stop; the task completed;
+  force < 20 N during the stop, the robot standing (grasp within 1 cm, the event raised) until the partner walks
+  on; the task completed;
 - push: partner_pushing detected within 0.3 s;
 - impulse, push: horizontal force at the robot's flange (WRENCH_ESTIMATE) <= 30 N; the task completed;
 - lead: no event during the lead either, the task completed.
@@ -182,6 +183,28 @@ def check_segment(kind, s0, s1):
             fails.append(f"{tag}robot not stopped (< 0.01 m/s) within 0.5 s: {o['robot_stop_after_s']}")
         if o.get("partner_hforce_peak_after_n", 0) >= 20:
             fails.append(f"{tag}horizontal partner force {o['partner_hforce_peak_after_n']} N during the stop (bound 20)")
+        # The robot stands for the stopped partner: from its stop to the partner's walking on (GROUND_TRUTH's
+        # behaviour ends), the grasp moves at most 1 cm and partner_stopped stays raised (a stop-go cycle had
+        # lowered on 2.4 cm at a time).
+        run_end = None
+        for g in gt:
+            tg = g["utime"] * 1e-6
+            if tg <= s0 + 1e-9:  # the step that began it is stamped at its end
+                continue
+            if int(g["partner_behaviour"]) != 2:
+                break
+            run_end = tg
+        if stopped and run_end is not None and run_end > stopped[0]:
+            hold = [r for r in after if stopped[0] <= r["utime"] * 1e-6 <= run_end]
+            p0 = [hold[0]["ee_position_%d" % k] for k in range(3)]
+            o["grasp_travel_while_stopped_m"] = round(max(math.dist(p0, [r["ee_position_%d" % k] for k in range(3)])
+                                                          for r in hold), 4)
+            o["stop_held_to_end"] = all(int(r["event"]) == 1 for r in hold)
+            if o["grasp_travel_while_stopped_m"] > 0.01:
+                fails.append(f"{tag}the grasp moved {o['grasp_travel_while_stopped_m']} m while the partner stood "
+                             "(bound 0.01)")
+            if not o["stop_held_to_end"]:
+                fails.append(f"{tag}partner_stopped cleared while the partner still stood")
     if kind == "release":
         # Held (drop <= 3 cm), or lowered under control (capacity_exceeded raised: the descent) at <= 0.1 m/s.
         o["controlled_descent"] = any(e == 5 for t, e in seg)

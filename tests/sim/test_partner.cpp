@@ -123,16 +123,27 @@ TEST(Partner, ReleaseDuringTheLiftRampsTheGripToZeroIn100msTheFarEndFallsAndAReg
   b.stage = kStageLift;
   b.at_s = 0.2;
   b.regrasp_after_s = 1.0;
+  b.timing = PartnerTiming::Script;  // the robot is still here: a following partner's `seen` clock never starts
   cfg.partner.behaviours = {b};
   Plant p(cfg);
   p.attachObject(kMass, true);
   p.startScript(People::UserFollowing, 1);
   const double t_release = cfg.script.start_delay + b.at_s;  // the lift starts at start_delay (no time variation)
-  double v_at_full_release = 0, v_later = 0, z_at_full_release = 0;
+  double v_at_full_release = 0, v_later = 0;
   bool saw_release = false;
-  for (int i = 0; i < 2500; ++i) {
+  // The re-grasp's swing back up: the target stays on the arc of the object's length about the robot's end as the
+  // following partner sees it (the tool user_follow_delay late, extrapolated over it; the velocity-motored arm
+  // sinks under the released load here), turning towards level at most regrasp_peak_rate fast.
+  const Eigen::Vector3d level = p.sample().truth.user_hand - p.sample().truth.tool_pos;  // where the partner holds it
+  const int n_late = static_cast<int>(std::lround(cfg.people.user_follow_delay / cfg.dt));
+  std::vector<GroundTruth> seen = {p.sample().truth};  // the state before each step
+  double last_angle = -1, peak_rate = 0;
+  for (int i = 0; i < 5000; ++i) {
     const GroundTruth before = p.sample().truth;
+    const GroundTruth& late = seen[static_cast<size_t>(std::max(0, i - n_late))];
+    const Eigen::Vector3d base = late.tool_pos + cfg.people.user_follow_delay * late.tool_vel;
     p.step(PlantInput());
+    seen.push_back(p.sample().truth);
     const GroundTruth& t = p.sample().truth;
     const double u = p.sample().time - cfg.dt - t_release;  // time of this step's force since the release
     if (u < -1e-9) {
@@ -152,7 +163,6 @@ TEST(Partner, ReleaseDuringTheLiftRampsTheGripToZeroIn100msTheFarEndFallsAndAReg
       }
       if (std::abs(u - 0.1) < 0.5e-3) {
         v_at_full_release = t.user_hand_vel.z();
-        z_at_full_release = t.user_hand.z();
       }
       if (std::abs(u - 0.15) < 0.5e-3) v_later = t.user_hand_vel.z();
       continue;
@@ -160,8 +170,19 @@ TEST(Partner, ReleaseDuringTheLiftRampsTheGripToZeroIn100msTheFarEndFallsAndAReg
     ASSERT_TRUE(t.partner_grasping) << i;
     const double grip = std::min(1.0, (u - 1.0) / 0.1);
     ASSERT_LT((t.partner_force - grip * handLaw(cfg, t, before)).norm(), 1e-9) << i;
+    const Eigen::Vector3d arm = t.user_target - base;
+    ASSERT_NEAR(arm.norm(), level.norm(), 1e-6) << "on the arc, step " << i;
+    const double angle = std::atan2(arm.cross(level).norm(), arm.dot(level));
+    if (last_angle >= 0) {
+      ASSERT_LE(angle, last_angle + 1e-9) << "towards level, step " << i;
+      peak_rate = std::max(peak_rate, (last_angle - angle) / cfg.dt);
+    }
+    last_angle = angle;
   }
   EXPECT_TRUE(saw_release);
+  EXPECT_LT(last_angle, 1e-6) << "back to level";
+  EXPECT_LE(peak_rate, 1.01 * cfg.people.regrasp_peak_rate);
+  EXPECT_GT(peak_rate, 0.5 * cfg.people.regrasp_peak_rate) << "a swing that did turn";
   // Let go, the box swings down about the pivot: alpha = m g (L/2) / I_pivot, I_pivot = m ((L^2 + w^2)/12 + L^2/4),
   // so the far end starts down at a = alpha L = 14.6 m/s^2 (1.5 g for a thin rod) while nearly level (the swing
   // after 0.15 s is under 0.05 rad: cos > 0.998). Tolerance 10 %: the pivot on the velocity-motored arm yields
@@ -169,9 +190,10 @@ TEST(Partner, ReleaseDuringTheLiftRampsTheGripToZeroIn100msTheFarEndFallsAndAReg
   const double L = cfg.object.length, w = cfg.object.width;
   const double a = kG * (L / 2) * L / ((L * L + w * w) / 12 + L * L / 4);
   EXPECT_NEAR((v_later - v_at_full_release) / 0.05, -a, 0.1 * a);
-  // After the re-grasp and the 1 s blend the partner holds the far end up again, level with its start height.
+  // After the re-grasp and the swing the partner holds the far end up again, level with the robot's end (which the
+  // still-commanded arm let sink under the load meanwhile).
   const GroundTruth& t = p.sample().truth;
-  EXPECT_GT(t.user_hand.z(), z_at_full_release - 0.02);
+  EXPECT_LT((t.user_hand - (t.tool_pos + level)).norm(), 0.02);
   EXPECT_EQ(t.partner_behaviour, PartnerKind::None);
 }
 
@@ -226,6 +248,7 @@ TEST(Partner, LeadCarriesOnTheOwnTimetableWithPaceAndCurvature) {
     b.stage = kStageCarry;
     b.pace = pace;
     b.curvature = 0.1;
+    b.timing = PartnerTiming::Script;  // the robot is still: nothing to see
     cfg.partner.behaviours = {b};
     Plant p(cfg);
     p.attachObject(kMass, true);
@@ -271,6 +294,81 @@ TEST(Partner, LeadCarriesOnTheOwnTimetableWithPaceAndCurvature) {
   }
 }
 
+// A partner who follows the robot (the reproductions) times a behaviour from the stage they see the robot begin: the
+// tool 1 cm up (lift), then 5 cm along (carry), then 1 cm below its highest (lower). Here the robot's joints are
+// commanded up, along and down far off the script's timetable: each stage is seen at the first step its rule
+// holds, and a behaviour of each stage starts at_s after that; the same behaviour on the script's clock starts at
+// the script's time, and nothing is seen while the robot stands.
+TEST(Partner, AFollowingPartnerTimesBehavioursFromTheStageItSeesTheRobotBegin) {
+  PlantConfig cfg = quietConfig();
+  cfg.script.start_delay = 0.1;
+  std::vector<PartnerBehaviour> bs;
+  for (int stage : {kStageLift, kStageCarry, kStageLower}) {
+    PartnerBehaviour b = behaviour(PartnerKind::Impulse);
+    b.stage = stage;
+    b.at_s = 0.05;
+    b.duration_s = 0.01;
+    b.force_n = 1.0;
+    bs.push_back(b);
+  }
+  PartnerBehaviour scripted = bs[1];
+  scripted.timing = PartnerTiming::Script;
+  scripted.at_s = 0.02;
+  for (int variant = 0; variant < 2; ++variant) {
+    PlantConfig c = cfg;
+    c.partner.behaviours = variant == 0 ? bs : std::vector<PartnerBehaviour>{scripted};
+    Plant p(c);
+    p.attachObject(kMass, true);
+    p.startScript(People::UserFollowing, 1);
+    const Eigen::Vector3d o = p.sample().truth.tool_pos;
+    const double t_begin = p.sample().time;
+    double seen[3] = {-1, -1, -1}, peak = o.z();
+    std::vector<double> starts;  // each behaviour's start, in order
+    int phase = 0;               // 0 still, 1 up, 2 along, 3 down
+    double phase_t = 0;
+    for (int i = 0; i < 6000; ++i) {
+      const double t_now = p.sample().time - t_begin;
+      PlantInput in;
+      // Still for 1 s (past the script's lift and carry starts), then up, along on the wheels, down.
+      if (phase < 3 && t_now - phase_t > (phase == 0 ? 1.0 : 0.6)) phase += 1, phase_t = t_now;
+      if (phase == 1) in.v_ref[5] = -0.2;
+      if (phase == 2) in.v_ref.head<4>().setConstant(4.0);
+      if (phase == 3) in.v_ref[5] = 0.2;
+      p.step(in);
+      const GroundTruth& t = p.sample().truth;
+      if (t.partner_behaviour == PartnerKind::Impulse && (starts.empty() || starts.back() != t.partner_behaviour_start))
+        starts.push_back(t.partner_behaviour_start);
+      // The rules on this sample's tool, which the plant's next step sees.
+      const Eigen::Vector3d q = t.tool_pos;
+      const double now = p.sample().time;
+      if (seen[0] < 0) {
+        if (q.z() - o.z() >= 0.01) seen[0] = now;
+        continue;
+      }
+      peak = std::max(peak, q.z());
+      if (seen[1] < 0) {
+        if ((q - o).head<2>().norm() >= 0.05) seen[1] = now;
+      } else if (seen[2] < 0 && peak - q.z() >= 0.01) {
+        seen[2] = now;
+      }
+    }
+    if (variant == 1) {
+      ASSERT_EQ(starts.size(), 1u);
+      EXPECT_NEAR(starts[0], t_begin + c.script.start_delay + c.script.lift_duration + c.script.pause + 0.02,
+                  1.5 * c.dt)
+          << "timing: script counts from the script's carry start, robot or not";
+      continue;
+    }
+    ASSERT_GT(peak - o.z(), 0.03) << "premise: the commanded joint lifts the tool";
+    ASSERT_EQ(starts.size(), 3u);
+    for (int s = 0; s < 3; ++s) {
+      SCOPED_TRACE(s);
+      ASSERT_GT(seen[s], t_begin + 1.0) << "seen only once the robot moves (the script's stages began before)";
+      EXPECT_NEAR(starts[s], seen[s] + 0.05, 1.5 * c.dt);
+    }
+  }
+}
+
 TEST(Partner, SameScenarioGivesBitIdenticalRunsAndTheSeedMovesOnlyTheJitteredStart) {
   auto run = [](std::uint64_t seed) {
     PlantConfig cfg = quietConfig();
@@ -312,8 +410,8 @@ TEST(Partner, ScenarioBlockParsesDumpsAndRejectsBadBehavioursByName) {
       "  - {kind: lead, stage: carry, pace: 0.6, curvature: -0.1}\n"
       "  - {kind: release, stage: lift, at_s: 1.5, regrasp_after_s: 2}\n"
       "  - {kind: impulse, stage: carry, at_s: 10, duration_s: 0.3, force_n: 60, direction: [0, 1, 0], seed: 3}\n"
-      "  - {kind: stop, stage: lower, at_s: 1, duration_s: 2}\n"
-      "  - {kind: push, stage: carry, at_s: 5, duration_s: 3, force_n: 25, direction: [-1, 0, 0]}\n");
+      "  - {kind: stop, stage: lower, at_s: 1, duration_s: 2, timing: seen}\n"
+      "  - {kind: push, stage: carry, at_s: 5, duration_s: 3, force_n: 25, direction: [-1, 0, 0], timing: script}\n");
   ASSERT_EQ(s.plant.partner.behaviours.size(), 5u);
   EXPECT_EQ(s.plant.partner.behaviours[0].kind, PartnerKind::Lead);
   EXPECT_DOUBLE_EQ(s.plant.partner.behaviours[0].pace, 0.6);
@@ -322,6 +420,9 @@ TEST(Partner, ScenarioBlockParsesDumpsAndRejectsBadBehavioursByName) {
   EXPECT_EQ(s.plant.partner.behaviours[2].seed, 3u);
   EXPECT_LT((s.plant.partner.behaviours[2].force() - Eigen::Vector3d(0, 60, 0)).norm(), 1e-12);
   EXPECT_DOUBLE_EQ(s.plant.partner.behaviours[4].ramp(), 0.2);
+  EXPECT_EQ(s.plant.partner.behaviours[0].timing, PartnerTiming::Auto);
+  EXPECT_EQ(s.plant.partner.behaviours[3].timing, PartnerTiming::Seen);
+  EXPECT_EQ(s.plant.partner.behaviours[4].timing, PartnerTiming::Script);
   const std::string text = dumpScenario(s);
   EXPECT_EQ(dumpScenario(parseScenario(text, "dump")), text);
 
@@ -343,6 +444,8 @@ TEST(Partner, ScenarioBlockParsesDumpsAndRejectsBadBehavioursByName) {
       {"partner:\n  - {kind: release, regrasp_after_s: 0.05}\n", "partner[0].regrasp_after_s"},
       {"partner:\n  - {kind: stop, at_s: -1}\n", "partner[0].at_s"},
       {"partner:\n  - {kind: stop, when: 3}\n", "partner[0].when"},
+      {"partner:\n  - {kind: stop, timing: later}\n", "partner[0].timing: 'later' is not a timing"},
+      {"people:\n  seen_drop_m: 0\n", "people.seen_drop_m"},
       {"partner:\n  - {kind: stop}\n  - {kind: push, seed: -1}\n", "partner[1].seed"},
       {"partner: {kind: stop}\n", "a list of behaviours"},
   };
