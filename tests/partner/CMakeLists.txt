@@ -8,12 +8,13 @@
 include(${CMAKE_SOURCE_DIR}/tests/multiproc/CocarryNetnsTest.cmake)
 set(_short ${CMAKE_SOURCE_DIR}/tests/pipeline/scenario_short.yaml)
 set(_run ${CMAKE_BINARY_DIR}/tests/pipeline/run)
-# Real time for every behaviour in three runs (the suite's time budget): the release; the sequence, one carry in which
+# Real time for every behaviour in four runs (the suite's time budget): the release; the sequence, one carry in which
 # the partner stops, stumbles and pushes, each asserted as its own lockstep test asserts it (and nothing raised
 # before, between or after them: the normal reproduction's check over its lift, the carry's ends and the lowering,
 # which is why none has no real-time run of its own); the lead at pace 0.6 (the pace is the whole carry's: the fastest
 # partner, the one a late loop would fall behind). Pace 1.5 runs in lockstep only: a slower partner asks less of the
-# loop's timing, and its real-time run (~47 s alone) does not fit the suite's time budget.
+# loop's timing, and its real-time run (~47 s alone) does not fit the suite's time budget. The fourth, the behaviours
+# outside the carry at 1 kg, is at the end of this file.
 # stop_lower / release_lift: the partner stops during the lowering, lets go during the lift (issue 12, section 1). The
 # 3 kg release during the lift is not among them: joint 6 saturates for 0.4 s in the swing and the grasp drops 11.6 cm
 # (docs/partner.md "Outside the carry").
@@ -61,3 +62,11 @@ foreach(kg 1 5)
     cocarry_lockstep_tests(partner.${beh}_${kg}kg_lockstep)
   endforeach()
 endforeach()
+# Real time outside the carry: one run at 1 kg in which the partner lets go during the lift (re-grasping 4 s later)
+# and stops during the lowering, each asserted as its lockstep test asserts it (~55 s alone, serial like the other
+# real-time runs). At 1 kg because the 3 kg release during the lift misses its bound (above).
+cocarry_add_netns_test(partner.outside_1kg_realtime REALTIME
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/behaviour.sh ${CMAKE_BINARY_DIR}/bin ${_short}
+          ${CMAKE_CURRENT_BINARY_DIR}/run_1kg outside realtime --repro-follow --repro-monitor
+  TIMEOUT 300 LABELS "partner")
+set_tests_properties(partner.outside_1kg_realtime PROPERTIES FIXTURES_REQUIRED partner_run_1kg RUN_SERIAL TRUE)

@@ -3,7 +3,8 @@
 # does BEHAVIOUR (sim partner: block, docs/partner.md), on the models of pipeline.reduced's run (ctest fixture
 # pipeline_run), then check_behaviour.py asserts the issue-12 figures on the logged TASK_STATUS / GROUND_TRUTH / FAULT.
 #   behaviour.sh BIN_DIR SCENARIO RUN_DIR BEHAVIOUR CLOCK [controller args...]
-#   BEHAVIOUR: none | stop | release | impulse | push | lead0.6 | lead1.0 | lead1.5 | sequence (impulse, stop, push)
+#   BEHAVIOUR: none | stop | release | impulse | push | lead0.6 | lead1.0 | lead1.5 | release_lift | stop_lower |
+#              sequence (impulse, stop, push in the carry) | outside (release_lift, then stop_lower)
 set -uo pipefail
 BIN=${1:?usage: behaviour.sh BIN SCENARIO RUN_DIR BEHAVIOUR CLOCK [controller args]}
 SCENARIO=${2:?}
@@ -42,16 +43,21 @@ case "$BEH" in
   # One run, three behaviours, each detected, reacted to and cleared before the next (the real-time suite's case):
   # the stumble first (named from the force and the swing, whatever the robot's speed), 5 s into the carry; the stop
   # 5 s after it (the stumble's event and resume: ~2 s) at 0.4 of the carry, where the learned minimum-jerk carry
-  # moves at 1.73 times its mean speed (0.81 m / 25 s: 0.056 m/s), so that the robot still moves at >= 0.045 m/s
-  # when it runs up to 2 s behind the partner's timetable (the stop rule wants >= stop_expect_speed 0.02: a stop at
-  # 6 s, 0.032 m/s, went undetected when a loaded real-time start left the robot 1 s behind); the push 7 s after the
-  # stop's start (the 3 s stop, the robot's probing and its 1.5 s resume ramp lengthen the robot's carry by about
-  # 5 s). Times in the script's carry.
+  # moves at 1.73 times its mean speed (0.81 m / 25 s: 0.056 m/s; the stop rule wants >= stop_expect_speed 0.02);
+  # the push 7 s after the stop's start (the 3 s stop and the 1.5 s resume ramp). Times from the carry's start as
+  # the partner sees the robot begin it (before session 12 they were the script's, and a real-time start that left
+  # the robot 1 s behind moved a stop at 6 s to where the robot was too slow for the rule).
   sequence)
     printf 'partner:\n' >>"$S"
     printf '  - {kind: impulse, stage: carry, at_s: 5, duration_s: 0.3, force_n: 60, direction: [0, 1, 0]}\n' >>"$S"
     printf '  - {kind: stop, stage: carry, at_s: 10, duration_s: 3}\n' >>"$S"
     printf '  - {kind: push, stage: carry, at_s: 17, duration_s: 3, force_n: 30, direction: [0, 1, 0]}\n' >>"$S"
+    ;;
+  # One run, the behaviours outside the carry (release_lift, then stop_lower): the real-time suite's case for them.
+  outside)
+    printf 'partner:\n' >>"$S"
+    printf '  - {kind: release, stage: lift, at_s: 3, regrasp_after_s: 4}\n' >>"$S"
+    printf '  - {kind: stop, stage: lower, at_s: 2, duration_s: 3}\n' >>"$S"
     ;;
   *) fail "unknown behaviour $BEH" ;;
 esac
@@ -60,7 +66,7 @@ esac
 # stage time-out, not the partner, ends a slow carry; measured); the sequence 4.3 s (lockstep) to 9.1 s (real time:
 # the stop's probing cycles differ) after it; a release by the time to the re-grasp (5 s), the far end's return and
 # the resume (3 kg, lockstep: completed 10.1 s after the script's end; 16 s leaves 6 s).
-case "$BEH" in stop | stop_lower) after=20 ;; sequence) after=14 ;; release | release_lift) after=16 ;; *) after=6 ;; esac
+case "$BEH" in stop | stop_lower) after=20 ;; sequence) after=14 ;; release | release_lift) after=16 ;; outside) after=24 ;; *) after=6 ;; esac
 # The held object's length (the scenario's object.length): the controller's pivot-encoder rules need where the
 # partner holds (docs/partner.md, "Pivot encoder").
 LENGTH=$(awk '/^object:/{o=1; next} /^[^ #]/{o=0} o && $1=="length:"{print $2; exit}' "$S")

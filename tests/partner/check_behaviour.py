@@ -52,7 +52,8 @@ for g in gt:
         segments.append((s0, KIND.get(k, str(k))))
 t0 = segments[0][0] if segments else None
 out = {"behaviour": beh, "clock": clock, "behaviour_start_s": t0}
-if beh == "sequence":
+SEQUENCES = ("sequence", "outside")  # behaviour.sh's runs of several behaviours
+if beh in SEQUENCES:
     out["sequence"] = [k for _, k in segments]
 elif segments and segments[0][1] != ("lead" if beh.startswith("lead") else beh):
     fails.append(f"the partner did {segments[0][1]}, not {beh}")
@@ -140,7 +141,7 @@ we_all = rows("WRENCH_ESTIMATE")
 def check_segment(kind, s0, s1):
     """The figures and bounds of one behaviour that began at s0 (the next began at s1, or None); returns its dict."""
     o = {"start_s": round(s0, 3)}
-    tag = f"{kind} at {s0:.2f} s: " if beh == "sequence" else ""
+    tag = f"{kind} at {s0:.2f} s: " if beh in SEQUENCES else ""
     seg = [(t, e) for t, e in events if t >= s0 and (s1 is None or t < s1)]
     if kind == "lead":
         o["events_during_lead"] = sorted({NAMES.get(e, str(e)) for _, e in seg})
@@ -224,12 +225,12 @@ def check_segment(kind, s0, s1):
 
 seg_out = [check_segment(k, s0, segments[i + 1][0] if i + 1 < len(segments) else None)
            for i, (s0, k) in enumerate(segments)]
-if beh == "sequence":
+if beh in SEQUENCES:
     out["behaviours"] = {f"{k}@{s0:.1f}": o for (s0, k), o in zip(segments, seg_out)}
 elif seg_out:
     out.update({k: v for k, v in seg_out[0].items() if k != "start_s"})
 out["safe_stop"] = any(r["mode"] == 5 or r.get("faulted", 0) > 0.5 for r in ts)  # MODE_SAFE_STOP
-if beh == "release" and out["safe_stop"]:
+if beh in ("release", "outside") and out["safe_stop"]:
     fails.append("the controller went to its safe stop")
 out["completed"] = any(r["stage"] == 4 for r in ts)
 if not out["completed"]:  # every behaviour, the release included (the partner re-grasps)
