@@ -165,6 +165,17 @@ def case_metrics(run, entry, tag, codes):
     vg = smooth_speed(t, g)
     res["peak_speed_grasp_m_s"] = float(np.max(vg[w]))
     res["peak_speed_far_end_m_s"] = float(np.max(far_v[w]))
+    if kind == "stop":
+        # The robot's reaction: when its grasp came under 0.01 m/s, and how far it moved from there while the partner
+        # stood (to the behaviour's end, when they walk on).
+        stood = (t >= start) & (t <= end)
+        slow = np.nonzero(stood & (vg < 0.01))[0]
+        if len(slow):
+            res["robot_stopped_after_s"] = float(t[slow[0]] - start)
+            hold = (t >= t[slow[0]]) & (t <= end)
+            res["grasp_travel_while_stopped_m"] = float(np.max(np.linalg.norm(g[hold] - g[slow[0]], axis=1)))
+        else:
+            res["robot_stopped_after_s"] = None
     res["object_attached_at_end"] = bool(gt["object_attached"][-1] > 0)
     res["task_completed"] = res["completed"] and not res["safe_stop"] and res["object_attached_at_end"]
     series = {"t": t, "fh": fh, "ft": ft, "zg": g[:, 2], "zf": far[:, 2], "ts": ts, "events": events,
@@ -249,13 +260,13 @@ def section(run, do_plots, src_dir):
         cases.append(res)
     fa = [x for x in (false_alarms(run, "%gkg" % p["payload_kg"], codes) for p in status) if x is not None]
     lines = ["", "## Partner behaviours", "",
-             "| case | payload | behaviour | start [s] | detection (latency) | peak / RMS horizontal force on the partner [N] | drop grasp / far end [mm] | peak speed grasp / far end [m/s] | task completed |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "| case | payload | behaviour | start [s] | detection (latency) | peak / RMS horizontal force on the partner [N] | drop grasp / far end [mm] | peak speed grasp / far end [m/s] | robot stopped after [s] (grasp travel while the partner stood [mm]) | task completed |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in cases:
         b = r["behaviours"][0]
         what = b["kind"] + " (" + b["stage"] + ")"
         if "error" in r:
-            lines.append("| %s | %g kg | %s | n/a | %s | | | | %s |" % (r["case"], r["payload_kg"], what, r["error"],
+            lines.append("| %s | %g kg | %s | n/a | %s | | | | | %s |" % (r["case"], r["payload_kg"], what, r["error"],
                                                                       "yes" if r["completed"] else "no"))
             continue
         if r["detected"] is None:
@@ -264,11 +275,17 @@ def section(run, do_plots, src_dir):
             det = "%s (%.0f ms)" % (r["detection_event"], 1e3 * r["detection_latency_s"])
         else:
             det = "not detected"
-        lines.append("| %s | %g kg | %s | %s | %s | %s / %s | %s / %s | %s / %s | %s |" % (
+        if b["kind"] != "stop":
+            stop = "-"
+        elif r.get("robot_stopped_after_s") is None:
+            stop = "not stopped"
+        else:
+            stop = "%s (%s)" % (fmt(r["robot_stopped_after_s"], 2), fmt(r["grasp_travel_while_stopped_m"], 0, 1e3))
+        lines.append("| %s | %g kg | %s | %s | %s | %s / %s | %s / %s | %s / %s | %s | %s |" % (
             r["case"], r["payload_kg"], what, fmt(r["start_s"], 2), det,
             fmt(r["peak_horizontal_force_N"], 1), fmt(r["rms_horizontal_force_N"], 1),
             fmt(r["drop_grasp_m"], 0, 1e3), fmt(r["drop_far_end_m"], 0, 1e3),
-            fmt(r["peak_speed_grasp_m_s"], 3), fmt(r["peak_speed_far_end_m_s"], 3),
+            fmt(r["peak_speed_grasp_m_s"], 3), fmt(r["peak_speed_far_end_m_s"], 3), stop,
             "yes" if r["task_completed"] else "no" + (" (safe stop)" if r["safe_stop"] else "")))
     lines += ["", "False alarms over the normal reproductions: " + ", ".join(
         "%g kg: %d%s" % (x["payload_kg"], x["count"], (" (" + ", ".join(x["events"]) + ")") if x["events"] else "")
@@ -277,5 +294,7 @@ def section(run, do_plots, src_dir):
               "that names it (TASK_STATUS event or FAULT reason: partner_stopped, partner_released or "
               "capacity_exceeded, partner_impulse, partner_pushing); 'not detected' when none came. Forces: the "
               "partner's hand force on the far end without the behaviour's own impulse or push, horizontal, from the "
-              "start to %g s after the behaviour; drops and peak speeds over the same window." % WINDOW_AFTER_S]
+              "start to %g s after the behaviour; drops and peak speeds over the same window (a stop in the lowering: the "
+              "robot's lowering after the partner walked on is in it). A stop's reaction: the grasp under 0.01 m/s, "
+              "then its largest distance from there until the partner walked on." % WINDOW_AFTER_S]
     return {"cases": cases, "false_alarms": fa}, lines
