@@ -2,10 +2,11 @@
 # against each case after the normal reproduction of each payload listed here (which must be among the run's
 # payloads; empty or absent: the run's first). Loaded by tools/pipeline/partner_suite.hpp; each case's `partner` is
 # a scenario partner: block (sim/src/people.hpp PartnerBehaviour; keys kind, stage, at_s, duration_s, pace,
-# curvature, regrasp_after_s, force_n, direction, ramp_s, resume_s, jitter_s, seed), validated the same way.
+# curvature, regrasp_after_s, force_n, direction, ramp_s, resume_s, jitter_s, seed, timing), validated the same way.
 # Times count from the start of the named stage as the partner sees the robot begin it (`timing: auto`, the
 # default: in a reproduction the partner follows the robot's lead; the lift is seen when the robot's end of the
 # object has risen 1 cm, the carry when it has moved 5 cm, the lowering when it has come 1 cm down; people.seen_*).
+# A lead (the partner's own carry) counts from the script's carry start: they begin it on their own clock.
 # `timing: script` counts from the script's timetable instead (default scenario: lift 6 s, pause 1.5 s, carry 50 s,
 # pause 1.5 s, lower 6 s, each scaled by the reproduction seed's timing variation), which the robot does not follow.
 # payloads_kg: [1]         # absent: the run's first payload (1 kg in the default scenario)

@@ -188,6 +188,9 @@ void ReproductionParams::validate() const {
   if (!(stop_far_ratio > 0 && stop_far_ratio < 1)) throw InputError("reproduction stop_far_ratio must be in (0, 1)");
   pos(stop_expect_speed, "stop_expect_speed");
   pos(stop_walk_on_m, "stop_walk_on_m");
+  if (!(lower_lead_m >= 0) || !std::isfinite(lower_lead_m))
+    throw InputError("reproduction lower_lead_m must be >= 0 [m]");
+  pos(lower_lead_ramp_m, "lower_lead_ramp_m");
   pos(stop_decel, "stop_decel");
   pos(push_swing_speed, "push_swing_speed");
   pos(release_fall_speed, "release_fall_speed");
@@ -336,7 +339,7 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
   gmr_v_.setZero();
   // A stage's time-out does not run while the partner holds the task up (stopped, released, pushing): the task
   // resumes where it was.
-  if (event() != kEventNone) stage_start_t_ += kControlDt;
+  if (event() != kEventNone || waiting_) stage_start_t_ += kControlDt;
   const double t = in.t - stage_start_t_;
   const bool z_rest = p_.settle_speed == 0 || std::abs(in.xdot.z()) <= p_.settle_speed;
   const bool xy_rest = p_.settle_speed == 0 || in.xdot.head<2>().norm() <= p_.settle_speed;
@@ -481,6 +484,14 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, bool mid_carry, bool mid_
     level_stage_ = stage_;
   }
   mi.far_end_level = !level_set_ || std::abs(rel.z() - level_ref_) <= p_.release_level_m;
+  // The level the partner held before the lowering (the carry's, else the lift's): the lowering's tilt is against it,
+  // not against the lowering's own start, where a partner who lowered first (a fast lead) is already below.
+  if (level_set_ && level_stage_ != kReproLower) {
+    held_level_ = level_ref_;
+    held_level_set_ = true;
+  }
+  tilt_ = rel.z() - held_level_;
+  tilt_valid_ = held_level_set_;
   if (!(w > 0)) return;
   const Eigen::Vector3d v_far = (in.x + rel - far_old) / w, v_rel = (rel - rel_old) / w;
   const Eigen::Vector3d v_far_before = (far_old - far_older) / w, v_rel_before = (rel_old - rel_older) / w;
@@ -579,6 +590,7 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
   mi.horizontal_force = ts.horizontal.norm();
   mi.torque_ratio = in.torque_ratio;
   const bool encoder = in.object_axis_valid && p_.object_length > 0;
+  tilt_valid_ = false;
   if (encoder)
     farEnd(in, stage_ == kReproCarry && out.phase > 0.02 && out.phase < 0.95,
            stage_ == kReproLower && out.phase > 0.02 && out.phase < 0.95, mi);
@@ -660,6 +672,19 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
       break;
     default:
       break;
+  }
+  // Following the partner's lowering (no event: their pace, not an anomaly): once the robot's end is lower_lead_m
+  // below the partner's, the learned force blends into a hold over lower_lead_ramp_m, and back as they come down.
+  double lead = 1.0;
+  if (ev == kEventNone && stage_ == kReproLower && force_driven && tilt_valid_ && p_.lower_lead_m > 0)
+    lead = 1.0 - std::clamp((tilt_ - p_.lower_lead_m) / p_.lower_lead_ramp_m, 0.0, 1.0);
+  if (lead < 1.0) {
+    if (!waiting_) wait_z_ = in.x.z();
+    waiting_ = true;
+    const double hold_f = -in.force.z() + p_.hold_stiffness * (wait_z_ - in.x.z()) + brake_z;
+    out.force_offset.z() = lead * out.force_offset.z() + (1.0 - lead) * hold_f;
+  } else {
+    waiting_ = false;
   }
 }
 

@@ -144,6 +144,13 @@ struct ReproductionParams {
   /// Once the robot stands for a stopped partner (the grasp no longer moving, so the rules above cannot hold), the
   /// stop lasts until the far end has come this far from where it stood: the partner walks (or lowers) on [m].
   double stop_walk_on_m = 0.02;
+  /// Following the partner's lowering: the robot's end may go this far below the partner's (the far end's height over
+  /// the grasp, from the pivot encoder, against its level at the lowering's start) before the robot waits for them;
+  /// over the next lower_lead_ramp_m the learned lowering force blends into a hold there, and the lowering's clock
+  /// stops while it waits. A partner slower than the robot into the lowering (a slow lead) then sets its pace, and a
+  /// robot lowering its end alone tilts the object at most this much. 0: off [m].
+  double lower_lead_m = 0.02;
+  double lower_lead_ramp_m = 0.01;  ///< [m]
   /// Pushing: the far end's horizontal speed relative to the grasp at or above this (the object turned about the
   /// grasp) [m/s]: a stopped partner turns it at the robot's speed across the object (<= 0.05 m/s here), a 30 N push
   /// at ~0.3 m/s.
@@ -307,6 +314,12 @@ class ReproductionPolicy : public TaskPolicy {
   /// Standing for a stopped partner: whether they walked on (far end stop_walk_on_m from stand_from_).
   bool standingFor(const Eigen::Vector3d& far);
   bool stand_set_ = false;
+  double tilt_ = 0;          // far end's height over the grasp against the stage's level [m] (tilt_valid_)
+  bool tilt_valid_ = false;  // this tick's encoder gave tilt_
+  double held_level_ = 0;    // level_ref_ of the last stage before the lowering [m]
+  bool held_level_set_ = false;
+  bool waiting_ = false;                                  // the lowering waits for the partner (lower_lead_m)
+  double wait_z_ = 0;                                     // where it waits [m]
   Eigen::Vector3d stand_from_ = Eigen::Vector3d::Zero();  // the far end stopped abruptly and has not walked on since
   bool level_set_ = false;
   Eigen::Vector2d gmr_v_ = Eigen::Vector2d::Zero();  // this tick's GMR velocity before the pace and reactions [m/s]

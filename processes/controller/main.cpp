@@ -157,6 +157,9 @@ int main(int argc, char** argv) {
   app.add_option("--repro-stop-drop-ratio", repro.stop_drop_ratio,
                  "lowering: the far end's vertical speed falling by this fraction between the encoder's windows arms "
                  "the stop rule");
+  app.add_option("--repro-lower-lead-m", repro.lower_lead_m,
+                 "lowering: the robot's end goes at most this far below the partner's before it waits for them "
+                 "(pivot encoder; 0: off) [m]");
   app.add_option("--repro-stop-walk-on-m", repro.stop_walk_on_m,
                  "a stop the robot stands for lasts until the far end has moved this far from where it stood [m]");
   app.add_option(

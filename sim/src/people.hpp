@@ -109,8 +109,8 @@ enum class PartnerKind : int { None = 0, Lead = 1, Stop = 2, Release = 3, Impuls
 /// plan); `seen`, the moment the partner sees the robot begin the stage (PeopleConfig seen_*: the robot's end of the
 /// object 1 cm up, 5 cm along, 1 cm down), which is what a partner who follows the robot's lead goes by; `auto`
 /// (the default), `seen` for the user who follows the robot (People::UserFollowing: the reproductions), `script`
-/// otherwise. Nothing in it is random except the start jitter (seeded), so a scenario with jitter_s = 0 is exactly
-/// repeatable.
+/// otherwise and for a lead (the partner's own carry, begun on their own clock). Nothing in it is random except the
+/// start jitter (seeded), so a scenario with jitter_s = 0 is exactly repeatable.
 enum class PartnerTiming : int { Auto = 0, Script = 1, Seen = 2 };
 /// "auto", "script", "seen".
 const char* partnerTimingName(PartnerTiming t);

@@ -55,7 +55,10 @@ void Plant::Impl::updateSeen() {
 
 double Plant::Impl::stageStartFor(const PartnerBehaviour& b) const {
   PartnerTiming t = b.timing;
-  if (t == PartnerTiming::Auto) t = people == People::UserFollowing ? PartnerTiming::Seen : PartnerTiming::Script;
+  // A lead is the partner's own carry: they begin it on their own clock, not when they see the robot begin (then the
+  // robot is moving already, and their hand, starting its own carry from rest, would stop it abruptly: a stop).
+  if (t == PartnerTiming::Auto)
+    t = people == People::UserFollowing && b.kind != PartnerKind::Lead ? PartnerTiming::Seen : PartnerTiming::Script;
   if (t == PartnerTiming::Seen) return seen_start[b.stage];
   return script_start + script.stageStart(b.stage);
 }

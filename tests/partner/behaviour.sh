@@ -66,7 +66,7 @@ esac
 # stage time-out, not the partner, ends a slow carry; measured); the sequence 4.3 s (lockstep) to 9.1 s (real time:
 # the stop's probing cycles differ) after it; a release by the time to the re-grasp (5 s), the far end's return and
 # the resume (3 kg, lockstep: completed 10.1 s after the script's end; 16 s leaves 6 s).
-case "$BEH" in stop | stop_lower) after=20 ;; sequence) after=14 ;; release | release_lift) after=16 ;; outside) after=24 ;; *) after=6 ;; esac
+case "$BEH" in stop | stop_lower) after=20 ;; sequence) after=14 ;; release | release_lift) after=16 ;; outside) after=24 ;; lead1.5) after=22 ;; *) after=6 ;; esac
 # The held object's length (the scenario's object.length): the controller's pivot-encoder rules need where the
 # partner holds (docs/partner.md, "Pivot encoder").
 LENGTH=$(awk '/^object:/{o=1; next} /^[^ #]/{o=0} o && $1=="length:"{print $2; exit}' "$S")

@@ -12,6 +12,8 @@ normal run), the object attached throughout. Per behaviour:
   is ridden out); the task completed after the partner's re-grasp. The grasp's peak speed while held is printed
   (NOT MET above 0.1 m/s: the 3 kg box's swing bounces the grasp, RELIABILITY.md);
 - impulse: partner_impulse detected within 0.3 s;
+- lead: no event during the lead; in the robot's lowering its end stays within 3.5 cm below the partner's (the
+  partner's pace: the controller's lower_lead_m);
 - stop: partner_stopped detected within 0.3 s, the robot's flange under 0.01 m/s within 0.5 s, horizontal partner
   force < 20 N during the stop, the robot standing (grasp within 1 cm, the event raised) until the partner walks
   on; the task completed;
@@ -22,6 +24,7 @@ Stop and push are detected from the pivot encoder (the far end's motion, docs/pa
 pivot grasp the box turns about the robot's grasp and the force hardly changes. TASK_STATUS comes at 50 Hz:
 latencies are measured to 20 ms (the 0.02 s added to the 0.3 s bound below).
 """
+import bisect
 import csv
 import json
 import math
@@ -229,6 +232,25 @@ if beh in SEQUENCES:
     out["behaviours"] = {f"{k}@{s0:.1f}": o for (s0, k), o in zip(segments, seg_out)}
 elif seg_out:
     out.update({k: v for k, v in seg_out[0].items() if k != "start_s"})
+if beh.startswith("lead") and gt and "far_end_position_2" in gt[0]:
+    # Following the partner's lowering: the far end's height over the grasp during the robot's lowering, against the
+    # level the partner held as the carry began (its first carry state), stays within the controller's lower_lead_m
+    # 2 cm + lower_lead_ramp_m 1 cm, plus 5 mm for the braked hold's stop (<= 0.05 m/s for ~0.1 s). A slow partner
+    # sets the pace; before session 12 the robot lowered its end alone, 16 cm under a partner still holding theirs up.
+    gtt = [g["utime"] for g in gt]
+
+    def tilt(r):
+        g = gt[min(bisect.bisect_left(gtt, r["utime"]), len(gt) - 1)]
+        return g["far_end_position_2"] - r["ee_position_2"]
+
+    carry_rows = [r for r in repro if int(r["stage"]) == 2]
+    lower_rows = [r for r in repro if int(r["stage"]) == 3]
+    if carry_rows and lower_rows:
+        level = tilt(carry_rows[0])
+        out["lowering_lead_max_m"] = round(max(tilt(r) - level for r in lower_rows), 4)
+        if out["lowering_lead_max_m"] > 0.035:
+            fails.append(f"the robot's end went {out['lowering_lead_max_m']} m below the partner's in the lowering "
+                         "(bound 0.035)")
 out["safe_stop"] = any(r["mode"] == 5 or r.get("faulted", 0) > 0.5 for r in ts)  # MODE_SAFE_STOP
 if beh in ("release", "outside") and out["safe_stop"]:
     fails.append("the controller went to its safe stop")

@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # viewer.run_main: `tools/run-main.sh --viewer` end to end at reduced size (tests/pipeline/scenario_short.yaml, one
-# demonstration, one partner behaviour), watched from outside the job's namespace the way a user watches it:
+# demonstration, two partner behaviours), watched from outside the job's namespace the way a user watches it:
 #   - run-main prints the viewer's URL first;
 #   - a Foxglove client (run_main_watch.js) stays connected for the whole job and must see STATE from every plant
 #     run the job logged (each demonstration, the reproduction, the partner run), with no silence longer than
 #     MAX_GAP_S inside a run, and TASK_STATUS in demonstration and reproduction modes;
-#   - during the reproduction the page is loaded in headless Chromium (page_probe.js) with viewer.browser_live's
+#   - during the partner runs the page is loaded in headless Chromium (page_probe.js) with viewer.browser_live's
 #     checks: the rendered flange within 5 mm of the plant's in every drawn state, >= 20 frames/s, bus-to-page
 #     latency p95 <= 100 ms, while the lockstep pipeline runs beside it;
 #   - the job's reports are written (IV-B and IV-C) and the viewer stops with the job.
@@ -31,12 +31,14 @@ watch=$!
 "$SRC/tools/run-main.sh" --viewer --no-build --runs-dir "$WORK/runs" --scenario "$SRC/tests/pipeline/scenario_short.yaml" \
   --no-goals --demos 1 --partner "$HERE/partner_one.yaml" --no-plots --stage-timeout-s 300 >"$WORK/main.txt" 2>&1 &
 job=$!
-# The page, once the reproduction runs (its log appears in the run folder).
+# The page, once the partner runs are recorded (their recording appears in the run folder: two reproductions of
+# ~6.5 s wall each beside the page; the normal reproduction's log appears under its final name only at its end, and a
+# window that began there ran into the gap before the next run, where no state arrives to draw: 16.4-19.2 frames/s).
 probe_rc=
 for _ in $(seq 1 3000); do
   kill -0 $job 2>/dev/null || break
-  if compgen -G "$WORK/runs/*/carry/logs/reproduction_*.lcmlog" >/dev/null; then
-    sleep 2
+  if compgen -G "$WORK/runs/*/carry/logs/*/partner_*.lcmlog.repro" >/dev/null; then
+    sleep 1
     node "$HERE/page_probe.js" --url "http://127.0.0.1:$PORT/" --seconds 5 \
       --screenshot "$ART/viewer_run_main.png" >"$WORK/probe.json" 2>"$WORK/probe.err"
     probe_rc=$?
