@@ -110,7 +110,10 @@ int PartnerMonitor::update(const MonitorInput& in) {
         event_ = kEventImpulse;
       }
     } else if (swinging) {
-      if (event_ == kEventNone || event_ == kEventStopped) {
+      // A stop stays a stop while the object swings (it turns about the standing partner's hand as the robot
+      // decelerates: at 1 kg that swing had renamed the stop a push in some runs, whose reaction cleared and let the
+      // robot walk 11.5 cm on while the partner stood), unless the swing is a stumble's.
+      if (event_ == kEventNone || (event_ == kEventStopped && stumble)) {
         // The object turns fast about the grasp: the far end is pushed (or pulled) aside, suddenly (a stumble) or
         // not (a push, until its swing accelerates at impulse_swing_accel).
         event_ = stumble ? kEventImpulse : kEventPushing;
@@ -188,6 +191,7 @@ void ReproductionParams::validate() const {
   if (!(stop_far_ratio > 0 && stop_far_ratio < 1)) throw InputError("reproduction stop_far_ratio must be in (0, 1)");
   pos(stop_expect_speed, "stop_expect_speed");
   pos(stop_walk_on_m, "stop_walk_on_m");
+  pos(stop_walk_on_s, "stop_walk_on_s");
   if (!(lower_lead_m >= 0) || !std::isfinite(lower_lead_m))
     throw InputError("reproduction lower_lead_m must be >= 0 [m]");
   pos(lower_lead_ramp_m, "lower_lead_ramp_m");
@@ -484,9 +488,10 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, bool mid_carry, bool mid_
     level_stage_ = stage_;
   }
   mi.far_end_level = !level_set_ || std::abs(rel.z() - level_ref_) <= p_.release_level_m;
-  // The level the partner held before the lowering (the carry's, else the lift's): the lowering's tilt is against it,
-  // not against the lowering's own start, where a partner who lowered first (a fast lead) is already below.
-  if (level_set_ && level_stage_ != kReproLower) {
+  // The level the partner held before the lowering (the carry's, else the lift's; a task that begins with the
+  // lowering: its own): the lowering's tilt is against it, not against the lowering's own start, where a partner
+  // who lowered first (a fast lead) is already below.
+  if (level_set_ && (level_stage_ != kReproLower || !held_level_set_)) {
     held_level_ = level_ref_;
     held_level_set_ = true;
   }
@@ -508,17 +513,26 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, bool mid_carry, bool mid_
     const double across = (v_far - v_rel).head<2>().dot(across_dir);  // the grasp's speed across the object
     const double far_across = std::abs(v_far.head<2>().dot(across_dir));
     const double decel = (std::abs(v_far_before.head<2>().dot(across_dir)) - far_across) / w;
-    if (decel >= p_.stop_decel) stop_armed_ = true;
-    if (far_across >= 0.5 * p_.stop_expect_speed && far_across >= p_.stop_far_ratio * std::abs(across))
-      stop_armed_ = false;  // the far end moves across the object: walking (on)
-    if (std::abs(across) >= p_.stop_expect_speed) {
-      stopped = stop_armed_ && far_across < p_.stop_far_ratio * std::abs(across);
-    } else if (monitor_ && monitor_->event() == kEventStopped) {
-      // The robot stands for the stopped partner (the grasp no longer moves across the object): the stop lasts until
-      // the partner walks on, their end moving in any direction (along the object too, which the rule above cannot
-      // see). Failing as soon as the robot stood, the rule let the robot creep on in a stop-go cycle (3 kg, reduced
-      // scenario: 3 cm during a 4 s stop).
+    if (monitor_ && monitor_->event() == kEventStopped) {
+      // The robot stops and stands for the stopped partner: the stop lasts until the partner walks on, their end
+      // moving stop_walk_on_m from where it stood, or faster than the grasp and at half of stop_expect_speed for
+      // stop_walk_on_s, in any
+      // direction (along the object too, which the rules below cannot see). Those rules fail once the grasp no
+      // longer moves across the object, and their one-tick far-end speed (from the encoder: its noise, ~0.3 mm at
+      // the far end, differenced over 25 ms) disarmed them in some runs as the robot stood, though the far end moved
+      // under 1 cm/s: the stop cleared and the robot went on (3 cm in a 4 s stop at 3 kg; 11.5 cm at 1 kg).
+      // Faster than the grasp: the robot's own stop pushes the far end on against the partner's hand for ~0.1 s.
+      const double far_h = v_far.head<2>().norm(), grasp_h = (v_far - v_rel).head<2>().norm();
+      walk_ticks_ = far_h >= 0.5 * p_.stop_expect_speed && far_h >= grasp_h ? walk_ticks_ + 1 : 0;
+      if (walk_ticks_ * kControlDt >= p_.stop_walk_on_s) stop_armed_ = false;
       stopped = standingFor(in.x + rel);
+    } else {
+      walk_ticks_ = 0;
+      if (decel >= p_.stop_decel) stop_armed_ = true;
+      if (far_across >= 0.5 * p_.stop_expect_speed && far_across >= p_.stop_far_ratio * std::abs(across))
+        stop_armed_ = false;  // the far end moves across the object: walking (on)
+      if (std::abs(across) >= p_.stop_expect_speed)
+        stopped = stop_armed_ && far_across < p_.stop_far_ratio * std::abs(across);
     }
   } else if (mid_lower) {
     // The lowering: the same rule on the vertical motion. The grasp descends, the far end stands (the partner

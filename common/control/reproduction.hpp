@@ -144,6 +144,8 @@ struct ReproductionParams {
   /// Once the robot stands for a stopped partner (the grasp no longer moving, so the rules above cannot hold), the
   /// stop lasts until the far end has come this far from where it stood: the partner walks (or lowers) on [m].
   double stop_walk_on_m = 0.02;
+  /// ... or their end has moved at half of stop_expect_speed or faster for this long [s].
+  double stop_walk_on_s = 0.1;
   /// Following the partner's lowering: the robot's end may go this far below the partner's (the far end's height over
   /// the grasp, from the pivot encoder, against its level at the lowering's start) before the robot waits for them;
   /// over the next lower_lead_ramp_m the learned lowering force blends into a hold there, and the lowering's clock
@@ -314,6 +316,7 @@ class ReproductionPolicy : public TaskPolicy {
   /// Standing for a stopped partner: whether they walked on (far end stop_walk_on_m from stand_from_).
   bool standingFor(const Eigen::Vector3d& far);
   bool stand_set_ = false;
+  int walk_ticks_ = 0;       // consecutive ticks the stopped partner's end moved (stop_walk_on_s)
   double tilt_ = 0;          // far end's height over the grasp against the stage's level [m] (tilt_valid_)
   bool tilt_valid_ = false;  // this tick's encoder gave tilt_
   double held_level_ = 0;    // level_ref_ of the last stage before the lowering [m]

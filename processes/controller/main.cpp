@@ -162,6 +162,8 @@ int main(int argc, char** argv) {
                  "(pivot encoder; 0: off) [m]");
   app.add_option("--repro-stop-walk-on-m", repro.stop_walk_on_m,
                  "a stop the robot stands for lasts until the far end has moved this far from where it stood [m]");
+  app.add_option("--repro-stop-walk-on-s", repro.stop_walk_on_s,
+                 "... or has moved at half of the stop's expected speed for this long [s]");
   app.add_option(
       "--repro-hold-damping", repro.hold_damping,
       "lift / lowering: a reaction's hold brakes the vertical admittance velocity with this damping [N s/m]");

@@ -129,3 +129,74 @@ TEST(ReproductionPolicy, RefusesModelsItCannotUse) {
   m2.carry->outputs = {2};
   EXPECT_THROW(ReproductionPolicy(m2, ReproductionParams{}), learning::ModelError);
 }
+
+// Following the partner's lowering (lower_lead_m): with the pivot encoder, the robot's end may go 2 cm below the
+// partner's before the learned lowering force blends, over the next 1 cm, into a hold where it waits, and the
+// lowering's clock stops while it does. The same inputs without the encoder give the learned force throughout.
+TEST(ReproductionPolicy, TheLoweringWaitsForAPartnerWhoseEndStaysUp) {
+  StageModels models;
+  models.lift = impedanceModel(learning::kStageLift, 0.33, 0.49, 6.0);
+  models.carry = carryModel();
+  models.lower = impedanceModel(learning::kStageLower, 0.49, 0.33, 3.0);
+  const double L = 0.6;
+  ReproductionParams with, without;
+  with.monitor = without.monitor = true;
+  with.object_length = L;
+  ReproductionPolicy p(models, with), ref(models, without);
+  double t = 0;
+  // The far end at height z_far, the grasp at x: the encoder's axis (grasp -> far end).
+  const auto input = [&](const Eigen::Vector3d& x, double z_far) {
+    PolicyInput in;
+    in.t = t;
+    in.x = x;
+    const double dz = z_far - x.z();
+    in.object_axis = Eigen::Vector3d(std::sqrt(L * L - dz * dz), 0, dz) / L;
+    in.object_axis_valid = true;
+    return in;
+  };
+  PolicyOutput out, out_ref;
+  const auto run = [&](const Eigen::Vector3d& x, double z_far, int ticks) {
+    for (int i = 0; i < ticks; ++i, t += 1e-3) {
+      const PolicyInput in = input(x, z_far);
+      out = p.update(in);
+      out_ref = ref.update(in);
+    }
+  };
+  p.start(input(Eigen::Vector3d(0.6, 0, 0.33), 0.33));
+  ref.start(input(Eigen::Vector3d(0.6, 0, 0.33), 0.33));
+  run(Eigen::Vector3d(0.6, 0, 0.33), 0.33, 300);  // the lift's level: the object level
+  run(Eigen::Vector3d(0.6, 0, 0.489), 0.489, 300);
+  ASSERT_EQ(out.stage, kReproCarry);
+  run(Eigen::Vector3d(1.0, 0, 0.489), 0.489, 300);  // the carry's level, as it began
+  run(Eigen::Vector3d(1.43, 0, 0.489), 0.489, 300);
+  ASSERT_EQ(out.stage, kReproLower);
+  ASSERT_EQ(out.event, kEventNone);
+  // 1.5 cm ahead of the partner's end: the learned force.
+  run(Eigen::Vector3d(1.43, 0, 0.474), 0.489, 300);
+  EXPECT_NEAR(out.force_offset.z(), out_ref.force_offset.z(), 1e-9);
+  EXPECT_GT(out_ref.force_offset.z(), 1.0);
+  // 2.5 cm: half-way through the blend (its hold point where the robot's end first passed 2 cm).
+  run(Eigen::Vector3d(1.43, 0, 0.464), 0.489, 300);
+  EXPECT_LT(out.force_offset.z(), out_ref.force_offset.z() - 0.5);
+  EXPECT_GT(out.force_offset.z(), 0.0);
+  // 4 cm, past the blend: the hold alone, a spring back up to where it began to wait (2.5 cm ahead, the position of
+  // the first tick past 2 cm): 200 N/m x 1.5 cm = 3 N up.
+  run(Eigen::Vector3d(1.43, 0, 0.449), 0.489, 300);
+  EXPECT_NEAR(out.force_offset.z(), with.hold_stiffness * 0.015, 1e-6);
+  EXPECT_EQ(out.event, kEventNone) << "a pace, not an anomaly";
+  // Waiting, the lowering does not time out (the longest demonstration: 5 s); the reference's does.
+  run(Eigen::Vector3d(1.43, 0, 0.449), 0.489, 6000);
+  EXPECT_EQ(out.stage, kReproLower);
+  EXPECT_EQ(out_ref.stage, kReproDone);
+  // The partner lowers their end to the robot's (at 0.02 m/s: a far end falling at 0.25 m/s is a release): the
+  // learned force again, that of the lowering's frame (it began 1 mm below the demonstrations' start).
+  for (int i = 0; i < 2000; ++i) run(Eigen::Vector3d(1.43, 0, 0.449), 0.489 - 0.04 * (i + 1) / 2000.0, 1);
+  run(Eigen::Vector3d(1.43, 0, 0.449), 0.449, 300);
+  EXPECT_EQ(out.stage, kReproLower);
+  EXPECT_EQ(out.event, kEventNone);
+  learning::ImpedanceModel learned(*models.lower);
+  Eigen::VectorXd z(1), f(1);
+  z[0] = 0.449 + 0.001;
+  learned.force(z, f);
+  EXPECT_NEAR(out.force_offset.z(), f[0], 1e-9);
+}
