@@ -516,12 +516,12 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, bool mid_carry, bool mid_
     if (monitor_ && monitor_->event() == kEventStopped) {
       // The robot stops and stands for the stopped partner: the stop lasts until the partner walks on, their end
       // moving stop_walk_on_m from where it stood, or faster than the grasp and at half of stop_expect_speed for
-      // stop_walk_on_s, in any
-      // direction (along the object too, which the rules below cannot see). Those rules fail once the grasp no
-      // longer moves across the object, and their one-tick far-end speed (from the encoder: its noise, ~0.3 mm at
-      // the far end, differenced over 25 ms) disarmed them in some runs as the robot stood, though the far end moved
-      // under 1 cm/s: the stop cleared and the robot went on (3 cm in a 4 s stop at 3 kg; 11.5 cm at 1 kg).
-      // Faster than the grasp: the robot's own stop pushes the far end on against the partner's hand for ~0.1 s.
+      // stop_walk_on_s, in any direction (along the object too, which the rules below cannot see). Those rules fail
+      // once the grasp no longer moves across the object, and their one-tick far-end speed (from the encoder: its
+      // noise, ~0.3 mm at the far end, differenced over 25 ms) disarmed them in some runs as the robot stood, though
+      // the far end moved under 1 cm/s: the stop cleared and the robot went on (3 cm in a 4 s stop at 3 kg; 11.5 cm
+      // at 1 kg). Faster than the grasp: the robot's own stop pushes the far end on against the partner's hand for
+      // ~0.1 s, slower than the grasp.
       const double far_h = v_far.head<2>().norm(), grasp_h = (v_far - v_rel).head<2>().norm();
       walk_ticks_ = far_h >= 0.5 * p_.stop_expect_speed && far_h >= grasp_h ? walk_ticks_ + 1 : 0;
       if (walk_ticks_ * kControlDt >= p_.stop_walk_on_s) stop_armed_ = false;

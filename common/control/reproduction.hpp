@@ -147,7 +147,7 @@ struct ReproductionParams {
   /// ... or their end has moved at half of stop_expect_speed or faster for this long [s].
   double stop_walk_on_s = 0.1;
   /// Following the partner's lowering: the robot's end may go this far below the partner's (the far end's height over
-  /// the grasp, from the pivot encoder, against its level at the lowering's start) before the robot waits for them;
+  /// the grasp, from the pivot encoder, against its level as the carry began) before the robot waits for them;
   /// over the next lower_lead_ramp_m the learned lowering force blends into a hold there, and the lowering's clock
   /// stops while it waits. A partner slower than the robot into the lowering (a slow lead) then sets its pace, and a
   /// robot lowering its end alone tilts the object at most this much. 0: off [m].
@@ -310,9 +310,9 @@ class ReproductionPolicy : public TaskPolicy {
   bool axis_init_ = false;
   std::vector<Eigen::Vector3d> far_ring_, grasp_ring_;
   size_t ring_head_ = 0, ring_count_ = 0;
-  double level_ref_ = 0;  // far end height over the grasp at the stage's start [m]
-  int level_stage_ = -1;  // the stage level_ref_ was taken in
-  bool stop_armed_ = false;
+  double level_ref_ = 0;     // far end height over the grasp at the stage's start [m]
+  int level_stage_ = -1;     // the stage level_ref_ was taken in
+  bool stop_armed_ = false;  // the far end stopped abruptly and has not walked on since
   /// Standing for a stopped partner: whether they walked on (far end stop_walk_on_m from stand_from_).
   bool standingFor(const Eigen::Vector3d& far);
   bool stand_set_ = false;
@@ -323,7 +323,7 @@ class ReproductionPolicy : public TaskPolicy {
   bool held_level_set_ = false;
   bool waiting_ = false;                                  // the lowering waits for the partner (lower_lead_m)
   double wait_z_ = 0;                                     // where it waits [m]
-  Eigen::Vector3d stand_from_ = Eigen::Vector3d::Zero();  // the far end stopped abruptly and has not walked on since
+  Eigen::Vector3d stand_from_ = Eigen::Vector3d::Zero();  // where the far end stood when the robot stopped for it
   bool level_set_ = false;
   Eigen::Vector2d gmr_v_ = Eigen::Vector2d::Zero();  // this tick's GMR velocity before the pace and reactions [m/s]
   // TP carry: the goal, the carry's start (stage entry), the goal the current product was built for.

@@ -125,7 +125,7 @@ PartnerKind partnerKindFromCode(int code);
 
 struct PartnerBehaviour {
   PartnerKind kind = PartnerKind::None;
-  int stage = kStageCarry;  // the script stage whose start at_s counts from: lift, carry or lower
+  int stage = kStageCarry;  // the stage whose start (on the `timing` clock) at_s counts from: lift, carry or lower
   double at_s = 0.0;        // [s] after that stage's start on the `timing` clock (ignored when triggered)
   PartnerTiming timing = PartnerTiming::Auto;  // the clock of the stage's start (above)
   double duration_s = 1.0;      // [s] stop, impulse, push; lead: <= 0 (or any value) the whole remaining carry
