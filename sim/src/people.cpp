@@ -110,6 +110,8 @@ void PeopleConfig::validate() const {
   requireRange(seen_rise_m, 1e-4, 1.0, "people.seen_rise_m");
   requireRange(seen_move_m, 1e-4, 5.0, "people.seen_move_m");
   requireRange(seen_drop_m, 1e-4, 1.0, "people.seen_drop_m");
+  requireRange(walk_on_step_m, 0.0, 1.0, "people.walk_on_step_m");
+  requireRange(walk_on_dir_speed, 1e-4, 1.0, "people.walk_on_dir_speed");
 }
 
 const char* partnerKindName(PartnerKind k) {

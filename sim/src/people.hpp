@@ -86,6 +86,17 @@ struct PeopleConfig {
   // straight up instead pulls along the object, through the grasp, on the robot: a compliant robot yields upward and
   // a following partner's target rises with it (measured before: the flange 23-36 cm up at up to 1.8 m/s).
   double regrasp_peak_rate = 1.5;  // [rad/s]
+  // A partner who follows the robot (People::UserFollowing) and stopped walks on by themselves, as a person does:
+  // over the stop's resume_s their hand leads walk_on_step_m (minimum jerk) on from where they stood, along the
+  // way they were going (where following the robot took them as they stopped, if at walk_on_dir_speed or faster;
+  // else their stage's: the script's carry direction, up in the lift, down in the lowering; never above the lift's
+  // height or below the placing height), and holds that lead
+  // until the robot has come walk_on_step_m on from where it stood (following it then takes them on) or they see
+  // the next stage begin; then the lead blends out over resume_s. Without it they went back to where following the
+  // robot puts them: a robot that stood for them within a few cm of where they stopped left them nothing to walk on
+  // to, and both waited for each other.
+  double walk_on_step_m = 0.05;     // [m]
+  double walk_on_dir_speed = 0.01;  // [m/s]
   void validate() const;
 };
 

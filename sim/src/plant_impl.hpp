@@ -217,12 +217,22 @@ struct Plant::Impl {
     // release with re-grasp: the swing back up (PeopleConfig::regrasp_peak_rate) from the angle the end hung at
     Vector3d regrasp_axis = Vector3d::UnitY();
     double regrasp_angle = 0, regrasp_s = 0;
+    // stop, a following partner's walk-on (PeopleConfig::walk_on_step_m): the way on, the lead, the tool where the
+    // robot stood as the walk-on began, and when the lead began to blend out (< 0 not yet)
+    Vector3d walk_dir = Vector3d::UnitX();
+    double walk_step = 0;
+    Vector3d walk_tool = Vector3d::Zero();
+    double walk_out = -1;
+    bool walk_set = false;
   };
   std::vector<PartnerState> partner;
   bool partner_lead_hold = false;  // a lead finished: the partner stays at its end point
   Vector3d partner_hold = Vector3d::Zero();
   void startPartner(const PartnerBehaviour& b);
   void activatePartner(PartnerState& ps);
+  /// A following partner's walk-on after a stop (PeopleConfig::walk_on_step_m), v [s] after the stop's end: keeps
+  /// the hand's target at least the lead on from where they stood.
+  void walkOn(PartnerState& ps, double v, Vector3d& target, Vector3d& target_vel);
   /// The partner's behaviours applied to the hand's base target: target and its velocity, the grip scale g, the
   /// added force; also the reported behaviour.
   void partnerModify(Vector3d& target, Vector3d& target_vel, double& grip, Vector3d& extra);

@@ -90,6 +90,58 @@ void Plant::Impl::activatePartner(PartnerState& ps) {
     ps.lead_lower_s = ps.b.pace * sc.lower_duration * k;
     ps.lead_drop = ps.from.z() - user_start.z();
   }
+  if (ps.b.kind == PartnerKind::Stop) {
+    // The way the partner was going as they stopped: where following the robot took them (its tool's motion),
+    // else their stage's way (the script's carry direction; up in the lift, down in the lowering).
+    const ScriptConfig& sc = script.config();
+    const double speed = user_target_vel.norm();
+    if (speed >= cfg.people.walk_on_dir_speed)
+      ps.walk_dir = user_target_vel / speed;
+    else if (ps.b.stage == kStageLift)
+      ps.walk_dir = Vector3d::UnitZ();
+    else if (ps.b.stage == kStageLower)
+      ps.walk_dir = -Vector3d::UnitZ();
+    else
+      ps.walk_dir = Vector3d(sc.carry_dx, sc.carry_dy, 0.0).normalized();
+    // Never above the lift's height or below the placing height: the step ends where the script's stage ends.
+    double step = cfg.people.walk_on_step_m;
+    const double z_top = user_start.z() + sc.lift_height, z_place = user_start.z() + sc.place_dz;
+    if (ps.walk_dir.z() > 1e-9) step = std::min(step, std::max(0.0, z_top - ps.from.z()) / ps.walk_dir.z());
+    if (ps.walk_dir.z() < -1e-9) step = std::min(step, std::max(0.0, ps.from.z() - z_place) / -ps.walk_dir.z());
+    ps.walk_step = step;
+    ps.walk_set = false;
+    ps.walk_out = -1;
+  }
+}
+
+void Plant::Impl::walkOn(PartnerState& ps, double v, Vector3d& target, Vector3d& target_vel) {
+  const double resume = ps.b.resume_s;
+  if (!ps.walk_set) {
+    ps.walk_tool = s.truth.tool_pos;
+    ps.walk_set = true;
+  }
+  // The lead: built up over resume_s, held, and blended out over resume_s once the robot walked on (its tool
+  // walk_on_step_m from where it stood) or the partner sees the next stage begin.
+  const int next = ps.b.stage + 1;
+  if (ps.walk_out < 0 && v >= resume &&
+      ((s.truth.tool_pos - ps.walk_tool).norm() >= cfg.people.walk_on_step_m ||
+       (next <= kStageLower && seen_start[next] >= 0 && seen_start[next] >= ps.start)))
+    ps.walk_out = time;
+  double lead = ps.walk_step, lead_rate = 0.0;
+  if (v < resume) {
+    lead = ps.walk_step * minimumJerk(v / resume);
+    lead_rate = ps.walk_step * minimumJerkRate(v / resume) / resume;
+  } else if (ps.walk_out >= 0) {
+    const double w = time - ps.walk_out;
+    if (w >= resume) return;
+    lead = ps.walk_step * (1.0 - minimumJerk(w / resume));
+    lead_rate = -ps.walk_step * minimumJerkRate(w / resume) / resume;
+  }
+  // At least `lead` on from where they stood along the way on; following the robot further takes them further.
+  const double ahead = (target - ps.from).dot(ps.walk_dir);
+  if (ahead >= lead) return;
+  target += (lead - ahead) * ps.walk_dir;
+  target_vel += (lead_rate - target_vel.dot(ps.walk_dir)) * ps.walk_dir;
 }
 
 void Plant::Impl::partnerModify(Vector3d& target, Vector3d& target_vel, double& grip, Vector3d& extra) {
@@ -149,12 +201,15 @@ void Plant::Impl::partnerModify(Vector3d& target, Vector3d& target_vel, double& 
           target = ps.from;
           target_vel.setZero();
           report(ps);
-        } else if (u < b.duration_s + b.resume_s) {
+          break;
+        }
+        if (u < b.duration_s + b.resume_s) {
           const double tau = (u - b.duration_s) / b.resume_s;
           const Vector3d own = target;
           target = ps.from + (own - ps.from) * minimumJerk(tau);
           target_vel = target_vel * minimumJerk(tau) + (own - ps.from) * minimumJerkRate(tau) / b.resume_s;
         }
+        if (people == People::UserFollowing) walkOn(ps, u - b.duration_s, target, target_vel);
         break;
       }
       case PartnerKind::Release: {

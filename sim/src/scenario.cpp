@@ -167,6 +167,8 @@ Scenario parseNode(const YAML::Node& root, const std::string& base_dir) {
       {"seen_rise_m", num(pc.seen_rise_m)},
       {"seen_move_m", num(pc.seen_move_m)},
       {"seen_drop_m", num(pc.seen_drop_m)},
+      {"walk_on_step_m", num(pc.walk_on_step_m)},
+      {"walk_on_dir_speed", num(pc.walk_on_dir_speed)},
   };
   ExperimentConfig& ex = s.experiment;
   const std::map<std::string, Setter> experiment_keys = {
@@ -368,6 +370,8 @@ std::string dumpScenario(const Scenario& s) {
   e << YAML::Key << "seen_rise_m" << YAML::Value << pc.seen_rise_m;
   e << YAML::Key << "seen_move_m" << YAML::Value << pc.seen_move_m;
   e << YAML::Key << "seen_drop_m" << YAML::Value << pc.seen_drop_m;
+  e << YAML::Key << "walk_on_step_m" << YAML::Value << pc.walk_on_step_m;
+  e << YAML::Key << "walk_on_dir_speed" << YAML::Value << pc.walk_on_dir_speed;
   e << YAML::EndMap;
   e << YAML::Key << "partner" << YAML::Value << YAML::BeginSeq;
   for (const PartnerBehaviour& b : p.partner.behaviours) {

@@ -4,7 +4,8 @@
 # pipeline_run), then check_behaviour.py asserts the issue-12 figures on the logged TASK_STATUS / GROUND_TRUTH / FAULT.
 #   behaviour.sh BIN_DIR SCENARIO RUN_DIR BEHAVIOUR CLOCK [controller args...]
 #   BEHAVIOUR: none | stop | release | impulse | push | lead0.6 | lead1.0 | lead1.5 | release_lift | stop_lower |
-#              sequence (impulse, stop, push in the carry) | outside (release_lift, then stop_lower)
+#              sequence (impulse, stop, push in the carry) | outside (release_lift, then stop_lower) |
+#              KIND@STAGE:AT[:X] (any other timing, below)
 set -uo pipefail
 BIN=${1:?usage: behaviour.sh BIN SCENARIO RUN_DIR BEHAVIOUR CLOCK [controller args]}
 SCENARIO=${2:?}
@@ -59,6 +60,21 @@ case "$BEH" in
     printf '  - {kind: release, stage: lift, at_s: 3, regrasp_after_s: 4}\n' >>"$S"
     printf '  - {kind: stop, stage: lower, at_s: 2, duration_s: 3}\n' >>"$S"
     ;;
+  # Any other timing: KIND@STAGE:AT[:X], X the stop's or push's duration_s or the release's regrasp_after_s (e.g.
+  # stop@carry:3:6, stop@lower:0.5:2, release@lift:1:4, push@carry:12:2, impulse@carry:20). Checked as its kind.
+  *@*)
+    IFS=':' read -r head at x <<<"${BEH#*@}"
+    kind=${BEH%%@*}
+    case "$kind" in
+      stop | push) printf 'partner:\n  - {kind: %s, stage: %s, at_s: %s, duration_s: %s, force_n: 30, direction: [0, 1, 0]}\n' \
+        "$kind" "$head" "$at" "${x:?$BEH: a duration}" >>"$S" ;;
+      release) printf 'partner:\n  - {kind: release, stage: %s, at_s: %s, regrasp_after_s: %s}\n' "$head" "$at" \
+        "${x:?$BEH: a re-grasp time}" >>"$S" ;;
+      impulse) printf 'partner:\n  - {kind: impulse, stage: %s, at_s: %s, duration_s: 0.3, force_n: 60, direction: [0, 1, 0]}\n' \
+        "$head" "$at" >>"$S" ;;
+      *) fail "unknown behaviour kind $kind in $BEH" ;;
+    esac
+    ;;
   *) fail "unknown behaviour $BEH" ;;
 esac
 # The plant runs this long after the script's end: the reproduction ends ~2 s after it (lockstep, pace 1.0), a stop
@@ -67,6 +83,15 @@ esac
 # the stop's probing cycles differ) after it; a release by the time to the re-grasp (5 s), the far end's return and
 # the resume (3 kg, lockstep: completed 10.1 s after the script's end; 16 s leaves 6 s).
 case "$BEH" in stop | stop_lower) after=20 ;; sequence) after=14 ;; release | release_lift) after=16 ;; outside) after=24 ;; lead1.5) after=22 ;; *) after=6 ;; esac
+# The generic form: the stop's duration or the time to the re-grasp beyond the fixed cases' (4 s, 5 s), and the push
+# and stumble as a stop of their own length (their resume after them).
+if [[ $BEH == *@* ]]; then
+  case "$kind" in
+    stop | push) after=$(awk -v d="$x" 'BEGIN { print int(16 + d + 1) }') ;;
+    release) after=$(awk -v d="$x" 'BEGIN { print int(11 + d + 1) }') ;;
+    impulse) after=12 ;;
+  esac
+fi
 # The held object's length (the scenario's object.length): the controller's pivot-encoder rules need where the
 # partner holds (docs/partner.md, "Pivot encoder").
 LENGTH=$(awk '/^object:/{o=1; next} /^[^ #]/{o=0} o && $1=="length:"{print $2; exit}' "$S")
@@ -97,5 +122,6 @@ done
 
 grep -h "cocarry-controller" "$WORK/controller.log" | grep -iE "partner|capacity|torque|joint_limit" | head -40
 # The checks are by kind (release_lift is a release, stop_lower a stop).
-/usr/bin/python3 "$HERE/check_behaviour.py" "$WORK" "$(echo "$BEH" | sed -E 's/_(lift|lower)$//')" "$CLOCK" || fail "checks failed for $BEH"
+check=$(echo "$BEH" | sed -E 's/_(lift|lower)$//; s/@.*$//')
+/usr/bin/python3 "$HERE/check_behaviour.py" "$WORK" "$check" "$CLOCK" || fail "checks failed for $BEH"
 echo PASS

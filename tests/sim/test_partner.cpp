@@ -241,6 +241,62 @@ TEST(Partner, StopFreezesTheTargetForItsDurationThenWalksOnToTheScriptedTimetabl
   }
 }
 
+TEST(Partner, AFollowingPartnerWhoStoppedWalksOnAStepThoughTheRobotStandsAndFollowsAgainOnceItMoves) {
+  // The robot stands still (zero commands): following it alone would take the partner back to where they stopped,
+  // and a robot standing for them would wait with them for ever. They lead walk_on_step_m on along their stage's way
+  // (the robot gave them no motion to take it from): the carry, the script's carry direction; the lift, up; the
+  // lowering, down but never below the placing height (3 cm below the start here: a 3 cm step). They hold the lead
+  // while the robot stands and blend back to following once it has come the step on (driven on its wheels).
+  for (int stage : {kStageCarry, kStageLift, kStageLower}) {
+    SCOPED_TRACE(stage);
+    PlantConfig cfg = quietConfig();
+    cfg.script.place_dz = -0.03;
+    Plant p(cfg);
+    p.attachObject(kMass, true);
+    p.startScript(People::UserFollowing, 1);
+    const GroundTruth& t = p.sample().truth;
+    const double z_place = t.user_hand.z() + cfg.script.place_dz;
+    const Eigen::Vector3d offset = t.user_hand - t.tool_pos;  // where following the robot puts the hand
+    for (int i = 0; i < 500; ++i) p.step(PlantInput());
+    PartnerBehaviour b = behaviour(PartnerKind::Stop);
+    b.stage = stage;
+    b.duration_s = 0.3;
+    b.resume_s = 0.4;
+    p.startPartnerBehaviour(b);
+    p.step(PlantInput());
+    const Eigen::Vector3d frozen = t.user_target;
+    const Eigen::Vector3d dir = stage == kStageLift    ? Eigen::Vector3d(0, 0, 1)
+                                : stage == kStageLower ? Eigen::Vector3d(0, 0, -1)
+                                                       : Eigen::Vector3d(0.9, -1.35, 0).normalized();
+    const double step = stage == kStageLower ? std::min(0.05, frozen.z() - z_place) : 0.05;
+    ASSERT_GT(step, 0.02) << "premise: the step is not the robot's walk-on distance by accident";
+    // Stop 0.3 s, lead built up over 0.4 s, held 1 s with the robot still.
+    for (int i = 1; i < 1700; ++i) {
+      p.step(PlantInput());
+      const double u = i * cfg.dt;
+      if (u < b.duration_s - 1e-9) {
+        ASSERT_EQ(t.user_target, frozen) << i;
+      } else if (u > b.duration_s + b.resume_s + 1e-9) {
+        ASSERT_NEAR((t.user_target - frozen).dot(dir), step, 1e-9) << "the lead is held, step " << i;
+        ASSERT_EQ(t.partner_behaviour, PartnerKind::None) << "walking on is no behaviour of its own";
+      }
+    }
+    ASSERT_NEAR((t.user_target - (t.tool_pos + offset)).norm(), step, 0.005) << "the lead, against following";
+    // The robot walks on: after its tool came the step on and the blend's 0.4 s, the partner follows again.
+    const Eigen::Vector3d stood = t.tool_pos;
+    PlantInput in;
+    in.v_ref.head<4>().setConstant(4.0);
+    double moved_at = -1;
+    for (int i = 0; i < 2000; ++i) {
+      p.step(in);
+      if (moved_at < 0 && (t.tool_pos - stood).norm() >= cfg.people.walk_on_step_m) moved_at = p.sample().time;
+      if (moved_at >= 0 && p.sample().time > moved_at + b.resume_s + 0.2) break;
+    }
+    ASSERT_GE(moved_at, 0) << "premise: the wheels drive the tool the step on";
+    EXPECT_LT((t.user_target - (t.tool_pos + offset)).norm(), 0.005) << "following the robot again";
+  }
+}
+
 TEST(Partner, LeadCarriesOnTheOwnTimetableWithPaceAndCurvature) {
   for (double pace : {0.6, 1.5}) {
     PlantConfig cfg = quietConfig();
