@@ -190,6 +190,9 @@ void ReproductionParams::validate() const {
   pos(encoder_window_s, "encoder_window_s");
   if (!(stop_far_ratio > 0 && stop_far_ratio < 1)) throw InputError("reproduction stop_far_ratio must be in (0, 1)");
   pos(stop_expect_speed, "stop_expect_speed");
+  pos(stop_slow_window_s, "stop_slow_window_s");
+  pos(stop_slow_travel_m, "stop_slow_travel_m");
+  pos(stop_slow_expect_speed, "stop_slow_expect_speed");
   pos(stop_walk_on_m, "stop_walk_on_m");
   pos(stop_walk_on_s, "stop_walk_on_s");
   if (!(lower_lead_m >= 0) || !std::isfinite(lower_lead_m))
@@ -255,6 +258,9 @@ ReproductionPolicy::ReproductionPolicy(const StageModels& models, const Reproduc
     const size_t n = 2 * static_cast<size_t>(std::max(1.0, std::round(p_.encoder_window_s / kControlDt))) + 1;
     far_ring_.assign(n, Eigen::Vector3d::Zero());
     grasp_ring_.assign(n, Eigen::Vector3d::Zero());
+    const size_t ns = 2 * static_cast<size_t>(std::max(1.0, std::round(p_.stop_slow_window_s / kControlDt))) + 1;
+    slow_far_.assign(ns, Eigen::Vector3d::Zero());
+    slow_grasp_.assign(ns, Eigen::Vector3d::Zero());
   }
 }
 
@@ -459,7 +465,8 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
   return out;
 }
 
-void ReproductionPolicy::farEnd(const PolicyInput& in, bool mid_carry, bool mid_lower, MonitorInput& mi) {
+void ReproductionPolicy::farEnd(const PolicyInput& in, double carry_phase, bool mid_lower, MonitorInput& mi) {
+  const bool mid_carry = carry_phase > 0.02 && carry_phase < 0.95;
   // The axis low-passed (encoder noise), the far end p_far = x + L a, and the velocities of the far end and of it
   // relative to the grasp as differences over the window (allocation-free ring).
   const double alpha = 1.0 - std::exp(-kControlDt / p_.encoder_tau);
@@ -477,6 +484,15 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, bool mid_carry, bool mid_
   grasp_ring_[ring_head_] = rel;
   ring_head_ = (ring_head_ + 1) % n;
   if (ring_count_ < n) ++ring_count_;
+  // The slow stop rule's windows: far end and grasp, now, one window and two windows ago.
+  const size_t ns = slow_far_.size(), hs = (ns - 1) / 2;
+  const size_t s_oldest = slow_count_ >= ns ? slow_head_ : 0, s_middle = (slow_head_ + hs) % ns;
+  const bool slow_ready = slow_count_ >= ns;
+  const Eigen::Vector3d sf_mid = slow_far_[s_middle], sf_old = slow_far_[s_oldest], sg_mid = slow_grasp_[s_middle];
+  slow_far_[slow_head_] = in.x + rel;
+  slow_grasp_[slow_head_] = in.x;
+  slow_head_ = (slow_head_ + 1) % ns;
+  if (slow_count_ < ns) ++slow_count_;
   // The far end's level relative to the grasp, taken as each stage begins (the partner holds their end level with
   // the robot's as they lift, carry and lower together), but not while a release lasts: a stage that ends with the
   // object hanging (a release during the lift, its time-out paused) keeps the level the partner must restore.
@@ -508,31 +524,56 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, bool mid_carry, bool mid_
   // law, the score).
   const Eigen::Vector2d a_h = a.head<2>();
   bool stopped = false;
-  if (mid_carry && gmr_v_.norm() >= p_.stop_expect_speed && a_h.norm() > 0.5) {
-    const Eigen::Vector2d across_dir = Eigen::Vector2d(-a_h.y(), a_h.x()) / a_h.norm();
-    const double across = (v_far - v_rel).head<2>().dot(across_dir);  // the grasp's speed across the object
-    const double far_across = std::abs(v_far.head<2>().dot(across_dir));
-    const double decel = (std::abs(v_far_before.head<2>().dot(across_dir)) - far_across) / w;
-    if (monitor_ && monitor_->event() == kEventStopped) {
-      // The robot stops and stands for the stopped partner: the stop lasts until the partner walks on, their end
-      // moving stop_walk_on_m from where it stood, or faster than the grasp and at half of stop_expect_speed for
-      // stop_walk_on_s, in any direction (along the object too, which the rules below cannot see). Those rules fail
-      // once the grasp no longer moves across the object, and their one-tick far-end speed (from the encoder: its
-      // noise, ~0.3 mm at the far end, differenced over 25 ms) disarmed them in some runs as the robot stood, though
-      // the far end moved under 1 cm/s: the stop cleared and the robot went on (3 cm in a 4 s stop at 3 kg; 11.5 cm
-      // at 1 kg). Faster than the grasp: the robot's own stop pushes the far end on against the partner's hand for
-      // ~0.1 s, slower than the grasp.
-      const double far_h = v_far.head<2>().norm(), grasp_h = (v_far - v_rel).head<2>().norm();
-      walk_ticks_ = far_h >= 0.5 * p_.stop_expect_speed && far_h >= grasp_h ? walk_ticks_ + 1 : 0;
-      if (walk_ticks_ * kControlDt >= p_.stop_walk_on_s) stop_armed_ = false;
-      stopped = standingFor(in.x + rel);
-    } else {
-      walk_ticks_ = 0;
+  const bool standing = monitor_ && monitor_->event() == kEventStopped;
+  const bool carry_rules = carry_phase > 0.02 && a_h.norm() > 0.5;
+  const Eigen::Vector2d across_dir =
+      a_h.norm() > 1e-9 ? Eigen::Vector2d(Eigen::Vector2d(-a_h.y(), a_h.x()) / a_h.norm()) : Eigen::Vector2d::Zero();
+  if (standing && carry_rules) {
+    // The robot stops and stands for the stopped partner: the stop lasts until the partner walks on, their end
+    // moving stop_walk_on_m from where it stood, or faster than the grasp and at half of stop_expect_speed for
+    // stop_walk_on_s, in any direction (along the object too, which the rules below cannot see). Those rules fail
+    // once the grasp no longer moves across the object, and their one-tick far-end speed (from the encoder: its
+    // noise, ~0.3 mm at the far end, differenced over 25 ms) disarmed them in some runs as the robot stood, though
+    // the far end moved under 1 cm/s: the stop cleared and the robot went on (3 cm in a 4 s stop at 3 kg; 11.5 cm
+    // at 1 kg). Faster than the grasp: the robot's own stop pushes the far end on against the partner's hand for
+    // ~0.1 s, slower than the grasp.
+    const double far_h = v_far.head<2>().norm(), grasp_h = (v_far - v_rel).head<2>().norm();
+    walk_ticks_ = far_h >= 0.5 * p_.stop_expect_speed && far_h >= grasp_h ? walk_ticks_ + 1 : 0;
+    if (walk_ticks_ * kControlDt >= p_.stop_walk_on_s) stop_armed_ = false;
+    stopped = standingFor(in.x + rel);
+    slow_armed_ = slow_stop_ = false;
+  } else if (carry_rules) {
+    walk_ticks_ = 0;
+    if (mid_carry && gmr_v_.norm() >= p_.stop_expect_speed) {
+      const double across = (v_far - v_rel).head<2>().dot(across_dir);  // the grasp's speed across the object
+      const double far_across = std::abs(v_far.head<2>().dot(across_dir));
+      const double decel = (std::abs(v_far_before.head<2>().dot(across_dir)) - far_across) / w;
       if (decel >= p_.stop_decel) stop_armed_ = true;
       if (far_across >= 0.5 * p_.stop_expect_speed && far_across >= p_.stop_far_ratio * std::abs(across))
         stop_armed_ = false;  // the far end moves across the object: walking (on)
       if (std::abs(across) >= p_.stop_expect_speed)
         stopped = stop_armed_ && far_across < p_.stop_far_ratio * std::abs(across);
+    }
+    // The slow rule (ReproductionParams::stop_slow_*): the same test on displacements over its two windows, where
+    // the robot moves too slowly for the speeds above.
+    if (slow_ready && carry_phase < 1.0) {
+      const double ws = hs * kControlDt;
+      const double g_across = std::abs((in.x - sg_mid).head<2>().dot(across_dir));
+      const double f_across = std::abs((in.x + rel - sf_mid).head<2>().dot(across_dir));
+      const double f_before = std::abs((sf_mid - sf_old).head<2>().dot(across_dir));
+      if (f_before >= 0.5 * p_.stop_expect_speed * ws && f_before - f_across >= p_.stop_drop_ratio * f_before)
+        slow_armed_ = true;
+      if (f_across >= 0.5 * p_.stop_expect_speed * ws && f_across >= p_.stop_far_ratio * g_across)
+        slow_armed_ = slow_stop_ = false;  // the far end moves across the object: walking (on)
+      // Once it held, the stop lasts while the rule stays armed: the far end's noise (~0.1 mm over a window) flicks
+      // the ratio test at these small displacements, and every flick restarted the monitor's stop_detect_s.
+      if (slow_armed_ && gmr_v_.norm() >= p_.stop_slow_expect_speed && g_across >= p_.stop_slow_travel_m &&
+          f_across < p_.stop_far_ratio * g_across)
+        slow_stop_ = true;
+      if (slow_stop_ && slow_armed_) {
+        stopped = true;
+        stop_armed_ = true;  // standing for the partner (above) goes by the stop's arming
+      }
     }
   } else if (mid_lower) {
     // The lowering: the same rule on the vertical motion. The grasp descends, the far end stands (the partner
@@ -560,6 +601,7 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, bool mid_carry, bool mid_
   } else if (stage_ != kReproCarry && stage_ != kReproLower) {
     stop_armed_ = false;
   }
+  if (stage_ != kReproCarry) slow_armed_ = slow_stop_ = false;
   if (!stopped) stand_set_ = false;
   mi.stopped = stopped;
   mi.far_end_swinging = !stopped && v_rel.head<2>().norm() >= p_.push_swing_speed;
@@ -606,8 +648,8 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
   const bool encoder = in.object_axis_valid && p_.object_length > 0;
   tilt_valid_ = false;
   if (encoder)
-    farEnd(in, stage_ == kReproCarry && out.phase > 0.02 && out.phase < 0.95,
-           stage_ == kReproLower && out.phase > 0.02 && out.phase < 0.95, mi);
+    farEnd(in, stage_ == kReproCarry ? out.phase : -1.0, stage_ == kReproLower && out.phase > 0.02 && out.phase < 0.95,
+           mi);
   // Outside the scored stages the encoder still shows a release (the far end falls: kinematics, not the learned
   // force) and, in the lowering, a stop; its swing rules (push, stumble) are the carry's.
   if (!scored_stage) {

@@ -141,6 +141,16 @@ struct ReproductionParams {
   /// between the encoder's two windows, from at least stop_expect_speed / 2 (a partner lowering with the robot
   /// changes speed over seconds) [-]
   double stop_drop_ratio = 0.5;
+  /// The slow stop rule, for a robot moving too slowly for the rule above (the carry's first and last fifth: under
+  /// ~0.03 m/s the far end's speed over the encoder's 25 ms windows is within its noise, and a stop there was named
+  /// 0.9-1.3 s late, or never): displacements over two windows of stop_slow_window_s instead of speeds. The far end
+  /// moved across the object in the earlier window at stop_expect_speed / 2 or faster and its displacement fell by
+  /// stop_drop_ratio in the later one (arms it); then the grasp moving stop_slow_travel_m across the object in a
+  /// window while the far end moves under stop_far_ratio of that is the stop, wherever GMR expects at least
+  /// stop_slow_expect_speed (the carry's whole length, its resting ends excepted) [s].
+  double stop_slow_window_s = 0.1;
+  double stop_slow_travel_m = 0.001;      ///< [m]
+  double stop_slow_expect_speed = 0.005;  ///< [m/s]
   /// Once the robot stands for a stopped partner (the grasp no longer moving, so the rules above cannot hold), the
   /// stop lasts until the far end has come this far from where it stood: the partner walks (or lowers) on [m].
   double stop_walk_on_m = 0.02;
@@ -303,13 +313,18 @@ class ReproductionPolicy : public TaskPolicy {
   Eigen::Vector3d hold_ = Eigen::Vector3d::Zero();  // reaction's held / returned-to position [m]
   void react(const PolicyInput& in, PolicyOutput& out);
   // Pivot encoder: filtered axis, and (grasp, far end) positions over the last encoder_window_s (ring).
-  /// The pivot encoder's rules: `mid_carry` / `mid_lower` arm the stop rule (across the object in the carry, vertical
-  /// in the lowering); the release rule (the far end falling) acts in every stage.
-  void farEnd(const PolicyInput& in, bool mid_carry, bool mid_lower, MonitorInput& mi);
+  /// The pivot encoder's rules: `carry_phase` (the carry's progress, < 0 outside it) / `mid_lower` arm the stop rules
+  /// (across the object in the carry, vertical in the lowering); the release rule (the far end falling) acts in
+  /// every stage.
+  void farEnd(const PolicyInput& in, double carry_phase, bool mid_lower, MonitorInput& mi);
   Eigen::Vector3d axis_f_ = Eigen::Vector3d::UnitX();
   bool axis_init_ = false;
   std::vector<Eigen::Vector3d> far_ring_, grasp_ring_;
   size_t ring_head_ = 0, ring_count_ = 0;
+  // The slow stop rule's two windows (stop_slow_window_s): far end and grasp positions, every tick.
+  std::vector<Eigen::Vector3d> slow_far_, slow_grasp_;
+  size_t slow_head_ = 0, slow_count_ = 0;
+  bool slow_armed_ = false, slow_stop_ = false;
   double level_ref_ = 0;     // far end height over the grasp at the stage's start [m]
   int level_stage_ = -1;     // the stage level_ref_ was taken in
   bool stop_armed_ = false;  // the far end stopped abruptly and has not walked on since

@@ -160,6 +160,12 @@ int main(int argc, char** argv) {
   app.add_option("--repro-lower-lead-m", repro.lower_lead_m,
                  "lowering: the robot's end goes at most this far below the partner's before it waits for them "
                  "(pivot encoder; 0: off) [m]");
+  app.add_option("--repro-stop-slow-window-s", repro.stop_slow_window_s,
+                 "carry, a slow robot: the stop rule on displacements over two windows this long [s]");
+  app.add_option("--repro-stop-slow-travel-m", repro.stop_slow_travel_m,
+                 "... the grasp moving this far across the object in a window while the far end stands [m]");
+  app.add_option("--repro-stop-slow-expect-speed", repro.stop_slow_expect_speed,
+                 "... where GMR expects at least this speed [m/s]");
   app.add_option("--repro-stop-walk-on-m", repro.stop_walk_on_m,
                  "a stop the robot stands for lasts until the far end has moved this far from where it stood [m]");
   app.add_option("--repro-stop-walk-on-s", repro.stop_walk_on_s,

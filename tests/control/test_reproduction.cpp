@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <iostream>
+
 #include "cocarry/control/reproduction.hpp"
 #include "sample_models.hpp"
 
@@ -199,4 +201,73 @@ TEST(ReproductionPolicy, TheLoweringWaitsForAPartnerWhoseEndStaysUp) {
   z[0] = 0.449 + 0.001;
   learned.force(z, f);
   EXPECT_NEAR(out.force_offset.z(), f[0], 1e-9);
+}
+
+TEST(ReproductionPolicy, AStopIsSeenWhereTheRobotMovesSlowlyAndAPartnerSlowingToTheirGoalIsNot) {
+  // The carry with the box's axis across the motion (the far end at +y of the grasp, the carry along +x): the grasp
+  // at 0.015 m/s, under the speed rule's 0.02 m/s (the carry's first and last fifth), the far end with it until it
+  // stops (abruptly: the partner stands) or slows to rest over 3 s (a partner arriving at their goal). The slow rule
+  // (displacements over 0.1 s windows) names the stop within 0.3 s, the same tick count as the ctest runs' 0.2 s;
+  // without it (stop_slow_travel_m 1 m) nothing does; the gradual stop raises nothing.
+  StageModels models;
+  models.lift = impedanceModel(learning::kStageLift, 0.33, 0.49, 6.0);
+  models.carry = carryModel();
+  models.lower = impedanceModel(learning::kStageLower, 0.49, 0.33, 3.0);
+  const double L = 0.6, v = 0.015;
+  enum Case { kAbrupt, kAbruptNoSlowRule, kGradual };
+  for (const Case c : {kAbrupt, kAbruptNoSlowRule, kGradual}) {
+    SCOPED_TRACE(c);
+    ReproductionParams rp;
+    rp.monitor = true;
+    rp.object_length = L;
+    if (c == kAbruptNoSlowRule) rp.stop_slow_travel_m = 1.0;
+    ReproductionPolicy p(models, rp);
+    double t = 0;
+    PolicyOutput out;
+    // The rigid box: the far end's across coordinate (x) given, its along one (y) keeps the length L.
+    const auto step = [&](const Eigen::Vector3d& x, double far_x) {
+      const double dx = far_x - x.x();
+      const Eigen::Vector3d far(far_x, x.y() + std::sqrt(L * L - dx * dx), x.z());
+      PolicyInput in;
+      in.t = t;
+      in.x = x;
+      in.object_axis = (far - x) / L;
+      in.object_axis_valid = true;
+      out = p.update(in);
+      t += 1e-3;
+    };
+    p.start([&] {
+      PolicyInput in;
+      in.x = Eigen::Vector3d(0.6, 0, 0.33);
+      in.object_axis = Eigen::Vector3d::UnitY();
+      in.object_axis_valid = true;
+      return in;
+    }());
+    for (int i = 0; i < 300; ++i) step(Eigen::Vector3d(0.6, 0, 0.33), 0.6);
+    for (int i = 0; i < 300; ++i) step(Eigen::Vector3d(0.6, 0, 0.489), 0.6);
+    ASSERT_EQ(out.stage, kReproCarry);
+    double x = 0.6;
+    for (int i = 0; i < 3000; ++i, x += v * 1e-3) step(Eigen::Vector3d(x, 0, 0.489), x);  // together, 4.5 cm
+    ASSERT_EQ(out.stage, kReproCarry);
+    ASSERT_EQ(out.event, kEventNone);
+    ASSERT_GT(out.phase, 0.02) << "premise: past the carry's resting start";
+    double far_x = x, far_v = v, raised = -1;
+    for (int i = 0; i < 3500; ++i, x += v * 1e-3) {
+      if (c == kGradual)
+        far_v = std::max(0.0, far_v - v / 3000.0);  // to rest in 3 s
+      else
+        far_v = 0.0;
+      far_x += far_v * 1e-3;
+      step(Eigen::Vector3d(x, 0, 0.489), far_x);
+      if (out.event != kEventNone && raised < 0) raised = i * 1e-3;
+    }
+    std::cout << "case " << c << ": raised after " << raised << " s, phase " << out.phase << "\n";
+    if (c == kAbrupt) {
+      EXPECT_GE(raised, 0.1) << "not before the two windows and stop_detect_s";
+      EXPECT_LE(raised, 0.3);
+      EXPECT_EQ(out.event, kEventStopped) << "and it lasts while the partner stands";
+    } else {
+      EXPECT_LT(raised, 0) << "raised " << partnerEventName(out.event) << " after " << raised << " s";
+    }
+  }
 }

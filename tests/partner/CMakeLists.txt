@@ -62,6 +62,21 @@ foreach(kg 1 5)
     cocarry_lockstep_tests(partner.${beh}_${kg}kg_lockstep)
   endforeach()
 endforeach()
+# Stops where the robot moves slowly, at ~0.02 m/s (the carry's first and last fifth, the slow stop rule's
+# displacements over 0.1 s windows: before it, named 0.9-1.3 s late or never): as the partner sees the carry begin at
+# 1 kg (the robot accelerating), 15 s into it at 5 kg (the robot's carry ending). COCARRY_REQUIRE_OBSERVABLE: the
+# robot moving above the rules' floor as the partner stops is asserted (the test's premise).
+foreach(case "early;1;stop@carry:0:3" "late;5;stop@carry:15:5")
+  list(GET case 0 when)
+  list(GET case 1 kg)
+  list(GET case 2 beh)
+  cocarry_add_netns_test(partner.stop_${when}_${kg}kg_lockstep
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/behaviour.sh ${CMAKE_BINARY_DIR}/bin ${_short}
+            ${CMAKE_CURRENT_BINARY_DIR}/run_${kg}kg ${beh} lockstep --repro-follow --repro-monitor
+    TIMEOUT 300 LABELS "partner" ENVIRONMENT "COCARRY_REQUIRE_OBSERVABLE=1")
+  set_tests_properties(partner.stop_${when}_${kg}kg_lockstep PROPERTIES FIXTURES_REQUIRED partner_run_${kg}kg)
+  cocarry_lockstep_tests(partner.stop_${when}_${kg}kg_lockstep)
+endforeach()
 # Real time outside the carry: one run at 1 kg in which the partner lets go during the lift (re-grasping 4 s later)
 # and stops during the lowering, each asserted as its lockstep test asserts it (~55 s alone, serial like the other
 # real-time runs). At 1 kg because the 3 kg release during the lift misses its bound (above).

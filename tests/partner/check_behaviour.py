@@ -16,7 +16,9 @@ normal run), the object attached throughout. Per behaviour:
   partner's pace: the controller's lower_lead_m);
 - stop: partner_stopped detected within 0.3 s, the robot's flange under 0.01 m/s within 0.5 s, horizontal partner
   force < 20 N during the stop, the robot standing (grasp within 1 cm, the event raised) until the partner walks
-  on; the task completed;
+  on; the task completed. A stop while the robot moves slower than the stop rules can see (0.015 m/s in the carry,
+  0.02 m/s in the lowering: its last cm) is reported NOT OBSERVABLE and only the force bound, no other event's
+  name and the completion are asserted;
 - push: partner_pushing detected within 0.3 s;
 - impulse, push: horizontal force at the robot's flange (WRENCH_ESTIMATE) <= 30 N; the task completed;
 - lead: no event during the lead either, the task completed.
@@ -28,6 +30,7 @@ import bisect
 import csv
 import json
 import math
+import os
 import struct
 import sys
 
@@ -155,6 +158,32 @@ def check_segment(kind, s0, s1):
     hit = [t for t, e in seg if e == want]
     o["detection_latency_s"] = round(hit[0] - s0, 3) if hit else None
     det = o["detection_latency_s"]
+    # A stop is seen only through the robot's own motion (the object turns about the standing partner's hand): with
+    # the robot slower than the stop rules' floor as the partner stops (the carry's last few cm, the lowering's
+    # end) there is nothing to detect and nothing to react to. The floors: the carry's slow rule, 1 mm across the
+    # object per 0.1 s window (stop_slow_travel_m / stop_slow_window_s) at the across share of the motion (0.83 in
+    # these scenarios): 0.012 m/s, 0.015 with margin; the lowering's rule, stop_expect_speed 0.02 m/s. Then only the
+    # force bound, no event of another name, and the completion are asserted.
+    first = [r for r in repro if r["utime"] * 1e-6 >= s0][:1]
+    if kind == "stop" and first:
+        r0 = first[0]
+        lowering = int(r0["stage"]) == 3
+        v0 = abs(r0["ee_velocity_2"]) if lowering else math.hypot(r0["ee_velocity_0"], r0["ee_velocity_1"])
+        o["robot_speed_at_start_mps"] = round(v0, 4)
+        o["observable"] = v0 >= (0.02 if lowering else 0.015)
+        if not o["observable"]:
+            print(f"NOT OBSERVABLE (reported only): {tag}the robot moved at {v0:.4f} m/s as the partner stopped")
+            if os.environ.get("COCARRY_REQUIRE_OBSERVABLE") == "1":  # a test of the slow rule: its premise
+                fails.append(f"{tag}premise: the robot moved at {v0:.4f} m/s as the partner stopped, below the floor")
+            other = sorted({NAMES.get(e, str(e)) for _, e in seg if e != want})
+            if other:
+                fails.append(f"{tag}a stop the robot could not see was named {other}")
+            gw = [g for g in gt if g["utime"] * 1e-6 >= s0 and (s1 is None or g["utime"] * 1e-6 < s1)]
+            o["partner_hforce_peak_after_n"] = round(max((hforce(g) for g in gw), default=0.0), 2)
+            if o["partner_hforce_peak_after_n"] >= 20:
+                fails.append(f"{tag}horizontal partner force {o['partner_hforce_peak_after_n']} N during the stop "
+                             "(bound 20)")
+            return o
     if det is None or det > 0.3 + 0.02:
         fails.append(f"{tag}{NAMES[want]} " + ("never raised" if det is None else
                                                f"raised {det:.3f} s after the behaviour began") + " (bound 0.3 s)")
