@@ -198,6 +198,8 @@ void ReproductionParams::validate() const {
   if (!(lower_lead_m >= 0) || !std::isfinite(lower_lead_m))
     throw InputError("reproduction lower_lead_m must be >= 0 [m]");
   pos(lower_lead_ramp_m, "lower_lead_ramp_m");
+  if (!(lower_level_phase >= 0 && lower_level_phase < 1))
+    throw InputError("reproduction lower_level_phase must be in [0, 1)");
   pos(stop_decel, "stop_decel");
   pos(push_swing_speed, "push_swing_speed");
   pos(release_fall_speed, "release_fall_speed");
@@ -335,6 +337,7 @@ void ReproductionPolicy::rebuildTpCarry() {
 
 void ReproductionPolicy::start(const PolicyInput& in) {
   z0_ = in.x.z();
+  held_level_set_ = carry_level_set_ = false;
   if (phase_) phase_->reset();
   enter(lift_force_ ? kReproLift : carry_gmr_ ? kReproCarry : lower_force_ ? kReproLower : kReproDone, in);
   enter(lift_force_                     ? kReproLift
@@ -507,9 +510,17 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, double carry_phase, bool 
   // The level the partner held before the lowering (the carry's, else the lift's; a task that begins with the
   // lowering: its own): the lowering's tilt is against it, not against the lowering's own start, where a partner
   // who lowered first (a fast lead) is already below.
-  if (level_set_ && (level_stage_ != kReproLower || !held_level_set_)) {
+  if (level_set_ && (level_stage_ != kReproLower || !held_level_set_) && !carry_level_set_) {
     held_level_ = level_ref_;
     held_level_set_ = true;
+  }
+  // In the carry the level is taken once it is under way (lower_level_phase), not as it begins: a stop or a re-grasp
+  // late in the lift leaves the partner's end below for a second after the carry began, and with that for its
+  // level the robot waited in the lowering for a partner to come down who was waiting for it (a stop 3 s into the
+  // lift, 1 kg: the lowering never began).
+  if (stage_ == kReproCarry && !carry_level_set_ && !released && carry_phase >= p_.lower_level_phase) {
+    held_level_ = rel.z();
+    held_level_set_ = carry_level_set_ = true;
   }
   tilt_ = rel.z() - held_level_;
   tilt_valid_ = held_level_set_;

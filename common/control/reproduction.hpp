@@ -163,6 +163,9 @@ struct ReproductionParams {
   /// robot lowering its end alone tilts the object at most this much. 0: off [m].
   double lower_lead_m = 0.02;
   double lower_lead_ramp_m = 0.01;  ///< [m]
+  /// ... the partner's level it goes by is the far end's height over the grasp when the carry has come this far (its
+  /// phase), not as it began, where a stop or re-grasp late in the lift can leave their end below [-].
+  double lower_level_phase = 0.1;
   /// Pushing: the far end's horizontal speed relative to the grasp at or above this (the object turned about the
   /// grasp) [m/s]: a stopped partner turns it at the robot's speed across the object (<= 0.05 m/s here), a 30 N push
   /// at ~0.3 m/s.
@@ -336,6 +339,7 @@ class ReproductionPolicy : public TaskPolicy {
   bool tilt_valid_ = false;  // this tick's encoder gave tilt_
   double held_level_ = 0;    // level_ref_ of the last stage before the lowering [m]
   bool held_level_set_ = false;
+  bool carry_level_set_ = false;                          // held_level_ was taken in the carry (lower_level_phase)
   bool waiting_ = false;                                  // the lowering waits for the partner (lower_lead_m)
   double wait_z_ = 0;                                     // where it waits [m]
   Eigen::Vector3d stand_from_ = Eigen::Vector3d::Zero();  // where the far end stood when the robot stopped for it

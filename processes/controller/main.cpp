@@ -166,6 +166,8 @@ int main(int argc, char** argv) {
                  "... the grasp moving this far across the object in a window while the far end stands [m]");
   app.add_option("--repro-stop-slow-expect-speed", repro.stop_slow_expect_speed,
                  "... where GMR expects at least this speed [m/s]");
+  app.add_option("--repro-lower-level-phase", repro.lower_level_phase,
+                 "lowering: the partner's level it follows is taken when the carry is this far (phase) [-]");
   app.add_option("--repro-stop-walk-on-m", repro.stop_walk_on_m,
                  "a stop the robot stands for lasts until the far end has moved this far from where it stood [m]");
   app.add_option("--repro-stop-walk-on-s", repro.stop_walk_on_s,

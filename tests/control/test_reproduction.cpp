@@ -1,7 +1,5 @@
 #include <gtest/gtest.h>
 
-#include <iostream>
-
 #include "cocarry/control/reproduction.hpp"
 #include "sample_models.hpp"
 
@@ -261,7 +259,6 @@ TEST(ReproductionPolicy, AStopIsSeenWhereTheRobotMovesSlowlyAndAPartnerSlowingTo
       step(Eigen::Vector3d(x, 0, 0.489), far_x);
       if (out.event != kEventNone && raised < 0) raised = i * 1e-3;
     }
-    std::cout << "case " << c << ": raised after " << raised << " s, phase " << out.phase << "\n";
     if (c == kAbrupt) {
       EXPECT_GE(raised, 0.1) << "not before the two windows and stop_detect_s";
       EXPECT_LE(raised, 0.3);
@@ -270,4 +267,68 @@ TEST(ReproductionPolicy, AStopIsSeenWhereTheRobotMovesSlowlyAndAPartnerSlowingTo
       EXPECT_LT(raised, 0) << "raised " << partnerEventName(out.event) << " after " << raised << " s";
     }
   }
+}
+
+TEST(ReproductionPolicy, AStopLastsWhileThePartnerStandsOrSwaysAndEndsWhenTheyWalkOn) {
+  // As above (the box's axis across the carry), a stop the slow rule names; then the robot stands (the grasp still)
+  // and the partner stands 3 s, sways their end +-2 mm at 0.5 Hz for 4 s (under the walk-on speed and distance), then
+  // walks on across the box at 0.03 m/s: partner_stopped lasts through the standing and the sway (the rules that
+  // named it fail once the grasp stands: before session 12 it cleared then, and the robot walked on) and clears
+  // within the walk-on rule's stop_walk_on_s and the hysteresis' off time once they walk.
+  StageModels models;
+  models.lift = impedanceModel(learning::kStageLift, 0.33, 0.49, 6.0);
+  models.carry = carryModel();
+  models.lower = impedanceModel(learning::kStageLower, 0.49, 0.33, 3.0);
+  const double L = 0.6, v = 0.015;
+  ReproductionParams rp;
+  rp.monitor = true;
+  rp.object_length = L;
+  ReproductionPolicy p(models, rp);
+  double t = 0;
+  PolicyOutput out;
+  const auto step = [&](const Eigen::Vector3d& x, double far_x) {
+    const double dx = far_x - x.x();
+    const Eigen::Vector3d far(far_x, x.y() + std::sqrt(L * L - dx * dx), x.z());
+    PolicyInput in;
+    in.t = t;
+    in.x = x;
+    in.object_axis = (far - x) / L;
+    in.object_axis_valid = true;
+    out = p.update(in);
+    t += 1e-3;
+  };
+  p.start([&] {
+    PolicyInput in;
+    in.x = Eigen::Vector3d(0.6, 0, 0.33);
+    in.object_axis = Eigen::Vector3d::UnitY();
+    in.object_axis_valid = true;
+    return in;
+  }());
+  for (int i = 0; i < 300; ++i) step(Eigen::Vector3d(0.6, 0, 0.33), 0.6);
+  for (int i = 0; i < 300; ++i) step(Eigen::Vector3d(0.6, 0, 0.489), 0.6);
+  double x = 0.6;
+  for (int i = 0; i < 3000; ++i, x += v * 1e-3) step(Eigen::Vector3d(x, 0, 0.489), x);
+  const double far_x = x;
+  int i = 0;
+  for (; i < 1000 && out.event == kEventNone; ++i, x += v * 1e-3) step(Eigen::Vector3d(x, 0, 0.489), far_x);
+  ASSERT_EQ(out.event, kEventStopped);
+  ASSERT_LE(i, 300);
+  const Eigen::Vector3d stood(x, 0, 0.489);
+  for (int k = 0; k < 3000; ++k) {
+    step(stood, far_x);
+    ASSERT_EQ(out.event, kEventStopped) << "standing, " << k << " ms";
+  }
+  for (int k = 0; k < 4000; ++k) {
+    step(stood, far_x + 0.002 * std::sin(M_PI * k * 1e-3));
+    ASSERT_EQ(out.event, kEventStopped) << "swaying, " << k << " ms";
+  }
+  int cleared = -1;
+  for (int k = 0; k < 2000; ++k) {
+    step(stood, far_x + 0.03 * k * 1e-3);
+    if (out.event == kEventNone && cleared < 0) cleared = k;
+  }
+  ASSERT_GE(cleared, 0) << "the partner walked 6 cm on";
+  EXPECT_GE(cleared, static_cast<int>(std::lround(rp.stop_walk_on_s / 1e-3))) << "not before the walk-on time";
+  EXPECT_LE(cleared, 500);
+  EXPECT_EQ(out.event, kEventNone);
 }

@@ -8,18 +8,19 @@
 include(${CMAKE_SOURCE_DIR}/tests/multiproc/CocarryNetnsTest.cmake)
 set(_short ${CMAKE_SOURCE_DIR}/tests/pipeline/scenario_short.yaml)
 set(_run ${CMAKE_BINARY_DIR}/tests/pipeline/run)
-# Real time for every behaviour in four runs (the suite's time budget): the release; the sequence, one carry in which
-# the partner stops, stumbles and pushes, each asserted as its own lockstep test asserts it (and nothing raised
-# before, between or after them: the normal reproduction's check over its lift, the carry's ends and the lowering,
-# which is why none has no real-time run of its own); the lead at pace 0.6 (the pace is the whole carry's: the fastest
-# partner, the one a late loop would fall behind). Pace 1.5 runs in lockstep only: a slower partner asks less of the
-# loop's timing, and its real-time run (~47 s alone) does not fit the suite's time budget. The fourth, the behaviours
-# outside the carry at 1 kg, is at the end of this file.
+# Real time for every behaviour in three runs (the suite's time budget): the sequence, one carry in which the partner
+# stumbles, stops, pushes and lets go (re-grasping 5 s later), each asserted as its own lockstep test asserts it (and
+# nothing raised before, between or after them: the normal reproduction's check over its lift, the carry's ends and
+# the lowering, which is why none has no real-time run of its own; until session 13 the release had a real-time run
+# of its own, ~56 s); the lead at pace 0.6 (the pace is the whole carry's: the fastest partner, the one a late loop
+# would fall behind). Pace 1.5 runs in lockstep only: a slower partner asks less of the loop's timing, and its
+# real-time run (~47 s alone) does not fit the suite's time budget. The third, the behaviours outside the carry at
+# 1 kg, is at the end of this file.
 # stop_lower / release_lift: the partner stops during the lowering, lets go during the lift (issue 12, section 1). The
 # 3 kg release during the lift is not among them: joint 6 saturates for 0.4 s in the swing and the grasp drops 11.6 cm
 # (docs/partner.md "Outside the carry").
 set(_behaviours_lockstep none stop release impulse push lead0.6 lead1.5 stop_lower)
-set(_behaviours_realtime release sequence lead0.6)
+set(_behaviours_realtime sequence lead0.6)
 foreach(clock lockstep realtime)
   foreach(beh ${_behaviours_${clock}})
     if(clock STREQUAL "realtime")
@@ -77,6 +78,16 @@ foreach(case "early;1;stop@carry:0:3" "late;5;stop@carry:15:5")
   set_tests_properties(partner.stop_${when}_${kg}kg_lockstep PROPERTIES FIXTURES_REQUIRED partner_run_${kg}kg)
   cocarry_lockstep_tests(partner.stop_${when}_${kg}kg_lockstep)
 endforeach()
+# A stop 3 s into the lift (1 kg): not detected (no rule for it: the robot's lift goes on under the learned force),
+# but the task completes. The level the lowering follows was taken as the carry began, with the partner's end still
+# 3 cm low from the stop, and the robot waited in the lowering for a partner who waited for it (docs/partner.md
+# "Stops anywhere in the carry").
+cocarry_add_netns_test(partner.stop_lift_1kg_lockstep
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/behaviour.sh ${CMAKE_BINARY_DIR}/bin ${_short}
+          ${CMAKE_CURRENT_BINARY_DIR}/run_1kg stop@lift:3:2 lockstep --repro-follow --repro-monitor
+  TIMEOUT 300 LABELS "partner")
+set_tests_properties(partner.stop_lift_1kg_lockstep PROPERTIES FIXTURES_REQUIRED partner_run_1kg)
+cocarry_lockstep_tests(partner.stop_lift_1kg_lockstep)
 # Real time outside the carry: one run at 1 kg in which the partner lets go during the lift (re-grasping 4 s later)
 # and stops during the lowering, each asserted as its lockstep test asserts it (~55 s alone, serial like the other
 # real-time runs). At 1 kg because the 3 kg release during the lift misses its bound (above).

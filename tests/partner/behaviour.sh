@@ -47,12 +47,15 @@ case "$BEH" in
   # moves at 1.73 times its mean speed (0.81 m / 25 s: 0.056 m/s; the stop rule wants >= stop_expect_speed 0.02);
   # the push 7 s after the stop's start (the 3 s stop and the 1.5 s resume ramp). Times from the carry's start as
   # the partner sees the robot begin it (before session 12 they were the script's, and a real-time start that left
-  # the robot 1 s behind moved a stop at 6 s to where the robot was too slow for the rule).
+  # the robot 1 s behind moved a stop at 6 s to where the robot was too slow for the rule). Since session 13 the
+  # release, 3 s after the push ended (its resume ~2 s), re-grasping 5 s later: the real-time suite's release too.
+  # The robot's carry is paused while each event lasts, so it is then ~19 s into its 25 s carry.
   sequence)
     printf 'partner:\n' >>"$S"
     printf '  - {kind: impulse, stage: carry, at_s: 5, duration_s: 0.3, force_n: 60, direction: [0, 1, 0]}\n' >>"$S"
     printf '  - {kind: stop, stage: carry, at_s: 10, duration_s: 3}\n' >>"$S"
     printf '  - {kind: push, stage: carry, at_s: 17, duration_s: 3, force_n: 30, direction: [0, 1, 0]}\n' >>"$S"
+    printf '  - {kind: release, stage: carry, at_s: 23, regrasp_after_s: 5}\n' >>"$S"
     ;;
   # One run, the behaviours outside the carry (release_lift, then stop_lower): the real-time suite's case for them.
   outside)
@@ -82,7 +85,7 @@ esac
 # stage time-out, not the partner, ends a slow carry; measured); the sequence 4.3 s (lockstep) to 9.1 s (real time:
 # the stop's probing cycles differ) after it; a release by the time to the re-grasp (5 s), the far end's return and
 # the resume (3 kg, lockstep: completed 10.1 s after the script's end; 16 s leaves 6 s).
-case "$BEH" in stop | stop_lower) after=20 ;; sequence) after=14 ;; release | release_lift) after=16 ;; outside) after=24 ;; lead1.5) after=22 ;; *) after=6 ;; esac
+case "$BEH" in stop | stop_lower) after=20 ;; sequence) after=24 ;; release | release_lift) after=16 ;; outside) after=24 ;; lead1.5) after=22 ;; *) after=6 ;; esac
 # The generic form: the stop's duration or the time to the re-grasp beyond the fixed cases' (4 s, 5 s), and the push
 # and stumble as a stop of their own length (their resume after them).
 if [[ $BEH == *@* ]]; then

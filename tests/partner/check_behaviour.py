@@ -281,7 +281,7 @@ if beh.startswith("lead") and gt and "far_end_position_2" in gt[0]:
             fails.append(f"the robot's end went {out['lowering_lead_max_m']} m below the partner's in the lowering "
                          "(bound 0.035)")
 out["safe_stop"] = any(r["mode"] == 5 or r.get("faulted", 0) > 0.5 for r in ts)  # MODE_SAFE_STOP
-if beh in ("release", "outside") and out["safe_stop"]:
+if beh in ("release", "outside", "sequence") and out["safe_stop"]:
     fails.append("the controller went to its safe stop")
 out["completed"] = any(r["stage"] == 4 for r in ts)
 if not out["completed"]:  # every behaviour, the release included (the partner re-grasps)

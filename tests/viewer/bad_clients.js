@@ -87,13 +87,17 @@ async function frames() {
     ['control frame > 125 bytes', () => frame(9, 'p'.repeat(200))],
     ['text that is not UTF-8 / JSON', () => frame(1, Buffer.from([0xff, 0xfe, 0x00, 0x7b]))],
   ];
-  for (const [what, bytes] of cases) {
+  // All at once (each on its own connection, as many bad clients would be): a case the server ignores costs the
+  // whole 3 s wait, one after the other they took up to 21 s of the test.
+  const results = await Promise.all(cases.map(async ([what, bytes]) => {
     const s = await rawClient();
     s.write(bytes());
     const closed = await closedWithin(s, 3000);
-    console.log(`malformed: ${what}: ${closed ? 'connection closed by the server' : 'ignored (connection kept)'}`);
     s.destroy();
-  }
+    return [what, closed];
+  }));
+  for (const [what, closed] of results)
+    console.log(`malformed: ${what}: ${closed ? 'connection closed by the server' : 'ignored (connection kept)'}`);
 }
 
 async function requests() {
