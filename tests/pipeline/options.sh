@@ -150,15 +150,17 @@ PY
     echo "stage timeout: failed as it must after $took s"
     ;;
   prepare)
-    run_pipeline prepare --scenario "$SCENARIO" --payloads 5 --out "$WORK/prep"
-    grep -Eq "preparing: payload 5 kg is beyond the robot's capability" "$WORK/prepare.txt" ||
-      fail "--prepare auto: 5 kg did not need the preparation (the scenario's start would hold it?)"
-    grep -Eq "prepared: converged" "$WORK/prepare.txt" || fail "--prepare auto: the reconfiguration did not converge"
+    # 4 kg: the start holds its share at 0.97 of joint 2's limit, over --prepare-torque-ratio 0.9 (at q0 its lift
+    # raised capacity_exceeded and missed the force target, 12 %); 5 kg: beyond it. One reconfiguration for both.
+    run_pipeline prepare --scenario "$SCENARIO" --payloads 4 5 --jobs 1 --out "$WORK/prep"
+    grep -Eq "preparing: payload 4 kg: holding its share at the start configuration takes .* of its limit" \
+      "$WORK/prepare.txt" || fail "--prepare auto: 4 kg was not prepared (near joint 2's limit at the start)"
+    grep -q "prepared: converged" "$WORK/prepare.txt" || fail "--prepare auto: the reconfiguration did not converge"
     [[ -f "$WORK/prep/scenario_prepared.yaml" ]] || fail "--prepare auto: no scenario_prepared.yaml"
-    /usr/bin/python3 - "$WORK/prep" <<'PY' || fail "--prepare auto: the payload's trials did not start prepared"
+    /usr/bin/python3 - "$WORK/prep" <<'PY' || fail "--prepare auto: the payloads' trials did not start prepared"
 import json, os, sys
 st = json.load(open(os.path.join(sys.argv[1], "run_status.json")))
-ok = all(p["scenario"].endswith("scenario_prepared.yaml") for p in st) and len(st) == 1
+ok = all(p["scenario"].endswith("scenario_prepared.yaml") for p in st) and len(st) == 2
 print("trials ran from: %s" % [p["scenario"] for p in st])
 sys.exit(0 if ok else 1)
 PY

@@ -46,9 +46,15 @@ int main(int argc, char** argv) {
                  "the reproduction's simulated user: follow (follows the robot's lead) or user (the script)")
       ->check(CLI::IsMember({"follow", "user"}));
   app.add_option("--prepare", o.prepare,
-                 "auto: a payload the start configuration cannot hold starts from the null-space optimum, "
-                 "reconfigured before grasping; always: every payload; never: refuse such a payload")
+                 "auto: a payload the start configuration cannot hold, or holds near a joint's limit "
+                 "(--prepare-torque-ratio), starts from the null-space optimum, reconfigured before grasping; "
+                 "always: every payload; never: refuse one it cannot hold")
       ->check(CLI::IsMember({"auto", "always", "never"}));
+  app.add_option("--prepare-torque-ratio", o.prepare_torque_ratio,
+                 "auto: also prepare a payload whose share at the start configuration needs this fraction of a "
+                 "joint's torque limit or more")
+      ->check(CLI::Range(0.1, 1.0))
+      ->capture_default_str();
   app.add_option("--prepare-max-drift-m", o.prepare_max_drift_m,
                  "the preparing reconfiguration fails if the flange moves more than this [m]")
       ->check(CLI::PositiveNumber);

@@ -45,6 +45,9 @@ struct PipelineOptions {
   // auto: a payload the start configuration cannot hold starts from the null-space optimum (reconfigured before
   // grasping); always: every payload does; never: such a payload is refused.
   std::string prepare = "auto";
+  /// auto: a payload whose share at the start configuration needs this fraction of a joint's torque limit or more
+  /// is prepared too (at 4 kg the paper's q0 holds it at 0.97 of joint 2's: the lift's force MAE was 11 %) [-]
+  double prepare_torque_ratio = 0.9;
   double prepare_max_drift_m = 0.005;  // the reconfiguration failed if the flange moved more than this (IV-B's 5 mm)
   // The user of the reproduction: "follow" (follows the robot's lead, people.user_follow_delay late) or "user" (the
   // demonstrations' script, blind to what the robot does: the robot then fights a partner on another timetable).

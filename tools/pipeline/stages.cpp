@@ -48,19 +48,45 @@ RobotModel scenarioModel(const sim::Scenario& sc) {
 
 /// Why the robot cannot hold payload m at the scenario's start configuration ("" if it can): its motors carry its
 /// share of the object at the tool point while the learned force drives it.
-std::string infeasibility(const sim::Scenario& sc, double m) {
-  if (!(m > 0) || m > kMaxObjectMass)
-    return "payload " + fmt(m) + " kg: the plant takes 0 < m <= " + fmt(kMaxObjectMass) + " kg";
+namespace {
+/// Holding payload m's share at the scenario's start configuration: the largest |tau_i| / limit_i, its joint (0-6)
+/// and torque [N m].
+struct StartLoad {
+  double ratio = 0, tau = 0, limit = 0;
+  int joint = 0;
+};
+StartLoad startLoad(const sim::Scenario& sc, double m) {
   const RobotModel model = scenarioModel(sc);
   const ArmKinematics arm(model);
   const double share = 1.0 - sc.plant.people.user_weight_share;
   const Vector7d tau = arm.gravityTorques(sc.plant.q_init.tail<7>(), GravityOptions{true, share * m, sc.plant.gravity});
-  for (int i = 0; i < 7; ++i)
-    if (std::abs(tau[i]) >= model.joints[i].effort_limit)
-      return "payload " + fmt(m) + " kg is beyond the robot's capability: holding its share (" + fmt(share * m) +
-             " kg) at the start configuration needs " + fmt(std::abs(tau[i])) + " N m at joint " +
-             std::to_string(i + 1) + ", limit " + fmt(model.joints[i].effort_limit) + " N m";
+  StartLoad l;
+  for (int i = 0; i < 7; ++i) {
+    const double r = std::abs(tau[i]) / model.joints[i].effort_limit;
+    if (r > l.ratio) l = StartLoad{r, std::abs(tau[i]), model.joints[i].effort_limit, i};
+  }
+  return l;
+}
+}  // namespace
+
+std::string infeasibility(const sim::Scenario& sc, double m) {
+  if (!(m > 0) || m > kMaxObjectMass)
+    return "payload " + fmt(m) + " kg: the plant takes 0 < m <= " + fmt(kMaxObjectMass) + " kg";
+  const StartLoad l = startLoad(sc, m);
+  if (l.ratio >= 1.0)
+    return "payload " + fmt(m) + " kg is beyond the robot's capability: holding its share (" +
+           fmt((1.0 - sc.plant.people.user_weight_share) * m) + " kg) at the start configuration needs " + fmt(l.tau) +
+           " N m at joint " + std::to_string(l.joint + 1) + ", limit " + fmt(l.limit) + " N m";
   return "";
+}
+
+std::string nearLimit(const PipelineOptions& opt, const sim::Scenario& sc, double m) {
+  if (!(m > 0) || m > kMaxObjectMass) return "";
+  const StartLoad l = startLoad(sc, m);
+  if (l.ratio < opt.prepare_torque_ratio || l.ratio >= 1.0) return "";
+  return "payload " + fmt(m) + " kg: holding its share at the start configuration takes " + fmt(l.tau) +
+         " N m at joint " + std::to_string(l.joint + 1) + ", " + fmt(l.ratio, 3) + " of its limit (--prepare-torque-" +
+         "ratio " + fmt(opt.prepare_torque_ratio) + ": the lift's own push and the object's motion need the rest)";
 }
 
 /// Refuses lift heights out of the arm's reach, before anything moves.
@@ -336,7 +362,8 @@ RunPlan workerPlan(const PipelineOptions& opt) {
 }
 
 bool needsPreparation(const PipelineOptions& opt, const RunPlan& plan, double m) {
-  return opt.prepare == "always" || (opt.prepare == "auto" && !infeasibility(plan.scenario, m).empty());
+  return opt.prepare == "always" || (opt.prepare == "auto" && (!infeasibility(plan.scenario, m).empty() ||
+                                                               !nearLimit(opt, plan.scenario, m).empty()));
 }
 
 std::map<double, std::string> prepare(const StageContext& ctx, const RunPlan& plan) {
@@ -348,9 +375,10 @@ std::map<double, std::string> prepare(const StageContext& ctx, const RunPlan& pl
   std::map<double, std::string> scenario_of;
   std::optional<experiment::ReconfigResult> prepared;
   for (double m : plan.payloads) {
-    const std::string why = infeasibility(sc, m);
+    std::string why = infeasibility(sc, m);
+    if (why.empty()) why = nearLimit(opt, sc, m);
     scenario_of[m] = plan.scenario_file;
-    if (opt.prepare == "never" || (opt.prepare == "auto" && why.empty())) continue;
+    if (!needsPreparation(opt, plan, m)) continue;
     if (!opt.robot_netns.empty())
       throw std::runtime_error("payload " + fmt(m) +
                                " kg needs the null-space reconfiguration, which does not run "
