@@ -78,6 +78,25 @@ foreach(case "early;1;stop@carry:0:3" "late;5;stop@carry:15:5")
   set_tests_properties(partner.stop_${when}_${kg}kg_lockstep PROPERTIES FIXTURES_REQUIRED partner_run_${kg}kg)
   cocarry_lockstep_tests(partner.stop_${when}_${kg}kg_lockstep)
 endforeach()
+# 3 kg trained from the null-space optimum as for a partner who may let go (cocarry-run --prepare-load full: q0 holds
+# the robot's share, not the whole 3 kg, 1.16 of joint 2's limit): the releases during the lift and mid-carry are
+# held, the grasp within 3 cm and at most 0.1 m/s (COCARRY_REQUIRE_HELD_SPEED), where from q0 the release during the
+# lift sank 11.6 cm at 0.59 m/s and the one mid-carry 2.7 cm at 0.38 m/s (docs/partner.md).
+set(_run_3kg_full ${CMAKE_CURRENT_BINARY_DIR}/run_3kg_full)
+cocarry_add_netns_test(partner.train_3kg_full
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/train_payload.sh ${CMAKE_BINARY_DIR}/bin ${_short} ${_run_3kg_full} 3
+          --prepare-load full
+  TIMEOUT 900 LABELS "partner")
+set_tests_properties(partner.train_3kg_full PROPERTIES FIXTURES_SETUP partner_run_3kg_full)
+cocarry_lockstep_tests(partner.train_3kg_full)
+foreach(beh release release_lift)
+  cocarry_add_netns_test(partner.${beh}_3kg_full_lockstep
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/behaviour.sh ${CMAKE_BINARY_DIR}/bin ${_short} ${_run_3kg_full} ${beh} lockstep
+            --repro-follow --repro-monitor
+    TIMEOUT 300 LABELS "partner" ENVIRONMENT "COCARRY_REQUIRE_HELD_SPEED=1")
+  set_tests_properties(partner.${beh}_3kg_full_lockstep PROPERTIES FIXTURES_REQUIRED partner_run_3kg_full)
+  cocarry_lockstep_tests(partner.${beh}_3kg_full_lockstep)
+endforeach()
 # A stop 3 s into the lift (1 kg): not detected (no rule for it: the robot's lift goes on under the learned force),
 # but the task completes. The level the lowering follows was taken as the carry began, with the partner's end still
 # 3 cm low from the stop, and the robot waited in the lowering for a partner who waited for it (docs/partner.md

@@ -246,7 +246,11 @@ def check_segment(kind, s0, s1):
             fails.append(f"{tag}grasp point dropped {o['grasp_drop_m']} m (bound 0.03) at up to "
                          f"{o['grasp_peak_speed_mps']} m/s (a controlled descent: <= 0.1)")
         elif o["grasp_peak_speed_mps"] > 0.1:
-            print(f"NOT MET (reported only): {tag}grasp point speed {o['grasp_peak_speed_mps']} m/s while held (0.1)")
+            if os.environ.get("COCARRY_REQUIRE_HELD_SPEED") == "1":  # where the torque margin allows: asserted
+                fails.append(f"{tag}grasp point speed {o['grasp_peak_speed_mps']} m/s while held (bound 0.1)")
+            else:
+                print(f"NOT MET (reported only): {tag}grasp point speed {o['grasp_peak_speed_mps']} m/s while held "
+                      "(0.1)")
     if s1 is not None:
         # Detected, reacted to and cleared before the next behaviour began.
         last = [r for r in repro if r["utime"] * 1e-6 < s1]

@@ -55,6 +55,11 @@ int main(int argc, char** argv) {
                  "joint's torque limit or more")
       ->check(CLI::Range(0.1, 1.0))
       ->capture_default_str();
+  app.add_option("--prepare-load", o.prepare_load,
+                 "the load --prepare-torque-ratio is of: share (the robot's share of the payload) or full (all of "
+                 "it: a partner who may let go; the robot then holds it where its torque margin allows)")
+      ->check(CLI::IsMember({"share", "full"}))
+      ->capture_default_str();
   app.add_option("--prepare-max-drift-m", o.prepare_max_drift_m,
                  "the preparing reconfiguration fails if the flange moves more than this [m]")
       ->check(CLI::PositiveNumber);

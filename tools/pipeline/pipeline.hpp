@@ -48,6 +48,9 @@ struct PipelineOptions {
   /// auto: a payload whose share at the start configuration needs this fraction of a joint's torque limit or more
   /// is prepared too (at 4 kg the paper's q0 holds it at 0.97 of joint 2's: the lift's force MAE was 11 %) [-]
   double prepare_torque_ratio = 0.9;
+  /// ... of holding its share (share), or all of it (full: were the partner to let go, the robot takes the whole
+  /// load; at 3 kg from q0 a release during the lift sank 22.7 cm at 1.08 m/s, prepared 0 mm)
+  std::string prepare_load = "share";
   double prepare_max_drift_m = 0.005;  // the reconfiguration failed if the flange moved more than this (IV-B's 5 mm)
   // The user of the reproduction: "follow" (follows the robot's lead, people.user_follow_delay late) or "user" (the
   // demonstrations' script, blind to what the robot does: the robot then fights a partner on another timetable).

@@ -55,10 +55,10 @@ struct StartLoad {
   double ratio = 0, tau = 0, limit = 0;
   int joint = 0;
 };
-StartLoad startLoad(const sim::Scenario& sc, double m) {
+StartLoad startLoad(const sim::Scenario& sc, double m, bool full = false) {
   const RobotModel model = scenarioModel(sc);
   const ArmKinematics arm(model);
-  const double share = 1.0 - sc.plant.people.user_weight_share;
+  const double share = full ? 1.0 : 1.0 - sc.plant.people.user_weight_share;
   const Vector7d tau = arm.gravityTorques(sc.plant.q_init.tail<7>(), GravityOptions{true, share * m, sc.plant.gravity});
   StartLoad l;
   for (int i = 0; i < 7; ++i) {
@@ -82,11 +82,13 @@ std::string infeasibility(const sim::Scenario& sc, double m) {
 
 std::string nearLimit(const PipelineOptions& opt, const sim::Scenario& sc, double m) {
   if (!(m > 0) || m > kMaxObjectMass) return "";
-  const StartLoad l = startLoad(sc, m);
-  if (l.ratio < opt.prepare_torque_ratio || l.ratio >= 1.0) return "";
-  return "payload " + fmt(m) + " kg: holding its share at the start configuration takes " + fmt(l.tau) +
-         " N m at joint " + std::to_string(l.joint + 1) + ", " + fmt(l.ratio, 3) + " of its limit (--prepare-torque-" +
-         "ratio " + fmt(opt.prepare_torque_ratio) + ": the lift's own push and the object's motion need the rest)";
+  const bool full = opt.prepare_load == "full";
+  const StartLoad l = startLoad(sc, m, full);
+  if (l.ratio < opt.prepare_torque_ratio || (!full && l.ratio >= 1.0)) return "";
+  return "payload " + fmt(m) + " kg: holding " + (full ? "all of it (--prepare-load full)" : "its share") +
+         " at the start configuration takes " + fmt(l.tau) + " N m at joint " + std::to_string(l.joint + 1) + ", " +
+         fmt(l.ratio, 3) + " of its limit (--prepare-torque-ratio " + fmt(opt.prepare_torque_ratio) +
+         (full ? ": were the partner to let go" : ": the lift's own push and the object's motion need the rest") + ")";
 }
 
 /// Refuses lift heights out of the arm's reach, before anything moves.
