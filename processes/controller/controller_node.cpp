@@ -319,6 +319,12 @@ void ControllerNode::answer(const robot_state_t& m, int64_t now_us) {
   reportReason(out);
   reportEvent(out);
   reportPeak(out);
+  // The reproduction's end, once (a script or test can stop the run there instead of waiting out a fixed time).
+  const bool done = out.mode == ControlMode::Reproduce && out.policy.stage == kReproDone;
+  if (done && !announced_done_)
+    std::cerr << "cocarry-controller: reproduction done at state " << m.seq << " (t " << m.utime * 1e-6 << " s)"
+              << std::endl;
+  announced_done_ = done;
 
   if (++states_seen_ % opt_.status_every == 0) {
     task_status_t st{};

@@ -124,6 +124,7 @@ class ControllerNode final : public bus::Node {
   bool peak_active_ = false;
   int partner_event_ = kEventNone;
   bool announced_wrench_wait_ = false;  // start-up wait for the observer printed (not a fault)
+  bool announced_done_ = false;         // the reproduction's end printed (until a new one begins)
   bool announced_refusal_ = false;      // a mode refused under a latched safe stop printed
   bool goal_lockstep_ = false;          // the last state came from a lockstep plant (goal rules on its clock)
   bool nullspace_ = true;               // the null space as the mode asked (off while a task waits for its goal)

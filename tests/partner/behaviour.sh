@@ -114,8 +114,22 @@ length_arg=(--repro-object-length "$LENGTH")
 for a in "$@"; do [[ $a == --repro-object-length* ]] && length_arg=(); done
 start controller "$BIN/cocarry-controller" --mode reproduce --wait-for-models --kn 0.7 "${length_arg[@]}" "${rt[@]}" "$@"
 note "reproduction ($CLOCK) against partner behaviour $BEH, $PAYLOAD kg, controller args: $*"
+# The plant runs until the controller reports the reproduction done and DONE_SETTLE_S more (the checks need the done
+# stage on TASK_STATUS, nothing after it), or at most until `after` past the script's end: in real time the fixed
+# time alone kept each run ~10 s past its end.
 timeout 600 "$BIN/cocarry-plant" --scenario "$S" --clock "$CLOCK" --people follow --payload "$PAYLOAD" "${rt[@]}" \
-  --script-start-s 0 --script-seed 1 --exit-after-script-s "$after" >"$WORK/plant.log" 2>&1 || fail "plant failed: $(tail -5 "$WORK/plant.log")"
+  --script-start-s 0 --script-seed 1 --exit-after-script-s "$after" >"$WORK/plant.log" 2>&1 &
+plant_pid=$!
+DONE_SETTLE_S=${DONE_SETTLE_S:-1.5}
+while kill -0 "$plant_pid" 2>/dev/null; do
+  if grep -q "reproduction done" "$WORK/controller.log" 2>/dev/null; then
+    sleep "$DONE_SETTLE_S"
+    kill -INT "$plant_pid" 2>/dev/null
+    break
+  fi
+  sleep 0.2
+done
+wait "$plant_pid" || fail "plant failed: $(tail -5 "$WORK/plant.log")"
 sleep 1
 kill -INT "$(bgpid logger)"
 for _ in $(seq 100); do kill -0 "$(bgpid logger)" 2>/dev/null || break; sleep 0.1; done
