@@ -201,51 +201,75 @@ TEST(ReproductionPolicy, TheLoweringWaitsForAPartnerWhoseEndStaysUp) {
   EXPECT_NEAR(out.force_offset.z(), f[0], 1e-9);
 }
 
+namespace {
+
+/// A reproduction driven kinematically with the box's axis across the carry (the far end at +y of the grasp, the
+/// carry along +x), for the pivot encoder's stop rules: lift and carry models as above, the object's length L.
+struct AcrossCarry {
+  static constexpr double kL = 0.6;
+  static StageModels models() {
+    StageModels m;
+    m.lift = impedanceModel(learning::kStageLift, 0.33, 0.49, 6.0);
+    m.carry = carryModel();
+    m.lower = impedanceModel(learning::kStageLower, 0.49, 0.33, 3.0);
+    return m;
+  }
+  static ReproductionParams params() {
+    ReproductionParams rp;
+    rp.monitor = true;
+    rp.object_length = kL;
+    return rp;
+  }
+  explicit AcrossCarry(const ReproductionParams& rp) : p(models(), rp) {
+    PolicyInput in;
+    in.x = Eigen::Vector3d(0.6, 0, 0.33);
+    in.object_axis = Eigen::Vector3d::UnitY();
+    in.object_axis_valid = true;
+    p.start(in);
+  }
+  /// One tick: the grasp at x, the far end's across coordinate (x) far_x, its along one (y) keeping the length L.
+  void step(const Eigen::Vector3d& x, double far_x) {
+    const double dx = far_x - x.x();
+    const Eigen::Vector3d far(far_x, x.y() + std::sqrt(kL * kL - dx * dx), x.z());
+    PolicyInput in;
+    in.t = t;
+    in.x = x;
+    in.object_axis = (far - x) / kL;
+    in.object_axis_valid = true;
+    out = p.update(in);
+    t += 1e-3;
+  }
+  /// Lifts (0.3 s at each end height) and carries together at v for 3 s (4.5 cm, past the carry's resting start);
+  /// returns where the grasp is then.
+  double liftAndCarry(double v) {
+    for (int i = 0; i < 300; ++i) step(Eigen::Vector3d(0.6, 0, 0.33), 0.6);
+    for (int i = 0; i < 300; ++i) step(Eigen::Vector3d(0.6, 0, 0.489), 0.6);
+    double x = 0.6;
+    for (int i = 0; i < 3000; ++i, x += v * 1e-3) step(Eigen::Vector3d(x, 0, 0.489), x);
+    return x;
+  }
+  ReproductionPolicy p;
+  PolicyOutput out;
+  double t = 0;
+};
+
+}  // namespace
+
 TEST(ReproductionPolicy, AStopIsSeenWhereTheRobotMovesSlowlyAndAPartnerSlowingToTheirGoalIsNot) {
   // The carry with the box's axis across the motion (the far end at +y of the grasp, the carry along +x): the grasp
   // at 0.015 m/s, under the speed rule's 0.02 m/s (the carry's first and last fifth), the far end with it until it
   // stops (abruptly: the partner stands) or slows to rest over 3 s (a partner arriving at their goal). The slow rule
   // (displacements over 0.1 s windows) names the stop within 0.3 s, the same tick count as the ctest runs' 0.2 s;
   // without it (stop_slow_travel_m 1 m) nothing does; the gradual stop raises nothing.
-  StageModels models;
-  models.lift = impedanceModel(learning::kStageLift, 0.33, 0.49, 6.0);
-  models.carry = carryModel();
-  models.lower = impedanceModel(learning::kStageLower, 0.49, 0.33, 3.0);
-  const double L = 0.6, v = 0.015;
+  const double v = 0.015;
   enum Case { kAbrupt, kAbruptNoSlowRule, kGradual };
   for (const Case c : {kAbrupt, kAbruptNoSlowRule, kGradual}) {
     SCOPED_TRACE(c);
-    ReproductionParams rp;
-    rp.monitor = true;
-    rp.object_length = L;
+    ReproductionParams rp = AcrossCarry::params();
     if (c == kAbruptNoSlowRule) rp.stop_slow_travel_m = 1.0;
-    ReproductionPolicy p(models, rp);
-    double t = 0;
-    PolicyOutput out;
-    // The rigid box: the far end's across coordinate (x) given, its along one (y) keeps the length L.
-    const auto step = [&](const Eigen::Vector3d& x, double far_x) {
-      const double dx = far_x - x.x();
-      const Eigen::Vector3d far(far_x, x.y() + std::sqrt(L * L - dx * dx), x.z());
-      PolicyInput in;
-      in.t = t;
-      in.x = x;
-      in.object_axis = (far - x) / L;
-      in.object_axis_valid = true;
-      out = p.update(in);
-      t += 1e-3;
-    };
-    p.start([&] {
-      PolicyInput in;
-      in.x = Eigen::Vector3d(0.6, 0, 0.33);
-      in.object_axis = Eigen::Vector3d::UnitY();
-      in.object_axis_valid = true;
-      return in;
-    }());
-    for (int i = 0; i < 300; ++i) step(Eigen::Vector3d(0.6, 0, 0.33), 0.6);
-    for (int i = 0; i < 300; ++i) step(Eigen::Vector3d(0.6, 0, 0.489), 0.6);
-    ASSERT_EQ(out.stage, kReproCarry);
-    double x = 0.6;
-    for (int i = 0; i < 3000; ++i, x += v * 1e-3) step(Eigen::Vector3d(x, 0, 0.489), x);  // together, 4.5 cm
+    AcrossCarry r(rp);
+    double x = r.liftAndCarry(v);
+    const PolicyOutput& out = r.out;
     ASSERT_EQ(out.stage, kReproCarry);
     ASSERT_EQ(out.event, kEventNone);
     ASSERT_GT(out.phase, 0.02) << "premise: past the carry's resting start";
@@ -256,7 +280,7 @@ TEST(ReproductionPolicy, AStopIsSeenWhereTheRobotMovesSlowlyAndAPartnerSlowingTo
       else
         far_v = 0.0;
       far_x += far_v * 1e-3;
-      step(Eigen::Vector3d(x, 0, 0.489), far_x);
+      r.step(Eigen::Vector3d(x, 0, 0.489), far_x);
       if (out.event != kEventNone && raised < 0) raised = i * 1e-3;
     }
     if (c == kAbrupt) {
@@ -275,39 +299,12 @@ TEST(ReproductionPolicy, AStopLastsWhileThePartnerStandsOrSwaysAndEndsWhenTheyWa
   // walks on across the box at 0.03 m/s: partner_stopped lasts through the standing and the sway (the rules that
   // named it fail once the grasp stands: before session 12 it cleared then, and the robot walked on) and clears
   // within the walk-on rule's stop_walk_on_s and the hysteresis' off time once they walk.
-  StageModels models;
-  models.lift = impedanceModel(learning::kStageLift, 0.33, 0.49, 6.0);
-  models.carry = carryModel();
-  models.lower = impedanceModel(learning::kStageLower, 0.49, 0.33, 3.0);
-  const double L = 0.6, v = 0.015;
-  ReproductionParams rp;
-  rp.monitor = true;
-  rp.object_length = L;
-  ReproductionPolicy p(models, rp);
-  double t = 0;
-  PolicyOutput out;
-  const auto step = [&](const Eigen::Vector3d& x, double far_x) {
-    const double dx = far_x - x.x();
-    const Eigen::Vector3d far(far_x, x.y() + std::sqrt(L * L - dx * dx), x.z());
-    PolicyInput in;
-    in.t = t;
-    in.x = x;
-    in.object_axis = (far - x) / L;
-    in.object_axis_valid = true;
-    out = p.update(in);
-    t += 1e-3;
-  };
-  p.start([&] {
-    PolicyInput in;
-    in.x = Eigen::Vector3d(0.6, 0, 0.33);
-    in.object_axis = Eigen::Vector3d::UnitY();
-    in.object_axis_valid = true;
-    return in;
-  }());
-  for (int i = 0; i < 300; ++i) step(Eigen::Vector3d(0.6, 0, 0.33), 0.6);
-  for (int i = 0; i < 300; ++i) step(Eigen::Vector3d(0.6, 0, 0.489), 0.6);
-  double x = 0.6;
-  for (int i = 0; i < 3000; ++i, x += v * 1e-3) step(Eigen::Vector3d(x, 0, 0.489), x);
+  const double v = 0.015;
+  const ReproductionParams rp = AcrossCarry::params();
+  AcrossCarry r(rp);
+  double x = r.liftAndCarry(v);
+  const PolicyOutput& out = r.out;
+  const auto step = [&r](const Eigen::Vector3d& g, double far_x) { r.step(g, far_x); };
   const double far_x = x;
   int i = 0;
   for (; i < 1000 && out.event == kEventNone; ++i, x += v * 1e-3) step(Eigen::Vector3d(x, 0, 0.489), far_x);
