@@ -83,8 +83,9 @@ esac
 # The plant runs this long after the script's end: the reproduction ends ~2 s after it (lockstep, pace 1.0), a stop
 # lengthens it by its duration and the resume. The leads end 1.7 s (pace 0.6) and 2.0 s (1.5) after it (the carry's
 # stage time-out, not the partner, ends a slow carry; measured); the sequence 4.3 s (lockstep) to 9.1 s (real time:
-# the stop's probing cycles differ) after it; a release by the time to the re-grasp (5 s), the far end's return and
-# the resume (3 kg, lockstep: completed 10.1 s after the script's end; 16 s leaves 6 s).
+# the stop's probing cycles differ) after it before it had a release (since session 13: 10 s more for the re-grasp);
+# a release by the time to the re-grasp (5 s), the far end's return and the resume (3 kg, lockstep: completed 10.1 s
+# after the script's end; 16 s leaves 6 s). The run ends 1.5 s after the reproduction's anyway (below).
 case "$BEH" in stop | stop_lower) after=20 ;; sequence) after=24 ;; release | release_lift) after=16 ;; outside) after=24 ;; lead1.5) after=22 ;; *) after=6 ;; esac
 # The generic form: the stop's duration or the time to the re-grasp beyond the fixed cases' (4 s, 5 s), and the push
 # and stumble as a stop of their own length (their resume after them).

@@ -46,8 +46,6 @@ RobotModel scenarioModel(const sim::Scenario& sc) {
   return RobotModel::load(sc.plant.urdf.empty() ? defaultUrdfPath() : sc.plant.urdf);
 }
 
-/// Why the robot cannot hold payload m at the scenario's start configuration ("" if it can): its motors carry its
-/// share of the object at the tool point while the learned force drives it.
 namespace {
 /// Holding payload m's share at the scenario's start configuration: the largest |tau_i| / limit_i, its joint (0-6)
 /// and torque [N m].
@@ -69,6 +67,8 @@ StartLoad startLoad(const sim::Scenario& sc, double m, bool full = false) {
 }
 }  // namespace
 
+/// Why the robot cannot hold payload m at the scenario's start configuration ("" if it can): its motors carry its
+/// share of the object at the tool point while the learned force drives it.
 std::string infeasibility(const sim::Scenario& sc, double m) {
   if (!(m > 0) || m > kMaxObjectMass)
     return "payload " + fmt(m) + " kg: the plant takes 0 < m <= " + fmt(kMaxObjectMass) + " kg";
@@ -80,6 +80,9 @@ std::string infeasibility(const sim::Scenario& sc, double m) {
   return "";
 }
 
+namespace {
+/// Why --prepare auto prepares payload m although the start configuration can hold it ("" if it does not): its load
+/// there (its share, or with --prepare-load full all of it) is at --prepare-torque-ratio of a joint's limit or more.
 std::string nearLimit(const PipelineOptions& opt, const sim::Scenario& sc, double m) {
   if (!(m > 0) || m > kMaxObjectMass) return "";
   const bool full = opt.prepare_load == "full";
@@ -90,6 +93,7 @@ std::string nearLimit(const PipelineOptions& opt, const sim::Scenario& sc, doubl
          fmt(l.ratio, 3) + " of its limit (--prepare-torque-ratio " + fmt(opt.prepare_torque_ratio) +
          (full ? ": were the partner to let go" : ": the lift's own push and the object's motion need the rest") + ")";
 }
+}  // namespace
 
 /// Refuses lift heights out of the arm's reach, before anything moves.
 void checkReach(const sim::Scenario& sc) {
