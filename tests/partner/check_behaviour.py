@@ -21,7 +21,7 @@ normal run), the object attached throughout. Per behaviour:
   name and the completion are asserted;
 - push: partner_pushing detected within 0.3 s;
 - impulse, push: horizontal force at the robot's flange (WRENCH_ESTIMATE) <= 30 N; the task completed;
-- lead: no event during the lead either, the task completed.
+- lead (above): the task completed too.
 Stop and push are detected from the pivot encoder (the far end's motion, docs/partner.md "Pivot encoder"): with the
 pivot grasp the box turns about the robot's grasp and the force hardly changes. TASK_STATUS comes at 50 Hz:
 latencies are measured to 20 ms (the 0.02 s added to the 0.3 s bound below).
