@@ -676,16 +676,26 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
   }
   const int ev = monitor_->update(mi);
   out.event = ev;
-  if (ev != last_event_) {
+  // A release and the capacity rule it runs into (the swing's peaks on a yielding arm, the overload's descent) are
+  // one reaction: the hold stays where the release began (lowered only by the descent), or each hand-over would
+  // re-seat it wherever the arm had yielded to (a 5 kg release ratcheted down 7.6 cm over four swings).
+  const auto releaseOrCapacity = [](int e) { return e == kEventReleased || e == kEventCapacity; };
+  if (ev != last_event_ && !(releaseOrCapacity(ev) && releaseOrCapacity(last_event_))) {
     hold_ = in.x;  // where the reaction begins
     // A stop ramps down from the feed-forward's scale when it began (mid resume ramp after an earlier event).
     stop_from_ = last_event_ == kEventNone ? (resume_ < 1.0 ? minimumJerk(resume_) : 1.0) : 0.0;
   }
   last_event_ = ev;
   const double safe_z = z0_ + p_.safe_height;
+  // Descend only without margin: judged by the load at rest (the whole payload in this configuration), not by the
+  // measured torque, which a released box's swing drives to the limit at every pass whatever the margin (the
+  // measured ratio until the controller has the static one, on the event's first tick).
+  const double load_ratio = in.static_torque_ratio >= 0 ? in.static_torque_ratio : in.torque_ratio;
   const auto descend = [&] {
+    if (load_ratio < p_.capacity_clear_ratio) return;
     if (hold_.z() > safe_z) hold_.z() = std::max(safe_z, hold_.z() - p_.descent_speed * kControlDt);
   };
+  out.wants_static_load = ev == kEventReleased || ev == kEventCapacity;
   // Resume ramp: 0 while an event lasts, then back to 1 over resume_s (minimum jerk, so no velocity step).
   resume_ = ev != kEventNone ? 0.0 : std::min(1.0, resume_ + kControlDt / p_.resume_s);
   // Lift and lowering move the compliant height with the learned force, not a feed-forward velocity: there a stop
@@ -713,7 +723,7 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
     case kEventReleased:
       // The whole load on the robot: hold where the release began (a virtual spring in the admittance, so the
       // reference keeps its velocity: no step), or, without torque margin, descend under control to the safe height.
-      if (in.torque_ratio >= p_.capacity_clear_ratio) descend();
+      descend();
       out.compliant = {true, true, true};
       out.xdot_ff.setZero();
       out.force_offset = -in.force + p_.hold_stiffness * (hold_ - in.x);
@@ -730,7 +740,9 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
       break;
     }
     case kEventCapacity:
-      // The arm is at its torque limit: the slowest controlled descent, horizontal motion held.
+      // The arm is at its torque limit: without margin at rest the slowest controlled descent, horizontal motion
+      // held; a dynamic peak within the margin (a swing's pass) is yielded to (the controller's anti-windup) and the
+      // hold kept.
       descend();
       out.compliant = {true, true, true};
       out.xdot_ff.setZero();

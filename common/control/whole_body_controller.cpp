@@ -65,6 +65,7 @@ void ControllerParams::validate() const {
   requirePositive(stop_accel_factor, "stop_accel_factor");
   requirePositive(max_ee_speed, "max_ee_speed");
   requirePositive(max_tracking_error, "max_tracking_error");
+  requirePositive(saturated_tracking_error, "saturated_tracking_error");
   requirePositive(stale_state_s, "stale_state_s");
   requirePositive(stale_wrench_s, "stale_wrench_s");
   requirePositive(saturation_ratio, "saturation_ratio");
@@ -447,6 +448,17 @@ bool WholeBodyController::referenceVelocity(const ControllerInput& in, Eigen::Ve
         if (in.state.tau_limit[i] > 0)
           torque_ratio = std::max(torque_ratio, std::abs(in.state.tau_measured[i]) / in.state.tau_limit[i]);
       PolicyInput pin{policy_t_, out_.x, out_.xdot, f_meas, torque_ratio};
+      if (out_.policy.wants_static_load && payload_filter_.seeded()) {
+        GravityOptions go;
+        go.include_tool = true;
+        go.payload_kg = payload_filter_.value();
+        const Vector7d tau = kin_.arm().gravityTorques(ws_.arm, go);
+        pin.static_torque_ratio = 0;
+        for (int i = 0; i < kNumArmJoints; ++i) {
+          const double lim = in.state.tau_limit[i] > 0 ? in.state.tau_limit[i] : kin_.model().joints[i].effort_limit;
+          pin.static_torque_ratio = std::max(pin.static_torque_ratio, std::abs(tau[i]) / lim);
+        }
+      }
       if (in.state.pivot_encoder_valid && in.state.pivot_encoder.allFinite()) {
         // The encoder reads the axis in the tool frame: turned into the task frame by the tool's rotation.
         const double az = in.state.pivot_encoder.x(), el = in.state.pivot_encoder.y();
@@ -479,7 +491,9 @@ Vector6d WholeBodyController::taskVelocity(Eigen::Vector3d xdot_d) {
   if (xdot_d.norm() > p_.max_ee_speed) xdot_d *= p_.max_ee_speed / xdot_d.norm();
   x_ref_ += xdot_d * p_.dt;
   const Eigen::Vector3d lead = x_ref_ - out_.x;
-  if (lead.norm() > p_.max_tracking_error) x_ref_ = out_.x + lead * (p_.max_tracking_error / lead.norm());
+  const double max_lead =
+      out_.saturation.kind == SaturationKind::None ? p_.max_tracking_error : p_.saturated_tracking_error;
+  if (lead.norm() > max_lead) x_ref_ = out_.x + lead * (max_lead / lead.norm());
   out_.x_ref = x_ref_;
 
   // Eq. (3) for position, P on the orientation error.

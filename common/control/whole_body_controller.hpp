@@ -63,10 +63,17 @@ struct ControllerParams {
   double stop_accel_factor = 3.0;    // stops (faults, safe stop) ramp down this many times faster
   double max_ee_speed = 0.5;         // Cartesian reference speed limit [m/s] (Kinova twist limit)
   double max_tracking_error = 0.05;  // reference never leads the flange by more [m]
-  double stale_state_s = 0.02;       // state older than this by receipt -> zero command [s]
-  double stale_wrench_s = 0.02;      // wrench estimate older than this (receipt or state clock) -> zero [s]
-  double saturation_ratio = 0.999;   // |tau| >= ratio * limit counts as saturated
-  bool stop_on_saturation = true;    // a sustained saturation latches the safe stop
+  // ... and by at most this while an arm joint is at its torque limit [m] (anti-windup). The saturated motor already
+  // gives all it has; a reference left 5 cm above a yielding flange winds up into a jump once the load passes (a
+  // released 5 kg box's swing yielded the grasp 5.6 cm and the lead threw it back 6 cm above where it began, at
+  // 0.5 m/s, saturating again until the saturation judge's safe stop). Too small a lead lets the motor off its limit
+  // while the flange still yields (3 mm: the 3 kg release from q0 dropped 3.2 cm, the 5 kg one 6.7 cm); at 1 cm,
+  // 2.7 and 5.6 cm, never above the release height, the task completed (docs/partner.md "The swing's peaks").
+  double saturated_tracking_error = 0.01;
+  double stale_state_s = 0.02;      // state older than this by receipt -> zero command [s]
+  double stale_wrench_s = 0.02;     // wrench estimate older than this (receipt or state clock) -> zero [s]
+  double saturation_ratio = 0.999;  // |tau| >= ratio * limit counts as saturated
+  bool stop_on_saturation = true;   // a sustained saturation latches the safe stop
   // Momentary or sustained (control/saturation.hpp): only a sustained saturation (the static load beyond a joint's
   // limit, or a saturation lasting saturation.sustain_s) latches the safe stop; a momentary one (a dynamic peak: the
   // swing of a released box) is ridden out, the mode's commands continue, and it is reported (ControllerOutput::
@@ -106,6 +113,9 @@ struct PolicyOutput {
   double anomaly_nll = 0, anomaly_nll_threshold = 0;  // [nats per dimension]
   double phase = 0, phase_rate = 1;                   // [-]
   int event = 0;                                      // task_status_t EVENT_*
+  /// The policy wants PolicyInput::static_torque_ratio from the next tick on (a reaction that judges the margin:
+  /// one gravity pass per tick while it lasts, none otherwise).
+  bool wants_static_load = false;
 };
 
 struct PolicyInput {
@@ -114,6 +124,10 @@ struct PolicyInput {
   Eigen::Vector3d xdot = Eigen::Vector3d::Zero();   // flange velocity (J qd) [m/s]
   Eigen::Vector3d force = Eigen::Vector3d::Zero();  // measured external force [N]
   double torque_ratio = 0;                          // largest arm |tau_measured| / tau_limit [-]
+  /// Largest arm |tau_g(q)| / tau_limit with the low-passed payload from the wrench (the load at rest in this
+  /// configuration: a swing's peaks, which the measured torque follows, do not count), when the policy asked for it
+  /// (PolicyOutput::wants_static_load); negative: not computed [-].
+  double static_torque_ratio = -1;
   /// Pivot encoder, when fitted (RobotStateData::pivot_encoder): the held object's long axis (grasp -> far end), a
   /// unit vector in the task frame [-].
   Eigen::Vector3d object_axis = Eigen::Vector3d::UnitX();

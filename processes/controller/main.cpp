@@ -66,6 +66,11 @@ int main(int argc, char** argv) {
   app.add_option("--max-arm-accel", p.max_arm_accel, "command rate limit, arm [rad/s^2]");
   app.add_option("--max-wheel-accel", p.max_wheel_accel, "command rate limit, wheels [rad/s^2]");
   app.add_option("--max-ee-speed", p.max_ee_speed, "reference speed limit [m/s]");
+  app.add_option("--max-tracking-error", p.max_tracking_error, "the reference leads the flange by at most this [m]")
+      ->capture_default_str();
+  app.add_option("--saturated-tracking-error", p.saturated_tracking_error,
+                 "... and by at most this while an arm joint is at its torque limit (anti-windup) [m]")
+      ->capture_default_str();
   app.add_option("--stale-state-s", p.stale_state_s, "state age limit [s]");
   app.add_option("--stale-wrench-s", p.stale_wrench_s, "wrench estimate age limit [s]");
   app.add_option("--saturation-ratio", p.saturation_ratio, "|tau| >= ratio*limit is saturation");

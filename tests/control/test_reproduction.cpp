@@ -329,3 +329,55 @@ TEST(ReproductionPolicy, AStopLastsWhileThePartnerStandsOrSwaysAndEndsWhenTheyWa
   EXPECT_LE(cleared, 500);
   EXPECT_EQ(out.event, kEventNone);
 }
+
+TEST(ReproductionPolicy, AReleaseHoldsWhereItBeganThroughTheSwingsPeaksAndDescendsOnlyWithoutMarginAtRest) {
+  // The partner lets go mid-carry (the far end falls, encoder), then a swing's pass drives the arm to its torque limit
+  // (capacity_exceeded) and the grasp yields 3 cm, then the pass is over (the release goes on: the box hangs). With
+  // margin at rest (the static load 0.6 of the limit, a 5 kg box's 0.78 at joint 4 and less) the hold stays where
+  // the release began through the hand-over between the two events: the spring pulls the grasp back up by the 3 cm
+  // (before session 14 each hand-over re-seated it where the arm had yielded to, and the measured torque's peaks
+  // lowered it). Without margin (0.95, over capacity_clear_ratio) the hold descends at descent_speed throughout.
+  for (const bool margin : {true, false}) {
+    SCOPED_TRACE(margin ? "margin" : "no margin");
+    const ReproductionParams rp = AcrossCarry::params();
+    AcrossCarry r(rp);
+    const double x = r.liftAndCarry(0.02);
+    const double z0 = 0.489;
+    ASSERT_EQ(r.out.event, kEventNone);
+    const auto tick = [&](double z, double theta, double torque_ratio) {
+      PolicyInput in;
+      in.t = r.t;
+      in.x = Eigen::Vector3d(x, 0, z);
+      in.object_axis = Eigen::Vector3d(0, std::cos(theta), -std::sin(theta));  // the far end swings down
+      in.object_axis_valid = true;
+      in.torque_ratio = torque_ratio;
+      in.static_torque_ratio = r.out.wants_static_load ? (margin ? 0.6 : 0.95) : -1.0;
+      r.out = r.p.update(in);
+      r.t += 1e-3;
+    };
+    int k = 0, released_at = -1;
+    for (; k < 300; ++k) {
+      tick(z0, std::min(M_PI / 2, 3e-3 * k), 0.5);
+      if (r.out.event == kEventReleased && released_at < 0) released_at = k;
+    }
+    ASSERT_GE(released_at, 0) << "the far end fell";
+    ASSERT_LE(released_at, 300);
+    EXPECT_TRUE(r.out.wants_static_load);
+    bool capacity = false;
+    for (int i = 0; i < 200; ++i) {  // the pass: at the limit, the grasp yielding 3 cm
+      tick(z0 - 0.03 * (i + 1) / 200.0, M_PI / 2, 0.99);
+      capacity = capacity || r.out.event == kEventCapacity;
+    }
+    ASSERT_TRUE(capacity) << "premise: the pass raised capacity_exceeded";
+    for (int i = 0; i < 500; ++i) tick(z0 - 0.03, M_PI / 2, 0.5);
+    ASSERT_EQ(r.out.event, kEventReleased) << "the box hangs: the release goes on";
+    const double reaction_s = (300 - released_at + 700) * 1e-3;
+    // force_offset = -f + hold_stiffness * (hold - x) (no force measured, no brake in the carry).
+    const double hold_z = z0 - 0.03 + r.out.force_offset.z() / rp.hold_stiffness;
+    if (margin)
+      EXPECT_NEAR(hold_z, z0, 1e-9) << "the hold is where the release began";
+    else
+      EXPECT_NEAR(hold_z, z0 - rp.descent_speed * reaction_s, 2e-3 * rp.descent_speed + 1e-9)
+          << "descending at descent_speed since the release";
+  }
+}

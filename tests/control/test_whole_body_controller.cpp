@@ -171,6 +171,41 @@ TEST(WholeBodyController, StaleStateGivesZeroAndResumesWithoutAStep) {
   EXPECT_LE(resumed.v.tail<7>().cwiseAbs().maxCoeff(), p.max_arm_accel * p.dt + 1e-12);
 }
 
+// Anti-windup: a flange that cannot follow its reference (held still here, as a joint at its torque limit holds it)
+// lets the reference run ahead by max_tracking_error, but by saturated_tracking_error only while a joint is at its
+// limit, so the command that waits for the load to pass asks for k_x * 1 cm, not k_x * 5 cm (the 5 kg release's
+// rebound, docs/partner.md "The swing's peaks").
+TEST(WholeBodyController, ASaturatedArmsReferenceLeadsItsFlangeByTheSaturatedBoundOnly) {
+  const WmmKinematics kin(test::model());
+  const ControllerParams p;
+  ASSERT_LT(p.saturated_tracking_error, p.max_tracking_error);
+  const auto leadAfter = [&](bool saturated) {
+    WholeBodyController c(kin, p);
+    RobotStateData s = stateAt(test::q0Arm());
+    c.setMode(ControlMode::Track);
+    const Eigen::Vector3d x0 = kin.flangeWorld(s.pose, s.qArm()).translation();
+    c.setTrackTarget(x0 + Eigen::Vector3d(0, 0, 0.3), 0.1);  // up, at 0.1 m/s: 0.1 m of lead after 1 s
+    if (saturated) {
+      s.saturated[1] = true;
+      s.tau_measured[1] = s.tau_limit[1];  // at its limit, not yielding (the flange stands): momentary
+    }
+    double lead = 0;
+    for (int k = 0; k < 1000; ++k) {
+      const ControllerOutput& o = c.tick(input(s));  // the state never moves
+      EXPECT_EQ(o.reason, StopReason::None) << k;
+      if (saturated) {
+        EXPECT_EQ(o.saturation.kind, SaturationKind::Momentary) << k;
+      }
+      lead = (o.x_ref - o.x).norm();
+      s.utime += 1000;
+      ++s.seq;
+    }
+    return lead;
+  };
+  EXPECT_NEAR(leadAfter(false), p.max_tracking_error, 1e-9);
+  EXPECT_NEAR(leadAfter(true), p.saturated_tracking_error, 1e-9);
+}
+
 // After a controller stall the plant's watchdog holds the robot; the controller then meets a backlog of states that
 // all say "holding" with the flange standing still. However many it answers, the command that ends the hold starts
 // from rest: before, each holding state ramped the command up one rate-limit step while the reference ran ahead of
