@@ -66,6 +66,7 @@ void ControllerParams::validate() const {
   requirePositive(max_ee_speed, "max_ee_speed");
   requirePositive(max_tracking_error, "max_tracking_error");
   requirePositive(saturated_tracking_error, "saturated_tracking_error");
+  requirePositive(saturated_joint_margin, "saturated_joint_margin");
   requirePositive(stale_state_s, "stale_state_s");
   requirePositive(stale_wrench_s, "stale_wrench_s");
   requirePositive(saturation_ratio, "saturation_ratio");
@@ -328,6 +329,7 @@ void WholeBodyController::judgeSaturation(const ControllerInput& in) {
   // Judged while moving only: in IDLE and SAFE_STOP nothing is commanded that a saturation could interrupt (the
   // descent has its own test on the torques), and the next motion starts a new episode.
   out_.saturation = SaturationVerdict{};
+  at_torque_limit_.fill(false);
   if (mode_ == ControlMode::Idle || mode_ == ControlMode::SafeStop) {
     saturation_.reset();
     return;
@@ -338,6 +340,7 @@ void WholeBodyController::judgeSaturation(const ControllerInput& in) {
   for (int i = 0; i < kNumArmJoints; ++i) {
     si.saturated[i] = s.saturated[i] || std::abs(s.tau_measured[i]) >= p_.saturation_ratio * s.tau_limit[i];
     any = any || si.saturated[i];
+    at_torque_limit_[i] = si.saturated[i];
   }
   si.tau = s.tau_measured;
   // The command the plant is tracking is the last one sent (this state answers it).
@@ -522,6 +525,15 @@ Vector11d WholeBodyController::solveWithLimits(const RobotStateData& s, const Ve
   // fails is the task scaled, as a whole, which keeps its direction; the null-space part is scaled first.
   Vector11d lo, hi;
   inputBounds(s, lo, hi);
+  for (int i = 0; i < kNumArmJoints; ++i) {
+    if (!at_torque_limit_[i]) continue;
+    const int k = kNumWheels + i;
+    const double tau = s.tau_measured[i];
+    if (tau > 0)
+      hi[k] = std::min(hi[k], std::max(lo[k], s.qd[k] + p_.saturated_joint_margin));
+    else if (tau < 0)
+      lo[k] = std::max(lo[k], std::min(hi[k], s.qd[k] - p_.saturated_joint_margin));
+  }
   Matrix6x11d j = ws_.jacobian;
   Vector11d pinned = Vector11d::Zero();
   std::array<bool, kNumInputs> is_pinned{};

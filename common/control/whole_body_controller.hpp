@@ -70,6 +70,12 @@ struct ControllerParams {
   // while the flange still yields (3 mm: the 3 kg release from q0 dropped 3.2 cm, the 5 kg one 6.7 cm); at 1 cm,
   // 2.7 and 5.6 cm, never above the release height, the task completed (docs/partner.md "The swing's peaks").
   double saturated_tracking_error = 0.01;
+  // A joint at its torque limit cannot go faster against its load than it goes: the task solve bounds it there
+  // (plus this, so that its motor stays at the limit and a yield still shows as the saturation judge's lag, above
+  // its yield_speed) and gives the rest of the task to the joints that can [rad/s]. Without it the solve asked the
+  // saturated joint for the flange's whole correction while the others stood by (docs/partner.md "The swing's
+  // peaks").
+  double saturated_joint_margin = 0.15;
   double stale_state_s = 0.02;      // state older than this by receipt -> zero command [s]
   double stale_wrench_s = 0.02;     // wrench estimate older than this (receipt or state clock) -> zero [s]
   double saturation_ratio = 0.999;  // |tau| >= ratio * limit counts as saturated
@@ -233,6 +239,7 @@ class WholeBodyController {
   StopReason latched_reason_ = StopReason::None;
   SaturationJudge saturation_;
   PayloadFilter payload_filter_;
+  std::array<bool, kNumArmJoints> at_torque_limit_{};  // this tick's saturated joints (judgeSaturation)
   int latched_joint_ = -1;
   bool descent_done_ = false;
   double descent_payload_kg_ = 0.0;

@@ -71,6 +71,9 @@ int main(int argc, char** argv) {
   app.add_option("--saturated-tracking-error", p.saturated_tracking_error,
                  "... and by at most this while an arm joint is at its torque limit (anti-windup) [m]")
       ->capture_default_str();
+  app.add_option("--saturated-joint-margin", p.saturated_joint_margin,
+                 "a joint at its torque limit is bounded at its velocity plus this against its load [rad/s]")
+      ->capture_default_str();
   app.add_option("--stale-state-s", p.stale_state_s, "state age limit [s]");
   app.add_option("--stale-wrench-s", p.stale_wrench_s, "wrench estimate age limit [s]");
   app.add_option("--saturation-ratio", p.saturation_ratio, "|tau| >= ratio*limit is saturation");

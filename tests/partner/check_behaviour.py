@@ -197,6 +197,7 @@ def check_segment(kind, s0, s1):
     sp = [math.sqrt(r["ee_velocity_0"] ** 2 + r["ee_velocity_1"] ** 2 + r["ee_velocity_2"] ** 2) for r in window]
     o["grasp_peak_speed_mps"] = round(max(sp), 4) if sp else None
     o["grasp_drop_m"] = round(z0 - min(r["ee_position_2"] for r in window), 4) if window else None
+    o["grasp_rise_m"] = round(max(r["ee_position_2"] for r in window) - z0, 4) if window else None
     gw = [g for g in gt if s0 <= g["utime"] * 1e-6 <= end]
     if gw and "far_end_velocity_0" in gw[0]:
         o["far_end_peak_speed_mps"] = round(max(
@@ -245,7 +246,11 @@ def check_segment(kind, s0, s1):
         if not held and not (o["controlled_descent"] and o["grasp_peak_speed_mps"] <= 0.1):
             fails.append(f"{tag}grasp point dropped {o['grasp_drop_m']} m (bound 0.03) at up to "
                          f"{o['grasp_peak_speed_mps']} m/s (a controlled descent: <= 0.1)")
-        elif o["grasp_peak_speed_mps"] > 0.1:
+        if o["grasp_rise_m"] > 0.03:
+            # Holding the height is both ways: a reference wound up while the arm yielded threw a 5 kg box's grasp
+            # 6 cm above where the release began (before session 14).
+            fails.append(f"{tag}grasp point rose {o['grasp_rise_m']} m above where the release began (bound 0.03)")
+        if held and o["grasp_peak_speed_mps"] > 0.1:
             if os.environ.get("COCARRY_REQUIRE_HELD_SPEED") == "1":  # where the torque margin allows: asserted
                 fails.append(f"{tag}grasp point speed {o['grasp_peak_speed_mps']} m/s while held (bound 0.1)")
             else:
