@@ -723,13 +723,15 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
     case kEventReleased:
       // The whole load on the robot: hold where the release began (a virtual spring in the admittance, so the
       // reference keeps its velocity: no step), or, without torque margin, descend under control to the safe height.
-      // No brake (hold_damping): it damps the measured flange velocity, and a swing's peaks make the arm yield at
-      // up to 0.3 m/s, which the brake turned into up to 480 N of push up the moment the peak passed (a 5 kg release
-      // in the lift: the grasp shaken +-2 cm at the swing's rate, dropping 3.0 cm; 2.4 cm without).
+      // The brake (hold_damping) only while the arm has margin: it damps the measured flange velocity, and at a
+      // swing's peaks the arm yields at up to 0.3 m/s against its motors, which the brake turned into up to 480 N of
+      // push up the moment the peak passed (a 5 kg release in the lift: the grasp shaken +-2 cm at the swing's
+      // rate, dropping 3.0 cm; 2.4 cm without). With margin it stops the lift's climb (1 kg: 1.7 cm on without).
       descend();
       out.compliant = {true, true, true};
       out.xdot_ff.setZero();
       out.force_offset = -in.force + p_.hold_stiffness * (hold_ - in.x);
+      if (in.torque_ratio < p_.capacity_clear_ratio) out.force_offset.z() += brake_z;
       break;
     case kEventImpulse:
     case kEventPushing: {
@@ -748,7 +750,7 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
       descend();
       out.compliant = {true, true, true};
       out.xdot_ff.setZero();
-      out.force_offset = -in.force + p_.hold_stiffness * (hold_ - in.x);  // no brake either (above)
+      out.force_offset = -in.force + p_.hold_stiffness * (hold_ - in.x);  // at the limit: no brake (above)
       break;
     default:
       break;

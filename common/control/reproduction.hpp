@@ -103,11 +103,11 @@ struct ReproductionParams {
   /// The vertical admittance damping Psi_z (AdmittanceParams::psi.z()): support = -f_z + Psi_z z' [N s/m].
   double support_damping = 400.0;
   double hold_stiffness = 200.0;  ///< virtual spring to the held position in the admittance [N/m]
-  /// Lift and lowering (the height compliant, moved by the learned force): a stop's hold (not a release's: see
-  /// ReproductionPolicy's release reaction) also brakes the
-  /// admittance's vertical velocity with this damping, added to Psi_z. Without it the hold's spring alone leaves the
-  /// velocity to decay with Lambda_z / Psi_z = 200 / 400 = 0.5 s: a robot lowering at 0.025 m/s took 0.52 s after
-  /// a detected stop to come under 0.01 m/s. With 1600: Lambda_z / (Psi_z + 1600) = 0.1 s [N s/m].
+  /// Lift and lowering (the height compliant, moved by the learned force): a reaction's hold (a release's only while
+  /// the arm has torque margin: see ReproductionPolicy's release reaction) also brakes the admittance's vertical
+  /// velocity with this damping, added to Psi_z. Without it the hold's spring alone leaves the velocity to decay with
+  /// Lambda_z / Psi_z = 200 / 400 = 0.5 s: a robot lowering at 0.025 m/s took 0.52 s after a detected stop to come
+  /// under 0.01 m/s. With 1600: Lambda_z / (Psi_z + 1600) = 0.1 s [N s/m].
   double hold_damping = 1600.0;
   double return_stiffness = 100.0;  ///< push / impulse: spring back to where it began [N/m]
   double force_bound = 30.0;        ///< push / impulse: horizontal force passed to the admittance [N]
