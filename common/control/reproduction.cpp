@@ -94,9 +94,13 @@ int PartnerMonitor::update(const MonitorInput& in) {
         // grasp before it loads it, so the support residual's size, not its sign, marks it.
         const bool swung = event_ == kEventPushing && by_encoder_;
         by_encoder_ = false;
-        if (std::abs(in.support_residual) >= in.horizontal_residual)
-          event_ = kEventReleased;
-        else if (event_ == kEventStopped)
+        if (std::abs(in.support_residual) >= in.horizontal_residual) {
+          // With the encoder a release is seen where it happens, at the far end: while the partner's end stays at
+          // its level the support residual is the robot's own height or pace against the learned lift (after a
+          // re-grasp of a 5 kg box the robot was 5 cm low and the score re-raised partner_released every 0.5 s
+          // for 3 s, once as the carry began, whose level it spoilt: the task stalled). Then no event.
+          if (!(in.far_end_level_known && in.far_end_level)) event_ = kEventReleased;
+        } else if (event_ == kEventStopped)
           event_ = kEventStopped;  // holding back against a stopped robot: still the stop
         else if (in.horizontal_force >= p_.impulse_force_n || stumble)
           event_ = kEventImpulse;
@@ -204,6 +208,8 @@ void ReproductionParams::validate() const {
   pos(push_swing_speed, "push_swing_speed");
   pos(release_fall_speed, "release_fall_speed");
   pos(release_level_m, "release_level_m");
+  pos(level_settle_speed, "level_settle_speed");
+  pos(level_settle_s, "level_settle_s");
   hysteresis.validate();
   scorer.validate();
   if (!(tp_rebuild_m >= 0) || !std::isfinite(tp_rebuild_m)) throw InputError("reproduction tp_rebuild_m must be >= 0");
@@ -337,7 +343,8 @@ void ReproductionPolicy::rebuildTpCarry() {
 
 void ReproductionPolicy::start(const PolicyInput& in) {
   z0_ = in.x.z();
-  held_level_set_ = carry_level_set_ = false;
+  held_level_set_ = carry_level_set_ = level_set_ = false;
+  level_settled_ticks_ = 0;
   if (phase_) phase_->reset();
   enter(lift_force_ ? kReproLift : carry_gmr_ ? kReproCarry : lower_force_ ? kReproLower : kReproDone, in);
   enter(lift_force_                     ? kReproLift
@@ -501,12 +508,16 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, double carry_phase, bool 
   // object hanging (a release during the lift, its time-out paused) keeps the level the partner must restore.
   const bool released = monitor_ && monitor_->event() == kEventReleased;
   if (stage_ != level_stage_ && !released) level_set_ = false;
-  if (!level_set_ && w > 0 && stage_ >= kReproLift && stage_ <= kReproLower) {
+  const bool at_rest = w > 0 && std::abs((rel - rel_old).z()) <= p_.level_settle_speed * w;
+  level_settled_ticks_ = at_rest ? level_settled_ticks_ + 1 : 0;
+  if (!level_set_ && !released && stage_ >= kReproLift && stage_ <= kReproLower &&
+      level_settled_ticks_ * kControlDt >= p_.level_settle_s - 1e-9) {
     level_ref_ = rel.z();
     level_set_ = true;
     level_stage_ = stage_;
   }
   mi.far_end_level = !level_set_ || std::abs(rel.z() - level_ref_) <= p_.release_level_m;
+  mi.far_end_level_known = level_set_;
   // The level the partner held before the lowering (the carry's, else the lift's; a task that begins with the
   // lowering: its own): the lowering's tilt is against it, not against the lowering's own start, where a partner
   // who lowered first (a fast lead) is already below.

@@ -177,6 +177,12 @@ struct ReproductionParams {
   /// ... and the release lasts until the far end is back within this of its height relative to the grasp at the
   /// carry's start (the partner has re-grasped and lifted it) and the score has cleared [m].
   double release_level_m = 0.03;
+  /// ... that height is taken as a stage begins, once the far end has been at rest relative to the grasp
+  /// (vertically under level_settle_speed) for level_settle_s, and not while a release lasts: a carry that began
+  /// while a re-grasped 5 kg box still bounced took its level 6.6 cm off (then, settled for one tick only: 9.8 cm, at
+  /// the bounce's top), and the release that followed never ended, the partner holding their end level [m/s, s].
+  double level_settle_speed = 0.05;
+  double level_settle_s = 0.2;
   /// TP carry: the product is rebuilt when the goal has moved more than this since the last build [m].
   double tp_rebuild_m = 1e-3;
   /// TP carry time-out when there is no single-frame carry model to take the duration from [s].
@@ -237,6 +243,9 @@ struct MonitorInput {
   bool far_end_swinging = false;   ///< encoder: the object turns fast about the grasp (a push)
   double swing_accel = 0;          ///< encoder: the far end's horizontal acceleration relative to the grasp [m/s^2]
   bool far_end_level = true;       ///< encoder: the far end is at its carry height (true without an encoder)
+  /// encoder: far_end_level is measured (a level was taken in this stage); the score then names a release only
+  /// once the far end has left its level or falls: the encoder sees the partner still holding their end
+  bool far_end_level_known = false;
 };
 
 /// The event state machine: the score's hysteresis raises and clears; the event is classified when raised (and an
@@ -345,6 +354,7 @@ class ReproductionPolicy : public TaskPolicy {
   double wait_z_ = 0;                                     // where it waits [m]
   Eigen::Vector3d stand_from_ = Eigen::Vector3d::Zero();  // where the far end stood when the robot stopped for it
   bool level_set_ = false;
+  long level_settled_ticks_ = 0;  // ticks the far end has been at rest relative to the grasp (vertically)
   Eigen::Vector2d gmr_v_ = Eigen::Vector2d::Zero();  // this tick's GMR velocity before the pace and reactions [m/s]
   // TP carry: the goal, the carry's start (stage entry), the goal the current product was built for.
   bool has_goal_ = false, heading_known_ = false;

@@ -206,6 +206,11 @@ int main(int argc, char** argv) {
                  "released: far end falling relative to the grasp at this speed or faster [m/s]");
   app.add_option("--repro-release-level", repro.release_level_m,
                  "released until the far end is back within this of its carry height [m]");
+  app.add_option("--repro-level-settle-speed", repro.level_settle_speed,
+                 "that height is taken as a stage begins once the far end's vertical speed relative to the grasp has "
+                 "been under this [m/s] ...")
+      ->capture_default_str();
+  app.add_option("--repro-level-settle-s", repro.level_settle_s, "... for this long [s]")->capture_default_str();
   app.add_option(
       "--wrench-sync-timeout-s", node_opt.wrench_sync_timeout_s,
       "real-time plant: wait this long for the wrench of the previous state before answering (0: never) [s]");

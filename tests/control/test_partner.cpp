@@ -64,6 +64,31 @@ TEST(PartnerMonitor, ReleaseIsClassifiedFromTheSupportResidualWithinTheHysteresi
   EXPECT_STREQ(partnerEventName(kEventReleased), "partner_released");
 }
 
+TEST(PartnerMonitor, WithTheEncoderTheScoreNamesAReleaseOnlyOnceTheFarEndHasLeftItsLevel) {
+  // A support residual over the threshold while the encoder sees the partner's end at its level is the robot's own
+  // height against the learned lift (after a re-grasp), not a release: nothing is raised. The same residual once the
+  // far end has left its level is the release, named within the hysteresis; without a level known (no encoder, or
+  // none taken yet in this stage) the score alone names it, as before.
+  MonitorInput held;
+  held.ratio = 3.0;
+  held.support_residual = 12.0;
+  held.horizontal_residual = 1.0;
+  held.far_end_level_known = true;
+  held.far_end_level = true;
+  PartnerMonitor m(monitorParams(), kDt);
+  EXPECT_EQ(runUntil(m, held, 2000, kEventReleased), 0) << "the partner holds their end";
+  EXPECT_EQ(m.event(), kEventNone);
+  MonitorInput left = held;
+  left.far_end_level = false;
+  const int named = runUntil(m, left, 1000, kEventReleased);
+  EXPECT_GE(named, 1);
+  EXPECT_LE(named, 20);
+  MonitorInput unknown = held;
+  unknown.far_end_level_known = false;
+  PartnerMonitor m2(monitorParams(), kDt);
+  EXPECT_EQ(runUntil(m2, unknown, 1000, kEventReleased), 20);
+}
+
 TEST(PartnerMonitor, ReleaseThatFirstUnloadsTheGraspIsStillARelease) {
   // Pivot grasp: the released box swings down and the grasp first carries less than learned (negative support
   // residual), with the swing's horizontal force smaller than that change.
