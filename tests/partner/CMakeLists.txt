@@ -43,8 +43,8 @@ endforeach()
 # Other payloads than pipeline.reduced's 3 kg, each trained by its own fixture (~20 s alone): 1 kg (the smallest
 # support force, where a stumble reaches the flange weakest) and 5 kg (trained from the null-space optimum, the largest
 # loads on the joints; a lighter box swings faster and puts less force on the flange, so naming depended on the
-# payload). Every behaviour with its figures met at that payload runs; the 5 kg release is not among them (its
-# grasp drops 5.6 cm in the swing, over the 3 cm bound: docs/partner.md "Not done").
+# payload). Every behaviour with its figures met at that payload runs; the 5 kg release mid-carry has its own cases
+# below (its grasp drops 5.8 cm in the swing, over the 3 cm bound: docs/partner.md "The swing's peaks").
 set(_cases_1kg none stop release impulse push stop_lower release_lift)
 set(_cases_5kg none stop impulse push stop_lower release_lift)
 foreach(kg 1 5)
@@ -96,6 +96,22 @@ foreach(beh release release_lift)
     TIMEOUT 300 LABELS "partner" ENVIRONMENT "COCARRY_REQUIRE_HELD_SPEED=1")
   set_tests_properties(partner.${beh}_3kg_full_lockstep PROPERTIES FIXTURES_REQUIRED partner_run_3kg_full)
   cocarry_lockstep_tests(partner.${beh}_3kg_full_lockstep)
+endforeach()
+# 5 kg releases beyond the arm in the swing's peaks (the box pulls ~2.5 times its weight at each pass, joint 4 holds
+# 1.28 times it): 8 s into the carry and 5 s into the lift. The drop and speed bounds are not met and are printed
+# (COCARRY_RELEASE_BEYOND_MARGIN); asserted is what the controller decides: the grasp never thrown above where the
+# release began, no safe stop, the task completed after the re-grasp (before session 14 the wound-up reference threw
+# it 6 cm up and the saturation judge latched the safe stop; the late lift's carry waited for ever:
+# docs/partner.md "The swing's peaks").
+foreach(case "carry;release" "lift_late;release@lift:5:4")
+  list(GET case 0 when)
+  list(GET case 1 beh)
+  cocarry_add_netns_test(partner.release_${when}_beyond_5kg_lockstep
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/behaviour.sh ${CMAKE_BINARY_DIR}/bin ${_short}
+            ${CMAKE_CURRENT_BINARY_DIR}/run_5kg ${beh} lockstep --repro-follow --repro-monitor
+    TIMEOUT 300 LABELS "partner" ENVIRONMENT "COCARRY_RELEASE_BEYOND_MARGIN=1")
+  set_tests_properties(partner.release_${when}_beyond_5kg_lockstep PROPERTIES FIXTURES_REQUIRED partner_run_5kg)
+  cocarry_lockstep_tests(partner.release_${when}_beyond_5kg_lockstep)
 endforeach()
 # A stop 3 s into the lift (1 kg): not detected (no rule for it: the robot's lift goes on under the learned force),
 # but the task completes. The level the lowering follows was taken as the carry began, with the partner's end still

@@ -8,9 +8,12 @@ object attached throughout, the carry's end error (change of the flange -> far e
 Bounds asserted (each from the issue), for every behaviour: no event before the behaviour began (none of any kind in a
 normal run), the object attached throughout. Per behaviour:
 - release: partner_released detected within 0.3 s; the grasp held (drop <= 3 cm) or lowered under control
-  (capacity_exceeded raised and the grasp speed <= 0.1 m/s); no safe stop (a momentary torque saturation in the swing
-  is ridden out); the task completed after the partner's re-grasp. The grasp's peak speed while held is printed
-  (NOT MET above 0.1 m/s: the 3 kg box's swing bounces the grasp, RELIABILITY.md);
+  (capacity_exceeded raised and the grasp speed <= 0.1 m/s); the grasp never more than 3 cm above where the release
+  began (holding is both ways); no safe stop (a momentary torque saturation in the swing is ridden out); the task
+  completed after the partner's re-grasp. The grasp's peak speed while held is printed (NOT MET above 0.1 m/s: the
+  3 kg box's swing bounces the grasp, RELIABILITY.md; asserted with COCARRY_REQUIRE_HELD_SPEED=1). With
+  COCARRY_RELEASE_BEYOND_MARGIN=1 (a box whose swing exceeds the arm) the drop and speed are printed NOT MET and
+  capacity_exceeded is asserted instead (the premise);
 - impulse: partner_impulse detected within 0.3 s;
 - lead: no event during the lead; in the robot's lowering its end stays within 3.5 cm below the partner's (the
   partner's pace: the controller's lower_lead_m);
@@ -244,8 +247,18 @@ def check_segment(kind, s0, s1):
         o["controlled_descent"] = any(e == 5 for t, e in seg)
         held = o["grasp_drop_m"] <= 0.03
         if not held and not (o["controlled_descent"] and o["grasp_peak_speed_mps"] <= 0.1):
-            fails.append(f"{tag}grasp point dropped {o['grasp_drop_m']} m (bound 0.03) at up to "
-                         f"{o['grasp_peak_speed_mps']} m/s (a controlled descent: <= 0.1)")
+            msg = (f"{tag}grasp point dropped {o['grasp_drop_m']} m (bound 0.03) at up to "
+                   f"{o['grasp_peak_speed_mps']} m/s (a controlled descent: <= 0.1)")
+            if os.environ.get("COCARRY_RELEASE_BEYOND_MARGIN") == "1":
+                # A box whose swing peaks exceed the arm (5 kg: ~2.5 times its weight at each pass, twice what joint 4
+                # has; docs/partner.md "The swing's peaks"): the bounds are reported, and what the controller decides
+                # is asserted: the premise (the peaks reach the limit: capacity_exceeded), no rise above the release
+                # height, no safe stop, the task completed after the re-grasp (below).
+                print(f"NOT MET (reported only, beyond the arm in the swing's peaks): {msg}")
+                if not o["controlled_descent"]:
+                    fails.append(f"{tag}premise: the swing's peaks did not reach the torque limit (no capacity_exceeded)")
+            else:
+                fails.append(msg)
         if o["grasp_rise_m"] > 0.03:
             # Holding the height is both ways: a reference wound up while the arm yielded threw a 5 kg box's grasp
             # 6 cm above where the release began (before session 14).
