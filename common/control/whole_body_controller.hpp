@@ -67,8 +67,9 @@ struct ControllerParams {
   // gives all it has; a reference left 5 cm above a yielding flange winds up into a jump once the load passes (a
   // released 5 kg box's swing yielded the grasp 5.6 cm and the lead threw it back 6 cm above where it began, at
   // 0.5 m/s, saturating again until the saturation judge's safe stop). Too small a lead lets the motor off its limit
-  // while the flange still yields (3 mm: the 3 kg release from q0 dropped 3.2 cm, the 5 kg one 6.7 cm); at 1 cm,
-  // 2.7 and 5.6 cm, never above the release height, the task completed (docs/partner.md "The swing's peaks").
+  // while the flange still yields (3 mm: the 3 kg release from q0 dropped 3.2 cm, the 5 kg one 6.7 cm); at 1 cm (and
+  // saturated_joint_margin below) 2.6 and 5.8 cm, never above the release height, the task completed; at 3 cm the
+  // 5 kg release in the lift rose 6.7 cm above it again (docs/partner.md "The swing's peaks").
   double saturated_tracking_error = 0.01;
   // A joint at its torque limit cannot go faster against its load than it goes: the task solve bounds it there
   // (plus this, so that its motor stays at the limit and a yield still shows as the saturation judge's lag, above
