@@ -613,17 +613,25 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, double carry_phase, bool 
     // Only with the far end level with the grasp or above it (the object's axis from the encoder: level at 0): a
     // partner who has lowered their end ahead of the robot (a lead) stands below it, waiting for the robot to come
     // down, and holds nothing up.
+    // Once the rule has held, it holds while the grasp slows (the ratio fails as the grasp's speed falls, not as
+    // the far end moves) and the far end stays armed.
     if (std::abs(down) >= p_.stop_expect_speed && down < 0 && rel.z() >= 0)
-      stopped = stop_armed_ && far_down < p_.stop_far_ratio * std::abs(down);
-    else if (monitor_ && monitor_->event() == kEventStopped)
+      stopped = stop_armed_ && (lower_held_ || far_down < p_.stop_far_ratio * std::abs(down));
+    else if ((monitor_ && monitor_->event() == kEventStopped) || lower_held_)
       // The robot stands for the stopped partner: the stop lasts until they lower their end on. This rule alone,
       // failing as soon as the robot stood, let the robot lower on in a stop-go cycle (1 kg, default scenario:
-      // 2.4 cm more in each of 2 cycles during a 3 s stop).
+      // 2.4 cm more in each of 2 cycles during a 3 s stop). Also before the stop is named: the compliant lowering
+      // follows a partner who stops, and at 5 kg the grasp came to rest within 0.1 s of the rule first holding
+      // (the far end held, the object tilting about it), before the monitor's stop_detect_s: the stop was never
+      // named and the lowering's time-out ran while the robot stood with the partner (it ended "done" 5 cm above
+      // its target).
       stopped = standingFor(in.x + rel);
+    lower_held_ = stopped;
   } else if (stage_ != kReproCarry && stage_ != kReproLower) {
     stop_armed_ = false;
   }
   if (stage_ != kReproCarry) slow_armed_ = slow_stop_ = false;
+  if (!mid_lower) lower_held_ = false;
   if (!stopped) stand_set_ = false;
   mi.stopped = stopped;
   mi.far_end_swinging = !stopped && v_rel.head<2>().norm() >= p_.push_swing_speed;

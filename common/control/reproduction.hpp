@@ -341,6 +341,7 @@ class ReproductionPolicy : public TaskPolicy {
   double level_ref_ = 0;     // far end height over the grasp at the stage's start [m]
   int level_stage_ = -1;     // the stage level_ref_ was taken in
   bool stop_armed_ = false;  // the far end stopped abruptly and has not walked on since
+  bool lower_held_ = false;  // the lowering's stop rule held last tick (mid_lower)
   /// Standing for a stopped partner: whether they walked on (far end stop_walk_on_m from stand_from_).
   bool standingFor(const Eigen::Vector3d& far);
   bool stand_set_ = false;

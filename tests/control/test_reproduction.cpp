@@ -201,6 +201,92 @@ TEST(ReproductionPolicy, TheLoweringWaitsForAPartnerWhoseEndStaysUp) {
   EXPECT_NEAR(out.force_offset.z(), f[0], 1e-9);
 }
 
+TEST(ReproductionPolicy, AStopInTheLoweringIsNamedWhenTheGraspComesToRestWithThePartnerBeforeTheDetectTime) {
+  // The lowering at 0.04 m/s, both ends together; then the partner stops their end abruptly and the compliant grasp
+  // comes to rest with them within 60 ms (5 kg, ctest partner.outside: the rule held 0.099 s, under stop_detect_s
+  // 0.1 s, and the stop was never named; the lowering timed out while both stood). partner_stopped is named within
+  // 0.3 s, lasts while they stand (longer than the lowering's time-out, which it pauses) and clears once they lower
+  // on. Both slowing to rest together over 0.5 s (a partner who does not stop abruptly) names nothing.
+  const double L = 0.6;
+  enum Case { kAbrupt, kTogether };
+  for (const Case c : {kAbrupt, kTogether}) {
+    SCOPED_TRACE(c);
+    StageModels models;
+    models.lift = impedanceModel(learning::kStageLift, 0.33, 0.49, 6.0);
+    models.carry = carryModel();
+    models.lower = impedanceModel(learning::kStageLower, 0.49, 0.33, 3.0);
+    ReproductionParams rp;
+    rp.monitor = true;
+    rp.object_length = L;
+    ReproductionPolicy p(models, rp);
+    double t = 0;
+    PolicyOutput out;
+    const auto step = [&](const Eigen::Vector3d& x, double z_far) {
+      PolicyInput in;
+      in.t = t;
+      in.x = x;
+      const double dz = z_far - x.z();
+      in.object_axis = Eigen::Vector3d(std::sqrt(L * L - dz * dz), 0, dz) / L;
+      in.object_axis_valid = true;
+      out = p.update(in);
+      t += 1e-3;
+    };
+    PolicyInput in0;
+    in0.x = Eigen::Vector3d(0.6, 0, 0.33);
+    in0.object_axis = Eigen::Vector3d::UnitX();
+    in0.object_axis_valid = true;
+    p.start(in0);
+    for (int i = 0; i < 300; ++i) step(Eigen::Vector3d(0.6, 0, 0.33), 0.33);
+    for (int i = 0; i < 300; ++i) step(Eigen::Vector3d(0.6, 0, 0.489), 0.489);
+    for (int i = 0; i < 300; ++i) step(Eigen::Vector3d(1.0, 0, 0.489), 0.489);
+    for (int i = 0; i < 300; ++i) step(Eigen::Vector3d(1.43, 0, 0.489), 0.489);
+    ASSERT_EQ(out.stage, kReproLower);
+    double z = 0.489, z_far = 0.489;
+    const double v = 0.04;
+    for (int i = 0; i < 1000; ++i) {
+      z -= v * 1e-3;
+      z_far -= v * 1e-3;
+      step(Eigen::Vector3d(1.43, 0, z), z_far);
+    }
+    ASSERT_EQ(out.stage, kReproLower);
+    ASSERT_EQ(out.event, kEventNone);
+    ASSERT_GT(out.phase, 0.02) << "premise: mid-lowering";
+    double vg = v, vf = v, raised = -1;
+    int stood_named = 0;
+    const int stand_ms = 4000;  // past the lowering's 3 s time-out
+    for (int i = 0; i < 500 + stand_ms; ++i) {
+      if (c == kAbrupt) {
+        vf = 0;
+        vg = std::max(0.0, vg - v / 60.0);  // to rest in 60 ms
+      } else {
+        vf = vg = std::max(0.0, vg - v / 500.0);  // together, to rest in 0.5 s
+      }
+      z -= vg * 1e-3;
+      z_far -= vf * 1e-3;
+      step(Eigen::Vector3d(1.43, 0, z), z_far);
+      if (out.event != kEventNone && raised < 0) raised = i * 1e-3;
+      if (i >= 500 && out.event == kEventStopped) ++stood_named;
+    }
+    if (c == kTogether) {
+      EXPECT_LT(raised, 0) << "raised " << partnerEventName(out.event) << " after " << raised << " s";
+      continue;
+    }
+    EXPECT_GE(raised, rp.stop_detect_s);
+    EXPECT_LE(raised, 0.3);
+    EXPECT_EQ(stood_named, stand_ms) << "the stop lasts while the partner stands";
+    EXPECT_EQ(out.stage, kReproLower) << "the stop pauses the lowering's time-out";
+    // The partner lowers on (at 0.03 m/s), the robot standing until it is cleared: cleared within 0.5 s.
+    int cleared = -1;
+    for (int i = 0; i < 1000 && cleared < 0; ++i) {
+      z_far -= 0.03 * 1e-3;
+      step(Eigen::Vector3d(1.43, 0, z), z_far);
+      if (out.event == kEventNone) cleared = i;
+    }
+    EXPECT_GE(cleared, 0);
+    EXPECT_LE(cleared, 500);
+  }
+}
+
 namespace {
 
 /// A reproduction driven kinematically with the box's axis across the carry (the far end at +y of the grasp, the

@@ -46,7 +46,7 @@ endforeach()
 # payload). Every behaviour with its figures met at that payload runs; the 5 kg release mid-carry has its own cases
 # below (its grasp drops 5.8 cm in the swing, over the 3 cm bound: docs/partner.md "The swing's peaks").
 set(_cases_1kg none stop release impulse push stop_lower release_lift)
-set(_cases_5kg none stop impulse push stop_lower release_lift)
+set(_cases_5kg none stop impulse push stop_lower release_lift outside)
 foreach(kg 1 5)
   set(_run_kg ${CMAKE_CURRENT_BINARY_DIR}/run_${kg}kg)
   cocarry_add_netns_test(partner.train_${kg}kg

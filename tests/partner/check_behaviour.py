@@ -6,7 +6,8 @@ partner_behaviour_start_utime), false alarms (an event before the behaviour, or 
 RMS horizontal force of the partner's hand, robot stop time, grasp-point drop and peak speed, far-end peak speed,
 object attached throughout, the carry's end error (change of the flange -> far end offset over the run).
 Bounds asserted (each from the issue), for every behaviour: no event before the behaviour began (none of any kind in a
-normal run), the object attached throughout. Per behaviour:
+normal run), the object attached throughout, and (since session 15) the lowering ended within 1 cm of its target
+(the lift's bound, README "Results"). Per behaviour:
 - release: partner_released detected within 0.3 s; the grasp held (drop <= 3 cm) or lowered under control
   (capacity_exceeded raised and the grasp speed <= 0.1 m/s); the grasp never more than 3 cm above where the release
   began (holding is both ways); no safe stop (a momentary torque saturation in the swing is ridden out); the task
@@ -231,8 +232,12 @@ def check_segment(kind, s0, s1):
             if int(g["partner_behaviour"]) != 2:
                 break
             run_end = tg
-        if stopped and run_end is not None and run_end > stopped[0]:
-            hold = [r for r in after if stopped[0] <= r["utime"] * 1e-6 <= run_end]
+        # From the robot's stop, or from the stop's naming where the robot came to rest first (the compliant
+        # lowering follows a partner who stops, at 3-5 kg 20-60 ms before the stop is named).
+        named = [t for t, e in events if e == EXPECT["stop"] and t >= s0]
+        hold_from = max(stopped[0], named[0]) if stopped and named else (stopped[0] if stopped else None)
+        if stopped and run_end is not None and run_end > hold_from:
+            hold = [r for r in after if hold_from <= r["utime"] * 1e-6 <= run_end]
             p0 = [hold[0]["ee_position_%d" % k] for k in range(3)]
             o["grasp_travel_while_stopped_m"] = round(max(math.dist(p0, [r["ee_position_%d" % k] for k in range(3)])
                                                           for r in hold), 4)
@@ -308,6 +313,15 @@ if beh in ("release", "outside", "sequence") and out["safe_stop"]:
 out["completed"] = any(r["stage"] == 4 for r in ts)
 if not out["completed"]:  # every behaviour, the release included (the partner re-grasps)
     fails.append("the task did not complete")
+# Where the lowering ended (its target reached, or its time-out): the flange's height as the task was done, against
+# the lowering's target, within the 1 cm the lift's height is judged by (README "Results"). Until session 15 the
+# 5 kg lowering stood 5 cm above its target from the elbow's position limit on until its time-out, and "completed".
+lower_rows = [r for r in repro if int(r["stage"]) == 3]
+done_rows = [r for r in repro if int(r["stage"]) == 4]
+if lower_rows and done_rows:
+    out["lowering_end_above_target_m"] = round(done_rows[0]["ee_position_2"] - lower_rows[-1]["stage_target_2"], 4)
+    if abs(out["lowering_end_above_target_m"]) > 0.01:
+        fails.append(f"the lowering ended {out['lowering_end_above_target_m']} m from its target (bound 0.01)")
 print("FIGURES " + json.dumps(out))
 for f in fails:
     print("FAIL: " + f)
