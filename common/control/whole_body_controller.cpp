@@ -534,71 +534,49 @@ Vector11d WholeBodyController::solveWithLimits(const RobotStateData& s, const Ve
     else if (tau < 0)
       lo[k] = std::max(lo[k], std::min(hi[k], s.qd[k] - p_.saturated_joint_margin));
   }
-  Vector11d v_task, v_null, v_task_free;
+  Matrix6x11d j = ws_.jacobian;
+  Vector11d pinned = Vector11d::Zero();
   std::array<bool, kNumInputs> is_pinned{};
-  // One pass: pin the input furthest out of its bounds, take its column out of J, solve again. with_null: judged on
-  // the task and null-space motion together (the null space keeps its full motion where the task leaves room);
-  // otherwise on the task alone (the null-space motion is scaled into what is left, below).
-  const auto pinPass = [&](bool with_null) {
-    Matrix6x11d j = ws_.jacobian;
-    Vector11d pinned = Vector11d::Zero();
-    is_pinned.fill(false);
-    Eigen::Matrix<double, 11, 6> jp;
-    for (int iter = 0; iter <= kNumInputs; ++iter) {
-      const PinvResult pr = weightedPinv<6, 11>(j, p_.w, p_.pinv, jp);
-      if (iter == 0 && with_null) out_.sigma_min = pr.sigma_min;
-      v_task = pinned + jp * (xr - ws_.jacobian * pinned);
-      if (iter == 0) v_task_free = v_task;
-      Vector11d vn_free = vn;
-      for (int i = 0; i < kNumInputs; ++i)
-        if (is_pinned[i]) vn_free[i] = 0;
-      v_null = vn_free - jp * (j * vn_free);  // (I - J# J) v_N without forming the projector
-      const Vector11d v_try = with_null ? Vector11d(v_task + v_null) : v_task;
-      int worst = -1;
-      double worst_excess = 1e-12;
-      for (int i = 0; i < kNumInputs; ++i) {
-        if (is_pinned[i]) continue;
-        const double excess = std::max(v_try[i] - hi[i], lo[i] - v_try[i]);
-        if (excess > worst_excess) {
-          worst_excess = excess;
-          worst = i;
-        }
+  Vector11d v_task, v_null, v_task_free;
+  Eigen::Matrix<double, 11, 6> jp;
+  for (int iter = 0; iter <= kNumInputs; ++iter) {
+    const PinvResult pr = weightedPinv<6, 11>(j, p_.w, p_.pinv, jp);
+    if (iter == 0) out_.sigma_min = pr.sigma_min;
+    v_task = pinned + jp * (xr - ws_.jacobian * pinned);
+    if (iter == 0) v_task_free = v_task;
+    Vector11d vn_free = vn;
+    for (int i = 0; i < kNumInputs; ++i)
+      if (is_pinned[i]) vn_free[i] = 0;
+    v_null = vn_free - jp * (j * vn_free);  // (I - J# J) v_N without forming the projector
+    const Vector11d v_try = v_task + v_null;
+    int worst = -1;
+    double worst_excess = 1e-12;
+    for (int i = 0; i < kNumInputs; ++i) {
+      if (is_pinned[i]) continue;
+      const double excess = std::max(v_try[i] - hi[i], lo[i] - v_try[i]);
+      if (excess > worst_excess) {
+        worst_excess = excess;
+        worst = i;
       }
-      if (worst < 0 || iter == kNumInputs) break;
-      is_pinned[worst] = true;
-      pinned[worst] = std::clamp(v_try[worst], lo[worst], hi[worst]);
-      j.col(worst).setZero();
     }
-  };
-  const double tol = 1e-9 * std::max(1.0, xr.norm());
-  const auto missesTask = [&] {
-    return (ws_.jacobian * v_task - xr).norm() > (ws_.jacobian * v_task_free - xr).norm() + tol;
-  };
-  const auto within = [&](const Vector11d& v) {
-    return ((v.array() <= hi.array() + 1e-12) && (v.array() >= lo.array() - 1e-12)).all();
-  };
-  pinPass(true);
-  double ts = 1.0, ns = 1.0;
-  Vector11d base = v_task;
-  if (missesTask() || !within(v_task + v_null)) {
-    // Pinned for the null-space motion's sake, more inputs than the task's redundancy leaves: pinned again for the
-    // task alone, the null-space motion then scaled into the room left. Before, the task was dropped (scaled to the
-    // bounds below) though it could be met: at 5 kg the elbow (joint 4) reached its position limit in the lowering,
-    // the null-space gradient's excess pinned three wheels and joint 6 after it, and the lowering stood still 5 cm
-    // above its target until the stage timed out. (Met with the null-space motion inside the bounds, the task and
-    // that motion go out whole, though the task's part alone may leave them: the null space pulls the input back.)
-    pinPass(false);
-    // Still more inputs pinned than the task's redundancy leaves: the pinned solution no longer meets the task and
-    // bends it (a blocked flange on a fast track was turned into a rotation nobody asked for). Then the unpinned
-    // solution, scaled as a whole below, is the one that keeps the task's direction.
-    if (missesTask()) {
-      v_task = v_task_free;
-      v_null.setZero();
-    }
-    if (!within(v_task)) ts = maxScale(Vector11d::Zero(), v_task, lo, hi);
-    base = ts * v_task;
-    ns = ts < 1.0 ? 0.0 : maxScale(base, v_null, lo, hi);
+    if (worst < 0 || iter == kNumInputs) break;
+    is_pinned[worst] = true;
+    pinned[worst] = std::clamp(v_try[worst], lo[worst], hi[worst]);
+    j.col(worst).setZero();
   }
+  // More inputs pinned than the task's redundancy leaves: the pinned solution no longer meets the task and bends it
+  // (a blocked flange on a fast track was turned into a rotation nobody asked for). Then the unpinned solution,
+  // scaled as a whole below, is the one that keeps the task's direction.
+  if ((ws_.jacobian * v_task - xr).norm() >
+      (ws_.jacobian * v_task_free - xr).norm() + 1e-9 * std::max(1.0, xr.norm())) {
+    v_task = v_task_free;
+    v_null.setZero();
+  }
+  double ts = 1.0;
+  if ((v_task.array() > hi.array() + 1e-12).any() || (v_task.array() < lo.array() - 1e-12).any())
+    ts = maxScale(Vector11d::Zero(), v_task, lo, hi);
+  const Vector11d base = ts * v_task;
+  const double ns = ts < 1.0 ? 0.0 : maxScale(base, v_null, lo, hi);
   out_.task_scale = ts;
   out_.null_scale = ns;
   out_.pinned = static_cast<int>(std::count(is_pinned.begin(), is_pinned.end(), true));
