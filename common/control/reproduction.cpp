@@ -186,6 +186,8 @@ void ReproductionParams::validate() const {
   pos(force_bound, "force_bound");
   pos(descent_speed, "descent_speed");
   pos(resume_s, "resume_s");
+  if (!(restart_settle_s >= 0) || !std::isfinite(restart_settle_s))
+    throw InputError("reproduction restart_settle_s must be >= 0 [s]");
   pos(stop_ramp_s, "stop_ramp_s");
   if (!(safe_height >= 0) || !std::isfinite(safe_height)) throw InputError("reproduction safe_height must be >= 0");
   if (!(object_length >= 0) || !std::isfinite(object_length))
@@ -692,6 +694,12 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
     const Eigen::Vector2d dir = d.norm() > 0 ? Eigen::Vector2d(d.normalized()) : Eigen::Vector2d::Zero();
     mi.stopped = phase_ ? out.phase_rate < p_.stop_rate
                         : in.xdot.head<2>().norm() < p_.stop_speed && in.force.head<2>().dot(dir) <= -p_.stop_force_n;
+  }
+  // The controller's own restart after stale inputs: nothing new is raised while its transient settles.
+  if (in.since_restart_s < p_.restart_settle_s && monitor_->event() == kEventNone) {
+    mi.ratio = 0;
+    mi.stopped = mi.far_end_swinging = false;
+    mi.swing_accel = 0;
   }
   const int ev = monitor_->update(mi);
   out.event = ev;

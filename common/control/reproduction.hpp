@@ -117,6 +117,12 @@ struct ReproductionParams {
   /// at full speed at once shook the object enough (its inertia at the flange, about 9 N) to raise the event
   /// again, a stop-go cycle [s].
   double resume_s = 1.5;
+  /// After the controller's own stop on stale inputs and its restart, no event is raised for this long (a current
+  /// one goes on): the stop and restart jerk the object, and the flange force's transient is the robot's, not the
+  /// partner's. A 26 ms stall of the real-time loop (under the 100 ms stale fault, over the controller's 20 ms
+  /// stale-input stop) put 21 N on the flange for 50 ms, named partner_impulse; its hold against a leading partner
+  /// then held partner_pushing for the rest of the run (partner.lead0.6_realtime, once in three suites) [s].
+  double restart_settle_s = 0.15;
   /// A stop's feed-forward goes to zero over this (minimum jerk): zeroed at once, the box's inertia at the flange
   /// (1 kg: a 5-sigma support residual) was named a release [s].
   double stop_ramp_s = 0.2;

@@ -408,6 +408,7 @@ bool WholeBodyController::inputsFresh(const ControllerInput& in) {
   if (stale_) {
     stale_ = false;
     need_seed_ = true;
+    since_restart_s_ = 0;
   }
   return true;
 }
@@ -451,6 +452,7 @@ bool WholeBodyController::referenceVelocity(const ControllerInput& in, Eigen::Ve
         if (in.state.tau_limit[i] > 0)
           torque_ratio = std::max(torque_ratio, std::abs(in.state.tau_measured[i]) / in.state.tau_limit[i]);
       PolicyInput pin{policy_t_, out_.x, out_.xdot, f_meas, torque_ratio};
+      pin.since_restart_s = since_restart_s_;
       if (out_.policy.wants_static_load && payload_filter_.seeded()) {
         GravityOptions go;
         go.include_tool = true;
@@ -473,6 +475,7 @@ bool WholeBodyController::referenceVelocity(const ControllerInput& in, Eigen::Ve
       }
       out_.policy = policy_->update(pin);
       policy_t_ += p_.dt;
+      since_restart_s_ += p_.dt;
       Eigen::Vector3d f = Eigen::Vector3d::Zero();
       for (int a = 0; a < 3; ++a)
         if (out_.policy.compliant[a]) f[a] = f_meas[a] + out_.policy.force_offset[a];

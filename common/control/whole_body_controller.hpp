@@ -139,6 +139,9 @@ struct PolicyInput {
   /// unit vector in the task frame [-].
   Eigen::Vector3d object_axis = Eigen::Vector3d::UnitX();
   bool object_axis_valid = false;
+  /// Since the controller last restarted from its own stop on stale inputs (state or wrench late: it zeroes its
+  /// command and re-seeds once they are fresh); large when it never stopped [s].
+  double since_restart_s = 1e9;
 };
 
 class TaskPolicy {
@@ -254,6 +257,7 @@ class WholeBodyController {
   double track_speed_ = 0.05;
   double policy_t_ = 0;
   Vector11d v_prev_ = Vector11d::Zero();
+  double since_restart_s_ = 1e9;  // PolicyInput::since_restart_s
   Vector11d vmax_;
   WmmState ws_;
   ControllerOutput out_;

@@ -186,6 +186,9 @@ int main(int argc, char** argv) {
   app.add_option("--repro-return-stiffness", repro.return_stiffness, "push: spring back to its start [N/m]");
   app.add_option("--repro-descent-speed", repro.descent_speed, "controlled descent speed [m/s]");
   app.add_option("--repro-safe-height", repro.safe_height, "descent ends this far above the start height [m]");
+  app.add_option("--repro-restart-settle-s", repro.restart_settle_s,
+                 "after the controller's own stop on stale inputs, no partner event is raised for this long [s]")
+      ->capture_default_str();
   app.add_option("--repro-resume-s", repro.resume_s,
                  "after an event clears, the feed-forward ramps back over this [s]");
   app.add_option("--repro-stop-ramp-s", repro.stop_ramp_s, "a stop's feed-forward goes to zero over this [s]");

@@ -322,6 +322,7 @@ struct AcrossCarry {
     in.x = x;
     in.object_axis = (far - x) / kL;
     in.object_axis_valid = true;
+    in.since_restart_s = since_restart;
     out = p.update(in);
     t += 1e-3;
   }
@@ -337,6 +338,7 @@ struct AcrossCarry {
   ReproductionPolicy p;
   PolicyOutput out;
   double t = 0;
+  double since_restart = 1e9;  // PolicyInput::since_restart_s
 };
 
 }  // namespace
@@ -375,6 +377,47 @@ TEST(ReproductionPolicy, AStopIsSeenWhereTheRobotMovesSlowlyAndAPartnerSlowingTo
       EXPECT_EQ(out.event, kEventStopped) << "and it lasts while the partner stands";
     } else {
       EXPECT_LT(raised, 0) << "raised " << partnerEventName(out.event) << " after " << raised << " s";
+    }
+  }
+}
+
+TEST(ReproductionPolicy, NothingNewIsRaisedWhileTheControllersOwnRestartSettles) {
+  // Mid-carry the far end swings across the object at 0.3 m/s for 0.1 s (as a push turns it; as the jerk of the
+  // controller's own stop on stale inputs and restart can). Named partner_pushing within the hysteresis; not while
+  // the controller's restart settles (restart_settle_s); an event already raised goes on through a restart.
+  const double v = 0.03;
+  enum Case { kNoRestart, kRestarting, kRaisedBefore };
+  for (const Case c : {kNoRestart, kRestarting, kRaisedBefore}) {
+    SCOPED_TRACE(c);
+    const ReproductionParams rp = AcrossCarry::params();
+    AcrossCarry r(rp);
+    double x = r.liftAndCarry(v);
+    ASSERT_EQ(r.out.event, kEventNone);
+    double far_x = x;
+    int raised = -1;
+    const auto swing = [&](int ticks, bool restarting, int from) {
+      for (int i = 0; i < ticks; ++i, x += v * 1e-3) {
+        far_x += (v + 0.3) * 1e-3;
+        r.since_restart = restarting ? (from + i) * 1e-3 : 1e9;
+        r.step(Eigen::Vector3d(x, 0, 0.489), far_x);
+        if (r.out.event != kEventNone && raised < 0) raised = from + i;
+      }
+    };
+    if (c == kRaisedBefore) {
+      swing(60, false, 0);
+      ASSERT_EQ(r.out.event, kEventPushing);
+      swing(40, true, 60);  // the controller restarts mid-push: the push goes on
+      EXPECT_EQ(r.out.event, kEventPushing);
+      continue;
+    }
+    swing(100, c == kRestarting, 0);
+    ASSERT_LT(100 * 1e-3, rp.restart_settle_s) << "premise: the swing is inside the settling time";
+    if (c == kNoRestart) {
+      EXPECT_GE(raised, 0);
+      EXPECT_LE(raised, 60);
+      EXPECT_EQ(r.out.event, kEventPushing);
+    } else {
+      EXPECT_LT(raised, 0) << "raised " << partnerEventName(r.out.event) << " after " << raised << " ms";
     }
   }
 }

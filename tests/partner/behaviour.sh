@@ -121,6 +121,17 @@ note "reproduction ($CLOCK) against partner behaviour $BEH, $PAYLOAD kg, control
 timeout 600 "$BIN/cocarry-plant" --scenario "$S" --clock "$CLOCK" --people follow --payload "$PAYLOAD" "${rt[@]}" \
   --script-start-s 0 --script-seed 1 --exit-after-script-s "$after" >"$WORK/plant.log" 2>&1 &
 plant_pid=$!
+# COCARRY_STALL_OBSERVER=AT_S:STALL_S: the observer stopped (SIGSTOP) for STALL_S, AT_S after the plant's start: a
+# stall of the loop over the controller's 20 ms stale-input stop and under the 100 ms stale fault; the controller's
+# own stop and restart must not be named a partner's event (RELIABILITY.md "A short loop stall").
+if [[ -n ${COCARRY_STALL_OBSERVER:-} ]]; then
+  IFS=: read -r stall_at stall_s <<<"$COCARRY_STALL_OBSERVER"
+  (
+    sleep "$stall_at"
+    kill -STOP "$(bgpid observer)" && sleep "$stall_s" && kill -CONT "$(bgpid observer)"
+    note "observer stalled ${stall_s} s at ${stall_at} s"
+  ) &
+fi
 DONE_SETTLE_S=${DONE_SETTLE_S:-1.5}
 while kill -0 "$plant_pid" 2>/dev/null; do
   if grep -q "reproduction done" "$WORK/controller.log" 2>/dev/null; then
