@@ -133,6 +133,20 @@ TEST(ReproductionPolicy, RefusesModelsItCannotUse) {
 // Following the partner's lowering (lower_lead_m): with the pivot encoder, the robot's end may go 2 cm below the
 // partner's before the learned lowering force blends, over the next 1 cm, into a hold where it waits, and the
 // lowering's clock stops while it does. The same inputs without the encoder give the learned force throughout.
+namespace {
+/// The encoder's axis (grasp -> far end) for the grasp at x and the far end at height z_far, the object's length L
+/// along +x: the lowering tests' input.
+PolicyInput alongXInput(double t, const Eigen::Vector3d& x, double z_far, double L) {
+  PolicyInput in;
+  in.t = t;
+  in.x = x;
+  const double dz = z_far - x.z();
+  in.object_axis = Eigen::Vector3d(std::sqrt(L * L - dz * dz), 0, dz) / L;
+  in.object_axis_valid = true;
+  return in;
+}
+}  // namespace
+
 TEST(ReproductionPolicy, TheLoweringWaitsForAPartnerWhoseEndStaysUp) {
   StageModels models;
   models.lift = impedanceModel(learning::kStageLift, 0.33, 0.49, 6.0);
@@ -145,15 +159,7 @@ TEST(ReproductionPolicy, TheLoweringWaitsForAPartnerWhoseEndStaysUp) {
   ReproductionPolicy p(models, with), ref(models, without);
   double t = 0;
   // The far end at height z_far, the grasp at x: the encoder's axis (grasp -> far end).
-  const auto input = [&](const Eigen::Vector3d& x, double z_far) {
-    PolicyInput in;
-    in.t = t;
-    in.x = x;
-    const double dz = z_far - x.z();
-    in.object_axis = Eigen::Vector3d(std::sqrt(L * L - dz * dz), 0, dz) / L;
-    in.object_axis_valid = true;
-    return in;
-  };
+  const auto input = [&](const Eigen::Vector3d& x, double z_far) { return alongXInput(t, x, z_far, L); };
   PolicyOutput out, out_ref;
   const auto run = [&](const Eigen::Vector3d& x, double z_far, int ticks) {
     for (int i = 0; i < ticks; ++i, t += 1e-3) {
@@ -222,13 +228,7 @@ TEST(ReproductionPolicy, AStopInTheLoweringIsNamedWhenTheGraspComesToRestWithThe
     double t = 0;
     PolicyOutput out;
     const auto step = [&](const Eigen::Vector3d& x, double z_far) {
-      PolicyInput in;
-      in.t = t;
-      in.x = x;
-      const double dz = z_far - x.z();
-      in.object_axis = Eigen::Vector3d(std::sqrt(L * L - dz * dz), 0, dz) / L;
-      in.object_axis_valid = true;
-      out = p.update(in);
+      out = p.update(alongXInput(t, x, z_far, L));
       t += 1e-3;
     };
     PolicyInput in0;
