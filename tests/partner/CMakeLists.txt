@@ -131,14 +131,3 @@ cocarry_add_netns_test(partner.outside_1kg_realtime REALTIME
           ${CMAKE_CURRENT_BINARY_DIR}/run_1kg outside realtime --repro-follow --repro-monitor
   TIMEOUT 300 LABELS "partner")
 set_tests_properties(partner.outside_1kg_realtime PROPERTIES FIXTURES_REQUIRED partner_run_1kg RUN_SERIAL TRUE)
-# A short stall of the loop during the fast lead (real time): the observer stopped 60 ms, 14.4 s after the plant's
-# start (mid-carry, the partner leading at pace 0.6), over the controller's 20 ms stale-input stop and under the
-# 100 ms stale fault. The controller's stop and restart jerk the box; before session 15 the transient was named
-# partner_pushing (a 26 ms stall in a suite: partner_impulse) and the robot held against the leading partner to the
-# end (ReproductionParams::restart_settle_s). Asserted as the lead's own run: no event, completed (~45 s alone).
-cocarry_add_netns_test(partner.lead0.6_observer_stall_realtime REALTIME
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/behaviour.sh ${CMAKE_BINARY_DIR}/bin ${_short} ${_run} lead0.6 realtime
-          --repro-follow --repro-monitor
-  ENVIRONMENT "COCARRY_STALL_OBSERVER=14.4:0.06"
-  TIMEOUT 300 LABELS "partner")
-set_tests_properties(partner.lead0.6_observer_stall_realtime PROPERTIES FIXTURES_REQUIRED pipeline_run RUN_SERIAL TRUE)

@@ -123,7 +123,8 @@ timeout 600 "$BIN/cocarry-plant" --scenario "$S" --clock "$CLOCK" --people follo
 plant_pid=$!
 # COCARRY_STALL_OBSERVER=AT_S:STALL_S: the observer stopped (SIGSTOP) for STALL_S, AT_S after the plant's start: a
 # stall of the loop over the controller's 20 ms stale-input stop and under the 100 ms stale fault; the controller's
-# own stop and restart must not be named a partner's event (RELIABILITY.md "A short loop stall").
+# own stop and restart must not be named a partner's event (RELIABILITY.md "A short loop stall"; a manual check, not
+# in ctest: the machine's own stalls add to it in a suite).
 if [[ -n ${COCARRY_STALL_OBSERVER:-} ]]; then
   IFS=: read -r stall_at stall_s <<<"$COCARRY_STALL_OBSERVER"
   (
