@@ -4,7 +4,6 @@
 #include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
-#include <lcm/lcm-cpp.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -51,9 +50,8 @@ struct HeaderInfo {
   std::string why;
 };
 
-// Checks the event header at byte `pos` of the file (the FILE* position is restored).
-// The log file mapped read-only: headers are checked in memory (a seek and a read of the FILE* per event were ~10
-// lseek system calls per event, most of the learner's loading time), while LCM's reader reads the events.
+// The log file mapped read-only: headers are checked and events read in memory, without LCM's reader (its fread and
+// lseek per event, and an allocation per event, were most of the learner's loading time).
 class MappedLog {
  public:
   MappedLog(const std::string& path, std::int64_t size) : size_(static_cast<size_t>(size)) {
@@ -74,6 +72,7 @@ class MappedLog {
   size_t size_;
 };
 
+// Checks the event header at byte `pos` of the mapped file.
 HeaderInfo peekHeader(const MappedLog& map, std::int64_t pos, std::int64_t file_size) {
   HeaderInfo h;
   if (pos >= file_size) return h;
@@ -140,10 +139,6 @@ LogLoadResult LogLoader::load(const std::string& path) {
   if (!S_ISREG(st.st_mode)) throw InputError(path + ": not a regular file");
   r.file_size = static_cast<std::int64_t>(st.st_size);
   if (r.file_size == 0) throw InputError(path + ": empty file (0 bytes), not a demonstration log");
-  lcm::LogFile log(path, "r");
-  if (!log.good()) throw InputError(path + ": cannot open the log");
-  FILE* fp = log.getFilePtr();
-  if (!fp) throw InputError(path + ": cannot open the log (no file handle)");
   const MappedLog map(path, r.file_size);
 
   const bus::Channels ch(opt_.channel_prefix);
@@ -155,11 +150,11 @@ LogLoadResult LogLoader::load(const std::string& path) {
   robot_state_t sm;
   ft_sensor_t fm;
   wrench_estimate_t wm;
-  std::string why;
+  std::string why, channel;
   bool decode_error = false;
-  const auto reject = [&](const std::string& channel) {
+  const auto reject = [&](const std::string& name) {
     ++r.rejected;
-    r.last_reject = channel + ": " + why;
+    r.last_reject = name + ": " + why;
   };
 
   std::int64_t pos = 0;
@@ -172,20 +167,11 @@ LogLoadResult LogLoader::load(const std::string& path) {
                          std::to_string(r.events) + " intact events");
       break;
     }
-    const lcm::LogEvent* ev = h.kind == Header::Ok ? log.readNextEvent() : nullptr;
-    if (!ev) {
-      // A bad header here, or LCM refused an intact event whose successor header is bad.
-      std::int64_t bad = pos;
-      std::string what = h.why;
-      if (h.kind == Header::Ok) {
-        bad = pos + h.size;
-        const HeaderInfo hb = peekHeader(map, bad, r.file_size);
-        what = (hb.kind == Header::Ok ? std::string("LCM refused the event") : hb.why) +
-               "; LCM's reader also drops the intact event before it";
-      }
-      const std::int64_t next = resync(map, bad + 1, r.file_size);
+    if (h.kind != Header::Ok) {
+      // A bad header: skip to the next valid event header.
+      const std::int64_t next = resync(map, pos + 1, r.file_size);
       std::string msg = path + ": corrupted after " + std::to_string(r.events) + " events (byte offset " +
-                        std::to_string(bad) + ": " + what + ")";
+                        std::to_string(pos) + ": " + h.why + ")";
       if (next < 0) {
         r.damage.push_back(msg + "; no intact event after it; using the " + std::to_string(r.events) +
                            " intact events");
@@ -194,17 +180,20 @@ LogLoadResult LogLoader::load(const std::string& path) {
       r.damage.push_back(msg + "; skipped " + std::to_string(next - pos) + " bytes, resynchronised at byte " +
                          std::to_string(next));
       pos = next;
-      fseeko(fp, pos, SEEK_SET);
       continue;
     }
     ++r.events;
-    // The header was checked, so the event ends exactly here. (LCM's reader peeks at the next sync word and leaves
-    // the FILE* after a partial one at the end of a truncated file: do not use ftello here.)
+    // The header was checked: the channel name and the message follow it inside the file.
+    const std::uint8_t* b = map.data() + pos;
+    const auto cl = static_cast<size_t>(be32(b + 20)), dl = static_cast<size_t>(be32(b + 24));
+    const std::uint8_t* data = b + kHeaderBytes + cl;
+    const int datalen = static_cast<int>(dl);
     pos += h.size;
-    const std::string& c = ev->channel;
+    channel.assign(reinterpret_cast<const char*>(b + kHeaderBytes), cl);
+    const std::string& c = channel;
     if (c == ch.state) {
       ++r.used_channels[c];
-      if (!bus::guardedDecode(ev->data, static_cast<size_t>(ev->datalen), sm, why, decode_error)) {
+      if (!bus::guardedDecode(data, static_cast<size_t>(datalen), sm, why, decode_error)) {
         reject(c);
         continue;
       }
@@ -212,14 +201,14 @@ LogLoadResult LogLoader::load(const std::string& path) {
       state_gaps.add(sm.seq);
     } else if (c == ch.demo_handle_ft) {
       ++r.used_channels[c];
-      if (!bus::guardedDecode(ev->data, static_cast<size_t>(ev->datalen), fm, why, decode_error)) {
+      if (!bus::guardedDecode(data, static_cast<size_t>(datalen), fm, why, decode_error)) {
         reject(c);
         continue;
       }
       demo_f.push_back({fm.utime, fm.seq, Eigen::Vector3d(fm.force[0], fm.force[1], fm.force[2])});
     } else if (c == ch.wrench_estimate) {
       ++r.used_channels[c];
-      if (!bus::guardedDecode(ev->data, static_cast<size_t>(ev->datalen), wm, why, decode_error)) {
+      if (!bus::guardedDecode(data, static_cast<size_t>(datalen), wm, why, decode_error)) {
         reject(c);
         continue;
       }

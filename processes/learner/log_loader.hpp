@@ -2,13 +2,12 @@
 // Reads demonstration logs (the files lcm-logger / lcm::LogFile write) as fast as it can, decodes STATE,
 // DEMO_HANDLE_FT and WRENCH_ESTIMATE through the guarded decode path, and assembles one lfd::Demonstration per file.
 //
-// Damaged files: before every lcm::LogFile::readNextEvent() the event header at the file position is checked via
-// getFilePtr() (sync word, channel length < 1000, the event fits in the file), so a damaged file never reaches LCM's
-// own checks with a bad header. A header cut off by the end of the file ends the reading ("truncated"); a bad header
-// in the middle ("corrupted") is reported with its byte offset and the reader resynchronises on the next valid event
-// header (sync word + plausible lengths + followed by another sync word or the end of the file). Every intact event
-// is used. Note: LCM 1.3.1's readNextEvent also refuses an intact event whose successor header is bad; that event is
-// counted as lost.
+// Damaged files: the file is read in memory (mapped), not through lcm::LogFile; every event header is checked first
+// (sync word, channel length < 1000, the event fits in the file). A header cut off by the end of the file ends the
+// reading ("truncated"); a bad header in the middle ("corrupted") is reported with its byte offset and the reader
+// resynchronises on the next valid event header (sync word + plausible lengths + followed by another sync word or the
+// end of the file). Every intact event is used (LCM 1.3.1's own reader also drops the intact event before a bad
+// header).
 #include <cocarry/robot_state_t.hpp>
 #include <cstdint>
 #include <map>

@@ -215,8 +215,8 @@ TEST(LogLoader, CorruptedSyncWordInTheMiddle) {
   EXPECT_NE(r.damage[0].find("byte offset " + std::to_string(w.event_end[bad - 1])), std::string::npos) << r.damage[0];
   EXPECT_NE(r.damage[0].find("resynchronised at byte " + std::to_string(w.event_end[bad])), std::string::npos)
       << r.damage[0];
-  // The corrupted event is lost, and LCM's reader also refuses the intact event before it; every other one is used.
-  EXPECT_EQ(r.events, static_cast<int64_t>(w.event_end.size()) - 2);
+  // The corrupted event alone is lost (LCM's own reader would also drop the intact event before it).
+  EXPECT_EQ(r.events, static_cast<int64_t>(w.event_end.size()) - 1);
   std::printf("[ log loader ] %s\n", r.damage[0].c_str());
 }
 

@@ -71,17 +71,13 @@ def run_events(csv_dir, stem, codes):
     return sorted(set(ev)), ts
 
 
-def quat_rot(w, x, y, z):
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-
-
 def grasp_point(gt, length):
     """The object's near end (the robot's grasp point) from its pose: COM - R (L/2, 0, 0)."""
     q = np.stack([gt["object_pose_%d" % i] for i in range(3, 7)], 1)
     p = np.stack([gt["object_pose_%d" % i] for i in range(3)], 1)
-    ax = np.array([quat_rot(*qi)[:, 0] for qi in q])
+    w, x, y, z = q.T
+    # The first column of the rotation matrix of the unit quaternion (w, x, y, z), for every sample at once.
+    ax = np.stack([1 - 2 * (y * y + z * z), 2 * (x * y + z * w), 2 * (x * z - y * w)], 1)
     return p - 0.5 * length * ax
 
 

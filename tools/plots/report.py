@@ -264,13 +264,28 @@ def plots(run, results):
         fig.suptitle("Position-velocity profiles, %s (Fig. 11)" % tag); fig.tight_layout(); fig.savefig(os.path.join(figdir, "fig11_velocity_%s.png" % tag), dpi=100); plt.close(fig)
 
 
+def in_child(fn, *args):
+    """Starts fn(*args) in a forked child process; returns a join() that waits for it and raises if it failed."""
+    import multiprocessing
+    child = multiprocessing.get_context("fork").Process(target=fn, args=args)
+    child.start()
+
+    def join():
+        child.join()
+        if child.exitcode != 0:
+            raise RuntimeError("%s failed in its child process (exit code %s; its message is above)" %
+                               (fn.__name__, child.exitcode))
+    return join
+
+
 def main():
     run = sys.argv[1]
     do_plots = "--no-plots" not in sys.argv
     tags = sorted(os.listdir(os.path.join(run, "csv")), key=lambda s: float(s[:-2]))
     results = [payload_report(run, tag, float(tag[:-2])) for tag in tags]
-    if do_plots:
-        plots(run, results)
+    # The payloads' figures are drawn in a child process, on the other core, while this one measures and draws the
+    # partner and goal sections (the report is the end of the main job, when nothing else runs).
+    join_plots = in_child(plots, run, results) if do_plots else (lambda: None)
     clean = [{k: v for k, v in r.items() if not k.startswith("_")} for r in results]
     all_met = all(all(r["targets"].values()) for r in clean)
     # The partner suite's section (cocarry-run --partner): measured, not (yet) a target of the exit status.
@@ -295,6 +310,7 @@ def main():
         all_met = all(all(r["targets"].values()) for r in clean if r.get("targets_apply", True)) and \
             goals_json["goals_all_met"]
         out["all_targets_met"] = all_met
+    join_plots()
     json.dump(out, open(os.path.join(run, "report.json"), "w"), indent=2, default=float)
     lines = ["# cocarry reproduction report (paper experiment IV-C, simulated)", "",
              "| payload | lift [cm] (paper) | dx [m] (paper) | dy [m] (paper) | force MAE lift / lower [N] (%) | vel MAE [cm/s] (%) | support force [N] (paper) | min torque margin [N m] (joint) | targets |",
