@@ -41,12 +41,12 @@ foreach(case logger_fails stage_timeout prepare)
   cocarry_lockstep_tests(pipeline.${case})
 endforeach()
 # cocarry-run --partner on a copy of pipeline.reduced's run: two behaviours at one payload, the report's partner
-# section (partner.sh says what it checks). ~2.5 min alone.
+# section (partner.sh says what it checks). The two cases run as workers of their own, at once (two lockstep loops):
+# the test holds both cores' locks. ~15 s alone.
 cocarry_add_netns_test(pipeline.partner
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/partner.sh ${_short} ${_run} ${CMAKE_CURRENT_SOURCE_DIR}/partner_suite_short.yaml
-  TIMEOUT 900 LABELS "pipeline")
+  TIMEOUT 900 REALTIME LABELS "pipeline")
 set_tests_properties(pipeline.partner PROPERTIES FIXTURES_REQUIRED pipeline_run)
-cocarry_lockstep_tests(pipeline.partner)
 # cocarry-run --goals (goals.sh says what each checks): demonstrations to four goals, the TP carry, a reproduction to
 # an undemonstrated goal and one whose marker jumps by 30 cm, cocarry-perception in the loop, the fault probe's step
 # check throughout. Lockstep records the demonstrations (~2 min alone on the 2-core machine); real time reuses them

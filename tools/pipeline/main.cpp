@@ -128,13 +128,17 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
   app.add_option("--jobs", o.jobs,
-                 "payloads run at once, each in its own private network namespace (0: one per core; 1: one after "
-                 "another, in this namespace)")
+                 "payloads run at once, each in its own private network namespace, and a partner suite's cases once "
+                 "their payload has trained (0: one per core; 1: one after another, in this namespace)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   app.add_option("--worker-payload", o.worker_payload, "(internal) a parallel run's worker: this payload only")
       ->group("");
   app.add_option("--worker-scenario", o.worker_scenario, "(internal) the worker's scenario file")->group("");
+  app.add_option("--worker-partner", o.worker_partner,
+                 "(internal) the worker's partner cases: -1 all, -2 none, i only case i (on trained models)")
+      ->check(CLI::Range(-2, 1000))
+      ->group("");
   CLI11_PARSE(app, argc, argv);
   o.argv.assign(argv, argv + argc);
   try {

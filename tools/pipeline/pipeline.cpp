@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <map>
 #include <sstream>
@@ -31,6 +32,17 @@ std::string statusFile(const PipelineOptions& opt, double m) {
   return opt.out_dir + "/run_status_" + tagOf(m) + ".json";
 }
 
+std::string partnerStatusFile(const PipelineOptions& opt, double m, int c) {
+  return opt.out_dir + "/run_status_" + tagOf(m) + "_partner_" + std::to_string(c) + ".json";
+}
+
+bool isPartnerPayload(const RunPlan& plan, double m) {
+  if (!plan.with_partner) return false;
+  for (double p : plan.partner.payloads_kg)
+    if (std::abs(p - m) < 1e-9) return true;
+  return false;
+}
+
 /// One payload's demonstrations, training and reproduction on `ctx`'s bus.
 nlohmann::json runPayload(const StageContext& ctx, const RunPlan& plan, double m, const std::string& scenario) {
   const PayloadRun run = payloadRun(ctx.opt, m, scenario);
@@ -39,7 +51,7 @@ nlohmann::json runPayload(const StageContext& ctx, const RunPlan& plan, double m
   nlohmann::json entry = plan.with_goals && !ctx.opt.single_frame
                              ? nlohmann::json{{"payload_kg", run.m}, {"reproduction_skipped", true}}
                              : reproduce(ctx, plan, run);
-  if (plan.with_partner) entry["partner"] = reproducePartner(ctx, plan, run);
+  if (plan.with_partner && ctx.opt.worker_partner == -1) entry["partner"] = reproducePartner(ctx, plan, run);
   if (plan.with_goals) entry["goals"] = reproduceGoals(ctx, plan, run);
   return entry;
 }
@@ -56,7 +68,10 @@ class Workers {
  public:
   Workers(const PipelineOptions& opt, size_t jobs)
       : opt_(opt), jobs_(jobs > 0 ? jobs : std::max<size_t>(1, std::thread::hardware_concurrency())), g_(kWorkerStop) {}
-  void add(double m, const std::string& scenario) {
+  /// Queues payload m's worker (`extra`: further internal options); `first`: ahead of the queued ones. `on_done`
+  /// runs when it has ended successfully (it may queue more workers).
+  void add(double m, const std::string& scenario, const std::vector<std::string>& extra, const std::string& name,
+           std::function<void()> on_done = {}, bool first = false) {
     std::vector<std::string> argv = {session::binDir() + "/cocarry-netns", "--fresh", "--",
                                      session::binDir() + "/cocarry-run"};
     argv.insert(argv.end(), opt_.argv.begin() + 1, opt_.argv.end());
@@ -67,7 +82,10 @@ class Workers {
       argv.push_back("--worker-scenario");
       argv.push_back(scenario);
     }
-    pending_.push_back({m, g_.add("cocarry-run " + tagOf(m), argv)});
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    const int id = g_.add(name, argv);
+    done_[id] = std::move(on_done);
+    pending_.insert(first ? pending_.begin() : pending_.end(), id);
     fill();
   }
   /// Waits for every worker; throws when one fails or the run is interrupted.
@@ -78,6 +96,12 @@ class Workers {
         if (!e.status.success())
           throw std::runtime_error("payload " + e.name.substr(e.name.find(' ') + 1) + " failed: its worker (" + e.name +
                                    ") ended with " + e.status.describe());
+        for (auto& [id, f] : done_)
+          if (g_.name(id) == e.name && f) {
+            std::function<void()> run = std::move(f);
+            f = nullptr;
+            run();
+          }
       }
       fill();
       if (bus::stopFlag()) throw std::runtime_error("interrupted");
@@ -88,7 +112,7 @@ class Workers {
  private:
   void fill() {
     while (!pending_.empty() && running_ < jobs_) {
-      g_.start(pending_.front().second);
+      g_.start(pending_.front());
       pending_.erase(pending_.begin());
       ++running_;
     }
@@ -97,7 +121,8 @@ class Workers {
   size_t jobs_;
   size_t running_ = 0;
   launch::ProcessGroup g_;
-  std::vector<std::pair<double, int>> pending_;
+  std::vector<int> pending_;
+  std::map<int, std::function<void()>> done_;
 };
 
 }  // namespace
@@ -116,24 +141,30 @@ int runPipeline(const PipelineOptions& opt) {
     const RunPlan plan = workerPlan(opt);
     const std::string scenario =
         opt.worker_scenario.empty() ? prepare(ctx, plan).at(opt.worker_payload) : opt.worker_scenario;
+    if (opt.worker_partner >= 0) {  // one case of the partner suite, on the payload's trained models
+      const PayloadRun run = payloadRun(opt, opt.worker_payload, scenario);
+      const nlohmann::json cases = reproducePartner(ctx, plan, run, opt.worker_partner);
+      std::ofstream(partnerStatusFile(opt, opt.worker_payload, opt.worker_partner)) << cases.dump(2) << "\n";
+      return 0;
+    }
     const nlohmann::json status = runPayload(ctx, plan, opt.worker_payload, scenario);
     std::ofstream(statusFile(opt, opt.worker_payload)) << status.dump(2) << "\n";
     return 0;
   }
 
   const RunPlan plan = planRun(opt);
+  // --jobs 1, or one payload without a partner suite: in this namespace, on this bus (where a tool started beside
+  // cocarry-run can watch). A partner suite's cases are independent runs on the trained models: they run as workers.
+  const bool serial = opt.jobs == 1 || (plan.payloads.size() == 1 && !plan.with_partner);
+  nlohmann::json summary = nlohmann::json::array();
   std::cout << "cocarry-run: " << plan.payloads.size() << " payload(s), " << plan.demos
             << " demonstration(s) each, clock " << opt.clock << ", bus " << url << ", "
-            << (opt.jobs == 1 || plan.payloads.size() == 1
-                    ? std::string("one payload at a time")
-                    : (opt.jobs == 0
-                           ? std::to_string(std::max(1u, std::thread::hardware_concurrency())) + " (one per core)"
-                           : std::to_string(opt.jobs)) +
-                          " payload(s) at once, each in its own network namespace")
+            << (serial ? std::string("one payload at a time")
+                       : (opt.jobs == 0
+                              ? std::to_string(std::max(1u, std::thread::hardware_concurrency())) + " (one per core)"
+                              : std::to_string(opt.jobs)) +
+                             " at once (payloads, partner cases), each in its own network namespace")
             << ", run folder " << opt.out_dir << std::endl;
-  nlohmann::json summary = nlohmann::json::array();
-  // One payload, or --jobs 1: in this namespace, on this bus (where a tool started beside cocarry-run can watch).
-  const bool serial = opt.jobs == 1 || plan.payloads.size() == 1;
   if (serial) {
     const std::map<double, std::string> scenario_of = prepare(ctx, plan);
     for (double m : plan.payloads) summary.push_back(runPayload(ctx, plan, m, scenario_of.at(m)));
@@ -146,15 +177,47 @@ int runPipeline(const PipelineOptions& opt) {
     std::map<double, std::string> scenario_of;
     if (to_prepare > 1) scenario_of = prepare(ctx, plan);
     Workers w(opt, static_cast<size_t>(opt.jobs));
-    for (double m : plan.payloads) std::filesystem::remove(statusFile(opt, m));
-    for (double m : plan.payloads)
-      w.add(m, scenario_of.count(m) ? scenario_of.at(m) : needsPreparation(opt, plan, m) ? "" : plan.scenario_file);
+    const int n_cases = plan.with_partner ? static_cast<int>(plan.partner.cases.size()) : 0;
+    std::map<double, bool> split;  // payloads whose partner cases run as workers of their own
+    for (double m : plan.payloads) {
+      std::filesystem::remove(statusFile(opt, m));
+      for (int c = 0; c < n_cases; ++c) std::filesystem::remove(partnerStatusFile(opt, m, c));
+    }
+    for (double m : plan.payloads) {
+      const std::string scenario = scenario_of.count(m)             ? scenario_of.at(m)
+                                   : needsPreparation(opt, plan, m) ? ""
+                                                                    : plan.scenario_file;
+      // The partner suite's cases are independent reproductions on the payload's models: once it has trained and
+      // reproduced, each case is a worker of its own (ahead of the queue), so they share the cores with the other
+      // payloads instead of running one after another at the end. A payload that prepares its own start keeps them.
+      split[m] = isPartnerPayload(plan, m) && !scenario.empty() && n_cases > 0;
+      if (!split[m]) {
+        w.add(m, scenario, {}, "cocarry-run " + tagOf(m));
+        continue;
+      }
+      w.add(m, scenario, {"--worker-partner", "-2"}, "cocarry-run " + tagOf(m), [&w, &plan, m, scenario, n_cases] {
+        for (int c = n_cases - 1; c >= 0; --c)
+          w.add(m, scenario, {"--worker-partner", std::to_string(c)},
+                "cocarry-run " + tagOf(m) + " partner " + plan.partner.cases[static_cast<size_t>(c)].name, {}, true);
+      });
+    }
     w.wait();
     for (double m : plan.payloads) {
       std::ifstream f(statusFile(opt, m));
       if (!f) throw std::runtime_error("payload " + tagOf(m) + ": its worker wrote no " + statusFile(opt, m));
-      summary.push_back(nlohmann::json::parse(f));
+      nlohmann::json entry = nlohmann::json::parse(f);
       std::filesystem::remove(statusFile(opt, m));
+      if (split[m]) {
+        entry["partner"] = nlohmann::json::array();
+        for (int c = 0; c < n_cases; ++c) {
+          const std::string file = partnerStatusFile(opt, m, c);
+          std::ifstream pf(file);
+          if (!pf) throw std::runtime_error("payload " + tagOf(m) + ": its partner worker wrote no " + file);
+          for (const auto& e : nlohmann::json::parse(pf)) entry["partner"].push_back(e);
+          std::filesystem::remove(file);
+        }
+      }
+      summary.push_back(entry);
     }
   }
   return report(opt, summary, t_start);

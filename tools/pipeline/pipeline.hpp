@@ -101,6 +101,10 @@ struct PipelineOptions {
   // run_status_<m>kg.json; the parent plans, prepares and reports.
   double worker_payload = -1;
   std::string worker_scenario;
+  // Internal: the worker's share of the partner suite (--worker-partner): -1 every case after the reproduction (as a
+  // serial run), -2 none (the parent runs them as workers of their own), i >= 0 only case i, on the payload's
+  // models and demonstrations already in the run folder (no demonstrations, training or normal reproduction).
+  int worker_partner = -1;
   std::vector<std::string> argv;  // the command line, for the workers
 };
 

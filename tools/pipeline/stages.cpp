@@ -617,13 +617,18 @@ nlohmann::json reproduce(const StageContext& ctx, const RunPlan& plan, const Pay
                          {}, plan.with_goals ? 1 : ctx.opt.monitor_every);
 }
 
-nlohmann::json reproducePartner(const StageContext& ctx, const RunPlan& plan, const PayloadRun& run) {
+nlohmann::json reproducePartner(const StageContext& ctx, const RunPlan& plan, const PayloadRun& run, int only_case) {
   nlohmann::json out = nlohmann::json::array();
   bool listed = false;
   for (double m : plan.partner.payloads_kg) listed = listed || std::abs(m - run.m) < 1e-9;
   if (!listed) return out;
+  if (only_case >= static_cast<int>(plan.partner.cases.size()))
+    throw std::runtime_error("partner case " + std::to_string(only_case) + ": the suite has " +
+                             std::to_string(plan.partner.cases.size()) + " cases");
   const sim::Scenario base = sim::loadScenario(run.scenario);
-  for (const PartnerCase& c : plan.partner.cases) {
+  for (size_t ci = 0; ci < plan.partner.cases.size(); ++ci) {
+    if (only_case >= 0 && static_cast<int>(ci) != only_case) continue;
+    const PartnerCase& c = plan.partner.cases[ci];
     sim::Scenario sc = base;
     sc.plant.partner.behaviours = c.behaviours;
     const std::string file = fs::absolute(ctx.opt.out_dir + "/scenario_partner_" + c.name + "_" + run.tag + ".yaml");

@@ -79,7 +79,8 @@ nlohmann::json reproduce(const StageContext& ctx, const RunPlan& plan, const Pay
 /// case's partner: block (written to scenario_partner_<case>_<m>kg.yaml), logged to logs/partner_<case>_<m>kg.lcmlog
 /// and csv/<m>kg/partner_<case>_*.csv. Returns the entries of run_status.json's "partner" list (none when `run` is
 /// not one of the suite's payloads).
-nlohmann::json reproducePartner(const StageContext& ctx, const RunPlan& plan, const PayloadRun& run);
+nlohmann::json reproducePartner(const StageContext& ctx, const RunPlan& plan, const PayloadRun& run,
+                                int only_case = -1);
 
 /// Goals (--goals): for each test goal of plan.goals, when `run` is the goal set's payload: a reference
 /// demonstration to it (evaluation only: logs/goal_ref_<j>_<m>kg.lcmlog, never trained on; csv stem goal_ref_<j>)
