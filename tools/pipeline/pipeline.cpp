@@ -68,10 +68,10 @@ class Workers {
  public:
   Workers(const PipelineOptions& opt, size_t jobs)
       : opt_(opt), jobs_(jobs > 0 ? jobs : std::max<size_t>(1, std::thread::hardware_concurrency())), g_(kWorkerStop) {}
-  /// Queues payload m's worker (`extra`: further internal options); `first`: ahead of the queued ones. `on_done`
-  /// runs when it has ended successfully (it may queue more workers).
+  /// Queues payload m's worker (`extra`: further internal options). `on_done` runs when it has ended successfully
+  /// (it may queue more workers).
   void add(double m, const std::string& scenario, const std::vector<std::string>& extra, const std::string& name,
-           std::function<void()> on_done = {}, bool first = false) {
+           std::function<void()> on_done = {}) {
     std::vector<std::string> argv = {session::binDir() + "/cocarry-netns", "--fresh", "--",
                                      session::binDir() + "/cocarry-run"};
     argv.insert(argv.end(), opt_.argv.begin() + 1, opt_.argv.end());
@@ -85,7 +85,7 @@ class Workers {
     argv.insert(argv.end(), extra.begin(), extra.end());
     const int id = g_.add(name, argv);
     done_[id] = std::move(on_done);
-    pending_.insert(first ? pending_.begin() : pending_.end(), id);
+    pending_.push_back(id);
     fill();
   }
   /// Waits for every worker; throws when one fails or the run is interrupted.
@@ -188,17 +188,18 @@ int runPipeline(const PipelineOptions& opt) {
                                    : needsPreparation(opt, plan, m) ? ""
                                                                     : plan.scenario_file;
       // The partner suite's cases are independent reproductions on the payload's models: once it has trained and
-      // reproduced, each case is a worker of its own (ahead of the queue), so they share the cores with the other
-      // payloads instead of running one after another at the end. A payload that prepares its own start keeps them.
+      // reproduced, each case is a worker of its own, queued behind the payloads not yet started (each of those is a
+      // long chain: demonstrations, training, reproduction), so the short cases fill the cores at the end instead of
+      // running one after another. A payload that prepares its own start keeps its cases.
       split[m] = isPartnerPayload(plan, m) && !scenario.empty() && n_cases > 0;
       if (!split[m]) {
         w.add(m, scenario, {}, "cocarry-run " + tagOf(m));
         continue;
       }
       w.add(m, scenario, {"--worker-partner", "-2"}, "cocarry-run " + tagOf(m), [&w, &plan, m, scenario, n_cases] {
-        for (int c = n_cases - 1; c >= 0; --c)
+        for (int c = 0; c < n_cases; ++c)
           w.add(m, scenario, {"--worker-partner", std::to_string(c)},
-                "cocarry-run " + tagOf(m) + " partner " + plan.partner.cases[static_cast<size_t>(c)].name, {}, true);
+                "cocarry-run " + tagOf(m) + " partner " + plan.partner.cases[static_cast<size_t>(c)].name);
       });
     }
     w.wait();
