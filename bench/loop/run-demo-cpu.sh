@@ -6,7 +6,8 @@
 #   bench/loop/run-demo-cpu.sh BIN_DIR [SIM_S] [ROUNDS]
 # Each configuration is "RECORDER URL MONITOR_EVERY [ARGS...]": RECORDER lcm-logger | cocarry-logger | none | the path
 # of another cocarry-logger binary (e.g. an older build); ARGS go to cocarry-logger record. After each run with a
-# recorder, its log's STATE events are checked against the plant's ticks (one STATE per tick, seq consecutive).
+# recorder, its log's STATE events are checked against the plant's ticks (one STATE per tick, seq consecutive). An
+# ARG written ctl:X goes to cocarry-controller instead (e.g. ctl:--wake-on-every-wrench).
 # Override the list with COCARRY_DEMO_CPU_CONFIGS (';'-separated); COCARRY_DEMO_CPU_KEEP=DIR keeps the logs.
 set -euo pipefail
 BIN=$(cd "${1:?usage: run-demo-cpu.sh BIN_DIR [SIM_S] [ROUNDS]}" && pwd)
@@ -21,7 +22,10 @@ fi
 one() {  # RECORDER URL MONITOR_EVERY [ARGS...]
   local rec=$1 url=$2 every=$3 d pids=() t0 t1 recbin
   shift 3
-  local args=("$@")
+  local args=() ctl_args=() a
+  for a in "$@"; do
+    if [[ $a == ctl:* ]]; then ctl_args+=("${a#ctl:}"); else args+=("$a"); fi
+  done
   d=$(mktemp -d /tmp/cocarry-demo-cpu.XXXXXX)
   export LCM_DEFAULT_URL=$url
   local T=(/usr/bin/time -f "%U %S %w %c" -o)
@@ -34,7 +38,7 @@ one() {  # RECORDER URL MONITOR_EVERY [ARGS...]
       "${T[@]}" "$d/rec" nice -n -10 "$recbin" record --out "$d/log.lcmlog" --force "${args[@]}" > /dev/null 2> "$d/rec.txt" &
       pids+=($!) ;;
   esac
-  "${T[@]}" "$d/ctl" "$BIN/cocarry-controller" --mode admittance --kn 0.7 2> /dev/null & pids+=($!)
+  "${T[@]}" "$d/ctl" "$BIN/cocarry-controller" --mode admittance --kn 0.7 ${ctl_args[@]+"${ctl_args[@]}"} 2> /dev/null & pids+=($!)
   "${T[@]}" "$d/obs" "$BIN/cocarry-observer" 2> /dev/null & pids+=($!)
   sleep 0.5
   t0=$(date +%s.%N)
@@ -57,7 +61,7 @@ one() {  # RECORDER URL MONITOR_EVERY [ARGS...]
   fi
   local label=$rec
   [[ $rec != */* ]] || label=$(basename "$(dirname "$(dirname "$(dirname "$rec")")")")/$(basename "$rec")
-  awk -v rec="$label${args[*]:+ ${args[*]}}" -v url="${url%%:*}" -v every="$every" -v sim="$SIM" -v w="$(echo "$t1 - $t0" | bc -l)" \
+  awk -v rec="$label${args[*]:+ ${args[*]}}${ctl_args[*]:+ ctl ${ctl_args[*]}}" -v url="${url%%:*}" -v every="$every" -v sim="$SIM" -v w="$(echo "$t1 - $t0" | bc -l)" \
     -v la="$(cut -d' ' -f1-3 /proc/loadavg)" -v d="$d" 'BEGIN {
       printf "%-14s %-6s every %-3s rtf %5.2f |", rec, url, every, sim / w
       n = split("plant ctl obs rec", ps, " "); sum = 0; sw = 0

@@ -146,6 +146,10 @@ void Bus::unsubscribe(int id) {
   lcm_subs_.erase(it);
 }
 
+void Bus::setWake(int id, bool wake) {
+  if (id > 0 && direct_) direct_->setWake(id, wake);
+}
+
 bool Bus::pollBoth(int64_t timeout_us, bool* direct_ready, bool* lcm_ready) {
   *direct_ready = *lcm_ready = false;
   if (direct_ && direct_->hasPending()) {

@@ -81,6 +81,10 @@ class Bus {
   using RawHandler = std::function<void(const uint8_t* data, size_t size, const std::string& channel)>;
   int subscribe(const std::string& channel, int queue_capacity, RawHandler handler);
   void unsubscribe(int id);
+  /// Whether messages of subscription `id` wake waitReadable() (all do, from subscribe()). On the direct path a
+  /// subscription that does not wake is read whenever another one wakes the bus (DirectReceiver::setWake); through
+  /// liblcm (regex, tcpq://, memq://, --lcm-receive) every subscription wakes it and this does nothing.
+  void setWake(int id, bool wake);
   /// True if this bus reads the multicast sockets itself (udpm/mpudpm, not BusOptions::lcm_receive).
   bool directReceive() const { return direct_ != nullptr; }
   /// The direct receiver (nullptr if not directReceive()): its counts, for tests and health.

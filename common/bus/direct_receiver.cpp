@@ -37,17 +37,21 @@ int DirectReceiver::subscribe(const std::string& channel, int queue_capacity, Ha
   auto it = sockets_.find(port);
   if (it == sockets_.end()) {
     const int fd = openMulticastSocket(ep_, port, /*timestamps=*/true, &kernel_rbuf_);
-    epoll_event ev{};
-    ev.events = EPOLLIN;
-    ev.data.u32 = port;
-    if (epoll_ctl(epfd_, EPOLL_CTL_ADD, fd, &ev) != 0) {
-      const int e = errno;
-      close(fd);
-      throw BusError("epoll_ctl on port " + std::to_string(port) + ": " + std::strerror(e));
-    }
     it = sockets_.emplace(port, Socket{fd, 0}).first;
   }
   ++it->second.users;
+  ++it->second.waking;
+  try {
+    updateEpoll(port, it->second);
+  } catch (...) {
+    if (--it->second.users == 0) {
+      close(it->second.fd);
+      sockets_.erase(it);
+    } else {
+      --it->second.waking;
+    }
+    throw;
+  }
   const int id = next_id_++;
   subs_.emplace(id, Sub{channel, port, std::max(queue_capacity, 1), std::move(handler)});
   return id;
@@ -59,12 +63,42 @@ void DirectReceiver::unsubscribe(int id) {
   pending_.erase(std::remove_if(pending_.begin(), pending_.end(), [id](const Pending& p) { return p.sub == id; }),
                  pending_.end());
   auto s = sockets_.find(it->second.port);
-  if (s != sockets_.end() && --s->second.users == 0) {
-    epoll_ctl(epfd_, EPOLL_CTL_DEL, s->second.fd, nullptr);
-    close(s->second.fd);
-    sockets_.erase(s);
+  if (s != sockets_.end()) {
+    if (it->second.wake) --s->second.waking;
+    if (--s->second.users == 0) {
+      if (s->second.in_epoll) epoll_ctl(epfd_, EPOLL_CTL_DEL, s->second.fd, nullptr);
+      close(s->second.fd);
+      sockets_.erase(s);
+    } else {
+      try {
+        updateEpoll(s->first, s->second);
+      } catch (const BusError&) {
+        // Left in the wait: the socket still wakes it (more wake-ups, nothing lost).
+      }
+    }
   }
   subs_.erase(it);
+}
+
+void DirectReceiver::setWake(int id, bool wake) {
+  auto it = subs_.find(id);
+  if (it == subs_.end() || it->second.wake == wake) return;
+  auto s = sockets_.find(it->second.port);
+  if (s == sockets_.end()) return;
+  it->second.wake = wake;
+  s->second.waking += wake ? 1 : -1;
+  updateEpoll(s->first, s->second);
+}
+
+void DirectReceiver::updateEpoll(uint16_t port, Socket& s) {
+  const bool want = s.waking > 0;
+  if (want == s.in_epoll) return;
+  epoll_event ev{};
+  ev.events = EPOLLIN;
+  ev.data.u32 = port;
+  if (epoll_ctl(epfd_, want ? EPOLL_CTL_ADD : EPOLL_CTL_DEL, s.fd, &ev) != 0)
+    throw BusError("epoll_ctl on port " + std::to_string(port) + ": " + std::strerror(errno));
+  s.in_epoll = want;
 }
 
 void DirectReceiver::enqueue(const std::string& channel, std::vector<uint8_t>&& data, int64_t stamp_ns) {
@@ -108,7 +142,13 @@ void DirectReceiver::readSocket(int fd, uint16_t port) {
   }
 }
 
+void DirectReceiver::readPassive() {
+  for (auto& [port, s] : sockets_)
+    if (!s.in_epoll) readSocket(s.fd, port);
+}
+
 void DirectReceiver::readAll() {
+  if (pending_.empty()) readPassive();  // (handleOne() is called once per message: read them once per batch)
   epoll_event evs[kMaxEvents];
   for (;;) {
     const int n = epoll_wait(epfd_, evs, kMaxEvents, 0);
@@ -122,6 +162,7 @@ void DirectReceiver::readAll() {
 }
 
 void DirectReceiver::readReady() {
+  readPassive();
   for (const uint16_t port : ready_) {
     auto s = sockets_.find(port);
     if (s != sockets_.end()) readSocket(s->second.fd, port);

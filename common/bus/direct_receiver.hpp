@@ -46,6 +46,13 @@ class DirectReceiver {
   int subscribe(const std::string& channel, int queue_capacity, Handler handler);
   /// Removes a subscription and its queued messages; closes its port's socket when no subscription uses it.
   void unsubscribe(int id);
+  /// Whether this subscription's datagrams wake wait() (every subscription does, from subscribe()). A socket none of
+  /// whose subscriptions wakes is left out of the wait and read, without waiting, whenever the receiver reads
+  /// (handleReady(), handleOne()): a loop that needs a channel's latest message only when another one arrives (the
+  /// controller's wrench estimate, at each state) does not wake for it. Its messages keep their kernel arrival
+  /// stamps, so they are handed on in arrival order with the rest. On a shared socket (udpm: one port for every
+  /// channel) a waking subscription keeps the socket in the wait. Throws cocarry::BusError if epoll refuses.
+  void setWake(int id, bool wake);
 
   /// The epoll descriptor that is readable when a datagram is queued on any socket (for poll()).
   int fd() const { return epfd_; }
@@ -74,10 +81,13 @@ class DirectReceiver {
     int capacity;
     Handler handler;
     int queued = 0;
+    bool wake = true;
   };
   struct Socket {
     int fd;
     int users;
+    int waking = 0;         // subscriptions on it that wake the wait
+    bool in_epoll = false;  // registered with the wait (waking > 0)
   };
   struct Pending {
     int sub;
@@ -86,6 +96,8 @@ class DirectReceiver {
   };
   void readAll();
   void readReady();
+  void readPassive();  // the sockets left out of the wait
+  void updateEpoll(uint16_t port, Socket& s);
   void readSocket(int fd, uint16_t port);
   bool dispatchOne();
   void enqueue(const std::string& channel, std::vector<uint8_t>&& data, int64_t stamp_ns);

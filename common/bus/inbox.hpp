@@ -64,6 +64,10 @@ class Inbox {
     return n;
   }
   const ChannelStats& stats() const { return stats_; }
+  /// Whether a message on this channel wakes the node's wait (Bus::setWake; all do by default). Off, the channel's
+  /// messages are taken whenever another one wakes it (a rate-matched input read at its trigger's arrival), and the
+  /// receipt time is when they were taken, at most one wake-up after their arrival.
+  void setWake(bool wake) { bus_.setWake(sub_, wake); }
 
  private:
   void onRaw(const uint8_t* data, size_t size) {

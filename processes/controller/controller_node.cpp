@@ -82,6 +82,18 @@ ControllerNode::ControllerNode(bus::Bus& bus, bus::ProcessMonitor& monitor, cons
   if (opt_.carry_tp) tp_version_ = opt_.carry_tp->version;
   nullspace_ = controller_.params().nullspace;
   controller_.setMode(initial);
+  wrenchWakes(opt_.wake_on_every_wrench);
+}
+
+void ControllerNode::wrenchWakes(bool on) {
+  if (on == wrench_wakes_) return;
+  try {
+    wrench_.setWake(on);
+    wrench_wakes_ = on;
+  } catch (const std::exception& e) {  // (epoll refused: the estimates keep waking the loop, nothing is lost)
+    if (!wake_warned_) std::cerr << "cocarry-controller: WRENCH_ESTIMATE wake-up unchanged: " << e.what() << std::endl;
+    wake_warned_ = true;
+  }
 }
 
 ControllerNode::~ControllerNode() = default;
@@ -248,6 +260,7 @@ void ControllerNode::onState(const robot_state_t& m) {
     // would fire before the controller's own stale_wrench stop.
     if (!pending_) pending_since_us_ = now;
     pending_ = true;
+    wrenchWakes(true);  // the estimate it waits for ends the wait as soon as it is in
     pending_state_ = m;
     pending_timeout_s_ = timeout;
     ++wrench_sync_waits_;
@@ -265,6 +278,7 @@ void ControllerNode::onWrench(const wrench_estimate_t& w) {
 
 void ControllerNode::answer(const robot_state_t& m, int64_t now_us) {
   pending_ = false;
+  wrenchWakes(opt_.wake_on_every_wrench);
   ControllerInput in;
   in.state = bus::fromMessage(m);
   in.state_age_s = 0.0;  // handled on receipt

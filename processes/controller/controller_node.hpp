@@ -33,6 +33,10 @@ struct ControllerNodeOptions {
   // wrench is then judged in sim time only. With a real-time plant the wait is short and wall-clock age counts.
   double wrench_sync_timeout_s = 0.002;         // real-time plant [s]
   double lockstep_wrench_sync_timeout_s = 0.3;  // lockstep plant (below the plant's 0.5 s lockstep timeout) [s]
+  // The wrench estimate is an input of the answer to a state, not an event of its own: it wakes the controller only
+  // while a state waits for it; otherwise it is taken when the next state wakes the loop (one wake-up per tick, not
+  // two). True: every estimate wakes it (as before session 16).
+  bool wake_on_every_wrench = false;
   // Carrying to a goal seen at run time (docs/goals.md). With a TP carry model the carry heads for the tracked GOAL;
   // a lost (or refused) goal stops the carry, ramped over goal_hold_ramp_s, and holds.
   std::optional<learning::TpGmmModel>
@@ -71,6 +75,7 @@ class ControllerNode final : public bus::Node {
   void onState(const robot_state_t& m);
   void onWrench(const wrench_estimate_t& w);
   void answer(const robot_state_t& m, int64_t now_us);
+  void wrenchWakes(bool on);  // whether WRENCH_ESTIMATE wakes the loop (ControllerNodeOptions::wake_on_every_wrench)
   void onMode(const controller_mode_t& m);
   void onModel(const gmm_model_t& m);
   void onGoal(const goal_t& m);
@@ -133,6 +138,8 @@ class ControllerNode final : public bus::Node {
   int64_t pending_since_us_ = 0;
   double pending_timeout_s_ = 0;
   int64_t wrench_sync_waits_ = 0, wrench_sync_timeouts_ = 0;
+  bool wrench_wakes_ = true;  // the subscription's wake setting (every subscription wakes from the start)
+  bool wake_warned_ = false;
 };
 
 }  // namespace cocarry

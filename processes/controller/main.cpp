@@ -219,6 +219,9 @@ int main(int argc, char** argv) {
       "real-time plant: wait this long for the wrench of the previous state before answering (0: never) [s]");
   app.add_option("--lockstep-wrench-sync-timeout-s", node_opt.lockstep_wrench_sync_timeout_s,
                  "lockstep plant: the same wait (sim time stands still meanwhile) [s]");
+  app.add_flag("--wake-on-every-wrench", node_opt.wake_on_every_wrench,
+               "wake for every WRENCH_ESTIMATE (default: only while a state waits for its estimate; otherwise the "
+               "estimate is taken when the next state arrives)");
   app.add_flag("--wait-for-models", node_opt.wait_for_models, "reproduce: answer no state before the models are in");
   std::string carry_tp_model;
   app.add_option("--carry-tp-model", carry_tp_model,

@@ -259,6 +259,53 @@ TEST_P(DirectReceiveNetns, WaitReadableWakesForASubscribedChannelOnly) {
   EXPECT_EQ(n, 1);
 }
 
+// A subscription that does not wake (Bus::setWake): on mpudpm its datagrams wake no wait, and are handed on, in
+// arrival order before the one that woke it, when another channel wakes the bus; waking again, it wakes the wait.
+// On udpm's one shared socket a waking subscription keeps the socket in the wait.
+TEST_P(DirectReceiveNetns, ASubscriptionThatDoesNotWakeIsReadWhenAnotherWakesTheBus) {
+  const bool mp = GetParam().rfind("mpudpm", 0) == 0;
+  bus::BusOptions o;
+  o.url = GetParam();
+  bus::Bus b(o);
+  std::vector<std::string> order;
+  b.subscribe("STATE", 8, [&order](const uint8_t*, size_t, const std::string& c) { order.push_back(c); });
+  const int w =
+      b.subscribe("WRENCH_ESTIMATE", 8, [&order](const uint8_t*, size_t, const std::string& c) { order.push_back(c); });
+  b.setWake(w, false);
+  lcm::LCM pub(GetParam());
+  const std::vector<uint8_t> d(64, 1);
+  pub.publish("WRENCH_ESTIMATE", d.data(), static_cast<unsigned>(d.size()));
+  if (mp) {
+    EXPECT_FALSE(b.waitReadable(50000)) << "the estimate woke the wait";
+  } else {
+    EXPECT_TRUE(b.waitReadable(1000000)) << "udpm: the shared socket wakes for every channel";
+  }
+  pub.publish("STATE", d.data(), static_cast<unsigned>(d.size()));
+  ASSERT_TRUE(b.waitReadable(1000000));
+  b.handleReady();
+  ASSERT_EQ(order.size(), 2u);
+  EXPECT_EQ(order[0], "WRENCH_ESTIMATE");  // arrival order, not the order the sockets were read in
+  EXPECT_EQ(order[1], "STATE");
+  order.clear();
+  b.setWake(w, true);
+  pub.publish("WRENCH_ESTIMATE", d.data(), static_cast<unsigned>(d.size()));
+  ASSERT_TRUE(b.waitReadable(1000000));
+  b.handleReady();
+  ASSERT_EQ(order.size(), 1u);
+  EXPECT_EQ(order[0], "WRENCH_ESTIMATE");
+  // Not waking, then unsubscribed: its socket is closed (mpudpm) and nothing else changes.
+  b.setWake(w, false);
+  b.unsubscribe(w);
+  order.clear();
+  pub.publish("WRENCH_ESTIMATE", d.data(), static_cast<unsigned>(d.size()));
+  pub.publish("STATE", d.data(), static_cast<unsigned>(d.size()));
+  ASSERT_TRUE(b.waitReadable(1000000));
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(200);
+  while (order.empty() && std::chrono::steady_clock::now() < deadline) b.handleOnce(10);
+  ASSERT_EQ(order.size(), 1u);
+  EXPECT_EQ(order[0], "STATE");
+}
+
 INSTANTIATE_TEST_SUITE_P(Providers, DirectReceiveNetns,
                          ::testing::Values("udpm://239.255.76.67:7667?ttl=0", "mpudpm://239.255.76.67:7668?ttl=0"),
                          [](const ::testing::TestParamInfo<std::string>& p) {
