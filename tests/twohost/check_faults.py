@@ -67,7 +67,37 @@ if CASE == "model_while_down":
     check(all((f[4] and f[0] < T["T_UP"]) or (not f[4] and f[0] > T["T_UP"]) for f in hold),
           "the plant's hold began while the link was down and ended after it came up")
     faults = [f for f in faults if f not in hold]
-check(not faults, f"no FAULT on the robot's bus while it ran ({len(faults)} seen; "
+# A stall of the robot host itself: the plant publishes a state every tick on its wall clock whatever the link does
+# (it reads nothing from the workstation), so consecutive states received by the robot's own logger this far apart
+# mean the host did not run its loop (this 2-core VM does that for 15-45 ms a few times a minute, alone on the
+# machine: BENCHMARKS.md "Session 16"). A stale-input stop of the controller (20 ms by receipt) or the plant's
+# watchdog that begins within such a stall is the host's, not the link's: it is reported, not counted against the
+# link. Any other fault, or one outside a stall, still fails.
+STALE_S = 0.02 / float(E["RT_FACTOR"])
+TIMING = {("cocarry-controller", "stale_wrench"), ("cocarry-controller", "stale_state"),
+          ("cocarry-plant", "command_timeout")}
+r_sorted = sorted(r_st, key=lambda x: x[1])
+stalls = [(a[0], b[0]) for a, b in zip(r_sorted, r_sorted[1:])
+          if b[1] == a[1] + 1 and b[0] - a[0] >= 0.75 * STALE_S * 1e6 and T["T_START"] <= b[0] <= T["T_END"]]
+print(f"robot host: {len(stalls)} stall(s) of the plant's own loop >= {0.75 * STALE_S * 1e3:.0f} ms while it ran"
+      + (" (" + ", ".join(f"{(b - a) * 1e-3:.1f} ms at {(a - T['T_START']) * 1e-6:.2f} s" for a, b in stalls) + ")"
+         if stalls else ""))
+
+
+def in_stall(f):
+    # Raised during the stall or within 5 ms after its end (the controller sees the silence end as it ends), or
+    # cleared after such a raise.
+    return any(a <= f[0] <= b + 5000 for a, b in stalls)
+
+
+host = [f for f in faults if (f[1], f[2]) in TIMING and f[4] and in_stall(f)]
+host += [f for f in faults if (f[1], f[2]) in TIMING and not f[4] and
+         any(h[1:3] == f[1:3] and h[0] <= f[0] for h in host)]
+if host:
+    print(f"robot: {len([f for f in host if f[4]])} stale-input stop(s) during the host's own stalls (not the link's): "
+          + ", ".join(f"{f[2]} at {(f[0] - T['T_START']) * 1e-6:.3f} s" for f in host if f[4]))
+faults = [f for f in faults if f not in host]
+check(not faults, f"no FAULT on the robot's bus while it ran, other than the host's stalls ({len(faults)} seen; "
       f"{robot_counts.get('FAULT', 0)} including the shutdown)")
 faulted = sum(1 for x in r_ts if x[3] and x[0] <= T["T_END"])
 check(len(r_ts) > 0 and faulted == 0, f"the controller never in safe stop ({faulted} of {len(r_ts)} TASK_STATUS faulted)")
