@@ -106,12 +106,17 @@ int PartnerMonitor::update(const MonitorInput& in) {
           event_ = kEventImpulse;
         else if (!swung && rise_rate >= p_.impulse_rate_n_s)
           event_ = kEventImpulse;  // sudden at the flange, the object not swinging (along it, or no encoder)
+        else if (!swung && in.force_along_carry >= p_.push_lead_cos)
+          event_ = kEventNone;  // pulled on along the carry: the partner leads (no event)
         else
           event_ = kEventPushing;
       } else if (event_ == kEventImpulse && event_t_ + dt_ > p_.impulse_max_s) {
-        event_ = kEventPushing;  // an impulse that lasts is a push
+        // An impulse that lasts is a push, or the partner leading on along the carry.
+        event_ = in.force_along_carry >= p_.push_lead_cos ? kEventNone : kEventPushing;
       } else if (event_ == kEventPushing && stumble) {
         event_ = kEventImpulse;
+      } else if (event_ == kEventPushing && !by_encoder_ && in.force_along_carry >= p_.push_lead_cos) {
+        event_ = kEventNone;  // the push has turned along the carry: the partner leads on
       }
     } else if (swinging) {
       // A stop stays a stop while the object swings (it turns about the standing partner's hand as the robot
@@ -170,6 +175,8 @@ void ReproductionParams::validate() const {
   pos(impulse_force_n, "impulse_force_n");
   pos(impulse_max_s, "impulse_max_s");
   pos(impulse_rate_n_s, "impulse_rate_n_s");
+  if (!(push_lead_cos >= -1.0) || !std::isfinite(push_lead_cos))
+    throw InputError("reproduction push_lead_cos must be a number >= -1 (above 1: off)");
   pos(impulse_swing_accel, "impulse_swing_accel");
   pos(capacity_ratio, "capacity_ratio");
   pos(capacity_clear_ratio, "capacity_clear_ratio");
@@ -676,6 +683,8 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
   mi.support_residual = scorer_->supportResidual();
   mi.horizontal_residual = scorer_->horizontalResidual();
   mi.horizontal_force = ts.horizontal.norm();
+  if (stage_ == kReproCarry && gmr_v_.head<2>().norm() > 0 && mi.horizontal_force > 0)
+    mi.force_along_carry = ts.horizontal.dot(gmr_v_.head<2>()) / (mi.horizontal_force * gmr_v_.head<2>().norm());
   mi.torque_ratio = in.torque_ratio;
   const bool encoder = in.object_axis_valid && p_.object_length > 0;
   tilt_valid_ = false;

@@ -88,6 +88,11 @@ struct ReproductionParams {
   /// same force rises ten times slower) [N/s]
   double impulse_rate_n_s = 200.0;
   double impulse_max_s = 0.5;  ///< an impulse lasting longer is a push [s]
+  /// A push (not an impulse) whose horizontal force at the flange points along the carry's learned direction (the
+  /// GMR velocity here), within this cosine, is the partner leading, pulling the robot on: no event, the carry goes
+  /// on and the partner's pace is followed. As a push, it had held the robot against them to the end (a fast partner
+  /// after a stall of the loop). Above 1: every such force is a push [-].
+  double push_lead_cos = 0.9;
   /// Pivot encoder: a swing (the far end moving relative to the grasp) that accelerates at this or more is a
   /// stumble, partner_impulse, whatever the force at the flange [m/s^2]. The partner's hand is overdamped (D / K
   /// ~0.13 s, m_far / D <= 0.04 s up to 5 kg), so the far end moves at about (F - K x) / D: a force step F (a
@@ -243,12 +248,14 @@ struct MonitorInput {
   double support_residual = 0;     ///< signed, > 0: more support needed than learned [sigma]
   double horizontal_residual = 0;  ///< [sigma]
   double horizontal_force = 0;     ///< |f_xy| [N]
-  double torque_ratio = 0;         ///< [-]
-  bool stopped = false;            ///< the stop rule holds (far end, or pace or speed against force) this tick
-  bool far_end_falling = false;    ///< encoder: the far end falls (a release)
-  bool far_end_swinging = false;   ///< encoder: the object turns fast about the grasp (a push)
-  double swing_accel = 0;          ///< encoder: the far end's horizontal acceleration relative to the grasp [m/s^2]
-  bool far_end_level = true;       ///< encoder: the far end is at its carry height (true without an encoder)
+  /// cosine between f_xy and the carry's learned direction at the flange (0 outside the carry or at rest) [-]
+  double force_along_carry = 0;
+  double torque_ratio = 0;        ///< [-]
+  bool stopped = false;           ///< the stop rule holds (far end, or pace or speed against force) this tick
+  bool far_end_falling = false;   ///< encoder: the far end falls (a release)
+  bool far_end_swinging = false;  ///< encoder: the object turns fast about the grasp (a push)
+  double swing_accel = 0;         ///< encoder: the far end's horizontal acceleration relative to the grasp [m/s^2]
+  bool far_end_level = true;      ///< encoder: the far end is at its carry height (true without an encoder)
   /// encoder: far_end_level is measured (a level was taken in this stage); the score then names a release only
   /// once the far end has left its level or falls: the encoder sees the partner still holding their end
   bool far_end_level_known = false;

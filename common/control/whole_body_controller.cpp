@@ -69,6 +69,7 @@ void ControllerParams::validate() const {
   requirePositive(saturated_joint_margin, "saturated_joint_margin");
   requirePositive(stale_state_s, "stale_state_s");
   requirePositive(stale_wrench_s, "stale_wrench_s");
+  requireNonNegative(monitor_settle_wrench_lag_s, "monitor_settle_wrench_lag_s");
   requirePositive(saturation_ratio, "saturation_ratio");
   saturation.validate();
   requirePositive(payload_filter_s, "payload_filter_s");
@@ -410,6 +411,7 @@ bool WholeBodyController::inputsFresh(const ControllerInput& in) {
     need_seed_ = true;
     since_restart_s_ = 0;
   }
+  if (wrench_needed && wrench_lag_s > p_.monitor_settle_wrench_lag_s) since_restart_s_ = 0;
   return true;
 }
 

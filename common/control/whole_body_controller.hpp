@@ -77,8 +77,12 @@ struct ControllerParams {
   // saturated joint for the flange's whole correction while the others stood by (docs/partner.md "The swing's
   // peaks").
   double saturated_joint_margin = 0.15;
-  double stale_state_s = 0.02;      // state older than this by receipt -> zero command [s]
-  double stale_wrench_s = 0.02;     // wrench estimate older than this (receipt or state clock) -> zero [s]
+  double stale_state_s = 0.02;   // state older than this by receipt -> zero command [s]
+  double stale_wrench_s = 0.02;  // wrench estimate older than this (receipt or state clock) -> zero [s]
+  // A wrench estimate lagging its state by more than this (the observer late, still under the stale limit) restarts
+  // the partner monitor's settling time (PolicyInput::since_restart_s, as the restart after stale inputs does): when
+  // the observer catches up its estimate jumps, and that jump is the observer's, not the partner's [s].
+  double monitor_settle_wrench_lag_s = 0.005;
   double saturation_ratio = 0.999;  // |tau| >= ratio * limit counts as saturated
   bool stop_on_saturation = true;   // a sustained saturation latches the safe stop
   // Momentary or sustained (control/saturation.hpp): only a sustained saturation (the static load beyond a joint's

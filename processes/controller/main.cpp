@@ -76,6 +76,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--stale-state-s", p.stale_state_s, "state age limit [s]");
   app.add_option("--stale-wrench-s", p.stale_wrench_s, "wrench estimate age limit [s]");
+  app.add_option("--monitor-settle-wrench-lag-s", p.monitor_settle_wrench_lag_s,
+                 "a wrench estimate lagging its state by more than this restarts the partner monitor's settling time "
+                 "(--repro-restart-settle-s) [s]")
+      ->capture_default_str();
   app.add_option("--saturation-ratio", p.saturation_ratio, "|tau| >= ratio*limit is saturation");
   app.add_option("--saturation-descent", p.saturation_descent,
                  "on a sustained torque saturation, reconfigure down the gravity-torque gradient, flange held, before "
@@ -153,6 +157,10 @@ int main(int argc, char** argv) {
   app.add_option("--repro-stop-force", repro.stop_force_n,
                  "fixed timetable: the partner holds back with at least this along the path to count as stopped [N]");
   app.add_option("--repro-impulse-force", repro.impulse_force_n, "horizontal force of an impulse (else a push) [N]");
+  app.add_option("--repro-push-lead-cos", repro.push_lead_cos,
+                 "a push whose force points along the carry's learned direction within this cosine is the partner "
+                 "leading: no event (above 1: off) [-]")
+      ->capture_default_str();
   app.add_option("--repro-impulse-rate", repro.impulse_rate_n_s,
                  "... or a horizontal force that rose at least this fast as the score went over is an impulse [N/s]");
   app.add_option("--repro-impulse-max-s", repro.impulse_max_s, "an impulse lasting longer is a push [s]");

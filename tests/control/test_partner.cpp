@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <vector>
 
 #include "cocarry/control/reproduction.hpp"
@@ -129,6 +130,67 @@ TEST(PartnerMonitor, LargeHorizontalForceIsAnImpulseThatBecomesAPushIfItLasts) {
   MonitorInput stumble = imp;
   stumble.horizontal_force = 20.0;
   EXPECT_EQ(runUntil(m, stumble, 100, kEventImpulse), 20);
+}
+
+TEST(PartnerMonitor, APushAlongTheCarrysDirectionIsThePartnerLeadingNotAnEvent) {
+  // The same push-sized horizontal force (10 N, over the score's threshold, under impulse_force_n, rising slowly):
+  // sideways or backwards it is partner_pushing; pulling along the learned carry direction (cos >= push_lead_cos)
+  // it is the partner leading, no event, also when a push already raised turns along the carry.
+  const ReproductionParams p = monitorParams();
+  ASSERT_LT(0.95, 1.0);
+  ASSERT_LT(p.push_lead_cos, 0.95);
+  MonitorInput push;
+  push.ratio = 3.0;
+  push.horizontal_residual = 6.0;
+  push.support_residual = 0.5;
+  push.horizontal_force = 10.0;
+  ASSERT_LT(push.horizontal_force, p.impulse_force_n);
+  // The force is there before the score goes over (a push that built up: not a sudden rise, impulse_rate_n_s).
+  MonitorInput before = push;
+  before.ratio = 0.3;
+  const auto primed = [&](const ReproductionParams& q) {
+    auto m = std::make_unique<PartnerMonitor>(q, kDt);
+    for (int i = 0; i < 10; ++i) m->update(before);
+    return m;
+  };
+  for (const double cos_along : {0.0, -1.0, p.push_lead_cos - 0.05}) {
+    auto m = primed(p);
+    push.force_along_carry = cos_along;
+    EXPECT_EQ(runUntil(*m, push, 1000, kEventPushing), 20) << cos_along;
+  }
+  {
+    auto m = primed(p);
+    push.force_along_carry = 0.95;
+    EXPECT_EQ(runUntil(*m, push, 1000, kEventPushing), 0);
+    EXPECT_EQ(m->event(), kEventNone);
+  }
+  {
+    auto m = primed(p);
+    push.force_along_carry = 0.0;
+    ASSERT_EQ(runUntil(*m, push, 1000, kEventPushing), 20);
+    push.force_along_carry = 0.95;
+    EXPECT_EQ(m->update(push), kEventNone);  // turned along the carry: cleared at once
+    EXPECT_EQ(runUntil(*m, push, 1000, kEventPushing), 0);
+  }
+  {
+    ReproductionParams off = p;
+    off.push_lead_cos = 1.5;  // off: every such force is a push
+    auto m = primed(off);
+    push.force_along_carry = 1.0;
+    EXPECT_EQ(runUntil(*m, push, 1000, kEventPushing), 20);
+  }
+  {
+    // An impulse (force over impulse_force_n) along the carry is still an impulse; lasting, it is the lead.
+    PartnerMonitor m(p, kDt);
+    MonitorInput stumble = push;
+    stumble.horizontal_force = p.impulse_force_n + 5.0;
+    stumble.force_along_carry = 1.0;
+    EXPECT_EQ(runUntil(m, stumble, 1000, kEventImpulse), 20);
+    EXPECT_EQ(runUntil(m, stumble, 1000, kEventNone), static_cast<int>(std::lround(p.impulse_max_s / kDt)));
+  }
+  ReproductionParams bad = p;
+  bad.push_lead_cos = NAN;
+  EXPECT_THROW(bad.validate(), InputError);
 }
 
 TEST(PartnerMonitor, EncoderSwingIsAPushUntilItAcceleratesLikeAStumble) {

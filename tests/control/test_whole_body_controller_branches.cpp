@@ -125,6 +125,31 @@ TEST(WholeBodyControllerReproduce, FeedForwardAndCompliantAxesFollowTheirFormula
   EXPECT_GT(ref.velocity().z(), 5e-3);
 }
 
+TEST(WholeBodyControllerReproduce, AWrenchEstimateLateUnderTheStaleLimitRestartsTheMonitorsSettlingTime) {
+  // The observer late by more than monitor_settle_wrench_lag_s (8 ms here, under the 20 ms stale limit): the
+  // command goes on (no stop), and the policy sees since_restart_s start again from 0 at that tick, then grow by dt.
+  // An estimate one tick behind its state (the controller's normal answer) changes nothing.
+  const WmmKinematics kin(test::model());
+  const ControllerParams p;
+  ASSERT_LT(0.008, p.stale_wrench_s);
+  ASSERT_GT(0.008, p.monitor_settle_wrench_lag_s);
+  ASSERT_LT(0.001, p.monitor_settle_wrench_lag_s);
+  WholeBodyController c(kin, p);
+  auto pol = std::make_shared<ScriptedPolicy>();
+  c.setPolicy(pol);
+  c.setMode(ControlMode::Reproduce);
+  RobotStateData s = stateAt(test::q0Arm());
+  for (int k = 0; k < 60; ++k) {
+    s.utime = 1000000 + 1000 * k;
+    ControllerInput in = input(s);
+    in.wrench_utime = s.utime - (k == 30 ? 8000 : 1000);
+    ASSERT_EQ(c.tick(in).reason, StopReason::None) << k;
+  }
+  ASSERT_EQ(pol->updates.size(), 60u);
+  EXPECT_GT(pol->updates[29].since_restart_s, 1e8);  // never restarted: the initial "long ago"
+  for (size_t k = 30; k < 60; ++k) EXPECT_NEAR(pol->updates[k].since_restart_s, (k - 30) * p.dt, 1e-12) << k;
+}
+
 TEST(WholeBodyControllerReproduce, StaleInputsPauseThePolicyWithoutRestartingItAndModeChangesRestartIt) {
   const WmmKinematics kin(test::model());
   const ControllerParams p;
@@ -392,6 +417,9 @@ TEST(WholeBodyControllerParams, ValidateNamesEveryBadField) {
       {"max_tracking_error", [](ControllerParams& p, double v) { p.max_tracking_error = v; }, {0.0, inf}},
       {"stale_state_s", [](ControllerParams& p, double v) { p.stale_state_s = v; }, {0.0, nan}},
       {"stale_wrench_s", [](ControllerParams& p, double v) { p.stale_wrench_s = v; }, {-1.0, nan}},
+      {"monitor_settle_wrench_lag_s",
+       [](ControllerParams& p, double v) { p.monitor_settle_wrench_lag_s = v; },
+       {-1e-3, nan}},
       {"saturation_ratio", [](ControllerParams& p, double v) { p.saturation_ratio = v; }, {0.0, nan}},
       {"saturation static_ratio", [](ControllerParams& p, double v) { p.saturation.static_ratio = v; }, {0.0, nan}},
       {"saturation sustain_s", [](ControllerParams& p, double v) { p.saturation.sustain_s = v; }, {-1.0, inf}},

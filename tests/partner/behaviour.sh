@@ -36,6 +36,11 @@ case "$BEH" in
   release) printf 'partner:\n  - {kind: release, stage: carry, at_s: 8, regrasp_after_s: 5}\n' >>"$S" ;;
   impulse) printf 'partner:\n  - {kind: impulse, stage: carry, at_s: 8, duration_s: 0.3, force_n: 60, direction: [0, 1, 0]}\n' >>"$S" ;;
   push) printf 'partner:\n  - {kind: push, stage: carry, at_s: 8, duration_s: 3, force_n: 30, direction: [0, 1, 0]}\n' >>"$S" ;;
+  # The partner pulling on along the carry (the scenario's carry displacement): the partner leading, not a push.
+  push_along)
+    dir=$(/usr/bin/python3 -c 'import sys, yaml; s = yaml.safe_load(open(sys.argv[1]))["script"]; print(s["carry_dx"], s["carry_dy"])' "$S")
+    printf 'partner:\n  - {kind: push, stage: carry, at_s: 8, duration_s: 3, force_n: 15, direction: [%s, %s, 0]}\n' \
+      ${dir% *} ${dir#* } >>"$S" ;;
   lead*) printf 'partner:\n  - {kind: lead, stage: carry, at_s: 0, pace: %s}\n' "${BEH#lead}" >>"$S" ;;
   # The same behaviours outside the carry where they make sense (issue 12, section 1): letting go half-way up the
   # 6 s lift (re-grasping 4 s later), stopping for 3 s a third of the way into the 6 s lowering.

@@ -25,7 +25,9 @@ target (NOT MET beyond the lift's 1 cm: the 5 kg lowering stops 4-5 cm above it)
   name and the completion are asserted;
 - push: partner_pushing detected within 0.3 s;
 - impulse, push: horizontal force at the robot's flange (WRENCH_ESTIMATE) <= 30 N; the task completed;
-- lead (above): the task completed too.
+- lead (above): the task completed too;
+- push_along (a push pulling on along the carry, the partner leading): no event, horizontal force at the flange
+  <= 30 N, the task completed.
 Stop and push are detected from the pivot encoder (the far end's motion, docs/partner.md "Pivot encoder"): with the
 pivot grasp the box turns about the robot's grasp and the force hardly changes. TASK_STATUS comes at 50 Hz:
 latencies are measured to 20 ms (the 0.02 s added to the 0.3 s bound below).
@@ -65,7 +67,7 @@ out = {"behaviour": beh, "clock": clock, "behaviour_start_s": t0}
 SEQUENCES = ("sequence", "outside")  # behaviour.sh's runs of several behaviours
 if beh in SEQUENCES:
     out["sequence"] = [k for _, k in segments]
-elif segments and segments[0][1] != ("lead" if beh.startswith("lead") else beh):
+elif segments and segments[0][1] != ("lead" if beh.startswith("lead") else "push" if beh == "push_along" else beh):
     fails.append(f"the partner did {segments[0][1]}, not {beh}")
 repro = [r for r in ts if r["mode"] == 4]  # MODE_REPRODUCE
 events = [(r["utime"] * 1e-6, int(r["event"])) for r in repro if int(r["event"]) != 0]
@@ -157,6 +159,17 @@ def check_segment(kind, s0, s1):
         o["events_during_lead"] = sorted({NAMES.get(e, str(e)) for _, e in seg})
         if o["events_during_lead"]:  # a partner who leads is followed, not flagged
             fails.append(f"{tag}events raised during the lead: {o['events_during_lead']}")
+        return o
+    if beh == "push_along":
+        # The partner pulling on along the carry leads: no event, the carry goes on (completion below), and the
+        # robot follows rather than holding against them (the flange force stays under the push bound).
+        o["events_during_pull"] = sorted({NAMES.get(e, str(e)) for _, e in seg})
+        if o["events_during_pull"]:
+            fails.append(f"events raised while the partner pulled on along the carry: {o['events_during_pull']}")
+        we = [w for w in we_all if w["utime"] * 1e-6 >= s0 and w.get("valid", 1) > 0.5]
+        o["robot_hforce_peak_after_n"] = round(max((math.hypot(w["force_0"], w["force_1"]) for w in we), default=0), 2)
+        if o["robot_hforce_peak_after_n"] > 30:
+            fails.append(f"horizontal force at the flange {o['robot_hforce_peak_after_n']} N (bound 30)")
         return o
     want = EXPECT[kind]
     hit = [t for t, e in seg if e == want]
