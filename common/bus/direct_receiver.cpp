@@ -87,7 +87,13 @@ void DirectReceiver::setWake(int id, bool wake) {
   if (s == sockets_.end()) return;
   it->second.wake = wake;
   s->second.waking += wake ? 1 : -1;
-  updateEpoll(s->first, s->second);
+  try {
+    updateEpoll(s->first, s->second);
+  } catch (...) {  // unchanged, so that a later call tries again
+    it->second.wake = !wake;
+    s->second.waking -= wake ? 1 : -1;
+    throw;
+  }
 }
 
 void DirectReceiver::updateEpoll(uint16_t port, Socket& s) {

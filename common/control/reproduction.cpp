@@ -683,8 +683,8 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
   mi.support_residual = scorer_->supportResidual();
   mi.horizontal_residual = scorer_->horizontalResidual();
   mi.horizontal_force = ts.horizontal.norm();
-  if (stage_ == kReproCarry && gmr_v_.head<2>().norm() > 0 && mi.horizontal_force > 0)
-    mi.force_along_carry = ts.horizontal.dot(gmr_v_.head<2>()) / (mi.horizontal_force * gmr_v_.head<2>().norm());
+  if (stage_ == kReproCarry && gmr_v_.norm() > 0 && mi.horizontal_force > 0)
+    mi.force_along_carry = ts.horizontal.dot(gmr_v_) / (mi.horizontal_force * gmr_v_.norm());
   mi.torque_ratio = in.torque_ratio;
   const bool encoder = in.object_axis_valid && p_.object_length > 0;
   tilt_valid_ = false;
