@@ -704,7 +704,8 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
     mi.stopped = phase_ ? out.phase_rate < p_.stop_rate
                         : in.xdot.head<2>().norm() < p_.stop_speed && in.force.head<2>().dot(dir) <= -p_.stop_force_n;
   }
-  // The controller's own restart after stale inputs: nothing new is raised while its transient settles.
+  // The controller's own restart after stale inputs, or a late wrench estimate catching up: nothing new is raised
+  // while the transient settles.
   if (in.since_restart_s < p_.restart_settle_s && monitor_->event() == kEventNone) {
     mi.ratio = 0;
     mi.stopped = mi.far_end_swinging = false;

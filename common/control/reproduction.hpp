@@ -88,10 +88,11 @@ struct ReproductionParams {
   /// same force rises ten times slower) [N/s]
   double impulse_rate_n_s = 200.0;
   double impulse_max_s = 0.5;  ///< an impulse lasting longer is a push [s]
-  /// A push (not an impulse) whose horizontal force at the flange points along the carry's learned direction (the
-  /// GMR velocity here), within this cosine, is the partner leading, pulling the robot on: no event, the carry goes
-  /// on and the partner's pace is followed. As a push, it had held the robot against them to the end (a fast partner
-  /// after a stall of the loop). Above 1: every such force is a push [-].
+  /// A push, or an impulse that lasts past impulse_max_s (not a sudden one), whose horizontal force at the flange
+  /// points along the carry's learned direction (the GMR velocity here), within this cosine, is the partner leading,
+  /// pulling the robot on: no event, the carry goes on and the partner's pace is followed (the score's
+  /// classification; a push raised by the pivot encoder's swing rule is not renamed). As a push, it had held the robot
+  /// against them to the end (a fast partner after a stall of the loop). Above 1: every such force is a push [-].
   double push_lead_cos = 0.9;
   /// Pivot encoder: a swing (the far end moving relative to the grasp) that accelerates at this or more is a
   /// stumble, partner_impulse, whatever the force at the flange [m/s^2]. The partner's hand is overdamped (D / K
@@ -122,11 +123,12 @@ struct ReproductionParams {
   /// at full speed at once shook the object enough (its inertia at the flange, about 9 N) to raise the event
   /// again, a stop-go cycle [s].
   double resume_s = 1.5;
-  /// After the controller's own stop on stale inputs and its restart, no event is raised for this long (a current
-  /// one goes on): the stop and restart jerk the object, and the flange force's transient is the robot's, not the
-  /// partner's. A 26 ms stall of the real-time loop (under the 100 ms stale fault, over the controller's 20 ms
-  /// stale-input stop) put 21 N on the flange for 50 ms, named partner_impulse; its hold against a leading partner
-  /// then held partner_pushing for the rest of the run (partner.lead0.6_realtime, once in three suites) [s].
+  /// After the controller's own stop on stale inputs and its restart (or a wrench estimate late by more than
+  /// ControllerParams::monitor_settle_wrench_lag_s), no event is raised for this long (a current one goes on): the stop
+  /// and restart jerk the object, and the flange force's transient is the robot's, not the partner's. A 26 ms stall of
+  /// the real-time loop (under the 100 ms stale fault, over the controller's 20 ms stale-input stop) put 21 N on the
+  /// flange for 50 ms, named partner_impulse; its hold against a leading partner then held partner_pushing for the rest
+  /// of the run (partner.lead0.6_realtime, once in three suites) [s].
   double restart_settle_s = 0.15;
   /// A stop's feed-forward goes to zero over this (minimum jerk): zeroed at once, the box's inertia at the flange
   /// (1 kg: a 5-sigma support residual) was named a release [s].

@@ -144,7 +144,8 @@ struct PolicyInput {
   Eigen::Vector3d object_axis = Eigen::Vector3d::UnitX();
   bool object_axis_valid = false;
   /// Since the controller last restarted from its own stop on stale inputs (state or wrench late: it zeroes its
-  /// command and re-seeds once they are fresh); large when it never stopped [s].
+  /// command and re-seeds once they are fresh), or last answered with a wrench estimate lagging its state by more
+  /// than ControllerParams::monitor_settle_wrench_lag_s; large when neither happened [s].
   double since_restart_s = 1e9;
 };
 
