@@ -137,8 +137,7 @@ TEST(PartnerMonitor, APushAlongTheCarrysDirectionIsThePartnerLeadingNotAnEvent) 
   // sideways or backwards it is partner_pushing; pulling along the learned carry direction (cos >= push_lead_cos)
   // it is the partner leading, no event, also when a push already raised turns along the carry.
   const ReproductionParams p = monitorParams();
-  ASSERT_LT(0.95, 1.0);
-  ASSERT_LT(p.push_lead_cos, 0.95);
+  ASSERT_LT(p.push_lead_cos, 0.95);  // the premise: 0.95 counts as along the carry
   MonitorInput push;
   push.ratio = 3.0;
   push.horizontal_residual = 6.0;
