@@ -27,6 +27,11 @@ int main(int argc, char** argv) {
   cmd->add_option("--payloads", fc.payloads, "two payloads [kg]")->expected(2)->delimiter(',');
   cmd->add_option("--hold-s", fc.hold_s, "duration of each payload run [s]");
   cmd->add_option("--wall-timeout-s", fc.wall_timeout_s, "wall-clock bound per run [s]");
+  cmd->add_option("--pin-loop", fc.pin_loop,
+                  "auto: each (lockstep) run's processes on one core, leased among the machine's cocarry runs "
+                  "(--cpu-lease-dir); off: the kernel places them")
+      ->check(CLI::IsMember({"auto", "off"}));
+  cmd->add_option("--cpu-lease-dir", fc.cpu_lease_dir, "directory of the core leases (--pin-loop auto)");
   cmd->add_flag("!--no-plots", fc.plots, "skip the PNG figures");
   CLI11_PARSE(app, argc, argv);
   try {

@@ -1,5 +1,5 @@
 # cocarry-launch: a thin main over the process-group library (no LCM in the library).
-add_library(cocarry_launch STATIC process_group.cpp launch_file.cpp supervisor.cpp)
+add_library(cocarry_launch STATIC process_group.cpp launch_file.cpp supervisor.cpp cpu_lease.cpp)
 target_link_libraries(cocarry_launch PUBLIC cocarry_include)
 target_link_libraries(cocarry_launch PUBLIC cocarry_util PRIVATE yaml-cpp cocarry_warnings)
 

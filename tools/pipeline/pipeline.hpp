@@ -22,6 +22,11 @@ struct PipelineOptions {
   std::string clock = "lockstep";     // or realtime
   int rt_priority = 20;               // real-time clock: SCHED_FIFO priority of plant, observer, controller (0: off)
   double stage_wall_timeout_s = 600;  // any one run
+  // Each lockstep run's processes (and the worker running them) on one core, leased in cpu_lease_dir among every
+  // cocarry run on the machine (launch::CpuLease: the loop runs one process at a time, and wake-ups across cores
+  // cost this VM ~20 % of the loop's CPU). "auto": lockstep runs only; "off": where the kernel puts them.
+  std::string pin_loop = "auto";
+  std::string cpu_lease_dir = "/tmp/cocarry-cpu-leases";
   bool plots = true;
   bool csv = false;  // also export every table as CSV beside its .npy (csv/<payload>/)
   double k_n = 0.7;  // null-space gain of the run's controllers (the paper's 0.07 is 10x slower; docs/parameters.md)

@@ -175,6 +175,11 @@ std::vector<std::string> loopArgs(const PipelineOptions& opt) {
   return {"--rt-priority", std::to_string(opt.rt_priority)};
 }
 
+/// A lockstep run on one core (PipelineOptions::pin_loop); the real-time loop stays where the kernel puts it.
+void pinLockstep(const PipelineOptions& opt, session::Session& s) {
+  if (opt.pin_loop == "auto" && opt.clock == "lockstep") s.pinToOneCore(opt.cpu_lease_dir);
+}
+
 /// `spec` as a process of the robot's host: in opt.robot_netns when set (`ip netns exec` execs the command in
 /// place, so the pid, the signals and the exit status are the process's own).
 session::ProcSpec onRobot(const PipelineOptions& opt, session::ProcSpec spec) {
@@ -250,6 +255,7 @@ void recordDemonstration(const StageContext& ctx, const PayloadRun& run, const s
   const PipelineOptions& opt = ctx.opt;
   const auto t0 = std::chrono::steady_clock::now();
   session::Session s(ctx.bus, ctx.mon, 10.0, kLoggerStop);
+  pinLockstep(opt, s);
   s.add({opt.recorder, loggerArgv(opt, ctx.logger_url, log), false});
   s.add(onRobot(opt, {"cocarry-controller", controllerArgv(opt, {"--mode", "admittance"})}));
   s.add(onRobot(opt, {"cocarry-observer", observerArgv(opt)}));
@@ -515,6 +521,7 @@ nlohmann::json runReproduction(const StageContext& ctx, const RunPlan& plan, con
   const auto t0 = std::chrono::steady_clock::now();
   const std::string log = run.logs + "/" + stem + ".lcmlog.repro";
   session::Session s(ctx.bus, ctx.mon, 10.0, kLoggerStop);
+  pinLockstep(opt, s);
   s.add({opt.recorder, loggerArgv(opt, ctx.logger_url, log), false});
   s.add(onRobot(opt, {"cocarry-controller", controllerArgv(opt, mode_args)}));
   std::vector<std::string> learner = {"cocarry-learner", "--models", run.models, "--publish", "--republish-s", "0.5"};

@@ -61,6 +61,18 @@ void Session::add(const ProcSpec& spec) {
 }
 
 void Session::start() {
+  if (!lease_dir_.empty() && !lease_) {
+    try {
+      lease_ = launch::CpuLease::acquire(lease_dir_);
+    } catch (const LaunchError& e) {
+      std::cerr << "session: running unpinned: " << e.what() << std::endl;
+    }
+    if (lease_) {
+      unpinned_cpus_ = launch::allowedCpus();
+      launch::CpuLease::pinTree(0, lease_->cpu());  // the children started below inherit it
+      next_rebalance_us_ = bus::monotonicUs() + kRebalanceUs;
+    }
+  }
   for (int i = 0; i < static_cast<int>(specs_.size()); ++i) {
     group_.start(i);
     if (!specs_[i].wait_health) continue;
@@ -90,12 +102,28 @@ bool Session::runUntil(const std::function<bool()>& done, double timeout_s, cons
       if (!allowed) throw SessionError(e.name + " ended unexpectedly: " + e.status.describe());
     }
     if (bus::monotonicUs() > deadline) return false;
+    rebalance();
   }
   return true;
 }
 
+void Session::rebalance() {
+  if (!lease_ || bus::monotonicUs() < next_rebalance_us_) return;
+  next_rebalance_us_ = bus::monotonicUs() + kRebalanceUs;
+  try {
+    if (lease_->rebalance()) launch::CpuLease::pinTree(0, lease_->cpu());
+  } catch (const LaunchError& e) {
+    std::cerr << "session: CPU lease: " << e.what() << std::endl;
+  }
+}
+
 std::vector<launch::ExitEvent> Session::stop() {
-  return group_.stopAll();
+  std::vector<launch::ExitEvent> ended = group_.stopAll();
+  if (lease_) {
+    lease_.reset();
+    launch::CpuLease::unpinTree(0, unpinned_cpus_);
+  }
+  return ended;
 }
 
 }  // namespace cocarry::session

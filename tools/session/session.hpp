@@ -4,12 +4,14 @@
 #include <cocarry/fault_t.hpp>
 #include <cocarry/health_t.hpp>
 #include <functional>
+#include <memory>
 #include <set>
 #include <string>
 #include <vector>
 
 #include "cocarry/bus/health.hpp"
 #include "cocarry/bus/inbox.hpp"
+#include "cocarry/tools/launch/cpu_lease.hpp"
 #include "cocarry/tools/launch/process_group.hpp"
 
 namespace cocarry::session {
@@ -35,6 +37,13 @@ class Session {
           launch::StopPolicy stop_policy = {});
   ~Session();
   void add(const ProcSpec& spec);
+  /// Runs the session's processes (and this one while it lasts) on one core, leased in `lease_dir`
+  /// (launch::CpuLease; for a lockstep loop, which loses nothing on one core). Call before start(); an empty
+  /// directory leaves them where the kernel puts them. A lease that cannot be taken is reported on stderr and the
+  /// session runs unpinned.
+  void pinToOneCore(const std::string& lease_dir) { lease_dir_ = lease_dir; }
+  /// The core the session runs on (-1: unpinned).
+  int pinnedCpu() const { return lease_ ? lease_->cpu() : -1; }
   /// Starts every process in order. Throws SessionError if one fails to start or to report health in time.
   void start();
   /// Handles the bus and watches the processes until `done()` is true (returns true), the timeout (wall) passes
@@ -47,6 +56,9 @@ class Session {
   launch::ProcessGroup& group() { return group_; }
 
  private:
+  /// How often a pinned session looks for a core with two fewer leases than its own [us].
+  static constexpr int64_t kRebalanceUs = 500000;
+  void rebalance();
   bus::Bus& bus_;
   double health_timeout_s_;
   launch::ProcessGroup group_;
@@ -55,6 +67,10 @@ class Session {
   std::vector<std::string> faults_;
   bus::Inbox<health_t> health_;
   bus::Inbox<fault_t> fault_;
+  std::string lease_dir_;
+  std::unique_ptr<launch::CpuLease> lease_;
+  std::vector<int> unpinned_cpus_;  // this process's cores before the lease
+  int64_t next_rebalance_us_ = 0;
 };
 
 }  // namespace cocarry::session
