@@ -27,8 +27,25 @@ spy=$!
 for _ in $(seq 300); do grep -q "listening" spy.txt 2>/dev/null && break; sleep 0.1; done
 grep -q "listening" spy.txt || fail "SpyDecode did not start: $(tail -5 spy.err)"
 # lcm-spy (Java) has no mpudpm, cocarry-run's default bus: a run it watches is on udpm, as README says a user sets it.
-cocarry-run --lcm-url 'udpm://239.255.76.67:7667?ttl=0' --recorder lcm-logger --scenario "$SCENARIO" --out run --no-plots --csv --stage-timeout-s 300 2>&1 | tee run.txt
-rc=${PIPESTATUS[0]}
+cocarry-run --lcm-url 'udpm://239.255.76.67:7667?ttl=0' --recorder lcm-logger --scenario "$SCENARIO" --out run --no-plots --csv --stage-timeout-s 300 > >(tee run.txt) 2>&1 &
+run_pid=$!
+# Each lockstep run's loop on one core (cocarry-run --pin-loop auto, launch::CpuLease): every 0.2 s, the cores the
+# plant, observer and controller under this cocarry-run may use (/proc/<pid>/status), one line per sample.
+descendants() { local p; for p in $(pgrep -P "$1"); do echo "$p"; descendants "$p"; done; }
+: > affinity.txt
+while kill -0 "$run_pid" 2>/dev/null; do
+  line=""
+  for p in $(descendants "$run_pid"); do
+    c=$(cat "/proc/$p/comm" 2>/dev/null) || continue
+    case $c in cocarry-plant | cocarry-observ* | cocarry-control*) ;; *) continue ;; esac
+    a=$(sed -n 's/^Cpus_allowed_list:\s*//p' "/proc/$p/status" 2>/dev/null) || continue
+    line+="$c=$a "
+  done
+  [[ -z $line ]] || echo "$line" >> affinity.txt
+  sleep 0.2
+done
+wait "$run_pid"
+rc=$?
 kill -TERM "$spy"
 wait "$spy"
 spy_rc=$?
@@ -45,6 +62,16 @@ cat spy.txt
 grep -E "lcmlog: .* STATE messages missing" run.txt >/dev/null || fail "the learner did not report the logs' sequence gaps"
 sed -nE 's/.*lcmlog: [0-9]+ events, ([0-9]+) samples.* ([0-9]+) STATE messages missing.*/\1 \2/p' run.txt |
   awk '{ printf "NOTE: lcm-logger missed %d of %d states (%.3f %%)\n", $2, $1 + $2, 100 * $2 / ($1 + $2) }'
+# Pinned: in every sample each loop process may use one core, the same for the three (a sample taken across a move
+# to another core may differ; at most one of them).
+samples=$(wc -l < affinity.txt)
+[[ $samples -ge 10 ]] || fail "only $samples samples of the loop's cores (affinity.txt)"
+awk '{ n++; split("", cores); k = 0; one = 1
+       for (i = 1; i <= NF; i++) { split($i, kv, "="); if (kv[2] !~ /^[0-9]+$/) one = 0; if (!(kv[2] in cores)) { cores[kv[2]] = 1; k++ } }
+       if (!one) multi++; else if (k > 1) split_n++ }
+     END { printf "loop pinned to one core in %d of %d samples (%d split across cores)\n", n - multi - split_n, n, split_n
+           exit !(multi == 0 && split_n <= 1) }' affinity.txt || fail "the loop's processes were not each on one core, the same (affinity.txt: $(sort affinity.txt | uniq -c | sort -rn | head -3))"
+grep -qE "done: .* s on core [0-9]+ -> " run.txt || fail "cocarry-run did not say which core a demonstration ran on"
 /usr/bin/python3 "$HERE/check_pipeline.py" run --csv || fail "the report's checks failed (see above)"
 [[ $rc -eq 0 ]] || fail "cocarry-run exited $rc (3: the report says a target was missed)"
 echo PASS

@@ -180,6 +180,11 @@ void pinLockstep(const PipelineOptions& opt, session::Session& s) {
   if (opt.pin_loop == "auto" && opt.clock == "lockstep") s.pinToOneCore(opt.cpu_lease_dir);
 }
 
+/// " on core N" for a pinned session (the core it ended on), else nothing.
+std::string onCore(const session::Session& s) {
+  return s.pinnedCpu() >= 0 ? " on core " + std::to_string(s.pinnedCpu()) : "";
+}
+
 /// `spec` as a process of the robot's host: in opt.robot_netns when set (`ip netns exec` execs the command in
 /// place, so the pid, the signals and the exit status are the process's own).
 session::ProcSpec onRobot(const PipelineOptions& opt, session::ProcSpec spec) {
@@ -275,10 +280,11 @@ void recordDemonstration(const StageContext& ctx, const PayloadRun& run, const s
   s.start();
   if (!s.runUntil([] { return false; }, opt.stage_wall_timeout_s, "cocarry-plant"))
     throw std::runtime_error(label + " (" + run.tag + ") did not finish in " + fmt(opt.stage_wall_timeout_s) + " s");
+  const std::string core = onCore(s);
   checkLogger(s.stop(), log, opt.recorder);
   for (const auto& f : s.faults()) std::cout << "    fault: " << f << std::endl;
   std::cout << "  [" << run.tag << "] " << label << " done: " << fmt(sim_t, 4) << " s simulated in "
-            << fmt(wallSince(t0), 3) << " s -> " << log << std::endl;
+            << fmt(wallSince(t0), 3) << " s" << core << " -> " << log << std::endl;
 }
 
 /// --goals: the goal set's demonstration goals become the scenario's (one demonstration per goal unless
@@ -593,11 +599,12 @@ nlohmann::json runReproduction(const StageContext& ctx, const RunPlan& plan, con
                 sim_t >= first_t + opt.goal_unseen_observe_s);
       },
       opt.stage_wall_timeout_s, "cocarry-plant");
+  const std::string core = onCore(s);
   checkLogger(s.stop(), log, opt.recorder);
   if (!ok) throw std::runtime_error(label + " (" + run.tag + ") did not finish in time");
   for (const auto& f : s.faults()) std::cout << "    fault: " << f << std::endl;
   std::cout << "  [" << run.tag << "] " << label << " " << (done_at >= 0 ? "completed" : "ended before completion")
-            << (faulted ? " (safe stop)" : "") << " in " << fmt(wallSince(t0), 3) << " s wall" << std::endl;
+            << (faulted ? " (safe stop)" : "") << " in " << fmt(wallSince(t0), 3) << " s wall" << core << std::endl;
   // Renamed so that the learner's --logs folder never mistakes it for a demonstration.
   const std::string kept = run.logs + "/../" + stem + "_" + run.tag + ".lcmlog";
   fs::rename(log, kept);
