@@ -317,12 +317,12 @@ def main():
              "|---|---|---|---|---|---|---|---|---|"]
     for r in clean:
         if r.get("reproduction_skipped"):
-            lines.append("| %s kg | no normal reproduction (--no-single-frame) | | | | | | | - |" % fmt(r["payload_kg"], 0))
+            lines.append("| %s kg | no normal reproduction (--no-single-frame) | | | | | | | - |" % ("%g" % r["payload_kg"]))
             continue
         m = int(round(r["payload_kg"])) if abs(r["payload_kg"] - round(r["payload_kg"])) < 1e-9 else r["payload_kg"]
         p = lambda key: PAPER[key].get(m) if isinstance(PAPER[key], dict) else None
         lines.append("| %s kg | %s (%s) | %s (%s) | %s (%s) | %s / %s (%s / %s) | %s (%s) | %s (%s) | %s (J%d) | %s |" % (
-            fmt(r["payload_kg"], 0), fmt(100 * r.get("lift_height_m", float("nan")), 1), fmt(100 * p("lift_height_m"), 1) if p("lift_height_m") else "n/a",
+            "%g" % r["payload_kg"], fmt(100 * r.get("lift_height_m", float("nan")), 1), fmt(100 * p("lift_height_m"), 1) if p("lift_height_m") else "n/a",
             fmt(r.get("dx_m")), fmt(p("dx_m")) if p("dx_m") else "n/a", fmt(r.get("dy_m")), fmt(p("dy_m")) if p("dy_m") else "n/a",
             fmt(r.get("lift_force_mae_N"), 2), fmt(r.get("lower_force_mae_N"), 2), fmt(r.get("lift_force_mae_pct"), 1), fmt(r.get("lower_force_mae_pct"), 1),
             fmt(100 * r.get("vel_mae_m_s", float("nan")), 2), fmt(r.get("vel_mae_pct"), 1),
