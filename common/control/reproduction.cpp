@@ -484,7 +484,7 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
   return out;
 }
 
-void ReproductionPolicy::farEnd(const PolicyInput& in, double carry_phase, bool mid_lower, MonitorInput& mi) {
+void ReproductionPolicy::farEnd(const PolicyInput& in, double carry_phase, int mid_vertical, MonitorInput& mi) {
   const bool mid_carry = carry_phase > 0.02 && carry_phase < 0.95;
   // The axis low-passed (encoder noise), the far end p_far = x + L a, and the velocities of the far end and of it
   // relative to the grasp as differences over the window (allocation-free ring).
@@ -606,44 +606,51 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, double carry_phase, bool 
         stop_armed_ = true;  // standing for the partner (above) goes by the stop's arming
       }
     }
-  } else if (mid_lower) {
-    // The lowering: the same rule on the vertical motion. The grasp descends, the far end stands (the partner
-    // stopped lowering their end: the object tilts about it) after stopping abruptly; a partner lowering with the
-    // robot moves their end down with it.
-    const double down = v_far.z() - v_rel.z();  // the grasp's vertical speed
-    const double far_down = std::abs(v_far.z());
+  } else if (mid_vertical != 0) {
+    // The lowering (mid_vertical -1) and the lift (+1): the same rule on the vertical motion. The grasp moves down
+    // (up), the far end stands (the partner stopped lowering (lifting) their end: the object tilts about it) after
+    // stopping abruptly; a partner lowering (lifting) with the robot moves their end with it.
+    const double sgn = mid_vertical;
+    const double along = sgn * (v_far.z() - v_rel.z());  // the grasp's vertical speed, along the stage's motion
+    const double far_v = std::abs(v_far.z());
     const double before = std::abs(v_far_before.z());
-    const double decel = (before - far_down) / w;
+    const double decel = (before - far_v) / w;
     if (decel >= p_.stop_decel ||
-        (before >= 0.5 * p_.stop_expect_speed && before - far_down >= p_.stop_drop_ratio * before))
+        (before >= 0.5 * p_.stop_expect_speed && before - far_v >= p_.stop_drop_ratio * before))
       stop_armed_ = true;
-    if (far_down >= 0.5 * p_.stop_expect_speed && far_down >= p_.stop_far_ratio * std::abs(down))
-      stop_armed_ = false;  // the far end moves down again: lowering (on)
-    // Only with the far end level with the grasp or above it (the object's axis from the encoder: level at 0): a
-    // partner who has lowered their end ahead of the robot (a lead) stands below it, waiting for the robot to come
-    // down, and holds nothing up.
+    if (far_v >= 0.5 * p_.stop_expect_speed && far_v >= p_.stop_far_ratio * std::abs(along))
+      stop_armed_ = false;  // the far end moves again: lowering (lifting) on
+    // Only with the far end level with the grasp or behind it (above it in the lowering, below it in the lift; the
+    // object's axis from the encoder: level at 0): a partner who has moved their end ahead of the robot (a lead)
+    // stands there, waiting for the robot to come, and holds nothing up.
     // Once the rule has held, it holds while the grasp slows (the ratio fails as the grasp's speed falls, not as
     // the far end moves) and the far end stays armed.
-    if (std::abs(down) >= p_.stop_expect_speed && down < 0 && rel.z() >= 0)
-      stopped = stop_armed_ && (lower_held_ || far_down < p_.stop_far_ratio * std::abs(down));
-    else if ((monitor_ && monitor_->event() == kEventStopped) || lower_held_)
-      // The robot stands for the stopped partner: the stop lasts until they lower their end on. This rule alone,
-      // failing as soon as the robot stood, let the robot lower on in a stop-go cycle (1 kg, default scenario:
+    if (along >= p_.stop_expect_speed && sgn * rel.z() <= 0)
+      stopped = stop_armed_ && (vertical_held_ || far_v < p_.stop_far_ratio * along);
+    else if ((monitor_ && monitor_->event() == kEventStopped) || vertical_held_)
+      // The robot stands for the stopped partner: the stop lasts until they lower (lift) their end on. This rule
+      // alone, failing as soon as the robot stood, let the robot lower on in a stop-go cycle (1 kg, default scenario:
       // 2.4 cm more in each of 2 cycles during a 3 s stop). Also before the stop is named: the compliant lowering
       // follows a partner who stops, and at 5 kg the grasp came to rest within 0.1 s of the rule first holding
       // (the far end held, the object tilting about it), before the monitor's stop_detect_s: the stop was never
       // named and the lowering's time-out ran while the robot stood with the partner (it ended "done" 5 cm above
       // its target).
       stopped = standingFor(in.x + rel);
-    lower_held_ = stopped;
-  } else if (stage_ != kReproCarry && stage_ != kReproLower) {
+    vertical_held_ = stopped;
+  } else if (stage_ != kReproCarry && stage_ != kReproLower && !(stage_ == kReproLift && p_.lift_stop_rule)) {
     stop_armed_ = false;
   }
   if (stage_ != kReproCarry) slow_armed_ = slow_stop_ = false;
-  if (!mid_lower) lower_held_ = false;
+  if (mid_vertical == 0) vertical_held_ = false;
   if (!stopped) stand_set_ = false;
   mi.stopped = stopped;
   mi.far_end_swinging = !stopped && v_rel.head<2>().norm() >= p_.push_swing_speed;
+}
+
+int ReproductionPolicy::midVertical(double phase) const {
+  if (!(phase > 0.02 && phase < 0.95)) return 0;
+  if (stage_ == kReproLower) return -1;
+  return stage_ == kReproLift && p_.lift_stop_rule ? 1 : 0;
 }
 
 bool ReproductionPolicy::standingFor(const Eigen::Vector3d& far) {
@@ -688,9 +695,7 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
   mi.torque_ratio = in.torque_ratio;
   const bool encoder = in.object_axis_valid && p_.object_length > 0;
   tilt_valid_ = false;
-  if (encoder)
-    farEnd(in, stage_ == kReproCarry ? out.phase : -1.0, stage_ == kReproLower && out.phase > 0.02 && out.phase < 0.95,
-           mi);
+  if (encoder) farEnd(in, stage_ == kReproCarry ? out.phase : -1.0, midVertical(out.phase), mi);
   // Outside the scored stages the encoder still shows a release (the far end falls: kinematics, not the learned
   // force) and, in the lowering, a stop; its swing rules (push, stumble) are the carry's.
   if (!scored_stage) {

@@ -155,6 +155,10 @@ struct ReproductionParams {
   /// between the encoder's two windows, from at least stop_expect_speed / 2 (a partner lowering with the robot
   /// changes speed over seconds) [-]
   double stop_drop_ratio = 0.5;
+  /// The lift has the lowering's stop rule too, upwards: the grasp rises at stop_expect_speed or faster while the far
+  /// end, level with it or below, stopped abruptly and stands (the partner stopped lifting their end). Without it a
+  /// stop in the lift went unnamed and the robot lifted its end alone (docs/partner.md "Stops in the lift").
+  bool lift_stop_rule = true;
   /// The slow stop rule, for a robot moving too slowly for the rule above (the carry's first and last fifth: under
   /// ~0.03 m/s the far end's speed over the encoder's 25 ms windows is within its noise, and a stop there was named
   /// 0.9-1.3 s late, or never): displacements over two windows of stop_slow_window_s instead of speeds. The far end
@@ -341,10 +345,12 @@ class ReproductionPolicy : public TaskPolicy {
   Eigen::Vector3d hold_ = Eigen::Vector3d::Zero();  // reaction's held / returned-to position [m]
   void react(const PolicyInput& in, PolicyOutput& out);
   // Pivot encoder: filtered axis, and (grasp, far end) positions over the last encoder_window_s (ring).
-  /// The pivot encoder's rules: `carry_phase` (the carry's progress, < 0 outside it) / `mid_lower` arm the stop rules
-  /// (across the object in the carry, vertical in the lowering); the release rule (the far end falling) acts in
-  /// every stage.
-  void farEnd(const PolicyInput& in, double carry_phase, bool mid_lower, MonitorInput& mi);
+  /// The pivot encoder's rules: `carry_phase` (the carry's progress, < 0 outside it) / `mid_vertical` (-1 mid-lowering,
+  /// +1 mid-lift, 0 elsewhere) arm the stop rules (across the object in the carry, vertical in the lowering and the
+  /// lift); the release rule (the far end falling) acts in every stage.
+  void farEnd(const PolicyInput& in, double carry_phase, int mid_vertical, MonitorInput& mi);
+  /// -1 mid-lowering, +1 mid-lift (with lift_stop_rule), else 0: the stage's progress `phase` within (0.02, 0.95).
+  int midVertical(double phase) const;
   Eigen::Vector3d axis_f_ = Eigen::Vector3d::UnitX();
   bool axis_init_ = false;
   std::vector<Eigen::Vector3d> far_ring_, grasp_ring_;
@@ -353,10 +359,10 @@ class ReproductionPolicy : public TaskPolicy {
   std::vector<Eigen::Vector3d> slow_far_, slow_grasp_;
   size_t slow_head_ = 0, slow_count_ = 0;
   bool slow_armed_ = false, slow_stop_ = false;
-  double level_ref_ = 0;     // far end height over the grasp at the stage's start [m]
-  int level_stage_ = -1;     // the stage level_ref_ was taken in
-  bool stop_armed_ = false;  // the far end stopped abruptly and has not walked on since
-  bool lower_held_ = false;  // the lowering's stop rule held last tick (mid_lower)
+  double level_ref_ = 0;        // far end height over the grasp at the stage's start [m]
+  int level_stage_ = -1;        // the stage level_ref_ was taken in
+  bool stop_armed_ = false;     // the far end stopped abruptly and has not walked on since
+  bool vertical_held_ = false;  // the lowering's (lift's) stop rule held last tick (mid_vertical)
   /// Standing for a stopped partner: whether they walked on (far end stop_walk_on_m from stand_from_).
   bool standingFor(const Eigen::Vector3d& far);
   bool stand_set_ = false;

@@ -171,8 +171,12 @@ int main(int argc, char** argv) {
   app.add_option("--repro-force-bound", repro.force_bound, "push / impulse: horizontal force yielded to [N]");
   app.add_option("--repro-hold-stiffness", repro.hold_stiffness, "reaction hold spring in the admittance [N/m]");
   app.add_option("--repro-stop-drop-ratio", repro.stop_drop_ratio,
-                 "lowering: the far end's vertical speed falling by this fraction between the encoder's windows arms "
-                 "the stop rule");
+                 "lowering and lift: the far end's vertical speed falling by this fraction between the encoder's "
+                 "windows arms the stop rule");
+  app.add_option("--repro-lift-stop-rule", repro.lift_stop_rule,
+                 "the lift has the lowering's stop rule (pivot encoder: the grasp rises, the partner's end stands) "
+                 "(1/0)")
+      ->capture_default_str();
   app.add_option("--repro-lower-lead-m", repro.lower_lead_m,
                  "lowering: the robot's end goes at most this far below the partner's before it waits for them "
                  "(pivot encoder; 0: off) [m]");

@@ -287,6 +287,84 @@ TEST(ReproductionPolicy, AStopInTheLoweringIsNamedWhenTheGraspComesToRestWithThe
   }
 }
 
+// The lift has the lowering's stop rule, upwards (lift_stop_rule): the robot lifts at 0.04 m/s with its partner;
+// the partner stops their end abruptly while the learned force lifts the grasp on. partner_stopped is named within
+// 0.3 s, lasts while they stand (past the lift's 5 s time-out, which it pauses) and clears once they lift on. Both
+// slowing to rest together over 0.5 s names nothing, and without the rule the same stop is not named (before
+// session 17 nothing named a stop in the lift: the robot lifted its end alone).
+TEST(ReproductionPolicy, AStopInTheLiftIsNamedAndLastsWhileThePartnerStands) {
+  const double L = 0.6;
+  enum Case { kAbrupt, kTogether, kNoRule };
+  for (const Case c : {kAbrupt, kTogether, kNoRule}) {
+    SCOPED_TRACE(c);
+    StageModels models;
+    models.lift = impedanceModel(learning::kStageLift, 0.33, 0.49, 6.0);
+    models.carry = carryModel();
+    models.lower = impedanceModel(learning::kStageLower, 0.49, 0.33, 3.0);
+    ReproductionParams rp;
+    rp.monitor = true;
+    rp.object_length = L;
+    rp.lift_stop_rule = c != kNoRule;
+    ReproductionPolicy p(models, rp);
+    double t = 0;
+    PolicyOutput out;
+    const auto step = [&](double z, double z_far) {
+      out = p.update(alongXInput(t, Eigen::Vector3d(0.6, 0, z), z_far, L));
+      t += 1e-3;
+    };
+    PolicyInput in0;
+    in0.x = Eigen::Vector3d(0.6, 0, 0.33);
+    in0.object_axis = Eigen::Vector3d::UnitX();
+    in0.object_axis_valid = true;
+    p.start(in0);
+    double z = 0.33, z_far = 0.33;
+    for (int i = 0; i < 300; ++i) step(z, z_far);  // at rest: the level is taken
+    const double v = 0.04;
+    for (int i = 0; i < 1000; ++i) {
+      z += v * 1e-3;
+      z_far += v * 1e-3;
+      step(z, z_far);
+    }
+    ASSERT_EQ(out.stage, kReproLift);
+    ASSERT_EQ(out.event, kEventNone);
+    ASSERT_GT(out.phase, 0.02) << "premise: mid-lift";
+    double vg = v, vf = v, raised = -1;
+    int stood_named = 0;
+    const int stand_ms = 6000;  // past the lift's 5 s time-out
+    for (int i = 0; i < 500 + stand_ms; ++i) {
+      if (c == kTogether) {
+        vf = vg = std::max(0.0, vg - v / 500.0);  // together, to rest in 0.5 s
+      } else {
+        vf = 0;
+        // The grasp lifts on until the robot reacts to the named stop, then comes to rest in 100 ms.
+        if (raised >= 0 || i >= 400) vg = std::max(0.0, vg - v / 100.0);
+      }
+      z += vg * 1e-3;
+      z_far += vf * 1e-3;
+      step(z, z_far);
+      if (out.event != kEventNone && raised < 0) raised = i * 1e-3;
+      if (i >= 500 && out.event == kEventStopped) ++stood_named;
+    }
+    if (c != kAbrupt) {
+      EXPECT_LT(raised, 0) << "raised " << partnerEventName(out.event) << " after " << raised << " s";
+      continue;
+    }
+    EXPECT_GE(raised, rp.stop_detect_s);
+    EXPECT_LE(raised, 0.3);
+    EXPECT_EQ(stood_named, stand_ms) << "the stop lasts while the partner stands";
+    EXPECT_EQ(out.stage, kReproLift) << "the stop pauses the lift's time-out";
+    // The partner lifts on (at 0.03 m/s), the robot standing until it is cleared: cleared within 0.5 s.
+    int cleared = -1;
+    for (int i = 0; i < 1000 && cleared < 0; ++i) {
+      z_far += 0.03 * 1e-3;
+      step(z, z_far);
+      if (out.event == kEventNone) cleared = i;
+    }
+    EXPECT_GE(cleared, 0);
+    EXPECT_LE(cleared, 500);
+  }
+}
+
 namespace {
 
 /// A reproduction driven kinematically with the box's axis across the carry (the far end at +y of the grasp, the

@@ -113,16 +113,30 @@ foreach(case "carry;release" "lift_late;release@lift:5:4")
   set_tests_properties(partner.release_${when}_beyond_5kg_lockstep PROPERTIES FIXTURES_REQUIRED partner_run_5kg)
   cocarry_lockstep_tests(partner.release_${when}_beyond_5kg_lockstep)
 endforeach()
-# A stop 3 s into the lift (1 kg): not detected (no rule for it: the robot's lift goes on under the learned force),
-# but the task completes. The level the lowering follows was taken as the carry began, with the partner's end still
-# 3 cm low from the stop, and the robot waited in the lowering for a partner who waited for it (docs/partner.md
-# "Stops anywhere in the carry").
-cocarry_add_netns_test(partner.stop_lift_1kg_lockstep
+# A stop in the lift: named by the lift's stop rule (the lowering's, upwards: the grasp rises, the partner's end
+# stands; since session 17, before which nothing named it and the robot lifted its end alone), asserted as every
+# stop is (check_behaviour.py: named within 0.3 s, the robot stopped within 0.5 s and standing until the partner
+# lifts on, the task completed). 3 s into the lift at 1 kg (before session 17 the level the lowering follows was
+# taken as the carry began, with the partner's end still 3 cm low from the stop, and the robot waited in the
+# lowering for a partner who waited for it: docs/partner.md "Stops anywhere in the carry"), 2.5 s into it at 5 kg,
+# and in real time at 1 kg.
+foreach(case "1kg;run_1kg;stop@lift:3:2;partner_run_1kg" "5kg;run_5kg;stop@lift:2.5:2;partner_run_5kg")
+  list(GET case 0 m)
+  list(GET case 1 run)
+  list(GET case 2 beh)
+  list(GET case 3 fixture)
+  cocarry_add_netns_test(partner.stop_lift_${m}_lockstep
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/behaviour.sh ${CMAKE_BINARY_DIR}/bin ${_short}
+            ${CMAKE_CURRENT_BINARY_DIR}/${run} ${beh} lockstep --repro-follow --repro-monitor
+    TIMEOUT 300 LABELS "partner")
+  set_tests_properties(partner.stop_lift_${m}_lockstep PROPERTIES FIXTURES_REQUIRED ${fixture})
+  cocarry_lockstep_tests(partner.stop_lift_${m}_lockstep)
+endforeach()
+cocarry_add_netns_test(partner.stop_lift_1kg_realtime REALTIME
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/behaviour.sh ${CMAKE_BINARY_DIR}/bin ${_short}
-          ${CMAKE_CURRENT_BINARY_DIR}/run_1kg stop@lift:3:2 lockstep --repro-follow --repro-monitor
+          ${CMAKE_CURRENT_BINARY_DIR}/run_1kg stop@lift:3:2 realtime --repro-follow --repro-monitor
   TIMEOUT 300 LABELS "partner")
-set_tests_properties(partner.stop_lift_1kg_lockstep PROPERTIES FIXTURES_REQUIRED partner_run_1kg)
-cocarry_lockstep_tests(partner.stop_lift_1kg_lockstep)
+set_tests_properties(partner.stop_lift_1kg_realtime PROPERTIES FIXTURES_REQUIRED partner_run_1kg RUN_SERIAL TRUE)
 # Real time outside the carry: one run at 1 kg in which the partner lets go during the lift (re-grasping 4 s later)
 # and stops during the lowering, each asserted as its lockstep test asserts it (~55 s alone, serial like the other
 # real-time runs). At 1 kg because the 3 kg release during the lift misses its bound (above).

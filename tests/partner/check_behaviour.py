@@ -21,7 +21,7 @@ target (NOT MET beyond the lift's 1 cm: the 5 kg lowering stops 4-5 cm above it)
 - stop: partner_stopped detected within 0.3 s, the robot's flange under 0.01 m/s within 0.5 s, horizontal partner
   force < 20 N during the stop, the robot standing (grasp within 1 cm, the event raised) until the partner walks
   on; the task completed. A stop while the robot moves slower than the stop rules can see (0.015 m/s in the carry,
-  0.02 m/s in the lowering: its last cm) is reported NOT OBSERVABLE and only the force bound, no other event's
+  0.02 m/s vertically in the lift and the lowering: their last cm) is reported NOT OBSERVABLE and only the force bound, no other event's
   name and the completion are asserted;
 - push: partner_pushing detected within 0.3 s;
 - impulse, push: horizontal force at the robot's flange (WRENCH_ESTIMATE) <= 30 N; the task completed;
@@ -184,10 +184,10 @@ def check_segment(kind, s0, s1):
     first = [r for r in repro if r["utime"] * 1e-6 >= s0][:1]
     if kind == "stop" and first:
         r0 = first[0]
-        lowering = int(r0["stage"]) == 3
-        v0 = abs(r0["ee_velocity_2"]) if lowering else math.hypot(r0["ee_velocity_0"], r0["ee_velocity_1"])
+        vertical = int(r0["stage"]) in (1, 3)  # the lift's and the lowering's rule: the grasp's vertical speed
+        v0 = abs(r0["ee_velocity_2"]) if vertical else math.hypot(r0["ee_velocity_0"], r0["ee_velocity_1"])
         o["robot_speed_at_start_mps"] = round(v0, 4)
-        o["observable"] = v0 >= (0.02 if lowering else 0.015)
+        o["observable"] = v0 >= (0.02 if vertical else 0.015)
         if not o["observable"]:
             print(f"NOT OBSERVABLE (reported only): {tag}the robot moved at {v0:.4f} m/s as the partner stopped")
             if os.environ.get("COCARRY_REQUIRE_OBSERVABLE") == "1":  # a test of the slow rule: its premise
