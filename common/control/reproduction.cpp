@@ -637,8 +637,8 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, double carry_phase, int m
       // its target).
       stopped = standingFor(in.x + rel);
     vertical_held_ = stopped;
-  } else if (stage_ != kReproCarry && stage_ != kReproLower && !(stage_ == kReproLift && p_.lift_stop_rule)) {
-    stop_armed_ = false;
+  } else if (stage_ != kReproCarry && stage_ != kReproLower) {
+    stop_armed_ = false;  // the lift outside its rule's window too: the carry begins disarmed, as before the rule
   }
   if (stage_ != kReproCarry) slow_armed_ = slow_stop_ = false;
   if (mid_vertical == 0) vertical_held_ = false;

@@ -59,6 +59,8 @@ void ControllerParams::validate() const {
   if (velocity_fraction > 1) throw InputError("controller velocity_fraction must be <= 1");
   requireNonNegative(joint_limit_margin, "joint_limit_margin");
   requirePositive(joint_limit_gain, "joint_limit_gain");
+  requireNonNegative(joint_limit_avoid_speed, "joint_limit_avoid_speed");
+  requirePositive(joint_limit_avoid_zone, "joint_limit_avoid_zone");
   requireNonNegative(joint_limit_tolerance, "joint_limit_tolerance");
   requirePositive(max_arm_accel, "max_arm_accel");
   requirePositive(max_wheel_accel, "max_wheel_accel");
@@ -195,7 +197,7 @@ const ControllerOutput& WholeBodyController::tick(const ControllerInput& in) {
   Eigen::Vector3d xdot_d;
   if (!referenceVelocity(in, xdot_d)) return out_;
   const Vector6d xr = taskVelocity(xdot_d);
-  const Vector11d vn = nullSpaceVelocity();
+  const Vector11d vn = nullSpaceVelocity(in.state);
   const Vector11d v = solveWithLimits(in.state, xr, vn);
   // Command rate limit: no step in commanded velocity (also when resuming).
   v_prev_ = rateLimited(v, 1.0);
@@ -512,7 +514,7 @@ Vector6d WholeBodyController::taskVelocity(Eigen::Vector3d xdot_d) {
   return xr;
 }
 
-Vector11d WholeBodyController::nullSpaceVelocity() {
+Vector11d WholeBodyController::nullSpaceVelocity(const RobotStateData& s) {
   // Gradient ascent of sigma, arm joints only: the wheels get no null-space command.
   Vector11d vn = Vector11d::Zero();
   if (p_.nullspace && p_.k_n > 0) {
@@ -520,6 +522,19 @@ Vector11d WholeBodyController::nullSpaceVelocity() {
     vn.tail<kNumArmJoints>() = p_.k_n * capability_.gradient(ws_.arm, &out_.capability);
   } else {
     out_.capability = capability_.evaluate(ws_.arm);
+  }
+  if (p_.nullspace && p_.joint_limit_avoid_speed > 0) {
+    const RobotModel& m = kin_.model();
+    for (int i = 0; i < kNumArmJoints; ++i) {
+      const ArmJoint& j = m.joints[i];
+      if (j.continuous) continue;
+      const double q = s.q[kNumWheels + i];
+      const double du = (j.upper - p_.joint_limit_margin) - q, dl = q - (j.lower + p_.joint_limit_margin);
+      const auto push = [&](double d) {
+        return p_.joint_limit_avoid_speed * std::clamp(1.0 - d / p_.joint_limit_avoid_zone, 0.0, 1.0);
+      };
+      vn[kNumWheels + i] += push(dl) - push(du);
+    }
   }
   return vn;
 }

@@ -53,6 +53,12 @@ struct ControllerParams {
   double velocity_fraction = 1.0;    // fraction of the URDF velocity limits used (0..1]
   double joint_limit_margin = 0.05;  // keep this far from position limits [rad]
   double joint_limit_gain = 5.0;     // allowed speed towards a limit = gain * distance [1/s]
+  // Joint-limit avoidance in the null space (0: off, the paper's v_N): within joint_limit_avoid_zone of the margin an
+  // arm joint gets a null-space velocity away from its limit, rising linearly to joint_limit_avoid_speed at the
+  // margin, added to k_N grad sigma. The task is untouched (projected); the redundancy moves the other joints (and
+  // the base) so that the task stays feasible where the limit alone would pin the joint [rad/s, rad].
+  double joint_limit_avoid_speed = 0.0;
+  double joint_limit_avoid_zone = 0.3;
   // A joint counts as past its limit (latched safe stop) when beyond it by more than this [rad]: a joint pressed into
   // its hard stop by an external load sits at the limit, not past it (the plant's stop let the wrist 1.4 mrad past at
   // the impact and 0.0 mrad after, its motor saturated at 16 N m, when the partner re-grasped and pulled the box;
@@ -228,7 +234,7 @@ class WholeBodyController {
   /// Limits and integrates the reference x_d; returns the task twist x_dot_r (eq. 3, orientation held).
   Vector6d taskVelocity(Eigen::Vector3d xdot_d);
   /// Null space: v_N = k_N [0_4; grad sigma] (and the capability value of the state), from the forward pass in ws_.
-  Vector11d nullSpaceVelocity();
+  Vector11d nullSpaceVelocity(const RobotStateData& s);
   /// Task solve with limits: J# x_dot_r + (I - J# J) v_N within the input bounds, pinning then scaling.
   Vector11d solveWithLimits(const RobotStateData& s, const Vector6d& xr, const Vector11d& vn);
 

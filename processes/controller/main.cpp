@@ -60,6 +60,12 @@ int main(int argc, char** argv) {
   app.add_option("--w2", p.capability.w2, "weight of sigma2");
   app.add_option("--velocity-fraction", p.velocity_fraction, "fraction of the URDF velocity limits used");
   app.add_option("--joint-limit-margin", p.joint_limit_margin, "distance kept from position limits [rad]");
+  app.add_option("--joint-limit-avoid-speed", p.joint_limit_avoid_speed,
+                 "null-space velocity away from an arm joint's limit at its margin (0: off) [rad/s]")
+      ->capture_default_str();
+  app.add_option("--joint-limit-avoid-zone", p.joint_limit_avoid_zone,
+                 "... rising from 0 over this distance from the margin [rad]")
+      ->capture_default_str();
   app.add_option("--joint-limit-tolerance", p.joint_limit_tolerance,
                  "a joint beyond its limit by more than this latches the safe stop [rad]")
       ->capture_default_str();
