@@ -53,14 +53,15 @@ struct ControllerParams {
   double velocity_fraction = 1.0;    // fraction of the URDF velocity limits used (0..1]
   double joint_limit_margin = 0.05;  // keep this far from position limits [rad]
   double joint_limit_gain = 5.0;     // allowed speed towards a limit = gain * distance [1/s]
-  // Joint-limit avoidance in the null space (0: off, the paper's v_N alone): within joint_limit_avoid_zone of the
-  // margin an arm joint gets a null-space velocity away from its limit, rising linearly to joint_limit_avoid_speed at
-  // the margin, added to k_N grad sigma (gradient projection, as Liegeois's). The task is untouched (projected); the
-  // redundancy moves the other joints (and the base) so that the task stays feasible where the limit alone pinned the
-  // joint: without it the elbow rode its limit in every lowering, the 5 kg lowering ended 4.9 cm above its target and
-  // the lowering's force MAE was 6.8 / 9.4 / 5.9 % at 1 / 2 / 3 kg (with it: 3.7 / 5.8 / 3.9 %; BENCHMARKS.md and
-  // README, session 17) [rad/s, rad].
-  double joint_limit_avoid_speed = 0.5;
+  // Joint-limit avoidance in the null space (0, the default: off, the paper's v_N alone): within
+  // joint_limit_avoid_zone of the margin an arm joint gets a null-space velocity away from its limit, rising linearly
+  // to joint_limit_avoid_speed at the margin, added to k_N grad sigma (gradient projection). The task is untouched
+  // (projected). Measured at 0.5 rad/s (session 17, docs/parameters.md): the 5 kg lowering ended 1.8 mm above its
+  // target instead of 4.9 cm, the main job's lowering force MAE fell from 6.8 / 5.9 / 4.7 % to 3.7 / 3.9 / 3.8 % at
+  // 1 / 3 / 5 kg (2 kg: 9.4 -> 5.8 %); but a goal 8 cm below the demonstrated placing height (pipeline.goals_limits)
+  // then ended 11.7 cm above it, the elbow at its limit, and partner.stop_lower_5kg_lockstep failed: not the default
+  // until both are understood [rad/s, rad].
+  double joint_limit_avoid_speed = 0.0;
   double joint_limit_avoid_zone = 0.3;
   // A joint counts as past its limit (latched safe stop) when beyond it by more than this [rad]: a joint pressed into
   // its hard stop by an external load sits at the limit, not past it (the plant's stop let the wrist 1.4 mrad past at
