@@ -697,7 +697,7 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
   tilt_valid_ = false;
   if (encoder) farEnd(in, stage_ == kReproCarry ? out.phase : -1.0, midVertical(out.phase), mi);
   // Outside the scored stages the encoder still shows a release (the far end falls: kinematics, not the learned
-  // force) and, in the lowering, a stop; its swing rules (push, stumble) are the carry's.
+  // force) and, in the lift and the lowering, a stop; its swing rules (push, stumble) are the carry's.
   if (!scored_stage) {
     mi.far_end_swinging = false;
     mi.swing_accel = 0;

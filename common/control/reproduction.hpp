@@ -157,7 +157,7 @@ struct ReproductionParams {
   double stop_drop_ratio = 0.5;
   /// The lift has the lowering's stop rule too, upwards: the grasp rises at stop_expect_speed or faster while the far
   /// end, level with it or below, stopped abruptly and stands (the partner stopped lifting their end). Without it a
-  /// stop in the lift went unnamed and the robot lifted its end alone (docs/partner.md "Stops in the lift").
+  /// stop in the lift went unnamed and the robot lifted its end alone (docs/partner.md "Outside the carry").
   bool lift_stop_rule = true;
   /// The slow stop rule, for a robot moving too slowly for the rule above (the carry's first and last fifth: under
   /// ~0.03 m/s the far end's speed over the encoder's 25 ms windows is within its noise, and a stop there was named
