@@ -79,6 +79,44 @@ TEST(WholeBodyController, NullSpaceMotionLeavesTheEndEffectorStill) {
   EXPECT_GT(c.tick(input(s)).capability.sigma, sigma0);
 }
 
+// Joint-limit avoidance (joint_limit_avoid_speed, off by default): in the null space, with the flange held, the elbow
+// 1 cm inside its margin is moved off its limit by the others (and the base); without it (and with no sigma gradient,
+// k_N = 0) nothing moves. The flange stays where it was either way.
+TEST(WholeBodyController, JointLimitAvoidanceMovesAJointOffItsLimitInTheNullSpace) {
+  const WmmKinematics kin(test::model());
+  for (const double speed : {0.0, 0.5}) {
+    SCOPED_TRACE(speed);
+    ControllerParams p = fastParams();
+    p.k_n = 0;
+    p.joint_limit_avoid_speed = speed;
+    WholeBodyController c(kin, p);
+    Vector7d q = test::q0Arm();
+    const double limit = test::model().joints[3].upper - p.joint_limit_margin;
+    q[3] = limit - 0.01;
+    RobotStateData s = stateAt(q);
+    c.setMode(ControlMode::Reconfigure);
+    const Eigen::Vector3d x0 = kin.flangeWorld(s.pose, s.qArm()).translation();
+    double last = s.q[4 + 3];
+    for (int k = 0; k < 1000; ++k) {
+      const ControllerOutput& out = c.tick(input(s));
+      ASSERT_EQ(out.reason, StopReason::None);
+      integrate(kin, s, out.v, p.dt);
+      if (speed > 0) {
+        ASSERT_LE(s.q[4 + 3], last + 1e-12) << "towards its limit at " << k;
+      }
+      last = s.q[4 + 3];
+    }
+    const double moved = (limit - 0.01) - s.q[4 + 3];
+    if (speed > 0) {
+      EXPECT_GT(moved, 0.05) << "the elbow stayed at its limit";
+    } else {
+      EXPECT_NEAR(moved, 0.0, 1e-9);
+    }
+    // Second-order drift of the projected motion, corrected by K_x (as NullSpaceMotionLeavesTheEndEffectorStill).
+    EXPECT_LT((kin.flangeWorld(s.pose, s.qArm()).translation() - x0).norm(), 1e-4);
+  }
+}
+
 TEST(WholeBodyController, JointAtItsLimitIsPinnedAndTheOthersStillDoTheTask) {
   const WmmKinematics kin(test::model());
   ControllerParams p = fastParams();
