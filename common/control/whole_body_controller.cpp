@@ -592,9 +592,20 @@ Vector11d WholeBodyController::solveWithLimits(const RobotStateData& s, const Ve
     v_task = v_task_free;
     v_null.setZero();
   }
+  const auto inside = [&](const Vector11d& v) {
+    return !(v.array() > hi.array() + 1e-12).any() && !(v.array() < lo.array() - 1e-12).any();
+  };
+  // The sum inside the bounds meets the task exactly, whatever the task part alone would do: a null-space motion
+  // away from a bound (joint-limit avoidance, or grad sigma) can be what keeps a joint inside it. Judging the task
+  // part alone then scaled the task to zero at the bound, and the flange froze 3.7 cm above its placing height.
+  if (inside(v_task + v_null)) {
+    out_.task_scale = 1.0;
+    out_.null_scale = 1.0;
+    out_.pinned = static_cast<int>(std::count(is_pinned.begin(), is_pinned.end(), true));
+    return v_task + v_null;
+  }
   double ts = 1.0;
-  if ((v_task.array() > hi.array() + 1e-12).any() || (v_task.array() < lo.array() - 1e-12).any())
-    ts = maxScale(Vector11d::Zero(), v_task, lo, hi);
+  if (!inside(v_task)) ts = maxScale(Vector11d::Zero(), v_task, lo, hi);
   const Vector11d base = ts * v_task;
   const double ns = ts < 1.0 ? 0.0 : maxScale(base, v_null, lo, hi);
   out_.task_scale = ts;

@@ -5,7 +5,8 @@
 //   v_N     = k_N [0_4; grad sigma(q_m)]           eqs. (4)-(6), force capability along u
 // The reference x_d comes from the mode: admittance (eq. 2, driven by the wrench estimate), tracking,
 // reconfiguration (held), or a TaskPolicy (learned reproduction). Limits are enforced by scaling the null-space
-// part first and the task part only if it alone violates a bound, so the task direction is never distorted.
+// part first and the task part only if it alone violates a bound and the sum does too (a null-space motion away
+// from a bound may be what keeps a joint inside it), so the task direction is never distorted.
 // Safety: non-finite input, stale state or wrench -> zero velocity and a named reason; torque saturation or a
 // joint past its limit -> latched safe stop (zero velocity: the plant's motors hold the arm and the object).
 // A state that says the plant is holding (its command watchdog fired) is answered from rest: zero command, rate
@@ -56,11 +57,12 @@ struct ControllerParams {
   // Joint-limit avoidance in the null space (0, the default: off, the paper's v_N alone): within
   // joint_limit_avoid_zone of the margin an arm joint gets a null-space velocity away from its limit, rising linearly
   // to joint_limit_avoid_speed at the margin, added to k_N grad sigma (gradient projection). The task is untouched
-  // (projected). Measured at 0.5 rad/s (session 17, docs/parameters.md): the 5 kg lowering ended 1.8 mm above its
-  // target instead of 4.9 cm, the main job's lowering force MAE fell from 6.8 / 5.9 / 4.7 % to 3.7 / 3.9 / 3.8 % at
-  // 1 / 3 / 5 kg (2 kg: 9.4 -> 5.8 %); but a goal 8 cm below the demonstrated placing height (pipeline.goals_limits)
-  // then ended 11.7 cm above it, the elbow at its limit, and partner.stop_lower_5kg_lockstep failed: not the default
-  // until both are understood [rad/s, rad].
+  // (projected). Not the default: at 5 kg the lowering from the sigma-optimal configuration needs the elbow (J4)
+  // past its limit, and with J4 held the others are near-singular for it (the pinned solution asks ~40 rad/s of the
+  // wheels), so the task scales to zero and the flange stalls 5.7 cm above the placing height with or without it
+  // (0.2 and 0.5 rad/s, session 18); at 2 kg the lowering force MAE is 9.0 / 8.6 % at 0.2 / 0.5 (9.4 % off); and
+  // the goals' TP carry at 0.5 trained a different model (log-likelihood 29.7 vs 28.8 nats) that missed its
+  // velocity target (26 %) [rad/s, rad].
   double joint_limit_avoid_speed = 0.0;
   double joint_limit_avoid_zone = 0.3;
   // A joint counts as past its limit (latched safe stop) when beyond it by more than this [rad]: a joint pressed into

@@ -156,6 +156,44 @@ TEST(WholeBodyController, JointAtItsLimitIsPinnedAndTheOthersStillDoTheTask) {
   EXPECT_LT((kin.flangeWorld(s.pose, s.qArm()).translation() - (x0 + 0.05 * dir)).norm(), 2e-3);
 }
 
+// The task alone would fold the elbow into its limit while the null-space motion (joint-limit avoidance here) moves
+// it away: their sum is inside every bound and meets the task, so the task is not scaled. Judging the task part
+// alone scaled it to zero at the bound (the flange froze 3.7 cm above its placing height in a lowering).
+TEST(WholeBodyController, ANullSpaceMotionThatKeepsAJointInsideItsBoundLeavesTheTaskUnscaled) {
+  const WmmKinematics kin(test::model());
+  ControllerParams p = fastParams();
+  p.k_n = 0;  // the avoidance alone in the null space
+  p.joint_limit_avoid_speed = 0.5;
+  p.pinv.epsilon = 1e-3;
+  p.w.setOnes();  // the arm does most of the task (as JointAtItsLimitIsPinnedAndTheOthersStillDoTheTask)
+  WholeBodyController c(kin, p);
+  Vector7d q = test::q0Arm();
+  const double bound = test::model().joints[3].upper - p.joint_limit_margin;
+  q[3] = bound - 0.001;
+  RobotStateData s = stateAt(q);
+  c.setMode(ControlMode::Track);
+  const Eigen::Vector3d x0 = kin.flangeWorld(s.pose, s.qArm()).translation();
+  const Eigen::Vector3d dir = -kin.flangeWorld(s.pose, s.qArm()).linear().col(2);
+  c.setTrackTarget(x0 + 0.05 * dir, 0.02);
+  Vector11d lo, hi;
+  int held_by_null = 0;  // ticks whose task part alone left a bound
+  for (int k = 0; k < 3500; ++k) {
+    const ControllerOutput& out = c.tick(input(s));
+    c.inputBounds(s, lo, hi);
+    ASSERT_TRUE(((out.v.array() <= hi.array() + 1e-12) && (out.v.array() >= lo.array() - 1e-12)).all()) << k;
+    ASSERT_EQ(out.task_scale, 1.0) << k;
+    const Vector6d xd = c.kinematics().jacobian * out.v;
+    const bool moving = (out.x_ref - (x0 + 0.05 * dir)).norm() > 1e-9;
+    const Eigen::Vector3d expected =
+        (out.x_ref - out.x) * p.k_x + (moving ? Eigen::Vector3d(dir * 0.02) : Eigen::Vector3d::Zero());
+    ASSERT_LT((xd.head<3>() - expected).norm(), 1e-6 * std::max(1.0, expected.norm())) << k;
+    if (out.pinned == 0 && s.q[4 + 3] > bound - 0.3) ++held_by_null;
+    integrate(kin, s, out.v, p.dt);
+  }
+  EXPECT_GT(held_by_null, 0);
+  EXPECT_LT((kin.flangeWorld(s.pose, s.qArm()).translation() - (x0 + 0.05 * dir)).norm(), 2e-3);
+}
+
 TEST(WholeBodyController, ScaleKeepsTheDirectionWhenNoSolutionFitsTheBounds) {
   Vector11d lo = -Vector11d::Ones(), hi = Vector11d::Ones();
   Vector11d dir = Vector11d::Zero();
