@@ -109,7 +109,12 @@ LOG="$WORK/run.lcmlog"
 # The main job's transport (tools/run-main.sh): on mpudpm each process wakes only for the channels it subscribes,
 # about a third less CPU per lockstep tick than udpm (BENCHMARKS.md, "Session 7"); the figures do not depend on it.
 export LCM_DEFAULT_URL='mpudpm://239.255.76.67:7668?ttl=0'
-start logger lcm-logger -q -c 'TASK_STATUS|GROUND_TRUTH|FAULT|WRENCH_ESTIMATE' "$LOG"
+# cocarry-logger, not the stock lcm-logger: under the suite's load lcm-logger lost messages (its socket buffer
+# overflowed: 182 TASK_STATUS gaps in one run) and the checks judged the behaviour on what it kept
+# (check_behaviour.py asserts a lockstep log complete). cocarry-logger reads the sockets in batches with 8 MB
+# buffers; the stock tools are pipeline.reduced's and the logger tests'.
+start logger nice -n -10 "$BIN/cocarry-logger" record --channels 'TASK_STATUS|GROUND_TRUTH|FAULT|WRENCH_ESTIMATE' \
+  --out "$LOG" --force
 # Real time: the loop's processes under SCHED_FIFO, as cocarry-run --clock realtime starts them (--rt-priority).
 rt=()
 [[ $CLOCK == realtime ]] && rt=(--rt-priority 20)

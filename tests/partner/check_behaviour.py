@@ -5,6 +5,8 @@ Figures (issue 12, docs/partner.md): detection latency of the expected event aft
 partner_behaviour_start_utime), false alarms (an event before the behaviour, or any event in a normal run), peak and
 RMS horizontal force of the partner's hand, robot stop time, grasp-point drop and peak speed, far-end peak speed,
 object attached throughout, the carry's end error (change of the flange -> far end offset over the run).
+Asserted first, in lockstep: the log has every TASK_STATUS, GROUND_TRUTH and WRENCH_ESTIMATE (no gap in their sim
+stamps or state sequence; printed as log_gaps, in real time too).
 Bounds asserted (each from the issue), for every behaviour: no event before the behaviour began (none of any kind in a
 normal run), the object attached throughout. Printed (since session 15): where the lowering ended against its
 target (NOT MET beyond the lift's 1 cm: the 5 kg lowering stops 4-5 cm above it). Per behaviour:
@@ -51,6 +53,24 @@ def rows(name):
 ts = rows("TASK_STATUS")
 gt = rows("GROUND_TRUTH")
 fails = []
+
+
+def gaps(rs, key):
+    """Steps of `key` (a sim-time stamp) longer than 1.5 times the median step: messages the log does not have."""
+    v = sorted(r[key] for r in rs)
+    d = sorted(b - a for a, b in zip(v, v[1:]) if b > a)
+    if not d:
+        return 0
+    med = d[len(d) // 2]
+    return sum(1 for a, b in zip(v, v[1:]) if b - a > 1.5 * med)
+
+
+# Every figure below is read from the log: a log that lost messages is judged on what it kept. The stock lcm-logger
+# did, under the suite's load (182 TASK_STATUS and 808 WRENCH_ESTIMATE gaps in one run: the 50 ms a push was first
+# named partner_pushing were among them, and the check saw partner_impulse first); behaviour.sh records with
+# cocarry-logger. In lockstep nothing is lost on the bus (the loop waits for every message), so a gap is the log's:
+# asserted. In real time a late loop may itself skip a state: printed.
+lost = {"TASK_STATUS": gaps(ts, "utime"), "GROUND_TRUTH": gaps(gt, "utime")}
 EXPECT = {"stop": 1, "release": 2, "impulse": 3, "push": 4}
 NAMES = {0: "none", 1: "partner_stopped", 2: "partner_released", 3: "partner_impulse", 4: "partner_pushing",
          5: "capacity_exceeded"}
@@ -148,6 +168,10 @@ if repro and gt and "far_end_position_0" in gt[0]:
     a, b = offset(repro[0]), offset(repro[-1])
     out["end_offset_change_m"] = round(math.hypot(b[0] - a[0], b[1] - a[1]), 4)
 we_all = rows("WRENCH_ESTIMATE")
+lost["WRENCH_ESTIMATE"] = gaps(we_all, "state_seq")
+out["log_gaps"] = lost
+if clock == "lockstep" and any(lost.values()):
+    fails.append(f"the log lost messages ({lost}): its figures would be judged on what it kept")
 
 
 def check_segment(kind, s0, s1):
