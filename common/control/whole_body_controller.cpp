@@ -539,10 +539,40 @@ Vector11d WholeBodyController::nullSpaceVelocity(const RobotStateData& s) {
   return vn;
 }
 
+namespace {
+bool inside(const Vector11d& v, const Vector11d& lo, const Vector11d& hi) {
+  return !(v.array() > hi.array() + 1e-12).any() && !(v.array() < lo.array() - 1e-12).any();
+}
+/// The input furthest outside its bounds in v among those not in `skip`, or -1.
+int worstOutside(const Vector11d& v, const Vector11d& lo, const Vector11d& hi,
+                 const std::array<bool, kNumInputs>& skip) {
+  int worst = -1;
+  double worst_excess = 1e-12;
+  for (int i = 0; i < kNumInputs; ++i) {
+    if (skip[i]) continue;
+    const double excess = std::max(v[i] - hi[i], lo[i] - v[i]);
+    if (excess > worst_excess) {
+      worst_excess = excess;
+      worst = i;
+    }
+  }
+  return worst;
+}
+/// (I - J# J) v_N over the inputs not in `out` (their columns zeroed in j, their v_N ignored), jp = J#.
+Vector11d project(const Matrix6x11d& j, const Eigen::Matrix<double, 11, 6>& jp, const Vector11d& vn,
+                  const std::array<bool, kNumInputs>& out) {
+  Vector11d vn_free = vn;
+  for (int i = 0; i < kNumInputs; ++i)
+    if (out[i]) vn_free[i] = 0;
+  return vn_free - jp * (j * vn_free);  // without forming the projector
+}
+}  // namespace
+
 Vector11d WholeBodyController::solveWithLimits(const RobotStateData& s, const Vector6d& xr, const Vector11d& vn) {
   // Limits by saturation in the null space: solve; if an input leaves its bounds, pin it at the bound, take its
   // column out of J and solve again for the rest (so the task is still met exactly when it can be). Only when that
   // fails is the task scaled, as a whole, which keeps its direction; the null-space part is scaled first.
+  // ControllerParams::null_space_exclude changes what the null-space motion may pin (see there).
   Vector11d lo, hi;
   inputBounds(s, lo, hi);
   for (int i = 0; i < kNumArmJoints; ++i) {
@@ -555,35 +585,36 @@ Vector11d WholeBodyController::solveWithLimits(const RobotStateData& s, const Ve
       lo[k] = std::max(lo[k], std::min(hi[k], s.qd[k] - p_.saturated_joint_margin));
   }
   Matrix6x11d j = ws_.jacobian;
-  Vector11d pinned = Vector11d::Zero();
-  std::array<bool, kNumInputs> is_pinned{};
-  Vector11d v_task, v_null, v_task_free;
   Eigen::Matrix<double, 11, 6> jp;
-  for (int iter = 0; iter <= kNumInputs; ++iter) {
-    const PinvResult pr = weightedPinv<6, 11>(j, p_.w, p_.pinv, jp);
-    if (iter == 0) out_.sigma_min = pr.sigma_min;
-    v_task = pinned + jp * (xr - ws_.jacobian * pinned);
-    if (iter == 0) v_task_free = v_task;
-    Vector11d vn_free = vn;
-    for (int i = 0; i < kNumInputs; ++i)
-      if (is_pinned[i]) vn_free[i] = 0;
-    v_null = vn_free - jp * (j * vn_free);  // (I - J# J) v_N without forming the projector
-    const Vector11d v_try = v_task + v_null;
-    int worst = -1;
-    double worst_excess = 1e-12;
-    for (int i = 0; i < kNumInputs; ++i) {
-      if (is_pinned[i]) continue;
-      const double excess = std::max(v_try[i] - hi[i], lo[i] - v_try[i]);
-      if (excess > worst_excess) {
-        worst_excess = excess;
-        worst = i;
-      }
-    }
-    if (worst < 0 || iter == kNumInputs) break;
+  out_.sigma_min = weightedPinv<6, 11>(j, p_.w, p_.pinv, jp).sigma_min;
+  const Vector11d v_task_free = jp * xr;
+  std::array<bool, kNumInputs> is_pinned{};
+  Vector11d v_null = project(j, jp, vn, is_pinned);
+  // The sum inside the bounds meets the task exactly, whatever the task part alone would do: a null-space motion
+  // away from a bound (joint-limit avoidance, or grad sigma) can be what keeps a joint inside it. Judging the task
+  // part alone then scaled the task to zero at the bound, and the flange froze 3.7 cm above its placing height.
+  if (inside(v_task_free + v_null, lo, hi)) {
+    out_.task_scale = 1.0;
+    out_.null_scale = 1.0;
+    out_.pinned = 0;
+    return v_task_free + v_null;
+  }
+  // Pin the input furthest out (of the task's solution alone with null_space_exclude, else of the sum) at its bound
+  // and solve again without it, until none is out.
+  Vector11d pinned = Vector11d::Zero();
+  Vector11d v_task = v_task_free;
+  for (int iter = 0; iter < kNumInputs; ++iter) {
+    const Vector11d v_try = p_.null_space_exclude ? v_task : Vector11d(v_task + v_null);
+    const int worst = worstOutside(v_try, lo, hi, is_pinned);
+    if (worst < 0) break;
     is_pinned[worst] = true;
     pinned[worst] = std::clamp(v_try[worst], lo[worst], hi[worst]);
     j.col(worst).setZero();
+    weightedPinv<6, 11>(j, p_.w, p_.pinv, jp);
+    v_task = pinned + jp * (xr - ws_.jacobian * pinned);
+    v_null = project(j, jp, vn, is_pinned);
   }
+  out_.pinned = static_cast<int>(std::count(is_pinned.begin(), is_pinned.end(), true));
   // More inputs pinned than the task's redundancy leaves: the pinned solution no longer meets the task and bends it
   // (a blocked flange on a fast track was turned into a rotation nobody asked for). Then the unpinned solution,
   // scaled as a whole below, is the one that keeps the task's direction.
@@ -592,26 +623,37 @@ Vector11d WholeBodyController::solveWithLimits(const RobotStateData& s, const Ve
     v_task = v_task_free;
     v_null.setZero();
   }
-  const auto inside = [&](const Vector11d& v) {
-    return !(v.array() > hi.array() + 1e-12).any() && !(v.array() < lo.array() - 1e-12).any();
-  };
-  // The sum inside the bounds meets the task exactly, whatever the task part alone would do: a null-space motion
-  // away from a bound (joint-limit avoidance, or grad sigma) can be what keeps a joint inside it. Judging the task
-  // part alone then scaled the task to zero at the bound, and the flange froze 3.7 cm above its placing height.
-  if (inside(v_task + v_null)) {
+  if (inside(v_task + v_null, lo, hi)) {
     out_.task_scale = 1.0;
     out_.null_scale = 1.0;
-    out_.pinned = static_cast<int>(std::count(is_pinned.begin(), is_pinned.end(), true));
     return v_task + v_null;
   }
-  double ts = 1.0;
-  if (!inside(v_task)) ts = maxScale(Vector11d::Zero(), v_task, lo, hi);
-  const Vector11d base = ts * v_task;
-  const double ns = ts < 1.0 ? 0.0 : maxScale(base, v_null, lo, hi);
-  out_.task_scale = ts;
+  if (!inside(v_task, lo, hi)) {
+    const double ts = maxScale(Vector11d::Zero(), v_task, lo, hi);
+    out_.task_scale = ts;
+    out_.null_scale = 0.0;
+    return ts * v_task;
+  }
+  out_.task_scale = 1.0;
+  if (p_.null_space_exclude) {
+    // The null-space motion among the inputs the task left free: each it would take out is left out of it.
+    std::array<bool, kNumInputs> out_of_null = is_pinned;
+    const double leak = (ws_.jacobian * v_null).norm();  // the damped pinv's, near a singularity
+    for (int iter = 0; iter < kNumInputs; ++iter) {
+      const int worst = worstOutside(v_task + v_null, lo, hi, out_of_null);
+      if (worst < 0) break;
+      out_of_null[worst] = true;
+      j.col(worst).setZero();
+      weightedPinv<6, 11>(j, p_.w, p_.pinv, jp);
+      const Vector11d v = project(j, jp, vn, out_of_null);
+      // Too few inputs left to move without moving the flange: the last motion that did not, scaled below.
+      if ((ws_.jacobian * v).norm() > leak + 1e-9 * std::max(1.0, v.norm())) break;
+      v_null = v;
+    }
+  }
+  const double ns = maxScale(v_task, v_null, lo, hi);
   out_.null_scale = ns;
-  out_.pinned = static_cast<int>(std::count(is_pinned.begin(), is_pinned.end(), true));
-  return base + ns * v_null;
+  return v_task + ns * v_null;
 }
 
 }  // namespace cocarry

@@ -65,6 +65,15 @@ struct ControllerParams {
   // velocity target (26 %) [rad/s, rad].
   double joint_limit_avoid_speed = 0.0;
   double joint_limit_avoid_zone = 0.3;
+  // What the null-space motion may pin. false (the default): an input that task + null-space motion takes out of its
+  // bounds is pinned at its bound and the task solved again without it, whoever took it out. true: only the task's
+  // own solution pins; an input the null-space motion alone would take out is left out of that motion (the task's
+  // value kept). Measured (session 18, docs/parameters.md): with it the 5 kg lowering reaches its placing height
+  // (0.3 mm; 5.7 cm above without: near the sigma optimum the gradient's projection asked 21 rad/s of a wheel, the
+  // wheel was pinned at its 20 rad/s bound, the task solved around it, and the rest was near-singular), but the
+  // 1 / 2 / 3 kg demonstrations then lower 4-5 mm further and the reproductions' lowering force MAE is 9.0 / 12.7 /
+  // 8.2 % (6.8 / 9.4 / 5.8 % without; paper 8.35 %): not the default.
+  bool null_space_exclude = false;
   // A joint counts as past its limit (latched safe stop) when beyond it by more than this [rad]: a joint pressed into
   // its hard stop by an external load sits at the limit, not past it (the plant's stop let the wrist 1.4 mrad past at
   // the impact and 0.0 mrad after, its motor saturated at 16 N m, when the partner re-grasped and pulled the box;

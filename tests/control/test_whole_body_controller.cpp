@@ -194,6 +194,38 @@ TEST(WholeBodyController, ANullSpaceMotionThatKeepsAJointInsideItsBoundLeavesThe
   EXPECT_LT((kin.flangeWorld(s.pose, s.qArm()).translation() - (x0 + 0.05 * dir)).norm(), 2e-3);
 }
 
+// null_space_exclude: a null-space motion that would take inputs out of their bounds (here a gradient 1000 times
+// the paper's gain, whose projection asks the arm for more than its joint speeds) pins them at their bounds by default,
+// and the task is solved again around them; with the option only the task's own solution pins (here none: the task
+// alone is inside), and the null-space motion goes on among the inputs it leaves inside, scaled into the bounds. The
+// task is met and every input inside its bounds either way.
+TEST(WholeBodyController, NullSpaceExcludeLeavesTheNullSpaceMotionOutOfThePinning) {
+  const WmmKinematics kin(test::model());
+  for (const bool exclude : {false, true}) {
+    SCOPED_TRACE(exclude);
+    ControllerParams p = fastParams();
+    p.k_n = 70;
+    p.null_space_exclude = exclude;
+    WholeBodyController c(kin, p);
+    const RobotStateData s = stateAt(test::q0Arm());
+    c.setMode(ControlMode::Track);
+    c.setTrackTarget(test::position(kin, s) + Eigen::Vector3d(0.1, 0, 0), 0.05);
+    const ControllerOutput& out = c.tick(input(s));
+    ASSERT_EQ(out.reason, StopReason::None);
+    Vector11d lo, hi;
+    c.inputBounds(s, lo, hi);
+    EXPECT_TRUE(((out.v.array() <= hi.array() + 1e-12) && (out.v.array() >= lo.array() - 1e-12)).all());
+    EXPECT_EQ(out.task_scale, 1.0);
+    const Vector6d twist = c.kinematics().jacobian * out.v;  // the commanded speed along x, no rotation
+    EXPECT_NEAR(twist[0], 0.05 * (1 + p.k_x * p.dt), 1e-6);
+    EXPECT_LT(twist.tail<5>().norm(), 1e-6);
+    if (exclude)
+      EXPECT_EQ(out.pinned, 0);
+    else
+      EXPECT_GT(out.pinned, 0);
+  }
+}
+
 TEST(WholeBodyController, ScaleKeepsTheDirectionWhenNoSolutionFitsTheBounds) {
   Vector11d lo = -Vector11d::Ones(), hi = Vector11d::Ones();
   Vector11d dir = Vector11d::Zero();
