@@ -72,6 +72,7 @@ void ControllerParams::validate() const {
   requirePositive(stale_state_s, "stale_state_s");
   requirePositive(stale_wrench_s, "stale_wrench_s");
   requireNonNegative(monitor_settle_wrench_lag_s, "monitor_settle_wrench_lag_s");
+  requireNonNegative(monitor_settle_tick_gap_s, "monitor_settle_tick_gap_s");
   requirePositive(saturation_ratio, "saturation_ratio");
   saturation.validate();
   requirePositive(payload_filter_s, "payload_filter_s");
@@ -396,6 +397,8 @@ bool WholeBodyController::inputsFresh(const ControllerInput& in) {
   // Stale inputs: zero now, and re-seed from the measured state when they are fresh again.
   const RobotStateData& s = in.state;
   const bool wrench_needed = mode_ == ControlMode::Admittance || mode_ == ControlMode::Reproduce;
+  const bool gap = last_tick_utime_ > 0 && (s.utime - last_tick_utime_) * 1e-6 > p_.dt + p_.monitor_settle_tick_gap_s;
+  last_tick_utime_ = s.utime;
   if (in.state_age_s > p_.stale_state_s) {
     zero(StopReason::StaleState);
     stale_ = true;
@@ -413,7 +416,7 @@ bool WholeBodyController::inputsFresh(const ControllerInput& in) {
     need_seed_ = true;
     since_restart_s_ = 0;
   }
-  if (wrench_needed && wrench_lag_s > p_.monitor_settle_wrench_lag_s) since_restart_s_ = 0;
+  if (wrench_needed && (wrench_lag_s > p_.monitor_settle_wrench_lag_s || gap)) since_restart_s_ = 0;
   return true;
 }
 

@@ -104,6 +104,13 @@ struct ControllerParams {
   // the partner monitor's settling time (PolicyInput::since_restart_s, as the restart after stale inputs does): when
   // the observer catches up its estimate jumps, and that jump is the observer's, not the partner's [s].
   double monitor_settle_wrench_lag_s = 0.005;
+  // A state more than this later (state clock) than the one of the controller's previous tick (the controller itself
+  // descheduled: it skipped states and resumes on the latest) restarts the settling time too: its command was held
+  // through the gap and the flange force's transient after it is the robot's. In a suite the observer stalled 26 ms
+  // with the controller waiting for its estimate; it resumed on fresh inputs (no stale stop, no lag), the flange
+  // force jumped 3.3 -> 8.4 N as it did, and that was named partner_impulse, held as partner_pushing against the fast
+  // partner to the end (partner.lead0.6_realtime). Lockstep never skips a state [s].
+  double monitor_settle_tick_gap_s = 0.005;
   double saturation_ratio = 0.999;  // |tau| >= ratio * limit counts as saturated
   bool stop_on_saturation = true;   // a sustained saturation latches the safe stop
   // Momentary or sustained (control/saturation.hpp): only a sustained saturation (the static load beyond a joint's
@@ -166,7 +173,8 @@ struct PolicyInput {
   bool object_axis_valid = false;
   /// Since the controller last restarted from its own stop on stale inputs (state or wrench late: it zeroes its
   /// command and re-seeds once they are fresh), or last answered with a wrench estimate lagging its state by more
-  /// than ControllerParams::monitor_settle_wrench_lag_s; large when neither happened [s].
+  /// than ControllerParams::monitor_settle_wrench_lag_s, or on a state more than
+  /// ControllerParams::monitor_settle_tick_gap_s after its previous tick's; large when none happened [s].
   double since_restart_s = 1e9;
 };
 
@@ -284,6 +292,7 @@ class WholeBodyController {
   double policy_t_ = 0;
   Vector11d v_prev_ = Vector11d::Zero();
   double since_restart_s_ = 1e9;  // PolicyInput::since_restart_s
+  int64_t last_tick_utime_ = 0;   // state clock of the previous tick's state (0: none yet) [us]
   Vector11d vmax_;
   WmmState ws_;
   ControllerOutput out_;

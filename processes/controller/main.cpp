@@ -85,6 +85,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--stale-state-s", p.stale_state_s, "state age limit [s]");
   app.add_option("--stale-wrench-s", p.stale_wrench_s, "wrench estimate age limit [s]");
+  app.add_option("--monitor-settle-tick-gap-s", p.monitor_settle_tick_gap_s,
+                 "a state this much later than the previous tick's (the controller paused) restarts the partner "
+                 "monitor's settling time too [s]");
   app.add_option("--monitor-settle-wrench-lag-s", p.monitor_settle_wrench_lag_s,
                  "a wrench estimate lagging its state by more than this restarts the partner monitor's settling time "
                  "(--repro-restart-settle-s) [s]")

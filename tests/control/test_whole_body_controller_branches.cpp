@@ -150,6 +150,34 @@ TEST(WholeBodyControllerReproduce, AWrenchEstimateLateUnderTheStaleLimitRestarts
   for (size_t k = 30; k < 60; ++k) EXPECT_NEAR(pol->updates[k].since_restart_s, (k - 30) * p.dt, 1e-12) << k;
 }
 
+TEST(WholeBodyControllerReproduce, AGapInTheControllersOwnTicksRestartsTheMonitorsSettlingTime) {
+  // The controller paused (descheduled) and resumes on the latest state with a fresh estimate: 8 ms of states
+  // skipped, over monitor_settle_tick_gap_s + dt, under the stale limits. Its command was held through the gap: the
+  // policy sees since_restart_s start again from 0 at that tick, then grow by dt. States 1 ms apart (every tick, as
+  // in lockstep) and a gap at or under the threshold change nothing.
+  const WmmKinematics kin(test::model());
+  const ControllerParams p;
+  ASSERT_LT(0.008, p.stale_state_s);
+  ASSERT_GT(0.008, p.dt + p.monitor_settle_tick_gap_s);
+  WholeBodyController c(kin, p);
+  auto pol = std::make_shared<ScriptedPolicy>();
+  c.setPolicy(pol);
+  c.setMode(ControlMode::Reproduce);
+  RobotStateData s = stateAt(test::q0Arm());
+  int64_t t = 1000000;
+  for (int k = 0; k < 60; ++k) {
+    // tick 20: 1 ms + the threshold exactly (no restart); tick 40: 8 ms after tick 39 (a restart)
+    t += k == 20 ? 1000 + static_cast<int64_t>(p.monitor_settle_tick_gap_s * 1e6) : k == 40 ? 8000 : 1000;
+    s.utime = t;
+    ControllerInput in = input(s);
+    in.wrench_utime = s.utime - 1000;  // the controller's normal answer: the estimate of the previous state
+    ASSERT_EQ(c.tick(in).reason, StopReason::None) << k;
+  }
+  ASSERT_EQ(pol->updates.size(), 60u);
+  EXPECT_GT(pol->updates[39].since_restart_s, 1e8);  // never restarted before the gap
+  for (size_t k = 40; k < 60; ++k) EXPECT_NEAR(pol->updates[k].since_restart_s, (k - 40) * p.dt, 1e-12) << k;
+}
+
 TEST(WholeBodyControllerReproduce, StaleInputsPauseThePolicyWithoutRestartingItAndModeChangesRestartIt) {
   const WmmKinematics kin(test::model());
   const ControllerParams p;
