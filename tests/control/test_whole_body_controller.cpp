@@ -17,6 +17,16 @@ ControllerParams fastParams() {
   p.max_wheel_accel = 1e9;
   return p;
 }
+/// The elbow's (joint 4's) upper bound as the controller keeps it: the URDF limit less the margin [rad].
+double elbowBound(const ControllerParams& p) {
+  return test::model().joints[3].upper - p.joint_limit_margin;
+}
+/// q0 with the elbow `inside` its bound [rad].
+RobotStateData elbowInside(const ControllerParams& p, double inside) {
+  Vector7d q = test::q0Arm();
+  q[3] = elbowBound(p) - inside;
+  return stateAt(q);
+}
 }  // namespace
 
 TEST(WholeBodyController, AchievesTheTaskVelocityWhenUnconstrained) {
@@ -90,10 +100,8 @@ TEST(WholeBodyController, JointLimitAvoidanceMovesAJointOffItsLimitInTheNullSpac
     p.k_n = 0;
     p.joint_limit_avoid_speed = speed;
     WholeBodyController c(kin, p);
-    Vector7d q = test::q0Arm();
-    const double limit = test::model().joints[3].upper - p.joint_limit_margin;
-    q[3] = limit - 0.01;
-    RobotStateData s = stateAt(q);
+    const double limit = elbowBound(p);
+    RobotStateData s = elbowInside(p, 0.01);
     c.setMode(ControlMode::Reconfigure);
     const Eigen::Vector3d x0 = kin.flangeWorld(s.pose, s.qArm()).translation();
     double last = s.q[4 + 3];
@@ -124,9 +132,7 @@ TEST(WholeBodyController, JointAtItsLimitIsPinnedAndTheOthersStillDoTheTask) {
   p.pinv.epsilon = 1e-3;  // no damping here: this checks the limit handling, not the damped pinv
   p.w.setOnes();  // wheels dear (1 rad/s of a wheel costs like 1 rad/s of a joint): the arm does most of the task
   WholeBodyController c(kin, p);
-  Vector7d q = test::q0Arm();
-  q[3] = test::model().joints[3].upper - p.joint_limit_margin - 0.001;  // elbow next to its limit
-  RobotStateData s = stateAt(q);
+  RobotStateData s = elbowInside(p, 0.001);  // elbow next to its limit
   c.setMode(ControlMode::Track);
   const Eigen::Vector3d x0 = kin.flangeWorld(s.pose, s.qArm()).translation();
   // Back along the approach axis, towards the shoulder: the unconstrained solution folds the elbow into its limit.
@@ -152,7 +158,7 @@ TEST(WholeBodyController, JointAtItsLimitIsPinnedAndTheOthersStillDoTheTask) {
     integrate(kin, s, out.v, p.dt);
   }
   EXPECT_GT(pinned_ticks, 0);
-  EXPECT_LE(s.q[4 + 3], test::model().joints[3].upper - p.joint_limit_margin + 1e-6);
+  EXPECT_LE(s.q[4 + 3], elbowBound(p) + 1e-6);
   EXPECT_LT((kin.flangeWorld(s.pose, s.qArm()).translation() - (x0 + 0.05 * dir)).norm(), 2e-3);
 }
 
@@ -167,10 +173,8 @@ TEST(WholeBodyController, ANullSpaceMotionThatKeepsAJointInsideItsBoundLeavesThe
   p.pinv.epsilon = 1e-3;
   p.w.setOnes();  // the arm does most of the task (as JointAtItsLimitIsPinnedAndTheOthersStillDoTheTask)
   WholeBodyController c(kin, p);
-  Vector7d q = test::q0Arm();
-  const double bound = test::model().joints[3].upper - p.joint_limit_margin;
-  q[3] = bound - 0.001;
-  RobotStateData s = stateAt(q);
+  const double bound = elbowBound(p);
+  RobotStateData s = elbowInside(p, 0.001);
   c.setMode(ControlMode::Track);
   const Eigen::Vector3d x0 = kin.flangeWorld(s.pose, s.qArm()).translation();
   const Eigen::Vector3d dir = -kin.flangeWorld(s.pose, s.qArm()).linear().col(2);
