@@ -33,7 +33,11 @@ inline const char* reproStageName(int stage) {
 }
 
 struct ReproductionParams {
-  double tolerance_z = 0.003;   // lift/lower target reached when within this [m]
+  // Lift/lower target reached when within this [m]. 1 mm: the demonstrations' segments end where their motion has
+  // settled (lfd/segmentation.hpp), and a stage that ends 3 mm early cuts the slowest 0.5-1 s of the lowering, so
+  // the reproduction's normalised time ran ahead of theirs and its force profile read as lagging them (lowering force
+  // MAE at 2 kg 9.2 % with 3 mm, 5.1 % with 1 mm, on the same demonstrations: docs/parameters.md, session 19).
+  double tolerance_z = 0.001;
   double tolerance_xy = 0.02;   // carry target reached when within this, or when past it [m]
   double settle_speed = 0.005;  // ... and the stage's motion (|z'|, |(x', y')|) slower than this [m/s]; 0: no wait
   double timeout_factor = 1.0;  // stage time-out = factor * longest demonstration of the stage
@@ -44,7 +48,7 @@ struct ReproductionParams {
   /// of the demonstrated speed. Of the order of the demonstrations' spread across the path.
   double carry_input_noise = 0.02;
   /// Lift/lower impedance queried at z - z_stage_start + model.start.z (and reached at model.target.z in that
-  /// frame). The lift stops within tolerance_z of its target, so the carry and the lowering run a few mm off the
+  /// frame). The lift stops within tolerance_z of its target, so the carry and the lowering may run a mm or more off the
   /// demonstrated height, where the demonstrated lowering force is steep (newtons per mm): in the stage's frame the
   /// lowering meets the demonstrated force profile, not its edge.
   bool vertical_stage_frame = true;

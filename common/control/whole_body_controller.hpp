@@ -57,21 +57,22 @@ struct ControllerParams {
   // Joint-limit avoidance in the null space (0, the default: off, the paper's v_N alone): within
   // joint_limit_avoid_zone of the margin an arm joint gets a null-space velocity away from its limit, rising linearly
   // to joint_limit_avoid_speed at the margin, added to k_N grad sigma (gradient projection). The task is untouched
-  // (projected). Not the default: it does not end the 5 kg lowering's stall (5.7 cm above the placing height with
-  // or without it at 0.2 and 0.5 rad/s, session 18; the cause is the pinning, see null_space_exclude); at 2 kg the
+  // (projected). Not the default: it did not end the 5 kg lowering's stall (5.7 cm above the placing height with
+  // or without it at 0.2 and 0.5 rad/s, session 18; the cause was the pinning, see null_space_exclude); at 2 kg the
   // lowering force MAE is 9.0 / 8.6 % at 0.2 / 0.5 (9.4 % off); and the goals' TP carry at 0.5 trained a different
   // model (log-likelihood 29.7 vs 28.8 nats) that missed its velocity target (26 %) [rad/s, rad].
   double joint_limit_avoid_speed = 0.0;
   double joint_limit_avoid_zone = 0.3;
-  // What the null-space motion may pin. false (the default): an input that task + null-space motion takes out of its
-  // bounds is pinned at its bound and the task solved again without it, whoever took it out. true: only the task's
-  // own solution pins; an input the null-space motion alone would take out is left out of that motion (the task's
-  // value kept). Measured (session 18, docs/parameters.md): with it the 5 kg lowering reaches its placing height
-  // (reproduction 0.0 mm, demonstrations 0.5-1.0 mm; 5.7 cm above without: near the sigma optimum the gradient's
-  // projection asked 21 rad/s of a wheel, the wheel was pinned at its 20 rad/s bound, the task solved around it, and
-  // the rest was near-singular), but the 1 / 2 / 3 kg demonstrations then lower 4-5 mm further and the reproductions'
-  // lowering force MAE is 9.0 / 12.7 / 8.2 % (6.8 / 9.4 / 5.8 % without; paper 8.35 %): not the default.
-  bool null_space_exclude = false;
+  // What the null-space motion may pin. true (the default): only the task's own solution pins an input at its
+  // bound; an input the null-space motion alone would take out of its bounds is left out of that motion (the task's
+  // value kept). false (before session 19): an input that task + null-space motion takes out is pinned and the task
+  // solved again without it, whoever took it out. Why (sessions 18-19, docs/parameters.md): near the sigma optimum
+  // the gradient's projection asked 21 rad/s of a wheel, the old rule pinned the wheel at its 20 rad/s bound, solved
+  // the task around it, then pinned the elbow, and the rest was near-singular: the 4 and 5 kg lowerings stalled 5 cm
+  // above the placing height and the 1-3 kg demonstrations stopped 4-5 mm short of the demonstrator's. With it every
+  // lowering of 1-5 kg reaches its placing height (within 0.2 mm); together with tolerance_z = 1 mm
+  // (ReproductionParams) the lowering force MAE is 2.3-6.9 % (paper 8.35 %).
+  bool null_space_exclude = true;
   // A joint counts as past its limit (latched safe stop) when beyond it by more than this [rad]: a joint pressed into
   // its hard stop by an external load sits at the limit, not past it (the plant's stop let the wrist 1.4 mrad past at
   // the impact and 0.0 mrad after, its motor saturated at 16 N m, when the partner re-grasped and pulled the box;

@@ -66,9 +66,10 @@ int main(int argc, char** argv) {
   app.add_option("--joint-limit-avoid-zone", p.joint_limit_avoid_zone,
                  "... rising from 0 over this distance from the margin [rad]")
       ->capture_default_str();
-  app.add_flag("--null-space-exclude", p.null_space_exclude,
+  app.add_flag("--null-space-exclude,!--no-null-space-exclude", p.null_space_exclude,
                "only the task's solution pins an input at its bound; one the null-space motion alone takes out is left "
-               "out of that motion (ControllerParams::null_space_exclude)");
+               "out of that motion (default; --no-null-space-exclude: whatever the sum takes out is pinned, the rule "
+               "before session 19; ControllerParams::null_space_exclude)");
   app.add_option("--joint-limit-tolerance", p.joint_limit_tolerance,
                  "a joint beyond its limit by more than this latches the safe stop [rad]")
       ->capture_default_str();

@@ -23,7 +23,7 @@ TEST(ReproductionPolicy, RunsLiftCarryLowerAndSwitchesOnTargets) {
   EXPECT_FALSE(out.compliant[0]);
   // At the first component's mean the biased form gives that component's mean force (support), not zero.
   EXPECT_NEAR(out.force_offset.z(), 6.0, 0.01);
-  in.x.z() = 0.489;  // within tolerance_z (3 mm) of the lift target
+  in.x.z() = 0.4895;  // within tolerance_z (1 mm) of the lift target
   in.t = 2.0;
   out = p.update(in);
   EXPECT_EQ(out.stage, kReproCarry);
@@ -64,7 +64,7 @@ TEST(ReproductionPolicy, VerticalStagesAreQueriedInTheStagesFrame) {
     ref.force(z, f);
     EXPECT_NEAR(out.force_offset.z(), f[0], 1e-12) << frame;
     EXPECT_NEAR(out.target.z(), frame ? 0.33 - 0.006 : 0.33, 1e-12);
-    in.x.z() = 0.332;  // within 3 mm of the absolute target, 8 mm above the shifted one
+    in.x.z() = 0.33 + 0.5 * rp.tolerance_z;  // within tolerance_z of the absolute target, 6 mm above the shifted one
     in.t = 1.0;
     EXPECT_EQ(p.update(in).stage, frame ? kReproLower : kReproDone) << frame;
   }
@@ -81,7 +81,7 @@ TEST(ReproductionPolicy, StagesEndAtTheTargetOnceAtRest) {
   PolicyInput in;
   in.x = Eigen::Vector3d(0.6, 0, 0.33);
   p.start(in);
-  in.x.z() = 0.489;     // within tolerance_z of the target ...
+  in.x.z() = 0.49 - 0.5 * rp.tolerance_z;  // within tolerance_z of the target ...
   in.xdot.z() = 0.006;  // ... still rising faster than settle_speed
   in.t = 2.0;
   EXPECT_EQ(p.update(in).stage, kReproLift);

@@ -44,6 +44,10 @@ int main(int argc, char** argv) {
   app.add_option("--kn", o.k_n, "null-space gain k_N of the controllers (paper: 0.07, which only rescales time)");
   app.add_option("--controller-arg", o.controller_args, "extra cocarry-controller argument (repeatable)")
       ->allow_extra_args(false);
+  app.add_option("--learner-arg", o.learner_args,
+                 "extra cocarry-learner argument of every training, e.g. --learner-arg=--stiffness-unconstrained "
+                 "(repeatable)")
+      ->allow_extra_args(false);
   app.add_option("--demo-settle-s", o.demo_settle_s,
                  "record each demonstration this long after the script's lowering ends [s]")
       ->check(CLI::Range(0.0, 60.0));

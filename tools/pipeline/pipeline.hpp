@@ -31,6 +31,7 @@ struct PipelineOptions {
   bool csv = false;  // also export every table as CSV beside its .npy (csv/<payload>/)
   double k_n = 0.7;  // null-space gain of the run's controllers (the paper's 0.07 is 10x slower; docs/parameters.md)
   std::vector<std::string> controller_args;  // extra arguments for every cocarry-controller of the run
+  std::vector<std::string> learner_args;     // extra arguments for every cocarry-learner training of the run
   double demo_settle_s = 5.0;  // a demonstration is recorded this long after the script's lowering ends [s]: the
                                // admittance (Psi_z / K = 400 / 300 N s/m / N/m = 1.3 s) lags the demonstrator by
                                // ~1.4 cm when the script ends; a shorter recording cuts the lowering short, and the

@@ -504,6 +504,7 @@ void train(const PipelineOptions& opt, const RunPlan& plan, const PayloadRun& ru
       argv.push_back(std::to_string(k));
     }
   }
+  argv.insert(argv.end(), opt.learner_args.begin(), opt.learner_args.end());
   const launch::ExitStatus st = runToEnd("cocarry-learner", argv, [] { return bus::stopFlag().load(); });
   if (!st.success()) throw std::runtime_error("training (" + run.tag + ") failed: cocarry-learner " + st.describe());
   std::cout << "  [" << run.tag << "] trained in " << fmt(wallSince(t0), 3) << " s -> " << run.models << std::endl;
