@@ -48,8 +48,8 @@ struct ReproductionParams {
   /// of the demonstrated speed. Of the order of the demonstrations' spread across the path.
   double carry_input_noise = 0.02;
   /// Lift/lower impedance queried at z - z_stage_start + model.start.z (and reached at model.target.z in that
-  /// frame). The lift stops within tolerance_z of its target, so the carry and the lowering may run a mm or more off the
-  /// demonstrated height, where the demonstrated lowering force is steep (newtons per mm): in the stage's frame the
+  /// frame). The lift stops within tolerance_z of its target, so the carry and the lowering may run a mm or more off
+  /// the demonstrated height, where the demonstrated lowering force is steep (newtons per mm): in the stage's frame the
   /// lowering meets the demonstrated force profile, not its edge.
   bool vertical_stage_frame = true;
   /// Carry GMR queried at (x, y) - (x, y)_stage_start + model.start (and its target shifted alike). The

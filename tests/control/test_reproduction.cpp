@@ -82,7 +82,7 @@ TEST(ReproductionPolicy, StagesEndAtTheTargetOnceAtRest) {
   in.x = Eigen::Vector3d(0.6, 0, 0.33);
   p.start(in);
   in.x.z() = 0.49 - 0.5 * rp.tolerance_z;  // within tolerance_z of the target ...
-  in.xdot.z() = 0.006;  // ... still rising faster than settle_speed
+  in.xdot.z() = 0.006;                     // ... still rising faster than settle_speed
   in.t = 2.0;
   EXPECT_EQ(p.update(in).stage, kReproLift);
   in.xdot.z() = 0.004;
