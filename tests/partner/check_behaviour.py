@@ -8,8 +8,8 @@ object attached throughout, the carry's end error (change of the flange -> far e
 Asserted first, in lockstep: the log has every TASK_STATUS, GROUND_TRUTH and WRENCH_ESTIMATE (no gap in their sim
 stamps or state sequence; printed as log_gaps, in real time too).
 Bounds asserted (each from the issue), for every behaviour: no event before the behaviour began (none of any kind in a
-normal run), the object attached throughout. Printed (since session 15): where the lowering ended against its
-target (NOT MET beyond the lift's 1 cm: the 5 kg lowering stops 4-5 cm above it). Per behaviour:
+normal run), the object attached throughout, and (since session 19; printed only since session 15) the lowering
+ended within the lift's 1 cm of its target. Per behaviour:
 - release: partner_released detected within 0.3 s; the grasp held (drop <= 3 cm) or lowered under control
   (capacity_exceeded raised and the grasp speed <= 0.1 m/s); the grasp never more than 3 cm above where the release
   began (holding is both ways); no safe stop (a momentary torque saturation in the swing is ridden out); the task
@@ -351,16 +351,15 @@ out["completed"] = any(r["stage"] == 4 for r in ts)
 if not out["completed"]:  # every behaviour, the release included (the partner re-grasps)
     fails.append("the task did not complete")
 # Where the lowering ended (its target reached, or its time-out): the flange's height as the task was done, against
-# the lowering's target, judged by the 1 cm of the lift's height (README "Results"). Reported only (NOT MET above
-# it): from the null-space optimum (5 kg, 3 kg with --prepare-load full) the elbow reaches its position limit 4-5 cm
-# above the target and the lowering stands there until its time-out (docs/partner.md "Not done").
+# the lowering's target, within the 1 cm of the lift's height (README "Results"). Asserted since session 19: until
+# then the 4 and 5 kg lowerings stood 4-5 cm above the target until their time-out (the limit handling pinned a wheel
+# the null-space motion drove to its bound; docs/partner.md "Not done"), and this was only printed.
 lower_rows = [r for r in repro if int(r["stage"]) == 3]
 done_rows = [r for r in repro if int(r["stage"]) == 4]
 if lower_rows and done_rows:
     out["lowering_end_above_target_m"] = round(done_rows[0]["ee_position_2"] - lower_rows[-1]["stage_target_2"], 4)
     if abs(out["lowering_end_above_target_m"]) > 0.01:
-        print(f"NOT MET (reported only): the lowering ended {out['lowering_end_above_target_m']} m from its target "
-              "(1 cm)")
+        fails.append(f"the lowering ended {out['lowering_end_above_target_m']} m from its target (bound 0.01)")
 print("FIGURES " + json.dumps(out))
 for f in fails:
     print("FAIL: " + f)

@@ -85,14 +85,16 @@ def at(t, y, when):
 
 
 def scenario_targets(run):
-    """Lift height and carry displacement of this run's scenario (the run folder keeps the effective scenario)."""
+    """Lift height, carry displacement and placing height (from the start height) of this run's scenario (the run
+    folder keeps the effective scenario)."""
     import yaml  # Debian's python3-yaml (a dependency of python3-matplotlib's stack)
     full = yaml.safe_load(open(os.path.join(run, "scenario.yaml")))
     sc = full["script"]
     goals = (full.get("experiment") or {}).get("demonstration_goals") or []
-    if goals:  # demonstrations to several goals: the single-frame carry learns their mean displacement
-        return float(sc["lift_height"]), float(np.mean([g[0] for g in goals])), float(np.mean([g[1] for g in goals]))
-    return float(sc["lift_height"]), float(sc["carry_dx"]), float(sc["carry_dy"])
+    if goals:  # demonstrations to several goals: the single-frame model learns their mean displacement
+        return (float(sc["lift_height"]), float(np.mean([g[0] for g in goals])), float(np.mean([g[1] for g in goals])),
+                float(np.mean([g[2] for g in goals])))
+    return float(sc["lift_height"]), float(sc["carry_dx"]), float(sc["carry_dy"]), float(sc.get("place_dz", 0.0))
 
 
 def payload_report(run, tag, mass):
@@ -122,6 +124,7 @@ def payload_report(run, tag, mass):
         res["dy_m"] = at(rep["t"], rep["y"], c1) - at(rep["t"], rep["y"], c0)
     if "lower" in st:
         res["lower_height_m"] = at(rep["t"], rep["z"], st["lower"][0]) - at(rep["t"], rep["z"], st["lower"][1])
+        res["place_height_m"] = at(rep["t"], rep["z"], st["lower"][1]) - z0  # where it was put down
     # Demonstrations' own displacements (what was taught).
     res["demo_lift_height_m"] = float(np.mean([at(d["t"], d["z"], d["seg"]["lift"][1]) - d["z"][0] for d in demos]))
     res["demo_dx_m"] = float(np.mean([at(d["t"], d["x"], d["seg"]["carry"][1]) - at(d["t"], d["x"], d["seg"]["carry"][0]) for d in demos]))
@@ -161,14 +164,19 @@ def payload_report(run, tag, mass):
     res["safe_stop"] = bool(np.any(rep["faulted"] > 0))
     # Targets.
     tg = {}
-    h, dx, dy = scenario_targets(run)
-    res["target_lift_m"], res["target_dx_m"], res["target_dy_m"] = h, dx, dy
+    h, dx, dy, dz = scenario_targets(run)
+    res["target_lift_m"], res["target_dx_m"], res["target_dy_m"], res["target_place_m"] = h, dx, dy, dz
+    if "place_height_m" in res:
+        res["place_height_error_m"] = res["place_height_m"] - dz
     tg["lift_within_1cm"] = abs(res.get("lift_height_m", -1) - h) <= TARGET["lift_tol_m"]
     tg["x_within_5cm"] = abs(res.get("dx_m", 99) - dx) <= TARGET["xy_tol_m"]
     tg["y_within_5cm"] = abs(res.get("dy_m", 99) - dy) <= TARGET["xy_tol_m"]
     fp = [res.get(n + "_force_mae_pct", 1e9) for n in ("lift", "lower")]
     tg["force_mae_le_8.35pct"] = max(fp) <= TARGET["force_pct"]
     tg["vel_mae_le_12.1pct"] = res.get("vel_mae_pct", 1e9) <= TARGET["vel_pct"]
+    # Not the paper's: the object put down at the scenario's placing height (the pick-up height + place_dz), within the
+    # lift's 1 cm (until session 19 the 4 and 5 kg lowerings stood 5 cm above it until their time-out).
+    tg["placed_within_1cm"] = abs(res.get("place_height_error_m", 99)) <= TARGET["lift_tol_m"]
     res["targets"] = tg
     res["_demos"], res["_repro"] = demos, rep
     return res
@@ -331,9 +339,13 @@ def main():
             ("all met" if all(r["targets"].values()) else "missed: " + ", ".join(k for k, v in r["targets"].items() if not v)) +
             ("" if r.get("targets_apply", True) else " (not judged: the goal run's single-frame comparison)")))
     lines += ["", "Paper worst cases: force MAE 2.84 N (8.35 %), velocity MAE 0.57 cm/s (12.1 %).",
-              "Targets: lift within 1 cm of the scenario's height (paper: 16 cm); x and y within 5 cm of its carry displacement (paper: (0.9, -1.35) m); force MAE <= 8.35 %; velocity MAE <= 12.1 %.",
+              "Targets: lift within 1 cm of the scenario's height (paper: 16 cm); x and y within 5 cm of its carry displacement (paper: (0.9, -1.35) m); force MAE <= 8.35 %; velocity MAE <= 12.1 %; and (not the paper's) the object put down within 1 cm of the scenario's placing height.",
               "Force MAE: the learned demonstrator force applied in the reproduction against the demonstrations' mean, on normalised stage time, in % of the mean's maximum. "
-              "Velocity MAE: horizontal velocity of the reproduction against the demonstrations' mean, normalised carry time, in % of the mean's maximum speed.", ""]
+              "Velocity MAE: horizontal velocity of the reproduction against the demonstrations' mean, normalised carry time, in % of the mean's maximum speed."]
+    placed = ["%g kg %s mm" % (r["payload_kg"], fmt(1000 * r["place_height_error_m"], 1)) for r in clean if "place_height_error_m" in r]
+    if placed:
+        lines.append("Put down (the flange's height at the lowering's end against the scenario's placing height): " + ", ".join(placed) + ".")
+    lines.append("")
     for r in clean:
         if r.get("reproduction_skipped"):
             continue
