@@ -124,7 +124,7 @@ def payload_report(run, tag, mass):
         res["dy_m"] = at(rep["t"], rep["y"], c1) - at(rep["t"], rep["y"], c0)
     if "lower" in st:
         res["lower_height_m"] = at(rep["t"], rep["z"], st["lower"][0]) - at(rep["t"], rep["z"], st["lower"][1])
-        res["place_height_m"] = at(rep["t"], rep["z"], st["lower"][1]) - z0  # where it was put down
+        res["place_height_m"] = float(at(rep["t"], rep["z"], st["lower"][1]) - z0)  # where it was put down
     # Demonstrations' own displacements (what was taught).
     res["demo_lift_height_m"] = float(np.mean([at(d["t"], d["z"], d["seg"]["lift"][1]) - d["z"][0] for d in demos]))
     res["demo_dx_m"] = float(np.mean([at(d["t"], d["x"], d["seg"]["carry"][1]) - at(d["t"], d["x"], d["seg"]["carry"][0]) for d in demos]))
@@ -176,7 +176,7 @@ def payload_report(run, tag, mass):
     tg["vel_mae_le_12.1pct"] = res.get("vel_mae_pct", 1e9) <= TARGET["vel_pct"]
     # Not the paper's: the object put down at the scenario's placing height (the pick-up height + place_dz), within the
     # lift's 1 cm (until session 19 the 4 and 5 kg lowerings stood 5 cm above it until their time-out).
-    tg["placed_within_1cm"] = abs(res.get("place_height_error_m", 99)) <= TARGET["lift_tol_m"]
+    tg["placed_within_1cm"] = bool(abs(res.get("place_height_error_m", 99)) <= TARGET["lift_tol_m"])
     res["targets"] = tg
     res["_demos"], res["_repro"] = demos, rep
     return res
