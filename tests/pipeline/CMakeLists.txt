@@ -27,7 +27,7 @@ cocarry_add_netns_test(pipeline.refusals
   TIMEOUT 300 LABELS "pipeline")
 cocarry_lockstep_tests(pipeline.refusals)
 # cocarry-run's options and failure paths (options.sh says what each checks).
-foreach(case reuse bic)
+foreach(case reuse bic pin_shared)
   cocarry_add_netns_test(pipeline.${case}
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/options.sh ${case} ${_short} ${_run}
     TIMEOUT 600 LABELS "pipeline")

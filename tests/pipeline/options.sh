@@ -10,11 +10,14 @@
 #        recording: exit 1 naming lcm-logger and its exit status, no training, no models.
 #   options.sh stage_timeout SCENARIO  --stage-timeout-s 2: the first demonstration cannot finish; exit 1 naming it,
 #        within a bounded time (the bound plus the processes' stop grace).
+#   options.sh pin_shared SCENARIO RUN_DIR  --reuse-demos --pin-loop shared with a lease directory of its own: the
+#        reproduction's loop alone stays unpinned (its line names no core) and meets every target; with a lease held
+#        there by another process (flock on a slot file, as CpuLease holds one) it runs on one core (its line names it).
 #   options.sh prepare SCENARIO        5 kg, which the scenario's start configuration cannot hold (joint 2): --prepare
 #        auto reconfigures (converged, flange drift within 5 mm), demonstrates from the prepared configuration and
 #        reproduces; every target met (check_pipeline.py).
 set -uo pipefail
-CASE=${1:?usage: options.sh reuse|bic|logger_fails|stage_timeout|prepare SCENARIO [RUN_DIR]}
+CASE=${1:?usage: options.sh reuse|bic|pin_shared|logger_fails|stage_timeout|prepare SCENARIO [RUN_DIR]}
 SCENARIO=${2:?usage: options.sh CASE SCENARIO [RUN_DIR]}
 RUN=${3:-}
 HERE=$(cd "$(dirname "$0")" && pwd)
@@ -88,6 +91,29 @@ case $CASE in
     [[ $rc -eq 1 ]] || fail "reproduction timeout: exit $rc, expected 1"
     grep -Eq "FAILED: reproduction \(.*\) did not finish in time" "$WORK/repro_timeout.txt" ||
       fail "reproduction timeout: no message naming the reproduction"
+    ;;
+  pin_shared)
+    leases=$WORK/leases
+    copy_run "$WORK/alone"
+    run_pipeline alone --reuse-demos --scenario "$SCENARIO" --out "$WORK/alone" --pin-loop shared --cpu-lease-dir "$leases"
+    [[ $rc -eq 0 ]] || fail "--pin-loop shared, alone: exit $rc (0 wanted: every target met)"
+    grep -Eq "reproduction completed in [0-9.]+ s wall$" "$WORK/alone.txt" ||
+      fail "--pin-loop shared, alone: the reproduction was pinned ($(grep 'reproduction completed' "$WORK/alone.txt"))"
+    # Another holder: a slot file of the directory, locked (CpuLease counts a locked cpuN.K file as a held lease).
+    mkdir -p "$leases"
+    (
+      flock -x 9
+      exec sleep 300  # the holder is this process: killing it releases the lock
+    ) 9>"$leases/cpu0.0" &
+    holder=$!
+    for _ in $(seq 50); do flock -n -x "$leases/cpu0.0" true 2>/dev/null || break; sleep 0.1; done
+    copy_run "$WORK/shared"
+    run_pipeline shared --reuse-demos --scenario "$SCENARIO" --out "$WORK/shared" --pin-loop shared --cpu-lease-dir "$leases"
+    kill "$holder" 2>/dev/null
+    wait "$holder" 2>/dev/null
+    [[ $rc -eq 0 ]] || fail "--pin-loop shared, another lease held: exit $rc"
+    grep -Eq "reproduction completed in [0-9.]+ s wall on core [0-9]+$" "$WORK/shared.txt" ||
+      fail "--pin-loop shared, another lease held: the reproduction was not pinned ($(grep 'reproduction completed' "$WORK/shared.txt"))"
     ;;
   bic)
     copy_run "$WORK/bic"

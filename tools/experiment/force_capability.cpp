@@ -66,7 +66,7 @@ std::vector<std::string> baseArgs(const ForceCapabilityOptions& opt) {
 
 ReconfigResult reconfigure(bus::Bus& bus, bus::ProcessMonitor& mon, const ForceCapabilityOptions& opt) {
   session::Session s(bus, mon);
-  if (opt.pin_loop == "auto") s.pinToOneCore(opt.cpu_lease_dir);
+  if (opt.pin_loop != "off") s.pinToOneCore(opt.cpu_lease_dir, opt.pin_loop == "shared");
   s.add({"cocarry-controller",
          {"cocarry-controller", "--mode", "reconfigure", "--kn", std::to_string(opt.k_n), "--weights",
           joinValues(opt.weights)}});
@@ -145,7 +145,7 @@ namespace {
 PayloadResult payloadRun(bus::Bus& bus, bus::ProcessMonitor& mon, const ForceCapabilityOptions& opt,
                          const std::string& config, const std::vector<double>& q, double payload) {
   session::Session s(bus, mon);
-  if (opt.pin_loop == "auto") s.pinToOneCore(opt.cpu_lease_dir);
+  if (opt.pin_loop != "off") s.pinToOneCore(opt.cpu_lease_dir, opt.pin_loop == "shared");
   s.add({"cocarry-controller", {"cocarry-controller", "--mode", "reconfigure", "--no-nullspace"}});
   s.add({"cocarry-observer", {"cocarry-observer"}});
   std::vector<std::string> plant = {"cocarry-plant",

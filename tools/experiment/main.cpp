@@ -29,8 +29,9 @@ int main(int argc, char** argv) {
   cmd->add_option("--wall-timeout-s", fc.wall_timeout_s, "wall-clock bound per run [s]");
   cmd->add_option("--pin-loop", fc.pin_loop,
                   "auto: each (lockstep) run's processes on one core, leased among the machine's cocarry runs "
-                  "(--cpu-lease-dir); off: the kernel places them")
-      ->check(CLI::IsMember({"auto", "off"}));
+                  "(--cpu-lease-dir); shared: the same, but only while another lease is held; off: the kernel "
+                  "places them")
+      ->check(CLI::IsMember({"auto", "shared", "off"}));
   cmd->add_option("--cpu-lease-dir", fc.cpu_lease_dir, "directory of the core leases (--pin-loop auto)");
   cmd->add_flag("!--no-plots", fc.plots, "skip the PNG figures");
   CLI11_PARSE(app, argc, argv);

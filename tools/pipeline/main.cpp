@@ -33,8 +33,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--pin-loop", o.pin_loop,
                  "auto: each lockstep run's processes on one core, leased among the machine's cocarry runs "
-                 "(--cpu-lease-dir); off: the kernel places them")
-      ->check(CLI::IsMember({"auto", "off"}));
+                 "(--cpu-lease-dir); shared: the same, but only while another lease is held (a loop alone is left "
+                 "where the kernel puts it); off: the kernel places them")
+      ->check(CLI::IsMember({"auto", "shared", "off"}));
   app.add_option("--cpu-lease-dir", o.cpu_lease_dir, "directory of the core leases (--pin-loop auto)");
   app.add_option("--stage-timeout-s", o.stage_wall_timeout_s, "wall-clock bound of any one run [s]");
   app.add_flag("!--no-plots", o.plots, "skip the figures");

@@ -177,7 +177,8 @@ std::vector<std::string> loopArgs(const PipelineOptions& opt) {
 
 /// A lockstep run on one core (PipelineOptions::pin_loop); the real-time loop stays where the kernel puts it.
 void pinLockstep(const PipelineOptions& opt, session::Session& s) {
-  if (opt.pin_loop == "auto" && opt.clock == "lockstep") s.pinToOneCore(opt.cpu_lease_dir);
+  if ((opt.pin_loop == "auto" || opt.pin_loop == "shared") && opt.clock == "lockstep")
+    s.pinToOneCore(opt.cpu_lease_dir, opt.pin_loop == "shared");
 }
 
 /// " on core N" for a pinned session (the core it ended on), else nothing.

@@ -69,7 +69,7 @@ void Session::start() {
     }
     if (lease_) {
       unpinned_cpus_ = launch::allowedCpus();
-      launch::CpuLease::pinTree(0, lease_->cpu());  // the children started below inherit it
+      applyLease();  // the children started below inherit it
       next_rebalance_us_ = bus::monotonicUs() + kRebalanceUs;
     }
   }
@@ -111,17 +111,37 @@ void Session::rebalance() {
   if (!lease_ || bus::monotonicUs() < next_rebalance_us_) return;
   next_rebalance_us_ = bus::monotonicUs() + kRebalanceUs;
   try {
-    if (lease_->rebalance()) launch::CpuLease::pinTree(0, lease_->cpu());
+    const bool moved = lease_->rebalance();
+    if (moved && pinned_)
+      launch::CpuLease::pinTree(0, lease_->cpu());
+    else if (only_when_shared_)
+      applyLease();
   } catch (const LaunchError& e) {
     std::cerr << "session: CPU lease: " << e.what() << std::endl;
   }
+}
+
+void Session::applyLease() {
+  bool want = true;
+  if (only_when_shared_) {
+    int held = 0;
+    for (const int n : lease_->counts()) held += n;
+    want = held > 1;  // another lease than this one's
+  }
+  if (want == pinned_) return;
+  if (want)
+    launch::CpuLease::pinTree(0, lease_->cpu());
+  else
+    launch::CpuLease::unpinTree(0, unpinned_cpus_);
+  pinned_ = want;
 }
 
 std::vector<launch::ExitEvent> Session::stop() {
   std::vector<launch::ExitEvent> ended = group_.stopAll();
   if (lease_) {
     lease_.reset();
-    launch::CpuLease::unpinTree(0, unpinned_cpus_);
+    if (pinned_) launch::CpuLease::unpinTree(0, unpinned_cpus_);
+    pinned_ = false;
   }
   return ended;
 }

@@ -41,9 +41,15 @@ class Session {
   /// (launch::CpuLease; for a lockstep loop, which loses nothing on one core). Call before start(); an empty
   /// directory leaves them where the kernel puts them. A lease that cannot be taken is reported on stderr and the
   /// session runs unpinned.
-  void pinToOneCore(const std::string& lease_dir) { lease_dir_ = lease_dir; }
+  /// `only_when_shared`: hold the lease but stay where the kernel puts the processes while no other lease is held
+  /// (a loop alone ran 10.8x real time unpinned against 9.85x on one core: BENCHMARKS.md "Session 19"), pinned
+  /// while another is (two loops side by side ran faster each on a core of its own), checked with the rebalance.
+  void pinToOneCore(const std::string& lease_dir, bool only_when_shared = false) {
+    lease_dir_ = lease_dir;
+    only_when_shared_ = only_when_shared;
+  }
   /// The core the session runs on (-1: unpinned).
-  int pinnedCpu() const { return lease_ ? lease_->cpu() : -1; }
+  int pinnedCpu() const { return lease_ && pinned_ ? lease_->cpu() : -1; }
   /// Starts every process in order. Throws SessionError if one fails to start or to report health in time.
   void start();
   /// Handles the bus and watches the processes until `done()` is true (returns true), the timeout (wall) passes
@@ -70,6 +76,9 @@ class Session {
   std::string lease_dir_;
   std::unique_ptr<launch::CpuLease> lease_;
   std::vector<int> unpinned_cpus_;  // this process's cores before the lease
+  bool only_when_shared_ = false;
+  bool pinned_ = false;  // the session's processes are on the lease's core now
+  void applyLease();     // pins or unpins to what the lease and only_when_shared_ ask for now
   int64_t next_rebalance_us_ = 0;
 };
 
