@@ -69,7 +69,11 @@ void Session::start() {
     }
     if (lease_) {
       unpinned_cpus_ = launch::allowedCpus();
-      applyLease();  // the children started below inherit it
+      try {
+        applyLease();  // the children started below inherit it
+      } catch (const LaunchError& e) {
+        std::cerr << "session: CPU lease: " << e.what() << " (running unpinned)" << std::endl;
+      }
       next_rebalance_us_ = bus::monotonicUs() + kRebalanceUs;
     }
   }
