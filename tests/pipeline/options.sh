@@ -106,7 +106,9 @@ case $CASE in
       exec sleep 300  # the holder is this process: killing it releases the lock
     ) 9>"$leases/cpu0.0" &
     holder=$!
+    trap 'kill "$holder" 2>/dev/null; [[ -n "${KEEP:-}" ]] || rm -rf "$WORK"' EXIT
     for _ in $(seq 50); do flock -n -x "$leases/cpu0.0" true 2>/dev/null || break; sleep 0.1; done
+    flock -n -x "$leases/cpu0.0" true 2>/dev/null && fail "the test's lease holder did not lock $leases/cpu0.0"
     copy_run "$WORK/shared"
     run_pipeline shared --reuse-demos --scenario "$SCENARIO" --out "$WORK/shared" --pin-loop shared --cpu-lease-dir "$leases"
     kill "$holder" 2>/dev/null
