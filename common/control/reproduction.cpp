@@ -60,6 +60,8 @@ int PartnerMonitor::update(const MonitorInput& in) {
   // The encoder's rules, through the same hysteresis as the score (raised after on_ticks, cleared after off_ticks).
   const bool falling = falling_.update(in.far_end_falling ? 1.0 : 0.0);
   const bool swinging = swinging_.update(in.far_end_swinging ? 1.0 : 0.0);
+  // A swing or raised score that began or went on while the partner led is the lead's until both are quiet.
+  lead_ = in.partner_leading || (lead_ && (swinging || anomalous));
   // The horizontal force's rise while the score went over (from the tick before it did): how sudden it was.
   if (in.ratio >= 1.0) {
     if (over_ticks_ == 0) rise_from_f_ = last_f_;
@@ -88,7 +90,10 @@ int PartnerMonitor::update(const MonitorInput& in) {
     } else if (event_ == kEventReleased && (anomalous || !in.far_end_level)) {
       // Released until the partner has the far end back up and the score has cleared.
     } else if (anomalous) {
-      if (event_ == kEventNone || event_ == kEventStopped || (event_ == kEventPushing && by_encoder_)) {
+      if (event_ == kEventNone && lead_ && !stumble && in.horizontal_force < p_.impulse_force_n) {
+        // The partner leading (one classification per disturbance: the rise-rate rule below named the robot's own
+        // response to the lead an impulse, and its lasting force a push).
+      } else if (event_ == kEventNone || event_ == kEventStopped || (event_ == kEventPushing && by_encoder_)) {
         // Classified when raised: the part of the residual that dominates says what the partner did. A release
         // moves the vertical load either way at first: with a pivot grasp the box swings down and unloads the
         // grasp before it loads it, so the support residual's size, not its sign, marks it.
@@ -107,22 +112,26 @@ int PartnerMonitor::update(const MonitorInput& in) {
         else if (!swung && rise_rate >= p_.impulse_rate_n_s)
           event_ = kEventImpulse;  // sudden at the flange, the object not swinging (along it, or no encoder)
         else if (!swung && in.force_along_carry >= p_.push_lead_cos)
-          event_ = kEventNone;  // pulled on along the carry: the partner leads (no event)
+          lead_ = true;  // pulled on along the carry: the partner leads (no event)
         else
           event_ = kEventPushing;
       } else if (event_ == kEventImpulse && event_t_ + dt_ > p_.impulse_max_s) {
         // An impulse that lasts is a push, or the partner leading on along the carry.
         event_ = in.force_along_carry >= p_.push_lead_cos ? kEventNone : kEventPushing;
+        if (event_ == kEventNone) lead_ = true;
       } else if (event_ == kEventPushing && stumble) {
         event_ = kEventImpulse;
       } else if (event_ == kEventPushing && !by_encoder_ && in.force_along_carry >= p_.push_lead_cos) {
         event_ = kEventNone;  // the push has turned along the carry: the partner leads on
+        lead_ = true;
       }
     } else if (swinging) {
       // A stop stays a stop while the object swings (it turns about the standing partner's hand as the robot
       // decelerates: at 1 kg that swing had renamed the stop a push in some runs, whose reaction cleared and let the
       // robot walk 11.5 cm on while the partner stood), unless the swing is a stumble's.
-      if (event_ == kEventNone || (event_ == kEventStopped && stumble)) {
+      if (event_ == kEventNone && lead_ && !stumble) {
+        // The partner leading: their end swings ahead (or back as they stop leading).
+      } else if (event_ == kEventNone || (event_ == kEventStopped && stumble)) {
         // The object turns fast about the grasp: the far end is pushed (or pulled) aside, suddenly (a stumble) or
         // not (a push, until its swing accelerates at impulse_swing_accel).
         event_ = stumble ? kEventImpulse : kEventPushing;
@@ -215,6 +224,9 @@ void ReproductionParams::validate() const {
     throw InputError("reproduction lower_level_phase must be in [0, 1)");
   pos(stop_decel, "stop_decel");
   pos(push_swing_speed, "push_swing_speed");
+  if (!(push_lead_force_n > 0)) throw InputError("reproduction push_lead_force_n must be positive [N] (infinite: off)");
+  if (!(push_lead_return_m >= 0) || !std::isfinite(push_lead_return_m))
+    throw InputError("reproduction push_lead_return_m must be >= 0 [m]");
   pos(release_fall_speed, "release_fall_speed");
   pos(release_level_m, "release_level_m");
   pos(level_settle_speed, "level_settle_speed");
@@ -575,11 +587,17 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, double carry_phase, int m
     slow_armed_ = slow_stop_ = false;
   } else if (carry_rules) {
     walk_ticks_ = 0;
+    // A lead's end (push_lead_force_n) swings the far end back while the partner walks on: the far end slows across
+    // the object as a stopped partner's does, which armed both rules below (a stop named as a 15 N lead ended). Not
+    // while the lead lasts and its return swing is in the slow rule's windows, unless the far end stands.
+    const bool lead_walking = (lead_held_ || lead_quiet_ticks_ < static_cast<long>(slow_far_.size())) &&
+                              gmr_v_.norm() > 1e-3 &&
+                              v_far.head<2>().dot(gmr_v_.normalized()) >= 0.5 * p_.stop_expect_speed;
     if (mid_carry && gmr_v_.norm() >= p_.stop_expect_speed) {
       const double across = (v_far - v_rel).head<2>().dot(across_dir);  // the grasp's speed across the object
       const double far_across = std::abs(v_far.head<2>().dot(across_dir));
       const double decel = (std::abs(v_far_before.head<2>().dot(across_dir)) - far_across) / w;
-      if (decel >= p_.stop_decel) stop_armed_ = true;
+      if (decel >= p_.stop_decel && !lead_walking) stop_armed_ = true;
       if (far_across >= 0.5 * p_.stop_expect_speed && far_across >= p_.stop_far_ratio * std::abs(across))
         stop_armed_ = false;  // the far end moves across the object: walking (on)
       if (std::abs(across) >= p_.stop_expect_speed)
@@ -592,7 +610,8 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, double carry_phase, int m
       const double g_across = std::abs((in.x - sg_mid).head<2>().dot(across_dir));
       const double f_across = std::abs((in.x + rel - sf_mid).head<2>().dot(across_dir));
       const double f_before = std::abs((sf_mid - sf_old).head<2>().dot(across_dir));
-      if (f_before >= 0.5 * p_.stop_expect_speed * ws && f_before - f_across >= p_.stop_drop_ratio * f_before)
+      if (f_before >= 0.5 * p_.stop_expect_speed * ws && f_before - f_across >= p_.stop_drop_ratio * f_before &&
+          !lead_walking)
         slow_armed_ = true;
       if (f_across >= 0.5 * p_.stop_expect_speed * ws && f_across >= p_.stop_far_ratio * g_across)
         slow_armed_ = slow_stop_ = false;  // the far end moves across the object: walking (on)
@@ -645,6 +664,33 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, double carry_phase, int m
   if (!stopped) stand_set_ = false;
   mi.stopped = stopped;
   mi.far_end_swinging = !stopped && v_rel.head<2>().norm() >= p_.push_swing_speed;
+  // The partner leading through the swing (ReproductionParams::push_lead_force_n): judged while the swing builds up
+  // (the monitor raises a swing only after its hysteresis' on_ticks), held while the pull lasts or the far end stays
+  // ahead of where the lead began. A partner pulling their end on along a carry 56 degrees off the object's axis
+  // swings it ahead and pulls the flange along it; a push across it pulls nothing along it at first, and a stopped
+  // partner's end swings back as the robot walks on.
+  if (stage_ == kReproCarry && carry_rules && gmr_v_.norm() > 1e-3) {
+    const Eigen::Vector2d d = gmr_v_.normalized(), a_u = a_h.normalized();
+    const double d_along = d.dot(a_u), d_across = d.dot(across_dir);
+    const double pull = (d_along >= 0 ? 1.0 : -1.0) * in.force.head<2>().dot(a_u);  // along the object, carry's way
+    if (!lead_held_) {
+      const double swing_across = v_rel.head<2>().dot(across_dir);
+      if (mi.far_end_swinging && swing_across * d_across > 0 && std::abs(d_along) > 1e-3 &&
+          pull >= p_.push_lead_force_n) {
+        lead_held_ = true;
+        lead_yaw0_ = std::atan2(rel_older.y(), rel_older.x());
+        lead_sign_ = swing_across > 0 ? 1.0 : -1.0;
+      }
+    } else if (!mi.far_end_swinging) {
+      const double yaw = std::atan2(a_h.y(), a_h.x());
+      const double ahead = std::remainder(yaw - lead_yaw0_, 2.0 * M_PI) * lead_sign_ * p_.object_length;
+      if (ahead <= p_.push_lead_return_m || pull < 0.5 * p_.push_lead_force_n) lead_held_ = false;
+    }
+  } else {
+    lead_held_ = false;
+  }
+  mi.partner_leading = lead_held_;
+  lead_quiet_ticks_ = lead_held_ ? 0 : lead_quiet_ticks_ + 1;
 }
 
 int ReproductionPolicy::midVertical(double phase) const {

@@ -192,6 +192,17 @@ struct ReproductionParams {
   /// grasp) [m/s]: a stopped partner turns it at the robot's speed across the object (<= 0.05 m/s here), a 30 N push
   /// at ~0.3 m/s.
   double push_swing_speed = 0.1;
+  /// The partner leading through the swing (pivot encoder): a swing that carries the far end ahead across the object
+  /// towards the carry's side, while the flange is pulled forward along the object (towards the carry's along-object
+  /// side) with at least this, is the partner pulling their end on ahead of the robot: their force lies between the
+  /// object's axis and its normal on the carry's side (the pivot passes the along-object part to the flange, the
+  /// across part turns the object). No event; the lead lasts while that pull stays over half of this or the far end
+  /// has not swung back to within push_lead_return_m of where the lead began, and a swing or a raised score while it
+  /// lasts is the lead's (one classification per disturbance). A push across the object (no pull along it), or one
+  /// whose swing or pull points back, is still partner_pushing; a stumble's swing (impulse_swing_accel) or
+  /// impulse_force_n still names partner_impulse. Infinite: off [N].
+  double push_lead_force_n = 2.0;
+  double push_lead_return_m = 0.005;  ///< [m] (above)
   /// Released: the far end falling relative to the grasp at this speed or faster [m/s] (a partner lowering their
   /// end walks at <= 0.05 m/s; a released end falls at ~1.5 g) ...
   double release_fall_speed = 0.25;
@@ -269,6 +280,9 @@ struct MonitorInput {
   /// encoder: far_end_level is measured (a level was taken in this stage); the score then names a release only
   /// once the far end has left its level or falls: the encoder sees the partner still holding their end
   bool far_end_level_known = false;
+  /// encoder: the partner leads through the swing (ReproductionParams::push_lead_force_n): a swing or a raised score
+  /// while this holds is the lead's, not an event
+  bool partner_leading = false;
 };
 
 /// The event state machine: the score's hysteresis raises and clears; the event is classified when raised (and an
@@ -287,6 +301,9 @@ class PartnerMonitor {
   int event_ = kEventNone;
   bool by_encoder_ = false;       // the current pushing event was raised by the encoder rule (a score may rename it)
   bool release_latched_ = false;  // a release began and has not ended (capacity may have preempted it)
+  // The swing or raised score in progress was classified the partner leading (MonitorInput::partner_leading, or the
+  // score's lead cone): not classified again until both are quiet.
+  bool lead_ = false;
   double event_t_ = 0, stop_t_ = 0;
   int stop_clear_ = 0;
   int over_ticks_ = 0;        // consecutive ticks with the ratio at or over 1
@@ -370,10 +387,14 @@ class ReproductionPolicy : public TaskPolicy {
   /// Standing for a stopped partner: whether they walked on (far end stop_walk_on_m from stand_from_).
   bool standingFor(const Eigen::Vector3d& far);
   bool stand_set_ = false;
-  int walk_ticks_ = 0;       // consecutive ticks the stopped partner's end moved (stop_walk_on_s)
-  double tilt_ = 0;          // far end's height over the grasp against the stage's level [m] (tilt_valid_)
-  bool tilt_valid_ = false;  // this tick's encoder gave tilt_
-  double held_level_ = 0;    // level_ref_ of the last stage before the lowering [m]
+  int walk_ticks_ = 0;                // consecutive ticks the stopped partner's end moved (stop_walk_on_s)
+  bool lead_held_ = false;            // the partner leads through the swing (push_lead_force_n)
+  double lead_yaw0_ = 0;              // the object's heading where that lead began [rad]
+  double lead_sign_ = 0;              // +1 / -1: the lead's swing turned the object counter-clockwise / clockwise
+  long lead_quiet_ticks_ = 1L << 30;  // ticks since lead_held_ last held
+  double tilt_ = 0;                   // far end's height over the grasp against the stage's level [m] (tilt_valid_)
+  bool tilt_valid_ = false;           // this tick's encoder gave tilt_
+  double held_level_ = 0;             // level_ref_ of the last stage before the lowering [m]
   bool held_level_set_ = false;
   bool carry_level_set_ = false;                          // held_level_ was taken in the carry (lower_level_phase)
   bool waiting_ = false;                                  // the lowering waits for the partner (lower_lead_m)

@@ -230,6 +230,15 @@ int main(int argc, char** argv) {
                  "... after the far end's speed across the object fell at least this fast [m/s^2]");
   app.add_option("--repro-push-swing-speed", repro.push_swing_speed,
                  "pushing: far end's horizontal speed relative to the grasp at or above this [m/s]");
+  app.add_option(
+         "--repro-push-lead-force", repro.push_lead_force_n,
+         "pivot encoder: a swing ahead towards the carry's side with the flange pulled forward along the object "
+         "by at least this is the partner leading, no event (inf: off) [N]")
+      ->capture_default_str();
+  app.add_option("--repro-push-lead-return", repro.push_lead_return_m,
+                 "... the lead lasts until the far end has swung back to within this of where it began, or the pull "
+                 "has fallen under half of --repro-push-lead-force [m]")
+      ->capture_default_str();
   app.add_option("--repro-release-fall-speed", repro.release_fall_speed,
                  "released: far end falling relative to the grasp at this speed or faster [m/s]");
   app.add_option("--repro-release-level", repro.release_level_m,

@@ -238,6 +238,84 @@ TEST(PartnerMonitor, EncoderSwingIsAPushUntilItAcceleratesLikeAStumble) {
       InputError);
 }
 
+TEST(PartnerMonitor, ASwingOrScoreWhileThePartnerLeadsIsTheLeadsOneClassificationPerDisturbance) {
+  // The push_along trace (session 19): a 15 N pull along a carry 56 degrees off the object's axis swings the far end
+  // ahead (the swing rule), the robot's own response then raises the score with the force rising at ~400 N/s. Led
+  // (MonitorInput::partner_leading, from the policy's lead rule): nothing is raised through the swing, the score, the
+  // rise and the force turning off the carry; the lead's latch outlasts the policy's flag while the swing or the score
+  // is raised, and a fresh swing once both are quiet is a push again. A stumble (swing acceleration) or an
+  // impulse-sized force during a lead is still an impulse.
+  const ReproductionParams p = monitorParams();
+  PartnerMonitor m(p, kDt);
+  MonitorInput lead;
+  lead.far_end_swinging = true;
+  lead.swing_accel = 2.0;
+  lead.partner_leading = true;
+  lead.horizontal_force = 5.0;
+  lead.force_along_carry = 0.47;
+  EXPECT_EQ(runUntil(m, lead, 100, kEventPushing), 0) << "the lead's swing";
+  MonitorInput rise = lead;  // the score goes over, the force 5 -> 16 N in a tick (above impulse_rate_n_s)
+  rise.ratio = 1.6;
+  rise.horizontal_residual = 6.0;
+  rise.horizontal_force = 16.0;
+  rise.force_along_carry = 0.6;
+  ASSERT_LT(rise.horizontal_force, p.impulse_force_n);
+  for (int i = 0; i < 1000; ++i) ASSERT_EQ(m.update(rise), kEventNone) << "tick " << i;
+  // The policy's lead ends (the pull fell) while the far end still swings back and the score is raised: the lead's.
+  MonitorInput back = rise;
+  back.partner_leading = false;
+  for (int i = 0; i < 300; ++i) ASSERT_EQ(m.update(back), kEventNone) << "tick " << i;
+  MonitorInput quiet;
+  for (int i = 0; i < p.hysteresis.off_ticks + 5; ++i) ASSERT_EQ(m.update(quiet), kEventNone);
+  // Quiet: the latch is gone, the same swing without the lead is a push within the hysteresis.
+  MonitorInput push = lead;
+  push.partner_leading = false;
+  EXPECT_EQ(runUntil(m, push, 100, kEventPushing), p.hysteresis.on_ticks);
+  for (int i = 0; i < p.hysteresis.off_ticks + 5; ++i) m.update(quiet);
+  ASSERT_EQ(m.event(), kEventNone);
+  // A stumble during a lead: its swing accelerates at impulse_swing_accel, or its force reaches impulse_force_n.
+  for (const bool by_force : {false, true}) {
+    PartnerMonitor s(p, kDt);
+    EXPECT_EQ(runUntil(s, lead, 100, kEventPushing), 0);
+    MonitorInput stumble = rise;
+    if (by_force)
+      stumble.horizontal_force = p.impulse_force_n;
+    else
+      stumble.swing_accel = 2 * p.impulse_swing_accel;
+    EXPECT_GT(runUntil(s, stumble, 100, kEventImpulse), 0) << "by force " << by_force;
+  }
+}
+
+TEST(PartnerMonitor, AScoreClassifiedAsTheLeadIsNotClassifiedAgainWhileItLasts) {
+  // Without the encoder (no swing): a score raised with the force along the carry (>= push_lead_cos) is the lead;
+  // the next ticks' force turning off the carry (the robot's own response) and rising fast do not reclassify it as an
+  // impulse or a push until the score has cleared. Before, each tick classified the raised score afresh.
+  const ReproductionParams p = monitorParams();
+  PartnerMonitor m(p, kDt);
+  MonitorInput before;
+  before.ratio = 0.3;
+  before.horizontal_force = 10.0;
+  before.force_along_carry = 0.95;
+  for (int i = 0; i < 10; ++i) m.update(before);
+  MonitorInput along = before;
+  along.ratio = 3.0;
+  along.horizontal_residual = 6.0;
+  for (int i = 0; i < 100; ++i) ASSERT_EQ(m.update(along), kEventNone);
+  MonitorInput turned = along;
+  turned.force_along_carry = 0.3;
+  turned.horizontal_force = 25.0;  // +15 N in one tick
+  ASSERT_LT(turned.horizontal_force, p.impulse_force_n);
+  for (int i = 0; i < 1000; ++i) ASSERT_EQ(m.update(turned), kEventNone) << "tick " << i;
+  MonitorInput quiet;
+  for (int i = 0; i < p.hysteresis.off_ticks + 5; ++i) m.update(quiet);
+  // Cleared: the same force off the carry, built up before the score went over, is a push.
+  MonitorInput sideways = turned;
+  sideways.ratio = 0.3;
+  for (int i = 0; i < 10; ++i) m.update(sideways);
+  sideways.ratio = 3.0;
+  EXPECT_EQ(runUntil(m, sideways, 100, kEventPushing), p.hysteresis.on_ticks);
+}
+
 // The far end in the partner's overdamped hand, m x'' + D x' + K x = F(t), seen as the pivot encoder rules see it
 // (ReproductionPolicy::farEnd: position low-passed with encoder_tau, velocity and its change as differences over
 // encoder_window_s). F: `force` from t = 0 for `duration` s, ramped in and out over `ramp` (0: a step), after 0.2 s

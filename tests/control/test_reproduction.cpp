@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
+
 #include "cocarry/control/reproduction.hpp"
 #include "sample_models.hpp"
 
@@ -496,6 +499,89 @@ TEST(ReproductionPolicy, NothingNewIsRaisedWhileTheControllersOwnRestartSettles)
       EXPECT_EQ(r.out.event, kEventPushing);
     } else {
       EXPECT_LT(raised, 0) << "raised " << partnerEventName(r.out.event) << " after " << raised << " ms";
+    }
+  }
+}
+
+namespace {
+
+/// The carry (along +x) with the box's axis at `yaw` from it, turned by the partner: the far end at x + L (cos, sin)
+/// of the object's heading, and the force at the flange given per tick.
+struct ObliqueCarry {
+  static constexpr double kL = 0.6;
+  explicit ObliqueCarry(const ReproductionParams& rp, double yaw) : p(AcrossCarry::models(), rp), yaw0(yaw) {
+    step(Eigen::Vector3d(0.6, 0, 0.33), yaw, Eigen::Vector3d::Zero());
+  }
+  void step(const Eigen::Vector3d& x, double yaw, const Eigen::Vector3d& force) {
+    PolicyInput in;
+    in.t = t;
+    in.x = x;
+    in.force = force;
+    in.object_axis = Eigen::Vector3d(std::cos(yaw), std::sin(yaw), 0);
+    in.object_axis_valid = true;
+    if (!started) p.start(in);
+    started = true;
+    out = p.update(in);
+    t += 1e-3;
+  }
+  /// Lifts and carries at v for 3 s as AcrossCarry does; returns the grasp's x then.
+  double liftAndCarry(double v) {
+    for (int i = 0; i < 300; ++i) step(Eigen::Vector3d(0.6, 0, 0.33), yaw0, Eigen::Vector3d::Zero());
+    for (int i = 0; i < 300; ++i) step(Eigen::Vector3d(0.6, 0, 0.489), yaw0, Eigen::Vector3d::Zero());
+    double x = 0.6;
+    for (int i = 0; i < 3000; ++i, x += v * 1e-3) step(Eigen::Vector3d(x, 0, 0.489), yaw0, Eigen::Vector3d::Zero());
+    return x;
+  }
+  ReproductionPolicy p;
+  PolicyOutput out;
+  double yaw0;
+  double t = 0;
+  bool started = false;
+};
+
+}  // namespace
+
+TEST(ReproductionPolicy, APartnerPullingTheirEndOnAheadLeadsAndAPushAcrossOrBackIsAPush) {
+  // The box 56 degrees off the carry (the scenarios' geometry), the far end ahead on the carry's right. The partner
+  // pulls their end on along the carry with 15 N (push_along): the pivot passes the along-object part, 8.4 N, to the
+  // flange and the across part swings the far end ahead, 4 cm at 0.3 m/s; they pull 2 s, then let it swing back as
+  // they stop pulling. That is the partner leading: nothing raised, the swing back included (it had armed the stop
+  // rules: partner_stopped). The same swing with no pull along the object (a push across it), or swung the other way
+  // (back, away from the carry's side), is partner_pushing within the swing rule's hysteresis; so is the lead with
+  // the rule off (push_lead_force_n infinite, the rule before session 20).
+  const double v = 0.03, yaw = -56.0 * M_PI / 180.0, swing = 0.04 / ObliqueCarry::kL, rate = 0.3 / ObliqueCarry::kL;
+  const Eigen::Vector3d a(std::cos(yaw), std::sin(yaw), 0);
+  enum Case { kLead, kAcross, kBack, kRuleOff };
+  for (const Case c : {kLead, kAcross, kBack, kRuleOff}) {
+    SCOPED_TRACE(c);
+    ReproductionParams rp = AcrossCarry::params();
+    if (c == kRuleOff) rp.push_lead_force_n = std::numeric_limits<double>::infinity();
+    ObliqueCarry r(rp, yaw);
+    double x = r.liftAndCarry(v);
+    ASSERT_EQ(r.out.stage, kReproCarry);
+    ASSERT_EQ(r.out.event, kEventNone);
+    const double sign = c == kBack ? -1.0 : 1.0, pull = c == kAcross ? 0.0 : 8.4;
+    int raised = -1, first = kEventNone, k = 0;
+    const auto tick = [&](double turned, double f) {
+      r.step(Eigen::Vector3d(x, 0, 0.489), yaw + sign * turned, f * a);
+      x += v * 1e-3;
+      if (r.out.event != kEventNone && raised < 0) {
+        raised = k;
+        first = r.out.event;
+      }
+      ++k;
+    };
+    const int n_swing = static_cast<int>(swing / rate / 1e-3);
+    for (int i = 0; i < n_swing; ++i) tick(rate * i * 1e-3, pull * std::min(1.0, i / 100.0));
+    for (int i = 0; i < 2000; ++i) tick(swing, pull);
+    for (int i = 0; i < n_swing; ++i) tick(swing - rate * i * 1e-3, pull * (1.0 - static_cast<double>(i) / n_swing));
+    for (int i = 0; i < 1500; ++i) tick(0.0, 0.0);
+    if (c == kLead) {
+      EXPECT_LT(raised, 0) << "raised " << partnerEventName(first) << " after " << raised << " ms";
+    } else {
+      EXPECT_EQ(first, kEventPushing);
+      EXPECT_GE(raised, 0);
+      EXPECT_LE(raised, 100) << "within the swing";
     }
   }
 }

@@ -19,7 +19,9 @@ set(_run ${CMAKE_BINARY_DIR}/tests/pipeline/run)
 # stop_lower / release_lift: the partner stops during the lowering, lets go during the lift (issue 12, section 1). The
 # 3 kg release during the lift is not among them: joint 6 saturates for 0.4 s in the swing and the grasp drops 11.6 cm
 # (docs/partner.md "Outside the carry").
-set(_behaviours_lockstep none stop release impulse push lead0.6 lead1.5 stop_lower)
+# push_along: the partner pulling their end on along the carry (15 N, 3 s), which swings the box ahead through the pivot:
+# a lead, no event (since session 20; before, partner_pushing by the swing rule).
+set(_behaviours_lockstep none stop release impulse push push_along lead0.6 lead1.5 stop_lower)
 set(_behaviours_realtime sequence lead0.6)
 foreach(clock lockstep realtime)
   foreach(beh ${_behaviours_${clock}})
@@ -45,8 +47,8 @@ endforeach()
 # loads on the joints; a lighter box swings faster and puts less force on the flange, so naming depended on the
 # payload). Every behaviour with its figures met at that payload runs; the 5 kg release mid-carry has its own cases
 # below (its grasp drops 5.8 cm in the swing, over the 3 cm bound: docs/partner.md "The swing's peaks").
-set(_cases_1kg none stop release impulse push stop_lower release_lift)
-set(_cases_5kg none stop impulse push stop_lower release_lift outside)
+set(_cases_1kg none stop release impulse push push_along stop_lower release_lift)
+set(_cases_5kg none stop impulse push push_along stop_lower release_lift outside)
 foreach(kg 1 5)
   set(_run_kg ${CMAKE_CURRENT_BINARY_DIR}/run_${kg}kg)
   cocarry_add_netns_test(partner.train_${kg}kg

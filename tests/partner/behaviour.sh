@@ -70,10 +70,15 @@ case "$BEH" in
     ;;
   # Any other timing: KIND@STAGE:AT[:X], X the stop's or push's duration_s or the release's regrasp_after_s (e.g.
   # stop@carry:3:6, stop@lower:0.5:2, release@lift:1:4, push@carry:12:2, impulse@carry:20). Checked as its kind.
+  # pull@carry:AT:DURATION[:FORCE]: push_along at another time, length and force (15 N unless given), checked as it.
   *@*)
-    IFS=':' read -r head at x <<<"${BEH#*@}"
+    IFS=':' read -r head at x force <<<"${BEH#*@}"
     kind=${BEH%%@*}
     case "$kind" in
+      pull)
+        dir=$(/usr/bin/python3 -c 'import sys, yaml; s = yaml.safe_load(open(sys.argv[1]))["script"]; print(s["carry_dx"], s["carry_dy"])' "$S")
+        printf 'partner:\n  - {kind: push, stage: %s, at_s: %s, duration_s: %s, force_n: %s, direction: [%s, %s, 0]}\n' \
+          "$head" "$at" "${x:?$BEH: a duration}" "${force:-15}" ${dir% *} ${dir#* } >>"$S" ;;
       stop | push) printf 'partner:\n  - {kind: %s, stage: %s, at_s: %s, duration_s: %s, force_n: 30, direction: [0, 1, 0]}\n' \
         "$kind" "$head" "$at" "${x:?$BEH: a duration}" >>"$S" ;;
       release) printf 'partner:\n  - {kind: release, stage: %s, at_s: %s, regrasp_after_s: %s}\n' "$head" "$at" \
@@ -96,7 +101,7 @@ case "$BEH" in stop | stop_lower) after=20 ;; sequence) after=24 ;; release | re
 # and stumble as a stop of their own length (their resume after them).
 if [[ $BEH == *@* ]]; then
   case "$kind" in
-    stop | push) after=$(awk -v d="$x" 'BEGIN { print int(16 + d + 1) }') ;;
+    stop | push | pull) after=$(awk -v d="$x" 'BEGIN { print int(16 + d + 1) }') ;;
     release) after=$(awk -v d="$x" 'BEGIN { print int(11 + d + 1) }') ;;
     impulse) after=12 ;;
   esac
@@ -162,6 +167,6 @@ done
 
 grep -h "cocarry-controller" "$WORK/controller.log" | grep -iE "partner|capacity|torque|joint_limit" | head -40
 # The checks are by kind (release_lift is a release, stop_lower a stop).
-check=$(echo "$BEH" | sed -E 's/_(lift|lower)$//; s/@.*$//')
+check=$(echo "$BEH" | sed -E 's/_(lift|lower)$//; s/^pull@.*$/push_along/; s/@.*$//')
 /usr/bin/python3 "$HERE/check_behaviour.py" "$WORK" "$check" "$CLOCK" || fail "checks failed for $BEH"
 echo PASS
