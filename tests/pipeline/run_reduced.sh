@@ -27,9 +27,10 @@ spy=$!
 for _ in $(seq 300); do grep -q "listening" spy.txt 2>/dev/null && break; sleep 0.1; done
 grep -q "listening" spy.txt || fail "SpyDecode did not start: $(tail -5 spy.err)"
 # lcm-spy (Java) has no mpudpm, cocarry-run's default bus: a run it watches is on udpm, as README says a user sets it.
-cocarry-run --lcm-url 'udpm://239.255.76.67:7667?ttl=0' --recorder lcm-logger --scenario "$SCENARIO" --out run --no-plots --csv --stage-timeout-s 300 > >(tee run.txt) 2>&1 &
+cocarry-run --lcm-url 'udpm://239.255.76.67:7667?ttl=0' --recorder lcm-logger --scenario "$SCENARIO" --out run --no-plots --csv --stage-timeout-s 300 --pin-loop auto > >(tee run.txt) 2>&1 &
 run_pid=$!
-# Each lockstep run's loop on one core (cocarry-run --pin-loop auto, launch::CpuLease): every 0.2 s, the cores the
+# Each lockstep run's loop on one core (cocarry-run --pin-loop auto, given: the default, shared, pins a run only beside
+# another lease; launch::CpuLease): every 0.2 s, the cores the
 # plant, observer and controller under this cocarry-run may use (/proc/<pid>/status), one line per sample.
 descendants() { local p; for p in $(pgrep -P "$1"); do echo "$p"; descendants "$p"; done; }
 : > affinity.txt

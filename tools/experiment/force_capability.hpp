@@ -22,8 +22,9 @@ struct ForceCapabilityOptions {
   double hold_s = 3.0;                        // each payload run lasts this long [s]
   double wall_timeout_s = 300;                // per run
   // The runs are lockstep: each on one core, leased in cpu_lease_dir among the machine's cocarry runs
-  // (launch::CpuLease); "off" leaves them where the kernel puts them.
-  std::string pin_loop = "auto";
+  // (launch::CpuLease), while another lease is held ("shared", the default) or always ("auto"); "off" leaves them where
+  // the kernel puts them.
+  std::string pin_loop = "shared";
   std::string cpu_lease_dir = "/tmp/cocarry-cpu-leases";
   bool plots = true;
 };

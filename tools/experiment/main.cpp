@@ -31,8 +31,9 @@ int main(int argc, char** argv) {
                   "auto: each (lockstep) run's processes on one core, leased among the machine's cocarry runs "
                   "(--cpu-lease-dir); shared: the same, but only while another lease is held; off: the kernel "
                   "places them")
-      ->check(CLI::IsMember({"auto", "shared", "off"}));
-  cmd->add_option("--cpu-lease-dir", fc.cpu_lease_dir, "directory of the core leases (--pin-loop auto)");
+      ->check(CLI::IsMember({"auto", "shared", "off"}))
+      ->capture_default_str();
+  cmd->add_option("--cpu-lease-dir", fc.cpu_lease_dir, "directory of the core leases (--pin-loop auto, shared)");
   cmd->add_flag("!--no-plots", fc.plots, "skip the PNG figures");
   CLI11_PARSE(app, argc, argv);
   try {

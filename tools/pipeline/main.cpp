@@ -35,8 +35,9 @@ int main(int argc, char** argv) {
                  "auto: each lockstep run's processes on one core, leased among the machine's cocarry runs "
                  "(--cpu-lease-dir); shared: the same, but only while another lease is held (a loop alone is left "
                  "where the kernel puts it); off: the kernel places them")
-      ->check(CLI::IsMember({"auto", "shared", "off"}));
-  app.add_option("--cpu-lease-dir", o.cpu_lease_dir, "directory of the core leases (--pin-loop auto)");
+      ->check(CLI::IsMember({"auto", "shared", "off"}))
+      ->capture_default_str();
+  app.add_option("--cpu-lease-dir", o.cpu_lease_dir, "directory of the core leases (--pin-loop auto, shared)");
   app.add_option("--stage-timeout-s", o.stage_wall_timeout_s, "wall-clock bound of any one run [s]");
   app.add_flag("!--no-plots", o.plots, "skip the figures");
   app.add_flag("--csv", o.csv,

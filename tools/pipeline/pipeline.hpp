@@ -24,8 +24,9 @@ struct PipelineOptions {
   double stage_wall_timeout_s = 600;  // any one run
   // Each lockstep run's processes (and the worker running them) on one core, leased in cpu_lease_dir among every
   // cocarry run on the machine (launch::CpuLease: the loop runs one process at a time, and wake-ups across cores
-  // cost this VM ~20 % of the loop's CPU). "auto": lockstep runs only; "off": where the kernel puts them.
-  std::string pin_loop = "auto";
+  // cost this VM ~20 % of the loop's CPU). "auto": lockstep runs only; "shared" (the default since session 20): the
+  // same while another lease is held (a loop alone runs faster unpinned); "off": where the kernel puts them.
+  std::string pin_loop = "shared";
   std::string cpu_lease_dir = "/tmp/cocarry-cpu-leases";
   bool plots = true;
   bool csv = false;  // also export every table as CSV beside its .npy (csv/<payload>/)
