@@ -224,6 +224,8 @@ void ReproductionParams::validate() const {
     throw InputError("reproduction lower_level_phase must be in [0, 1)");
   pos(stop_decel, "stop_decel");
   pos(push_swing_speed, "push_swing_speed");
+  if (!(carry_end_gain >= 0) || !std::isfinite(carry_end_gain))
+    throw InputError("reproduction carry_end_gain must be >= 0 [1/s] (0: off)");
   if (!(push_lead_force_n > 0)) throw InputError("reproduction push_lead_force_n must be positive [N] (infinite: off)");
   if (!(push_lead_return_m >= 0) || !std::isfinite(push_lead_return_m))
     throw InputError("reproduction push_lead_return_m must be >= 0 [m]");
@@ -480,6 +482,13 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
                                                         : Eigen::Vector2d::Zero();
         out.phase_rate = phase_->update(in.force.head<2>().dot(dir));
         out.xdot_ff.head<2>() *= out.phase_rate;
+      }
+      if (p_.carry_end_gain > 0 && d.norm() > 0) {
+        // The end envelope (ReproductionParams::carry_end_gain): no creeping on past the target.
+        const Eigen::Vector2d u = d.normalized();
+        const double along = out.xdot_ff.head<2>().dot(u);
+        const double cap = p_.carry_end_gain * std::max(0.0, (m.target.head<2>() - in2_).dot(u));
+        if (along > cap) out.xdot_ff.head<2>() *= cap / along;
       }
       break;
     }

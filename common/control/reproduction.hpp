@@ -227,6 +227,14 @@ struct ReproductionParams {
   double tp_approach_gain = 0.5;    // [1/s]
   double tp_approach_speed = 0.02;  // [m/s]
   double tp_approach_from = 0.5;    // [-]
+  /// Single-frame carry's end envelope (since session 20): the feed-forward's component along the demonstrated
+  /// start -> target direction is at most carry_end_gain x the distance left to the target along it (none once
+  /// past it), the vector scaled so GMR keeps its direction. GMR is no attractor: near and beyond the data's end its
+  /// last components keep a few mm/s, so a carry that arrived crept past its target at 6-8 mm/s, over settle_speed,
+  /// until its time-out (the short scenario: 1.6 cm past, 3 s longer than the demonstration that ended first). A
+  /// minimum-jerk carry of duration T moves at about 3 / ((1 - s) T) times its remaining distance in its last part
+  /// (s its phase), so 2 / s binds only in its last 3-6 % (T = 50 / 25 s). 0: off [1/s].
+  double carry_end_gain = 2.0;
   void validate() const;
 };
 

@@ -129,6 +129,10 @@ int main(int argc, char** argv) {
   app.add_option("--repro-settle-speed", repro.settle_speed,
                  "a stage ends at its target once its motion is slower than this [m/s] (0: at once)");
   app.add_option("--repro-timeout-factor", repro.timeout_factor, "stage time-out / longest demonstration");
+  app.add_option("--repro-carry-end-gain", repro.carry_end_gain,
+                 "single-frame carry: feed-forward along start -> target at most this x the distance left to the "
+                 "target (none past it: no creeping on; 0: off) [1/s]")
+      ->capture_default_str();
   app.add_option("--repro-tp-approach-gain", repro.tp_approach_gain,
                  "TP carry's approach floor: speed towards the goal at least gain x distance (0: off) [1/s]")
       ->capture_default_str();

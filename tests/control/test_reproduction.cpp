@@ -45,6 +45,49 @@ TEST(ReproductionPolicy, RunsLiftCarryLowerAndSwitchesOnTargets) {
   EXPECT_TRUE(out.done);
 }
 
+TEST(ReproductionPolicy, TheCarrysEndEnvelopeStopsItAtItsTargetInsteadOfCreepingOn) {
+  // GMR is no attractor: the sample carry keeps its 0.05 m/s past the target (as a learned carry's last components
+  // keep a few mm/s). Driven kinematically at the feed-forward it commands, with the end envelope (carry_end_gain
+  // 2 / s) the carry slows as the target nears (0.05 m/s where 2.5 cm are left), comes to rest at it and ends there
+  // (settle_speed 5 mm/s: within 2.5 mm); with the envelope off it passes the target at 0.05 m/s and only ends once
+  // it is past (progress >= 1) and at rest, which it never is: its time-out.
+  for (const double gain : {2.0, 0.0}) {
+    SCOPED_TRACE(gain);
+    StageModels models;
+    models.carry = carryModel();
+    ReproductionParams rp;
+    rp.carry_end_gain = gain;
+    ReproductionPolicy p(models, rp);
+    PolicyInput in;
+    in.x = Eigen::Vector3d(0.6, 0, 0.5);
+    p.start(in);
+    PolicyOutput out = p.update(in);
+    ASSERT_EQ(out.stage, kReproCarry);
+    double ended = -1, x_end = 0;
+    for (int i = 1; i <= 60000 && ended < 0; ++i) {
+      in.xdot = out.xdot_ff;
+      in.x += 1e-3 * out.xdot_ff;
+      in.t = i * 1e-3;
+      const double left = 1.4 - in.x.x();
+      out = p.update(in);
+      if (out.stage != kReproCarry) {
+        ended = in.t;
+        x_end = in.x.x();
+      } else if (gain > 0) {
+        ASSERT_LE(out.xdot_ff.x(), gain * std::max(0.0, 1.4 - in.x.x()) + 1e-12) << "at " << left << " m left";
+      }
+    }
+    ASSERT_GT(ended, 0);
+    if (gain > 0) {
+      EXPECT_NEAR(x_end, 1.4, rp.settle_speed / gain + 1e-4) << "at rest at the target";
+      EXPECT_LT(ended, 17.0) << "0.8 m at 0.05 m/s (16 s), then the envelope's 2 / s: about 1 s more";
+    } else {
+      EXPECT_NEAR(ended, rp.timeout_factor * models.carry->duration_s, 2e-3) << "its time-out";
+      EXPECT_GT(x_end, 1.4 + 0.1) << "well past the target";
+    }
+  }
+}
+
 // The lowering begins 6 mm below the demonstrations' start height: in the stage's frame the learned force and the
 // target are those of the demonstrations shifted by -6 mm; in absolute height the first query is 6 mm into the
 // profile.
