@@ -99,6 +99,7 @@ int PartnerMonitor::update(const MonitorInput& in) {
         // grasp before it loads it, so the support residual's size, not its sign, marks it.
         const bool swung = event_ == kEventPushing && by_encoder_;
         by_encoder_ = false;
+        push_swung_ = swung;
         if (std::abs(in.support_residual) >= in.horizontal_residual) {
           // With the encoder a release is seen where it happens, at the far end: while the partner's end stays at
           // its level the support residual is the robot's own height or pace against the learned lift (after a
@@ -121,8 +122,12 @@ int PartnerMonitor::update(const MonitorInput& in) {
         if (event_ == kEventNone) lead_ = true;
       } else if (event_ == kEventPushing && stumble) {
         event_ = kEventImpulse;
-      } else if (event_ == kEventPushing && !by_encoder_ && in.force_along_carry >= p_.push_lead_cos) {
-        event_ = kEventNone;  // the push has turned along the carry: the partner leads on
+      } else if (event_ == kEventPushing && !by_encoder_ && !push_swung_ && in.force_along_carry >= p_.push_lead_cos) {
+        // The push has turned along the carry: the partner leads on. Not a push the encoder saw swing the object:
+        // the robot's own reaction (it stops) turns the flange force along the carry as the partner walks on (a
+        // 30 N push across the box was cleared so 20 ms after it was named, and the robot carried on through it);
+        // with the encoder the lead is the swing's rule (MonitorInput::partner_leading).
+        event_ = kEventNone;
         lead_ = true;
       }
     } else if (swinging) {
@@ -135,7 +140,7 @@ int PartnerMonitor::update(const MonitorInput& in) {
         // The object turns fast about the grasp: the far end is pushed (or pulled) aside, suddenly (a stumble) or
         // not (a push, until its swing accelerates at impulse_swing_accel).
         event_ = stumble ? kEventImpulse : kEventPushing;
-        by_encoder_ = event_ == kEventPushing;
+        by_encoder_ = push_swung_ = event_ == kEventPushing;
       } else if (event_ == kEventPushing && by_encoder_ && stumble) {
         event_ = kEventImpulse;
         by_encoder_ = false;

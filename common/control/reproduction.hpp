@@ -308,6 +308,7 @@ class PartnerMonitor {
   learning::HysteresisDetector score_, capacity_, falling_, swinging_;
   int event_ = kEventNone;
   bool by_encoder_ = false;       // the current pushing event was raised by the encoder rule (a score may rename it)
+  bool push_swung_ = false;       // ... or was, and the score confirmed it: the encoder saw the object swing
   bool release_latched_ = false;  // a release began and has not ended (capacity may have preempted it)
   // The swing or raised score in progress was classified the partner leading (MonitorInput::partner_leading, or the
   // score's lead cone): not classified again until both are quiet.

@@ -286,6 +286,28 @@ TEST(PartnerMonitor, ASwingOrScoreWhileThePartnerLeadsIsTheLeadsOneClassificatio
   }
 }
 
+TEST(PartnerMonitor, APushTheEncoderSawSwingTheObjectIsNotRenamedALeadByTheFlangeForce) {
+  // A 30 N push across the box on the carry's side (session 20): the swing rule names it, the robot's own stop then
+  // raises the score with the flange force pointing along the carry (the partner's hand walking on against the
+  // stopping robot, cosine 0.95). The push stays a push while the score is raised; before, the rule "the push has
+  // turned along the carry" cleared it 20 ms after it was named and the robot carried on through the push. A push
+  // named by the score alone (no swing) still turns into the lead (APushAlongTheCarrysDirection... above).
+  const ReproductionParams p = monitorParams();
+  PartnerMonitor m(p, kDt);
+  MonitorInput swing;
+  swing.far_end_swinging = true;
+  swing.swing_accel = 2.7;
+  swing.horizontal_force = 5.0;
+  ASSERT_EQ(runUntil(m, swing, 100, kEventPushing), p.hysteresis.on_ticks);
+  MonitorInput stopping = swing;
+  stopping.ratio = 1.7;
+  stopping.horizontal_residual = 6.0;
+  stopping.horizontal_force = 14.0;
+  stopping.force_along_carry = 0.95;
+  ASSERT_GE(stopping.force_along_carry, p.push_lead_cos);
+  for (int i = 0; i < 500; ++i) ASSERT_EQ(m.update(stopping), kEventPushing) << "tick " << i;
+}
+
 TEST(PartnerMonitor, AScoreClassifiedAsTheLeadIsNotClassifiedAgainWhileItLasts) {
   // Without the encoder (no swing): a score raised with the force along the carry (>= push_lead_cos) is the lead;
   // the next ticks' force turning off the carry (the robot's own response) and rising fast do not reclassify it as an

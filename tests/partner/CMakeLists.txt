@@ -21,7 +21,8 @@ set(_run ${CMAKE_BINARY_DIR}/tests/pipeline/run)
 # (docs/partner.md "Outside the carry").
 # push_along: the partner pulling their end on along the carry (15 N, 3 s), which swings the box ahead through the pivot:
 # a lead, no event (since session 20; before, partner_pushing by the swing rule).
-set(_behaviours_lockstep none stop release impulse push push_along lead0.6 lead1.5 stop_lower)
+# push_ahead: a push across the box towards the carry's side, whose swing looks like a lead's: still partner_pushing.
+set(_behaviours_lockstep none stop release impulse push push_along push_ahead lead0.6 lead1.5 stop_lower)
 set(_behaviours_realtime sequence lead0.6)
 foreach(clock lockstep realtime)
   foreach(beh ${_behaviours_${clock}})

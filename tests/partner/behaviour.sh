@@ -41,6 +41,12 @@ case "$BEH" in
     dir=$(/usr/bin/python3 -c 'import sys, yaml; s = yaml.safe_load(open(sys.argv[1]))["script"]; print(s["carry_dx"], s["carry_dy"])' "$S")
     printf 'partner:\n  - {kind: push, stage: carry, at_s: 8, duration_s: 3, force_n: 15, direction: [%s, %s, 0]}\n' \
       ${dir% *} ${dir#* } >>"$S" ;;
+  # A 30 N push across the box towards the carry's side (the box along +x at the grasp: +-y by the carry's dy): its
+  # swing carries the far end ahead, as a lead's does, but nothing pulls along the box: a push, not the partner
+  # leading (since session 20; before, named and then cleared 20 ms later by the robot's own stop).
+  push_ahead)
+    dy=$(/usr/bin/python3 -c 'import sys, yaml; s = yaml.safe_load(open(sys.argv[1]))["script"]; print(1 if s["carry_dy"] > 0 else -1)' "$S")
+    printf 'partner:\n  - {kind: push, stage: carry, at_s: 8, duration_s: 3, force_n: 30, direction: [0, %s, 0]}\n' "$dy" >>"$S" ;;
   lead*) printf 'partner:\n  - {kind: lead, stage: carry, at_s: 0, pace: %s}\n' "${BEH#lead}" >>"$S" ;;
   # The same behaviours outside the carry where they make sense (issue 12, section 1): letting go half-way up the
   # 6 s lift (re-grasping 4 s later), stopping for 3 s a third of the way into the 6 s lowering.
@@ -69,7 +75,8 @@ case "$BEH" in
     printf '  - {kind: stop, stage: lower, at_s: 2, duration_s: 3}\n' >>"$S"
     ;;
   # Any other timing: KIND@STAGE:AT[:X], X the stop's or push's duration_s or the release's regrasp_after_s (e.g.
-  # stop@carry:3:6, stop@lower:0.5:2, release@lift:1:4, push@carry:12:2, impulse@carry:20). Checked as its kind.
+  # stop@carry:3:6, stop@lower:0.5:2, release@lift:1:4, push@carry:12:2, impulse@carry:20; a push's force and
+  # horizontal direction may follow: push@carry:8:3:30:0,-1). Checked as its kind.
   # pull@carry:AT:DURATION[:FORCE]: push_along at another time, length and force (15 N unless given), checked as it.
   *@*)
     IFS=':' read -r head at x force <<<"${BEH#*@}"
@@ -79,8 +86,12 @@ case "$BEH" in
         dir=$(/usr/bin/python3 -c 'import sys, yaml; s = yaml.safe_load(open(sys.argv[1]))["script"]; print(s["carry_dx"], s["carry_dy"])' "$S")
         printf 'partner:\n  - {kind: push, stage: %s, at_s: %s, duration_s: %s, force_n: %s, direction: [%s, %s, 0]}\n' \
           "$head" "$at" "${x:?$BEH: a duration}" "${force:-15}" ${dir% *} ${dir#* } >>"$S" ;;
-      stop | push) printf 'partner:\n  - {kind: %s, stage: %s, at_s: %s, duration_s: %s, force_n: 30, direction: [0, 1, 0]}\n' \
-        "$kind" "$head" "$at" "${x:?$BEH: a duration}" >>"$S" ;;
+      stop | push)
+        # push@STAGE:AT:DURATION[:FORCE[:DX,DY]]: 30 N along +y unless given.
+        IFS=':' read -r _ _ _ pforce pdir <<<"${BEH#*@}"
+        pdir=${pdir:-0,1}
+        printf 'partner:\n  - {kind: %s, stage: %s, at_s: %s, duration_s: %s, force_n: %s, direction: [%s, 0]}\n' \
+          "$kind" "$head" "$at" "${x:?$BEH: a duration}" "${pforce:-30}" "${pdir/,/, }" >>"$S" ;;
       release) printf 'partner:\n  - {kind: release, stage: %s, at_s: %s, regrasp_after_s: %s}\n' "$head" "$at" \
         "${x:?$BEH: a re-grasp time}" >>"$S" ;;
       impulse) printf 'partner:\n  - {kind: impulse, stage: %s, at_s: %s, duration_s: 0.3, force_n: 60, direction: [0, 1, 0]}\n' \
@@ -167,6 +178,6 @@ done
 
 grep -h "cocarry-controller" "$WORK/controller.log" | grep -iE "partner|capacity|torque|joint_limit" | head -40
 # The checks are by kind (release_lift is a release, stop_lower a stop).
-check=$(echo "$BEH" | sed -E 's/_(lift|lower)$//; s/^pull@.*$/push_along/; s/@.*$//')
+check=$(echo "$BEH" | sed -E 's/_(lift|lower)$//; s/^push_ahead$/push/; s/^pull@.*$/push_along/; s/@.*$//')
 /usr/bin/python3 "$HERE/check_behaviour.py" "$WORK" "$check" "$CLOCK" || fail "checks failed for $BEH"
 echo PASS

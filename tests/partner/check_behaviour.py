@@ -26,7 +26,8 @@ ended within the lift's 1 cm of its target. Per behaviour:
   0.02 m/s vertically in the lift and the lowering: their last cm) is reported NOT OBSERVABLE and only the force bound, no other event's
   name and the completion are asserted;
 - push: partner_pushing detected within 0.3 s;
-- impulse, push: horizontal force at the robot's flange (WRENCH_ESTIMATE) <= 30 N; the task completed;
+- impulse, push: horizontal force at the robot's flange (WRENCH_ESTIMATE) <= 30 N; the reaction lasts at least the
+  hysteresis' 0.2 s from the event's naming (not renamed away); the task completed;
 - lead (above): the task completed too;
 - push_along (a push pulling on along the carry, the partner leading): no event, horizontal force at the flange
   <= 30 N, the task completed.
@@ -249,6 +250,18 @@ def check_segment(kind, s0, s1):
     we = [w for w in we_all if s0 <= w["utime"] * 1e-6 <= end and w.get("valid", 1) > 0.5]
     if we:
         o["robot_hforce_peak_after_n"] = round(max(math.hypot(w["force_0"], w["force_1"]) for w in we), 2)
+    if kind in ("impulse", "push") and hit:
+        # The reaction lasts: a raised event clears only after the score and the swing have been quiet for the
+        # hysteresis' off time (0.2 s), so one that ended sooner was renamed away (session 20: a 30 N push across the
+        # box, named by the swing, was cleared 20 ms later as "turned along the carry" by the robot's own stop, and the
+        # robot carried on through it). Measured from the first tick named so until the event is none again (a stumble
+        # renamed a push, or a push an impulse, is the same reaction going on).
+        t_named = hit[0]
+        quiet = [r["utime"] * 1e-6 for r in repro if r["utime"] * 1e-6 > t_named and int(r["event"]) == 0]
+        o["reaction_s"] = round((quiet[0] if quiet else repro[-1]["utime"] * 1e-6) - t_named, 3)
+        if o["reaction_s"] < 0.2 - 0.02:
+            fails.append(f"{tag}{NAMES[want]} lasted {o['reaction_s']} s (cleared before the hysteresis' 0.2 s: "
+                         "renamed away)")
     if kind in ("impulse", "push") and o.get("robot_hforce_peak_after_n", 0) > 30:
         fails.append(f"{tag}horizontal force at the flange {o['robot_hforce_peak_after_n']} N (bound 30)")
     if kind == "stop":
