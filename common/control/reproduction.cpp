@@ -62,6 +62,8 @@ int PartnerMonitor::update(const MonitorInput& in) {
   const bool swinging = swinging_.update(in.far_end_swinging ? 1.0 : 0.0);
   // A swing or raised score that began or went on while the partner led is the lead's until both are quiet.
   lead_ = in.partner_leading || (lead_ && (swinging || anomalous));
+  // ... and a swing back to where the last one began stays that disturbance's end while the swing is raised.
+  returning_ = in.swing_returning || (returning_ && swinging);
   // The horizontal force's rise while the score went over (from the tick before it did): how sudden it was.
   if (in.ratio >= 1.0) {
     if (over_ticks_ == 0) rise_from_f_ = last_f_;
@@ -134,8 +136,9 @@ int PartnerMonitor::update(const MonitorInput& in) {
       // A stop stays a stop while the object swings (it turns about the standing partner's hand as the robot
       // decelerates: at 1 kg that swing had renamed the stop a push in some runs, whose reaction cleared and let the
       // robot walk 11.5 cm on while the partner stood), unless the swing is a stumble's.
-      if (event_ == kEventNone && lead_ && !stumble) {
-        // The partner leading: their end swings ahead (or back as they stop leading).
+      if (event_ == kEventNone && (lead_ || returning_) && !stumble) {
+        // The partner leading: their end swings ahead (or back as they stop leading); or the far end swinging back
+        // to where the last disturbance turned it from (a push's end: named a second push before session 20).
       } else if (event_ == kEventNone || (event_ == kEventStopped && stumble)) {
         // The object turns fast about the grasp: the far end is pushed (or pulled) aside, suddenly (a stumble) or
         // not (a push, until its swing accelerates at impulse_swing_accel).
@@ -705,6 +708,26 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, double carry_phase, int m
   }
   mi.partner_leading = lead_held_;
   lead_quiet_ticks_ = lead_held_ ? 0 : lead_quiet_ticks_ + 1;
+  // Where the last swing began (the object's heading before it, and which way it turned): a swing back towards there
+  // while the far end is still turned is that disturbance ending (the partner stops pushing, their hand brings
+  // their end back), not a new one. Past where it began, or once back and still, the next swing is new.
+  if (stage_ == kReproCarry && carry_rules) {
+    const double swing_across = v_rel.head<2>().dot(across_dir);
+    if (!swing_set_ && mi.far_end_swinging) {
+      swing_set_ = true;
+      swing_yaw0_ = std::atan2(rel_older.y(), rel_older.x());
+      swing_sign_ = swing_across > 0 ? 1.0 : -1.0;
+    }
+    if (swing_set_) {
+      const double yaw = std::atan2(a_h.y(), a_h.x());
+      const double turned = std::remainder(yaw - swing_yaw0_, 2.0 * M_PI) * swing_sign_ * p_.object_length;
+      mi.swing_returning = mi.far_end_swinging && swing_across * swing_sign_ < 0 && turned > p_.push_lead_return_m;
+      if ((!mi.far_end_swinging && turned <= p_.push_lead_return_m) || turned < -p_.push_lead_return_m)
+        swing_set_ = false;
+    }
+  } else {
+    swing_set_ = false;
+  }
 }
 
 int ReproductionPolicy::midVertical(double phase) const {

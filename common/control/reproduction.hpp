@@ -291,6 +291,9 @@ struct MonitorInput {
   /// encoder: the partner leads through the swing (ReproductionParams::push_lead_force_n): a swing or a raised score
   /// while this holds is the lead's, not an event
   bool partner_leading = false;
+  /// encoder: the far end swings back towards where the last swing began, still turned from there by more than
+  /// ReproductionParams::push_lead_return_m: that disturbance ending, not a new swing (the swing rule names nothing)
+  bool swing_returning = false;
 };
 
 /// The event state machine: the score's hysteresis raises and clears; the event is classified when raised (and an
@@ -313,6 +316,7 @@ class PartnerMonitor {
   // The swing or raised score in progress was classified the partner leading (MonitorInput::partner_leading, or the
   // score's lead cone): not classified again until both are quiet.
   bool lead_ = false;
+  bool returning_ = false;  // the raised swing is the far end coming back (MonitorInput::swing_returning)
   double event_t_ = 0, stop_t_ = 0;
   int stop_clear_ = 0;
   int over_ticks_ = 0;        // consecutive ticks with the ratio at or over 1
@@ -401,9 +405,11 @@ class ReproductionPolicy : public TaskPolicy {
   double lead_yaw0_ = 0;              // the object's heading where that lead began [rad]
   double lead_sign_ = 0;              // +1 / -1: the lead's swing turned the object counter-clockwise / clockwise
   long lead_quiet_ticks_ = 1L << 30;  // ticks since lead_held_ last held
-  double tilt_ = 0;                   // far end's height over the grasp against the stage's level [m] (tilt_valid_)
-  bool tilt_valid_ = false;           // this tick's encoder gave tilt_
-  double held_level_ = 0;             // level_ref_ of the last stage before the lowering [m]
+  bool swing_set_ = false;            // a swing began and the far end has not come back (MonitorInput::swing_returning)
+  double swing_yaw0_ = 0, swing_sign_ = 0;  // the object's heading before it [rad]; +1 / -1: the way it turned
+  double tilt_ = 0;          // far end's height over the grasp against the stage's level [m] (tilt_valid_)
+  bool tilt_valid_ = false;  // this tick's encoder gave tilt_
+  double held_level_ = 0;    // level_ref_ of the last stage before the lowering [m]
   bool held_level_set_ = false;
   bool carry_level_set_ = false;                          // held_level_ was taken in the carry (lower_level_phase)
   bool waiting_ = false;                                  // the lowering waits for the partner (lower_lead_m)

@@ -604,7 +604,7 @@ TEST(ReproductionPolicy, APartnerPullingTheirEndOnAheadLeadsAndAPushAcrossOrBack
     ASSERT_EQ(r.out.stage, kReproCarry);
     ASSERT_EQ(r.out.event, kEventNone);
     const double sign = c == kBack ? -1.0 : 1.0, pull = c == kAcross ? 0.0 : 8.4;
-    int raised = -1, first = kEventNone, k = 0;
+    int raised = -1, first = kEventNone, k = 0, raises = 0, last = kEventNone;
     const auto tick = [&](double turned, double f) {
       r.step(Eigen::Vector3d(x, 0, 0.489), yaw + sign * turned, f * a);
       x += v * 1e-3;
@@ -612,6 +612,8 @@ TEST(ReproductionPolicy, APartnerPullingTheirEndOnAheadLeadsAndAPushAcrossOrBack
         raised = k;
         first = r.out.event;
       }
+      if (r.out.event != kEventNone && last == kEventNone) ++raises;
+      last = r.out.event;
       ++k;
     };
     const int n_swing = static_cast<int>(swing / rate / 1e-3);
@@ -625,6 +627,9 @@ TEST(ReproductionPolicy, APartnerPullingTheirEndOnAheadLeadsAndAPushAcrossOrBack
       EXPECT_EQ(first, kEventPushing);
       EXPECT_GE(raised, 0);
       EXPECT_LE(raised, 100) << "within the swing";
+      // One event for the disturbance: the far end swinging back to where the push turned it from (as the partner
+      // stops pushing) is its end, not a second push (MonitorInput::swing_returning; two before session 20).
+      EXPECT_EQ(raises, 1);
     }
   }
 }

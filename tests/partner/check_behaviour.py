@@ -27,7 +27,8 @@ ended within the lift's 1 cm of its target. Per behaviour:
   name and the completion are asserted;
 - push: partner_pushing detected within 0.3 s;
 - impulse, push: horizontal force at the robot's flange (WRENCH_ESTIMATE) <= 30 N; the reaction lasts at least the
-  hysteresis' 0.2 s from the event's naming (not renamed away); the task completed;
+  hysteresis' 0.2 s from the event's naming (not renamed away); raised once until the next behaviour (or the run's
+  end); the task completed;
 - lead (above): the task completed too;
 - push_along (a push pulling on along the carry, the partner leading): no event, horizontal force at the flange
   <= 30 N, the task completed.
@@ -259,6 +260,12 @@ def check_segment(kind, s0, s1):
         t_named = hit[0]
         quiet = [r["utime"] * 1e-6 for r in repro if r["utime"] * 1e-6 > t_named and int(r["event"]) == 0]
         o["reaction_s"] = round((quiet[0] if quiet else repro[-1]["utime"] * 1e-6) - t_named, 3)
+        # Raised how often from the behaviour's start to the next one's (or the run's end): one disturbance, one
+        # event (since session 20 the far end swinging back as a push ends is its end, not a second push).
+        ev_after = [int(r["event"]) for r in repro if s0 <= r["utime"] * 1e-6 and (s1 is None or r["utime"] * 1e-6 < s1)]
+        o["raised_times"] = sum(1 for a, b in zip([0] + ev_after, ev_after) if a == 0 and b != 0)
+        if o["raised_times"] != 1:
+            fails.append(f"{tag}raised {o['raised_times']} times for one {kind} (one disturbance, one event)")
         if o["reaction_s"] < 0.2 - 0.02:
             fails.append(f"{tag}{NAMES[want]} lasted {o['reaction_s']} s (cleared before the hysteresis' 0.2 s: "
                          "renamed away)")
