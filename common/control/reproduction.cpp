@@ -127,7 +127,7 @@ int PartnerMonitor::update(const MonitorInput& in) {
       } else if (event_ == kEventPushing && !by_encoder_ && !push_swung_ && in.force_along_carry >= p_.push_lead_cos) {
         // The push has turned along the carry: the partner leads on. Not a push the encoder saw swing the object:
         // the robot's own reaction (it stops) turns the flange force along the carry as the partner walks on (a
-        // 30 N push across the box was cleared so 20 ms after it was named, and the robot carried on through it);
+        // 30 N push across the box was cleared 20 ms after it was named, and the robot carried on through it);
         // with the encoder the lead is the swing's rule (MonitorInput::partner_leading).
         event_ = kEventNone;
         lead_ = true;
@@ -686,22 +686,27 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, double carry_phase, int m
   // ahead of where the lead began. A partner pulling their end on along a carry 56 degrees off the object's axis
   // swings it ahead and pulls the flange along it; a push across it pulls nothing along it at first, and a stopped
   // partner's end swings back as the robot walks on.
+  // The far end's arc turned from heading yaw0 in the direction sign (+1 counter-clockwise) [m]; the heading where
+  // a swing seen now began (before the differencing window); the swing's speed across the object.
+  const double swing_across = v_rel.head<2>().dot(across_dir);
+  const double yaw_before = std::atan2(rel_older.y(), rel_older.x());
+  const auto turned_from = [&](double yaw0, double sign) {
+    return std::remainder(std::atan2(a_h.y(), a_h.x()) - yaw0, 2.0 * M_PI) * sign * p_.object_length;
+  };
   if (stage_ == kReproCarry && carry_rules && gmr_v_.norm() > 1e-3) {
     const Eigen::Vector2d d = gmr_v_.normalized(), a_u = a_h.normalized();
     const double d_along = d.dot(a_u), d_across = d.dot(across_dir);
     const double pull = (d_along >= 0 ? 1.0 : -1.0) * in.force.head<2>().dot(a_u);  // along the object, carry's way
     if (!lead_held_) {
-      const double swing_across = v_rel.head<2>().dot(across_dir);
       if (mi.far_end_swinging && swing_across * d_across > 0 && std::abs(d_along) > 1e-3 &&
           pull >= p_.push_lead_force_n) {
         lead_held_ = true;
-        lead_yaw0_ = std::atan2(rel_older.y(), rel_older.x());
+        lead_yaw0_ = yaw_before;
         lead_sign_ = swing_across > 0 ? 1.0 : -1.0;
       }
     } else if (!mi.far_end_swinging) {
-      const double yaw = std::atan2(a_h.y(), a_h.x());
-      const double ahead = std::remainder(yaw - lead_yaw0_, 2.0 * M_PI) * lead_sign_ * p_.object_length;
-      if (ahead <= p_.push_lead_return_m || pull < 0.5 * p_.push_lead_force_n) lead_held_ = false;
+      if (turned_from(lead_yaw0_, lead_sign_) <= p_.push_lead_return_m || pull < 0.5 * p_.push_lead_force_n)
+        lead_held_ = false;
     }
   } else {
     lead_held_ = false;
@@ -712,15 +717,13 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, double carry_phase, int m
   // while the far end is still turned is that disturbance ending (the partner stops pushing, their hand brings
   // their end back), not a new one. Past where it began, or once back and still, the next swing is new.
   if (stage_ == kReproCarry && carry_rules) {
-    const double swing_across = v_rel.head<2>().dot(across_dir);
     if (!swing_set_ && mi.far_end_swinging) {
       swing_set_ = true;
-      swing_yaw0_ = std::atan2(rel_older.y(), rel_older.x());
+      swing_yaw0_ = yaw_before;
       swing_sign_ = swing_across > 0 ? 1.0 : -1.0;
     }
     if (swing_set_) {
-      const double yaw = std::atan2(a_h.y(), a_h.x());
-      const double turned = std::remainder(yaw - swing_yaw0_, 2.0 * M_PI) * swing_sign_ * p_.object_length;
+      const double turned = turned_from(swing_yaw0_, swing_sign_);
       mi.swing_returning = mi.far_end_swinging && swing_across * swing_sign_ < 0 && turned > p_.push_lead_return_m;
       if ((!mi.far_end_swinging && turned <= p_.push_lead_return_m) || turned < -p_.push_lead_return_m)
         swing_set_ = false;
