@@ -108,6 +108,8 @@ esac
 # a release by the time to the re-grasp (5 s), the far end's return and the resume (3 kg, lockstep: completed 10.1 s
 # after the script's end; 16 s leaves 6 s). The run ends 1.5 s after the reproduction's anyway (below).
 case "$BEH" in stop | stop_lower) after=20 ;; sequence) after=24 ;; release | release_lift) after=16 ;; outside) after=24 ;; lead1.5) after=22 ;; *) after=6 ;; esac
+# Any other slower lead (pace > 1): as lead1.5 (a lead at 1.3 ran out of plant time 6 s after the script, mid-lowering).
+[[ $BEH == lead* && $BEH != lead1.5 ]] && awk -v p="${BEH#lead}" 'BEGIN { exit !(p > 1) }' && after=22
 # The generic form: the stop's duration or the time to the re-grasp beyond the fixed cases' (4 s, 5 s), and the push
 # and stumble as a stop of their own length (their resume after them).
 if [[ $BEH == *@* ]]; then

@@ -26,6 +26,10 @@ cocarry_add_netns_test(pipeline.refusals
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/refusals.sh ${CMAKE_SOURCE_DIR}
   TIMEOUT 300 LABELS "pipeline")
 cocarry_lockstep_tests(pipeline.refusals)
+# cocarry-run --plan-only and --prepare-load auto (plan.sh says what it checks; nothing runs, ~1 s).
+cocarry_add_netns_test(pipeline.plan
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plan.sh ${CMAKE_SOURCE_DIR}
+  TIMEOUT 120 LABELS "pipeline")
 # cocarry-run's options and failure paths (options.sh says what each checks).
 foreach(case reuse bic pin_shared)
   cocarry_add_netns_test(pipeline.${case}

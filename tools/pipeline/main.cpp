@@ -67,13 +67,17 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.1, 1.0))
       ->capture_default_str();
   app.add_option("--prepare-load", o.prepare_load,
-                 "the load --prepare-torque-ratio is of: share (the robot's share of the payload) or full (all of "
-                 "it: a partner who may let go; the robot then holds it where its torque margin allows)")
-      ->check(CLI::IsMember({"share", "full"}))
+                 "the load --prepare-torque-ratio is of: share (the robot's share of the payload), full (all of "
+                 "it: a partner who may let go; the robot then holds it where its torque margin allows) or auto "
+                 "(full for a payload at which the --partner suite has a release, share otherwise)")
+      ->check(CLI::IsMember({"auto", "share", "full"}))
       ->capture_default_str();
   app.add_option("--prepare-max-drift-m", o.prepare_max_drift_m,
                  "the preparing reconfiguration fails if the flange moves more than this [m]")
       ->check(CLI::PositiveNumber);
+  app.add_flag("--plan-only", o.plan_only,
+               "check the options, print what the run would do (each payload's start configuration and why, the "
+               "partner suite's cases) and exit, recording nothing");
   app.add_flag("--reuse-demos", o.reuse_demos,
                "keep the demonstration logs of an earlier run in --out (same scenario, payloads and count): "
                "retrain from them and reproduce");
@@ -173,7 +177,7 @@ int main(int argc, char** argv) {
     }
     const auto t0 = std::chrono::steady_clock::now();
     const int rc = pipeline::runPipeline(o);
-    if (o.worker_payload > 0) return rc;
+    if (o.worker_payload > 0 || o.plan_only) return rc;
     std::cout << "cocarry-run: wall time " << std::fixed << std::setprecision(1)
               << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s" << std::endl;
     std::cout << "cocarry-run: " << (rc == 0 ? "all targets met" : "finished; some targets missed (see report)")

@@ -36,13 +36,6 @@ std::string partnerStatusFile(const PipelineOptions& opt, double m, int c) {
   return opt.out_dir + "/run_status_" + tagOf(m) + "_partner_" + std::to_string(c) + ".json";
 }
 
-bool isPartnerPayload(const RunPlan& plan, double m) {
-  if (!plan.with_partner) return false;
-  for (double p : plan.partner.payloads_kg)
-    if (std::abs(p - m) < 1e-9) return true;
-  return false;
-}
-
 /// One payload's demonstrations, training and reproduction on `ctx`'s bus.
 nlohmann::json runPayload(const StageContext& ctx, const RunPlan& plan, double m, const std::string& scenario) {
   const PayloadRun run = payloadRun(ctx.opt, m, scenario);
@@ -153,6 +146,25 @@ int runPipeline(const PipelineOptions& opt) {
   }
 
   const RunPlan plan = planRun(opt);
+  if (opt.plan_only) {
+    std::cout << "cocarry-run plan: " << plan.payloads.size() << " payload(s), " << plan.demos
+              << " demonstration(s) each, scenario "
+              << (opt.scenario.empty() ? sim::defaultScenarioPath() : opt.scenario) << std::endl;
+    for (double m : plan.payloads) {
+      const std::string why = preparationWhy(opt, plan, m);
+      std::cout << "  payload " << m << " kg: "
+                << (needsPreparation(opt, plan, m)
+                        ? "starts from the null-space optimum (" + (why.empty() ? "--prepare always" : why) + ")"
+                        : "starts from the scenario's start configuration")
+                << (opt.reuse_demos && opt.prepare_load == "auto" ? "; as its kept demonstrations"
+                    : preparesForFullLoad(opt, plan, m)           ? "; judged by the whole load"
+                                                                  : "; judged by its share")
+                << (isPartnerPayload(plan, m) ? "; partner suite " + plan.partner.source : "") << std::endl;
+    }
+    if (plan.with_partner)
+      for (const PartnerCase& c : plan.partner.cases) std::cout << "  partner case " << c.name << std::endl;
+    return 0;
+  }
   // --jobs 1, or one payload without a partner suite: in this namespace, on this bus (where a tool started beside
   // cocarry-run can watch). A partner suite's cases are independent runs on the trained models: they run as workers.
   const bool serial = opt.jobs == 1 || (plan.payloads.size() == 1 && !plan.with_partner);

@@ -37,6 +37,7 @@ struct PipelineOptions {
                                // admittance (Psi_z / K = 400 / 300 N s/m / N/m = 1.3 s) lags the demonstrator by
                                // ~1.4 cm when the script ends; a shorter recording cuts the lowering short, and the
                                // segmentation takes the unsettled end as the lowering's rest level
+  bool plan_only = false;      // print what the run would do (payloads, their starts and why, partner cases), exit
   bool reuse_demos = false;    // keep the demonstration logs already in the run folder: retrain and reproduce only
   int64_t logger_recv_buf_bytes = kRecvBufBytes;  // lcm-logger's socket receive buffer (see loggerArgv) [bytes]
   // The recorder of every run: "cocarry-logger" (`cocarry-logger record`: lcm-logger's log format, one thread fewer
@@ -56,8 +57,9 @@ struct PipelineOptions {
   /// is prepared too (at 4 kg the paper's q0 holds it at 0.97 of joint 2's: the lift's force MAE was 11 %) [-]
   double prepare_torque_ratio = 0.9;
   /// ... of holding its share (share), or all of it (full: were the partner to let go, the robot takes the whole
-  /// load; at 3 kg from q0 a release during the lift sank 22.7 cm at 1.08 m/s, prepared 0 mm)
-  std::string prepare_load = "share";
+  /// load; at 3 kg from q0 a release during the lift sank 22.7 cm at 1.08 m/s, prepared 0 mm); auto: all of it for
+  /// a payload the partner suite (--partner) runs a release at, its share otherwise
+  std::string prepare_load = "auto";
   double prepare_max_drift_m = 0.005;  // the reconfiguration failed if the flange moved more than this (IV-B's 5 mm)
   // The user of the reproduction: "follow" (follows the robot's lead, people.user_follow_delay late) or "user" (the
   // demonstrations' script, blind to what the robot does: the robot then fights a partner on another timetable).

@@ -79,16 +79,38 @@ std::string infeasibility(const sim::Scenario& sc, double m) {
            " N m at joint " + std::to_string(l.joint + 1) + ", limit " + fmt(l.limit) + " N m";
   return "";
 }
+}  // namespace
+
+bool isPartnerPayload(const RunPlan& plan, double m) {
+  if (!plan.with_partner) return false;
+  for (double p : plan.partner.payloads_kg)
+    if (std::abs(p - m) < 1e-9) return true;
+  return false;
+}
+
+bool preparesForFullLoad(const PipelineOptions& opt, const RunPlan& plan, double m) {
+  if (opt.prepare_load == "full") return true;
+  if (opt.prepare_load != "auto" || !isPartnerPayload(plan, m)) return false;
+  for (const PartnerCase& c : plan.partner.cases)
+    for (const sim::PartnerBehaviour& b : c.behaviours)
+      if (b.kind == sim::PartnerKind::Release) return true;
+  return false;
+}
+
+namespace {
 
 namespace {
 /// Why --prepare auto prepares payload m although the start configuration can hold it ("" if it does not): its load
-/// there (its share, or with --prepare-load full all of it) is at --prepare-torque-ratio of a joint's limit or more.
-std::string nearLimit(const PipelineOptions& opt, const sim::Scenario& sc, double m) {
+/// there (its share, or all of it: preparesForFullLoad) is at --prepare-torque-ratio of a joint's limit or more.
+std::string nearLimit(const PipelineOptions& opt, const RunPlan& plan, double m) {
   if (!(m > 0) || m > kMaxObjectMass) return "";
-  const bool full = opt.prepare_load == "full";
-  const StartLoad l = startLoad(sc, m, full);
+  const bool full = preparesForFullLoad(opt, plan, m);
+  const StartLoad l = startLoad(plan.scenario, m, full);
   if (l.ratio < opt.prepare_torque_ratio || (!full && l.ratio >= 1.0)) return "";
-  return "payload " + fmt(m) + " kg: holding " + (full ? "all of it (--prepare-load full)" : "its share") +
+  const std::string why_full = opt.prepare_load == "full"
+                                   ? "(--prepare-load full)"
+                                   : "(--prepare-load auto: the partner suite lets go at " + fmt(m) + " kg)";
+  return "payload " + fmt(m) + " kg: holding " + (full ? "all of it " + why_full : "its share") +
          " at the start configuration takes " + fmt(l.tau) + " N m at joint " + std::to_string(l.joint + 1) + ", " +
          fmt(l.ratio, 3) + " of its limit (--prepare-torque-ratio " + fmt(opt.prepare_torque_ratio) +
          (full ? ": were the partner to let go" : ": the lift's own push and the object's motion need the rest") + ")";
@@ -336,7 +358,7 @@ RunPlan planRun(const PipelineOptions& opt) {
     if (const std::string why = infeasibility(sc, m);
         !why.empty() && (opt.prepare == "never" || !(m > 0) || m > kMaxObjectMass))
       throw std::runtime_error(why);
-  fs::create_directories(opt.out_dir);
+  if (!opt.plan_only) fs::create_directories(opt.out_dir);
   if (opt.reuse_demos) {
     // The demonstrations were recorded under the run folder's scenario: it must be the one asked for now.
     const std::string kept = opt.out_dir + "/scenario.yaml";
@@ -357,6 +379,7 @@ RunPlan planRun(const PipelineOptions& opt) {
                                  " kg, which this run does not train (payloads: --payloads or the scenario's)");
     }
   }
+  if (opt.plan_only) return plan;
   { std::ofstream(opt.out_dir + "/scenario.yaml") << sim::dumpScenario(sc); }
   plan.scenario_file = fs::absolute(opt.out_dir + "/scenario.yaml").string();
   return plan;
@@ -380,9 +403,42 @@ RunPlan workerPlan(const PipelineOptions& opt) {
   return plan;
 }
 
+namespace {
+/// Where a payload's demonstrations record the start they were recorded from (startMarker: "prepared" or
+/// "scenario"), so that --reuse-demos reproduces from that start whatever --prepare-load resolves to now.
+std::string startMarkerPath(const PipelineOptions& opt, double m) {
+  std::ostringstream tag;
+  tag << m << "kg";
+  return opt.out_dir + "/logs/" + tag.str() + "/start.txt";
+}
+}  // namespace
+
+std::string preparationWhy(const PipelineOptions& opt, const RunPlan& plan, double m) {
+  const std::string why = infeasibility(plan.scenario, m);
+  if (!why.empty()) return why;
+  // --reuse-demos: the start the kept demonstrations were recorded from, whatever --prepare-load auto resolves to
+  // now (runs from before the marker: the robot's share, the default then).
+  if (opt.reuse_demos && opt.prepare_load == "auto") {
+    std::ifstream in(startMarkerPath(opt, m));
+    std::string start;
+    if (in >> start) {
+      if (start != "prepared" && start != "scenario")
+        throw std::runtime_error(startMarkerPath(opt, m) + ": '" + start + "' is neither prepared nor scenario");
+      return start == "prepared" ? "payload " + fmt(m) +
+                                       " kg: its kept demonstrations were recorded from the "
+                                       "null-space optimum (" +
+                                       startMarkerPath(opt, m) + ")"
+                                 : "";
+    }
+    PipelineOptions share = opt;
+    share.prepare_load = "share";
+    return nearLimit(share, plan, m);
+  }
+  return nearLimit(opt, plan, m);
+}
+
 bool needsPreparation(const PipelineOptions& opt, const RunPlan& plan, double m) {
-  return opt.prepare == "always" || (opt.prepare == "auto" && (!infeasibility(plan.scenario, m).empty() ||
-                                                               !nearLimit(opt, plan.scenario, m).empty()));
+  return opt.prepare == "always" || (opt.prepare == "auto" && !preparationWhy(opt, plan, m).empty());
 }
 
 std::map<double, std::string> prepare(const StageContext& ctx, const RunPlan& plan) {
@@ -394,8 +450,7 @@ std::map<double, std::string> prepare(const StageContext& ctx, const RunPlan& pl
   std::map<double, std::string> scenario_of;
   std::optional<experiment::ReconfigResult> prepared;
   for (double m : plan.payloads) {
-    std::string why = infeasibility(sc, m);
-    if (why.empty()) why = nearLimit(opt, sc, m);
+    const std::string why = preparationWhy(opt, plan, m);
     scenario_of[m] = plan.scenario_file;
     if (!needsPreparation(opt, plan, m)) continue;
     if (!opt.robot_netns.empty())
@@ -453,6 +508,9 @@ PayloadRun payloadRun(const PipelineOptions& opt, double m, const std::string& s
 }
 
 void demonstrate(const StageContext& ctx, const RunPlan& plan, const PayloadRun& run) {
+  if (!ctx.opt.reuse_demos)
+    std::ofstream(startMarkerPath(ctx.opt, run.m))
+        << (fs::absolute(run.scenario).string() == plan.scenario_file ? "scenario" : "prepared") << "\n";
   for (int i = 1; i <= plan.demos; ++i) {
     const std::string log = run.logs + "/demo_" + std::to_string(i) + ".lcmlog";
     if (ctx.opt.reuse_demos) {

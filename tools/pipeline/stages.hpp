@@ -33,13 +33,20 @@ struct RunPlan {
 
 /// Validation: the options against the scenario (--prepare, lift height within reach, each payload within the
 /// plant's range and, unless it may be prepared, within the robot's capability; --reuse-demos: the same scenario
-/// as the kept demonstrations). Creates the run folder and writes scenario.yaml there.
+/// as the kept demonstrations). Creates the run folder and writes scenario.yaml there (not with --plan-only).
 RunPlan planRun(const PipelineOptions& opt);
 /// A worker's plan: the parent's (planRun) without writing anything; the payload is opt.worker_payload.
 RunPlan workerPlan(const PipelineOptions& opt);
 /// Whether payload m starts from the null-space optimum (prepare): --prepare always, or auto and the scenario's start
-/// configuration cannot hold it.
+/// configuration cannot hold it, or holds its load (nearLimit: --prepare-load) near a joint's limit.
 bool needsPreparation(const PipelineOptions& opt, const RunPlan& plan, double m);
+/// Why payload m starts from the null-space optimum ("" if it does not need to: --prepare always gives "").
+std::string preparationWhy(const PipelineOptions& opt, const RunPlan& plan, double m);
+/// Whether the run's partner suite reproduces payload m.
+bool isPartnerPayload(const RunPlan& plan, double m);
+/// Whether --prepare auto judges payload m's start by all of it (a partner who may let go) rather than the robot's
+/// share: --prepare-load full, or auto and the partner suite has a case in which the partner lets go at m.
+bool preparesForFullLoad(const PipelineOptions& opt, const RunPlan& plan, double m);
 
 /// What the stages that start processes on the bus share.
 struct StageContext {
