@@ -181,6 +181,8 @@ void ReproductionParams::validate() const {
     if (!(v > 0) || !std::isfinite(v)) throw InputError(std::string("reproduction ") + what + " must be positive");
   };
   pos(follow_force_ref, "follow_force_ref");
+  if (!(follow_lag_ref >= 0) || !std::isfinite(follow_lag_ref))
+    throw InputError("reproduction follow_lag_ref must be >= 0 [m]");
   pos(follow_tau, "follow_tau");
   if (!(follow_ti >= 0) || !std::isfinite(follow_ti)) throw InputError("reproduction follow_ti must be >= 0 [s]");
   if (!(follow_rate_max >= 1) || !std::isfinite(follow_rate_max))
@@ -328,6 +330,8 @@ void ReproductionPolicy::enter(int stage, const PolicyInput& in) {
     tp_active_ = false;
     if (p_.carry_stage_frame) xy_shift_ = in.x.head<2>() - models_.carry->start.head<2>();
   }
+  carry_rel0_set_ = false;
+  far_lead_ = 0;
 }
 
 double ReproductionPolicy::tpCarryTimeout() const {
@@ -390,7 +394,13 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
   gmr_v_.setZero();
   // A stage's time-out does not run while the partner holds the task up (stopped, released, pushing): the task
   // resumes where it was.
-  if (event() != kEventNone || waiting_) stage_start_t_ += kControlDt;
+  // Following the partner, the carry's time-out counts the learned motion's time, not the wall's: slowed by the
+  // partner to pace r < 1, its clock runs at r (a partner at 1.3 of the demonstrations' duration would otherwise
+  // see the carry end by the time-out before its target). A faster partner's carry keeps the wall-clock bound.
+  if (event() != kEventNone || waiting_)
+    stage_start_t_ += kControlDt;
+  else if (stage_ == kReproCarry && phase_ && !tp_active_)
+    stage_start_t_ += (1.0 - std::clamp(phase_->rate(), 0.0, 1.0)) * kControlDt;
   const double t = in.t - stage_start_t_;
   const bool z_rest = p_.settle_speed == 0 || std::abs(in.xdot.z()) <= p_.settle_speed;
   const bool xy_rest = p_.settle_speed == 0 || in.xdot.head<2>().norm() <= p_.settle_speed;
@@ -416,12 +426,17 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
         break;
       }
       const auto& m = *models_.carry;
-      // Reached: within the tolerance of the target, or past it along the demonstrated start -> target direction
-      // (GMR beyond the data keeps the last components' small velocity; the target would be passed by otherwise).
+      // Reached: within the tolerance of the target, or within it along the demonstrated start -> target direction
+      // (past it included: GMR beyond the data keeps the last components' small velocity, the target would be passed
+      // by otherwise). Along, not only in norm: a partner who leads the carry on a path of their own (a curvature)
+      // holds the compliant robot off the demonstrated end across it, and the end envelope, which stops it at the
+      // target along the path, then left the carry at rest short of both rules until its time-out (a lead at pace
+      // 0.6 with 5 cm of curvature: 8 s at rest).
       const Eigen::Vector2d d = m.target.head<2>() - m.start.head<2>();
       const Eigen::Vector2d xy = in.x.head<2>() - xy_shift_;
       const double progress = d.squaredNorm() > 0 ? (xy - m.start.head<2>()).dot(d) / d.squaredNorm() : 1.0;
-      if ((((xy - m.target.head<2>()).norm() <= p_.tolerance_xy || progress >= 1.0) && xy_rest) ||
+      const double left_along = (1.0 - progress) * d.norm();
+      if ((((xy - m.target.head<2>()).norm() <= p_.tolerance_xy || left_along <= p_.tolerance_xy) && xy_rest) ||
           t >= p_.timeout_factor * m.duration_s)
         enter(lower_force_ ? kReproLower : kReproDone, in);
       break;
@@ -488,7 +503,18 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
         const Eigen::Vector2d dir = out2_.norm() > 1e-3 ? Eigen::Vector2d(out2_.normalized())
                                     : d.norm() > 0      ? Eigen::Vector2d(d.normalized())
                                                         : Eigen::Vector2d::Zero();
-        out.phase_rate = phase_->update(in.force.head<2>().dot(dir));
+        // The far end's lead along the carry (follow_lag_ref), as a force: a partner walking slower than the robot
+        // turns the object about the pivot grasp, which passes no force across it.
+        double f_lead = 0;
+        const Eigen::Vector2d a_h = in.object_axis.head<2>();
+        if (p_.follow_lag_ref > 0 && p_.object_length > 0 && in.object_axis_valid && a_h.norm() > 0.5 && d.norm() > 0) {
+          const Eigen::Vector2d rel = p_.object_length * a_h;
+          if (!carry_rel0_set_) carry_rel0_ = rel;
+          carry_rel0_set_ = true;
+          far_lead_ = (rel - carry_rel0_).dot(d.normalized());
+          f_lead = p_.follow_force_ref * far_lead_ / p_.follow_lag_ref;
+        }
+        out.phase_rate = phase_->update(in.force.head<2>().dot(dir) + f_lead);
         out.xdot_ff.head<2>() *= out.phase_rate;
       }
       if (p_.carry_end_gain > 0 && d.norm() > 0) {

@@ -38,7 +38,7 @@ struct ReproductionParams {
   // the reproduction's normalised time ran ahead of theirs and its force profile read as lagging them (lowering force
   // MAE at 2 kg 9.2 % with 3 mm, 5.1 % with 1 mm, on the same demonstrations: docs/parameters.md, session 19).
   double tolerance_z = 0.001;
-  double tolerance_xy = 0.02;   // carry target reached when within this, or when past it [m]
+  double tolerance_xy = 0.02;   // carry target reached when within this of it, or along start -> target [m]
   double settle_speed = 0.005;  // ... and the stage's motion (|z'|, |(x', y')|) slower than this [m/s]; 0: no wait
   double timeout_factor = 1.0;  // stage time-out = factor * longest demonstration of the stage
   bool carry_compliant = true;  // GMR plus horizontal admittance to the user's pull (position->velocity GMR alone
@@ -65,6 +65,10 @@ struct ReproductionParams {
   double follow_rate_max = 2.0;    ///< pace bound relative to the demonstrations [-]
   double follow_tau = 0.1;         ///< pace estimate's time constant [s]
   double follow_ti = 0.0;          ///< integral time of the pace law [s]; 0: proportional only
+  /// The far end's lead along the carry (pivot encoder: object_length times the object's axis, against its heading
+  /// as the carry began) that doubles (behind: stops) the pace, as follow_force_ref of force does [m]; 0: off.
+  /// Through the pivot grasp a partner's holding back across the object turns it and never reaches the flange.
+  double follow_lag_ref = 0.0;
   // Detection and reactions.
   bool monitor = false;  ///< score, classify and react (calibrated models); off until measured end to end
   learning::HysteresisParams hysteresis;
@@ -385,6 +389,9 @@ class ReproductionPolicy : public TaskPolicy {
   void farEnd(const PolicyInput& in, double carry_phase, int mid_vertical, MonitorInput& mi);
   /// -1 mid-lowering, +1 mid-lift (with lift_stop_rule), else 0: the stage's progress `phase` within (0.02, 0.95).
   int midVertical(double phase) const;
+  Eigen::Vector2d carry_rel0_ = Eigen::Vector2d::Zero();  // far end relative to the grasp as the carry began
+  bool carry_rel0_set_ = false;
+  double far_lead_ = 0;  // the far end's lead along the carry [m] (follow_lag_ref)
   Eigen::Vector3d axis_f_ = Eigen::Vector3d::UnitX();
   bool axis_init_ = false;
   std::vector<Eigen::Vector3d> far_ring_, grasp_ring_;

@@ -154,6 +154,10 @@ int main(int argc, char** argv) {
   app.add_option("--repro-follow-rate-max", repro.follow_rate_max, "pace bound relative to the demonstrations");
   app.add_option("--repro-follow-tau", repro.follow_tau, "pace estimate time constant [s]");
   app.add_option("--repro-follow-ti", repro.follow_ti, "integral time of the pace law [s] (0: proportional only)");
+  app.add_option("--repro-follow-lag-ref", repro.follow_lag_ref,
+                 "the far end's lead along the carry (pivot encoder) that doubles, behind it stops, the pace [m] "
+                 "(0: off)")
+      ->capture_default_str();
   app.add_flag("--repro-monitor", repro.monitor, "anomaly score, partner events and reactions (docs/partner.md)");
   app.add_option("--repro-monitor-lift", repro.monitor_lift, "the score raises events in the lift (1/0)")
       ->capture_default_str();

@@ -88,6 +88,103 @@ TEST(ReproductionPolicy, TheCarrysEndEnvelopeStopsItAtItsTargetInsteadOfCreeping
   }
 }
 
+// Following a partner slower than the demonstrations (a constant 6 N against the carry: the pace law's rate
+// 1 - 6 / 10 = 0.4, 0.02 m/s), the carry's time-out counts the learned motion's time: 0.8 m take ~40 s against the
+// demonstrations' 30 s, and the carry ends at rest at its target (before session 21 it ended by the 30 s wall-clock
+// time-out, 0.2 m short).
+TEST(ReproductionPolicy, FollowingASlowerPartnerTheCarrysTimeOutCountsTheLearnedMotionsTime) {
+  StageModels models;
+  models.carry = carryModel();
+  ReproductionParams rp;
+  rp.follow = true;
+  ReproductionPolicy p(models, rp);
+  PolicyInput in;
+  in.x = Eigen::Vector3d(0.6, 0, 0.5);
+  in.force = Eigen::Vector3d(-6.0, 0, 0);
+  p.start(in);
+  PolicyOutput out = p.update(in);
+  ASSERT_EQ(out.stage, kReproCarry);
+  double ended = -1, x_end = 0, rate = 0;
+  for (int i = 1; i <= 120000 && ended < 0; ++i) {
+    in.xdot = out.xdot_ff;
+    in.x += 1e-3 * out.xdot_ff;
+    in.t = i * 1e-3;
+    out = p.update(in);
+    if (i == 20000) rate = out.phase_rate;
+    if (out.stage != kReproCarry) {
+      ended = in.t;
+      x_end = in.x.x();
+    }
+  }
+  EXPECT_NEAR(rate, 0.4, 1e-6);
+  ASSERT_GT(ended, 0);
+  EXPECT_GT(ended, models.carry->duration_s + 5.0) << "not by the demonstrations' duration";
+  EXPECT_LT(ended, 0.8 / (0.4 * 0.05) + 3.0) << "at its target: 40 s, then the end envelope";
+  EXPECT_NEAR(x_end, 1.4, rp.tolerance_xy);
+}
+
+// Following through the pivot grasp: the far end's lead along the carry (object_length times the encoder's axis,
+// against its heading as the carry began) counts as follow_force_ref per follow_lag_ref of force. A partner 3 cm
+// behind with no force (the object across the carry turns about the grasp): rate 1 - 0.03 / 0.1 = 0.7; 3 cm ahead:
+// 1.3; without the rule (follow_lag_ref 0) the pace stays 1 whatever the far end does.
+TEST(ReproductionPolicy, FollowingThroughThePivotTheFarEndsLeadSetsThePace) {
+  for (const double lag_ref : {0.1, 0.0}) {
+    for (const double lead : {-0.03, 0.03}) {
+      SCOPED_TRACE(testing::Message() << "lag_ref " << lag_ref << " lead " << lead);
+      StageModels models;
+      models.carry = carryModel();
+      ReproductionParams rp;
+      rp.follow = true;
+      rp.follow_lag_ref = lag_ref;
+      rp.object_length = 0.6;
+      ReproductionPolicy p(models, rp);
+      PolicyInput in;
+      in.x = Eigen::Vector3d(0.6, 0, 0.5);
+      in.object_axis = Eigen::Vector3d::UnitY();  // across the carry (+x)
+      in.object_axis_valid = true;
+      p.start(in);
+      PolicyOutput out = p.update(in);
+      ASSERT_EQ(out.stage, kReproCarry);
+      in.object_axis = Eigen::Vector3d(lead, std::sqrt(0.36 - lead * lead), 0) / 0.6;
+      for (int i = 1; i <= 2000; ++i) {
+        in.t = i * 1e-3;
+        out = p.update(in);
+      }
+      EXPECT_NEAR(out.phase_rate, lag_ref > 0 ? 1.0 + lead / lag_ref : 1.0, 1e-6);
+      EXPECT_NEAR(out.xdot_ff.x(), 0.05 * out.phase_rate, 1e-9);
+    }
+  }
+}
+
+// A carry held off its end across the demonstrated path (a partner leading on a path of their own, 5 cm aside) ends
+// once it is at rest within tolerance_xy of the target along start -> target; before session 21 neither rule held
+// there (5 cm from the target, the end envelope keeping it short of "past") and it ended by its time-out.
+TEST(ReproductionPolicy, ACarryHeldAsideOfItsTargetEndsWhereItReachesItAlongThePath) {
+  StageModels models;
+  models.carry = carryModel();
+  ReproductionPolicy p(models, ReproductionParams{});
+  PolicyInput in;
+  in.x = Eigen::Vector3d(0.6, 0, 0.5);
+  p.start(in);
+  PolicyOutput out = p.update(in);
+  ASSERT_EQ(out.stage, kReproCarry);
+  double ended = -1, x_end = 0;
+  for (int i = 1; i <= 60000 && ended < 0; ++i) {
+    in.xdot = Eigen::Vector3d(out.xdot_ff.x(), 0, 0);
+    in.x.x() += 1e-3 * out.xdot_ff.x();
+    in.x.y() = std::min(0.05, 0.05 * i * 1e-3);  // led 5 cm aside over the carry's first second, held there
+    in.t = i * 1e-3;
+    out = p.update(in);
+    if (out.stage != kReproCarry) {
+      ended = in.t;
+      x_end = in.x.x();
+    }
+  }
+  ASSERT_GT(ended, 0);
+  EXPECT_LT(ended, 18.0) << "16 s at 0.05 m/s and the envelope, not the 30 s time-out";
+  EXPECT_GT(x_end, 1.4 - ReproductionParams{}.tolerance_xy - 1e-9);
+}
+
 // The lowering begins 6 mm below the demonstrations' start height: in the stage's frame the learned force and the
 // target are those of the demonstrations shifted by -6 mm; in absolute height the first query is 6 mm into the
 // profile.
