@@ -436,7 +436,13 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
       const Eigen::Vector2d xy = in.x.head<2>() - xy_shift_;
       const double progress = d.squaredNorm() > 0 ? (xy - m.start.head<2>()).dot(d) / d.squaredNorm() : 1.0;
       const double left_along = (1.0 - progress) * d.norm();
-      if ((((xy - m.target.head<2>()).norm() <= p_.tolerance_xy || left_along <= p_.tolerance_xy) && xy_rest) ||
+      // Following through the pivot (follow_lag_ref): not before the partner has come up, their end within
+      // tolerance_xy of where it was against the robot's as the carry began. A partner slower than the robot is in
+      // their carry's slow end as the robot reaches its target; the lowering then began under a partner still
+      // carrying (pace 1.5, real time: partner_stopped named in the lowering).
+      const bool partner_up = !(carry_rel0_set_ && phase_) || far_lead_ >= -p_.tolerance_xy;
+      if ((((xy - m.target.head<2>()).norm() <= p_.tolerance_xy || left_along <= p_.tolerance_xy) && xy_rest &&
+           partner_up) ||
           t >= p_.timeout_factor * m.duration_s)
         enter(lower_force_ ? kReproLower : kReproDone, in);
       break;
@@ -508,10 +514,17 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
         double f_lead = 0;
         const Eigen::Vector2d a_h = in.object_axis.head<2>();
         if (p_.follow_lag_ref > 0 && p_.object_length > 0 && in.object_axis_valid && a_h.norm() > 0.5 && d.norm() > 0) {
-          const Eigen::Vector2d rel = p_.object_length * a_h;
+          const Eigen::Vector2d rel = p_.object_length * a_h, u = d.normalized();
           if (!carry_rel0_set_) carry_rel0_ = rel;
           carry_rel0_set_ = true;
-          far_lead_ = (rel - carry_rel0_).dot(d.normalized());
+          // Not while a disturbance turns the object (an event, a swing not yet back where it began, a lead through
+          // the swing: the swing rules' latches): the lead is held at its value before it and counts on from there
+          // after. A push across the object towards the carry's side held the far end 10 cm ahead for 3 s, and the
+          // pace went to its bound as soon as the push's event cleared.
+          if (event() != kEventNone || swing_set_ || lead_held_)
+            carry_rel0_ = rel - far_lead_ * u;
+          else
+            far_lead_ = (rel - carry_rel0_).dot(u);
           f_lead = p_.follow_force_ref * far_lead_ / p_.follow_lag_ref;
         }
         out.phase_rate = phase_->update(in.force.head<2>().dot(dir) + f_lead);

@@ -68,7 +68,7 @@ struct ReproductionParams {
   /// The far end's lead along the carry (pivot encoder: object_length times the object's axis, against its heading
   /// as the carry began) that doubles (behind: stops) the pace, as follow_force_ref of force does [m]; 0: off.
   /// Through the pivot grasp a partner's holding back across the object turns it and never reaches the flange.
-  double follow_lag_ref = 0.0;
+  double follow_lag_ref = 0.1;
   // Detection and reactions.
   bool monitor = false;  ///< score, classify and react (calibrated models); off until measured end to end
   learning::HysteresisParams hysteresis;

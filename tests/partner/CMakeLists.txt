@@ -23,7 +23,7 @@ set(_run ${CMAKE_BINARY_DIR}/tests/pipeline/run)
 # a lead, no event (since session 20; before, partner_pushing by the swing rule).
 # push_ahead: a push across the box towards the carry's side, whose swing looks like a lead's: still partner_pushing.
 set(_behaviours_lockstep none stop release impulse push push_along push_ahead lead0.6 lead1.5 stop_lower)
-set(_behaviours_realtime sequence lead0.6)
+set(_behaviours_realtime sequence lead0.6 lead1.5)
 foreach(clock lockstep realtime)
   foreach(beh ${_behaviours_${clock}})
     if(clock STREQUAL "realtime")
@@ -48,8 +48,8 @@ endforeach()
 # loads on the joints; a lighter box swings faster and puts less force on the flange, so naming depended on the
 # payload). Every behaviour with its figures met at that payload runs; the 5 kg release mid-carry has its own cases
 # below (its grasp drops 5.8 cm in the swing, over the 3 cm bound: docs/partner.md "The swing's peaks").
-set(_cases_1kg none stop release impulse push push_along stop_lower release_lift)
-set(_cases_5kg none stop impulse push push_along stop_lower release_lift outside)
+set(_cases_1kg none stop release impulse push push_along stop_lower release_lift lead1.3)
+set(_cases_5kg none stop impulse push push_along stop_lower release_lift outside lead0.7)
 foreach(kg 1 5)
   set(_run_kg ${CMAKE_CURRENT_BINARY_DIR}/run_${kg}kg)
   cocarry_add_netns_test(partner.train_${kg}kg

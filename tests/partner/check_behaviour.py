@@ -19,7 +19,8 @@ ended within the lift's 1 cm of its target. Per behaviour:
   capacity_exceeded is asserted instead (the premise);
 - impulse: partner_impulse detected within 0.3 s;
 - lead: no event during the lead; in the robot's lowering its end stays within 3.5 cm below the partner's (the
-  partner's pace: the controller's lower_lead_m);
+  partner's pace: the controller's lower_lead_m); in the carry the far end's lag along it within the pace law's
+  equilibrium (since session 21; below);
 - stop: partner_stopped detected within 0.3 s, the robot's flange under 0.01 m/s within 0.5 s, horizontal partner
   force < 20 N during the stop, the robot standing (grasp within 1 cm, the event raised) until the partner walks
   on; the task completed. A stop while the robot moves slower than the stop rules can see (0.015 m/s in the carry,
@@ -41,6 +42,7 @@ import csv
 import json
 import math
 import os
+import re
 import struct
 import sys
 
@@ -364,6 +366,37 @@ if beh.startswith("lead") and gt and "far_end_position_2" in gt[0]:
         if out["lowering_lead_max_m"] > 0.035:
             fails.append(f"the robot's end went {out['lowering_lead_max_m']} m below the partner's in the lowering "
                          "(bound 0.035)")
+# Following the partner's carry (since session 21): the far end's lag along the carry (far end relative to the grasp,
+# against where it was as the carry began, along the robot's carry start -> end) stays within the pace law's
+# equilibrium. With no force the rate 1 + lag / L_ref must be 1 / pace: lag L_ref (1 / pace - 1); the force term
+# (holding back with the lag) only lowers it. Plus GMR's own error: its velocity at a position off the partner's by
+# e (the paper's carry speed MAE target, 12.1 %) needs e / pace more of rate: L_ref (|1 / pace - 1| + 0.121 / pace).
+# L_ref: the controller's --repro-follow-lag-ref (0.1 m; COCARRY_FOLLOW_LAG_REF for another; 0: not asserted).
+# Before the far end's lead was a pace input the box turned instead: 24-28 cm behind at pace 1.5, 11-16 cm ahead at
+# 0.6 (docs/partner.md).
+lag_ref = float(os.environ.get("COCARRY_FOLLOW_LAG_REF", "0.1"))
+pace_m = re.fullmatch(r"lead([0-9.]+)", beh)
+if pace_m and lag_ref > 0 and gt and "far_end_position_0" in gt[0]:
+    pace = float(pace_m.group(1))
+    gtt = [g["utime"] for g in gt]
+    carry_rows = [r for r in repro if int(r["stage"]) == 2]
+    if len(carry_rows) > 1:
+        def rel(r):
+            g = gt[min(bisect.bisect_left(gtt, r["utime"]), len(gt) - 1)]
+            return (g["far_end_position_0"] - r["ee_position_0"], g["far_end_position_1"] - r["ee_position_1"])
+        a, b = carry_rows[0], carry_rows[-1]
+        ux, uy = b["ee_position_0"] - a["ee_position_0"], b["ee_position_1"] - a["ee_position_1"]
+        n = math.hypot(ux, uy)
+        if n > 0.05:
+            r0 = rel(a)
+            lags = [((q := rel(r))[0] - r0[0]) * ux / n + (q[1] - r0[1]) * uy / n for r in carry_rows]
+            worst = max(lags, key=abs)
+            bound = lag_ref * (abs(1.0 / pace - 1.0) + 0.121 / pace)
+            out["carry_far_end_lag_max_m"] = round(worst, 4)
+            out["carry_far_end_lag_bound_m"] = round(bound, 4)
+            if abs(worst) > bound:
+                fails.append(f"the far end {'led' if worst > 0 else 'lagged'} the robot by {abs(worst):.3f} m along "
+                             f"the carry (the pace law's bound at pace {pace}: {bound:.3f} m)")
 out["safe_stop"] = any(r["mode"] == 5 or r.get("faulted", 0) > 0.5 for r in ts)  # MODE_SAFE_STOP
 if beh in ("release", "outside", "sequence") and out["safe_stop"]:
     fails.append("the controller went to its safe stop")
