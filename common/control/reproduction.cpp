@@ -755,7 +755,8 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, double carry_phase, int m
   // Where the last swing began (the object's heading before it, and which way it turned): a swing back towards there
   // while the far end is still turned is that disturbance ending (the partner stops pushing, their hand brings
   // their end back), not a new one. Past where it began, or once back and still, the next swing is new.
-  if (stage_ == kReproCarry && carry_rules) {
+  const bool lower_swings = stage_ == kReproLower && p_.lower_swing_events && a_h.norm() > 0.5;
+  if ((stage_ == kReproCarry && carry_rules) || lower_swings) {
     if (!swing_set_ && mi.far_end_swinging) {
       swing_set_ = true;
       swing_yaw0_ = yaw_before;
@@ -822,8 +823,9 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
   tilt_valid_ = false;
   if (encoder) farEnd(in, stage_ == kReproCarry ? out.phase : -1.0, midVertical(out.phase), mi);
   // Outside the scored stages the encoder still shows a release (the far end falls: kinematics, not the learned
-  // force) and, in the lift and the lowering, a stop; its swing rules (push, stumble) are the carry's.
-  if (!scored_stage) {
+  // force) and, in the lift and the lowering, a stop; its swing rules (push, stumble) are the carry's and, with
+  // lower_swing_events, the lowering's.
+  if (!scored_stage && !(stage_ == kReproLower && p_.lower_swing_events)) {
     mi.far_end_swinging = false;
     mi.swing_accel = 0;
   }

@@ -83,6 +83,10 @@ struct ReproductionParams {
   /// reached 4.5 sigma against the calibrated 4 (the reproduction lifts slower than the demonstrations at the same
   /// height and the admittance's inertia term is not in the support model), a false partner_released.
   bool monitor_lift = false, monitor_carry = true, monitor_lower = false;
+  /// The pivot encoder's swing rules (a push, a stumble: the far end thrown sideways) also in the lowering, whatever
+  /// monitor_lower says (since session 21: a stumble that came as the carry ended was raised by nothing). Not in the
+  /// lift, where a release's swing begins before its fall is seen.
+  bool lower_swing_events = true;
   double stop_rate = 0.2;      ///< following: pace below this mid-carry for stop_detect_s is partner_stopped [-]
   double stop_detect_s = 0.1;  ///< [s]
   double stop_speed = 0.02;    ///< fixed timetable: flange slower than this against the partner's force [m/s]

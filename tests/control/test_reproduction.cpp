@@ -731,6 +731,61 @@ TEST(ReproductionPolicy, APartnerPullingTheirEndOnAheadLeadsAndAPushAcrossOrBack
   }
 }
 
+TEST(ReproductionPolicy, TheFarEndThrownSidewaysInTheLoweringIsRaisedAsInTheCarry) {
+  // The lowering alone (its score is not scored: monitor_lower off), both ends coming down together at 0.02 m/s for
+  // 1 s, the object's axis across +x; then the far end is thrown sideways, 0.3 m/s about the grasp for 0.2 s (a
+  // stumble as the carry ended: before session 21 nothing raised it). With lower_swing_events the swing rule names
+  // it within its velocity window and hysteresis (~45 ms); without, nothing is raised.
+  for (const bool on : {true, false}) {
+    SCOPED_TRACE(on);
+    ReproductionParams rp = AcrossCarry::params();
+    rp.lower_swing_events = on;
+    ReproductionPolicy p(AcrossCarry::models(), rp);
+    PolicyInput in;
+    in.x = Eigen::Vector3d(0.6, 0, 0.33);
+    in.object_axis = Eigen::Vector3d::UnitY();
+    in.object_axis_valid = true;
+    in.since_restart_s = 10.0;  // long after the controller's start (restart_settle_s)
+    p.start(in);
+    PolicyOutput out = p.update(in);
+    double t = 0, yaw = M_PI / 2;
+    // Lifted (at the lift's target, at rest), then at the carry's target at rest: the lowering begins.
+    for (const Eigen::Vector3d& at : {Eigen::Vector3d(0.6, 0, 0.4899), Eigen::Vector3d(1.4, 0, 0.4899)}) {
+      in.x = at;
+      for (int i = 0; i < 300; ++i) {
+        t += 1e-3;
+        in.t = t;
+        out = p.update(in);
+      }
+    }
+    ASSERT_EQ(out.stage, kReproLower);
+    ASSERT_EQ(out.event, kEventNone);
+    int raised = -1, first = kEventNone;
+    for (int i = 0; i < 2000; ++i) {
+      t += 1e-3;
+      if (i < 1000) in.x.z() -= 0.02e-3;
+      if (i >= 1000 && i < 1200) yaw += 0.3 / 0.6 * 1e-3;
+      in.t = t;
+      in.object_axis = Eigen::Vector3d(std::cos(yaw), std::sin(yaw), 0);
+      out = p.update(in);
+      if (i < 1000) {
+        ASSERT_EQ(out.event, kEventNone) << "lowering together, " << i << " ms";
+      }
+      if (out.event != kEventNone && raised < 0) {
+        raised = i - 1000;
+        first = out.event;
+      }
+    }
+    if (on) {
+      EXPECT_TRUE(first == kEventImpulse || first == kEventPushing) << partnerEventName(first);
+      EXPECT_GE(raised, 0);
+      EXPECT_LE(raised, 60) << "the velocity window (25 ms) and the hysteresis (20 ms)";
+    } else {
+      EXPECT_LT(raised, 0) << "raised " << partnerEventName(first) << " after " << raised << " ms";
+    }
+  }
+}
+
 TEST(ReproductionPolicy, AStopLastsWhileThePartnerStandsOrSwaysAndEndsWhenTheyWalkOn) {
   // As above (the box's axis across the carry), a stop the slow rule names; then the robot stands (the grasp still)
   // and the partner stands 3 s, sways their end +-2 mm at 0.5 Hz for 4 s (under the walk-on speed and distance), then

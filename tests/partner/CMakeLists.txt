@@ -148,3 +148,16 @@ cocarry_add_netns_test(partner.outside_1kg_realtime REALTIME
           ${CMAKE_CURRENT_BINARY_DIR}/run_1kg outside realtime --repro-follow --repro-monitor
   TIMEOUT 300 LABELS "partner")
 set_tests_properties(partner.outside_1kg_realtime PROPERTIES FIXTURES_REQUIRED partner_run_1kg RUN_SERIAL TRUE)
+# A stumble and a push across the box during the lowering (since session 21 the pivot encoder's swing rules act there
+# too: a stumble 20 s into the 3 kg carry came as the robot's carry had ended and nothing raised it), on
+# pipeline.reduced's 3 kg models: each named within 0.3 s, raised once, completed.
+foreach(case "impulse_lower;impulse@lower:1" "push_lower;push@lower:1:2")
+  list(GET case 0 name)
+  list(GET case 1 beh)
+  cocarry_add_netns_test(partner.${name}_lockstep
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/behaviour.sh ${CMAKE_BINARY_DIR}/bin ${_short} ${_run} ${beh} lockstep
+            --repro-follow --repro-monitor
+    TIMEOUT 300 LABELS "partner")
+  set_tests_properties(partner.${name}_lockstep PROPERTIES FIXTURES_REQUIRED pipeline_run)
+  cocarry_lockstep_tests(partner.${name}_lockstep)
+endforeach()
