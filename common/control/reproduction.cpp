@@ -428,10 +428,10 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
       const auto& m = *models_.carry;
       // Reached: within the tolerance of the target, or within it along the demonstrated start -> target direction
       // (past it included: GMR beyond the data keeps the last components' small velocity, the target would be passed
-      // by otherwise). Along, not only in norm: a partner who leads the carry on a path of their own (a curvature)
-      // holds the compliant robot off the demonstrated end across it, and the end envelope, which stops it at the
-      // target along the path, then left the carry at rest short of both rules until its time-out (a lead at pace
-      // 0.6 with 5 cm of curvature: 8 s at rest).
+      // by otherwise). Along, not only in norm: a partner who leads the carry on a path of their own, or pulls the
+      // compliant robot aside, holds it off the demonstrated end across it, and the end envelope, which stops it at
+      // the target along the path, then left the carry short of both rules until its time-out (a lead at pace 0.6,
+      // 3 kg: at phase 0.99 from 26 s, ended by the time-out at 32.1 s).
       const Eigen::Vector2d d = m.target.head<2>() - m.start.head<2>();
       const Eigen::Vector2d xy = in.x.head<2>() - xy_shift_;
       const double progress = d.squaredNorm() > 0 ? (xy - m.start.head<2>()).dot(d) / d.squaredNorm() : 1.0;
