@@ -22,18 +22,12 @@ namespace cocarry::pipeline {
 
 namespace {
 
-std::string tagOf(double m) {
-  std::ostringstream t;
-  t << m << "kg";
-  return t.str();
-}
-
 std::string statusFile(const PipelineOptions& opt, double m) {
-  return opt.out_dir + "/run_status_" + tagOf(m) + ".json";
+  return opt.out_dir + "/run_status_" + payloadTag(m) + ".json";
 }
 
 std::string partnerStatusFile(const PipelineOptions& opt, double m, int c) {
-  return opt.out_dir + "/run_status_" + tagOf(m) + "_partner_" + std::to_string(c) + ".json";
+  return opt.out_dir + "/run_status_" + payloadTag(m) + "_partner_" + std::to_string(c) + ".json";
 }
 
 /// One payload's demonstrations, training and reproduction on `ctx`'s bus.
@@ -205,19 +199,19 @@ int runPipeline(const PipelineOptions& opt) {
       // running one after another. A payload that prepares its own start keeps its cases.
       split[m] = isPartnerPayload(plan, m) && !scenario.empty() && n_cases > 0;
       if (!split[m]) {
-        w.add(m, scenario, {}, "cocarry-run " + tagOf(m));
+        w.add(m, scenario, {}, "cocarry-run " + payloadTag(m));
         continue;
       }
-      w.add(m, scenario, {"--worker-partner", "-2"}, "cocarry-run " + tagOf(m), [&w, &plan, m, scenario, n_cases] {
+      w.add(m, scenario, {"--worker-partner", "-2"}, "cocarry-run " + payloadTag(m), [&w, &plan, m, scenario, n_cases] {
         for (int c = 0; c < n_cases; ++c)
           w.add(m, scenario, {"--worker-partner", std::to_string(c)},
-                "cocarry-run " + tagOf(m) + " partner " + plan.partner.cases[static_cast<size_t>(c)].name);
+                "cocarry-run " + payloadTag(m) + " partner " + plan.partner.cases[static_cast<size_t>(c)].name);
       });
     }
     w.wait();
     for (double m : plan.payloads) {
       std::ifstream f(statusFile(opt, m));
-      if (!f) throw std::runtime_error("payload " + tagOf(m) + ": its worker wrote no " + statusFile(opt, m));
+      if (!f) throw std::runtime_error("payload " + payloadTag(m) + ": its worker wrote no " + statusFile(opt, m));
       nlohmann::json entry = nlohmann::json::parse(f);
       std::filesystem::remove(statusFile(opt, m));
       if (split[m]) {
@@ -225,7 +219,7 @@ int runPipeline(const PipelineOptions& opt) {
         for (int c = 0; c < n_cases; ++c) {
           const std::string file = partnerStatusFile(opt, m, c);
           std::ifstream pf(file);
-          if (!pf) throw std::runtime_error("payload " + tagOf(m) + ": its partner worker wrote no " + file);
+          if (!pf) throw std::runtime_error("payload " + payloadTag(m) + ": its partner worker wrote no " + file);
           for (const auto& e : nlohmann::json::parse(pf)) entry["partner"].push_back(e);
           std::filesystem::remove(file);
         }

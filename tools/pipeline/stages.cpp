@@ -407,9 +407,7 @@ namespace {
 /// Where a payload's demonstrations record the start they were recorded from (startMarker: "prepared" or
 /// "scenario"), so that --reuse-demos reproduces from that start whatever --prepare-load resolves to now.
 std::string startMarkerPath(const PipelineOptions& opt, double m) {
-  std::ostringstream tag;
-  tag << m << "kg";
-  return opt.out_dir + "/logs/" + tag.str() + "/start.txt";
+  return opt.out_dir + "/logs/" + payloadTag(m) + "/start.txt";
 }
 }  // namespace
 
@@ -492,15 +490,16 @@ std::map<double, std::string> prepare(const StageContext& ctx, const RunPlan& pl
   return scenario_of;
 }
 
-PayloadRun payloadRun(const PipelineOptions& opt, double m, const std::string& scenario) {
+std::string payloadTag(double m) {
   std::ostringstream tag;
   tag << m << "kg";
-  PayloadRun run{m,
-                 tag.str(),
-                 scenario,
-                 opt.out_dir + "/logs/" + tag.str(),
-                 opt.out_dir + "/models/" + tag.str(),
-                 opt.out_dir + "/csv/" + tag.str()};
+  return tag.str();
+}
+
+PayloadRun payloadRun(const PipelineOptions& opt, double m, const std::string& scenario) {
+  const std::string tag = payloadTag(m);
+  PayloadRun run{
+      m, tag, scenario, opt.out_dir + "/logs/" + tag, opt.out_dir + "/models/" + tag, opt.out_dir + "/csv/" + tag};
   fs::create_directories(run.logs);
   fs::create_directories(run.models);
   fs::create_directories(run.csv);

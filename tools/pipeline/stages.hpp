@@ -42,6 +42,8 @@ RunPlan workerPlan(const PipelineOptions& opt);
 bool needsPreparation(const PipelineOptions& opt, const RunPlan& plan, double m);
 /// Why payload m starts from the null-space optimum ("" if it does not need to: --prepare always gives "").
 std::string preparationWhy(const PipelineOptions& opt, const RunPlan& plan, double m);
+/// A payload's folder and file tag: "<m>kg".
+std::string payloadTag(double m);
 /// Whether the run's partner suite reproduces payload m.
 bool isPartnerPayload(const RunPlan& plan, double m);
 /// Whether --prepare auto judges payload m's start by all of it (a partner who may let go) rather than the robot's
