@@ -99,7 +99,6 @@ bool preparesForFullLoad(const PipelineOptions& opt, const RunPlan& plan, double
 
 namespace {
 
-namespace {
 /// Why --prepare auto prepares payload m although the start configuration can hold it ("" if it does not): its load
 /// there (its share, or all of it: preparesForFullLoad) is at --prepare-torque-ratio of a joint's limit or more.
 std::string nearLimit(const PipelineOptions& opt, const RunPlan& plan, double m) {
@@ -115,7 +114,6 @@ std::string nearLimit(const PipelineOptions& opt, const RunPlan& plan, double m)
          fmt(l.ratio, 3) + " of its limit (--prepare-torque-ratio " + fmt(opt.prepare_torque_ratio) +
          (full ? ": were the partner to let go" : ": the lift's own push and the object's motion need the rest") + ")";
 }
-}  // namespace
 
 /// Refuses lift heights out of the arm's reach, before anything moves.
 void checkReach(const sim::Scenario& sc) {
