@@ -115,8 +115,14 @@ int main(int argc, char** argv) {
       const int64_t t0 = bus::monotonicUs();
       const bool done = cl.waitUntil([&] { return !cl.running(plant); }, 60);
       const double wall = (bus::monotonicUs() - t0) * 1e-6;
-      // The estimate of the last state (not a fixed wait: a loaded machine may take longer than any guess).
-      cl.waitUntil([&] { return cl.hasState() && cl.wrenches().count(cl.latest().seq) > 0; }, 5.0);
+      // The plant's last state and its estimate (not a fixed wait: a loaded machine may take longer than any
+      // guess). The plant publishes its last state and exits, and its exit can be seen before that datagram is
+      // read: waiting for the exit alone left the state in the socket, where the next run recorded it as its own
+      // first (CI, 2026-12-25: run 1 ended at 2.499 s, run 2 began at 2.500 s).
+      const int64_t last_utime = std::llround(o.sim_s * 1e6);
+      cl.waitUntil(
+          [&] { return cl.hasState() && cl.latest().utime >= last_utime && cl.wrenches().count(cl.latest().seq) > 0; },
+          5.0);
       cl.setPolicy(nullptr);
       cl.stop(obs);
       const double sim = cl.hasState() ? cl.latest().utime * 1e-6 : 0;
