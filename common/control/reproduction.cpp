@@ -720,6 +720,13 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, double carry_phase, int m
   if (!stopped) stand_set_ = false;
   mi.stopped = stopped;
   mi.far_end_swinging = !stopped && v_rel.head<2>().norm() >= p_.push_swing_speed;
+  if (stage_ == kReproLift) {
+    // The lift's swing rules see only the swing across the object (ReproductionParams::lift_swing_events): a release
+    // turns the object down about the grasp, its far end's horizontal motion along the axis, before it falls at
+    // release_fall_speed.
+    mi.far_end_swinging = !stopped && std::abs(v_rel.head<2>().dot(across_dir)) >= p_.push_swing_speed;
+    mi.swing_accel = std::abs((v_rel - v_rel_before).head<2>().dot(across_dir)) / w;
+  }
   // The partner leading through the swing (ReproductionParams::push_lead_force_n): judged while the swing builds up
   // (the monitor raises a swing only after its hysteresis' on_ticks), held while the pull lasts or the far end stays
   // ahead of where the lead began. A partner pulling their end on along a carry 56 degrees off the object's axis
@@ -755,7 +762,9 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, double carry_phase, int m
   // Where the last swing began (the object's heading before it, and which way it turned): a swing back towards there
   // while the far end is still turned is that disturbance ending (the partner stops pushing, their hand brings
   // their end back), not a new one. Past where it began, or once back and still, the next swing is new.
-  const bool lower_swings = stage_ == kReproLower && p_.lower_swing_events && a_h.norm() > 0.5;
+  const bool lower_swings =
+      ((stage_ == kReproLower && p_.lower_swing_events) || (stage_ == kReproLift && p_.lift_swing_events)) &&
+      a_h.norm() > 0.5;
   if ((stage_ == kReproCarry && carry_rules) || lower_swings) {
     if (!swing_set_ && mi.far_end_swinging) {
       swing_set_ = true;
@@ -824,8 +833,10 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
   if (encoder) farEnd(in, stage_ == kReproCarry ? out.phase : -1.0, midVertical(out.phase), mi);
   // Outside the scored stages the encoder still shows a release (the far end falls: kinematics, not the learned
   // force) and, in the lift and the lowering, a stop; its swing rules (push, stumble) are the carry's and, with
-  // lower_swing_events, the lowering's.
-  if (!scored_stage && !(stage_ == kReproLower && p_.lower_swing_events)) {
+  // lower_swing_events and lift_swing_events, the lowering's and the lift's.
+  const bool swing_stage =
+      (stage_ == kReproLower && p_.lower_swing_events) || (stage_ == kReproLift && p_.lift_swing_events);
+  if (!scored_stage && !swing_stage) {
     mi.far_end_swinging = false;
     mi.swing_accel = 0;
   }

@@ -85,8 +85,14 @@ struct ReproductionParams {
   bool monitor_lift = false, monitor_carry = true, monitor_lower = false;
   /// The pivot encoder's swing rules (a push, a stumble: the far end thrown sideways) also in the lowering, whatever
   /// monitor_lower says (since session 21: a stumble that came as the carry ended was raised by nothing). Not in the
-  /// lift, where a release's swing begins before its fall is seen.
+  /// lift, where a release's swing begins before its fall is seen (there: lift_swing_events).
   bool lower_swing_events = true;
+  /// ... and in the lift, on the far end's swing *across* the object only (since session 22: a 60 N stumble 2-3 s
+  /// into the lift was raised by nothing, the far end thrown at 1.2-1.4 m/s). A released end swings down in the
+  /// vertical plane through the object's axis, which has no part across it (measured: with the whole horizontal swing
+  /// the releases of the partner suite's lift cases at 1, 3 and 5 kg were named partner_released too; the
+  /// restriction is the margin that keeps a release a release).
+  bool lift_swing_events = true;
   double stop_rate = 0.2;      ///< following: pace below this mid-carry for stop_detect_s is partner_stopped [-]
   double stop_detect_s = 0.1;  ///< [s]
   double stop_speed = 0.02;    ///< fixed timetable: flange slower than this against the partner's force [m/s]

@@ -168,6 +168,10 @@ int main(int argc, char** argv) {
   app.add_option("--repro-lower-swing-events", repro.lower_swing_events,
                  "the pivot encoder's swing rules (push, stumble) raise events in the lowering too (1/0)")
       ->capture_default_str();
+  app.add_option("--repro-lift-swing-events", repro.lift_swing_events,
+                 "the pivot encoder's swing rules (push, stumble; the swing across the object) raise events in the "
+                 "lift too (1/0)")
+      ->capture_default_str();
   app.add_flag("--repro-anomaly-nll", repro.nll_events,
                "also raise events when the (position, force) NLL exceeds its calibrated threshold");
   app.add_option("--repro-anomaly-on-ticks", repro.hysteresis.on_ticks, "ticks over the threshold to raise an event");

@@ -786,6 +786,64 @@ TEST(ReproductionPolicy, TheFarEndThrownSidewaysInTheLoweringIsRaisedAsInTheCarr
   }
 }
 
+TEST(ReproductionPolicy, TheFarEndThrownSidewaysInTheLiftIsRaisedAndAReleaseThereStaysARelease) {
+  // The lift alone (unscored: monitor_lift off), both ends rising together at 0.03 m/s for 1 s, the object's axis
+  // along +y; then either the far end is thrown sideways, 0.3 m/s about the grasp for 0.2 s (a stumble: before session
+  // 22 nothing raised it in the lift), or the partner lets go and their end swings down about the grasp at 1.5 g (the
+  // simulated release's fall). With lift_swing_events the swing names the stumble within its velocity window and
+  // hysteresis; without, nothing. The release is partner_released either way, never a push or a stumble.
+  enum Case { kStumble, kStumbleOff, kRelease };
+  for (const Case c : {kStumble, kStumbleOff, kRelease}) {
+    SCOPED_TRACE(c);
+    ReproductionParams rp = AcrossCarry::params();
+    rp.lift_swing_events = c != kStumbleOff;
+    ReproductionPolicy p(AcrossCarry::models(), rp);
+    PolicyInput in;
+    in.x = Eigen::Vector3d(0.6, 0, 0.33);
+    in.object_axis = Eigen::Vector3d::UnitY();
+    in.object_axis_valid = true;
+    in.since_restart_s = 10.0;  // long after the controller's start (restart_settle_s)
+    p.start(in);
+    PolicyOutput out = p.update(in);
+    double t = 0, yaw = M_PI / 2, pitch = 0, pitch_rate = 0;
+    const double L = 0.6;
+    int raised = -1, first = kEventNone;
+    bool other = false;
+    for (int i = 0; i < 1800; ++i) {
+      t += 1e-3;
+      in.x.z() += 0.03e-3;
+      if (c != kRelease && i >= 1000 && i < 1200) yaw += 0.3 / L * 1e-3;
+      if (c == kRelease && i >= 1000 && pitch < 1.2) {
+        pitch_rate += 1.5 * 9.81 / L * std::cos(pitch) * 1e-3;
+        pitch += pitch_rate * 1e-3;
+      }
+      in.t = t;
+      in.object_axis =
+          Eigen::Vector3d(std::cos(pitch) * std::cos(yaw), std::cos(pitch) * std::sin(yaw), -std::sin(pitch));
+      out = p.update(in);
+      if (i < 1000) {
+        ASSERT_EQ(out.stage, kReproLift);
+        ASSERT_EQ(out.event, kEventNone) << "lifting together, " << i << " ms";
+      }
+      if (out.event != kEventNone && raised < 0) {
+        raised = i - 1000;
+        first = out.event;
+      }
+      if (out.event == kEventImpulse || out.event == kEventPushing) other = c == kRelease;
+    }
+    if (c == kStumble) {
+      EXPECT_TRUE(first == kEventImpulse || first == kEventPushing) << partnerEventName(first);
+      EXPECT_GE(raised, 0);
+      EXPECT_LE(raised, 60) << "the velocity window (25 ms) and the hysteresis (20 ms)";
+    } else if (c == kStumbleOff) {
+      EXPECT_LT(raised, 0) << "raised " << partnerEventName(first) << " after " << raised << " ms";
+    } else {
+      EXPECT_EQ(first, kEventReleased) << partnerEventName(first);
+      EXPECT_FALSE(other) << "the release's swing named a push or a stumble";
+    }
+  }
+}
+
 TEST(ReproductionPolicy, AStopLastsWhileThePartnerStandsOrSwaysAndEndsWhenTheyWalkOn) {
   // As above (the box's axis across the carry), a stop the slow rule names; then the robot stands (the grasp still)
   // and the partner stands 3 s, sways their end +-2 mm at 0.5 Hz for 4 s (under the walk-on speed and distance), then

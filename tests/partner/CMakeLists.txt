@@ -150,8 +150,10 @@ cocarry_add_netns_test(partner.outside_1kg_realtime REALTIME
 set_tests_properties(partner.outside_1kg_realtime PROPERTIES FIXTURES_REQUIRED partner_run_1kg RUN_SERIAL TRUE)
 # A stumble and a push across the box during the lowering (since session 21 the pivot encoder's swing rules act there
 # too: a stumble 20 s into the 3 kg carry came as the robot's carry had ended and nothing raised it), on
-# pipeline.reduced's 3 kg models: each named within 0.3 s, raised once, completed.
-foreach(case "impulse_lower;impulse@lower:1" "push_lower;push@lower:1:2")
+# pipeline.reduced's 3 kg models: each named within 0.3 s, raised once, completed. The same two in the lift (since
+# session 22, on the swing across the object: a 60 N stumble 3 s into the lift was raised by nothing before).
+foreach(case "impulse_lower;impulse@lower:1" "push_lower;push@lower:1:2" "impulse_lift;impulse@lift:3"
+        "push_lift;push@lift:2:2")
   list(GET case 0 name)
   list(GET case 1 beh)
   cocarry_add_netns_test(partner.${name}_lockstep

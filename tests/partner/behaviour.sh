@@ -76,7 +76,8 @@ case "$BEH" in
     ;;
   # Any other timing: KIND@STAGE:AT[:X], X the stop's or push's duration_s or the release's regrasp_after_s (e.g.
   # stop@carry:3:6, stop@lower:0.5:2, release@lift:1:4, push@carry:12:2, impulse@carry:20; a push's force and
-  # horizontal direction may follow: push@carry:8:3:30:0,-1). Checked as its kind.
+  # horizontal direction may follow: push@carry:8:3:30:0,-1; a stumble's duration, force and direction:
+  # impulse@lift:2:0.2:80:0,-1). Checked as its kind.
   # pull@carry:AT:DURATION[:FORCE]: push_along at another time, length and force (15 N unless given), checked as it.
   *@*)
     IFS=':' read -r head at x force <<<"${BEH#*@}"
@@ -94,8 +95,12 @@ case "$BEH" in
           "$kind" "$head" "$at" "${x:?$BEH: a duration}" "${pforce:-30}" "${pdir/,/, }" >>"$S" ;;
       release) printf 'partner:\n  - {kind: release, stage: %s, at_s: %s, regrasp_after_s: %s}\n' "$head" "$at" \
         "${x:?$BEH: a re-grasp time}" >>"$S" ;;
-      impulse) printf 'partner:\n  - {kind: impulse, stage: %s, at_s: %s, duration_s: 0.3, force_n: 60, direction: [0, 1, 0]}\n' \
-        "$head" "$at" >>"$S" ;;
+      impulse)
+        # impulse@STAGE:AT[:DURATION[:FORCE[:DX,DY]]]: 60 N for 0.3 s along +y unless given.
+        IFS=':' read -r _ _ _ iforce idir <<<"${BEH#*@}"
+        idir=${idir:-0,1}
+        printf 'partner:\n  - {kind: impulse, stage: %s, at_s: %s, duration_s: %s, force_n: %s, direction: [%s, 0]}\n' \
+          "$head" "$at" "${x:-0.3}" "${iforce:-60}" "${idir/,/, }" >>"$S" ;;
       *) fail "unknown behaviour kind $kind in $BEH" ;;
     esac
     ;;
