@@ -173,6 +173,8 @@ void ReproductionParams::validate() const {
   if (!(tolerance_z > 0) || !(tolerance_xy > 0)) throw InputError("reproduction tolerances must be positive");
   if (!(settle_speed >= 0) || !std::isfinite(settle_speed))
     throw InputError("reproduction settle_speed must be >= 0 [m/s]");
+  if (!(outside_horizontal_margin >= 0) || !std::isfinite(outside_horizontal_margin))
+    throw InputError("reproduction outside_horizontal_margin must be >= 0 (0: off) [-]");
   if (!(timeout_factor > 0) || !std::isfinite(timeout_factor))
     throw InputError("reproduction timeout_factor must be positive");
   if (!(carry_input_noise >= 0) || !std::isfinite(carry_input_noise))
@@ -824,6 +826,13 @@ void ReproductionPolicy::react(const PolicyInput& in, PolicyOutput& out) {
   if (!scored_stage) mi.ratio = 0;
   mi.support_residual = scorer_->supportResidual();
   mi.horizontal_residual = scorer_->horizontalResidual();
+  if (!scored_stage && (stage_ == kReproLift || stage_ == kReproLower) && p_.outside_horizontal_margin > 0 &&
+      out.anomaly_threshold > 0) {
+    // The horizontal part alone (ReproductionParams::outside_horizontal_margin), so what it raises is classified by
+    // the horizontal force: a push, or a stumble by its size or rise.
+    mi.ratio = mi.horizontal_residual / (p_.outside_horizontal_margin * out.anomaly_threshold);
+    mi.support_residual = 0;
+  }
   mi.horizontal_force = ts.horizontal.norm();
   if (stage_ == kReproCarry && gmr_v_.norm() > 0 && mi.horizontal_force > 0)
     mi.force_along_carry = ts.horizontal.dot(gmr_v_) / (mi.horizontal_force * gmr_v_.norm());

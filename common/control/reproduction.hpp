@@ -93,6 +93,13 @@ struct ReproductionParams {
   /// the releases of the partner suite's lift cases at 1, 3 and 5 kg were named partner_released too; the
   /// restriction is the margin that keeps a release a release).
   bool lift_swing_events = true;
+  /// In the lift and the lowering when their score raises nothing (monitor_lift / monitor_lower off): the score's
+  /// horizontal part alone raises events, at this multiple of the stage's threshold (since session 22: a push along
+  /// the object, which the pivot passes whole to the flange and which swings nothing, was raised by nothing there).
+  /// The support part is what keeps the score off there; the horizontal part of normal and led reproductions reached
+  /// 3.2 sigma in the lowering (3 kg, a partner leading at pace 0.6) against the stage's threshold of 4: at 2, a push
+  /// along the object is raised from ~2 x 4 x 2 N (the spread's floor) = 16 N. 0: off [-].
+  double outside_horizontal_margin = 2.0;
   double stop_rate = 0.2;      ///< following: pace below this mid-carry for stop_detect_s is partner_stopped [-]
   double stop_detect_s = 0.1;  ///< [s]
   double stop_speed = 0.02;    ///< fixed timetable: flange slower than this against the partner's force [m/s]

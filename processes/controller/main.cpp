@@ -168,6 +168,10 @@ int main(int argc, char** argv) {
   app.add_option("--repro-lower-swing-events", repro.lower_swing_events,
                  "the pivot encoder's swing rules (push, stumble) raise events in the lowering too (1/0)")
       ->capture_default_str();
+  app.add_option("--repro-outside-horizontal-margin", repro.outside_horizontal_margin,
+                 "lift and lowering unscored: the score's horizontal part alone raises events at this multiple of the "
+                 "stage's threshold (0: off)")
+      ->capture_default_str();
   app.add_option("--repro-lift-swing-events", repro.lift_swing_events,
                  "the pivot encoder's swing rules (push, stumble; the swing across the object) raise events in the "
                  "lift too (1/0)")

@@ -844,6 +844,54 @@ TEST(ReproductionPolicy, TheFarEndThrownSidewaysInTheLiftIsRaisedAndAReleaseTher
   }
 }
 
+TEST(ReproductionPolicy, APushAlongTheObjectInTheLiftIsRaisedFromTheScoresHorizontalPart) {
+  // The lift, unscored (monitor_lift off: its support residual false-alarms), the stage's threshold 4 sigma and the
+  // horizontal spread at its 2 N floor. Both ends rise together at 0.03 m/s for 1 s; then a force along the object's
+  // axis ramps in over 200 ms (100 N/s: a push, under impulse_rate_n_s) and stays (a push along the object: the pivot
+  // passes it whole to the flange and nothing swings). 20 N is 10 sigma, 1.25 times outside_horizontal_margin (2) x 4:
+  // partner_pushing once the ramp passes 16 N and the hysteresis' 20 ms; 5 N (2.5 sigma, more than a normal lift's
+  // 0.4-1.4) raises nothing; nor does 20 N with the rule off (before session 22).
+  enum Case { kPush, kSmall, kOff };
+  for (const Case c : {kPush, kSmall, kOff}) {
+    SCOPED_TRACE(c);
+    StageModels m = AcrossCarry::models();
+    m.lift->anomaly_threshold = 4.0;
+    ReproductionParams rp = AcrossCarry::params();
+    if (c == kOff) rp.outside_horizontal_margin = 0;
+    ReproductionPolicy p(m, rp);
+    PolicyInput in;
+    in.x = Eigen::Vector3d(0.6, 0, 0.33);
+    in.object_axis = Eigen::Vector3d::UnitY();
+    in.object_axis_valid = true;
+    in.since_restart_s = 10.0;
+    p.start(in);
+    PolicyOutput out = p.update(in);
+    const double f = c == kSmall ? 5.0 : 20.0;
+    int raised = -1, first = kEventNone;
+    for (int i = 0; i < 1600; ++i) {
+      in.t += 1e-3;
+      in.x.z() += 0.03e-3;
+      in.force = Eigen::Vector3d(0, i < 1000 ? 0.0 : f * std::min(1.0, (i - 1000) / 200.0), 0);
+      out = p.update(in);
+      ASSERT_EQ(out.stage, kReproLift);
+      if (i < 1000) {
+        ASSERT_EQ(out.event, kEventNone) << "lifting together, " << i << " ms";
+      }
+      if (out.event != kEventNone && raised < 0) {
+        raised = i - 1000;
+        first = out.event;
+      }
+    }
+    if (c == kPush) {
+      EXPECT_EQ(first, kEventPushing) << partnerEventName(first);
+      EXPECT_GE(raised, 160) << "not before the ramp passes 16 N";
+      EXPECT_LE(raised, 190) << "the ramp to 16 N (160 ms) and the hysteresis (20 ms)";
+    } else {
+      EXPECT_LT(raised, 0) << "raised " << partnerEventName(first) << " after " << raised << " ms";
+    }
+  }
+}
+
 TEST(ReproductionPolicy, AStopLastsWhileThePartnerStandsOrSwaysAndEndsWhenTheyWalkOn) {
   // As above (the box's axis across the carry), a stop the slow rule names; then the robot stands (the grasp still)
   // and the partner stands 3 s, sways their end +-2 mm at 0.5 Hz for 4 s (under the walk-on speed and distance), then

@@ -151,9 +151,12 @@ set_tests_properties(partner.outside_1kg_realtime PROPERTIES FIXTURES_REQUIRED p
 # A stumble and a push across the box during the lowering (since session 21 the pivot encoder's swing rules act there
 # too: a stumble 20 s into the 3 kg carry came as the robot's carry had ended and nothing raised it), on
 # pipeline.reduced's 3 kg models: each named within 0.3 s, raised once, completed. The same two in the lift (since
-# session 22, on the swing across the object: a 60 N stumble 3 s into the lift was raised by nothing before).
+# session 22, on the swing across the object: a 60 N stumble 3 s into the lift was raised by nothing before). And a
+# 20 N push along the object's axis (the box along +x at the grasp) in each, back in the lift and on in the lowering:
+# the pivot passes it whole to the flange and nothing swings; raised from the score's horizontal part since session 22
+# (--repro-outside-horizontal-margin), by nothing before.
 foreach(case "impulse_lower;impulse@lower:1" "push_lower;push@lower:1:2" "impulse_lift;impulse@lift:3"
-        "push_lift;push@lift:2:2")
+        "push_lift;push@lift:2:2" "push_axis_lift;push@lift:2:2:20:-1,0" "push_axis_lower;push@lower:2:1:20:1,0")
   list(GET case 0 name)
   list(GET case 1 beh)
   cocarry_add_netns_test(partner.${name}_lockstep
