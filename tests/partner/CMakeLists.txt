@@ -148,6 +148,13 @@ cocarry_add_netns_test(partner.outside_1kg_realtime REALTIME
           ${CMAKE_CURRENT_BINARY_DIR}/run_1kg outside realtime --repro-follow --repro-monitor
   TIMEOUT 300 LABELS "partner")
 set_tests_properties(partner.outside_1kg_realtime PROPERTIES FIXTURES_REQUIRED partner_run_1kg RUN_SERIAL TRUE)
+# ... and one in which the partner stumbles during the lift and pushes along the box during the lowering (since
+# session 22: the lift's swing rules and the score's horizontal part outside the carry; ~55 s alone, serial).
+cocarry_add_netns_test(partner.outside2_1kg_realtime REALTIME
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/behaviour.sh ${CMAKE_BINARY_DIR}/bin ${_short}
+          ${CMAKE_CURRENT_BINARY_DIR}/run_1kg outside2 realtime --repro-follow --repro-monitor
+  TIMEOUT 300 LABELS "partner")
+set_tests_properties(partner.outside2_1kg_realtime PROPERTIES FIXTURES_REQUIRED partner_run_1kg RUN_SERIAL TRUE)
 # A stumble and a push across the box during the lowering (since session 21 the pivot encoder's swing rules act there
 # too: a stumble 20 s into the 3 kg carry came as the robot's carry had ended and nothing raised it), on
 # pipeline.reduced's 3 kg models: each named within 0.3 s, raised once, completed. The same two in the lift (since

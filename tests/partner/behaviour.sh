@@ -5,6 +5,7 @@
 #   behaviour.sh BIN_DIR SCENARIO RUN_DIR BEHAVIOUR CLOCK [controller args...]
 #   BEHAVIOUR: none | stop | release | impulse | push | lead0.6 | lead1.0 | lead1.5 | release_lift | stop_lower |
 #              sequence (impulse, stop, push in the carry) | outside (release_lift, then stop_lower) |
+#              outside2 (a stumble in the lift, a push along the box in the lowering) |
 #              KIND@STAGE:AT[:X] (any other timing, below)
 set -uo pipefail
 BIN=${1:?usage: behaviour.sh BIN SCENARIO RUN_DIR BEHAVIOUR CLOCK [controller args]}
@@ -74,6 +75,13 @@ case "$BEH" in
     printf '  - {kind: release, stage: lift, at_s: 3, regrasp_after_s: 4}\n' >>"$S"
     printf '  - {kind: stop, stage: lower, at_s: 2, duration_s: 3}\n' >>"$S"
     ;;
+  # One run, the stumble in the lift (3 s in) and a 20 N push along the box in the lowering (2 s in, for 1 s): the
+  # real-time case for the lift's swing rules and the horizontal part of the score outside the carry (session 22).
+  outside2)
+    printf 'partner:\n' >>"$S"
+    printf '  - {kind: impulse, stage: lift, at_s: 3, duration_s: 0.3, force_n: 60, direction: [0, 1, 0]}\n' >>"$S"
+    printf '  - {kind: push, stage: lower, at_s: 2, duration_s: 1, force_n: 20, direction: [1, 0, 0]}\n' >>"$S"
+    ;;
   # Any other timing: KIND@STAGE:AT[:X], X the stop's or push's duration_s or the release's regrasp_after_s (e.g.
   # stop@carry:3:6, stop@lower:0.5:2, release@lift:1:4, push@carry:12:2, impulse@carry:20; a push's force and
   # horizontal direction may follow: push@carry:8:3:30:0,-1; a stumble's duration, force and direction:
@@ -112,7 +120,7 @@ esac
 # the stop's probing cycles differ) after it before it had a release (since session 13: 10 s more for the re-grasp);
 # a release by the time to the re-grasp (5 s), the far end's return and the resume (3 kg, lockstep: completed 10.1 s
 # after the script's end; 16 s leaves 6 s). The run ends 1.5 s after the reproduction's anyway (below).
-case "$BEH" in stop | stop_lower) after=20 ;; sequence) after=24 ;; release | release_lift) after=16 ;; outside) after=24 ;; lead1.5) after=22 ;; *) after=6 ;; esac
+case "$BEH" in stop | stop_lower) after=20 ;; sequence) after=24 ;; release | release_lift) after=16 ;; outside | outside2) after=24 ;; lead1.5) after=22 ;; *) after=6 ;; esac
 # Any other slower lead (pace > 1): as lead1.5 (a lead at 1.3 ran out of plant time 6 s after the script, mid-lowering).
 [[ $BEH == lead* && $BEH != lead1.5 ]] && awk -v p="${BEH#lead}" 'BEGIN { exit !(p > 1) }' && after=22
 # The generic form: the stop's duration or the time to the re-grasp beyond the fixed cases' (4 s, 5 s), and the push

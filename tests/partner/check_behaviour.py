@@ -88,7 +88,7 @@ for g in gt:
         segments.append((s0, KIND.get(k, str(k))))
 t0 = segments[0][0] if segments else None
 out = {"behaviour": beh, "clock": clock, "behaviour_start_s": t0}
-SEQUENCES = ("sequence", "outside")  # behaviour.sh's runs of several behaviours
+SEQUENCES = ("sequence", "outside", "outside2")  # behaviour.sh's runs of several behaviours
 if beh in SEQUENCES:
     out["sequence"] = [k for _, k in segments]
 elif segments and segments[0][1] != ("lead" if beh.startswith("lead") else "push" if beh == "push_along" else beh):
