@@ -52,7 +52,8 @@ PartnerMonitor::PartnerMonitor(const ReproductionParams& p, double dt)
         return h;
       }()),
       falling_(p.hysteresis),
-      swinging_(p.hysteresis) {}
+      swinging_(p.hysteresis),
+      f_window_(std::clamp<size_t>(static_cast<size_t>(std::lround(p.impulse_rise_window_s / dt)), 1, 256)) {}
 
 int PartnerMonitor::update(const MonitorInput& in) {
   const bool cap = capacity_.update(in.torque_ratio / p_.capacity_ratio);
@@ -64,15 +65,29 @@ int PartnerMonitor::update(const MonitorInput& in) {
   lead_ = in.partner_leading || (lead_ && (swinging || anomalous));
   // ... and a swing back to where the last one began stays that disturbance's end while the swing is raised.
   returning_ = in.swing_returning || (returning_ && swinging);
-  // The horizontal force's rise while the score went over (from the tick before it did): how sudden it was.
+  // The horizontal force's rise while the score went over, from its smallest value in the rise window before it did
+  // (ReproductionParams::impulse_rise_window_s): how sudden it was.
   if (in.ratio >= 1.0) {
-    if (over_ticks_ == 0) rise_from_f_ = last_f_;
+    if (over_ticks_ == 0) {
+      rise_from_f_ = f_count_ > 0 ? f_ring_[(f_head_ + f_ring_.size() - 1) % f_ring_.size()] : 0.0;
+      rise_ticks0_ = 1;
+      for (size_t k = 1; k <= f_count_; ++k) {
+        const double f = f_ring_[(f_head_ + f_ring_.size() - k) % f_ring_.size()];
+        if (f < rise_from_f_) {
+          rise_from_f_ = f;
+          rise_ticks0_ = static_cast<int>(k);
+        }
+      }
+    }
     ++over_ticks_;
   } else {
     over_ticks_ = 0;
   }
-  last_f_ = in.horizontal_force;
-  const double rise_rate = over_ticks_ > 0 ? (in.horizontal_force - rise_from_f_) / (over_ticks_ * dt_) : 0.0;
+  f_ring_[f_head_] = in.horizontal_force;
+  f_head_ = (f_head_ + 1) % f_ring_.size();
+  f_count_ = std::min(f_count_ + 1, f_window_);
+  const double rise_rate =
+      over_ticks_ > 0 ? (in.horizontal_force - rise_from_f_) / ((rise_ticks0_ + over_ticks_ - 1) * dt_) : 0.0;
   // The encoder's witness of a stumble: the swing accelerates as only a force step at the far end makes it.
   const bool stumble = in.swing_accel >= p_.impulse_swing_accel;
   stop_t_ = in.stopped ? stop_t_ + dt_ : 0.0;
@@ -173,6 +188,8 @@ void ReproductionParams::validate() const {
   if (!(tolerance_z > 0) || !(tolerance_xy > 0)) throw InputError("reproduction tolerances must be positive");
   if (!(settle_speed >= 0) || !std::isfinite(settle_speed))
     throw InputError("reproduction settle_speed must be >= 0 [m/s]");
+  if (!(impulse_rise_window_s > 0 && impulse_rise_window_s <= 0.25))
+    throw InputError("reproduction impulse_rise_window_s must be in (0, 0.25] [s]");
   if (!(outside_horizontal_margin >= 0) || !std::isfinite(outside_horizontal_margin))
     throw InputError("reproduction outside_horizontal_margin must be >= 0 (0: off) [-]");
   if (!(timeout_factor > 0) || !std::isfinite(timeout_factor))

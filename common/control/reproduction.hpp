@@ -1,4 +1,5 @@
 #pragma once
+#include <array>
 // Reproduction of the demonstrated co-carrying task from learned models (the paper's section III-C):
 //  - lifting and lowering: admittance in the vertical axis only, driven by the measured force plus the learned
 //    demonstrator force f_s(z) (learning::ImpedanceModel: the biased form of eq. (9) by default, the model's
@@ -112,6 +113,12 @@ struct ReproductionParams {
   /// grasp only a third of a 60 N stumble reaches the flange, in ~20 ms: ~450 N/s; a push ramped in 0.2 s to the
   /// same force rises ten times slower) [N/s]
   double impulse_rate_n_s = 200.0;
+  /// The rise is measured from the smallest horizontal force in this window before the score went over (since
+  /// session 22; before, from the tick before it). A stumble's spike at the flange reaches its peak in ~10 ms: where
+  /// the threshold is near that peak (the horizontal score outside the carry, at 2x: ~16 N) the force on the tick
+  /// before the crossing was already ~15 N, and a 60 N stumble in the 4 kg lift was named a push first. At most
+  /// 0.25 s [s].
+  double impulse_rise_window_s = 0.05;
   double impulse_max_s = 0.5;  ///< an impulse lasting longer is a push [s]
   /// A push, or an impulse that lasts past impulse_max_s (not a sudden one), whose horizontal force at the flange
   /// points along the carry's learned direction (the GMR velocity here), within this cosine, is the partner leading,
@@ -340,9 +347,11 @@ class PartnerMonitor {
   bool returning_ = false;  // the raised swing is the far end coming back (MonitorInput::swing_returning)
   double event_t_ = 0, stop_t_ = 0;
   int stop_clear_ = 0;
-  int over_ticks_ = 0;        // consecutive ticks with the ratio at or over 1
-  double rise_from_f_ = 0.0;  // |f_xy| on the tick before those [N]
-  double last_f_ = 0.0;
+  int over_ticks_ = 0;                // consecutive ticks with the ratio at or over 1
+  double rise_from_f_ = 0.0;          // the smallest |f_xy| in the rise window before those [N]
+  int rise_ticks0_ = 1;               // ... that many ticks before the first of them
+  std::array<double, 256> f_ring_{};  // |f_xy| of the last ticks (the rise window) [N]
+  size_t f_head_ = 0, f_count_ = 0, f_window_ = 1;
 };
 
 /// The learned models of the three stages (any may be missing; the policy then refuses to start that stage).

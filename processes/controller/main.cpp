@@ -195,6 +195,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--repro-impulse-rate", repro.impulse_rate_n_s,
                  "... or a horizontal force that rose at least this fast as the score went over is an impulse [N/s]");
+  app.add_option("--repro-impulse-rise-window-s", repro.impulse_rise_window_s,
+                 "the rise is measured from the smallest horizontal force in this window before the score went over "
+                 "[s]")
+      ->capture_default_str();
   app.add_option("--repro-impulse-max-s", repro.impulse_max_s, "an impulse lasting longer is a push [s]");
   app.add_option("--repro-impulse-swing-accel", repro.impulse_swing_accel,
                  "pivot encoder: a swing accelerating at this or more is an impulse (a stumble) [m/s^2]");

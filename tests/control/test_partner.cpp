@@ -132,6 +132,32 @@ TEST(PartnerMonitor, LargeHorizontalForceIsAnImpulseThatBecomesAPushIfItLasts) {
   EXPECT_EQ(runUntil(m, stumble, 100, kEventImpulse), 20);
 }
 
+TEST(PartnerMonitor, ASpikeWhosePeakIsNearTheThresholdIsAnImpulseByItsRiseFromBeforeIt) {
+  // The score's threshold at 16 N of horizontal force (the horizontal part outside the carry at 2x its threshold, the
+  // spread at its 2 N floor). A stumble's spike at the flange: 0 to 18 N in 10 ms, then ~16 N; the score goes over at
+  // 16 N, when the force on the tick before was already ~16 N. Its rise is measured from the smallest force in the
+  // rise window before it (0 N): partner_impulse. Before session 22 (from the tick before) it was a push (a 4 kg lift's
+  // stumble named partner_pushing first). A push ramped in at 100 N/s (the simulated push's 0.2 s ramp to 20 N) to
+  // the same force is still a push.
+  const ReproductionParams p = monitorParams();
+  ASSERT_GT(p.impulse_rate_n_s, 100.0);
+  for (const bool spike : {true, false}) {
+    SCOPED_TRACE(spike);
+    PartnerMonitor m(p, kDt);
+    MonitorInput in;
+    for (int i = 0; i < 100; ++i) m.update(in);
+    int first = kEventNone;
+    for (int i = 1; i <= 400 && first == kEventNone; ++i) {
+      const double f = spike ? (i <= 10 ? 1.8 * i : 17.0) : std::min(20.0, 0.1 * i);
+      in.horizontal_force = f;
+      in.horizontal_residual = f / 2.0;
+      in.ratio = f / 16.0;
+      first = m.update(in);
+    }
+    EXPECT_EQ(first, spike ? kEventImpulse : kEventPushing) << partnerEventName(first);
+  }
+}
+
 TEST(PartnerMonitor, APushAlongTheCarrysDirectionIsThePartnerLeadingNotAnEvent) {
   // The same push-sized horizontal force (10 N, over the score's threshold, under impulse_force_n, rising slowly):
   // sideways or backwards it is partner_pushing; pulling along the learned carry direction (cos >= push_lead_cos)
@@ -330,10 +356,11 @@ TEST(PartnerMonitor, AScoreClassifiedAsTheLeadIsNotClassifiedAgainWhileItLasts) 
   for (int i = 0; i < 1000; ++i) ASSERT_EQ(m.update(turned), kEventNone) << "tick " << i;
   MonitorInput quiet;
   for (int i = 0; i < p.hysteresis.off_ticks + 5; ++i) m.update(quiet);
-  // Cleared: the same force off the carry, built up before the score went over, is a push.
+  // Cleared: the same force off the carry, built up before the score went over (longer ago than the rise window,
+  // impulse_rise_window_s), is a push.
   MonitorInput sideways = turned;
   sideways.ratio = 0.3;
-  for (int i = 0; i < 10; ++i) m.update(sideways);
+  for (int i = 0; i < static_cast<int>(p.impulse_rise_window_s / kDt) + 10; ++i) m.update(sideways);
   sideways.ratio = 3.0;
   EXPECT_EQ(runUntil(m, sideways, 100, kEventPushing), p.hysteresis.on_ticks);
 }
