@@ -202,6 +202,10 @@ void ReproductionParams::validate() const {
   pos(follow_force_ref, "follow_force_ref");
   if (!(follow_lag_ref >= 0) || !std::isfinite(follow_lag_ref))
     throw InputError("reproduction follow_lag_ref must be >= 0 [m]");
+  if (!(follow_lag_td >= 0) || !std::isfinite(follow_lag_td))
+    throw InputError("reproduction follow_lag_td must be >= 0 [s]");
+  if (!(follow_lag_rate_window_s >= kControlDt && follow_lag_rate_window_s <= 0.25))
+    throw InputError("reproduction follow_lag_rate_window_s must be in [0.001, 0.25] [s]");
   pos(follow_tau, "follow_tau");
   if (!(follow_ti >= 0) || !std::isfinite(follow_ti)) throw InputError("reproduction follow_ti must be >= 0 [s]");
   if (!(follow_rate_max >= 1) || !std::isfinite(follow_rate_max))
@@ -351,6 +355,7 @@ void ReproductionPolicy::enter(int stage, const PolicyInput& in) {
   }
   carry_rel0_set_ = false;
   far_lead_ = 0;
+  lead_head_ = lead_count_ = 0;
 }
 
 double ReproductionPolicy::tpCarryTimeout() const {
@@ -544,7 +549,16 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
             carry_rel0_ = rel - far_lead_ * u;
           else
             far_lead_ = (rel - carry_rel0_).dot(u);
-          f_lead = p_.follow_force_ref * far_lead_ / p_.follow_lag_ref;
+          // The lead's rate over the window (follow_lag_td): the window's first value is the ring's oldest.
+          const size_t win = static_cast<size_t>(std::lround(p_.follow_lag_rate_window_s / kControlDt));
+          double lead_rate = 0;
+          if (lead_count_ >= win && win > 0)
+            lead_rate = (far_lead_ - lead_ring_[(lead_head_ + lead_ring_.size() - win) % lead_ring_.size()]) /
+                        (win * kControlDt);
+          lead_ring_[lead_head_] = far_lead_;
+          lead_head_ = (lead_head_ + 1) % lead_ring_.size();
+          lead_count_ = std::min(lead_count_ + 1, lead_ring_.size());
+          f_lead = p_.follow_force_ref * (far_lead_ + p_.follow_lag_td * lead_rate) / p_.follow_lag_ref;
         }
         out.phase_rate = phase_->update(in.force.head<2>().dot(dir) + f_lead);
         out.xdot_ff.head<2>() *= out.phase_rate;

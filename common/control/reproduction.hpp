@@ -70,6 +70,12 @@ struct ReproductionParams {
   /// as the carry began) that doubles (behind: stops) the pace, as follow_force_ref of force does [m]; 0: off.
   /// Through the pivot grasp a partner's holding back across the object turns it and never reaches the flange.
   double follow_lag_ref = 0.1;
+  /// ... plus this many seconds of the lead's rate (its change over follow_lag_rate_window_s): the partner's speed
+  /// relative to the robot's, which slows (hurries) the robot as the lag begins to build, before it has built up.
+  /// It is zero while the partner keeps pace, however far the far end stands off, so a lasting offset (a re-grasp a
+  /// few cm back) slows nothing, as an integral term did (it deadlocked the 3 kg sequence). [s]; 0: off.
+  double follow_lag_td = 2.0;
+  double follow_lag_rate_window_s = 0.25;  ///< [s], at most 0.25
   // Detection and reactions.
   bool monitor = false;  ///< score, classify and react (calibrated models); off until measured end to end
   learning::HysteresisParams hysteresis;
@@ -417,7 +423,9 @@ class ReproductionPolicy : public TaskPolicy {
   int midVertical(double phase) const;
   Eigen::Vector2d carry_rel0_ = Eigen::Vector2d::Zero();  // far end relative to the grasp as the carry began
   bool carry_rel0_set_ = false;
-  double far_lead_ = 0;  // the far end's lead along the carry [m] (follow_lag_ref)
+  double far_lead_ = 0;                  // the far end's lead along the carry [m] (follow_lag_ref)
+  std::array<double, 256> lead_ring_{};  // its last values, one per tick (follow_lag_td's rate) [m]
+  size_t lead_head_ = 0, lead_count_ = 0;
   Eigen::Vector3d axis_f_ = Eigen::Vector3d::UnitX();
   bool axis_init_ = false;
   std::vector<Eigen::Vector3d> far_ring_, grasp_ring_;

@@ -158,6 +158,13 @@ int main(int argc, char** argv) {
                  "the far end's lead along the carry (pivot encoder) that doubles, behind it stops, the pace [m] "
                  "(0: off)")
       ->capture_default_str();
+  app.add_option("--repro-follow-lag-td", repro.follow_lag_td,
+                 "... plus this many seconds of the lead's rate (the partner's speed relative to the robot's) [s] "
+                 "(0: off)")
+      ->capture_default_str();
+  app.add_option("--repro-follow-lag-rate-window-s", repro.follow_lag_rate_window_s,
+                 "the window the lead's rate is taken over [s] (at most 0.25)")
+      ->capture_default_str();
   app.add_flag("--repro-monitor", repro.monitor, "anomaly score, partner events and reactions (docs/partner.md)");
   app.add_option("--repro-monitor-lift", repro.monitor_lift, "the score raises events in the lift (1/0)")
       ->capture_default_str();

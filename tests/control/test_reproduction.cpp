@@ -156,6 +156,48 @@ TEST(ReproductionPolicy, FollowingThroughThePivotTheFarEndsLeadSetsThePace) {
   }
 }
 
+// A partner falling behind at 1 cm/s along the carry (the far end's lead, from the encoder, ramping from 0 to -2 cm
+// over 2 s), then keeping pace 2 cm back: with follow_lag_td (2 s) the pace takes the lead's rate too, 1 + (lead +
+// td * rate) / L_ref = 1 + (-0.02 - 0.02) / 0.1 = 0.6 at 2 s (0.8 from the lead alone), and once the partner keeps
+// pace only the lead counts (0.8): a lasting offset slows the robot no more than the proportional law does.
+TEST(ReproductionPolicy, FollowingAPartnerWhoFallsBehindThePaceTakesTheLeadsRateAndALastingOffsetOnlyItsLead) {
+  for (const double td : {2.0, 0.0}) {
+    SCOPED_TRACE(td);
+    StageModels models;
+    models.carry = carryModel();
+    ReproductionParams rp;
+    rp.follow = true;
+    rp.follow_lag_ref = 0.1;
+    rp.follow_lag_td = td;
+    rp.object_length = 0.6;
+    ReproductionPolicy p(models, rp);
+    PolicyInput in;
+    in.x = Eigen::Vector3d(0.6, 0, 0.5);
+    in.object_axis = Eigen::Vector3d::UnitY();  // across the carry (+x)
+    in.object_axis_valid = true;
+    p.start(in);
+    PolicyOutput out = p.update(in);
+    ASSERT_EQ(out.stage, kReproCarry);
+    const auto axis = [](double lead) -> Eigen::Vector3d {
+      return Eigen::Vector3d(lead, std::sqrt(0.36 - lead * lead), 0) / 0.6;
+    };
+    for (int i = 1; i <= 2000; ++i) {
+      in.t = i * 1e-3;
+      in.object_axis = axis(-0.01 * in.t);
+      out = p.update(in);
+    }
+    // The lead along the carry is the far end's x here (the axis' x times L): -0.02 m, falling at 0.01 m/s; the pace
+    // estimate's low-pass (follow_tau 0.1 s) trails the ramp by ~0.1 s of it.
+    const double ramp_lag = rp.follow_tau * 0.01 / rp.follow_lag_ref;
+    EXPECT_NEAR(out.phase_rate, 1.0 + (-0.02 - td * 0.01) / 0.1 + ramp_lag, 0.01);
+    for (int i = 2001; i <= 3000; ++i) {
+      in.t = i * 1e-3;
+      out = p.update(in);
+    }
+    EXPECT_NEAR(out.phase_rate, 1.0 - 0.02 / 0.1, 1e-3);
+  }
+}
+
 // A carry held off its end across the demonstrated path (a partner leading on a path of their own, 5 cm aside) ends
 // once it is at rest within tolerance_xy of the target along start -> target; before session 21 neither rule held
 // there (5 cm from the target, the end envelope keeping it short of "past") and it ended by its time-out.
