@@ -82,6 +82,17 @@ stalls = [(a[0], b[0]) for a, b in zip(r_sorted, r_sorted[1:])
 print(f"robot host: {len(stalls)} stall(s) of the plant's own loop >= {0.75 * STALE_S * 1e3:.0f} ms while it ran"
       + (" (" + ", ".join(f"{(b - a) * 1e-3:.1f} ms at {(a - T['T_START']) * 1e-6:.2f} s" for a, b in stalls) + ")"
          if stalls else ""))
+# ... and of the observer's: its estimates (one per state, on the robot host, nothing from the workstation) received
+# by the robot's own logger this far apart while the states were not (the suite's load, 2026-12-25: a 20.1 ms gap in
+# WRENCH_ESTIMATE with the states' longest 7.2 ms, and the controller's stale_wrench at its end, 4 s before the link
+# went down). A stop within it is the host's too.
+r_we = [ts for ts, ch, _ in lcmlog.events(W + "/robot.lcmlog") if ch == "WRENCH_ESTIMATE"]
+obs_stalls = [(a, b) for a, b in zip(r_we, r_we[1:])
+              if b - a >= 0.75 * STALE_S * 1e6 and T["T_START"] <= b <= T["T_END"]]
+print(f"robot host: {len(obs_stalls)} gap(s) of the observer's estimates >= {0.75 * STALE_S * 1e3:.0f} ms while it ran"
+      + (" (" + ", ".join(f"{(b - a) * 1e-3:.1f} ms at {(a - T['T_START']) * 1e-6:.2f} s" for a, b in obs_stalls) + ")"
+         if obs_stalls else ""))
+stalls += obs_stalls
 
 
 def in_stall(f):
