@@ -755,8 +755,8 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, double carry_phase, int m
   mi.far_end_swinging = !stopped && v_rel.head<2>().norm() >= p_.push_swing_speed;
   if (stage_ == kReproLift) {
     // The lift's swing rules see only the swing across the object (ReproductionParams::lift_swing_events): a release
-    // turns the object down about the grasp, its far end's horizontal motion along the axis, before it falls at
-    // release_fall_speed.
+    // turns the object down about the grasp, in the vertical plane through its axis, so its far end's horizontal
+    // motion is along the axis.
     mi.far_end_swinging = !stopped && std::abs(v_rel.head<2>().dot(across_dir)) >= p_.push_swing_speed;
     mi.swing_accel = std::abs((v_rel - v_rel_before).head<2>().dot(across_dir)) / w;
   }
@@ -795,10 +795,10 @@ void ReproductionPolicy::farEnd(const PolicyInput& in, double carry_phase, int m
   // Where the last swing began (the object's heading before it, and which way it turned): a swing back towards there
   // while the far end is still turned is that disturbance ending (the partner stops pushing, their hand brings
   // their end back), not a new one. Past where it began, or once back and still, the next swing is new.
-  const bool lower_swings =
+  const bool vertical_swings =
       ((stage_ == kReproLower && p_.lower_swing_events) || (stage_ == kReproLift && p_.lift_swing_events)) &&
       a_h.norm() > 0.5;
-  if ((stage_ == kReproCarry && carry_rules) || lower_swings) {
+  if ((stage_ == kReproCarry && carry_rules) || vertical_swings) {
     if (!swing_set_ && mi.far_end_swinging) {
       swing_set_ = true;
       swing_yaw0_ = yaw_before;
