@@ -123,6 +123,38 @@ TEST(ReproductionPolicy, FollowingASlowerPartnerTheCarrysTimeOutCountsTheLearned
   EXPECT_NEAR(x_end, 1.4, rp.tolerance_xy);
 }
 
+namespace {
+
+/// The carry alone, following through the pivot: the object's axis across the carry (+x), its far end 0.6 m from the
+/// grasp at (0.6, 0, 0.5); the far end `lead` m ahead along the carry is the axis (lead, sqrt(0.36 - lead^2), 0) / 0.6.
+struct PivotFollow {
+  explicit PivotFollow(const ReproductionParams& rp) : p(models(), rp) {
+    in.x = Eigen::Vector3d(0.6, 0, 0.5);
+    in.object_axis = Eigen::Vector3d::UnitY();
+    in.object_axis_valid = true;
+    p.start(in);
+    out = p.update(in);
+  }
+  static StageModels models() {
+    StageModels m;
+    m.carry = carryModel();
+    return m;
+  }
+  static ReproductionParams params(double lag_ref) {
+    ReproductionParams rp;
+    rp.follow = true;
+    rp.follow_lag_ref = lag_ref;
+    rp.object_length = 0.6;
+    return rp;
+  }
+  static Eigen::Vector3d axis(double lead) { return Eigen::Vector3d(lead, std::sqrt(0.36 - lead * lead), 0) / 0.6; }
+  ReproductionPolicy p;
+  PolicyInput in;
+  PolicyOutput out;
+};
+
+}  // namespace
+
 // Following through the pivot grasp: the far end's lead along the carry (object_length times the encoder's axis,
 // against its heading as the carry began) counts as follow_force_ref per follow_lag_ref of force. A partner 3 cm
 // behind with no force (the object across the carry turns about the grasp): rate 1 - 0.03 / 0.1 = 0.7; 3 cm ahead:
@@ -131,21 +163,12 @@ TEST(ReproductionPolicy, FollowingThroughThePivotTheFarEndsLeadSetsThePace) {
   for (const double lag_ref : {0.1, 0.0}) {
     for (const double lead : {-0.03, 0.03}) {
       SCOPED_TRACE(testing::Message() << "lag_ref " << lag_ref << " lead " << lead);
-      StageModels models;
-      models.carry = carryModel();
-      ReproductionParams rp;
-      rp.follow = true;
-      rp.follow_lag_ref = lag_ref;
-      rp.object_length = 0.6;
-      ReproductionPolicy p(models, rp);
-      PolicyInput in;
-      in.x = Eigen::Vector3d(0.6, 0, 0.5);
-      in.object_axis = Eigen::Vector3d::UnitY();  // across the carry (+x)
-      in.object_axis_valid = true;
-      p.start(in);
-      PolicyOutput out = p.update(in);
+      PivotFollow r(PivotFollow::params(lag_ref));
+      ReproductionPolicy& p = r.p;
+      PolicyInput& in = r.in;
+      PolicyOutput& out = r.out;
       ASSERT_EQ(out.stage, kReproCarry);
-      in.object_axis = Eigen::Vector3d(lead, std::sqrt(0.36 - lead * lead), 0) / 0.6;
+      in.object_axis = PivotFollow::axis(lead);
       for (int i = 1; i <= 2000; ++i) {
         in.t = i * 1e-3;
         out = p.update(in);
@@ -163,27 +186,16 @@ TEST(ReproductionPolicy, FollowingThroughThePivotTheFarEndsLeadSetsThePace) {
 TEST(ReproductionPolicy, FollowingAPartnerWhoFallsBehindThePaceTakesTheLeadsRateAndALastingOffsetOnlyItsLead) {
   for (const double td : {2.0, 0.0}) {
     SCOPED_TRACE(td);
-    StageModels models;
-    models.carry = carryModel();
-    ReproductionParams rp;
-    rp.follow = true;
-    rp.follow_lag_ref = 0.1;
+    ReproductionParams rp = PivotFollow::params(0.1);
     rp.follow_lag_td = td;
-    rp.object_length = 0.6;
-    ReproductionPolicy p(models, rp);
-    PolicyInput in;
-    in.x = Eigen::Vector3d(0.6, 0, 0.5);
-    in.object_axis = Eigen::Vector3d::UnitY();  // across the carry (+x)
-    in.object_axis_valid = true;
-    p.start(in);
-    PolicyOutput out = p.update(in);
+    PivotFollow r(rp);
+    ReproductionPolicy& p = r.p;
+    PolicyInput& in = r.in;
+    PolicyOutput& out = r.out;
     ASSERT_EQ(out.stage, kReproCarry);
-    const auto axis = [](double lead) -> Eigen::Vector3d {
-      return Eigen::Vector3d(lead, std::sqrt(0.36 - lead * lead), 0) / 0.6;
-    };
     for (int i = 1; i <= 2000; ++i) {
       in.t = i * 1e-3;
-      in.object_axis = axis(-0.01 * in.t);
+      in.object_axis = PivotFollow::axis(-0.01 * in.t);
       out = p.update(in);
     }
     // The lead along the carry is the far end's x here (the axis' x times L): -0.02 m, falling at 0.01 m/s; the pace
