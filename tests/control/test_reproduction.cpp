@@ -564,6 +564,19 @@ TEST(ReproductionPolicy, AStopInTheLiftIsNamedAndLastsWhileThePartnerStands) {
 
 namespace {
 
+/// Starts `p` at the lift's start, the object's axis across the carry (+y), long after the controller's start
+/// (restart_settle_s); `out` is the first tick's output. Returns the input, for the test to drive on.
+PolicyInput startAcrossTheCarry(ReproductionPolicy& p, PolicyOutput& out) {
+  PolicyInput in;
+  in.x = Eigen::Vector3d(0.6, 0, 0.33);
+  in.object_axis = Eigen::Vector3d::UnitY();
+  in.object_axis_valid = true;
+  in.since_restart_s = 10.0;
+  p.start(in);
+  out = p.update(in);
+  return in;
+}
+
 /// A reproduction driven kinematically with the box's axis across the carry (the far end at +y of the grasp, the
 /// carry along +x), for the pivot encoder's stop rules: lift and carry models as above, the object's length L.
 struct AcrossCarry {
@@ -795,13 +808,8 @@ TEST(ReproductionPolicy, TheFarEndThrownSidewaysInTheLoweringIsRaisedAsInTheCarr
     ReproductionParams rp = AcrossCarry::params();
     rp.lower_swing_events = on;
     ReproductionPolicy p(AcrossCarry::models(), rp);
-    PolicyInput in;
-    in.x = Eigen::Vector3d(0.6, 0, 0.33);
-    in.object_axis = Eigen::Vector3d::UnitY();
-    in.object_axis_valid = true;
-    in.since_restart_s = 10.0;  // long after the controller's start (restart_settle_s)
-    p.start(in);
-    PolicyOutput out = p.update(in);
+    PolicyOutput out;
+    PolicyInput in = startAcrossTheCarry(p, out);
     double t = 0, yaw = M_PI / 2;
     // Lifted (at the lift's target, at rest), then at the carry's target at rest: the lowering begins.
     for (const Eigen::Vector3d& at : {Eigen::Vector3d(0.6, 0, 0.4899), Eigen::Vector3d(1.4, 0, 0.4899)}) {
@@ -852,13 +860,8 @@ TEST(ReproductionPolicy, TheFarEndThrownSidewaysInTheLiftIsRaisedAndAReleaseTher
     ReproductionParams rp = AcrossCarry::params();
     rp.lift_swing_events = c != kStumbleOff;
     ReproductionPolicy p(AcrossCarry::models(), rp);
-    PolicyInput in;
-    in.x = Eigen::Vector3d(0.6, 0, 0.33);
-    in.object_axis = Eigen::Vector3d::UnitY();
-    in.object_axis_valid = true;
-    in.since_restart_s = 10.0;  // long after the controller's start (restart_settle_s)
-    p.start(in);
-    PolicyOutput out = p.update(in);
+    PolicyOutput out;
+    PolicyInput in = startAcrossTheCarry(p, out);
     double t = 0, yaw = M_PI / 2, pitch = 0, pitch_rate = 0;
     const double L = 0.6;
     int raised = -1, first = kEventNone;
@@ -913,13 +916,8 @@ TEST(ReproductionPolicy, APushAlongTheObjectInTheLiftIsRaisedFromTheScoresHorizo
     ReproductionParams rp = AcrossCarry::params();
     if (c == kOff) rp.outside_horizontal_margin = 0;
     ReproductionPolicy p(m, rp);
-    PolicyInput in;
-    in.x = Eigen::Vector3d(0.6, 0, 0.33);
-    in.object_axis = Eigen::Vector3d::UnitY();
-    in.object_axis_valid = true;
-    in.since_restart_s = 10.0;
-    p.start(in);
-    PolicyOutput out = p.update(in);
+    PolicyOutput out;
+    PolicyInput in = startAcrossTheCarry(p, out);
     const double f = c == kSmall ? 5.0 : 20.0;
     int raised = -1, first = kEventNone;
     for (int i = 0; i < 1600; ++i) {
