@@ -291,6 +291,7 @@ void requireShape(const learning::GmmModel& m, size_t inputs, size_t outputs, bo
 ReproductionPolicy::ReproductionPolicy(const StageModels& models, const ReproductionParams& p)
     : models_(models), p_(p), in1_(1), out1_(1), in2_(2), out2_(2), cov2_(2, 2) {
   p_.validate();
+  lead_win_ = static_cast<size_t>(std::lround(p_.follow_lag_rate_window_s / kControlDt));
   if (models_.lift) {
     requireShape(*models_.lift, 1, 1, true, "lift");
     lift_force_.emplace(*models_.lift);
@@ -550,11 +551,10 @@ PolicyOutput ReproductionPolicy::update(const PolicyInput& in) {
           else
             far_lead_ = (rel - carry_rel0_).dot(u);
           // The lead's rate over the window (follow_lag_td): the window's first value is the ring's oldest.
-          const size_t win = static_cast<size_t>(std::lround(p_.follow_lag_rate_window_s / kControlDt));
           double lead_rate = 0;
-          if (lead_count_ >= win && win > 0)
-            lead_rate = (far_lead_ - lead_ring_[(lead_head_ + lead_ring_.size() - win) % lead_ring_.size()]) /
-                        (win * kControlDt);
+          if (lead_count_ >= lead_win_)
+            lead_rate = (far_lead_ - lead_ring_[(lead_head_ + lead_ring_.size() - lead_win_) % lead_ring_.size()]) /
+                        (lead_win_ * kControlDt);
           lead_ring_[lead_head_] = far_lead_;
           lead_head_ = (lead_head_ + 1) % lead_ring_.size();
           lead_count_ = std::min(lead_count_ + 1, lead_ring_.size());

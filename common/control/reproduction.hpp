@@ -426,6 +426,7 @@ class ReproductionPolicy : public TaskPolicy {
   double far_lead_ = 0;                  // the far end's lead along the carry [m] (follow_lag_ref)
   std::array<double, 256> lead_ring_{};  // its last values, one per tick (follow_lag_td's rate) [m]
   size_t lead_head_ = 0, lead_count_ = 0;
+  size_t lead_win_ = 1;  // follow_lag_rate_window_s in ticks (validated: 1-250)
   Eigen::Vector3d axis_f_ = Eigen::Vector3d::UnitX();
   bool axis_init_ = false;
   std::vector<Eigen::Vector3d> far_ring_, grasp_ring_;
